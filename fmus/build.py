@@ -41,6 +41,7 @@ from pythonfmu.builder import FmuBuilder
 import components
 from components.contract import Component, EdtsimError
 from fmus.modeldescription import complete_model_description, deterministic_guid, rewrite_in_fmu
+from fmus.native import SHIM_SOURCE, ShimBuild, native_members, third_party_modules
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMPONENTS_DIR = Path(components.__file__).resolve().parent
@@ -86,9 +87,9 @@ def source_hash() -> str:
     for p in _component_files():
         h.update(b"components/" + p.relative_to(COMPONENTS_DIR).as_posix().encode() + b"\0")
         h.update(p.read_bytes())
-    for name in _BUILD_FILES:
-        h.update(b"fmus/" + name.encode() + b"\0")
-        h.update((FMUS_DIR / name).read_bytes())
+    for path in [*(FMUS_DIR / name for name in _BUILD_FILES), SHIM_SOURCE, SHIM_SOURCE.with_name("__init__.py")]:
+        h.update(b"fmus/" + path.relative_to(FMUS_DIR).as_posix().encode() + b"\0")
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 
@@ -107,8 +108,8 @@ def slave_module_source(cls: type[Component]) -> str:
         f'"""\n\n'
         f"from fmus.slave import EdtSlave, pin_namespace\n\n"
         f"# pythonfmu 0.7 re-executes this module and drops a reference to its namespace at every\n"
-        f"# fmi2Instantiate: keep one per execution (see fmus.slave.pin_namespace).\n"
-        f"pin_namespace(globals())\n\n\n"
+        f"# fmi2Instantiate: give that reference back (see fmus.slave.pin_namespace).\n"
+        f"pin_namespace(globals(), locals())\n\n\n"
         f"class {name}(EdtSlave):\n"
         f"    COMPONENT = {spec!r}\n"
     )
@@ -158,8 +159,14 @@ def build_fmu(
     *,
     default_experiment: Mapping[str, float] | None = None,
     digest: str | None = None,
+    shim: ShimBuild | None = None,
 ) -> Path:
-    """Build ``<out_dir>/<ClassName>.fmu`` for one component class; return its path."""
+    """Build ``<out_dir>/<ClassName>.fmu`` for one component class; return its path.
+
+    On Linux the FMU's ``binaries/linux64/<ClassName>.so`` is edtsim's native front end
+    (:mod:`fmus.native`, compiled once per ``shim``) in front of pythonfmu's wrapper, so that
+    hosts without Python of their own run it as they are (docs/fmu.md).
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     digest = digest or source_hash()
@@ -184,7 +191,13 @@ def build_fmu(
             co_simulation=CO_SIMULATION_FLAGS,
         )
 
-    rewrite_in_fmu(built, complete)
+    if not sys.platform.startswith("linux"):
+        rewrite_in_fmu(built, complete)
+        return built
+    with contextlib.ExitStack() as stack:
+        shim = shim or stack.enter_context(ShimBuild())
+        rename, add = native_members(name, shim.path(), third_party_modules(COMPONENTS_DIR))
+        rewrite_in_fmu(built, complete, rename=rename, add=add)
     return built
 
 
@@ -200,10 +213,11 @@ def build_fmus(
 
         classes = component_classes()
     digest = source_hash()
-    return {
-        name: build_fmu(cls, out_dir, default_experiment=default_experiment, digest=digest)
-        for name, cls in classes.items()
-    }
+    with ShimBuild() as shim:
+        return {
+            name: build_fmu(cls, out_dir, default_experiment=default_experiment, digest=digest, shim=shim)
+            for name, cls in classes.items()
+        }
 
 
 def default_cache_dir() -> Path:
@@ -241,9 +255,10 @@ def cached_fmus(
         if final.is_dir():  # partial set (another class list): copy what exists, build the rest
             for p in final.glob("*.fmu"):
                 shutil.copy2(p, tmp / p.name)
-        for cls in classes.values():
-            if not (tmp / f"{model_identifier(cls)}.fmu").is_file():
-                build_fmu(cls, tmp, digest=digest)
+        with ShimBuild() as shim:
+            for cls in classes.values():
+                if not (tmp / f"{model_identifier(cls)}.fmu").is_file():
+                    build_fmu(cls, tmp, digest=digest, shim=shim)
         if final.is_dir():
             old = final.with_name(f".{final.name}-old-{os.getpid()}-{time.monotonic_ns()}")
             final.rename(old)

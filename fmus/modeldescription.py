@@ -337,15 +337,36 @@ def complete_model_description(
     return parseString(text).toprettyxml(indent="  ", encoding="UTF-8")
 
 
-def rewrite_in_fmu(fmu_path: Path, transform) -> None:
-    """Replace ``modelDescription.xml`` inside an FMU zip by ``transform(old_bytes)``."""
+def rewrite_in_fmu(
+    fmu_path: Path,
+    transform,
+    *,
+    rename: Mapping[str, str] | None = None,
+    add: Mapping[str, bytes] | None = None,
+) -> None:
+    """Rewrite an FMU zip in one pass: ``modelDescription.xml`` → ``transform(old_bytes)``,
+    members renamed by ``rename`` (old → new name), members of ``add`` written (replacing any
+    of the same name)."""
     fmu_path = Path(fmu_path)
+    rename, add = dict(rename or {}), dict(add or {})
     with zipfile.ZipFile(fmu_path) as zin:
         items = [(info, zin.read(info.filename)) for info in zin.infolist()]
+    missing = sorted(set(rename) - {info.filename for info, _ in items})
+    if missing:
+        raise ValueError(f"{fmu_path.name} has no member {', '.join(missing)}")
     tmp = fmu_path.with_suffix(".fmu.tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
         for info, data in items:
-            if info.filename == "modelDescription.xml":
+            name = rename.get(info.filename, info.filename)
+            if name in add:
+                continue
+            if name == "modelDescription.xml":
                 data = transform(data)
-            zout.writestr(info.filename, data)
+            zinfo = zipfile.ZipInfo(name, date_time=info.date_time)
+            zinfo.external_attr, zinfo.compress_type = info.external_attr, zipfile.ZIP_DEFLATED
+            zout.writestr(zinfo, data)
+        for name, data in add.items():
+            zinfo = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            zinfo.external_attr, zinfo.compress_type = 0o100755 << 16, zipfile.ZIP_DEFLATED
+            zout.writestr(zinfo, data)
     tmp.replace(fmu_path)

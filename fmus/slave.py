@@ -41,6 +41,7 @@ FMI semantics implemented here:
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import math
 import pickle
@@ -62,20 +63,23 @@ CLOCK_TOLERANCE_NS = 1_000
 STATE_FORMAT = "edtsim-fmu-state/1"
 
 
-#: module namespaces kept alive for pythonfmu 0.7's C loader (see :func:`pin_namespace`)
-_PINNED_NAMESPACES: list[dict[str, Any]] = []
+def pin_namespace(namespace: dict[str, Any], local_namespace: Mapping[str, Any]) -> None:
+    """Give back the reference to a slave module's namespace that pythonfmu 0.7 drops.
 
+    pythonfmu 0.7's ``findClass`` (C++) imports the slave module, executes its code once more
+    with ``PyEval_EvalCode(code, module.__dict__, locals)`` at every ``fmi2Instantiate``, and
+    then ``Py_DECREF``s the *borrowed* ``module.__dict__``: one reference too few per
+    instantiation, and without a compensating one the namespace is freed while the module
+    still uses it (a crash at the second instance, or at the interpreter's exit).
 
-def pin_namespace(namespace: dict[str, Any]) -> None:
-    """Keep one more reference to a slave module's namespace.
-
-    pythonfmu 0.7's ``findClass`` (C) re-executes the slave module with
-    ``PyEval_EvalCode(code, module.__dict__, locals)`` at every ``fmi2Instantiate`` and then
-    ``Py_DECREF``s the *borrowed* ``module.__dict__``: without a compensating reference the
-    second instance of the same FMU in one process frees the module's namespace and crashes.
-    The generated slave module calls this once per execution, i.e. once per instantiation.
+    The generated module calls this at each execution with ``globals(), locals()``.  The
+    extra execution is the one with separate locals (an import runs with ``locals() is
+    globals()``), so exactly one reference is added per ``findClass`` — as an owned reference
+    that nothing releases (``Py_IncRef``), because a reference held by a Python container
+    would be released again at interpreter finalisation and the count would come out one short.
     """
-    _PINNED_NAMESPACES.append(namespace)
+    if local_namespace is not namespace:
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
 
 
 class SlaveError(RuntimeError):

@@ -69,7 +69,7 @@ def test_generated_slave_module_lists_no_variable():
     assert "class Tether(EdtSlave):" in src
     assert "COMPONENT = 'components.tether:Tether'" in src
     code = [line for line in src.splitlines() if line and not line.startswith(("#", '"', " ", "from", "The"))]
-    assert code == ["pin_namespace(globals())", "class Tether(EdtSlave):"]
+    assert code == ["pin_namespace(globals(), locals())", "class Tether(EdtSlave):"]
 
 
 @pytest.mark.parametrize("name", NAMES)

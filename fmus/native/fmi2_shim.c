@@ -1,0 +1,483 @@
+/*
+ * edtsim's native front end of a pythonfmu FMU (Linux): binaries/linux64/<Model>.so.
+ *
+ * pythonfmu 0.7 ships one prebuilt wrapper, libpythonfmu-export.so, that runs the slave's
+ * Python.  Used as it is by an FMI host that has no Python of its own (fmusim, OMSimulator,
+ * Simulink, a plain C program) it fails in three ways, each fixed here, in front of the
+ * unchanged wrapper (which the build stores beside this library as <Model>.pythonfmu.so):
+ *
+ * 1. It needs libpython's symbols already in the process (the user had to LD_PRELOAD it, and
+ *    set PYTHONHOME / PYTHONPATH).  Here the interpreter the FMU was built with is found from
+ *    resources/edtsim-python.cfg (written by `edtsim build-fmus`; EDTSIM_FMU_PYTHON and
+ *    EDTSIM_FMU_LIBPYTHON override it for another machine), loaded RTLD_GLOBAL, and
+ *    initialised with its own prefix and site-packages, without installing signal handlers.
+ *    The ROS 2 wheels' start-up hook (a .pth that re-executes the interpreter) is disarmed
+ *    by its guard variable, which would otherwise replace the host process.
+ * 2. The crash at unload (SIGSEGV or "free(): corrupted unsorted chunks" after the results
+ *    were written) is a use-after-free in the wrapper's exit path: see release_wrapper_state.
+ *    It is avoided here.  Python is also initialised here rather than by the wrapper, so the
+ *    wrapper never finalises it from its worker thread, and it is never finalised: an embedded
+ *    interpreter with extension modules (NumPy, SciPy, pymsis) is not torn down safely; the
+ *    process's exit releases it.  Both libraries stay mapped (RTLD_NODELETE).
+ * 3. The wrapper drops every log message, errors included, unless the host turned on debug
+ *    logging.  Here the wrapper always logs to this library, which passes warnings, errors and
+ *    fatal messages to the host always and the rest only as the host's fmi2SetDebugLogging
+ *    asks (FMI 2.0 §2.1.5).  A failure to find Python is reported the same way.
+ *
+ * Everything else is forwarded unchanged.  Inside a process that already runs Python (fmpy,
+ * edtsim's FMU transport) steps 1 and 2 are skipped.
+ */
+#define _GNU_SOURCE
+#include <Python.h>
+#include <dlfcn.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define SHIM_LOG_MAX 8192
+
+/* ---- the wrapped pythonfmu library -------------------------------------------------- */
+
+#define FMI2_FORWARDED(X)                                                                            \
+    X(fmi2SetDebugLogging) X(fmi2Instantiate) X(fmi2FreeInstance) X(fmi2SetupExperiment)             \
+    X(fmi2EnterInitializationMode) X(fmi2ExitInitializationMode) X(fmi2Terminate) X(fmi2Reset)       \
+    X(fmi2GetReal) X(fmi2GetInteger) X(fmi2GetBoolean) X(fmi2GetString) X(fmi2SetReal)              \
+    X(fmi2SetInteger) X(fmi2SetBoolean) X(fmi2SetString) X(fmi2GetFMUstate) X(fmi2SetFMUstate)      \
+    X(fmi2FreeFMUstate) X(fmi2SerializedFMUstateSize) X(fmi2SerializeFMUstate)                       \
+    X(fmi2DeSerializeFMUstate) X(fmi2GetDirectionalDerivative) X(fmi2SetRealInputDerivatives)       \
+    X(fmi2GetRealOutputDerivatives) X(fmi2DoStep) X(fmi2CancelStep) X(fmi2GetStatus)                 \
+    X(fmi2GetRealStatus) X(fmi2GetIntegerStatus) X(fmi2GetBooleanStatus) X(fmi2GetStringStatus)
+
+static struct {
+#define DECLARE(name) name##TYPE *name;
+    FMI2_FORWARDED(DECLARE)
+#undef DECLARE
+} real;
+
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static int loaded = 0;
+static void (*wrapper_finalize)(void) = NULL;
+
+/* pythonfmu 0.7 keeps its interpreter state in a static std::shared_ptr and also resets that
+ * pointer from an __attribute__((destructor)) function.  At process exit the C++ static
+ * destructor runs first (atexit order) and frees the shared state; the destructor function
+ * then runs from _dl_fini and writes into the freed block: heap corruption, and a crash in
+ * whatever frees memory next (Py_FinalizeEx's garbage collection, libgfortran's unit close).
+ * Calling the wrapper's own finalizePythonInterpreter() first, from a handler registered
+ * after the wrapper was loaded (so it runs before the wrapper's static destructors, at exit
+ * or when this library is unloaded), empties the pointer while it is alive; both later
+ * resets then find it empty. */
+static void release_wrapper_state(void) {
+    if (wrapper_finalize != NULL) wrapper_finalize();
+    wrapper_finalize = NULL;
+}
+
+/* ---- one instance: the wrapped component and what the host asked of the logger ------- */
+
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackFunctions host;      /* the host's callbacks */
+    fmi2CallbackFunctions forwarded; /* what the wrapper gets: our logger, this instance as env */
+    int debug_logging;               /* the host's fmi2SetDebugLogging / loggingOn */
+    size_t n_categories;
+    char **categories;
+    char instance_name[256];
+} Shim;
+
+static void host_log(const fmi2CallbackFunctions *cb, fmi2ComponentEnvironment env, const char *instance,
+                     fmi2Status status, const char *category, const char *fmt, ...) {
+    if (cb == NULL || cb->logger == NULL) return;
+    char text[SHIM_LOG_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    /* the logger's message is a format (FMI 2.0 §2.1.5): hand it over as an argument */
+    cb->logger(env, instance, status, category, "%s", text);
+}
+
+static int category_wanted(const Shim *s, const char *category) {
+    if (s->n_categories == 0) return 1;
+    for (size_t i = 0; i < s->n_categories; ++i)
+        if (category != NULL && strcmp(s->categories[i], category) == 0) return 1;
+    return 0;
+}
+
+static void shim_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                        fmi2String message, ...) {
+    Shim *s = (Shim *)env;
+    if (s == NULL) return;
+    int always = status == fmi2Warning || status == fmi2Error || status == fmi2Fatal;
+    if (!always && !(s->debug_logging && category_wanted(s, category))) return;
+    char text[SHIM_LOG_MAX];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(text, sizeof text, message, ap);
+    va_end(ap);
+    s->host.logger(s->host.componentEnvironment, instance, status, category, "%s", text);
+}
+
+/* ---- locating and starting Python ----------------------------------------------------- */
+
+static char *trim(char *line) {
+    char *end = line + strlen(line);
+    while (end > line && (end[-1] == '\n' || end[-1] == '\r' || end[-1] == ' ')) *--end = '\0';
+    while (*line == ' ') ++line;
+    return line;
+}
+
+/* file:///a/b%20c → /a/b c (RFC 8089 as FMI 2.0 writes resource locations) */
+static int uri_to_path(const char *uri, char *out, size_t size) {
+    const char *p = uri;
+    if (strncmp(p, "file://", 7) == 0) {
+        p += 7;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    } else if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+    }
+    size_t n = 0;
+    for (; *p && n + 1 < size; ++p) {
+        if (p[0] == '%' && p[1] && p[2]) {
+            char hex[3] = {p[1], p[2], 0};
+            out[n++] = (char)strtol(hex, NULL, 16);
+            p += 2;
+        } else {
+            out[n++] = *p;
+        }
+    }
+    out[n] = '\0';
+    return *p == '\0';
+}
+
+typedef struct {
+    char executable[PATH_MAX];
+    char libpython[PATH_MAX];
+    char modules[1024]; /* comma-separated modules that must import (the slave's dependencies) */
+} PythonConfig;
+
+static int read_config(const char *resources_uri, PythonConfig *cfg, char *error, size_t size) {
+    memset(cfg, 0, sizeof *cfg);
+    char dir[PATH_MAX], path[PATH_MAX + 32];
+    if (!resources_uri || !uri_to_path(resources_uri, dir, sizeof dir)) {
+        snprintf(error, size, "fmuResourceLocation '%s' is not a file URI", resources_uri ? resources_uri : "(null)");
+        return 0;
+    }
+    snprintf(path, sizeof path, "%s/edtsim-python.cfg", dir);
+    FILE *f = fopen(path, "r");
+    if (f) {
+        char line[PATH_MAX + 64];
+        while (fgets(line, sizeof line, f)) {
+            char *l = trim(line), *eq = strchr(l, '=');
+            if (*l == '#' || eq == NULL) continue;
+            *eq = '\0';
+            const char *key = trim(l), *value = trim(eq + 1);
+            if (strcmp(key, "executable") == 0) snprintf(cfg->executable, sizeof cfg->executable, "%s", value);
+            if (strcmp(key, "libpython") == 0) snprintf(cfg->libpython, sizeof cfg->libpython, "%s", value);
+            if (strcmp(key, "modules") == 0) snprintf(cfg->modules, sizeof cfg->modules, "%s", value);
+        }
+        fclose(f);
+    }
+    const char *env = getenv("EDTSIM_FMU_PYTHON");
+    if (env && *env) snprintf(cfg->executable, sizeof cfg->executable, "%s", env);
+    env = getenv("EDTSIM_FMU_LIBPYTHON");
+    if (env && *env) snprintf(cfg->libpython, sizeof cfg->libpython, "%s", env);
+    if (!cfg->libpython[0] || !cfg->executable[0]) {
+        snprintf(error, size,
+                 "%s names no Python (executable=, libpython=); set EDTSIM_FMU_PYTHON to the python executable "
+                 "and EDTSIM_FMU_LIBPYTHON to its shared library (libpython3.X.so)",
+                 path);
+        return 0;
+    }
+    return 1;
+}
+
+/* The Python C API, looked up in the loaded libpython (this library links none). */
+typedef struct {
+    int (*IsInitialized)(void);
+    void (*InitPythonConfig)(PyConfig *);
+    PyStatus (*SetBytesString)(PyConfig *, wchar_t **, const char *);
+    PyStatus (*InitializeFromConfig)(const PyConfig *);
+    int (*StatusException)(PyStatus);
+    void (*ConfigClear)(PyConfig *);
+    PyThreadState *(*SaveThread)(void);
+    PyGILState_STATE (*GILEnsure)(void);
+    void (*GILRelease)(PyGILState_STATE);
+    PyObject *(*ImportModule)(const char *);
+    void (*DecRef)(PyObject *);
+    void (*ErrFetch)(PyObject **, PyObject **, PyObject **);
+    PyObject *(*ObjectStr)(PyObject *);
+    const char *(*AsUTF8)(PyObject *);
+} PyApi;
+
+static int lookup(void *lib, PyApi *api, char *error, size_t size) {
+    struct { const char *name; void **slot; } table[] = {
+        {"Py_IsInitialized", (void **)&api->IsInitialized},
+        {"PyConfig_InitPythonConfig", (void **)&api->InitPythonConfig},
+        {"PyConfig_SetBytesString", (void **)&api->SetBytesString},
+        {"Py_InitializeFromConfig", (void **)&api->InitializeFromConfig},
+        {"PyStatus_Exception", (void **)&api->StatusException},
+        {"PyConfig_Clear", (void **)&api->ConfigClear},
+        {"PyEval_SaveThread", (void **)&api->SaveThread},
+        {"PyGILState_Ensure", (void **)&api->GILEnsure},
+        {"PyGILState_Release", (void **)&api->GILRelease},
+        {"PyImport_ImportModule", (void **)&api->ImportModule},
+        {"Py_DecRef", (void **)&api->DecRef},
+        {"PyErr_Fetch", (void **)&api->ErrFetch},
+        {"PyObject_Str", (void **)&api->ObjectStr},
+        {"PyUnicode_AsUTF8", (void **)&api->AsUTF8},
+    };
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
+        *table[i].slot = dlsym(lib, table[i].name);
+        if (*table[i].slot == NULL) {
+            snprintf(error, size, "the Python library has no %s (not CPython %d.%d?)", table[i].name, PY_MAJOR_VERSION,
+                     PY_MINOR_VERSION);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Import each module of cfg->modules; on failure say which and why. */
+static int check_modules(const PyApi *api, const PythonConfig *cfg, char *error, size_t size) {
+    if (!cfg->modules[0]) return 1;
+    int ok = 1;
+    PyGILState_STATE gil = api->GILEnsure();
+    char list[sizeof cfg->modules];
+    snprintf(list, sizeof list, "%s", cfg->modules);
+    for (char *save = NULL, *name = strtok_r(list, ",", &save); name && ok; name = strtok_r(NULL, ",", &save)) {
+        name = trim(name);
+        PyObject *mod = api->ImportModule(name);
+        if (mod != NULL) {
+            api->DecRef(mod);
+            continue;
+        }
+        PyObject *type = NULL, *value = NULL, *tb = NULL;
+        api->ErrFetch(&type, &value, &tb);
+        PyObject *text = value ? api->ObjectStr(value) : NULL;
+        const char *why = text ? api->AsUTF8(text) : NULL;
+        snprintf(error, size, "Python module '%s' cannot be imported by %s: %s", name, cfg->executable,
+                 why ? why : "unknown error");
+        if (text) api->DecRef(text);
+        if (type) api->DecRef(type);
+        if (value) api->DecRef(value);
+        if (tb) api->DecRef(tb);
+        ok = 0;
+    }
+    api->GILRelease(gil);
+    return ok;
+}
+
+static int start_python(const PythonConfig *cfg, char *error, size_t size) {
+    void *running = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (running != NULL && ((int (*)(void))running)()) return 1; /* the host runs Python: use it */
+
+    void *lib = dlopen(cfg->libpython, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+    if (lib == NULL) {
+        snprintf(error, size, "cannot load the Python library '%s' (set EDTSIM_FMU_LIBPYTHON): %s", cfg->libpython,
+                 dlerror());
+        return 0;
+    }
+    PyApi api;
+    if (!lookup(lib, &api, error, size)) return 0;
+    if (api.IsInitialized()) return 1;
+
+    /* The ROS 2 wheels' .pth hook re-executes sys.executable unless this guard is set: in an
+     * embedded interpreter that would replace the host process. */
+    setenv("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "1", 0);
+    PyConfig config;
+    api.InitPythonConfig(&config);
+    config.install_signal_handlers = 0; /* signals belong to the host */
+    config.parse_argv = 0;
+    PyStatus status = api.SetBytesString(&config, &config.program_name, cfg->executable);
+    if (!api.StatusException(status)) status = api.InitializeFromConfig(&config);
+    api.ConfigClear(&config);
+    if (api.StatusException(status)) {
+        snprintf(error, size, "Python (%s) failed to start: %s%s%s", cfg->executable,
+                 status.func ? status.func : "", status.func ? ": " : "", status.err_msg ? status.err_msg : "");
+        return 0;
+    }
+    api.SaveThread(); /* release the GIL: every later call takes it with PyGILState_Ensure */
+    return check_modules(&api, cfg, error, size);
+}
+
+static int load_wrapper(char *error, size_t size) {
+    Dl_info self;
+    if (!dladdr((void *)&load_wrapper, &self) || self.dli_fname == NULL) {
+        snprintf(error, size, "cannot locate this library's own file");
+        return 0;
+    }
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s", self.dli_fname);
+    size_t n = strlen(path);
+    if (n < 3 || strcmp(path + n - 3, ".so") != 0) {
+        snprintf(error, size, "unexpected library name '%s'", path);
+        return 0;
+    }
+    snprintf(path + n - 3, sizeof path - (n - 3), ".pythonfmu.so");
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (lib == NULL) {
+        snprintf(error, size, "cannot load the pythonfmu wrapper '%s': %s", path, dlerror());
+        return 0;
+    }
+#define RESOLVE(name)                                                                   \
+    real.name = (name##TYPE *)dlsym(lib, #name);                                        \
+    if (real.name == NULL) {                                                            \
+        snprintf(error, size, "the pythonfmu wrapper '%s' does not export %s", path, #name); \
+        return 0;                                                                       \
+    }
+    FMI2_FORWARDED(RESOLVE)
+#undef RESOLVE
+    wrapper_finalize = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
+    if (wrapper_finalize != NULL && atexit(release_wrapper_state) != 0) {
+        snprintf(error, size, "cannot register the exit handler of the pythonfmu wrapper");
+        return 0;
+    }
+    return 1;
+}
+
+/* ---- the FMI 2.0 functions ---------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+static void free_shim(Shim *s) {
+    if (s == NULL) return;
+    for (size_t i = 0; i < s->n_categories; ++i) free(s->categories[i]);
+    free(s->categories);
+    free(s);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    char error[2 * PATH_MAX] = "";
+    pthread_mutex_lock(&load_lock);
+    if (!loaded) {
+        PythonConfig cfg;
+        if (read_config(fmuResourceLocation, &cfg, error, sizeof error) && start_python(&cfg, error, sizeof error) &&
+            load_wrapper(error, sizeof error))
+            loaded = 1;
+    }
+    pthread_mutex_unlock(&load_lock);
+    if (!loaded) {
+        host_log(functions, functions ? functions->componentEnvironment : NULL, instanceName, fmi2Fatal, "logStatusFatal",
+                 "edtsim FMU: %s", error);
+        return NULL;
+    }
+    Shim *s = (Shim *)calloc(1, sizeof *s);
+    if (s == NULL) return NULL;
+    s->host = *functions;
+    s->forwarded = *functions;
+    s->forwarded.logger = shim_logger;
+    s->forwarded.componentEnvironment = s;
+    s->debug_logging = loggingOn != fmi2False;
+    snprintf(s->instance_name, sizeof s->instance_name, "%s", instanceName ? instanceName : "");
+    s->inner = real.fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->forwarded, visible, fmi2True);
+    if (s->inner == NULL) {
+        host_log(functions, functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
+                 "edtsim FMU: the slave could not be instantiated (see the messages above)");
+        free_shim(s);
+        return NULL;
+    }
+    return s;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    Shim *s = (Shim *)c;
+    if (s == NULL) return;
+    real.fmi2FreeInstance(s->inner);
+    free_shim(s);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    Shim *s = (Shim *)c;
+    if (s == NULL) return fmi2Error;
+    for (size_t i = 0; i < s->n_categories; ++i) free(s->categories[i]);
+    free(s->categories);
+    s->categories = NULL;
+    s->n_categories = 0;
+    s->debug_logging = loggingOn != fmi2False;
+    if (nCategories > 0 && categories != NULL) {
+        s->categories = (char **)calloc(nCategories, sizeof(char *));
+        if (s->categories == NULL) return fmi2Error;
+        for (size_t i = 0; i < nCategories; ++i) s->categories[i] = strdup(categories[i] ? categories[i] : "");
+        s->n_categories = nCategories;
+    }
+    return fmi2OK; /* the wrapper keeps logging everything to shim_logger, which filters */
+}
+
+#define INNER(c) (((Shim *)(c))->inner)
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    return real.fmi2SetupExperiment(INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+}
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return real.fmi2EnterInitializationMode(INNER(c)); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return real.fmi2ExitInitializationMode(INNER(c)); }
+fmi2Status fmi2Terminate(fmi2Component c) { return real.fmi2Terminate(INNER(c)); }
+fmi2Status fmi2Reset(fmi2Component c) { return real.fmi2Reset(INNER(c)); }
+
+#define GET_SET(Type, CType)                                                                                  \
+    fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CType value[]) {     \
+        return real.fmi2Get##Type(INNER(c), vr, nvr, value);                                                  \
+    }                                                                                                         \
+    fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CType value[]) { \
+        return real.fmi2Set##Type(INNER(c), vr, nvr, value);                                                  \
+    }
+GET_SET(Real, fmi2Real)
+GET_SET(Integer, fmi2Integer)
+GET_SET(Boolean, fmi2Boolean)
+GET_SET(String, fmi2String)
+#undef GET_SET
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { return real.fmi2GetFMUstate(INNER(c), state); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { return real.fmi2SetFMUstate(INNER(c), state); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { return real.fmi2FreeFMUstate(INNER(c), state); }
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    return real.fmi2SerializedFMUstateSize(INNER(c), state, size);
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    return real.fmi2SerializeFMUstate(INNER(c), state, bytes, size);
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    return real.fmi2DeSerializeFMUstate(INNER(c), bytes, size, state);
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown[], size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[]) {
+    return real.fmi2GetDirectionalDerivative(INNER(c), vUnknown, nUnknown, vKnown, nKnown, dvKnown, dvUnknown);
+}
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    return real.fmi2SetRealInputDerivatives(INNER(c), vr, nvr, order, value);
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    return real.fmi2GetRealOutputDerivatives(INNER(c), vr, nvr, order, value);
+}
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    return real.fmi2DoStep(INNER(c), currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+}
+fmi2Status fmi2CancelStep(fmi2Component c) { return real.fmi2CancelStep(INNER(c)); }
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    return real.fmi2GetStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    return real.fmi2GetRealStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    return real.fmi2GetIntegerStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    return real.fmi2GetBooleanStatus(INNER(c), s, value);
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    return real.fmi2GetStringStatus(INNER(c), s, value);
+}
