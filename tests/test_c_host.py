@@ -44,7 +44,9 @@ def host(tmp_path_factory) -> Path:
     assert cc, "a C compiler (cc) is needed to build the test host"
     out = tmp_path_factory.mktemp("c-host") / "host"
     headers = Path(fmpy.__file__).resolve().parent / "c-code"
-    subprocess.run([cc, "-O1", "-Wall", "-Werror", f"-I{headers}", "-o", str(out), str(HOST_SOURCE), "-ldl"], check=True)
+    subprocess.run(
+        [cc, "-O1", "-Wall", "-Werror", f"-I{headers}", "-o", str(out), str(HOST_SOURCE), "-ldl"], check=True
+    )
     return out
 
 
@@ -67,7 +69,17 @@ def run_host(host: Path, folder: Path, stop: float, out_csv: Path, home: Path) -
     md = fmpy.read_model_description(str(folder))
     vrs = ",".join(str(v.valueReference) for v in real_outputs(md))
     binary = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
-    argv = [str(host), str(binary), md.guid, (folder / "resources").as_uri(), "0", repr(stop), repr(STEP_S), vrs, str(out_csv)]
+    argv = [
+        str(host),
+        str(binary),
+        md.guid,
+        (folder / "resources").as_uri(),
+        "0",
+        repr(stop),
+        repr(STEP_S),
+        vrs,
+        str(out_csv),
+    ]
     return subprocess.run(argv, env=clean_env(home), capture_output=True, text=True, timeout=600)
 
 

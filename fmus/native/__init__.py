@@ -117,7 +117,9 @@ def python_config(modules: Iterable[str]) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def native_members(model_identifier: str, shim: Path, modules: Iterable[str]) -> tuple[dict[str, str], dict[str, bytes]]:
+def native_members(
+    model_identifier: str, shim: Path, modules: Iterable[str]
+) -> tuple[dict[str, str], dict[str, bytes]]:
     """(renames, additions) that put the shim in front of pythonfmu's wrapper in one FMU zip."""
     binary = f"binaries/{PLATFORM}/{model_identifier}.so"
     rename = {binary: f"binaries/{PLATFORM}/{model_identifier}{WRAPPER_SUFFIX}"}
