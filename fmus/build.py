@@ -62,6 +62,11 @@ CO_SIMULATION_FLAGS: dict[str, bool] = {
     "canSerializeFMUstate": True,
 }
 
+#: what a host runs when it is told nothing else (``fmpy simulate X.fmu``): one day in the
+#: baseline's 10 s communication steps, from t = 0.  No tolerance: every component steps with
+#: fixed-step integrators, so an FMI tolerance would be a number that changes nothing.
+DEFAULT_EXPERIMENT: dict[str, float] = {"startTime": 0.0, "stopTime": 86400.0, "stepSize": 10.0}
+
 #: files of the fmus package that go into every FMU (the slave and its package marker)
 _FMUS_FILES = ("__init__.py", "slave.py")
 #: files whose content defines an FMU build (anything else changes no FMU)
@@ -187,8 +192,9 @@ def build_fmu(
             cls,
             guid=deterministic_guid(digest, name),
             version=_edtsim_version(),
-            default_experiment=default_experiment,
+            default_experiment=DEFAULT_EXPERIMENT if default_experiment is None else default_experiment,
             co_simulation=CO_SIMULATION_FLAGS,
+            generation_tool=f"edtsim {_edtsim_version()} (pythonfmu {pythonfmu.__version__})",
         )
 
     if not sys.platform.startswith("linux"):

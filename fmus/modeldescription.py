@@ -238,6 +238,7 @@ def complete_model_description(
     version: str | None = None,
     default_experiment: Mapping[str, float] | None = None,
     co_simulation: Mapping[str, bool] | None = None,
+    generation_tool: str | None = None,
 ) -> bytes:
     """Return the completed ``modelDescription.xml`` (UTF-8 bytes) for component ``cls``."""
     root = ET.fromstring(xml_text)
@@ -251,6 +252,8 @@ def complete_model_description(
         root.set("guid", guid)
     if version is not None:
         root.set("version", version)
+    if generation_tool is not None:
+        root.set("generationTool", generation_tool)
     cs = root.find("CoSimulation")
     for key, value in (co_simulation or {}).items():
         cs.set(key, "true" if value else "false")
