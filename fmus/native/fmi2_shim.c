@@ -13,12 +13,13 @@
  *    initialised with its own prefix and site-packages, without installing signal handlers.
  *    The ROS 2 wheels' start-up hook (a .pth that re-executes the interpreter) is disarmed
  *    by its guard variable, which would otherwise replace the host process.
- * 2. The crash at unload (SIGSEGV or "free(): corrupted unsorted chunks" after the results
- *    were written) is a use-after-free in the wrapper's exit path: see release_wrapper_state.
- *    It is avoided here.  Python is also initialised here rather than by the wrapper, so the
- *    wrapper never finalises it from its worker thread, and it is never finalised: an embedded
- *    interpreter with extension modules (NumPy, SciPy, pymsis) is not torn down safely; the
- *    process's exit releases it.  Both libraries stay mapped (RTLD_NODELETE).
+ * 2. At process exit (the wrapper has GNU-unique symbols, so a host's dlclose does not unload
+ *    it) the wrapper finalised the interpreter it had started (Py_FinalizeEx from its worker
+ *    thread), which crashed in the garbage collector while tearing down NumPy/SciPy/pymsis
+ *    modules; and it then wrote into its freed interpreter state (see release_wrapper_state).
+ *    Python is initialised here instead, so the wrapper never finalises it, and nobody does:
+ *    an embedded interpreter with extension modules is not torn down safely; the process's
+ *    exit releases it.  Both libraries stay mapped (RTLD_NODELETE).
  * 3. The wrapper drops every log message, errors included, unless the host turned on debug
  *    logging.  Here the wrapper always logs to this library, which passes warnings, errors and
  *    fatal messages to the host always and the rest only as the host's fmi2SetDebugLogging
