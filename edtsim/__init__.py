@@ -1,8 +1,5 @@
-"""edtsim: dynamic systems-analysis simulator for electrodynamic space tethers.
-
-The application layer: scenarios, the orchestrator (master algorithm), transports, the MCAP
-recorder, systems analysis and the ``edtsim`` command line.  The physics lives in
-:mod:`components`.
+"""The application: scenarios, runner and orchestrator, transports, MCAP recorder, systems
+analysis, reports, sweeps and the ``edtsim`` command line (physics: :mod:`components`).
 """
 
 from importlib.metadata import PackageNotFoundError, version
