@@ -94,6 +94,8 @@ def _check_node_stays_up(argv: list[str], cwd: Path, env: dict[str, str], line: 
 
 @pytest.mark.slow
 def test_readme_tour_runs_as_written(tmp_path: Path) -> None:
+    for module in ("pythonfmu", "fmpy", "rclpy", "dask.distributed"):
+        pytest.importorskip(module)  # the tour needs every extra; in CI conftest makes a missing one fail
     commands = tour_commands(tour_lines(README.read_text(encoding="utf-8")))
     (tmp_path / "scenarios").symlink_to(REPO / "scenarios", target_is_directory=True)
     env = _env()
