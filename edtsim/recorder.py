@@ -30,51 +30,43 @@ records returned by the ``end_metadata`` callback (the CLI adds ``summary``), th
 ``mcap get attachment`` (or :meth:`edtsim.replay.Recording.attachment`) recovers the files
 needed to reproduce and to report the run.
 
-**Speed.**  Messages are not written one by one: the recorder keeps the samples of the
-current chunk and, per chunk, fills one NumPy structured array whose packed layout is the
-byte image of all message records of a step (record header + CDR payload, see
-:mod:`edtsim.cdr`), then writes it, its message indexes and the chunk record at once.
-Memory stays bounded by one chunk.  If the run stops (failure or Ctrl-C) the observer's
-``on_end`` writes the samples received so far and a complete summary, so the file is valid
-up to the last complete step.
+**Writing.**  The file is written by the ``mcap`` library (:class:`mcap.writer.Writer`:
+chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer).  The
+recorder keeps the samples of the current chunk and, after whole steps (``chunk_size``
+bytes), hands them to the writer and lets it close the chunk (``Writer.flush``), so every
+chunk holds whole steps and memory stays bounded by one chunk.  The messages of a chunk go
+to the writer as one block: a NumPy structured array whose packed layout is the byte image
+of all message records of a step (record head + CDR payload, see :mod:`edtsim.cdr`), with
+its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
+message costs 5.4 s per simulated day (924 587 messages) against 0.4 s for the whole
+recorder this way (``benchmarks/bench_mcap.py``).  The file is byte for byte the one
+``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``).  If the run
+stops (failure or Ctrl-C) the observer's ``on_end`` writes the samples received so far and
+a complete summary, so the file is valid up to the last complete step.
 """
 
 from __future__ import annotations
 
 import json
 import operator
-import struct
-import zlib
+import time
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
-from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (
-    Attachment,
-    AttachmentIndex,
-    Channel,
-    Chunk,
-    ChunkIndex,
-    DataEnd,
-    Footer,
-    Header,
-    Metadata,
-    MetadataIndex,
-    Schema,
-    Statistics,
-    SummaryOffset,
-)
+from mcap.writer import CompressionType, Writer
+from mcap.writer import __version__ as mcap_version
 
-from edtsim import bag, cdr
+from edtsim import __version__ as edtsim_version
+from edtsim import bag, cdr, mcap_fast
 from edtsim.msgdefs import full_definition
 from edtsim.orchestrator import Observer, RunMeta, RunStatus
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
@@ -112,28 +104,29 @@ def qos_yaml(profile: Mapping[str, Any]) -> str:
     return yaml.safe_dump([dict(profile)], sort_keys=False, default_flow_style=False).rstrip("\n")
 
 
-_REC_HEADER = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("lt", "<u8"), ("pt", "<u8")]
-_REC_HEADER_SIZE = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log time, publish time
+#: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
+_NO_AUTO_CHUNK = 1 << 62
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 
 class _ChannelPlan:
-    """Where one channel's message sits in the per-step record block."""
+    """One channel, and where its message sits in the per-step record block."""
 
     __slots__ = ("channel_id", "topic", "msg_type", "key", "frame", "prefix", "offset", "record_size")
 
-    def __init__(self, channel_id: int, topic: str, msg_type: str, key: str | None, frame: str | None):
-        self.channel_id = channel_id
+    def __init__(self, topic: str, msg_type: str, key: str | None, frame: str | None):
+        self.channel_id = 0
         self.topic = topic
         self.msg_type = msg_type
         self.key = key
         self.frame = frame
-        self.prefix = f"c{channel_id}_"
+        self.prefix = ""
         self.offset = 0
         self.record_size = 0
 
 
 class McapRecorder(Observer):
-    """Streams ``run.mcap``; see the module docstring.
+    """Streams ``run.mcap`` with :class:`mcap.writer.Writer`; see the module docstring.
 
     Parameters
     ----------
@@ -148,6 +141,10 @@ class McapRecorder(Observer):
     end_metadata:
         ``callback(status) -> {record name: {key: text}}``, called in :meth:`on_end`
         after the last chunk; the CLI uses it to store the summary.
+    vectorised:
+        True (default): the messages of a chunk go to the writer as one NumPy-built block
+        (:func:`edtsim.mcap_fast.add_block`).  False: one ``Writer.add_message`` per message
+        with :func:`edtsim.cdr.serialize` payloads — the same file, 13× slower.
     """
 
     name = "recorder"
@@ -160,152 +157,101 @@ class McapRecorder(Observer):
         compression: str = "zstd",
         software_version: str | None = None,
         end_metadata: Callable[[RunStatus], Mapping[str, Mapping[str, str]]] | None = None,
+        vectorised: bool = True,
     ) -> None:
-        if compression not in ("zstd", "lz4", "none"):
+        if compression not in _COMPRESSION:
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
         self.path = Path(path)
         self.chunk_size = int(chunk_size)
         self.compression = compression
-        if software_version is None:
-            from edtsim import __version__ as software_version
-        self.software_version = software_version
+        self.software_version = edtsim_version if software_version is None else software_version
         self.end_metadata = end_metadata
+        self.vectorised = bool(vectorised)
         self._file = None
+        self._writer: Writer | None = None
         self._closed = False
         self.message_count = 0
         self.chunk_count = 0
 
-    # --- low-level output ---------------------------------------------------------------
-
-    def _write(self, data: bytes) -> None:
-        self._file.write(data)
-        self._pos += len(data)
-        self._data_crc = zlib.crc32(data, self._data_crc)
-
-    def _write_record(self, record) -> int:
-        """Write one mcap record object; return its file offset."""
-        builder = RecordBuilder()
-        record.write(builder)
-        offset = self._pos
-        self._write(builder.end())
-        return offset
-
-    def _compress(self, data: bytes) -> tuple[str, bytes]:
-        if self.compression == "zstd":
-            return "zstd", self._zstd.compress(data)
-        if self.compression == "lz4":
-            return "lz4", self._lz4.compress(data)
-        return "", data
-
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write an MCAP metadata record now (data section, indexed in the summary)."""
-        record = Metadata(name=name, metadata={str(k): str(v) for k, v in data.items()})
-        builder = RecordBuilder()
-        record.write(builder)
-        blob = builder.end()
-        self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(blob), name=name))
-        self._write(blob)
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
         """Write an MCAP attachment now (data section, indexed in the summary)."""
-        import time
-
-        record = Attachment(
+        self._writer.add_attachment(
             create_time=time.time_ns(), log_time=int(log_time), name=name, media_type=media_type, data=bytes(data)
         )
-        builder = RecordBuilder()
-        record.write(builder)
-        blob = builder.end()
-        self._attachment_indexes.append(
-            AttachmentIndex(
-                offset=self._pos,
-                length=len(blob),
-                log_time=record.log_time,
-                create_time=record.create_time,
-                data_size=len(record.data),
-                name=name,
-                media_type=media_type,
-            )
-        )
-        self._write(blob)
 
     # --- observer hooks -----------------------------------------------------------------
 
     def on_start(self, meta: RunMeta) -> None:
-        if self.compression == "zstd":
-            import zstandard
-
-            self._zstd = zstandard.ZstdCompressor(level=3)
-        elif self.compression == "lz4":
-            import lz4.frame
-
-            self._lz4 = lz4.frame
         self.meta = meta
+        # channels: /clock, then every output of every component (topic map order)
+        plans = [_ChannelPlan(CLOCK_TOPIC, CLOCK_TYPE, None, None)]
+        plans += [_ChannelPlan(s.topic, s.msg_type, s.key, s.signal.frame) for s in topic_map(meta.classes)]
+        missing = [p.key for p in plans[1:] if p.key not in meta.output_keys]
+        if missing:
+            raise ValueError(f"recorder: outputs {missing} are not delivered by the orchestrator")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 — closed in on_end
-        self._pos = 0
-        self._data_crc = 0
-        self._schemas: dict[str, Schema] = {}
-        self._channels: list[Channel] = []
-        self._chunk_indexes: list[ChunkIndex] = []
-        self._metadata_indexes: list[MetadataIndex] = []
-        self._attachment_indexes: list[AttachmentIndex] = []
+        writer = Writer(
+            self._file, chunk_size=_NO_AUTO_CHUNK, compression=_COMPRESSION[self.compression], enable_data_crcs=True
+        )
+        self._writer = writer
+        writer.start(profile=PROFILE, library=f"edtsim/{self.software_version}")
+        schemas: dict[str, int] = {}
+        for plan in plans:
+            if plan.msg_type not in schemas:
+                data = full_definition(plan.msg_type).encode()
+                schemas[plan.msg_type] = writer.register_schema(plan.msg_type, SCHEMA_ENCODING, data)
+            qos = CLOCK_QOS if plan.topic == CLOCK_TOPIC else SIGNAL_QOS
+            plan.channel_id = writer.register_channel(
+                plan.topic,
+                MESSAGE_ENCODING,
+                schemas[plan.msg_type],
+                {"offered_qos_profiles": qos_yaml(qos), "topic_type_hash": bag.type_hash(plan.msg_type)},
+            )
+            plan.prefix = f"c{plan.channel_id}_"
+        self._plans = plans
+        self._value_plans = plans[1:]
+        self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
+        self._fast = self.vectorised and mcap_fast.block_writes_supported(writer)
+        if self.vectorised and not self._fast:
+            warnings.warn(
+                f"mcap {mcap_version}: no block writes (edtsim.mcap_fast); recording message by message",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        self._layout(plans)
         self._rows: list[tuple[int, int, tuple]] = []
         self._first_time: int | None = None
         self._last_time = 0
         self._samples = 0
 
-        self._write(MCAP_MAGIC)
-        self._write_record(Header(profile=PROFILE, library=f"edtsim/{self.software_version}"))
+        self.add_metadata("edtsim", self._run_metadata(meta))
+        if meta.scenario is not None:
+            sc = meta.scenario
+            self.add_metadata("scenario", {"yaml": sc.to_yaml(), "json": sc.to_json(), "digest": sc.digest()})
+            self.add_attachment("scenario.yaml", "application/yaml", sc.to_yaml().encode(), log_time=meta.t0_ns)
 
-        # channels: /clock, then every output of every component (topic map order)
-        plans = [_ChannelPlan(1, CLOCK_TOPIC, CLOCK_TYPE, None, None)]
-        for spec in topic_map(meta.classes):
-            plans.append(_ChannelPlan(len(plans) + 1, spec.topic, spec.msg_type, spec.key, spec.signal.frame))
-        missing = [p.key for p in plans[1:] if p.key not in meta.output_keys]
-        if missing:
-            raise ValueError(f"recorder: outputs {missing} are not delivered by the orchestrator")
-        for plan in plans:
-            if plan.msg_type not in self._schemas:
-                schema = Schema(
-                    id=len(self._schemas) + 1,
-                    name=plan.msg_type,
-                    encoding=SCHEMA_ENCODING,
-                    data=full_definition(plan.msg_type).encode(),
-                )
-                self._schemas[plan.msg_type] = schema
-                self._write_record(schema)
-            qos = CLOCK_QOS if plan.topic == CLOCK_TOPIC else SIGNAL_QOS
-            channel = Channel(
-                id=plan.channel_id,
-                topic=plan.topic,
-                message_encoding=MESSAGE_ENCODING,
-                schema_id=self._schemas[plan.msg_type].id,
-                metadata={"offered_qos_profiles": qos_yaml(qos), "topic_type_hash": bag.type_hash(plan.msg_type)},
-            )
-            self._channels.append(channel)
-            self._write_record(channel)
-        self._plans = plans
-        self._value_plans = plans[1:]
-        self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
-
-        # the byte image of one step: every message record back to back
+    def _layout(self, plans: list[_ChannelPlan]) -> None:
+        """The byte image of one step: every message record (head + CDR payload) back to back."""
         fields: list[tuple[str, str]] = []
         offset = 0
         for plan in plans:
             payload = cdr.payload_layout(plan.msg_type, plan.frame)
-            rec_fields = [(plan.prefix + n, d) for n, d in _REC_HEADER + payload]
-            size = int(np.dtype(rec_fields).itemsize)
+            rec_fields = [(plan.prefix + n, d) for n, d in mcap_fast.MESSAGE_HEAD_FIELDS + payload]
             plan.offset = offset
-            plan.record_size = size
-            offset += size
+            plan.record_size = int(np.dtype(rec_fields).itemsize)
+            offset += plan.record_size
             fields.extend(rec_fields)
         self._dtype = np.dtype(fields)
         template = np.zeros(1, dtype=self._dtype)
         for plan in plans:
             p = plan.prefix
             template[p + "op"] = int(Opcode.MESSAGE)
-            template[p + "len"] = plan.record_size - 9
+            template[p + "len"] = plan.record_size - mcap_fast.RECORD_HEAD
             template[p + "ch"] = plan.channel_id
             template[p + "enc"] = cdr.ENCAPSULATION_U32
             if plan.msg_type == TYPE_VECTOR3_STAMPED:
@@ -315,12 +261,6 @@ class McapRecorder(Observer):
         self._template = template
         self._step_size = self._dtype.itemsize
         self._steps_per_chunk = max(1, self.chunk_size // self._step_size)
-
-        self.add_metadata("edtsim", self._run_metadata(meta))
-        if meta.scenario is not None:
-            sc = meta.scenario
-            self.add_metadata("scenario", {"yaml": sc.to_yaml(), "json": sc.to_json(), "digest": sc.digest()})
-            self.add_attachment("scenario.yaml", "application/yaml", sc.to_yaml().encode(), log_time=meta.t0_ns)
 
     def _run_metadata(self, meta: RunMeta) -> dict[str, str]:
         sc = meta.scenario
@@ -349,7 +289,7 @@ class McapRecorder(Observer):
             self._flush_chunk()
 
     def on_end(self, status: RunStatus) -> None:
-        if self._file is None or self._closed:
+        if self._writer is None or self._closed:
             return
         try:
             self._flush_chunk()
@@ -367,7 +307,7 @@ class McapRecorder(Observer):
                     if name == "summary" and data.get("json"):
                         self.add_attachment("summary.json", "application/json", data["json"].encode(), status.t_end_ns)
             self.add_metadata(bag.ROSBAG2_RECORD, bag.rosbag2_record(self._bag_info(status)))
-            self._finish()
+            self._writer.finish()
         finally:
             self._file.close()
             self._closed = True
@@ -395,18 +335,51 @@ class McapRecorder(Observer):
     # --- chunks ---------------------------------------------------------------------------
 
     def _flush_chunk(self) -> None:
+        """Give the writer the samples of one chunk (whole steps) and let it write the chunk."""
         rows = self._rows
         n = len(rows)
         if n == 0:
             return
         self._rows = []
-        ks = np.fromiter((r[0] for r in rows), dtype=np.int64, count=n)
         ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n)
+        if ts.max() // cdr.NS_PER_S > cdr.INT32_MAX:
+            raise ValueError("recorder: simulation time beyond the int32 seconds of builtin_interfaces/Time")
+        if self._fast:
+            self._add_block(rows, ts)
+        else:
+            self._add_messages(rows)
+        self._writer.flush()  # the library compresses and writes the chunk and its message indexes
+        t_first = int(ts.min())
+        if self._first_time is None:
+            self._first_time = t_first
+        self._last_time = max(self._last_time, int(ts.max()))
+        self._samples += n
+        self.message_count += n * len(self._plans)
+        self.chunk_count += 1
+
+    def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
+        """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""
+        messages = []
+        for k, t_ns, row in rows:
+            seq = k & 0xFFFFFFFF
+            messages.append((self._plans[0].channel_id, t_ns, cdr.serialize_clock(t_ns), seq))
+            for plan, value in zip(self._value_plans, row):
+                try:
+                    payload = cdr.serialize(plan.msg_type, t_ns, value, plan.frame)
+                except cdr.CdrError as exc:
+                    raise ValueError(f"recorder: {plan.key}: {exc}") from None
+                messages.append((plan.channel_id, t_ns, payload, seq))
+        add = self._writer.add_message
+        for channel_id, t_ns, payload, seq in messages:
+            add(channel_id, t_ns, payload, t_ns, seq)
+
+    def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
+        """The fast path: one NumPy structured array holds every message record of the chunk."""
+        n = len(rows)
+        ks = np.fromiter((r[0] for r in rows), dtype=np.int64, count=n)
         columns = list(zip(*(r[2] for r in rows))) if self._value_plans else []
         arr = np.repeat(self._template, n)
         sec, nanosec = np.divmod(ts, cdr.NS_PER_S)
-        if sec.max() > cdr.INT32_MAX:
-            raise ValueError("recorder: simulation time beyond the int32 seconds of builtin_interfaces/Time")
         seq = (ks & 0xFFFFFFFF).astype(np.uint32)
         for plan in self._plans:
             p = plan.prefix
@@ -434,103 +407,16 @@ class McapRecorder(Observer):
                 arr[p + "x"] = vec[:, 0]
                 arr[p + "y"] = vec[:, 1]
                 arr[p + "z"] = vec[:, 2]
-        data = arr.tobytes()
-        compression, compressed = self._compress(data)
-        t_first, t_last = int(ts.min()), int(ts.max())
-        chunk = Chunk(
-            message_start_time=t_first,
-            message_end_time=t_last,
-            uncompressed_size=len(data),
-            uncompressed_crc=zlib.crc32(data),
-            compression=compression,
-            data=compressed,
-        )
-        chunk_start = self._pos
-        self._write_record(chunk)
-        chunk_length = self._pos - chunk_start
-
-        # message indexes: (log time, offset of the record inside the uncompressed chunk)
-        index_start = self._pos
-        offsets: dict[int, int] = {}
-        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size)
-        pairs = np.empty((n, 2), dtype="<u8")
-        pairs[:, 0] = ts
-        blobs = []
-        pos = index_start
+        # message indexes: (log time, offset of the record in the uncompressed chunk)
+        base = mcap_fast.chunk_offset(self._writer)
+        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
+        indexes = {}
         for plan in self._plans:
+            pairs = np.empty((n, 2), dtype="<u8")
+            pairs[:, 0] = ts
             pairs[:, 1] = step_offsets + np.uint64(plan.offset)
-            body = pairs.tobytes()
-            head = struct.pack("<BQHI", int(Opcode.MESSAGE_INDEX), 2 + 4 + len(body), plan.channel_id, len(body))
-            offsets[plan.channel_id] = pos
-            blobs.append(head)
-            blobs.append(body)
-            pos += len(head) + len(body)
-        self._write(b"".join(blobs))
-        self._chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=t_first,
-                message_end_time=t_last,
-                chunk_start_offset=chunk_start,
-                chunk_length=chunk_length,
-                message_index_offsets=offsets,
-                message_index_length=self._pos - index_start,
-                compression=compression,
-                compressed_size=len(compressed),
-                uncompressed_size=len(data),
-            )
-        )
-        if self._first_time is None:
-            self._first_time = t_first
-        self._last_time = max(self._last_time, t_last)
-        self._samples += n
-        self.message_count += n * len(self._plans)
-        self.chunk_count += 1
-        self._file.flush()
-
-    # --- summary section ------------------------------------------------------------------
-
-    def _finish(self) -> None:
-        self._write_record(DataEnd(data_section_crc=self._data_crc))
-        summary_start = self._pos
-        builder = RecordBuilder()
-        offsets: list[SummaryOffset] = []
-
-        def group(opcode: Opcode, records) -> None:
-            start = builder.count
-            for r in records:
-                r.write(builder)
-            if builder.count > start:
-                offsets.append(SummaryOffset(opcode, summary_start + start, builder.count - start))
-
-        group(Opcode.SCHEMA, self._schemas.values())
-        group(Opcode.CHANNEL, self._channels)
-        stats = Statistics(
-            message_count=self.message_count,
-            schema_count=len(self._schemas),
-            channel_count=len(self._channels),
-            attachment_count=len(self._attachment_indexes),
-            metadata_count=len(self._metadata_indexes),
-            chunk_count=self.chunk_count,
-            message_start_time=self._first_time or 0,
-            message_end_time=self._last_time,
-            channel_message_counts={c.id: self._samples for c in self._channels},
-        )
-        group(Opcode.STATISTICS, [stats])
-        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
-        group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
-        group(Opcode.METADATA_INDEX, self._metadata_indexes)
-        summary_offset_start = summary_start + builder.count
-        for off in offsets:
-            off.write(builder)
-        summary = builder.end()
-        crc = zlib.crc32(summary)
-        crc = zlib.crc32(struct.pack("<BQQQ", int(Opcode.FOOTER), 20, summary_start, summary_offset_start), crc)
-        self._file.write(summary)
-        self._pos += len(summary)
-        footer = RecordBuilder()
-        Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(footer)
-        self._file.write(footer.end())
-        self._file.write(MCAP_MAGIC)
+            indexes[plan.channel_id] = pairs
+        mcap_fast.add_block(self._writer, arr.tobytes(), indexes)
 
 
 def read_metadata(path: str | Path) -> dict[str, dict[str, str]]:

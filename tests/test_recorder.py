@@ -338,3 +338,62 @@ def test_negative_time_is_refused(tmp_path):
     rec = McapRecorder(tmp_path / "run.mcap")
     with pytest.raises(RunError, match="unsigned"):
         Orchestrator(hs, dt_ns=S, n_steps=2, t0_ns=-5 * S, observers=[rec]).run()
+
+
+# --- the block fast path against the library's add_message ---------------------------------------
+
+
+def replay_into(path, col, *, vectorised, compression="zstd", chunk_size=1500):
+    """Feed a recorder what the orchestrator gave ``col`` (same status: byte-comparable files)."""
+    rec = McapRecorder(path, chunk_size=chunk_size, compression=compression, vectorised=vectorised)
+    rec.on_start(col.meta)
+    for k, t, values in col.samples:
+        rec.on_step(k, t, values)
+    rec.on_end(col.status)
+    return rec
+
+
+def test_this_mcap_supports_the_block_fast_path():
+    """Fails loudly when an mcap release changes the Writer internals edtsim.mcap_fast fills."""
+    import io
+
+    from mcap.writer import Writer
+
+    from edtsim import mcap_fast
+
+    assert mcap_fast.block_writes_supported(Writer(io.BytesIO()))
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_block_fast_path_writes_the_file_add_message_writes(tmp_path, compression):
+    _, col, _, orch = record(tmp_path, n=60)
+    orch.run()
+    fast_path, slow_path = tmp_path / "fast" / "run.mcap", tmp_path / "slow" / "run.mcap"  # same name: same rosbag2 record
+    fast = replay_into(fast_path, col, vectorised=True, compression=compression)
+    slow = replay_into(slow_path, col, vectorised=False, compression=compression)
+    assert fast._fast and not slow._fast  # noqa: SLF001
+    assert fast.chunk_count == slow.chunk_count > 5
+    assert fast_path.read_bytes() == slow_path.read_bytes()
+    # and every message, decoded by mcap_ros2, is what the orchestrator gave (CRCs checked)
+    expected = expected_messages(col, orch.classes)
+    with open(fast_path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        seen = {(c.topic, m.log_time): _decoded_value(s.name, d) for s, c, m, d in reader.iter_decoded_messages()}
+    assert seen == expected
+    with open(fast_path, "rb") as f:  # data section CRC and every chunk CRC
+        assert sum(1 for _ in NonSeekingReader(f, validate_crcs=True).iter_messages()) == len(expected)
+
+
+def test_out_of_range_values_are_refused_by_both_paths(tmp_path):
+    class Big(Signals):
+        def _values(self, t_ns):
+            super()._values(t_ns)
+            self.outputs["n"] = 2**31
+
+    for vectorised in (True, False):
+        hs = {"sig": InProcessHandle(Big(scale=1.0)), "acc": InProcessHandle(Acc()), "alg": InProcessHandle(Alg())}
+        rec = McapRecorder(tmp_path / f"{vectorised}.mcap", chunk_size=1, vectorised=vectorised)
+        with pytest.raises(RunError, match=r"sig\.n.*Int32"):
+            Orchestrator(hs, dt_ns=S, n_steps=3, observers=[rec]).run()
+        with open(tmp_path / f"{vectorised}.mcap", "rb") as f:  # finalised, without the refused step
+            assert make_reader(f).get_summary().statistics.message_count == 0

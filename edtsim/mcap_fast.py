@@ -1,0 +1,147 @@
+"""The two pieces of MCAP input/output that edtsim does with NumPy instead of the ``mcap`` library.
+
+Everything else — header, schemas, channels, chunks (compression, CRCs), chunk and message
+indexes, statistics, metadata, attachments, summary, footer, reading the summary, the chunk
+records and their decompression — is the ``mcap`` library (:class:`mcap.writer.Writer`,
+:func:`mcap.reader.make_reader`, :mod:`mcap.stream_reader`).  Its Python costs a few µs per
+message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`` measured
+(2 cores, one day; figures in its docstring):
+
+* **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 5.4 s a day, against
+  0.4 s for the whole recorder with its NumPy chunk builder.  :func:`add_block` therefore
+  hands the writer's chunk builder the byte image of many whole message records at once
+  (built by :mod:`edtsim.recorder` with a NumPy structured array) with their message indexes,
+  and updates the writer's statistics — exactly what the same ``add_message`` calls would
+  have done: the file is byte for byte the one the library writes message by message
+  (``tests/test_recorder.py``).  The library's own :meth:`~mcap.writer.Writer.flush` then
+  compresses the chunk and writes it with its index.  This reaches two private attributes of
+  ``mcap.writer.Writer`` (``__chunk_builder``, ``__statistics``, checked by
+  :func:`block_writes_supported`); with an ``mcap`` that changes them the recorder falls back
+  to ``add_message`` (same file, slower) and the test says so.
+* **reading**: iterating the messages with the library (``iter_messages``) takes 5–13 s a day
+  and decoding them with ``mcap_ros2`` more, against 0.3 s for every series with NumPy.  The
+  library reads the chunk record and decompresses it (:func:`read_chunk`); the message index
+  records that follow it are parsed with NumPy here (``MessageIndex.read`` loops over every
+  entry in Python), and :mod:`edtsim.replay` gathers the values at those offsets, vectorised.
+
+Record layouts used (MCAP specification, little endian): a record is ``opcode (u8), length
+(u64), body``; a Message body is ``channel_id (u16), sequence (u32), log_time (u64),
+publish_time (u64), data``; a Message Index body is ``channel_id (u16), records length (u32),
+(log_time u64, offset u64)*`` with offsets into the uncompressed chunk.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import BinaryIO
+
+import numpy as np
+from mcap.data_stream import ReadDataStream, RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import Chunk, ChunkIndex, MessageIndex
+from mcap.stream_reader import get_chunk_data_stream
+from mcap.writer import Writer
+
+#: opcode (1) + record length (8)
+RECORD_HEAD = 1 + 8
+#: offset of the payload in a Message record: record head, channel id, sequence, log and publish time
+MESSAGE_PAYLOAD = RECORD_HEAD + 2 + 4 + 8 + 8
+#: NumPy fields of a Message record up to its payload (the recorder appends the CDR payload fields)
+MESSAGE_HEAD_FIELDS = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("lt", "<u8"), ("pt", "<u8")]
+
+_CHUNK_BUILDER = "_Writer__chunk_builder"
+_STATISTICS = "_Writer__statistics"
+
+
+class McapFormatError(ValueError):
+    """An index of the file points at something else than it says."""
+
+
+@dataclass
+class ArrayMessageIndex(MessageIndex):
+    """A Message Index whose ``records`` are an ``(n, 2)`` uint64 array (log time, offset), written at once."""
+
+    def write(self, stream: RecordBuilder) -> None:
+        body = np.ascontiguousarray(self.records, dtype="<u8").tobytes()
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(body))
+        stream.write(body)
+        stream.finish_record()
+
+
+def block_writes_supported(writer: Writer) -> bool:
+    """True if this ``mcap`` Writer has the chunk builder and statistics :func:`add_block` fills."""
+    builder = getattr(writer, _CHUNK_BUILDER, None)
+    stats = getattr(writer, _STATISTICS, None)
+    return (
+        builder is not None
+        and all(hasattr(builder, a) for a in ("record_writer", "message_indices", "num_messages", "count"))
+        and all(hasattr(builder, a) for a in ("message_start_time", "message_end_time"))
+        and stats is not None
+        and all(hasattr(stats, a) for a in ("message_count", "channel_message_counts"))
+        and all(hasattr(stats, a) for a in ("message_start_time", "message_end_time"))
+    )
+
+
+def chunk_offset(writer: Writer) -> int:
+    """Where the next message record will start in the current chunk (its uncompressed bytes)."""
+    return getattr(writer, _CHUNK_BUILDER).count
+
+
+def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray]) -> None:
+    """Add the message records ``records`` (whole records, back to back) to the writer's open chunk.
+
+    ``indexes``: channel id → ``(n, 2)`` array of (log time, offset of the record in the chunk,
+    i.e. :func:`chunk_offset` before the call + offset in ``records``), in the order the
+    messages would have been given to ``add_message``, channels in order of first message.
+    The chunk must hold no message yet (call ``writer.flush()`` after each block).
+    """
+    builder = getattr(writer, _CHUNK_BUILDER)
+    stats = getattr(writer, _STATISTICS)
+    if builder.num_messages:
+        raise RuntimeError("add_block needs a chunk without messages (flush the writer after each block)")
+    n = sum(len(ix) for ix in indexes.values())
+    if n == 0:
+        return
+    first = min(int(ix[:, 0].min()) for ix in indexes.values() if len(ix))
+    last = max(int(ix[:, 0].max()) for ix in indexes.values() if len(ix))
+    for cid, ix in indexes.items():
+        builder.message_indices[cid] = ArrayMessageIndex(channel_id=cid, records=ix)
+        stats.channel_message_counts[cid] += len(ix)
+    builder.message_start_time = first
+    builder.message_end_time = max(builder.message_end_time, last)
+    builder.num_messages += n
+    builder.record_writer.write(records)
+    stats.message_start_time = first if stats.message_count == 0 else min(stats.message_start_time, first)
+    stats.message_end_time = max(stats.message_end_time, last)
+    stats.message_count += n
+
+
+def read_chunk(f: BinaryIO, ci: ChunkIndex) -> tuple[bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:
+    """The uncompressed bytes of the chunk ``ci`` points at, and ``channel → (log times, record offsets)``.
+
+    The chunk record is read and decompressed by the library; its message indexes are parsed here.
+    """
+    f.seek(ci.chunk_start_offset)
+    stream = ReadDataStream(f)
+    if stream.read1() != Opcode.CHUNK:
+        raise McapFormatError(f"chunk index points at offset {ci.chunk_start_offset}, which is not a chunk record")
+    stream.read8()  # record length
+    data_stream, size = get_chunk_data_stream(Chunk.read(stream))
+    data = data_stream.read(size)
+    base = ci.chunk_start_offset + ci.chunk_length
+    f.seek(base, io.SEEK_SET)
+    blob = f.read(ci.message_index_length)
+    indexes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for off in ci.message_index_offsets.values():
+        p = off - base
+        if not 0 <= p < len(blob) or blob[p] != Opcode.MESSAGE_INDEX:
+            raise McapFormatError(f"message index offset {off} does not point at a message index record")
+        channel_id, nbytes = struct.unpack_from("<HI", blob, p + RECORD_HEAD)
+        pairs = np.frombuffer(blob, dtype="<u8", count=nbytes // 8, offset=p + RECORD_HEAD + 6).reshape(-1, 2)
+        indexes[channel_id] = (pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64))
+    return data, indexes
