@@ -14,6 +14,10 @@ import time
 from pathlib import Path
 
 S = 1_000_000_000
+#: the hand-written writer and reader (edtsim 427d611), same stream, best of 3 (load 0.4), per simulated day
+BEFORE_WRITE_S = 0.40
+BEFORE_READ_S = 0.27
+BEFORE_MESSAGES_S = 0.47
 
 
 def synthetic_stream(n_steps: int, dt_s: float = 10.0):
@@ -52,12 +56,12 @@ def synthetic_stream(n_steps: int, dt_s: float = 10.0):
     return meta, steps
 
 
-def write_recorder(path: Path, meta, steps) -> float:
+def write_recorder(path: Path, meta, steps, vectorised: bool = True) -> float:
     """edtsim's McapRecorder driven like the orchestrator drives it; wall seconds."""
     from edtsim.orchestrator import RunStatus
     from edtsim.recorder import McapRecorder
 
-    rec = McapRecorder(path)
+    rec = McapRecorder(path, vectorised=vectorised)
     t0 = time.perf_counter()
     rec.on_start(meta)
     for k, t_ns, values in steps:
@@ -66,28 +70,182 @@ def write_recorder(path: Path, meta, steps) -> float:
     return time.perf_counter() - t0
 
 
-def read_series(path: Path) -> tuple[float, int]:
+def write_mcap_ros2(path: Path, meta, steps) -> float:
+    """The library alone: mcap_ros2's Writer encodes message dicts (serialize_dynamic) and writes them."""
+    from mcap_ros2.writer import Writer
+
+    from edtsim.msgdefs import full_definition
+    from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
+
+    specs = topic_map(meta.classes)
+    t0 = time.perf_counter()
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        schemas = {}
+        for msg_type in [CLOCK_TYPE] + [s.msg_type for s in specs]:
+            if msg_type not in schemas:
+                schemas[msg_type] = writer.register_msgdef(msg_type, full_definition(msg_type))
+        clock = schemas[CLOCK_TYPE]
+        plan = [(s.topic, schemas[s.msg_type], s.key, s.signal.frame if s.msg_type == TYPE_VECTOR3_STAMPED else None)
+                for s in specs]
+        for k, t_ns, values in steps:
+            stamp = {"sec": t_ns // S, "nanosec": t_ns % S}
+            writer.write_message(CLOCK_TOPIC, clock, {"clock": stamp}, t_ns, t_ns, k)
+            for topic, schema, key, frame in plan:
+                v = values[key]
+                if frame is None:
+                    msg = {"data": v}
+                else:
+                    msg = {"header": {"stamp": stamp, "frame_id": frame}, "vector": {"x": v[0], "y": v[1], "z": v[2]}}
+                writer.write_message(topic, schema, msg, t_ns, t_ns, k)
+        writer.finish()
+    return time.perf_counter() - t0
+
+
+def read_series(path: Path) -> float:
+    """edtsim: Recording.series() of every topic."""
     from edtsim.replay import Recording
 
     t0 = time.perf_counter()
-    cols = Recording(path).series()
-    return time.perf_counter() - t0, sum(len(s) for s in cols.values())
+    Recording(path).series()
+    return time.perf_counter() - t0
+
+
+def read_library_edtsim_decode(path: Path) -> float:
+    """The library's message iteration, each payload decoded by edtsim (decode_message), into columns."""
+    import numpy as np
+    from mcap.reader import make_reader
+
+    from edtsim.replay import decode_message
+
+    t0 = time.perf_counter()
+    cols: dict[str, tuple[list, list]] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            ts, vs = cols.setdefault(channel.topic, ([], []))
+            ts.append(message.log_time)
+            vs.append(decode_message(schema.name, message.data))
+    {t: (np.asarray(ts), np.asarray(vs)) for t, (ts, vs) in cols.items()}
+    return time.perf_counter() - t0
+
+
+def read_library_mcap_ros2(path: Path) -> float:
+    """The library alone: iter_decoded_messages with mcap_ros2's DecoderFactory, into columns."""
+    import numpy as np
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED
+
+    t0 = time.perf_counter()
+    cols: dict[str, tuple[list, list]] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            if schema.name == CLOCK_TYPE:
+                value = msg.clock.sec * S + msg.clock.nanosec
+            elif schema.name == TYPE_VECTOR3_STAMPED:
+                value = (msg.vector.x, msg.vector.y, msg.vector.z)
+            else:
+                value = msg.data
+            ts, vs = cols.setdefault(channel.topic, ([], []))
+            ts.append(message.log_time)
+            vs.append(value)
+    {t: (np.asarray(ts), np.asarray(vs)) for t, (ts, vs) in cols.items()}
+    return time.perf_counter() - t0
+
+
+def read_message_indexes(path: Path, library: bool) -> float:
+    """Only the message indexes of every chunk: the library's MessageIndex.read, or edtsim.mcap_fast's NumPy parse."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.reader import make_reader
+    from mcap.records import MessageIndex
+
+    from edtsim import mcap_fast
+
+    with open(path, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+        t0 = time.perf_counter()
+        for ci in chunks:
+            if library:
+                for off in ci.message_index_offsets.values():
+                    f.seek(off + mcap_fast.RECORD_HEAD)
+                    MessageIndex.read(ReadDataStream(f))
+            else:
+                mcap_fast.read_chunk(f, ci)
+        return time.perf_counter() - t0
+
+
+def iterate_messages(path: Path, library: bool) -> float:
+    """Every raw message in log-time order: Recording.messages() or the library's iter_messages."""
+    from mcap.reader import make_reader
+
+    from edtsim.replay import Recording
+
+    t0 = time.perf_counter()
+    if library:
+        with open(path, "rb") as f:
+            for _ in make_reader(f).iter_messages(log_time_order=True):
+                pass
+    else:
+        for _ in Recording(path).messages():
+            pass
+    return time.perf_counter() - t0
+
+
+def best(fn, repeat: int) -> float:
+    return min(fn() for _ in range(repeat))
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--days", type=float, default=1.0)
+    parser.add_argument("--days", type=float, default=1.0, help="stream of the edtsim paths (default 1)")
+    parser.add_argument(
+        "--library-days", type=float, default=0.2, help="stream of the message-by-message library paths (default 0.2)"
+    )
+    parser.add_argument("--repeat", type=int, default=3, help="edtsim paths: best of N (default 3)")
     args = parser.parse_args(argv)
-    n_steps = int(round(args.days * 86400 / 10.0))
-    meta, steps = synthetic_stream(n_steps)
-    n_msgs = (n_steps + 1) * (1 + len(meta.output_keys))
-    print(f"MCAP benchmark: {args.days:g} day(s) at dt = 10 s, {n_msgs:,} messages, {os.cpu_count()} cores")
+    day_steps = 86400 / 10.0
+    n_steps = int(round(args.days * day_steps))
+    lib_steps = int(round(args.library_days * day_steps))
+    meta, steps = synthetic_stream(max(n_steps, lib_steps))
+    full, part = steps[: n_steps + 1], steps[: lib_steps + 1]
+    per_step = 1 + len(meta.output_keys)
+    n_msgs = len(full) * per_step
+    scale = len(full) / len(part)  # the library paths cost the same per message: scaled to --days
+    print(
+        f"MCAP benchmark: {args.days:g} simulated day(s) at dt = 10 s, {n_msgs:,} messages on {per_step} channels; "
+        f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}"
+    )
+    print(f"(message-by-message library paths measured on {args.library_days:g} day and scaled ×{scale:.2f})\n")
+    rows: list[tuple[str, str, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "run.mcap"
-        w = write_recorder(path, meta, steps)
-        r, n = read_series(path)
-        print(f"  write McapRecorder    {w:7.3f} s   {w / n_msgs * 1e6:6.2f} µs/message")
-        print(f"  read  Recording.series {r:7.3f} s   {n:,} values")
+        tmp = Path(tmp)
+        ours, lib = tmp / "ours" / "run.mcap", tmp / "lib" / "run.mcap"
+        rows.append(("write", "hand-written writer + NumPy chunk builder (before, docstring)", BEFORE_WRITE_S * args.days))
+        rows.append(("write", "mcap Writer + NumPy block (edtsim.mcap_fast.add_block)",
+                     best(lambda: write_recorder(ours, meta, full), args.repeat)))
+        rows.append(("write", "mcap Writer.add_message + edtsim.cdr payloads",
+                     write_recorder(lib, meta, part, vectorised=False) * scale))
+        rows.append(("write", "mcap_ros2 Writer (its own CDR encoder)",
+                     write_mcap_ros2(tmp / "ros2.mcap", meta, part) * scale))
+        write_recorder(lib, meta, part)  # the file the library readers read below (same bytes either path)
+        rows.append(("read", "hand-written chunk reader + NumPy series (before, docstring)", BEFORE_READ_S * args.days))
+        rows.append(("read", "mcap summary/chunks + NumPy series (Recording.series)",
+                     best(lambda: read_series(ours), args.repeat)))
+        rows.append(("read", "mcap iter_messages + edtsim decode_message", read_library_edtsim_decode(lib) * scale))
+        rows.append(("read", "mcap iter_decoded_messages + mcap_ros2 decoder", read_library_mcap_ros2(lib) * scale))
+        rows.append(("piece", "message indexes: mcap MessageIndex.read", read_message_indexes(ours, library=True)))
+        rows.append(("piece", "message indexes: NumPy (+ chunk read) in mcap_fast",
+                     best(lambda: read_message_indexes(ours, library=False), args.repeat)))
+        rows.append(("iterate", "hand-written Recording.messages() (before, docstring)", BEFORE_MESSAGES_S * args.days))
+        rows.append(("iterate", "Recording.messages() (mcap chunks, NumPy slicing)",
+                     best(lambda: iterate_messages(ours, library=False), args.repeat)))
+        rows.append(("iterate", "mcap iter_messages(log_time_order=True)", iterate_messages(lib, library=True) * scale))
+    print(f"  {'':8}{'path':<66}{'s/run':>8}{'µs/msg':>8}")
+    for kind, name, secs in rows:
+        print(f"  {kind:<8}{name:<66}{secs:8.2f}{secs / n_msgs * 1e6:8.2f}")
     return 0
 
 

@@ -2,17 +2,27 @@
 :func:`play` (publish it onto a ROS 2 graph, like ``ros2 bag play --clock``).
 
 :class:`Recording` is what ``edtsim report``, ``edtsim replay`` and the replay transport
-(``edtsim run --replay RUN.mcap --replace NAME``) read.  It works from the MCAP file alone:
+(``edtsim run --replay RUN.mcap --replace NAME``) read.  It works from the MCAP file alone.
+
+The ``mcap`` library reads the file: header, summary (schemas, channels, statistics, chunk
+indexes), metadata and attachments (:func:`mcap.reader.make_reader`), each chunk record and
+its decompression (:func:`edtsim.mcap_fast.read_chunk`), and every message of a file
+without summary (:class:`mcap.stream_reader.StreamReader`).  Iterating a simulated day's
+~10⁶ messages through the library costs 5–13 s (``benchmarks/bench_mcap.py``), so the bulk
+of an indexed file is decoded from the chunk bytes the library hands over:
 
 * :meth:`Recording.series` decodes whole channels into NumPy columns.  For files with
   chunk and message indexes (every edtsim recording, and what rosbag2 writes) it gathers
   the values straight out of each decompressed chunk at the offsets of the message index,
   vectorised, for the five message types edtsim records (``std_msgs/Float64``, ``Int32``,
   ``Bool``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``): a simulated day of
-  every signal (~10⁶ messages) decodes in well under a second.  Other files (no summary,
-  no index, big-endian CDR) take a message-by-message path with the same result.
+  every signal decodes in about 0.3 s.  Other files (no summary, no index, big-endian CDR)
+  take the library's message-by-message path with the same result (``tests/test_replay.py``
+  compares both, and the fast path with ``mcap_ros2``'s decoder).
 * :meth:`Recording.messages` yields the raw CDR payloads in log-time order (file order
-  within one log time), optionally filtered by topic and time window.
+  within one log time), optionally filtered by topic and time window: sliced out of the
+  chunk bytes for indexed files (the order of the library's ``iter_messages(log_time_order=
+  True)``, tested), through the library otherwise.
 * The metadata records (``edtsim``, ``scenario``, ``run``, ``summary``, ``rosbag2``) give the
   scenario (:meth:`Recording.scenario`), the run summary and the time grid.
 
@@ -47,21 +57,20 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import make_reader
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 
 from components.contract import EdtsimError
-from edtsim import cdr
+from edtsim import cdr, mcap_fast
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
 
 NS_PER_S = 1_000_000_000
-_MESSAGE_OPCODE = 0x05
-_CHUNK_OPCODE = 0x06
-_MESSAGE_INDEX_OPCODE = 0x07
-_REC_HEAD = 1 + 8  # opcode, record length
-_MSG_HEAD = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
-_PAYLOAD = _REC_HEAD + _MSG_HEAD  # payload offset from the start of a message record
 FIXED_TYPES = (TYPE_FLOAT64, TYPE_INT32, TYPE_BOOL, TYPE_VECTOR3_STAMPED, CLOCK_TYPE)
 
 
@@ -103,20 +112,6 @@ class Series:
         return len(self.t_ns)
 
 
-def _decompress(compression: str, data: bytes, size: int) -> bytes:
-    if compression == "":
-        return data
-    if compression == "zstd":
-        import zstandard
-
-        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-    if compression == "lz4":
-        import lz4.frame
-
-        return lz4.frame.decompress(data)
-    raise RecordingError(f"unsupported MCAP chunk compression {compression!r}")
-
-
 def _gather(buf: np.ndarray, pos: np.ndarray, nbytes: int, dtype: str) -> np.ndarray:
     """Values of ``dtype`` (``nbytes`` each) starting at the byte offsets ``pos`` of ``buf``."""
     idx = pos[:, None] + np.arange(nbytes, dtype=np.int64)
@@ -156,10 +151,6 @@ class Recording:
     """A recorded run (``run.mcap``), opened read-only; see the module docstring."""
 
     def __init__(self, path: str | Path) -> None:
-        from mcap.exceptions import McapError
-        from mcap.reader import make_reader
-        from mcap.stream_reader import StreamReader
-
         self.path = Path(path)
         if not self.path.is_file():
             raise RecordingError(f"{self.path}: no such recording")
@@ -185,8 +176,6 @@ class Recording:
             channels: dict[int, Any] = {}
             self.metadata = {}
             names = []
-            from mcap.records import Attachment, Channel, Metadata, Schema
-
             try:
                 with open(self.path, "rb") as f:
                     for rec in StreamReader(f).records:
@@ -282,8 +271,6 @@ class Recording:
 
     def attachment(self, name: str) -> bytes:
         """The data of the attachment ``name`` (``scenario.yaml``, ``summary.json``)."""
-        from mcap.reader import make_reader
-
         with open(self.path, "rb") as f:
             for a in make_reader(f).iter_attachments():
                 if a.name == name:
@@ -313,31 +300,12 @@ class Recording:
             raise _FastPathUnavailable("chunks without message indexes")
         return idx
 
-    @staticmethod
-    def _read_chunk(f, ci) -> tuple[np.ndarray, bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:
+    def _read_chunk(self, f, ci) -> tuple[np.ndarray, bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:
         """Decompressed chunk (as uint8 array and bytes) and ``channel → (log times, offsets)``."""
-        f.seek(ci.chunk_start_offset)
-        blob = f.read(ci.chunk_length + ci.message_index_length)
-        if len(blob) < ci.chunk_length or blob[0] != _CHUNK_OPCODE:
-            raise RecordingError("chunk index points outside a chunk record")
-        pos = _REC_HEAD + 8 + 8  # start, end time
-        (uncompressed_size,) = struct.unpack_from("<Q", blob, pos)
-        pos += 8 + 4  # size, crc
-        (clen,) = struct.unpack_from("<I", blob, pos)
-        compression = blob[pos + 4 : pos + 4 + clen].decode()
-        pos += 4 + clen
-        (rlen,) = struct.unpack_from("<Q", blob, pos)
-        pos += 8
-        data = _decompress(compression, blob[pos : pos + rlen], uncompressed_size)
-        indexes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        base = ci.chunk_start_offset
-        for off in ci.message_index_offsets.values():
-            p = off - base
-            if blob[p] != _MESSAGE_INDEX_OPCODE:
-                raise RecordingError("message index offset does not point at a message index record")
-            (channel_id, nbytes) = struct.unpack_from("<HI", blob, p + _REC_HEAD)
-            pairs = np.frombuffer(blob, dtype="<u8", count=nbytes // 8, offset=p + _REC_HEAD + 6).reshape(-1, 2)
-            indexes[channel_id] = (pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64))
+        try:
+            data, indexes = mcap_fast.read_chunk(f, ci)
+        except (McapError, ValueError, EOFError) as exc:
+            raise RecordingError(f"{self.path}: chunk at offset {ci.chunk_start_offset}: {exc}") from None
         return np.frombuffer(data, dtype=np.uint8), data, indexes
 
     # --- columns ----------------------------------------------------------------------------
@@ -383,9 +351,9 @@ class Recording:
                     times, offs = indexes[cid]
                     if len(offs) == 0:
                         continue
-                    if np.any(buf[offs] != _MESSAGE_OPCODE):
+                    if np.any(buf[offs] != Opcode.MESSAGE):
                         raise RecordingError(f"{self.path}: message index of channel {cid} is corrupt")
-                    payload = offs + _PAYLOAD
+                    payload = offs + mcap_fast.MESSAGE_PAYLOAD
                     enc = _gather(buf, payload, 2, "u1")
                     if np.any(enc[:, 0] != 0) or np.any(enc[:, 1] != 1):
                         raise _FastPathUnavailable("not little-endian CDR")
@@ -485,17 +453,12 @@ class Recording:
                 order = np.lexsort((o, t))
                 t, o, c = t[order], o[order], c[order]
                 lengths = _gather(buf, o + 1, 8, "<u8")[:, 0].astype(np.int64)
-                begin = (o + _PAYLOAD).tolist()
-                end = (o + _REC_HEAD + lengths).tolist()
+                begin = (o + mcap_fast.MESSAGE_PAYLOAD).tolist()
+                end = (o + mcap_fast.RECORD_HEAD + lengths).tolist()
                 for topic_id, t_ns, b, e in zip(c.tolist(), t.tolist(), begin, end):
                     yield want[topic_id], t_ns, data[b:e]
 
     def _messages_slow(self, want: Mapping[int, str], lo: int, hi: int) -> Iterator[tuple[str, int, bytes]]:
-        from mcap.exceptions import McapError
-        from mcap.reader import make_reader
-        from mcap.records import Message
-        from mcap.stream_reader import StreamReader
-
         with open(self.path, "rb") as f:
             if self.finalised:
                 it = make_reader(f).iter_messages(log_time_order=True)

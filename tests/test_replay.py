@@ -2,7 +2,7 @@
 (edtsim/transports/replay.py, ``edtsim run --replay --replace``) and publishing a recording
 onto a ROS 2 graph (``edtsim replay``).
 
-References: the ``mcap`` reader (message bytes, order), rosbags' serialiser (big-endian CDR),
+References: the ``mcap`` reader (message bytes, order) and ``mcap_ros2``'s decoder (values), rosbags' serialiser (big-endian CDR),
 the orchestrator's own samples (CollectingObserver), and an rclpy subscriber.
 """
 
@@ -21,6 +21,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 from rosbags.typesys import Stores, get_typestore
 from toys import Acc, Alg, Signals
 
@@ -99,6 +100,48 @@ def test_vectorised_path_equals_the_message_by_message_path(toy, monkeypatch):
     for topic in fast:
         assert np.array_equal(fast[topic].t_ns, slow[topic].t_ns), topic
         assert np.array_equal(fast[topic].values, slow[topic].values), topic
+
+
+def library_columns(path: Path) -> dict[str, tuple[list[int], list]]:
+    """Topic → (log times, values) of every message, decoded by mcap + mcap_ros2 (log-time order)."""
+    out: dict[str, tuple[list[int], list]] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            if schema.name == CLOCK_TYPE:
+                value = msg.clock.sec * S + msg.clock.nanosec
+            elif schema.name == TYPE_VECTOR3_STAMPED:
+                value = (msg.vector.x, msg.vector.y, msg.vector.z)
+            else:
+                value = msg.data
+            ts, vs = out.setdefault(channel.topic, ([], []))
+            ts.append(message.log_time)
+            vs.append(value)
+    return out
+
+
+@pytest.mark.parametrize("which", ["toy", "baseline"])
+def test_vectorised_series_equal_mcap_ros2_on_every_message(which, toy, baseline):
+    """The fast path (values gathered from the chunk bytes) against the library decoder, bit for bit."""
+    path = toy[0] if which == "toy" else baseline[1] / "run.mcap"
+    series = Recording(path).series()
+    reference = library_columns(path)
+    assert set(series) == set(reference)
+    for topic, s in series.items():
+        ts, vs = reference[topic]
+        assert s.t_ns.tolist() == ts, topic
+        values = np.asarray(vs, dtype=s.values.dtype).reshape(s.values.shape)
+        assert values.tobytes() == s.values.tobytes(), topic  # bit for bit (NaN, −0.0 included)
+
+
+def test_a_chunk_index_that_points_elsewhere_is_a_clear_error(toy, tmp_path):
+    data = bytearray(toy[0].read_bytes())
+    chunk = min(Recording(toy[0])._summary.chunk_indexes, key=lambda c: c.chunk_start_offset)  # noqa: SLF001
+    data[chunk.chunk_start_offset] = 0x7F  # no longer a chunk record
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(RecordingError, match="not a chunk record"):
+        Recording(bad).series()
 
 
 def test_messages_are_the_recorded_bytes_in_log_time_order(toy):
