@@ -86,8 +86,10 @@ def write_mcap_ros2(path: Path, meta, steps) -> float:
             if msg_type not in schemas:
                 schemas[msg_type] = writer.register_msgdef(msg_type, full_definition(msg_type))
         clock = schemas[CLOCK_TYPE]
-        plan = [(s.topic, schemas[s.msg_type], s.key, s.signal.frame if s.msg_type == TYPE_VECTOR3_STAMPED else None)
-                for s in specs]
+        plan = [
+            (s.topic, schemas[s.msg_type], s.key, s.signal.frame if s.msg_type == TYPE_VECTOR3_STAMPED else None)
+            for s in specs
+        ]
         for k, t_ns, values in steps:
             stamp = {"sec": t_ns // S, "nanosec": t_ns % S}
             writer.write_message(CLOCK_TOPIC, clock, {"clock": stamp}, t_ns, t_ns, k)
@@ -131,28 +133,16 @@ def read_library_edtsim_decode(path: Path) -> float:
 
 
 def read_library_mcap_ros2(path: Path) -> float:
-    """The library alone: iter_decoded_messages with mcap_ros2's DecoderFactory, into columns."""
-    import numpy as np
+    """The library alone: iter_decoded_messages with mcap_ros2's DecoderFactory (decoded objects per topic)."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED
-
     t0 = time.perf_counter()
-    cols: dict[str, tuple[list, list]] = {}
+    decoded: dict[str, list] = {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
-            if schema.name == CLOCK_TYPE:
-                value = msg.clock.sec * S + msg.clock.nanosec
-            elif schema.name == TYPE_VECTOR3_STAMPED:
-                value = (msg.vector.x, msg.vector.y, msg.vector.z)
-            else:
-                value = msg.data
-            ts, vs = cols.setdefault(channel.topic, ([], []))
-            ts.append(message.log_time)
-            vs.append(value)
-    {t: (np.asarray(ts), np.asarray(vs)) for t, (ts, vs) in cols.items()}
+        for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            decoded.setdefault(channel.topic, []).append((message.log_time, msg))
     return time.perf_counter() - t0
 
 
@@ -223,25 +213,53 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         ours, lib = tmp / "ours" / "run.mcap", tmp / "lib" / "run.mcap"
-        rows.append(("write", "hand-written writer + NumPy chunk builder (before, docstring)", BEFORE_WRITE_S * args.days))
-        rows.append(("write", "mcap Writer + NumPy block (edtsim.mcap_fast.add_block)",
-                     best(lambda: write_recorder(ours, meta, full), args.repeat)))
-        rows.append(("write", "mcap Writer.add_message + edtsim.cdr payloads",
-                     write_recorder(lib, meta, part, vectorised=False) * scale))
-        rows.append(("write", "mcap_ros2 Writer (its own CDR encoder)",
-                     write_mcap_ros2(tmp / "ros2.mcap", meta, part) * scale))
+        rows.append(
+            ("write", "hand-written writer + NumPy chunk builder (before, docstring)", BEFORE_WRITE_S * args.days)
+        )
+        rows.append(
+            (
+                "write",
+                "mcap Writer + NumPy block (edtsim.mcap_fast.add_block)",
+                best(lambda: write_recorder(ours, meta, full), args.repeat),
+            )
+        )
+        rows.append(
+            (
+                "write",
+                "mcap Writer.add_message + edtsim.cdr payloads",
+                write_recorder(lib, meta, part, vectorised=False) * scale,
+            )
+        )
+        rows.append(
+            ("write", "mcap_ros2 Writer (its own CDR encoder)", write_mcap_ros2(tmp / "ros2.mcap", meta, part) * scale)
+        )
         write_recorder(lib, meta, part)  # the file the library readers read below (same bytes either path)
         rows.append(("read", "hand-written chunk reader + NumPy series (before, docstring)", BEFORE_READ_S * args.days))
-        rows.append(("read", "mcap summary/chunks + NumPy series (Recording.series)",
-                     best(lambda: read_series(ours), args.repeat)))
+        rows.append(
+            (
+                "read",
+                "mcap summary/chunks + NumPy series (Recording.series)",
+                best(lambda: read_series(ours), args.repeat),
+            )
+        )
         rows.append(("read", "mcap iter_messages + edtsim decode_message", read_library_edtsim_decode(lib) * scale))
         rows.append(("read", "mcap iter_decoded_messages + mcap_ros2 decoder", read_library_mcap_ros2(lib) * scale))
         rows.append(("piece", "message indexes: mcap MessageIndex.read", read_message_indexes(ours, library=True)))
-        rows.append(("piece", "message indexes: NumPy (+ chunk read) in mcap_fast",
-                     best(lambda: read_message_indexes(ours, library=False), args.repeat)))
+        rows.append(
+            (
+                "piece",
+                "message indexes: NumPy (+ chunk read) in mcap_fast",
+                best(lambda: read_message_indexes(ours, library=False), args.repeat),
+            )
+        )
         rows.append(("iterate", "hand-written Recording.messages() (before, docstring)", BEFORE_MESSAGES_S * args.days))
-        rows.append(("iterate", "Recording.messages() (mcap chunks, NumPy slicing)",
-                     best(lambda: iterate_messages(ours, library=False), args.repeat)))
+        rows.append(
+            (
+                "iterate",
+                "Recording.messages() (mcap chunks, NumPy slicing)",
+                best(lambda: iterate_messages(ours, library=False), args.repeat),
+            )
+        )
         rows.append(("iterate", "mcap iter_messages(log_time_order=True)", iterate_messages(lib, library=True) * scale))
     print(f"  {'':8}{'path':<66}{'s/run':>8}{'µs/msg':>8}")
     for kind, name, secs in rows:

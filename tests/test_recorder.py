@@ -368,7 +368,8 @@ def test_this_mcap_supports_the_block_fast_path():
 def test_block_fast_path_writes_the_file_add_message_writes(tmp_path, compression):
     _, col, _, orch = record(tmp_path, n=60)
     orch.run()
-    fast_path, slow_path = tmp_path / "fast" / "run.mcap", tmp_path / "slow" / "run.mcap"  # same name: same rosbag2 record
+    # the same file name in both: the rosbag2 record names it
+    fast_path, slow_path = tmp_path / "fast" / "run.mcap", tmp_path / "slow" / "run.mcap"
     fast = replay_into(fast_path, col, vectorised=True, compression=compression)
     slow = replay_into(slow_path, col, vectorised=False, compression=compression)
     assert fast._fast and not slow._fast  # noqa: SLF001

@@ -2,8 +2,8 @@
 (edtsim/transports/replay.py, ``edtsim run --replay --replace``) and publishing a recording
 onto a ROS 2 graph (``edtsim replay``).
 
-References: the ``mcap`` reader (message bytes, order) and ``mcap_ros2``'s decoder (values), rosbags' serialiser (big-endian CDR),
-the orchestrator's own samples (CollectingObserver), and an rclpy subscriber.
+References: the ``mcap`` reader (message bytes, order) and ``mcap_ros2``'s decoder (values),
+rosbags' serialiser (big-endian CDR), the orchestrator's own samples (CollectingObserver), and an rclpy subscriber.
 """
 
 from __future__ import annotations
