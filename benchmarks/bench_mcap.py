@@ -1,6 +1,36 @@
-"""Benchmark: writing and reading one simulated day of recording (MCAP), edtsim vs library paths.
+"""Benchmark: writing and reading one simulated day of recording (MCAP), edtsim's paths against the library's.
 
-TODO figures
+The stream is synthetic but has the shape of a real day: the 106 outputs of the five
+components plus ``/clock`` (107 channels, their real message types and frames), 8 641 steps
+at dt = 10 s, 924 587 messages.  It is written through :class:`edtsim.recorder.McapRecorder`
+exactly as the orchestrator drives it, and read back.  Times are CPU seconds of this process
+(single-threaded work, so the wall time of an idle machine; the machine these figures come
+from is shared, the wall clock was not usable), the edtsim paths best of ``--repeat``.  The
+message-by-message library paths run on ``--library-days`` and are scaled to the day (their
+cost per message is constant).
+
+    .venv/bin/python benchmarks/bench_mcap.py [--days 1] [--library-days 0.2] [--repeat 3]
+
+Figures (2 cores, load 4, one simulated day; µs per message in brackets)::
+
+    write  hand-written writer + NumPy chunk builder (before)     0.37 s  (0.40)
+           mcap Writer + NumPy block (mcap_fast.add_block)        0.45 s  (0.49)   ← edtsim now
+           mcap Writer.add_message + edtsim.cdr payloads          4.3–5.5 s (4.6–6.0)
+           mcap_ros2 Writer (its own CDR encoder)                 6.3 s   (6.8)
+    read   hand-written chunk reader + NumPy series (before)      0.21 s  (0.23)
+           mcap summary/chunks + NumPy series (Recording.series)  0.25 s  (0.27)   ← edtsim now
+           mcap iter_messages + edtsim decode_message             14.9 s  (16.1)
+           mcap iter_decoded_messages + mcap_ros2 decoder         18.7 s  (20.3)
+    piece  message indexes, mcap MessageIndex.read                0.51 s
+           message indexes, NumPy (mcap_fast.read_chunk)          0.06 s  (chunk read included)
+    iterate Recording.messages(), hand-written (before)           0.28 s
+           Recording.messages(), mcap chunks + NumPy slicing      0.30 s   ← edtsim now
+           mcap iter_messages(log_time_order=True)                14.0 s
+
+So the library writes the file and reads its structure, and the two per-message pieces stay
+vectorised (:mod:`edtsim.mcap_fast`): handing every message to ``Writer.add_message`` would
+cost a day 4–5 s more (a day's whole run takes well under 10 s), iterating the messages
+through the library 14–19 s instead of 0.25 s.
 """
 
 from __future__ import annotations
@@ -14,10 +44,10 @@ import time
 from pathlib import Path
 
 S = 1_000_000_000
-#: the hand-written writer and reader (edtsim 427d611), same stream, best of 3 (load 0.4), per simulated day
-BEFORE_WRITE_S = 0.40
-BEFORE_READ_S = 0.27
-BEFORE_MESSAGES_S = 0.47
+#: CPU s per simulated day of the hand-written writer and reader (edtsim 427d611), same stream, best of 15
+BEFORE_WRITE_S = 0.37
+BEFORE_READ_S = 0.21
+BEFORE_MESSAGES_S = 0.28
 
 
 def synthetic_stream(n_steps: int, dt_s: float = 10.0):
@@ -62,12 +92,12 @@ def write_recorder(path: Path, meta, steps, vectorised: bool = True) -> float:
     from edtsim.recorder import McapRecorder
 
     rec = McapRecorder(path, vectorised=vectorised)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     rec.on_start(meta)
     for k, t_ns, values in steps:
         rec.on_step(k, t_ns, values)
     rec.on_end(RunStatus("completed", len(steps) - 1, steps[-1][1], 0.0))
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def write_mcap_ros2(path: Path, meta, steps) -> float:
@@ -78,7 +108,7 @@ def write_mcap_ros2(path: Path, meta, steps) -> float:
     from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
 
     specs = topic_map(meta.classes)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with open(path, "wb") as f:
         writer = Writer(f)
         schemas = {}
@@ -101,16 +131,16 @@ def write_mcap_ros2(path: Path, meta, steps) -> float:
                     msg = {"header": {"stamp": stamp, "frame_id": frame}, "vector": {"x": v[0], "y": v[1], "z": v[2]}}
                 writer.write_message(topic, schema, msg, t_ns, t_ns, k)
         writer.finish()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def read_series(path: Path) -> float:
     """edtsim: Recording.series() of every topic."""
     from edtsim.replay import Recording
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     Recording(path).series()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def read_library_edtsim_decode(path: Path) -> float:
@@ -120,7 +150,7 @@ def read_library_edtsim_decode(path: Path) -> float:
 
     from edtsim.replay import decode_message
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     cols: dict[str, tuple[list, list]] = {}
     with open(path, "rb") as f:
         reader = make_reader(f)
@@ -129,7 +159,7 @@ def read_library_edtsim_decode(path: Path) -> float:
             ts.append(message.log_time)
             vs.append(decode_message(schema.name, message.data))
     {t: (np.asarray(ts), np.asarray(vs)) for t, (ts, vs) in cols.items()}
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def read_library_mcap_ros2(path: Path) -> float:
@@ -137,13 +167,13 @@ def read_library_mcap_ros2(path: Path) -> float:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     decoded: dict[str, list] = {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
             decoded.setdefault(channel.topic, []).append((message.log_time, msg))
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def read_message_indexes(path: Path, library: bool) -> float:
@@ -156,7 +186,7 @@ def read_message_indexes(path: Path, library: bool) -> float:
 
     with open(path, "rb") as f:
         chunks = make_reader(f).get_summary().chunk_indexes
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for ci in chunks:
             if library:
                 for off in ci.message_index_offsets.values():
@@ -164,7 +194,7 @@ def read_message_indexes(path: Path, library: bool) -> float:
                     MessageIndex.read(ReadDataStream(f))
             else:
                 mcap_fast.read_chunk(f, ci)
-        return time.perf_counter() - t0
+        return time.process_time() - t0
 
 
 def iterate_messages(path: Path, library: bool) -> float:
@@ -173,7 +203,7 @@ def iterate_messages(path: Path, library: bool) -> float:
 
     from edtsim.replay import Recording
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     if library:
         with open(path, "rb") as f:
             for _ in make_reader(f).iter_messages(log_time_order=True):
@@ -181,7 +211,7 @@ def iterate_messages(path: Path, library: bool) -> float:
     else:
         for _ in Recording(path).messages():
             pass
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def best(fn, repeat: int) -> float:
@@ -261,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         )
         rows.append(("iterate", "mcap iter_messages(log_time_order=True)", iterate_messages(lib, library=True) * scale))
-    print(f"  {'':8}{'path':<66}{'s/run':>8}{'µs/msg':>8}")
+    print(f"  {'':8}{'path':<66}{'CPU s':>8}{'µs/msg':>8}")
     for kind, name, secs in rows:
         print(f"  {kind:<8}{name:<66}{secs:8.2f}{secs / n_msgs * 1e6:8.2f}")
     return 0

@@ -7,8 +7,8 @@ records and their decompression — is the ``mcap`` library (:class:`mcap.writer
 message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`` measured
 (2 cores, one day; figures in its docstring):
 
-* **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 5.4 s a day, against
-  0.4 s for the whole recorder with its NumPy chunk builder.  :func:`add_block` therefore
+* **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 4.3–5.5 s a day (CPU),
+  ``mcap_ros2``'s Writer 6.3 s, against 0.45 s for the whole recorder this way.  :func:`add_block` therefore
   hands the writer's chunk builder the byte image of many whole message records at once
   (built by :mod:`edtsim.recorder` with a NumPy structured array) with their message indexes,
   and updates the writer's statistics — exactly what the same ``add_message`` calls would
@@ -18,11 +18,11 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
   ``mcap.writer.Writer`` (``__chunk_builder``, ``__statistics``, checked by
   :func:`block_writes_supported`); with an ``mcap`` that changes them the recorder falls back
   to ``add_message`` (same file, slower) and the test says so.
-* **reading**: iterating the messages with the library (``iter_messages``) takes 5–13 s a day
-  and decoding them with ``mcap_ros2`` more, against 0.3 s for every series with NumPy.  The
+* **reading**: iterating the messages with the library (``iter_messages``) takes 14 s a day
+  and decoding them with ``mcap_ros2`` 19 s, against 0.25 s for every series with NumPy.  The
   library reads the chunk record and decompresses it (:func:`read_chunk`); the message index
   records that follow it are parsed with NumPy here (``MessageIndex.read`` loops over every
-  entry in Python), and :mod:`edtsim.replay` gathers the values at those offsets, vectorised.
+  entry in Python: 0.51 s a day against 0.06 s), and :mod:`edtsim.replay` gathers the values at those offsets, vectorised.
 
 Record layouts used (MCAP specification, little endian): a record is ``opcode (u8), length
 (u64), body``; a Message body is ``channel_id (u16), sequence (u32), log_time (u64),

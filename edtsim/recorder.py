@@ -38,8 +38,8 @@ chunk holds whole steps and memory stays bounded by one chunk.  The messages of 
 to the writer as one block: a NumPy structured array whose packed layout is the byte image
 of all message records of a step (record head + CDR payload, see :mod:`edtsim.cdr`), with
 its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
-message costs 5.4 s per simulated day (924 587 messages) against 0.4 s for the whole
-recorder this way (``benchmarks/bench_mcap.py``).  The file is byte for byte the one
+message costs 4.3–5.5 s per simulated day (924 587 messages) against 0.45 s for the whole
+recorder this way (CPU, ``benchmarks/bench_mcap.py``).  The file is byte for byte the one
 ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``).  If the run
 stops (failure or Ctrl-C) the observer's ``on_end`` writes the samples received so far and
 a complete summary, so the file is valid up to the last complete step.

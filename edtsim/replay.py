@@ -8,7 +8,8 @@ The ``mcap`` library reads the file: header, summary (schemas, channels, statist
 indexes), metadata and attachments (:func:`mcap.reader.make_reader`), each chunk record and
 its decompression (:func:`edtsim.mcap_fast.read_chunk`), and every message of a file
 without summary (:class:`mcap.stream_reader.StreamReader`).  Iterating a simulated day's
-~10⁶ messages through the library costs 5–13 s (``benchmarks/bench_mcap.py``), so the bulk
+~10⁶ messages through the library costs 14 s (19 s decoded by ``mcap_ros2``;
+``benchmarks/bench_mcap.py``), so the bulk
 of an indexed file is decoded from the chunk bytes the library hands over:
 
 * :meth:`Recording.series` decodes whole channels into NumPy columns.  For files with
@@ -16,7 +17,7 @@ of an indexed file is decoded from the chunk bytes the library hands over:
   the values straight out of each decompressed chunk at the offsets of the message index,
   vectorised, for the five message types edtsim records (``std_msgs/Float64``, ``Int32``,
   ``Bool``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``): a simulated day of
-  every signal decodes in about 0.3 s.  Other files (no summary, no index, big-endian CDR)
+  every signal decodes in 0.25 s.  Other files (no summary, no index, big-endian CDR)
   take the library's message-by-message path with the same result (``tests/test_replay.py``
   compares both, and the fast path with ``mcap_ros2``'s decoder).
 * :meth:`Recording.messages` yields the raw CDR payloads in log-time order (file order
