@@ -22,7 +22,8 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
   and decoding them with ``mcap_ros2`` 19 s, against 0.25 s for every series with NumPy.  The
   library reads the chunk record and decompresses it (:func:`read_chunk`); the message index
   records that follow it are parsed with NumPy here (``MessageIndex.read`` loops over every
-  entry in Python: 0.51 s a day against 0.06 s), and :mod:`edtsim.replay` gathers the values at those offsets, vectorised.
+  entry in Python: 0.51 s a day against 0.06 s), and :mod:`edtsim.replay` gathers the values
+  at those offsets, vectorised.
 
 Record layouts used (MCAP specification, little endian): a record is ``opcode (u8), length
 (u64), body``; a Message body is ``channel_id (u16), sequence (u32), log_time (u64),

@@ -398,3 +398,17 @@ def test_out_of_range_values_are_refused_by_both_paths(tmp_path):
             Orchestrator(hs, dt_ns=S, n_steps=3, observers=[rec]).run()
         with open(tmp_path / f"{vectorised}.mcap", "rb") as f:  # finalised, without the refused step
             assert make_reader(f).get_summary().statistics.message_count == 0
+
+
+def test_an_mcap_without_block_writes_records_message_by_message(tmp_path, monkeypatch):
+    from edtsim import mcap_fast
+
+    _, col, _, orch = record(tmp_path, n=12)
+    orch.run()
+    reference = replay_into(tmp_path / "ref" / "run.mcap", col, vectorised=False)
+    monkeypatch.setattr(mcap_fast, "block_writes_supported", lambda writer: False)
+    with pytest.warns(RuntimeWarning, match="message by message"):
+        rec = replay_into(tmp_path / "new" / "run.mcap", col, vectorised=True)
+    assert not rec._fast  # noqa: SLF001
+    assert (tmp_path / "new" / "run.mcap").read_bytes() == (tmp_path / "ref" / "run.mcap").read_bytes()
+    assert reference.message_count == rec.message_count == 13 * (1 + len(topic_map(orch.classes)))
