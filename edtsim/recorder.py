@@ -144,7 +144,7 @@ class McapRecorder(Observer):
     vectorised:
         True (default): the messages of a chunk go to the writer as one NumPy-built block
         (:func:`edtsim.mcap_fast.add_block`).  False: one ``Writer.add_message`` per message
-        with :func:`edtsim.cdr.serialize` payloads — the same file, 13× slower.
+        with :func:`edtsim.cdr.serialize` payloads — the same file, about ten times slower.
     """
 
     name = "recorder"

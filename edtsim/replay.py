@@ -9,8 +9,8 @@ indexes), metadata and attachments (:func:`mcap.reader.make_reader`), each chunk
 its decompression (:func:`edtsim.mcap_fast.read_chunk`), and every message of a file
 without summary (:class:`mcap.stream_reader.StreamReader`).  Iterating a simulated day's
 ~10⁶ messages through the library costs 14 s (19 s decoded by ``mcap_ros2``;
-``benchmarks/bench_mcap.py``), so the bulk
-of an indexed file is decoded from the chunk bytes the library hands over:
+``benchmarks/bench_mcap.py``), so the bulk of an indexed file is decoded from the chunk
+bytes the library hands over:
 
 * :meth:`Recording.series` decodes whole channels into NumPy columns.  For files with
   chunk and message indexes (every edtsim recording, and what rosbag2 writes) it gathers
@@ -22,8 +22,8 @@ of an indexed file is decoded from the chunk bytes the library hands over:
   compares both, and the fast path with ``mcap_ros2``'s decoder).
 * :meth:`Recording.messages` yields the raw CDR payloads in log-time order (file order
   within one log time), optionally filtered by topic and time window: sliced out of the
-  chunk bytes for indexed files (the order of the library's ``iter_messages(log_time_order=
-  True)``, tested), through the library otherwise.
+  chunk bytes for indexed files (in the order of the library's ``iter_messages`` with
+  ``log_time_order=True``, tested), through the library otherwise.
 * The metadata records (``edtsim``, ``scenario``, ``run``, ``summary``, ``rosbag2``) give the
   scenario (:meth:`Recording.scenario`), the run summary and the time grid.
 
