@@ -8,8 +8,8 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
 (2 cores, one day; figures in its docstring):
 
 * **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 4.3–5.5 s a day (CPU),
-  ``mcap_ros2``'s Writer 6.3 s, against 0.45 s for the whole recorder this way.  :func:`add_block` therefore
-  hands the writer's chunk builder the byte image of many whole message records at once
+  ``mcap_ros2``'s Writer 6.3 s, against 0.45 s for the whole recorder this way.
+  :func:`add_block` therefore hands the writer's chunk builder the byte image of many whole message records at once
   (built by :mod:`edtsim.recorder` with a NumPy structured array) with their message indexes,
   and updates the writer's statistics — exactly what the same ``add_message`` calls would
   have done: the file is byte for byte the one the library writes message by message
