@@ -46,6 +46,8 @@ import datetime as _dt
 import math
 from typing import Any
 
+import numpy as np
+
 from components.constants import DEFAULT_EPOCH_UNIX, R_EARTH
 from components.contract import Component, FieldProblem, Kind, choice, inp, out, par
 from components.models import sun
@@ -59,6 +61,7 @@ from components.models.ionosphere import (
     f107_from_sunspot_number,
     saturation_current_density,
 )
+from components.models.track import ground_track
 
 _DEG = math.pi / 180.0
 #: IGRF-14 coverage, 1900-01-01T00:00Z … 2030-01-01T00:00Z
@@ -384,6 +387,8 @@ class Environment(Component):
                 share_grids=True,
             )
         self._geodetic = p["height_reference"] == "geodetic"
+        for grid in self.grid_models().values():
+            grid.track = self._predict_track  # build the grid nodes along the predicted ground track
 
     def _igrf_time(self, t_unix: float) -> float:
         """Coefficient time for the UT day of ``t_unix``: its 12:00 UT, clamped to the file's range."""
@@ -479,6 +484,26 @@ class Environment(Component):
         o["in_eclipse"] = eclipse
         o["earth_view_factor"] = view
         o["f107"] = self.f107
+
+    def _predict_track(self, t0: float, t1: float) -> tuple[np.ndarray, ...]:
+        """(t, lon, lat, alt) every 5 s from t0 to t1 (Unix s) in the grids' coordinates: two-body
+        motion from the current (r_eci, v_eci, Θ) (:mod:`components.models.track`); empty if not elliptic."""
+        inp_ = self.inputs
+        dt = np.arange(0.0, t1 - t0 + 1e-9, 5.0)
+        pred = ground_track(inp_["r_eci"], inp_["v_eci"], inp_["earth_rotation_angle"], dt)
+        if pred is None:
+            return (np.zeros(0),) * 4
+        lon, lat, r = pred
+        if self._geodetic:
+            lat, alt = np.array([geocentric_to_geodetic(a, b) for a, b in zip(lat.tolist(), r.tolist())]).T
+        else:
+            alt = r - R_EARTH
+        return t0 + dt, lon, lat, alt
+
+    def terminate(self) -> None:
+        """Hand the grid nodes built during the run to the grid store, if one is installed."""
+        for grid in self.grid_models().values():
+            grid.flush()
 
     # --- introspection (tests, docs) ------------------------------------------------------
 

@@ -123,19 +123,24 @@ class MSISAtmosphere:
         )
 
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
+        """ρ (kg/m³) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt).
+
+        pymsis's fly-through mode (aligned arrays, one entry per point and altitude) on each UT's
+        date: the same per-point inputs (float32) and values as its grid mode.
+        """
         import pymsis
 
-        lon_d = np.degrees(lon)
-        lat_d = np.degrees(lat)
-        alt_k = alt / 1e3
-        out = np.empty((ut.size, lon.size, lat.size, alt.size))
-        f = np.array([self.f107])
-        aps = np.full((1, 7), self.ap)
+        n = lon.size * alt.size
+        lon_d = np.repeat(np.degrees(lon), alt.size)
+        lat_d = np.repeat(np.degrees(lat), alt.size)
+        alt_k = np.tile(alt / 1e3, lon.size)
+        f = np.full(n, self.f107)
+        aps = np.full((n, 7), self.ap)
+        out = np.empty((ut.size, lon.size, alt.size))
         for i, u in enumerate(ut):
-            # one date per call: grid mode (never pymsis's fly-through mode of equal-length inputs)
-            date = np.array([np.datetime64(int(day) * 86400 + int(round(u)), "s")])
-            res = pymsis.calculate(date, lon_d, lat_d, alt_k, f, f, aps, version=self.version)
-            out[i] = np.asarray(res, dtype=float)[..., 0].reshape(lon.size, lat.size, alt.size)
+            dates = np.full(n, np.datetime64(int(day) * 86400 + int(round(u)), "s"))
+            res = pymsis.calculate(dates, lon_d, lat_d, alt_k, f, f, aps, version=self.version)
+            out[i] = np.asarray(res, dtype=float).reshape(n, 11)[:, 0].reshape(lon.size, alt.size)
         return out
 
     def density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:

@@ -1,48 +1,61 @@
 """Daily 4-D lookup grids for the empirical environment models (PyIRI, NRLMSIS).
 
-PyIRI and NRLMSIS are fast on a whole grid but slow per point (PyIRI ≈ 1 s per call,
-pymsis ≈ 60 µs per point), so the environment evaluates each of them once per UT day on a
-regular (UT, longitude, latitude, altitude) lattice over the band the orbit can reach, and
+PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 11 ms of fixed
+cost per call, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
+nodes of a regular (UT, longitude, latitude, altitude) lattice, a UT day per grid, and
 interpolates per step in plain Python floats (quadrilinear; on log values for densities,
 i.e. exponential in altitude between nodes).
 
-* UT nodes cover the closed UT day [0 h, 24 h] every ΔUT. The nodes 0 … 24 h − ΔUT come
-  from one builder call for the day's date; the 24 h node is the model's true value at
-  00:00 UT of the NEXT date (a second builder call for that single UT — PyIRI rejects
-  UT = 24 h and its monthly-mean weights change with the date). The 24 h node of day d is
-  therefore the 0 h node of day d + 1 (same date, UT and lattice; bitwise equal for PyIRI
-  and pymsis, which evaluate each UT and point independently): the interpolated value is
-  continuous across 0 UT in multi-day runs. Longitude is periodic.
+* UT nodes cover the closed UT day [0 h, 24 h] every ΔUT. The nodes 0 … 24 h − ΔUT are the
+  model on the day's date; the 24 h node is the model's true value at 00:00 UT of the NEXT
+  date (a builder call on that date — PyIRI rejects UT = 24 h and its monthly-mean weights
+  change with the date). The 24 h node of day d is therefore the 0 h node of day d + 1 (same
+  date, UT and lattice point): the interpolated value is continuous across 0 UT in multi-day
+  runs. Longitude is periodic.
 * Day selection (:meth:`DailyGridModel.value_at`): a time exactly at a day boundary (to
   :data:`BOUNDARY_TOLERANCE`, the rounding of Unix seconds) uses the earlier day's grid when
-  that one is cached (its 24 h node), otherwise the later day's (its 0 h node) — the same
-  value either way; the next day's grid is built only when t is strictly beyond the end of
-  the current day. A one-day run from 00:00 UT to 24:00 UT builds one grid.
-* Latitude and altitude nodes lie on a fixed lattice (multiples of Δlat and Δalt), so a node
-  value does not depend on the extent of the band: extending the band (when the vehicle
-  leaves it) recomputes the grid without changing the values at existing nodes, and the
-  cache is a deterministic function of (day, position) — not hidden state.
-* A point outside the band is never extrapolated: :class:`DailyGridModel` widens the band
-  (lattice-aligned, with a margin) and rebuilds the day's grid; outside the model's own
-  validity range it raises :class:`~components.models.errors.ModelRangeError`.
-* Process-wide sharing: a :class:`DailyGridModel` given a ``cache_key`` (the model kind and
-  every model input that is not the lattice, e.g. ("pyiri", F10.7, engine, foF2 map)) keeps
-  its day grids also in a bounded in-memory LRU cache shared by all models of the process
-  (:data:`GRID_CACHE_SIZE` grids per kind), keyed by (cache_key, lattice steps, log flag,
-  day, band indices). A second model with the same key — another Environment of a
-  design-point solve or sweep in the same process — reuses the grid object instead of
-  calling the builder again. Reuse is exact-key only (a wider band is never reused for a
-  narrower one), so values are bit-identical with and without the cache. :class:`DayGrid` is
-  immutable (read-only data buffer). No disk I/O. :func:`clear_grid_cache` empties it.
+  that one is held (its 24 h node), otherwise the later day's (its 0 h node) — the same value
+  either way; the next day's grid is started only when t is strictly beyond the end of the
+  current day.
+* The band. Latitude and altitude nodes lie on a fixed lattice (multiples of Δlat and Δalt);
+  a day grid spans a band |lat| ≤ k Δlat, j0 Δalt ≤ alt ≤ j1 Δalt, widened (lattice-aligned,
+  with a margin) when the vehicle leaves it — never extrapolated; outside the model's own
+  validity range a :class:`~components.models.errors.ModelRangeError`. The band fixes the
+  interpolation origin (lat0 = −k Δlat, alt0 = j0 Δalt), so it is kept exactly as it evolves
+  with the vehicle.
+* Nodes on demand. A grid holds only the nodes that were asked for (:class:`DayGrid` is an
+  append-only store of altitude profiles, one per (UT node, lon node, lat node)). A node value
+  is the model at that node's date, UT, longitude, latitude and altitudes — it does not depend
+  on which other nodes were evaluated in the same builder call (PyIRI evaluates every UT and
+  point independently; NRLMSIS every point; checked bit for bit in the tests), so the order
+  and grouping of the builds never changes a result. When a step needs a node that is not
+  there, the model builds, in as few builder calls as pays off (:attr:`DailyGridModel.call_overhead`),
+  the nodes along the vehicle's predicted track for the next :data:`TRACK_HORIZON` (the
+  ``track`` hook, given by the environment: a two-body propagation of the current state) plus
+  the current cell's corners; without a track it builds the whole band of the day (memory
+  bounded by :data:`MAX_BATCH_VALUES` per call). Cost and memory then scale with the length of
+  the ground track, not with the latitude band.
+* Sharing. A :class:`DailyGridModel` given a ``cache_key`` (the model kind and every model
+  input that is not the lattice, e.g. ("pyiri", F10.7, engine, foF2 map)) shares its day grids
+  with every model of the process with the same key, lattice, log flag, day and band (bounded
+  in-memory LRU cache, :data:`GRID_CACHE_SIZE` grids per kind): a second model fills the same
+  store. With a grid store installed (:func:`set_grid_store`, e.g. edtsim's disk cache) a new
+  grid starts from the nodes stored under its key, and :meth:`DailyGridModel.flush` hands the
+  nodes built since back to the store. Exact keys only, so values are bit-identical with and
+  without either cache. The physics layer does no I/O: the store is an object with ``get(key)``
+  and ``put(key, payload)`` installed by the application.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
+from array import array
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -54,16 +67,55 @@ SECONDS_PER_DAY = 86400.0
 #: ≈ 0.24 µs of rounding (one ulp), and ``epoch + t_ns·1e-9`` is not always exact
 BOUNDARY_TOLERANCE = 1e-6
 
-#: builder(day, ut_s, lon_rad, lat_rad, alt_m) → values of shape (n_ut, n_lon, n_lat, n_alt),
-#: UT in [0, 24 h) of UT day ``day`` (days since 1970-01-01)
+#: builder(day, ut_s, lon_rad, lat_rad, alt_m) → values of shape (n_ut, n_points, n_alt):
+#: UT in [0, 24 h) of UT day ``day`` (days since 1970-01-01), at the points (lon[i], lat[i])
 GridBuilder = Callable[[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+#: track(t0, t1) → (t, lon, lat, alt) arrays: predicted positions (model coordinates) at
+#: times from t0 to t1 (Unix s); used only to choose which nodes to build ahead
+TrackPredictor = Callable[[float, float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 
 #: day grids kept per model kind (``cache_key[0]``) in the process-wide LRU cache; 0 disables
 #: sharing. Read at every insertion, so it can be changed at run time (e.g. a test's monkeypatch).
 GRID_CACHE_SIZE = 8
+#: how far ahead (s) the predicted track decides which nodes to build when one is missing
+TRACK_HORIZON = 3.0 * 3600.0
+#: half-width (rad) of the box around each predicted position whose cells are built: this
+#: plus :data:`TRACK_MARGIN_RATE` × lead time (absorbs the sampling and the error of the
+#: prediction, which grows with the lead time; capped at one lattice step)
+TRACK_MARGIN = math.radians(0.2)
+#: growth of the box half-width with the lead time of the prediction (rad/s): 0.25°/h
+TRACK_MARGIN_RATE = math.radians(0.25) / 3600.0
+#: at most this many values (n_ut × n_points × n_alt) per builder call (bounds PyIRI's memory)
+MAX_BATCH_VALUES = 250_000
+#: layout version of :meth:`DayGrid.payload` (part of every store key)
+GRID_FORMAT = 2
 
 _CACHE: dict[Hashable, OrderedDict[tuple, DayGrid]] = {}
 _CACHE_LOCK = threading.Lock()
+
+
+class GridStore(Protocol):
+    """Persistent store of day-grid nodes (installed by the application, see :func:`set_grid_store`)."""
+
+    def get(self, key: tuple) -> dict[str, np.ndarray] | None: ...
+
+    def put(self, key: tuple, payload: dict[str, np.ndarray]) -> None: ...
+
+
+_STORE: GridStore | None = None
+
+
+def set_grid_store(store: GridStore | None) -> GridStore | None:
+    """Install the grid store used by every shared model (None: none); returns the previous one."""
+    global _STORE
+    previous, _STORE = _STORE, store
+    return previous
+
+
+def grid_store() -> GridStore | None:
+    """The installed grid store (None if none)."""
+    return _STORE
 
 
 def clear_grid_cache() -> None:
@@ -94,7 +146,7 @@ def _cache_put(kind: Hashable, key: tuple, grid: DayGrid) -> DayGrid:
         return grid
     with _CACHE_LOCK:
         grids = _CACHE.setdefault(kind, OrderedDict())
-        existing = grids.get(key)  # another thread built the same grid meanwhile: keep one object
+        existing = grids.get(key)  # another thread made the same grid meanwhile: keep one object
         if existing is not None:
             grids.move_to_end(key)
             return existing
@@ -130,23 +182,61 @@ class GridSpec:
 
 
 class DayGrid:
-    """Values of one UT day on a regular lattice, with quadrilinear interpolation.
+    """Node values of one UT day on a regular lattice, with quadrilinear interpolation.
 
-    Parameters
-    ----------
-    values:
-        Array (n_ut, n_lon, n_lat, n_alt) at ut = i ΔUT (0 ≤ i < n_ut: the closed UT interval
-        [0, (n_ut − 1) ΔUT], for a day grid [0 h, 24 h]), lon = j Δlon (j < 2π/Δlon; periodic),
-        lat = lat0 + k Δlat, alt = alt0 + l Δalt.
-    log:
-        Interpolate log(values) (values must then be > 0).
-
-    A DayGrid is immutable once built (its data is a read-only buffer and no method changes
-    an attribute), so one object may serve several models through the process-wide cache.
+    The lattice: ut = i ΔUT (0 ≤ i < n_ut, the closed interval [0, (n_ut − 1) ΔUT]),
+    lon = j Δlon (0 ≤ j < n_lon, periodic), lat = lat0 + k Δlat (k < n_lat), alt = alt0 + l Δalt
+    (l < n_alt). The grid stores an altitude profile (n_alt values; their log if ``log``) for any
+    subset of the (i, j, k) nodes (:meth:`add`); :meth:`evaluate` returns None when a corner it
+    needs is missing. Nodes are append-only (a stored value never changes), so one object may
+    serve several models through the process-wide cache. :meth:`from_values` makes a complete
+    grid from a dense array.
     """
 
     def __init__(
         self,
+        ut_step: float,
+        n_ut: int,
+        lon_step: float,
+        n_lon: int,
+        lat0: float,
+        lat_step: float,
+        n_lat: int,
+        alt0: float,
+        alt_step: float,
+        n_alt: int,
+        log: bool = True,
+    ) -> None:
+        if min(n_ut, n_lat, n_alt) < 2 or n_lon < 1:
+            raise ValueError(f"a day grid needs ≥ 2 nodes in UT, latitude and altitude, got {(n_ut, n_lat, n_alt)}")
+        self.log = log
+        self.ut_step = float(ut_step)
+        self.n_ut = int(n_ut)
+        self.n_ut_cells = self.n_ut - 1
+        self.ut_max = self.n_ut_cells * self.ut_step
+        self._fu_max = self.n_ut_cells + 1e-9
+        self.n_lon = int(n_lon)
+        self.lon_step = float(lon_step)
+        self.lat0 = float(lat0)
+        self.lat_step = float(lat_step)
+        self.n_lat = int(n_lat)
+        self.lat_max = self.lat0 + (self.n_lat - 1) * self.lat_step
+        self.n_lat_cells = self.n_lat - 1
+        self.alt0 = float(alt0)
+        self.alt_step = float(alt_step)
+        self.n_alt = int(n_alt)
+        self.alt_max = self.alt0 + (self.n_alt - 1) * self.alt_step
+        self.n_alt_cells = self.n_alt - 1
+        self._offsets: dict[int, int] = {}  # node key → offset of its profile in _data
+        self._data = array("d")
+        self._last: tuple[int, tuple[int, ...]] = (-1, ())  # (cell key, its 8 corner offsets)
+        self._lock = threading.Lock()
+        self.dirty = False  # nodes added since the last payload() taken by a store
+        self.key: tuple | None = None  # store key (set by the model that made it; None: not shared)
+
+    @classmethod
+    def from_values(
+        cls,
         values: np.ndarray,
         ut_step: float,
         lon_step: float,
@@ -155,56 +245,105 @@ class DayGrid:
         alt0: float,
         alt_step: float,
         log: bool = True,
-    ) -> None:
+    ) -> DayGrid:
+        """A complete grid from an array (n_ut, n_lon, n_lat, n_alt); a single node in UT,
+        latitude or altitude is a constant along that axis."""
         v = np.asarray(values, dtype=float)
         if v.ndim != 4 or min(v.shape) < 1:
             raise ValueError(f"grid values must be 4-D (ut, lon, lat, alt), got shape {v.shape}")
+        for axis in (0, 2, 3):
+            if v.shape[axis] == 1:
+                v = np.concatenate([v, v], axis=axis)
+        n_ut, n_lon, n_lat, n_alt = v.shape
+        grid = cls(ut_step, n_ut, lon_step, n_lon, lat0, lat_step, n_lat, alt0, alt_step, n_alt, log)
+        grid.add(np.arange(n_ut * n_lon * n_lat), v.reshape(-1, n_alt))
+        return grid
+
+    # --- storage ------------------------------------------------------------------------
+
+    def node_key(self, i_ut: Any, i_lon: Any, i_lat: Any) -> Any:
+        """Key of node (UT i, lon j, lat k) (ints or integer arrays)."""
+        return (i_ut * self.n_lon + i_lon) * self.n_lat + i_lat
+
+    def node_indices(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(i_ut, i_lon, i_lat) of node keys (inverse of :meth:`node_key`)."""
+        rest, i_lat = np.divmod(np.asarray(keys, dtype=np.int64), self.n_lat)
+        i_ut, i_lon = np.divmod(rest, self.n_lon)
+        return i_ut, i_lon, i_lat
+
+    def missing(self, keys: np.ndarray) -> np.ndarray:
+        """The keys (unique, sorted) that are not stored yet."""
+        keys = np.unique(np.asarray(keys, dtype=np.int64))
+        have = self._offsets
+        return keys[[int(k) not in have for k in keys]] if keys.size else keys
+
+    def add(self, keys: np.ndarray, values: np.ndarray) -> int:
+        """Store the profiles ``values`` (n, n_alt) of nodes ``keys`` (n,); nodes already stored are
+        kept as they are. Returns the number of nodes added."""
+        keys = np.asarray(keys, dtype=np.int64).ravel()
+        v = np.asarray(values, dtype=float)
+        if v.shape != (keys.size, self.n_alt):
+            raise ValueError(f"node values of shape {v.shape}, expected {(keys.size, self.n_alt)}")
         if not np.all(np.isfinite(v)):
             raise ModelRangeError("daily grid: the model returned non-finite values")
-        if log:
+        if self.log:
             if np.any(v <= 0.0):
                 raise ModelRangeError("daily grid: the model returned values <= 0 where a positive density is needed")
             v = np.log(v)
-        n_ut, n_lon, n_lat, n_alt = v.shape
-        # periodic closure in longitude: append the first slice at the end
-        v = np.concatenate([v, v[:, :1]], axis=1)
-        if n_ut == 1:
-            v = np.concatenate([v, v], axis=0)
-        if n_lat == 1:
-            v = np.concatenate([v, v], axis=2)
-        if n_alt == 1:
-            v = np.concatenate([v, v], axis=3)
-        self.shape = v.shape
-        self._data = memoryview(np.ascontiguousarray(v).tobytes()).cast("d")  # read-only
-        self.log = log
-        self.ut_step = float(ut_step)
-        self.n_ut_cells = max(n_ut - 1, 1)
-        self.ut_max = (n_ut - 1) * self.ut_step
-        self._fu_max = self.n_ut_cells + 1e-9 if n_ut > 1 else math.inf
-        self.n_lon = n_lon
-        self.lon_step = float(lon_step)
-        self.lat0 = float(lat0)
-        self.lat_step = float(lat_step)
-        self.lat_max = self.lat0 + (n_lat - 1) * self.lat_step
-        self.n_lat_cells = max(n_lat - 1, 1)
-        self.alt0 = float(alt0)
-        self.alt_step = float(alt_step)
-        self.alt_max = self.alt0 + (n_alt - 1) * self.alt_step
-        self.n_alt_cells = max(n_alt - 1, 1)
-        s_alt = 1
-        s_lat = self.shape[3]
-        s_lon = s_lat * self.shape[2]
-        s_ut = s_lon * self.shape[1]
-        self._strides = (s_ut, s_lon, s_lat, s_alt)
+        return self._append(keys, np.ascontiguousarray(v))
+
+    def _append(self, keys: np.ndarray, stored: np.ndarray) -> int:
+        with self._lock:
+            have = self._offsets
+            new = np.array([int(k) not in have for k in keys], dtype=bool)
+            if not new.any():
+                return 0
+            base = len(self._data)
+            self._data.frombytes(np.ascontiguousarray(stored[new]).tobytes())
+            for i, k in enumerate(keys[new].tolist()):
+                have[k] = base + i * self.n_alt
+            self.dirty = True
+            return int(new.sum())
+
+    def __len__(self) -> int:
+        return len(self._offsets)
+
+    def payload(self) -> dict[str, np.ndarray]:
+        """The stored nodes: ``keys`` (n,) int64 and ``values`` (n, n_alt) float64 as stored (log if log)."""
+        with self._lock:
+            keys = np.fromiter(self._offsets.keys(), dtype=np.int64, count=len(self._offsets))
+            offs = np.fromiter(self._offsets.values(), dtype=np.int64, count=len(self._offsets))
+            data = np.frombuffer(self._data, dtype=float).copy() if self._data else np.zeros(0)
+            self.dirty = False
+        values = data[offs[:, None] + np.arange(self.n_alt)] if keys.size else np.zeros((0, self.n_alt))
+        return {"keys": keys, "values": values}
+
+    def load(self, payload: dict[str, np.ndarray]) -> int:
+        """Add the nodes of a :meth:`payload` (values as stored); ValueError if it does not fit this grid."""
+        keys = np.asarray(payload["keys"])
+        values = np.asarray(payload["values"])
+        n_nodes = self.n_ut * self.n_lon * self.n_lat
+        if keys.dtype.kind not in "iu" or keys.ndim != 1 or values.shape != (keys.size, self.n_alt):
+            raise ValueError("grid payload: keys/values of the wrong type or shape")
+        if keys.size and (keys.min() < 0 or keys.max() >= n_nodes) or not np.all(np.isfinite(values)):
+            raise ValueError("grid payload: node keys outside the lattice or non-finite values")
+        added = self._append(keys.astype(np.int64), values.astype(float))
+        self.dirty = False
+        return added
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
-        state["_data"] = self._data.tobytes()  # a memoryview does not pickle
+        state["_data"] = self._data.tobytes()  # arrays pickle, locks do not
+        del state["_lock"]
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._data = memoryview(state["_data"]).cast("d")
+        self._data = array("d")
+        self._data.frombytes(state["_data"])
+        self._lock = threading.Lock()
+
+    # --- interpolation ------------------------------------------------------------------
 
     def covers(self, lat: float, alt: float) -> bool:
         """True if (lat, alt) is inside the band (no extrapolation needed)."""
@@ -214,61 +353,88 @@ class DayGrid:
             self.alt0 - eps_alt <= alt <= self.alt_max + eps_alt
         )
 
-    def __call__(self, ut: float, lon: float, lat: float, alt: float) -> float:
-        """Interpolated value at UT ``ut`` (s of the day, in [0, ut_max]), ``lon``, ``lat`` (rad), ``alt`` (m).
-
-        (lat, alt) must be covered (:meth:`covers`); longitude wraps; UT does not (a day grid
-        is closed at both ends, 0 h and 24 h).
-        """
+    def cell(self, ut: float, lon: float, lat: float, alt: float) -> tuple:
+        """(i, w) pairs of the cell containing the point along UT, lon, lat, alt (index, weight of the upper node)."""
         fu = ut / self.ut_step
         if not -1e-9 <= fu <= self._fu_max:
             raise ModelRangeError(f"daily grid: UT {ut!r} s outside the grid's [0, {self.ut_max!r}] s")
         iu = int(fu) if fu > 0.0 else 0
         if iu >= self.n_ut_cells:
             iu = self.n_ut_cells - 1
-        wu = fu - iu
         fl = (lon % _TWO_PI) / self.lon_step
         il = int(fl)
         if il >= self.n_lon:
             il = self.n_lon - 1
-        wl = fl - il
         fa = (lat - self.lat0) / self.lat_step
         ia = int(fa) if fa > 0.0 else 0
         if ia >= self.n_lat_cells:
             ia = self.n_lat_cells - 1
-        wa = fa - ia
         fh = (alt - self.alt0) / self.alt_step
         ih = int(fh) if fh > 0.0 else 0
         if ih >= self.n_alt_cells:
             ih = self.n_alt_cells - 1
-        wh = fh - ih
-        su, sl, sa, _ = self._strides
+        return iu, fu - iu, il, fl - il, ia, fa - ia, ih, fh - ih
+
+    def cell_corners(self, iu: int, il: int, ia: int) -> list[int]:
+        """Keys of the 8 (UT, lon, lat) corners of cell (iu, il, ia), UT-major then lon then lat."""
+        il1 = il + 1 if il + 1 < self.n_lon else 0  # periodic in longitude
+        return [self.node_key(u, lo, la) for u in (iu, iu + 1) for lo in (il, il1) for la in (ia, ia + 1)]
+
+    def evaluate(self, ut: float, lon: float, lat: float, alt: float) -> float | None:
+        """Interpolated value at UT ``ut`` (s of the day, in [0, ut_max]), ``lon``, ``lat`` (rad),
+        ``alt`` (m); None if a corner node is not stored.
+
+        (lat, alt) must be covered (:meth:`covers`); longitude wraps; UT does not (a day grid
+        is closed at both ends, 0 h and 24 h).
+        """
+        iu, wu, il, wl, ia, wa, ih, wh = self.cell(ut, lon, lat, alt)
+        key = self.node_key(iu, il, ia)
+        last_key, corners = self._last
+        if key != last_key:
+            offsets = self._offsets
+            try:
+                corners = tuple(offsets[k] for k in self.cell_corners(iu, il, ia))
+            except KeyError:
+                return None
+            self._last = (key, corners)
         d = self._data
-        b = iu * su + il * sl + ia * sa + ih
         # blend altitude, then latitude, then longitude, then UT
         acc_u = 0.0
-        for bu, cu in ((b, 1.0 - wu), (b + su, wu)):
+        for c, cu in ((0, 1.0 - wu), (4, wu)):
             acc_l = 0.0
-            for bl, cl in ((bu, 1.0 - wl), (bu + sl, wl)):
-                b0 = bl
-                b1 = bl + sa
+            for cl_i, cl in ((c, 1.0 - wl), (c + 2, wl)):
+                b0 = corners[cl_i] + ih
+                b1 = corners[cl_i + 1] + ih
                 x0 = d[b0] + wh * (d[b0 + 1] - d[b0])
                 x1 = d[b1] + wh * (d[b1 + 1] - d[b1])
                 acc_l += cl * (x0 + wa * (x1 - x0))
             acc_u += cu * acc_l
         return math.exp(acc_u) if self.log else acc_u
 
+    def __call__(self, ut: float, lon: float, lat: float, alt: float) -> float:
+        """As :meth:`evaluate`; ModelRangeError if a corner node is not stored."""
+        value = self.evaluate(ut, lon, lat, alt)
+        if value is None:
+            raise ModelRangeError(f"daily grid: no node values around UT {ut!r} s, lon {lon!r}, lat {lat!r} rad")
+        return value
+
+
+def _flush_grid(grid: DayGrid) -> None:
+    store = _STORE
+    if store is not None and grid.key is not None and grid.dirty:
+        store.put(grid.key, grid.payload())
+
 
 class DailyGridModel:
-    """A model evaluated on daily grids over a latitude/altitude band, with band extension.
+    """A model evaluated on daily grids over a latitude/altitude band, nodes built on demand.
 
     Parameters
     ----------
     name:
         Model name for error messages.
     builder:
-        Evaluates the model on the lattice of one day (see :data:`GridBuilder`); called twice
-        per day grid: UT 0 … 24 h − ΔUT of the day, then UT 0 of the next day (the 24 h node).
+        Evaluates the model at UT nodes × points × altitudes of one date (see :data:`GridBuilder`);
+        the 24 h node of a day is built as UT 0 of the next day.
     spec:
         Lattice steps.
     lat_half_width:
@@ -285,9 +451,15 @@ class DailyGridModel:
         None (default): no sharing. Otherwise a hashable tuple, first element the model kind,
         holding every input of ``builder`` other than the lattice (day, UT/lon/lat/alt nodes):
         the day grids are then shared with every model of the process with the same key,
-        lattice steps, ``log`` and band (process-wide LRU cache, :data:`GRID_CACHE_SIZE`).
-        The caller guarantees that ``builder`` is a deterministic function of the key and
-        the lattice.
+        lattice steps, ``log`` and band (process-wide LRU cache, :data:`GRID_CACHE_SIZE`) and
+        with the grid store (:func:`set_grid_store`). The caller guarantees that ``builder`` is a
+        deterministic function of the key and the node.
+    call_overhead:
+        Fixed cost of one builder call, in node evaluations (UT × point): consecutive UT nodes
+        are built in one call over the union of their points when that costs less.
+
+    ``track`` (attribute, default None): a :data:`TrackPredictor`; with it, a missing node makes
+    the model build the nodes along the predicted track, otherwise the whole band of the day.
     """
 
     def __init__(
@@ -301,6 +473,7 @@ class DailyGridModel:
         log: bool = True,
         max_days: int = 2,
         cache_key: tuple | None = None,
+        call_overhead: float = 0.0,
     ) -> None:
         problems = spec.problems()
         if problems:
@@ -312,18 +485,24 @@ class DailyGridModel:
         self.alt_limits = (float(alt_limits[0]), float(alt_limits[1]))
         self.log = log
         self.max_days = int(max_days)
+        self.call_overhead = float(call_overhead)
         if cache_key is not None:
             if not isinstance(cache_key, tuple) or not cache_key:
                 raise ValueError(f"{name}: cache_key must be a non-empty tuple (kind, inputs…), got {cache_key!r}")
             hash(cache_key)  # TypeError now (unhashable input) rather than at the first build
         self.cache_key = cache_key
+        self.track: TrackPredictor | None = None
         self.n_lat_max = int(round(0.5 * math.pi / spec.lat_step))
+        self.n_lon = int(round(_TWO_PI / spec.lon_step))
+        self.n_ut = int(round(SECONDS_PER_DAY / spec.ut_step)) + 1  # closed day: 0 … 24 h
         self._lat_k = self._lat_index_for(lat_half_width)  # band: k Δlat, |k| ≤ _lat_k
         self._alt_j: tuple[int, int] | None = None  # band: j Δalt, j0 ≤ j ≤ j1
         self._grids: dict[int, DayGrid] = {}
-        self.builds = 0  # number of day grids built (for tests and diagnostics)
-        self.builder_calls = 0  # builder calls: two per day grid (the day, then 00:00 UT of the next day)
-        self.cache_hits = 0  # day grids taken from the process-wide cache instead of built
+        self.builds = 0  # day grids started here (not taken from the process-wide cache)
+        self.builder_calls = 0  # builder calls made by this model
+        self.nodes_built = 0  # (UT, lon, lat) nodes evaluated by this model's builder calls
+        self.cache_hits = 0  # day grids taken from the process-wide cache instead of started
+        self.store_loads = 0  # day grids that started from nodes of the grid store
 
     # --- band bookkeeping ---------------------------------------------------------------
 
@@ -356,56 +535,59 @@ class DailyGridModel:
         s = self.spec
         return -k * s.lat_step, k * s.lat_step, j0 * s.alt_step, j1 * s.alt_step
 
-    def _build(self, day: int) -> DayGrid:
-        """Grid of ``day`` on the closed UT interval [0 h, 24 h]: the 24 h node is 00:00 UT of ``day + 1``."""
+    # --- grids ----------------------------------------------------------------------------
+
+    def _new_grid(self) -> DayGrid:
         s = self.spec
         k = self._lat_k
         j0, j1 = self._alt_j  # type: ignore[misc]
-        ut = np.arange(int(round(SECONDS_PER_DAY / s.ut_step))) * s.ut_step
-        lon = np.arange(int(round(_TWO_PI / s.lon_step))) * s.lon_step
-        lat = np.arange(-k, k + 1) * s.lat_step
-        lat = np.clip(lat, -0.5 * math.pi, 0.5 * math.pi)
-        alt = np.arange(j0, j1 + 1) * s.alt_step
-        slices = []
-        for d, u in ((day, ut), (day + 1, np.zeros(1))):
-            values = np.asarray(self.builder(d, u, lon, lat, alt), dtype=float)
-            expected = (u.size, lon.size, lat.size, alt.size)
-            if values.shape != expected:
-                raise ValueError(f"{self.name}: grid builder returned shape {values.shape}, expected {expected}")
-            self.builder_calls += 1
-            slices.append(values)
+        lat0 = max(-k * s.lat_step, -0.5 * math.pi)
         self.builds += 1
         return DayGrid(
-            np.concatenate(slices, axis=0),
-            s.ut_step,
-            s.lon_step,
-            float(lat[0]),
-            s.lat_step,
-            float(alt[0]),
-            s.alt_step,
-            self.log,
-        )
+            s.ut_step, self.n_ut, s.lon_step, self.n_lon, lat0, s.lat_step, 2 * k + 1, j0 * s.alt_step, s.alt_step,
+            j1 - j0 + 1, self.log,
+        )  # fmt: skip
 
-    def _shared_key(self, day: int) -> tuple | None:
-        """Process-wide cache key of the grid of ``day`` over the current band (None: not shared)."""
+    def store_key(self, day: int) -> tuple | None:
+        """Key of the grid of ``day`` over the current band (process-wide cache and grid store; None: not shared)."""
         if self.cache_key is None:
             return None
-        return (self.cache_key, self.spec, self.log, int(day), self._lat_k, self._alt_j)
+        spec = dataclasses.astuple(self.spec)
+        return (GRID_FORMAT, self.cache_key, spec, self.log, int(day), self._lat_k, self._alt_j)
 
     def _obtain(self, day: int) -> DayGrid:
-        """The grid of ``day`` over the current band: from the process-wide cache, else built (and cached)."""
-        key = self._shared_key(day)
+        """The grid of ``day`` over the current band: from the process-wide cache, else a new one
+        (starting from the grid store's nodes, if any)."""
+        key = self.store_key(day)
         if key is None:
-            return self._build(day)
+            return self._new_grid()
         kind = self.cache_key[0]  # type: ignore[index]
         grid = _cache_get(kind, key)
         if grid is not None:
             self.cache_hits += 1
             return grid
-        return _cache_put(kind, key, self._build(day))
+        grid = self._new_grid()
+        grid.key = key
+        store = _STORE
+        payload = store.get(key) if store is not None else None
+        if payload is not None:
+            try:
+                grid.load(payload)
+                self.store_loads += 1
+            except (KeyError, ValueError, TypeError):
+                pass  # a payload that does not fit: ignored, the nodes are built again
+        return _cache_put(kind, key, grid)
+
+    def flush(self) -> None:
+        """Hand the nodes built since the last flush to the grid store (no-op without store or key)."""
+        for grid in self._grids.values():
+            _flush_grid(grid)
+
+    def _drop(self, day: int) -> None:
+        _flush_grid(self._grids.pop(day))
 
     def prepare(self, day: int, lat: float, alt: float) -> DayGrid:
-        """The grid of ``day`` covering (lat, alt), built or widened if needed."""
+        """The grid of ``day`` covering (lat, alt), started or widened if needed."""
         self._check_altitude(alt)
         if abs(lat) > 0.5 * math.pi + 1e-12:
             raise ModelRangeError(f"{self.name}: latitude {lat} rad outside [−π/2, π/2]")
@@ -427,14 +609,116 @@ class DailyGridModel:
             self._lat_k = self._lat_index_for(abs(lat))
             widened = True
         if widened:
-            self._grids.clear()
+            for d in list(self._grids):
+                self._drop(d)
         grid = self._grids.get(day)
         if grid is None:
             grid = self._obtain(day)
             while len(self._grids) >= self.max_days:
-                self._grids.pop(next(iter(self._grids)))  # the oldest day
+                self._drop(next(iter(self._grids)))  # the oldest day
             self._grids[day] = grid
         return grid
+
+    # --- building nodes ---------------------------------------------------------------------
+
+    def _fill(self, grid: DayGrid, day: int, ut: float, lon: float, lat: float, alt: float) -> None:
+        """Build the missing nodes around (ut, lon, lat) and, ahead, along the track (or the whole band)."""
+        iu, _, il, _, ia, _, _, _ = grid.cell(ut, lon, lat, alt)
+        keys = [np.asarray(grid.cell_corners(iu, il, ia), dtype=np.int64)]
+        if self.track is None:
+            keys.append(np.arange(grid.n_ut * grid.n_lon * grid.n_lat, dtype=np.int64))
+        else:
+            t0 = day * SECONDS_PER_DAY + ut
+            t1 = min(t0 + TRACK_HORIZON, (day + 1) * SECONDS_PER_DAY)
+            if t1 > t0:
+                keys.append(self._track_nodes(grid, day, *self.track(t0, t1)))
+        self._build(grid, day, grid.missing(np.concatenate(keys)))
+
+    def _track_nodes(
+        self, grid: DayGrid, day: int, t: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray
+    ) -> np.ndarray:
+        """Keys of the corners of every cell within :data:`TRACK_MARGIN` of the predicted positions."""
+        t, lon, lat, alt = (np.asarray(a, dtype=float).ravel() for a in (t, lon, lat, alt))
+        eps_lat, eps_alt = 1e-9 * grid.lat_step, 1e-9 * grid.alt_step
+        inside = (
+            (lat >= grid.lat0 - eps_lat)
+            & (lat <= grid.lat_max + eps_lat)
+            & (alt >= grid.alt0 - eps_alt)
+            & (alt <= grid.alt_max + eps_alt)
+            & np.isfinite(lon)
+        )
+        t, lon, lat = t[inside], lon[inside], lat[inside]
+        iu = np.clip(np.floor((t - day * SECONDS_PER_DAY) / grid.ut_step), 0, grid.n_ut_cells - 1).astype(np.int64)
+        margin = TRACK_MARGIN + TRACK_MARGIN_RATE * (t - t[0]) if t.size else t
+        d_lat = np.minimum(margin, grid.lat_step)
+        d_lon = np.minimum(margin / np.maximum(np.cos(lat), 0.1), grid.lon_step)
+        out = []
+        for s_lat in (-1.0, 0.0, 1.0):
+            ia = np.floor((lat + s_lat * d_lat - grid.lat0) / grid.lat_step)
+            ia = np.clip(ia, 0, grid.n_lat_cells - 1).astype(np.int64)
+            for s_lon in (-1.0, 0.0, 1.0):
+                il = np.floor(np.mod(lon + s_lon * d_lon, _TWO_PI) / grid.lon_step).astype(np.int64)
+                il = np.minimum(il, grid.n_lon - 1)
+                il1 = np.where(il + 1 < grid.n_lon, il + 1, 0)
+                for u in (iu, iu + 1):
+                    for lo in (il, il1):
+                        out.extend((grid.node_key(u, lo, ia), grid.node_key(u, lo, ia + 1)))
+        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+
+    def _build(self, grid: DayGrid, day: int, keys: np.ndarray) -> None:
+        """Evaluate the nodes ``keys`` (sorted, missing) with as few builder calls as pays off."""
+        if keys.size == 0:
+            return
+        i_ut, i_lon, i_lat = grid.node_indices(keys)
+        points = i_lon * grid.n_lat + i_lat
+        groups: list[tuple[list[int], np.ndarray]] = []
+        for u in np.unique(i_ut).tolist():
+            pts = points[i_ut == u]
+            if groups and u != grid.n_ut - 1 and groups[-1][0][-1] != grid.n_ut - 1:
+                uts, union = groups[-1]
+                merged = np.union1d(union, pts)
+                c0 = self.call_overhead
+                if c0 + (len(uts) + 1) * merged.size <= 2 * c0 + len(uts) * union.size + pts.size:
+                    groups[-1] = (uts + [u], merged)
+                    continue
+            groups.append(([u], pts))
+        for uts, pts in groups:
+            self._call(grid, day, np.asarray(uts, dtype=np.int64), pts)
+
+    def _call(self, grid: DayGrid, day: int, uts: np.ndarray, points: np.ndarray) -> None:
+        """Builder calls for UT nodes ``uts`` × lattice points ``points``, chunked to :data:`MAX_BATCH_VALUES`."""
+        s = self.spec
+        k = self._lat_k  # the band of ``grid`` (widening drops every grid of the old band)
+        j0, j1 = self._alt_j  # type: ignore[misc]
+        alt = np.arange(j0, j1 + 1) * s.alt_step
+        per_point = uts.size * alt.size
+        chunk = max(1, MAX_BATCH_VALUES // per_point)
+        if uts[0] == grid.n_ut - 1:  # the 24 h node: 00:00 UT of the next date
+            d, ut = day + 1, np.zeros(1)
+        else:
+            d, ut = day, uts * s.ut_step
+        for start in range(0, points.size, chunk):
+            pts = points[start : start + chunk]
+            i_lon, i_lat = np.divmod(pts, grid.n_lat)
+            lon = i_lon * s.lon_step
+            lat = np.clip((i_lat - k) * s.lat_step, -0.5 * math.pi, 0.5 * math.pi)
+            values = np.asarray(self.builder(d, ut, lon, lat, alt), dtype=float)
+            expected = (ut.size, pts.size, alt.size)
+            if values.shape != expected:
+                raise ValueError(f"{self.name}: grid builder returned shape {values.shape}, expected {expected}")
+            self.builder_calls += 1
+            self.nodes_built += ut.size * pts.size
+            keys = grid.node_key(uts[:, None], i_lon[None, :], i_lat[None, :])
+            grid.add(keys.ravel(), values.reshape(-1, alt.size))
+
+    # --- values -------------------------------------------------------------------------
+
+    def _evaluate(self, grid: DayGrid, day: int, ut: float, lon: float, lat: float, alt: float) -> float:
+        value = grid.evaluate(ut, lon, lat, alt)
+        if value is None:
+            self._fill(grid, day, ut, lon, lat, alt)
+            value = grid(ut, lon, lat, alt)
+        return value
 
     def value(self, day: int, ut: float, lon: float, lat: float, alt: float) -> float:
         """Model value from the grid of UT day ``day`` (days since 1970) at UT ``ut`` (s of that day, 0 … 86400).
@@ -445,17 +729,17 @@ class DailyGridModel:
         grid = self._grids.get(day)
         if grid is None or not (amin <= alt <= amax and grid.covers(lat, alt)):
             grid = self.prepare(day, lat, alt)
-        return grid(ut, lon, lat, alt)
+        return self._evaluate(grid, day, ut, lon, lat, alt)
 
     def value_at(self, t_unix: float, lon: float, lat: float, alt: float) -> float:
         """Model value at Unix time ``t_unix`` (s), lon, lat (rad), alt (m), choosing the day's grid.
 
         Day d covers the closed interval [d, d + 1] days. A time at a day boundary (within
         :data:`BOUNDARY_TOLERANCE`) uses the earlier day's grid (its 24 h node) if that grid is
-        cached and covers the point, else the later day's (its 0 h node): both nodes are the
+        held and covers the point, else the later day's (its 0 h node): both nodes are the
         model at the same date, UT and lattice point, so the value does not depend on which
-        grid is used. A
-        new day's grid is built only when t is strictly beyond the end of the current day.
+        grid is used. A new day's grid is started only when t is strictly beyond the end of
+        the current day.
         """
         day = math.floor(t_unix / SECONDS_PER_DAY)
         ut = t_unix - day * SECONDS_PER_DAY
@@ -467,8 +751,8 @@ class DailyGridModel:
             ut = 0.0
             prev = self._grids.get(day - 1)
             if prev is not None and amin <= alt <= amax and prev.covers(lat, alt):
-                return prev(SECONDS_PER_DAY, lon, lat, alt)
+                return self._evaluate(prev, day - 1, SECONDS_PER_DAY, lon, lat, alt)
         grid = self._grids.get(day)  # as value(), inlined (this runs every step)
         if grid is None or not (amin <= alt <= amax and grid.covers(lat, alt)):
             grid = self.prepare(day, lat, alt)
-        return grid(ut, lon, lat, alt)
+        return self._evaluate(grid, day, ut, lon, lat, alt)

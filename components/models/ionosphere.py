@@ -43,6 +43,7 @@ Saturation current (eq 10e)
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import math
 import warnings
 
@@ -56,6 +57,9 @@ from components.models.errors import ModelRangeError
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
+#: fixed cost of one PyIRI call in (UT × point) evaluations (≈ 11 ms against ≈ 35 µs per point
+#: and UT with 21 altitudes; once the coefficient files are memoised, see :func:`_memoise_coefficients`)
+PYIRI_CALL_OVERHEAD = 300.0
 
 
 def saturation_current_density(n_e: float, t_e: float) -> float:
@@ -90,6 +94,29 @@ def date_of_day(day: int) -> _dt.date:
     return _dt.date(1970, 1, 1) + _dt.timedelta(days=int(day))
 
 
+def _memoise_coefficients(ml) -> None:
+    """Memoise PyIRI's reader of the CCIR/URSI/Es coefficient files (``read_ccir_ursi_coeff``).
+
+    It parses the month's text files on every call (≈ 65 ms, twice per ``IRI_density_1day``),
+    which makes small calls 10× dearer than the model itself. It is a pure function of
+    (month, folder, flags) and PyIRI only reads the arrays it returns; the memoised arrays are
+    read-only, so a write would fail loudly. Values are unchanged (the same arrays).
+    """
+    if getattr(ml.read_ccir_ursi_coeff, "edtsim_memoised", False):
+        return
+    original = ml.read_ccir_ursi_coeff
+
+    @functools.lru_cache(maxsize=32)
+    def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
+        out = original(mth, coeff_dir, *args, **kwargs)
+        for a in out:
+            a.flags.writeable = False
+        return out
+
+    read_ccir_ursi_coeff.edtsim_memoised = True
+    ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -117,6 +144,7 @@ def pyiri_profiles(
             import PyIRI
             import PyIRI.main_library as ml
 
+            _memoise_coefficients(ml)
             ccir_or_ursi = {"ccir": 0, "ursi": 1}[fof2_coefficients]
             out = ml.IRI_density_1day(
                 date.year, date.month, date.day, ut_hours, lon_deg, lat_deg, alt_km, f107, PyIRI.coeff_dir, ccir_or_ursi
@@ -187,23 +215,23 @@ class PyIRIIonosphere:
             alt_margin,
             PYIRI_ALTITUDE_LIMITS,
             log=True,
-            cache_key=("pyiri", self.f107, library, fof2_coefficients) if share_grids else None,
+            cache_key=("pyiri", self.f107, library, fof2_coefficients, N_E_FLOOR) if share_grids else None,
+            call_overhead=PYIRI_CALL_OVERHEAD,
         )
 
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
-        lon_g, lat_g = np.meshgrid(np.degrees(lon), np.degrees(lat), indexing="ij")
+        """n_e (m^-3) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt)."""
         edp = pyiri_profiles(
             date_of_day(day),
             ut / 3600.0,
-            lon_g.ravel(),
-            lat_g.ravel(),
+            np.degrees(lon),
+            np.degrees(lat),
             alt / 1e3,
             self.f107,
             self.library,
             self.fof2_coefficients,
         )
-        edp = edp.reshape(ut.size, alt.size, lon.size, lat.size).transpose(0, 2, 3, 1)
-        return np.maximum(edp, N_E_FLOOR)
+        return np.maximum(edp.transpose(0, 2, 1), N_E_FLOOR)
 
     def electron_density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:
         """n_e (m^-3) at Unix time, east longitude and geographic latitude (rad), height (m)."""
