@@ -56,8 +56,9 @@ def _run(env: Environment) -> list[dict]:
     return outs
 
 
-def _counts(env: Environment) -> dict[str, tuple[int, int, int]]:
-    return {k: (g.builds, g.builder_calls, g.cache_hits) for k, g in env.grid_models().items()}
+def _counts(env: Environment) -> dict[str, tuple[int, bool, int]]:
+    """(day grids started, whether the builder ran, grids taken from the process-wide cache) per model."""
+    return {k: (g.builds, g.builder_calls > 0, g.cache_hits) for k, g in env.grid_models().items()}
 
 
 def test_identical_environments_build_once_and_share_the_grid_objects() -> None:
@@ -65,8 +66,8 @@ def test_identical_environments_build_once_and_share_the_grid_objects() -> None:
     for env in (first, second):
         env.set_inputs(orbit_inputs(0.0, 0.0, 0.0))
         env.initialize(0)
-    assert _counts(first) == {"ionosphere": (1, 2, 0), "atmosphere": (1, 2, 0)}
-    assert _counts(second) == {"ionosphere": (0, 0, 1), "atmosphere": (0, 0, 1)}
+    assert _counts(first) == {"ionosphere": (1, True, 0), "atmosphere": (1, True, 0)}
+    assert _counts(second) == {"ionosphere": (0, False, 1), "atmosphere": (0, False, 1)}
     day = int(EPOCH // 86400)
     for kind in ("ionosphere", "atmosphere"):
         assert second.grid_models()[kind]._grids[day] is first.grid_models()[kind]._grids[day]
@@ -97,8 +98,8 @@ def test_any_differing_input_gets_its_own_grid(change: dict, rebuilt: set[str]) 
     other.set_inputs(orbit_inputs(0.0, 0.0, 0.0))
     other.initialize(0)
     for kind, grid in other.grid_models().items():
-        expected = (1, 2, 0) if kind in rebuilt else (0, 0, 1)
-        assert (grid.builds, grid.builder_calls, grid.cache_hits) == expected, kind
+        expected = (1, True, 0) if kind in rebuilt else (0, False, 1)
+        assert (grid.builds, grid.builder_calls > 0, grid.cache_hits) == expected, kind
 
 
 def test_outputs_bit_identical_with_and_without_the_cache() -> None:
@@ -118,20 +119,28 @@ def test_outputs_bit_identical_with_and_without_the_cache() -> None:
     assert len({o["n_e"] for o in cold}) == len(cold) and len({o["rho_atm"] for o in cold}) == len(cold)
 
 
-def test_shared_grids_are_not_mutated_by_their_users() -> None:
+def test_shared_grids_are_append_only() -> None:
+    """Another user of a shared grid may add nodes, never change one; adding a stored node again keeps it."""
     env = _env()
     _run(env)
     cached = [g for grids in daygrid._CACHE.values() for g in grids.values()]
     assert len(cached) >= 6
-    before = [bytes(g._data) for g in cached]
-    _run(_env())
-    assert [bytes(g._data) for g in cached] == before
-    with pytest.raises(TypeError):
-        cached[0]._data[0] = 1.0  # read-only buffer
+    before = [(bytes(g._data), dict(g._offsets)) for g in cached]
+    _run(_env(grid_altitude_margin=30e3))  # the same bands, other steps: reuses and may extend the grids
+    for g, (data, offsets) in zip(cached, before):
+        assert bytes(g._data)[: len(data)] == data
+        assert {k: g._offsets[k] for k in offsets} == offsets
+    grid = cached[0]
+    keys = grid.payload()["keys"][:3]
+    assert grid.add(keys, np.full((3, grid.n_alt), 7.0)) == 0
+    assert bytes(grid._data)[: len(before[0][0])] == before[0][0]
     # still picklable / deep-copyable (process pools), values unchanged
-    clone = pickle.loads(pickle.dumps(cached[0]))
-    assert bytes(clone._data) == before[0] and clone._data.readonly
-    assert clone(3600.0, 0.4, 0.01, 300e3) == cached[0](3600.0, 0.4, 0.01, 300e3)
+    clone = pickle.loads(pickle.dumps(grid))
+    assert bytes(clone._data) == bytes(grid._data) and clone._offsets == grid._offsets
+    ut, lon, lat, alt = 43800.0, 0.3 - OMEGA * 600.0, 0.02, 300e3  # the first point of TRAJECTORY
+    values = [g.evaluate(ut, lon, lat, alt) for g in (clone, grid)]
+    assert values[0] == values[1] and (values[0] is not None or len(cached) > 1)
+    np.testing.assert_array_equal(clone.payload()["values"], grid.payload()["values"])
     assert copy.deepcopy(env).get_outputs() == env.get_outputs()
 
 
@@ -142,7 +151,7 @@ SPEC = GridSpec(ut_step=21600.0, lon_step=math.radians(90.0), lat_step=math.radi
 
 def _toy(kind: str = "toy", scale: float = 1.0) -> DailyGridModel:
     def builder(day, ut, lon, lat, alt):
-        u, lo, la, al = np.meshgrid(ut, lon, lat, alt, indexing="ij")
+        u, lo, la, al = ut[:, None, None], lon[None, :, None], lat[None, :, None], alt[None, None, :]
         return scale * (1.0 + 0.1 * day + u / 86400.0 + np.cos(lo) ** 2 + la**2 + al / 1e6)
 
     return DailyGridModel(kind, builder, SPEC, 0.0, 50e3, (60e3, 2000e3), cache_key=(kind, scale))
@@ -189,7 +198,7 @@ def test_bound_is_per_kind_and_zero_disables(monkeypatch: pytest.MonkeyPatch) ->
 
 def test_no_cache_key_means_no_sharing() -> None:
     def builder(day, ut, lon, lat, alt):
-        return np.ones((ut.size, lon.size, lat.size, alt.size))
+        return np.ones((ut.size, lon.size, alt.size))
 
     models = [DailyGridModel("plain", builder, SPEC, 0.0, 50e3, (60e3, 2000e3)) for _ in range(2)]
     for m in models:

@@ -217,7 +217,9 @@ def _orbitorbit_inputs(t: float, inc: float = 1.0 * DEG) -> dict:
     n = math.sqrt(3.986004e14 / R300**3)
     u = n * t
     x, y, z = R300 * math.cos(u), R300 * math.sin(u) * math.cos(inc), R300 * math.sin(u) * math.sin(inc)
-    return orbit_inputs(math.asin(z / R300), math.atan2(y, x), OMEGA * t)
+    v = n * R300
+    v_eci = (-v * math.sin(u), v * math.cos(u) * math.cos(inc), v * math.cos(u) * math.sin(inc))
+    return {**orbit_inputs(math.asin(z / R300), math.atan2(y, x), OMEGA * t), "v_eci": v_eci}
 
 
 def test_pyiri_density_in_the_component(pyiri_env: Environment) -> None:
@@ -334,7 +336,6 @@ def test_one_day_run_from_midnight_builds_each_grid_once() -> None:
         env.set_inputs(inputs)
         env.step(k * step_s * NS_PER_S, step_s * NS_PER_S)
     assert [g.builds for g in grids.values()] == [1, 1]
-    assert [g.builder_calls for g in grids.values()] == [2, 2]
     n_e_end, rho_end = env.outputs["n_e"], env.outputs["rho_atm"]
     # one second later: strictly beyond the day's end → the next day's grid
     env.step(86400 * NS_PER_S, NS_PER_S)

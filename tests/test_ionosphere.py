@@ -93,7 +93,7 @@ def test_day_grid_reproduces_a_multilinear_function() -> None:
     lat = np.radians([-4.0, -2.0, 0.0, 2.0, 4.0])
     alt = np.array([200e3, 210e3, 220e3])
     values = np.array([[[[_multilinear(u, o, a, h) for h in alt] for a in lat] for o in lon] for u in ut])
-    grid = DayGrid(values, 21600.0, math.pi / 2, lat[0], lat[1] - lat[0], alt[0], 10e3, log=False)
+    grid = DayGrid.from_values(values, 21600.0, math.pi / 2, lat[0], lat[1] - lat[0], alt[0], 10e3, log=False)
     rng = np.random.default_rng(5)
     for _ in range(200):
         u, o = rng.uniform(0, 3 * 21600.0), rng.uniform(0, 3 * math.pi / 2)
@@ -107,7 +107,7 @@ def test_day_grid_log_mode_is_exponential_in_altitude_closed_in_ut_periodic_in_l
     scale = 50e3
     values = np.exp(-alt / scale)[None, None, None, :] * (2.0 + ut / 86400.0)[:, None, None, None]
     values = np.broadcast_to(values, (97, 72, 1, 20))
-    grid = DayGrid(values, 900.0, math.radians(5.0), 0.0, math.radians(2.0), 200e3, 10e3, log=True)
+    grid = DayGrid.from_values(values, 900.0, math.radians(5.0), 0.0, math.radians(2.0), 200e3, 10e3, log=True)
     assert grid(0.0, 0.0, 0.0, 237.3e3) == pytest.approx(2.0 * math.exp(-237.3e3 / scale), rel=1e-12)
     # the 24 h node is its own value (not 0 h of the same day): 3 vs 2
     assert grid(86400.0, 1.0, 0.0, 300e3) == pytest.approx(3.0 * math.exp(-300e3 / scale), rel=1e-12)
@@ -120,22 +120,23 @@ def test_day_grid_log_mode_is_exponential_in_altitude_closed_in_ut_periodic_in_l
         with pytest.raises(ModelRangeError, match="UT"):
             grid(ut_bad, 0.0, 0.0, 300e3)
     with pytest.raises(ModelRangeError):
-        DayGrid(-values, 900.0, 0.1, 0.0, 0.1, 0.0, 1.0, log=True)
+        DayGrid.from_values(-values, 900.0, 0.1, 0.0, 0.1, 0.0, 1.0, log=True)
 
 
 def test_grid_model_widens_band_without_changing_node_values() -> None:
     calls: list[tuple[int, int, int, int]] = []
 
     def builder(day, ut, lon, lat, alt):
-        calls.append((day, ut.size, lat.size, alt.size))
-        g = np.meshgrid(ut, lon, lat, alt, indexing="ij")
-        return np.exp(1e-5 * g[0] + np.sin(g[1]) + g[2] - g[3] / 60e3) * (1 + day % 3)
+        calls.append((day, ut.size, lon.size, alt.size))
+        u, lo, la, h = _points_grid(ut, lon, lat, alt)
+        return np.exp(1e-5 * u + np.sin(lo) + la - h / 60e3) * (1 + day % 3)
 
     spec = GridSpec(3600.0, math.radians(30.0), math.radians(5.0), 20e3)
     model = DailyGridModel("toy", builder, spec, math.radians(4.0), 50e3, (60e3, 2000e3))
     v0 = model.value(DAY, 3600.0, math.radians(30.0), math.radians(5.0), 300e3)  # a node
-    # lat −10…10° (5° steps), alt 240…360 km (20 km steps); UT 0…23 h of the day, then 0 h of the next
-    assert calls == [(DAY, 24, 5, 7), (DAY + 1, 1, 5, 7)]
+    # without a track, the whole band: lat −10…10° (5 nodes) × 12 lon nodes, alt 240…360 km
+    # (20 km steps); UT 0…23 h of the day in one call, then 0 h of the next date
+    assert calls == [(DAY, 24, 60, 7), (DAY + 1, 1, 60, 7)]
     assert model.band() == pytest.approx((-math.radians(10), math.radians(10), 240e3, 360e3))
     model.value(DAY, 100.0, 0.1, 0.0, 330e3)
     assert model.builds == 1 and len(calls) == 2  # inside the band: no rebuild
@@ -151,10 +152,15 @@ def test_grid_model_widens_band_without_changing_node_values() -> None:
         DailyGridModel("bad", builder, GridSpec(700.0), 0.1, 50e3, (0.0, 1e6))
 
 
+def _points_grid(ut, lon, lat, alt):
+    """UT, lon, lat, alt broadcast to a builder's output shape (n_ut, n_points, n_alt)."""
+    return ut[:, None, None], lon[None, :, None], lat[None, :, None], alt[None, None, :]
+
+
 def _absolute(day, ut, lon, lat, alt):
     """Toy model linear in absolute time (not periodic in UT): 1 + t/day since DAY, plus lat/alt terms."""
-    g = np.meshgrid(ut, lon, lat, alt, indexing="ij")
-    return 1.0 + (day - DAY) + g[0] / 86400.0 + 0.0 * g[1] + 0.5 * g[2] + 1e-6 * g[3]
+    u, lo, la, h = _points_grid(ut, lon, lat, alt)
+    return 1.0 + (day - DAY) + u / 86400.0 + 0.0 * lo + 0.5 * la + 1e-6 * h
 
 
 def test_day_grid_closes_on_the_next_date_and_day_end_uses_the_current_day() -> None:
