@@ -20,11 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from edtsim import __version__
+from edtsim import __version__, gridcache
 from edtsim.orchestrator import INTERRUPTED, Observer, Orchestrator, RunError, RunMeta, RunStatus
 from edtsim.recorder import TIME_CONVENTION, McapRecorder, summary_metadata
 from edtsim.scenario import Scenario
 from edtsim.transports.registry import DEFAULT_TRANSPORT
+
+gridcache.install()  # the environment's day grids persist between runs (edtsim/gridcache.py)
 
 NS_PER_S = 1_000_000_000
 SUMMARY_FILE = "summary.json"

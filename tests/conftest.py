@@ -8,8 +8,11 @@
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -20,6 +23,9 @@ if "EDTSIM_TEST_DOMAIN_ID" not in os.environ:
     # 1..101: valid for Fast DDS on Linux (ports below 65535), never the default 0.
     os.environ["EDTSIM_TEST_DOMAIN_ID"] = str(1 + os.getpid() % 101)
 os.environ["ROS_DOMAIN_ID"] = os.environ["EDTSIM_TEST_DOMAIN_ID"]
+# the environment's grid cache of the session: a fresh folder, never the user's ~/.cache
+os.environ["EDTSIM_GRID_CACHE"] = tempfile.mkdtemp(prefix="edtsim-test-grids-")
+atexit.register(shutil.rmtree, os.environ["EDTSIM_GRID_CACHE"], ignore_errors=True)
 
 REQUIRED_IN_CI = ("rclpy", "fmpy", "pythonfmu", "mcap", "rosbags")
 

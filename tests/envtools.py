@@ -7,7 +7,7 @@ import math
 import pytest
 
 from components.constants import R_EARTH
-from components.models.daygrid import clear_grid_cache
+from components.models.daygrid import clear_grid_cache, set_grid_store
 
 DEG = math.pi / 180.0
 EPOCH = 640180800.0  # 1990-04-15T12:00:00Z (Θ0 = 0)
@@ -16,9 +16,12 @@ OMEGA = 2.0 * math.pi / 86400.0
 
 @pytest.fixture(autouse=True)
 def empty_grid_cache():
-    """Each test starts with an empty process-wide day-grid cache (build counts do not depend on test order)."""
+    """Each test starts with an empty process-wide day-grid cache and no grid store (build counts do
+    not depend on test order or on an earlier run's disk cache)."""
     clear_grid_cache()
+    previous = set_grid_store(None)
     yield
+    set_grid_store(previous)
     clear_grid_cache()
 
 
