@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import zipfile
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -102,7 +103,7 @@ class DiskGridStore:
             with np.load(path, allow_pickle=False) as f:
                 keys, values = f["keys"], f["values"]
                 ok = str(f["key"]) == key_text(key) and str(f["checksum"]) == _checksum(keys, values)
-        except (OSError, ValueError, KeyError, EOFError):  # absent, truncated, not an npz, wrong fields
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # absent, damaged, wrong fields
             return None
         return {"keys": keys, "values": values} if ok else None
 

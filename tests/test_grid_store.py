@@ -1,0 +1,334 @@
+"""Day-grid nodes on demand, the grid-store hook of components.models.daygrid and edtsim's disk cache."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+
+import numpy as np
+import pytest
+from envtools import DEG, EPOCH, empty_grid_cache  # noqa: F401 (autouse fixture)
+
+from components.models import daygrid
+from components.models.daygrid import DailyGridModel, GridSpec, clear_grid_cache, set_grid_store
+from components.models.track import ground_track
+from edtsim import gridcache
+from edtsim.gridcache import DiskGridStore
+
+SPEC = GridSpec(ut_step=900.0, lon_step=math.radians(5.0), lat_step=math.radians(2.0), alt_step=10e3)
+DAY = int(EPOCH // 86400)
+MU = 3.986004e14
+R = 6371.2e3 + 400e3
+
+
+def _builder(calls: list | None = None):
+    def builder(day, ut, lon, lat, alt):
+        if calls is not None:
+            calls.append((day, ut.size, lon.size))
+        u, lo, la, h = ut[:, None, None], lon[None, :, None], lat[None, :, None], alt[None, None, :]
+        return np.exp(0.3 * np.sin(u / 7000.0 + day) + np.cos(lo) * la - h / 60e3) * (1.0 + 0.01 * np.sin(3 * lo))
+
+    return builder
+
+
+def _model(key: tuple | None = ("toy", 1.0), calls: list | None = None, inclination: float = 51.6 * DEG):
+    m = DailyGridModel("toy", _builder(calls), SPEC, inclination, 100e3, (60e3, 2000e3), cache_key=key)
+    return m
+
+
+def _state(t: float, inc: float) -> tuple[tuple, tuple]:
+    """Circular orbit at R, inclination inc, through +X at t = 0 (inertial)."""
+    n = math.sqrt(MU / R**3)
+    u = n * t
+    r = (R * math.cos(u), R * math.sin(u) * math.cos(inc), R * math.sin(u) * math.sin(inc))
+    v = (-n * R * math.sin(u), n * R * math.cos(u) * math.cos(inc), n * R * math.cos(u) * math.sin(inc))
+    return r, v
+
+
+def _fly(model: DailyGridModel, inc: float, hours: float = 6.0, step: float = 30.0) -> list[float]:
+    """Values along the orbit, with the model's track predicted from the current state (Θ = 0 at t = 0)."""
+    omega = 7.2921150e-5
+    t0 = DAY * 86400.0
+    state = {}
+
+    def track(ta, tb):
+        dt = np.arange(0.0, tb - ta + 1e-9, 5.0)
+        lon, lat, r = ground_track(*state["rv"], omega * (ta - t0), dt)
+        return ta + dt, lon, lat, r - 6371.2e3
+
+    model.track = track
+    out = []
+    for k in range(int(hours * 3600 / step)):
+        t = k * step
+        r, v = _state(t, inc)
+        state["rv"] = (r, v)
+        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
+        lat = math.asin(r[2] / R)
+        out.append(model.value_at(t0 + t, lon, lat, 400e3))
+    return out
+
+
+def test_nodes_follow_the_track_and_equal_the_whole_band_bit_for_bit() -> None:
+    inc = 51.6 * DEG
+    tracked = _model(key=None)
+    along = _fly(tracked, inc)
+    dense = _model(key=None)
+    dense.track = None
+    # the same samples from the whole band (no track: every node of the day is built)
+    full = _fly_without_track(dense, inc)
+    assert along == full  # bit for bit
+    grid_t, grid_d = tracked._grids[DAY], dense._grids[DAY]
+    assert len(grid_d) == grid_d.n_ut * grid_d.n_lon * grid_d.n_lat
+    assert len(grid_t) < 0.2 * len(grid_d)  # 6 h of an ISS-like track: a small part of the band
+    p_t, p_d = grid_t.payload(), grid_d.payload()
+    index = {int(k): i for i, k in enumerate(p_d["keys"])}
+    np.testing.assert_array_equal(p_t["values"], p_d["values"][[index[int(k)] for k in p_t["keys"]]])
+
+
+def _fly_without_track(model: DailyGridModel, inc: float) -> list[float]:
+    omega = 7.2921150e-5
+    out = []
+    for k in range(int(6.0 * 3600 / 30.0)):
+        t = k * 30.0
+        r, _ = _state(t, inc)
+        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
+        out.append(model.value_at(DAY * 86400.0 + t, lon, math.asin(r[2] / R), 400e3))
+    return out
+
+
+def test_a_wrong_prediction_costs_builds_not_accuracy() -> None:
+    inc = 51.6 * DEG
+    reference = _fly(_model(key=None), inc, hours=2.0)
+    wrong = _model(key=None)
+    # a track that always points at the other side of the Earth: every cell is a miss
+    wrong.track = lambda ta, tb: (np.array([ta]), np.array([math.pi]), np.array([0.0]), np.array([400e3]))
+    omega = 7.2921150e-5
+    values = []
+    for k in range(int(2.0 * 3600 / 30.0)):
+        t = k * 30.0
+        r, _ = _state(t, inc)
+        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
+        values.append(wrong.value_at(DAY * 86400.0 + t, lon, math.asin(r[2] / R), 400e3))
+    assert values == reference
+    assert wrong.builder_calls > 20  # one fill per cell entered
+
+
+def test_builder_calls_are_chunked_to_bound_memory(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(daygrid, "MAX_BATCH_VALUES", 5000)
+    calls: list = []
+    model = _model(key=None, calls=calls, inclination=10 * DEG)
+    model.value(DAY, 0.0, 0.0, 0.0, 400e3)  # no track: the whole band
+    n_alt = model._grids[DAY].n_alt
+    assert all(n_ut * n_pts * n_alt <= 5000 for _, n_ut, n_pts in calls)
+    assert len(calls) > 100 and len(model._grids[DAY]) == 97 * 72 * 13  # every node of the band ±(10° + 2°)
+
+
+class DictStore:
+    def __init__(self) -> None:
+        self.data: dict[tuple, dict] = {}
+        self.gets = self.puts = 0
+
+    def get(self, key):
+        self.gets += 1
+        return self.data.get(key)
+
+    def put(self, key, payload):
+        self.puts += 1
+        self.data[key] = {k: np.array(v) for k, v in payload.items()}
+
+
+def test_store_hook_round_trip_and_bad_payloads_are_ignored() -> None:
+    store = DictStore()
+    set_grid_store(store)
+    inc = 51.6 * DEG
+    first = _model()
+    cold = _fly(first, inc, hours=3.0)
+    assert store.puts == 0  # nothing handed over before a flush
+    first.flush()
+    assert store.puts == 1 and len(store.data) == 1
+    first.flush()
+    assert store.puts == 1  # nothing new since
+    clear_grid_cache()
+    calls: list = []
+    second = _model(calls=calls)
+    warm = _fly(second, inc, hours=3.0)
+    assert warm == cold and calls == [] and second.store_loads == 1
+    # a payload that does not fit the grid (wrong altitude rows) is ignored: the nodes are built again
+    (key,) = store.data
+    store.data[key] = {"keys": store.data[key]["keys"], "values": store.data[key]["values"][:, :3]}
+    clear_grid_cache()
+    calls.clear()
+    third = _model(calls=calls)
+    assert _fly(third, inc, hours=3.0) == cold and calls and third.store_loads == 0
+    set_grid_store(None)
+    clear_grid_cache()
+    assert _fly(_model(), inc, hours=3.0) == cold  # and without a store at all
+
+
+# --- the disk store --------------------------------------------------------------------------
+
+KEY = (daygrid.GRID_FORMAT, ("toy", 1.0), (900.0, 0.1, 0.1, 10e3), True, DAY, 3, (30, 50))
+
+
+def _payload(keys) -> dict:
+    keys = np.asarray(keys, dtype=np.int64)
+    return {"keys": keys, "values": np.outer(keys, np.ones(21)) * 0.5 + 1.0}
+
+
+@pytest.fixture
+def folder(tmp_path, monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.setenv("EDTSIM_GRID_CACHE", str(tmp_path / "grids"))
+    return tmp_path / "grids"
+
+
+def test_disk_store_round_trip_merge_and_off(folder, monkeypatch: pytest.MonkeyPatch) -> None:
+    store = DiskGridStore()
+    assert store.get(KEY) is None
+    store.put(KEY, _payload([1, 2, 3]))
+    store.put(KEY, _payload([3, 4]))  # merged with what is on disk
+    got = store.get(KEY)
+    assert sorted(got["keys"].tolist()) == [1, 2, 3, 4]
+    order = np.argsort(got["keys"])
+    np.testing.assert_array_equal(got["values"][order], _payload([1, 2, 3, 4])["values"])
+    assert [p.name for p in folder.iterdir()] == [store.path_for(KEY, folder).name]
+    assert gridcache.info()["files"] == 1
+    monkeypatch.setenv("EDTSIM_GRID_CACHE", "off")
+    assert gridcache.cache_dir() is None and store.get(KEY) is None
+    store.put(("other",), _payload([1]))
+    monkeypatch.setenv("EDTSIM_GRID_CACHE", str(folder))
+    assert len(list(folder.iterdir())) == 1
+    assert gridcache.clear() == 1 and not list(folder.iterdir())
+
+
+def test_default_folder_follows_xdg(monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
+    monkeypatch.delenv("EDTSIM_GRID_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert gridcache.cache_dir() == tmp_path / "edtsim" / "grids"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert gridcache.cache_dir() == __import__("pathlib").Path.home() / ".cache" / "edtsim" / "grids"
+
+
+def test_the_key_includes_the_library_versions(folder, monkeypatch: pytest.MonkeyPatch) -> None:
+    store = DiskGridStore()
+    store.put(KEY, _payload([1]))
+    assert "PyIRI" in gridcache.key_text(KEY) and "pymsis" in gridcache.key_text(KEY)
+    path = store.path_for(KEY, folder)
+    monkeypatch.setattr(gridcache, "library_versions", lambda: (("PyIRI", "9.9"), ("pymsis", "0"), ("numpy", "0")))
+    assert store.path_for(KEY, folder) != path and store.get(KEY) is None
+
+
+def test_a_corrupted_file_is_ignored_and_rebuilt(folder) -> None:
+    store = DiskGridStore()
+    store.put(KEY, _payload(range(200)))
+    path = store.path_for(KEY, folder)
+    raw = bytearray(path.read_bytes())
+    raw[len(raw) // 2] ^= 0xFF  # one flipped byte of the node values: the zip CRC and the checksum fail
+    path.write_bytes(bytes(raw))
+    assert store.get(KEY) is None
+    path.write_bytes(b"not a zip file")
+    assert store.get(KEY) is None
+    store.put(KEY, _payload([5]))  # replaces the bad file
+    assert store.get(KEY)["keys"].tolist() == [5]
+
+
+def test_the_size_bound_deletes_the_oldest_files(folder, monkeypatch: pytest.MonkeyPatch) -> None:
+    store = DiskGridStore()
+    for i in range(4):
+        store.put(KEY + (i,), _payload(range(200)))
+        os.utime(store.path_for(KEY + (i,), folder), (1000.0 + i, 1000.0 + i))
+    size = sum(p.stat().st_size for p in folder.iterdir())
+    monkeypatch.setenv("EDTSIM_GRID_CACHE_MAX_MB", str(0.6 * size / 1e6))
+    store.put(KEY + (9,), _payload([1]))
+    names = {p.name for p in folder.iterdir()}
+    assert store.path_for(KEY + (0,), folder).name not in names  # the oldest went first
+    assert store.path_for(KEY + (9,), folder).name in names
+    monkeypatch.setenv("EDTSIM_GRID_CACHE_MAX_MB", "-1")
+    with pytest.raises(ValueError, match="EDTSIM_GRID_CACHE_MAX_MB"):
+        gridcache.max_bytes()
+
+
+def _writer(args) -> int:
+    folder, start = args
+    os.environ["EDTSIM_GRID_CACHE"] = folder
+    store = DiskGridStore()
+    for i in range(15):
+        store.put(KEY, _payload(range(start + i * 10, start + i * 10 + 50)))
+        got = store.get(KEY)
+        assert got is not None  # never a partial file
+    return 0
+
+
+def test_concurrent_writers_leave_a_valid_file(folder) -> None:
+    folder.mkdir(parents=True)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(3) as pool:
+        assert pool.map(_writer, [(str(folder), s) for s in (0, 1000, 2000)]) == [0, 0, 0]
+    got = DiskGridStore().get(KEY)
+    assert got is not None and got["keys"].size >= 50
+    np.testing.assert_array_equal(got["values"], _payload(got["keys"])["values"])  # every node its own value
+    assert not [p for p in folder.iterdir() if p.name.startswith(".tmp-")]
+
+
+# --- the real models -------------------------------------------------------------------------
+
+
+def test_pyiri_and_msis_nodes_do_not_depend_on_the_other_nodes_of_the_call() -> None:
+    """The premise of building nodes on demand: a subset call gives the same bits (CCIR maps, pymsis)."""
+    from components.models.atmosphere import MSISAtmosphere
+    from components.models.ionosphere import PyIRIIonosphere
+
+    rng = np.random.default_rng(11)
+    lon = np.radians(np.arange(72) * 5.0)
+    lat = np.radians(np.arange(-10, 11) * 2.0)
+    lon_p, lat_p = (a.ravel() for a in np.meshgrid(lon, lat, indexing="ij"))
+    alt = np.arange(25, 36) * 10e3
+    ut = np.arange(12) * 900.0
+    for model in (PyIRIIonosphere(110.634), MSISAtmosphere(110.634)):
+        full = model._build(DAY, ut, lon_p, lat_p, alt)
+        for _ in range(4):
+            iu = np.sort(rng.choice(ut.size, rng.integers(1, 4), replace=False))
+            ip = rng.choice(lon_p.size, rng.integers(1, 60), replace=False)
+            np.testing.assert_array_equal(model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt), full[iu][:, ip])
+
+
+def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folder) -> None:
+    from components.contract import NS_PER_S
+    from components.environment import Environment
+
+    params = {
+        "epoch_unix": EPOCH,
+        "atmosphere_model": "msis",
+        "band_latitude": 51.6 * DEG,
+        "grid_ut_step": 3600.0,
+        "grid_longitude_step": 15 * DEG,
+        "grid_latitude_step": 5 * DEG,
+    }
+    omega = 7.2921150e-5
+
+    def run() -> tuple[list, Environment]:
+        env = Environment(**params)
+        outs = []
+        for k in range(40):
+            t = 150.0 * k
+            r, v = _state(t, 51.6 * DEG)
+            lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
+            env.set_inputs(
+                {"r_eci": r, "v_eci": v, "latitude": math.asin(r[2] / R), "longitude": lon,
+                 "altitude": R - 6371.2e3, "earth_rotation_angle": omega * t}
+            )  # fmt: skip
+            env.initialize(0) if k == 0 else env.step(int(150.0 * (k - 1) * NS_PER_S), int(150.0 * NS_PER_S))
+            outs.append(dict(env.get_outputs()))
+        env.terminate()
+        return outs, env
+
+    bare, _ = run()  # no store installed (the autouse fixture)
+    set_grid_store(DiskGridStore())
+    clear_grid_cache()
+    cold, env = run()
+    assert all(g.builder_calls > 0 for g in env.grid_models().values())
+    assert len(list(folder.iterdir())) == 2  # one file per model
+    clear_grid_cache()
+    warm, env = run()
+    assert all(g.builder_calls == 0 and g.store_loads == 1 for g in env.grid_models().values())
+    assert bare == cold == warm
