@@ -107,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--days", type=float, default=1.0, help="simulated days of the orbit cases (default 1)")
     parser.add_argument("--long-days", type=int, default=5, help="simulated days of the long case (default 5)")
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
+    parser.add_argument(
+        "--repeat", type=int, default=1, help="runs of the orbit cases, interleaved; the fastest is kept (default 1)"
+    )
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -120,8 +123,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--cases: unknown {unknown}; allowed: {', '.join(CASES)}")
     base_env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     results: dict[str, dict] = {}
+    orbit_cases = [c for c in cases if c in ("equator", "iss", "sso")]
+    for _ in range(max(1, args.repeat)):
+        for name in orbit_cases:
+            r = run_case(name, args.days, {**base_env, "EDTSIM_GRID_CACHE": "off"})
+            print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
+            if name not in results or r["process_s"] < results[name]["process_s"]:
+                results[name] = r
     with tempfile.TemporaryDirectory() as cache:
-        for name in cases:
+        for name in [c for c in cases if c not in orbit_cases]:
             grid_cache = cache if name in ("cold", "warm") else "off"
             days = args.long_days if name == "long" else args.days
             results[name] = run_case(name, days, {**base_env, "EDTSIM_GRID_CACHE": grid_cache})
@@ -129,7 +139,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
 
     ref = results.get("equator")
-    print(f"\nenvironment grids, {args.days:g} simulated day(s) per case, each in a fresh process")
+    print(
+        f"\nenvironment grids, {args.days:g} simulated day(s) per case, each in a fresh process"
+        f" (orbit cases: fastest of {max(1, args.repeat)})"
+    )
     print(f"{'case':<9}{'process s':>10}{'run s':>8}{'env s':>8}{'peak RSS MB':>13}{'time ×eq':>10}{'RSS ×eq':>9}")
     for name, r in results.items():
         if name == "long":

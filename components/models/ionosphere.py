@@ -57,9 +57,10 @@ from components.models.errors import ModelRangeError
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
-#: fixed cost of one PyIRI call in (UT × point) evaluations (≈ 11 ms against ≈ 35 µs per point
-#: and UT with 21 altitudes; once the coefficient files are memoised, see :func:`_memoise_coefficients`)
-PYIRI_CALL_OVERHEAD = 300.0
+#: fixed cost of one PyIRI call in (UT × point) evaluations (≈ 12–20 ms against ≈ 25–45 µs per
+#: point and UT with 21 altitudes, once the coefficient files are memoised, see
+#: :func:`_memoise_coefficients`; 300–1200 measured within 10 % of each other at 97.8°)
+PYIRI_CALL_OVERHEAD = 600.0
 
 
 def saturation_current_density(n_e: float, t_e: float) -> float:
