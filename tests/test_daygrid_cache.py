@@ -102,8 +102,9 @@ def test_any_differing_input_gets_its_own_grid(change: dict, rebuilt: set[str]) 
         assert (grid.builds, grid.builder_calls > 0, grid.cache_hits) == expected, kind
 
 
-def test_outputs_bit_identical_with_and_without_the_cache() -> None:
+def test_outputs_bit_identical_with_and_without_the_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     """Band widening (latitude, altitude) and a new UT day included; compared with ==, not approx."""
+    monkeypatch.setattr(daygrid, "GRID_CACHE_SIZE", 8)  # the trajectory's 4 grids per kind stay cached
     cold = _run(_env())
     warm_env = _env()
     warm = _run(warm_env)
@@ -158,7 +159,7 @@ def _toy(kind: str = "toy", scale: float = 1.0) -> DailyGridModel:
 
 
 def test_lru_bound_and_eviction_order(monkeypatch: pytest.MonkeyPatch) -> None:
-    assert daygrid.GRID_CACHE_SIZE == 8
+    assert daygrid.GRID_CACHE_SIZE == 3
     monkeypatch.setattr(daygrid, "GRID_CACHE_SIZE", 3)
     writer = _toy()
     for day in range(5):

@@ -46,25 +46,32 @@ def _state(t: float, inc: float) -> tuple[tuple, tuple]:
     return r, v
 
 
-def _fly(model: DailyGridModel, inc: float, hours: float = 6.0, step: float = 30.0) -> list[float]:
-    """Values along the orbit, with the model's track predicted from the current state (Θ = 0 at t = 0)."""
-    omega = 7.2921150e-5
+OMEGA_E = 7.2921150e-5
+
+
+def _positions(inc: float, hours: float, step: float = 30.0):
+    """(t, state, lon, lat) along the orbit every ``step`` s (Θ = 0 at t = 0)."""
+    for k in range(int(hours * 3600 / step)):
+        t = k * step
+        r, v = _state(t, inc)
+        yield t, (r, v), math.remainder(math.atan2(r[1], r[0]) - OMEGA_E * t, 2 * math.pi), math.asin(r[2] / R)
+
+
+def _fly(model: DailyGridModel, inc: float, hours: float = 6.0, use_track: bool = True) -> list[float]:
+    """Values along the orbit; with ``use_track`` the model's track is predicted from the current state."""
     t0 = DAY * 86400.0
     state = {}
 
     def track(ta, tb):
         dt = np.arange(0.0, tb - ta + 1e-9, 5.0)
-        lon, lat, r = ground_track(*state["rv"], omega * (ta - t0), dt)
+        lon, lat, r = ground_track(*state["rv"], OMEGA_E * (ta - t0), dt)
         return ta + dt, lon, lat, r - 6371.2e3
 
-    model.track = track
+    if use_track:
+        model.track = track
     out = []
-    for k in range(int(hours * 3600 / step)):
-        t = k * step
-        r, v = _state(t, inc)
-        state["rv"] = (r, v)
-        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
-        lat = math.asin(r[2] / R)
+    for t, rv, lon, lat in _positions(inc, hours):
+        state["rv"] = rv
         out.append(model.value_at(t0 + t, lon, lat, 400e3))
     return out
 
@@ -74,9 +81,7 @@ def test_nodes_follow_the_track_and_equal_the_whole_band_bit_for_bit() -> None:
     tracked = _model(key=None)
     along = _fly(tracked, inc)
     dense = _model(key=None)
-    dense.track = None
-    # the same samples from the whole band (no track: every node of the day is built)
-    full = _fly_without_track(dense, inc)
+    full = _fly(dense, inc, use_track=False)  # no track: every node of the band is built
     assert along == full  # bit for bit
     grid_t, grid_d = tracked._grids[DAY], dense._grids[DAY]
     assert len(grid_d) == grid_d.n_ut * grid_d.n_lon * grid_d.n_lat
@@ -86,31 +91,13 @@ def test_nodes_follow_the_track_and_equal_the_whole_band_bit_for_bit() -> None:
     np.testing.assert_array_equal(p_t["values"], p_d["values"][[index[int(k)] for k in p_t["keys"]]])
 
 
-def _fly_without_track(model: DailyGridModel, inc: float) -> list[float]:
-    omega = 7.2921150e-5
-    out = []
-    for k in range(int(6.0 * 3600 / 30.0)):
-        t = k * 30.0
-        r, _ = _state(t, inc)
-        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
-        out.append(model.value_at(DAY * 86400.0 + t, lon, math.asin(r[2] / R), 400e3))
-    return out
-
-
 def test_a_wrong_prediction_costs_builds_not_accuracy() -> None:
     inc = 51.6 * DEG
     reference = _fly(_model(key=None), inc, hours=2.0)
     wrong = _model(key=None)
     # a track that always points at the other side of the Earth: every cell is a miss
     wrong.track = lambda ta, tb: (np.array([ta]), np.array([math.pi]), np.array([0.0]), np.array([400e3]))
-    omega = 7.2921150e-5
-    values = []
-    for k in range(int(2.0 * 3600 / 30.0)):
-        t = k * 30.0
-        r, _ = _state(t, inc)
-        lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
-        values.append(wrong.value_at(DAY * 86400.0 + t, lon, math.asin(r[2] / R), 400e3))
-    assert values == reference
+    assert _fly(wrong, inc, hours=2.0, use_track=False) == reference
     assert wrong.builder_calls > 20  # one fill per cell entered
 
 
@@ -304,20 +291,15 @@ def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folde
         "grid_longitude_step": 15 * DEG,
         "grid_latitude_step": 5 * DEG,
     }
-    omega = 7.2921150e-5
-
     def run() -> tuple[list, Environment]:
         env = Environment(**params)
         outs = []
-        for k in range(40):
-            t = 150.0 * k
-            r, v = _state(t, 51.6 * DEG)
-            lon = math.remainder(math.atan2(r[1], r[0]) - omega * t, 2 * math.pi)
+        for k, (t, (r, v), lon, lat) in enumerate(_positions(51.6 * DEG, hours=100 / 60, step=150.0)):
             env.set_inputs(
-                {"r_eci": r, "v_eci": v, "latitude": math.asin(r[2] / R), "longitude": lon,
-                 "altitude": R - 6371.2e3, "earth_rotation_angle": omega * t}
+                {"r_eci": r, "v_eci": v, "latitude": lat, "longitude": lon,
+                 "altitude": R - 6371.2e3, "earth_rotation_angle": OMEGA_E * t}
             )  # fmt: skip
-            env.initialize(0) if k == 0 else env.step(int(150.0 * (k - 1) * NS_PER_S), int(150.0 * NS_PER_S))
+            env.initialize(0) if k == 0 else env.step(int((t - 150.0) * NS_PER_S), int(150.0 * NS_PER_S))
             outs.append(dict(env.get_outputs()))
         env.terminate()
         return outs, env

@@ -77,7 +77,7 @@ TrackPredictor = Callable[[float, float], tuple[np.ndarray, np.ndarray, np.ndarr
 
 #: day grids kept per model kind (``cache_key[0]``) in the process-wide LRU cache; 0 disables
 #: sharing. Read at every insertion, so it can be changed at run time (e.g. a test's monkeypatch).
-GRID_CACHE_SIZE = 8
+GRID_CACHE_SIZE = 3
 #: how far ahead (s) the predicted track decides which nodes to build when one is missing
 TRACK_HORIZON = 3.0 * 3600.0
 #: half-width (rad) of the box around each predicted position whose cells are built: this

@@ -96,26 +96,50 @@ def date_of_day(day: int) -> _dt.date:
 
 
 def _memoise_coefficients(ml) -> None:
-    """Memoise PyIRI's reader of the CCIR/URSI/Es coefficient files (``read_ccir_ursi_coeff``).
+    """Memoise two of PyIRI's per-call costs, values unchanged (``_memoise_pyiri`` once per process).
 
-    It parses the month's text files on every call (≈ 65 ms, twice per ``IRI_density_1day``),
-    which makes small calls 10× dearer than the model itself. It is a pure function of
-    (month, folder, flags) and PyIRI only reads the arrays it returns; the memoised arrays are
-    read-only, so a write would fail loudly. Values are unchanged (the same arrays).
+    * ``read_ccir_ursi_coeff`` parses the month's coefficient text files on every call (≈ 65 ms,
+      twice per ``IRI_density_1day``). It is a pure function of (month, folder, flags) and
+      PyIRI only reads the arrays; the memoised arrays are read-only, so a write fails loudly.
+    * ``igrf_library.inclination`` (magnetic inclination at 300 km for modip) reads the IGRF
+      file and evaluates the field for every point (≈ 6 ms per call even for one point). It is
+      evaluated point by point, so its value at a point is memoised per (folder, decimal year,
+      altitude) and only new points are computed — a call whose points were all seen before
+      (the day grids revisit lattice points) skips it. Bit-identical (``tests/test_grid_store.py``).
     """
     if getattr(ml.read_ccir_ursi_coeff, "edtsim_memoised", False):
         return
-    original = ml.read_ccir_ursi_coeff
+    read_original = ml.read_ccir_ursi_coeff
+    igrf = ml.igrf
+    inc_original = igrf.inclination
+    tables: dict[tuple, dict[tuple[float, float], float]] = {}
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
-        out = original(mth, coeff_dir, *args, **kwargs)
+        out = read_original(mth, coeff_dir, *args, **kwargs)
         for a in out:
             a.flags.writeable = False
         return out
 
+    def inclination(coeff_dir, date_decimal, alon, alat, alt=300.0, only_inc=True):
+        if not only_inc:
+            return inc_original(coeff_dir, date_decimal, alon, alat, alt, only_inc)
+        lon = np.asarray(alon, dtype=float).ravel()
+        lat = np.asarray(alat, dtype=float).ravel()
+        if len(tables) > 64 or sum(len(t) for t in tables.values()) > 500_000:
+            tables.clear()  # bound the memory (many months or scattered points)
+        table = tables.setdefault((coeff_dir, float(date_decimal), float(alt)), {})
+        points = list(zip(lon.tolist(), lat.tolist()))
+        new = [i for i, p in enumerate(points) if p not in table]
+        if new:
+            values = inc_original(coeff_dir, date_decimal, lon[new], lat[new], alt, True)
+            for i, v in zip(new, np.asarray(values, dtype=float).ravel().tolist()):
+                table[points[i]] = v
+        return np.array([table[p] for p in points], dtype=float).reshape(np.shape(alon))
+
     read_ccir_ursi_coeff.edtsim_memoised = True
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
+    igrf.inclination = inclination
 
 
 def pyiri_profiles(
