@@ -28,8 +28,9 @@ so ``STATE_ATTRS`` is empty. The grid nodes are built where the vehicle goes: wh
 needs a missing node, those along the ground track predicted for the next 3 h from
 (r_eci, v_eci, Θ) (:meth:`Environment._predict_track`, two-body motion), in a few PyIRI/pymsis
 calls (≈ 0.6–1.7 s of PyIRI per day, whatever the inclination). A day grid covers the
-closed UT interval [0 h, 24 h] (its 24 h node is 00:00 UT of the next date), so a sample exactly at 24:00 UT uses it and a one-day run from 00:00 UT builds
-one grid per model; n_e and ρ are continuous across 0 UT.
+closed UT interval [0 h, 24 h] (its 24 h node is 00:00 UT of the next date), so a sample
+exactly at 24:00 UT uses it and a one-day run from 00:00 UT starts one grid per model; n_e
+and ρ are continuous across 0 UT.
 
 The day grids are shared process-wide (``share_grids=True``; bounded LRU cache of
 :mod:`components.models.daygrid`, ``GRID_CACHE_SIZE`` grids per model kind): a second
