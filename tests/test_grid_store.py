@@ -291,6 +291,7 @@ def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folde
         "grid_longitude_step": 15 * DEG,
         "grid_latitude_step": 5 * DEG,
     }
+
     def run() -> tuple[list, Environment]:
         env = Environment(**params)
         outs = []
