@@ -263,7 +263,7 @@ def test_concurrent_writers_leave_a_valid_file(folder) -> None:
 def test_pyiri_and_msis_nodes_do_not_depend_on_the_other_nodes_of_the_call() -> None:
     """The premise of building nodes on demand: a subset call gives the same bits (CCIR maps, pymsis)."""
     from components.models.atmosphere import MSISAtmosphere
-    from components.models.ionosphere import PyIRIIonosphere
+    from components.models.ionosphere import PyIRIIonosphere, clear_pyiri_memo
 
     rng = np.random.default_rng(11)
     lon = np.radians(np.arange(72) * 5.0)
@@ -272,11 +272,19 @@ def test_pyiri_and_msis_nodes_do_not_depend_on_the_other_nodes_of_the_call() -> 
     alt = np.arange(25, 36) * 10e3
     ut = np.arange(12) * 900.0
     for model in (PyIRIIonosphere(110.634), MSISAtmosphere(110.634)):
-        full = model._build(DAY, ut, lon_p, lat_p, alt)
+        subsets = []
         for _ in range(4):
             iu = np.sort(rng.choice(ut.size, rng.integers(1, 4), replace=False))
             ip = rng.choice(lon_p.size, rng.integers(1, 60), replace=False)
-            np.testing.assert_array_equal(model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt), full[iu][:, ip])
+            clear_pyiri_memo()  # each subset from scratch (PyIRI's per-point memo empty)
+            subsets.append((iu, ip, model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt)))
+        clear_pyiri_memo()
+        full = model._build(DAY, ut, lon_p, lat_p, alt)
+        for iu, ip, values in subsets:
+            np.testing.assert_array_equal(values, full[iu][:, ip])
+        # and with the memo warm (the whole lattice seen): the same bits again
+        iu, ip, values = subsets[0]
+        np.testing.assert_array_equal(model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt), values)
 
 
 def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folder) -> None:

@@ -95,24 +95,48 @@ def date_of_day(day: int) -> _dt.date:
     return _dt.date(1970, 1, 1) + _dt.timedelta(days=int(day))
 
 
+#: per-point memo of PyIRI's point-wise functions: (function, context) → {point: value}
+_POINT_MEMO: dict[tuple, dict[tuple, object]] = {}
+#: entries (points) kept in :data:`_POINT_MEMO` before it is emptied (≈ 40 MB at most)
+POINT_MEMO_LIMIT = 60_000
+
+
+def clear_pyiri_memo() -> None:
+    """Empty the per-point memo of PyIRI's inclination and geographic functions (tests)."""
+    _POINT_MEMO.clear()
+
+
+def _per_point(context: tuple, points: list[tuple], compute) -> list:
+    """Values at ``points`` from the memo of ``context``; ``compute(indices)`` evaluates the new ones."""
+    if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
+        _POINT_MEMO.clear()
+    table = _POINT_MEMO.setdefault(context, {})
+    new = [i for i, p in enumerate(points) if p not in table]
+    if new:
+        for i, v in zip(new, compute(new)):
+            table[points[i]] = v
+    return [table[p] for p in points]
+
+
 def _memoise_coefficients(ml) -> None:
-    """Memoise two of PyIRI's per-call costs, values unchanged (``_memoise_pyiri`` once per process).
+    """Memoise PyIRI's per-call and per-point costs that do not depend on UT; values unchanged.
 
     * ``read_ccir_ursi_coeff`` parses the month's coefficient text files on every call (≈ 65 ms,
       twice per ``IRI_density_1day``). It is a pure function of (month, folder, flags) and
       PyIRI only reads the arrays; the memoised arrays are read-only, so a write fails loudly.
-    * ``igrf_library.inclination`` (magnetic inclination at 300 km for modip) reads the IGRF
-      file and evaluates the field for every point (≈ 6 ms per call even for one point). It is
-      evaluated point by point, so its value at a point is memoised per (folder, decimal year,
-      altitude) and only new points are computed — a call whose points were all seen before
-      (the day grids revisit lattice points) skips it. Bit-identical (``tests/test_grid_store.py``).
+    * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
+      even for one point: it reads the IGRF file) and ``set_global_functions`` (the Jones–Gallet
+      geographic functions G_k(lon, lat, modip), a Python loop over ≈ 76 terms) are evaluated
+      point by point: their value at a point is memoised (:data:`_POINT_MEMO`) and only new
+      points are computed, so a call on lattice points seen before skips them. Bit-identical
+      (``tests/test_grid_store.py`` compares cold subsets with a whole-lattice call).
     """
     if getattr(ml.read_ccir_ursi_coeff, "edtsim_memoised", False):
         return
     read_original = ml.read_ccir_ursi_coeff
     igrf = ml.igrf
     inc_original = igrf.inclination
-    tables: dict[tuple, dict[tuple[float, float], float]] = {}
+    global_original = ml.set_global_functions
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
@@ -126,20 +150,31 @@ def _memoise_coefficients(ml) -> None:
             return inc_original(coeff_dir, date_decimal, alon, alat, alt, only_inc)
         lon = np.asarray(alon, dtype=float).ravel()
         lat = np.asarray(alat, dtype=float).ravel()
-        if len(tables) > 64 or sum(len(t) for t in tables.values()) > 500_000:
-            tables.clear()  # bound the memory (many months or scattered points)
-        table = tables.setdefault((coeff_dir, float(date_decimal), float(alt)), {})
+
+        def compute(new: list[int]) -> list[float]:
+            return np.asarray(inc_original(coeff_dir, date_decimal, lon[new], lat[new], alt, True), float).tolist()
+
         points = list(zip(lon.tolist(), lat.tolist()))
-        new = [i for i, p in enumerate(points) if p not in table]
-        if new:
-            values = inc_original(coeff_dir, date_decimal, lon[new], lat[new], alt, True)
-            for i, v in zip(new, np.asarray(values, dtype=float).ravel().tolist()):
-                table[points[i]] = v
-        return np.array([table[p] for p in points], dtype=float).reshape(np.shape(alon))
+        values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
+        return np.array(values, dtype=float).reshape(np.shape(alon))
+
+    def set_global_functions(Q, nk, alon, alat, modip):
+        lon = np.asarray(alon, dtype=float).ravel()
+        lat = np.asarray(alat, dtype=float).ravel()
+        mod = np.asarray(modip, dtype=float).ravel()
+
+        def compute(new: list[int]) -> list[np.ndarray]:
+            return list(np.asarray(global_original(Q, nk, lon[new], lat[new], mod[new]), dtype=float).T.copy())
+
+        points = list(zip(lon.tolist(), lat.tolist(), mod.tolist()))
+        context = ("global_functions", tuple(np.asarray(Q).ravel().tolist()), int(nk))
+        columns = _per_point(context, points, compute)
+        return np.stack(columns, axis=1) if columns else np.zeros((int(nk), 0))
 
     read_ccir_ursi_coeff.edtsim_memoised = True
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
     igrf.inclination = inclination
+    ml.set_global_functions = set_global_functions
 
 
 def pyiri_profiles(
