@@ -2,7 +2,8 @@
 
 Each case runs the baseline scenario (PyIRI ionosphere, dt = 10 s, recording off) in a fresh
 Python process, so its peak RSS is its own; times are the whole process (interpreter start,
-imports, run) and the run alone, with the environment component's share:
+imports, run: wall and CPU — the CPU time is the steadier figure on a shared machine) and
+the run alone, with the environment component's share:
 
 * ``equator``   — the baseline (1° inclination, 300 km), one day, grid cache off;
 * ``iss``       — the same at 51.6° (ISS), cache off;
@@ -81,10 +82,12 @@ def child(overrides: list[str], days: float) -> dict:
         result = run_scenario(scenario, Path(tmp) / "run", record=False, observers=[meter])
         run_s = time.perf_counter() - t0
     timings = result.summary.get("run", {}).get("timings_s", {}) if isinstance(result.summary, dict) else {}
+    usage = resource.getrusage(resource.RUSAGE_SELF)
     return {
+        "cpu_s": usage.ru_utime + usage.ru_stime,
         "run_s": run_s,
         "environment_s": timings.get("environment", float("nan")),
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
+        "peak_rss_mb": usage.ru_maxrss / 1e3,
         "days": meter.days,
     }
 
@@ -108,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--long-days", type=int, default=5, help="simulated days of the long case (default 5)")
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
     parser.add_argument(
-        "--repeat", type=int, default=1, help="runs of the orbit cases, interleaved; the fastest is kept (default 1)"
+        "--repeat", type=int, default=1, help="runs of the orbit cases, interleaved; the least CPU is kept (default 1)"
     )
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         for name in orbit_cases:
             r = run_case(name, args.days, {**base_env, "EDTSIM_GRID_CACHE": "off"})
             print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
-            if name not in results or r["process_s"] < results[name]["process_s"]:
+            if name not in results or r["cpu_s"] < results[name]["cpu_s"]:
                 results[name] = r
     with tempfile.TemporaryDirectory() as cache:
         for name in [c for c in cases if c not in orbit_cases]:
@@ -141,17 +144,19 @@ def main(argv: list[str] | None = None) -> int:
     ref = results.get("equator")
     print(
         f"\nenvironment grids, {args.days:g} simulated day(s) per case, each in a fresh process"
-        f" (orbit cases: fastest of {max(1, args.repeat)})"
+        f" (orbit cases: least CPU of {max(1, args.repeat)})"
     )
-    print(f"{'case':<9}{'process s':>10}{'run s':>8}{'env s':>8}{'peak RSS MB':>13}{'time ×eq':>10}{'RSS ×eq':>9}")
+    print(
+        f"{'case':<9}{'process s':>10}{'CPU s':>8}{'run s':>8}{'env s':>8}{'peak RSS MB':>13}"
+        f"{'time ×eq':>10}{'CPU ×eq':>9}{'RSS ×eq':>9}"
+    )
     for name, r in results.items():
         if name == "long":
             continue
-        t_ratio = r["process_s"] / ref["process_s"] if ref else float("nan")
-        m_ratio = r["peak_rss_mb"] / ref["peak_rss_mb"] if ref else float("nan")
+        ratios = [r[k] / ref[k] if ref else float("nan") for k in ("process_s", "cpu_s", "peak_rss_mb")]
         print(
-            f"{name:<9}{r['process_s']:>10.2f}{r['run_s']:>8.2f}{r['environment_s']:>8.2f}"
-            f"{r['peak_rss_mb']:>13.0f}{t_ratio:>10.2f}{m_ratio:>9.2f}"
+            f"{name:<9}{r['process_s']:>10.2f}{r['cpu_s']:>8.2f}{r['run_s']:>8.2f}{r['environment_s']:>8.2f}"
+            f"{r['peak_rss_mb']:>13.0f}{ratios[0]:>10.2f}{ratios[1]:>9.2f}{ratios[2]:>9.2f}"
         )
     if "cold" in results and "warm" in results:
         c, w = results["cold"], results["warm"]
