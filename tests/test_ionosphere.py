@@ -77,6 +77,10 @@ def test_f107_from_sunspot_number() -> None:
     """FLAG F3: R12 = 60 → F10.7 ≈ 110.6 (PyIRI's R12_2_F107 = 63.75 + 0.728 R + 8.9e-4 R²)."""
     assert f107_from_sunspot_number(60.0) == pytest.approx(110.634, rel=1e-12)
     assert f107_from_sunspot_number(0.0) == pytest.approx(63.75, rel=1e-12)
+    from PyIRI.main_library import R12_2_F107
+
+    for r12 in (0.0, 1.0, 37.3, 60.0, 120.0, 155.55, 400.0):  # restated: the same bits as PyIRI's
+        assert f107_from_sunspot_number(r12) == float(R12_2_F107(r12))
 
 
 # --- the daily-grid machinery ------------------------------------------------------------

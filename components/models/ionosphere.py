@@ -83,11 +83,12 @@ def electron_temperature_day_night(
 def f107_from_sunspot_number(r12: float) -> float:
     """F10.7 (sfu) from the 12-month sunspot number with PyIRI's conversion (IRI-2020, irisub.for).
 
-    F10.7 = 63.75 + 0.728 R12 + 8.9e-4 R12² — ``PyIRI.main_library.R12_2_F107``.
+    F10.7 = 63.75 + 0.728 R12 + 8.9e-4 R12² — ``PyIRI.main_library.R12_2_F107``, restated with
+    the same operations (bit-identical, tested) so that a run whose grid nodes all come from the
+    cache does not import PyIRI (≈ 1 s).
     """
-    from PyIRI.main_library import R12_2_F107
-
-    return float(R12_2_F107(float(r12)))
+    r12 = float(r12)
+    return 63.75 + 0.728 * r12 + 8.9e-4 * r12**2
 
 
 def date_of_day(day: int) -> _dt.date:
