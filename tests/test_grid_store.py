@@ -99,6 +99,20 @@ def test_a_wrong_prediction_costs_builds_not_accuracy() -> None:
     wrong.track = lambda ta, tb: (np.array([ta]), np.array([math.pi]), np.array([0.0]), np.array([400e3]))
     assert _fly(wrong, inc, hours=2.0, use_track=False) == reference
     assert wrong.builder_calls > 20  # one fill per cell entered
+    # a wrong track that goes somewhere new at every call: misses shrink the horizon, so the
+    # wasted nodes stay below the needed ones (with the full 3 h horizon at every miss: 2.8×)
+    right = _model(key=None)
+    _fly(right, inc, hours=2.0)
+    other = _model(key=None)
+    elsewhere = lambda ta, tb: (  # noqa: E731
+        ta + np.arange(0.0, tb - ta, 5.0),
+        (ta / 50.0) % 6.0 + np.linspace(0.0, 3.0, int((tb - ta) // 5.0)),
+        np.full(int((tb - ta) // 5.0), -0.5),
+        np.full(int((tb - ta) // 5.0), 400e3),
+    )
+    other.track = elsewhere
+    assert _fly(other, inc, hours=2.0, use_track=False) == reference
+    assert other.nodes_built < 2 * right.nodes_built
 
 
 def test_builder_calls_are_chunked_to_bound_memory(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -492,6 +492,8 @@ class DailyGridModel:
             hash(cache_key)  # TypeError now (unhashable input) rather than at the first build
         self.cache_key = cache_key
         self.track: TrackPredictor | None = None
+        self._horizon = TRACK_HORIZON  # shrinks while predictions miss (e.g. a state that is not the orbit's)
+        self._predicted_until = -math.inf
         self.n_lat_max = int(round(0.5 * math.pi / spec.lat_step))
         self.n_lon = int(round(_TWO_PI / spec.lon_step))
         self.n_ut = int(round(SECONDS_PER_DAY / spec.ut_step)) + 1  # closed day: 0 … 24 h
@@ -629,7 +631,14 @@ class DailyGridModel:
             keys.append(np.arange(grid.n_ut * grid.n_lon * grid.n_lat, dtype=np.int64))
         else:
             t0 = day * SECONDS_PER_DAY + ut
-            t1 = min(t0 + TRACK_HORIZON, (day + 1) * SECONDS_PER_DAY)
+            # a miss inside the last prediction's window: trust the track less (¼ the horizon, at
+            # least one UT step); a prediction that held to its end restores the full horizon
+            if t0 < self._predicted_until:
+                self._horizon = max(0.25 * self._horizon, self.spec.ut_step)
+            else:
+                self._horizon = TRACK_HORIZON
+            t1 = min(t0 + self._horizon, (day + 1) * SECONDS_PER_DAY)
+            self._predicted_until = t1
             if t1 > t0:
                 keys.append(self._track_nodes(grid, day, *self.track(t0, t1)))
         self._build(grid, day, grid.missing(np.concatenate(keys)))
