@@ -32,7 +32,8 @@ i.e. exponential in altitude between nodes).
   there, the model builds, in as few builder calls as pays off (:attr:`DailyGridModel.call_overhead`),
   the nodes along the vehicle's predicted track for the next :data:`TRACK_HORIZON` (the
   ``track`` hook, given by the environment: a two-body propagation of the current state) plus
-  the current cell's corners; without a track it builds the whole band of the day (memory
+  the current cell's corners (a miss inside the last prediction's window shortens the next
+  horizon); without a track it builds the whole band of the day (memory
   bounded by :data:`MAX_BATCH_VALUES` per call). Cost and memory then scale with the length of
   the ground track, not with the latitude band.
 * Sharing. A :class:`DailyGridModel` given a ``cache_key`` (the model kind and every model
