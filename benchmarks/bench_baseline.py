@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     t_import = time.perf_counter()
-    from components.contract import component_classes
+    from components.registry import component_classes
     from edtsim.runner import run_scenario
     from edtsim.scenario import find_scenario, load_scenario
 

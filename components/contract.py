@@ -377,13 +377,3 @@ def _non_finite(v: Any) -> bool:
         return not math.isfinite(v)
     return False
 
-
-def component_classes() -> dict[str, type[Component]]:
-    """Name → class of the five components, in the default (dependency) order."""
-    from components.controller import Controller
-    from components.environment import Environment
-    from components.orbit import Orbit
-    from components.power import Power
-    from components.tether import Tether
-
-    return {c.name: c for c in (Orbit, Environment, Controller, Tether, Power)}

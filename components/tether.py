@@ -82,6 +82,7 @@ from components.contract import (
     par,
     vec,
 )
+from components.models import bare
 from components.models import operating as op
 from components.models.cathode import CATHODE_MASS_FLOW_MODELS, CathodeModel, cathode_mass_flow
 from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
@@ -771,8 +772,6 @@ class Tether(Component):
     def _bare_point(
         self, mode: Mode, geom: op.Geometry, length: float, z_i: float, cathode: CathodeModel, generator: bool
     ) -> op.OperatingPoint:
-        from components.models import bare
-
         p = self.params
         x = self.inputs
         cond = self._conductor

@@ -1,19 +1,15 @@
-"""Systems analysis of a run and static power-system comparison (model-notes §11, §14.4, §15 step 3;
+"""The run accumulator: streaming systems analysis of one run (model-notes §11, §14.4, §15 step 3;
 thesis §2.7, §4.3, §5.3, §5.7, §5.8).
 
-Two parts:
-
-* :class:`SummaryAccumulator` — streaming post-processing of one run, fed by the orchestrator
-  with the recorded outputs of every step (``"component.signal"`` keys): statistics of the
-  power, current, voltage, efficiency, thrust and supply power; eq. 137's leveled power and
-  battery (FLAGs E1, E2); the component masses of §11.2 (FLAGs E3, E4, B2, C2, P3); specific
-  power; drag make-up fuel (eq. 138); fuel-cell break-even (§5.3.2); orbit-element changes;
-  the thruster figures of merit (§5.7) and the mixed-mode balance (eq. 139).  The summary is
-  a nested, JSON-serialisable dict with ``None`` where a field does not apply to the run's
-  controller strategy; ``docs/analysis.md`` lists every field.
-* Pure helpers for the static comparison of power systems (eqs 114–118, FLAGs P1–P4):
-  solar array + battery and solar array + fuel-cell/electrolyser system masses, used by
-  ``edtsim analyze power-systems``.
+:class:`SummaryAccumulator` is fed by the orchestrator with the recorded outputs of every step
+(``"component.signal"`` keys): statistics of the power, current, voltage, efficiency, thrust
+and supply power; eq. 137's leveled power and battery (FLAGs E1, E2); the component masses of
+§11.2 (FLAGs E3, E4, B2, C2, P3); specific power; drag make-up fuel (eq. 138); fuel-cell
+break-even (§5.3.2); orbit-element changes; the thruster figures of merit (§5.7) and the
+mixed-mode balance (eq. 139).  The summary is a nested, JSON-serialisable dict with ``None``
+where a field does not apply to the run's controller strategy; ``docs/analysis.md`` lists every
+field.  The sizing formulas themselves (masses, gas, fuel, power systems) are in
+:mod:`edtsim.sizing`.
 
 Integration rule: the recorded samples (t_k, y_k) are integrated with the trapezoidal rule
 on the recorded times, i.e. sample k carries the weight w_k = (t_{k+1} − t_{k−1})/2 (half
@@ -34,56 +30,32 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
-from components.constants import E_CHARGE, G0, M_E, M_P, MU_EARTH, SECONDS_PER_DAY, SECONDS_PER_YEAR, SOLAR_CONSTANT
-from components.contract import EdtsimError
+from components.constants import MU_EARTH, SECONDS_PER_DAY
 from components.models.battery import AG_FE_EFFICIENCY, AG_FE_SPECIFIC_ENERGY, J_PER_WH, REGULATOR_EFFICIENCY
 from components.modes import GENERATOR_MODES, THRUSTER_MODES, Mode
-
-# --------------------------------------------------------------------------------------
-# Constants of the systems analysis (thesis §2.3.1, §2.4, §2.7, §4.3, §5.3)
-# --------------------------------------------------------------------------------------
-
-#: Specific impulse of the LH2/LOX drag make-up rocket, s (eq. 138).
-ISP_DRAG_MAKEUP = 450.0
-#: Contactor (anode or cathode) hardware mass per ampere of the maximum total current, kg/A (§2.3.1, §2.4).
-CONTACTOR_KG_PER_A = 5.0
-#: Cathode gas coefficient of eq. 84: kg/(A·yr) per sqrt(molecular weight) (FLAG C2: as stated).
-CATHODE_GAS_COEFF = 0.035
-#: Miscellaneous (structure, deployer) mass, kg (§5.3.1).
-MISC_MASS = 100.0
-#: Regulator specific mass, kg/kW of peak power handled (§2.7.4, FLAG E3).
-REGULATOR_KG_PER_KW = 6.0
-#: Tether conductor density, kg/m³ (aluminium, §2.5.1).
-TETHER_DENSITY = 2700.0
-#: Gas reserve carried by the contactors, years (§2.3.1: "one year of gas").
-GAS_YEARS = 1.0
-#: Argon molecular weight μ (eq. 16b: m_i = μ m_p).
-ARGON_MOLECULAR_WEIGHT = 40.0
-#: Gibbs free energy of H2 + 1/2 O2 → H2O, J/mol (eq. 118).
-FUEL_CELL_DELTA_G = 228_000.0
-#: Molar mass of water, kg/mol (eq. 118, FLAG P2: printed "0.018 moles/s").
-WATER_MOLAR_MASS = 0.018
-#: Open-circuit to operating voltage ratio of the fuel cell (eq. 118).
-FUEL_CELL_VOC_OVER_V = 1.0 / 0.7
-#: Solar-array specific power, W/kg: 12.5 kW / 305 kg (FLAG P3; the thesis rounds it to 41.0).
-SOLAR_ARRAY_SPECIFIC_POWER = 12.5e3 / 305.0
-#: Shadow and sunlight durations of the sizing orbit, s (§2.7.2: 35 min and 55 min).
-T_SHADOW = 35.0 * 60.0
-T_SUN = 55.0 * 60.0
-#: Power regulation and distribution efficiency η_P (eq. 115).
-ETA_P = 0.97
-#: Charge/discharge ratio η_CR of the battery (eq. 114) and of the FCE (FLAG P4).
-ETA_CR_BATTERY = AG_FE_EFFICIENCY
-ETA_CR_FCE = 0.69
-#: Solar-cell efficiency η_s and degradation φ_D (eq. 116).
-ETA_SOLAR_CELL = 0.145
-SOLAR_DEGRADATION = 0.03
-#: Dry fuel-cell and electrolyser specific masses, kg/kW, and tankage/stored-mass ratio (§2.7.3).
-FUEL_CELL_KG_PER_KW = 10.0
-ELECTROLYZER_KG_PER_KW = 9.0
-TANKAGE_RATIO = 0.15
+from components.tether import Tether
+from edtsim.sizing import (
+    ANALYSIS_PARAMETERS,
+    ARGON_MOLECULAR_WEIGHT,
+    ETA_P,
+    FUEL_CELL_BREAKEVEN_RATE,
+    GAS_YEARS,
+    ISP_DRAG_MAKEUP,
+    MISC_MASS,
+    SOLAR_ARRAY_SPECIFIC_POWER,
+    TETHER_DENSITY,
+    AnalysisError,
+    anode_gas_kg_per_amp_year,
+    breakeven_days,
+    cathode_gas_kg_per_amp_year,
+    contactor_mass,
+    drag_makeup_fuel_kg_per_day,
+    leveled_power,
+    regulator_mass,
+    solar_array_mass,
+    tether_mass,
+)
 
 #: Controller strategy → category of the run.
 STRATEGY_CATEGORY = {
@@ -99,294 +71,6 @@ STRATEGY_CATEGORY = {
 }
 
 _PHASE_IDLE, _PHASE_GEN, _PHASE_THR = 0, 1, 2
-
-
-class AnalysisError(EdtsimError, ValueError):
-    """Bad input to the systems analysis (names the field and what is allowed)."""
-
-
-# --------------------------------------------------------------------------------------
-# Pure helpers: mass budget, fuel, break-even (model-notes §11.1–11.2)
-# --------------------------------------------------------------------------------------
-
-
-def _positive(name: str, value: float, allow_zero: bool = False) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise AnalysisError(f"{name} = {value!r}: must be a finite number {'≥' if allow_zero else '>'} 0")
-    return v
-
-
-def tether_mass(
-    length: float,
-    diameter: float,
-    hollow_inner_diameter: float = 0.0,
-    n_tethers: int = 1,
-    density: float = TETHER_DENSITY,
-) -> float:
-    """Tether mass ρ A L0 N, kg (§2.5.1, model-notes §7; 2 mm × 20 km aluminium → 169.6 kg)."""
-    _positive("length", length)
-    _positive("diameter", diameter)
-    _positive("hollow_inner_diameter", hollow_inner_diameter, allow_zero=True)
-    if hollow_inner_diameter >= diameter:
-        raise AnalysisError(f"hollow_inner_diameter = {hollow_inner_diameter!r}: must be < diameter = {diameter} m")
-    area = 0.25 * math.pi * (diameter**2 - hollow_inner_diameter**2)
-    return density * area * length * int(n_tethers)
-
-
-def anode_gas_kg_per_amp_year(
-    molecular_weight: float = ARGON_MOLECULAR_WEIGHT, ionization_fraction: float = 1.0
-) -> float:
-    """Anode gas per ampere of ion current and year, m_i/(e f) × 1 yr, kg/(A·yr) (eq. 25; argon, f = 1: 13.2)."""
-    _positive("molecular_weight", molecular_weight)
-    f = _positive("ionization_fraction", ionization_fraction)
-    if f > 1.0:
-        raise AnalysisError(f"ionization_fraction = {f!r}: must be in (0, 1]")
-    return molecular_weight * M_P / (E_CHARGE * f) * SECONDS_PER_YEAR
-
-
-def cathode_gas_kg_per_amp_year(
-    molecular_weight: float = ARGON_MOLECULAR_WEIGHT, model: str = "thesis", coeff: float = CATHODE_GAS_COEFF
-) -> float:
-    """Cathode gas per ampere of emitted current and year, kg/(A·yr) (eq. 84, FLAG C2).
-
-    ``thesis``: 0.035 √M as stated (argon 0.221); ``acoustic``: m_i v_i/(e v_e) = √(m_i m_e)/e
-    with ion- and electron-acoustic speeds at the same T_e (0.0077 √M, argon 0.049).
-    """
-    _positive("molecular_weight", molecular_weight)
-    if model == "thesis":
-        return coeff * math.sqrt(molecular_weight)
-    if model == "acoustic":
-        return math.sqrt(molecular_weight * M_P * M_E) / E_CHARGE * SECONDS_PER_YEAR
-    raise AnalysisError(f"cathode_mass_flow_model = {model!r}: must be one of ['thesis', 'acoustic'] (FLAG C2)")
-
-
-def contactor_mass(
-    max_current: float, mean_gas_current: float, gas_kg_per_amp_year: float, years: float = GAS_YEARS
-) -> float:
-    """Contactor mass = 5 kg/A × max total current + gas for ``years`` at the mean gas current, kg (§11.2)."""
-    return CONTACTOR_KG_PER_A * abs(max_current) + gas_kg_per_amp_year * mean_gas_current * years
-
-
-def regulator_mass(peak_power: float) -> float:
-    """Regulator mass 6 kg/kW × peak power handled, kg (§2.7.4, FLAG E3)."""
-    return REGULATOR_KG_PER_KW * peak_power / 1000.0
-
-
-def drag_makeup_fuel_kg_per_day(mean_drag: float, isp: float = ISP_DRAG_MAKEUP) -> float:
-    """Drag make-up fuel ṁ_R = F̄_drag/(g0 Isp), kg/day (eq. 138)."""
-    _positive("isp", isp)
-    return mean_drag / (G0 * isp) * SECONDS_PER_DAY
-
-
-def fuel_cell_mass_flow(
-    power: float,
-    delta_g: float = FUEL_CELL_DELTA_G,
-    molar_mass: float = WATER_MOLAR_MASS,
-    voc_over_v: float = FUEL_CELL_VOC_OVER_V,
-) -> float:
-    """Fuel-cell reactant consumption ṁ = (P/ΔG)(0.018 kg/mol)(V_oc/V), kg/s (eq. 118, FLAG P2)."""
-    _positive("delta_g", delta_g)
-    return power / delta_g * molar_mass * voc_over_v
-
-
-def fuel_cell_kg_per_kw_day(
-    delta_g: float = FUEL_CELL_DELTA_G, molar_mass: float = WATER_MOLAR_MASS, voc_over_v: float = FUEL_CELL_VOC_OVER_V
-) -> float:
-    """Fuel-cell reactant consumption per kW and day, kg/(kW·day) (eq. 118; thesis "about 9.7")."""
-    return fuel_cell_mass_flow(1000.0, delta_g, molar_mass, voc_over_v) * SECONDS_PER_DAY
-
-
-#: The thesis's rounded fuel-cell figure used for the break-even time, kg/(kW·day) (§2.7.3, §5.3.2).
-FUEL_CELL_BREAKEVEN_RATE = 9.7
-
-
-def breakeven_days(
-    system_mass: float,
-    delivered_power: float,
-    fuel_kg_per_day: float,
-    fc_kg_per_kw_day: float = FUEL_CELL_BREAKEVEN_RATE,
-) -> float | None:
-    """Break-even time against a fuel cell, t_BE = M_sys/(9.7 kg/(kW·day) × P_D[kW] − ṁ_R[kg/day]), days (§5.3.2).
-
-    ``None`` when the denominator is ≤ 0 (the tether never breaks even).
-    """
-    denom = fc_kg_per_kw_day * delivered_power / 1000.0 - fuel_kg_per_day
-    if not denom > 0.0:
-        return None
-    return system_mass / denom
-
-
-def leveled_power(
-    load_power: np.ndarray,
-    weights: np.ndarray,
-    regulator_efficiency: float = REGULATOR_EFFICIENCY,
-    battery_model: str = "literal",
-    battery_efficiency: float = AG_FE_EFFICIENCY,
-) -> tuple[float, float, float]:
-    """Leveled delivered power and eq. 137's excess/deficit energies (FLAG E1).
-
-    Finds the regulator input X = P_D/η_reg with E_EXCESS(X) = E_DEFICIT(X) (``literal``:
-    X = <P>) or η_b E_EXCESS(X) = E_DEFICIT(X) (``eta_b``), where E_EXCESS = Σ w (P − X)^+
-    and E_DEFICIT = Σ w (X − P)^+.  Returns (P_D, E_EXCESS, E_DEFICIT) in W, J, J.
-    """
-    p = np.asarray(load_power, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    if p.size == 0:
-        return 0.0, 0.0, 0.0
-    wt = float(w.sum())
-    if battery_model == "literal":
-        x = float(np.dot(w, p) / wt) if wt > 0.0 else float(p.mean())
-    elif battery_model == "eta_b":
-        eta_b = battery_efficiency
-
-        def f(x: float) -> float:
-            return eta_b * float(np.dot(w, np.maximum(p - x, 0.0))) - float(np.dot(w, np.maximum(x - p, 0.0)))
-
-        lo, hi = float(p.min()), float(p.max())
-        if wt <= 0.0 or hi <= lo or f(lo) <= 0.0:
-            x = lo if wt > 0.0 else float(p.mean())
-        else:
-            x = brentq(f, lo, hi, xtol=1e-12 * max(abs(hi), 1.0), rtol=4 * np.finfo(float).eps)
-    else:
-        raise AnalysisError(f"battery_model = {battery_model!r}: must be one of ['literal', 'eta_b'] (FLAG E1)")
-    e_ex = float(np.dot(w, np.maximum(p - x, 0.0)))
-    e_def = float(np.dot(w, np.maximum(x - p, 0.0)))
-    return regulator_efficiency * x, e_ex, e_def
-
-
-# --------------------------------------------------------------------------------------
-# Pure helpers: static power-system comparison (eqs 114–118, FLAGs P1–P4, model-notes §11.3)
-# --------------------------------------------------------------------------------------
-
-
-def storage_charge_energy(power: float, t_shadow: float = T_SHADOW, eta_cr: float = ETA_CR_BATTERY) -> float:
-    """Energy diverted from the array to charge the storage, E = P_REQ t_SH/η_CR, J (eq. 114, FLAG P1)."""
-    _positive("eta_cr", eta_cr)
-    return power * t_shadow / eta_cr
-
-
-def solar_array_power_eol(
-    thrust_power: float, charge_energy: float, t_sun: float = T_SUN, eta_p: float = ETA_P
-) -> float:
-    """End-of-life array power P_SA(EOL) = [P_THR + E/t_s]/η_P, W (eq. 115)."""
-    _positive("t_sun", t_sun)
-    _positive("eta_p", eta_p)
-    return (thrust_power + charge_energy / t_sun) / eta_p
-
-
-def solar_array_power_bol(
-    power_eol: float, eta_s: float = ETA_SOLAR_CELL, degradation: float = SOLAR_DEGRADATION
-) -> float:
-    """Sunlight power to capture at beginning of life, (P_SA(EOL)/η_s)/(1 − φ_D), W (eq. 116)."""
-    _positive("eta_s", eta_s)
-    if not 0.0 <= degradation < 1.0:
-        raise AnalysisError(f"degradation = {degradation!r}: must be in [0, 1)")
-    return power_eol / eta_s / (1.0 - degradation)
-
-
-def solar_array_area(power_bol: float, solar_constant: float = SOLAR_CONSTANT) -> float:
-    """Array area A_SA = P_SA(BOL)/1353 W/m², m² (eq. 117)."""
-    return power_bol / solar_constant
-
-
-def solar_array_mass(power_eol: float, specific_power: float = SOLAR_ARRAY_SPECIFIC_POWER) -> float:
-    """Array mass = P_SA(EOL)/(40.98 W/kg), kg (FLAG P3)."""
-    _positive("specific_power", specific_power)
-    return power_eol / specific_power
-
-
-def mixed_mode_solar_array_mass(
-    thrust_power: float, load_power: float, eta_p: float = ETA_P, specific_power: float = SOLAR_ARRAY_SPECIFIC_POWER
-) -> float:
-    """Mixed-mode array mass (P_THR + P_load)/η_P/40.98 W/kg, kg (§14.4, FLAG P3)."""
-    return solar_array_mass((thrust_power + load_power) / eta_p, specific_power)
-
-
-def solar_battery_system_mass(
-    power: float,
-    t_shadow: float = T_SHADOW,
-    t_sun: float = T_SUN,
-    eta_cr: float = ETA_CR_BATTERY,
-    eta_p: float = ETA_P,
-    battery_specific_energy: float = AG_FE_SPECIFIC_ENERGY,
-    specific_power: float = SOLAR_ARRAY_SPECIFIC_POWER,
-) -> dict[str, float]:
-    """Solar array + battery system delivering ``power`` W continuously (FLAG P3, eqs 114–115).
-
-    P_SA(EOL) = [P + (P t_SH/η_CR)/t_s]/η_P; mass = P_SA/40.98 + P t_SH/(50 Wh/kg) + 6 kg/kW P_SA.
-    The battery is sized at P × t_SH (no depth of discharge or efficiency), while charging
-    draws P t_SH/η_CR.  Returns the breakdown (W, J, kg).
-    """
-    _positive("power", power)
-    charge = storage_charge_energy(power, t_shadow, eta_cr)
-    p_eol = solar_array_power_eol(power, charge, t_sun, eta_p)
-    m_sa = solar_array_mass(p_eol, specific_power)
-    m_batt = power * t_shadow / battery_specific_energy
-    m_reg = regulator_mass(p_eol)
-    return {
-        "power_W": power,
-        "charge_energy_J": charge,
-        "solar_array_power_eol_W": p_eol,
-        "solar_array_kg": m_sa,
-        "battery_kg": m_batt,
-        "regulator_kg": m_reg,
-        "total_kg": m_sa + m_batt + m_reg,
-    }
-
-
-def solar_fuel_cell_system_mass(
-    power: float,
-    t_shadow: float = T_SHADOW,
-    t_sun: float = T_SUN,
-    eta_cr: float = ETA_CR_FCE,
-    eta_p: float = ETA_P,
-    specific_power: float = SOLAR_ARRAY_SPECIFIC_POWER,
-) -> dict[str, float]:
-    """Solar array + regenerative fuel cell (FCE) system delivering ``power`` W continuously (FLAG P4).
-
-    SA + regulator (6 kg/kW × P_SA(EOL)) + 10 kg/kW × P (fuel cell) + 9 kg/kW × charging power
-    (electrolyser) + 1.15 × reactant mass for the shadow time (eq. 118, tankage 0.15), with
-    η_CR = 0.69 in eqs 114–115.  Returns the breakdown (W, J, kg).
-    """
-    _positive("power", power)
-    charge = storage_charge_energy(power, t_shadow, eta_cr)
-    charging_power = charge / t_sun
-    p_eol = solar_array_power_eol(power, charge, t_sun, eta_p)
-    m_sa = solar_array_mass(p_eol, specific_power)
-    m_reg = regulator_mass(p_eol)
-    m_fc = FUEL_CELL_KG_PER_KW * power / 1000.0
-    m_el = ELECTROLYZER_KG_PER_KW * charging_power / 1000.0
-    reactant = fuel_cell_mass_flow(power) * t_shadow
-    m_react = (1.0 + TANKAGE_RATIO) * reactant
-    return {
-        "power_W": power,
-        "charge_energy_J": charge,
-        "charging_power_W": charging_power,
-        "solar_array_power_eol_W": p_eol,
-        "solar_array_kg": m_sa,
-        "regulator_kg": m_reg,
-        "fuel_cell_kg": m_fc,
-        "electrolyzer_kg": m_el,
-        "reactant_kg": reactant,
-        "reactant_and_tankage_kg": m_react,
-        "total_kg": m_sa + m_reg + m_fc + m_el + m_react,
-    }
-
-
-def power_system_comparison(power: float, **kw: Any) -> dict[str, dict[str, float]]:
-    """Both static power systems for a continuous ``power`` (W), as used by ``edtsim analyze power-systems``.
-
-    Keyword arguments ``eta_cr_battery`` / ``eta_cr_fce`` override FLAG P3/P4's η_CR.
-    """
-    eta_b = kw.pop("eta_cr_battery", ETA_CR_BATTERY)
-    eta_f = kw.pop("eta_cr_fce", ETA_CR_FCE)
-    if kw:
-        raise AnalysisError(f"unknown arguments {sorted(kw)}; allowed: eta_cr_battery, eta_cr_fce")
-    return {
-        "solar_battery": solar_battery_system_mass(power, eta_cr=eta_b),
-        "solar_fuel_cell": solar_fuel_cell_system_mass(power, eta_cr=eta_f),
-    }
 
 
 # --------------------------------------------------------------------------------------
@@ -514,33 +198,8 @@ _BASELINE = {
     "cathode_mass_flow_model": "thesis",
 }
 
-#: keys of the optional ``params["analysis"]`` block and their meaning
-ANALYSIS_PARAMETERS = {
-    "battery_model": "FLAG E1: literal (default) or eta_b; default: power.battery_model",
-    "isp": "drag make-up rocket Isp, s (eq. 138; 450)",
-    "fuel_cell_rate": "fuel-cell consumption for the break-even, kg/(kW·day) (§5.3.2; 9.7)",
-    "misc_mass": "miscellaneous mass, kg (100)",
-    "gas_years": "years of contactor gas carried (1)",
-    "solar_array_specific_power": "W/kg (FLAG P3; 40.98)",
-    "orbital_period": "orbital period for E2 and the orbit count, s (default: mean orbit.orbital_period)",
-    "tether_mass": "tether mass, kg (default: ρ A L0 N from the tether parameters)",
-    "anode": "contactor | bare | bare_contactor (default: tether.anode_model)",
-    "length": "tether length L0, m",
-    "diameter": "tether outer diameter, m",
-    "hollow_inner_diameter": "hollow inner diameter, m",
-    "n_tethers": "number of tethers",
-    "density": "conductor density, kg/m³",
-    "molecular_weight": "contactor gas molecular weight μ (argon 40)",
-    "ionization_fraction": "anode ionization fraction f",
-}
-
-
 def _tether_declared_defaults() -> dict[str, Any]:
-    """Declared default parameters of the tether component ({} if it cannot be imported)."""
-    try:
-        from components.tether import Tether
-    except ImportError:  # pragma: no cover - the tether component is part of the package
-        return {}
+    """Declared default parameters of the tether component."""
     return {name: sig.start for name, sig in Tether.parameters().items()}
 
 

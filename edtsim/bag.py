@@ -37,6 +37,7 @@ from typing import Any
 import yaml
 
 from components.contract import EdtsimError
+from edtsim.msgdefs import MSG_TEXT
 
 #: rosbag2 metadata version written (Jazzy and later)
 BAG_VERSION = 9
@@ -56,8 +57,6 @@ class BagError(EdtsimError, ValueError):
 @cache
 def _typestore():
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    from edtsim.msgdefs import MSG_TEXT
 
     store = get_typestore(Stores.EMPTY)
     types: dict[str, Any] = {}

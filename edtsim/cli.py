@@ -26,11 +26,8 @@ from collections.abc import Sequence
 import edtsim.commands as _commands
 from components.contract import EdtsimError
 from edtsim import __version__
-
-EXIT_OK = 0
-EXIT_RUN_FAILED = 1
-EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED
+from edtsim.runtypes import RunError
 
 EPILOG = """examples:
   edtsim run                                   # the thesis baseline, one day, dt = 10 s
@@ -95,7 +92,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if func is None:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
-    from edtsim.orchestrator import RunError
 
     try:
         return int(func(args) or 0)

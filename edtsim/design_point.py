@@ -56,17 +56,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from components.contract import EdtsimError, FieldProblem, Kind
-from edtsim.scenario import TARGET_SECTION, did_you_mean, parse_number
+from scipy.optimize import brentq
 
-#: shorthand target → (summary field, target value)
-MEAN_THRUST = "mean_thrust_N"
-HOLD_SEMIMAJOR_AXIS = "hold_semimajor_axis"
-SHORTHANDS = {
-    MEAN_THRUST: "thrust.mean_N",
-    HOLD_SEMIMAJOR_AXIS: "semimajor_axis_rate_km_per_day",
-}
-_KEYS = (MEAN_THRUST, HOLD_SEMIMAJOR_AXIS, "field", "value", "parameter", "bracket", "tolerance", "max_runs")
+from components.contract import EdtsimError, Kind
+from components.registry import component_classes
+from edtsim.fixed_condition import CLASSES as FIXED
+from edtsim.fixed_condition import is_fixed_condition_scenario
+from edtsim.runner import run_scenario, write_summary
+from edtsim.target import DEFAULT_MAX_RUNS, HOLD_SEMIMAJOR_AXIS, MEAN_THRUST, SHORTHANDS
+from edtsim.transports.registry import DEFAULT_TRANSPORT
 
 #: default solved parameter by controller strategy
 DEFAULT_PARAMETER = {
@@ -80,8 +78,6 @@ DEFAULT_PARAMETER = {
 
 DEFAULT_RELATIVE_TOLERANCE = 1e-4
 DEFAULT_SEMIMAJOR_AXIS_TOLERANCE = 1e-3  # km/day
-DEFAULT_MAX_RUNS = 30
-MAX_RUNS_LIMIT = 500
 #: first step factor and largest factor of one expansion step
 FIRST_STEP = 1.5
 GROWTH = 4.0
@@ -90,96 +86,6 @@ XTOL_RELATIVE = 1e-7
 
 class DesignPointError(EdtsimError, ValueError):
     """A target that cannot be solved: bad target, no bracket, budget exhausted, null summary field."""
-
-
-# --------------------------------------------------------------------------------------
-# The target section (validated by the scenario loader)
-# --------------------------------------------------------------------------------------
-
-
-def validate_target_section(section: Any) -> tuple[dict[str, Any], list[FieldProblem]]:
-    """Check the shape of a ``target:`` section; (normalised mapping, problems).
-
-    Called by :func:`edtsim.scenario.scenario_from_dict`.  The normalised mapping keeps the
-    keys as written (numbers as floats, the bracket as a tuple), so that the canonical form
-    loads back to the same target.  Strategy-dependent checks (the default parameter) are made
-    by :func:`target_of`.
-    """
-    problems: list[FieldProblem] = []
-    out: dict[str, Any] = {}
-    s = TARGET_SECTION
-    if not isinstance(section, Mapping):
-        allowed = "must be a mapping, e.g. {mean_thrust_N: 4} or {hold_semimajor_axis: true}"
-        return {}, [FieldProblem(s, section, allowed)]
-    for key, value in section.items():
-        if key not in _KEYS:
-            hint = did_you_mean(key, _KEYS) or f"; allowed: {', '.join(_KEYS)}"
-            problems.append(FieldProblem(f"{s}.{key}", value, "unknown target key" + hint))
-    forms = [k for k in (MEAN_THRUST, HOLD_SEMIMAJOR_AXIS, "field") if k in section]
-    if len(forms) != 1:
-        problems.append(
-            FieldProblem(
-                s,
-                dict(section),
-                f"give exactly one of {MEAN_THRUST}, {HOLD_SEMIMAJOR_AXIS} or field (+ value); got {forms or 'none'}",
-            )
-        )
-    if MEAN_THRUST in section:
-        v = parse_number(section[MEAN_THRUST])
-        if v is None or not (math.isfinite(v) and v > 0.0):
-            problems.append(FieldProblem(f"{s}.{MEAN_THRUST}", section[MEAN_THRUST], "must be a number > 0 N"))
-        else:
-            out[MEAN_THRUST] = v
-    if HOLD_SEMIMAJOR_AXIS in section:
-        if section[HOLD_SEMIMAJOR_AXIS] is not True:
-            problems.append(
-                FieldProblem(
-                    f"{s}.{HOLD_SEMIMAJOR_AXIS}", section[HOLD_SEMIMAJOR_AXIS], "must be true (omit target: otherwise)"
-                )
-            )
-        else:
-            out[HOLD_SEMIMAJOR_AXIS] = True
-    if "field" in section:
-        f = section["field"]
-        if not isinstance(f, str) or not f or any(not part for part in f.split(".")):
-            problems.append(FieldProblem(f"{s}.field", f, "must be a dotted summary field such as thrust.mean_N"))
-        else:
-            out["field"] = f
-        v = parse_number(section.get("value"))
-        if v is None or not math.isfinite(v):
-            problems.append(FieldProblem(f"{s}.value", section.get("value"), "must be a finite number (with field)"))
-        else:
-            out["value"] = v
-            if v == 0.0 and "tolerance" not in section:
-                problems.append(FieldProblem(f"{s}.tolerance", None, "required when value = 0 (in the field's unit)"))
-    elif "value" in section:
-        problems.append(FieldProblem(f"{s}.value", section["value"], "only with field (the shorthands imply it)"))
-    if "parameter" in section:
-        p = section["parameter"]
-        if not isinstance(p, str) or p.count(".") != 1 or not all(p.split(".")):
-            problems.append(FieldProblem(f"{s}.parameter", p, "must be component.parameter, e.g. controller.setpoint"))
-        else:
-            out["parameter"] = p
-    if "bracket" in section:
-        b = section["bracket"]
-        nums = [parse_number(x) for x in b] if isinstance(b, (list, tuple)) else []
-        if len(nums) != 2 or any(x is None or not math.isfinite(x) for x in nums) or not 0.0 < nums[0] < nums[1]:
-            problems.append(FieldProblem(f"{s}.bracket", b, "must be [lo, hi] with 0 < lo < hi (parameter units, SI)"))
-        else:
-            out["bracket"] = (nums[0], nums[1])
-    if "tolerance" in section:
-        t = parse_number(section["tolerance"])
-        if t is None or not (math.isfinite(t) and t > 0.0):
-            problems.append(FieldProblem(f"{s}.tolerance", section["tolerance"], "must be a number > 0"))
-        else:
-            out["tolerance"] = t
-    if "max_runs" in section:
-        m = section["max_runs"]
-        if isinstance(m, bool) or not isinstance(m, int) or not 2 <= m <= MAX_RUNS_LIMIT:
-            problems.append(FieldProblem(f"{s}.max_runs", m, f"must be an integer in [2, {MAX_RUNS_LIMIT}]"))
-        else:
-            out["max_runs"] = m
-    return (out if not problems else {}), problems
 
 
 @dataclass(frozen=True)
@@ -250,8 +156,6 @@ def target_of(scenario: Any) -> Target:
 
 def _parameter_limits(scenario: Any, target: Target) -> tuple[float, float]:
     """Declared (min, max) of the solved parameter, from the component classes."""
-    from components.contract import component_classes
-    from edtsim.fixed_condition import CLASSES as FIXED
 
     classes = {**component_classes(), **FIXED}
     sig = classes[target.component].parameters()[target.name]
@@ -312,8 +216,6 @@ def find_root(
     ``bracket`` must be > 0.  Raises :class:`DesignPointError` when no sign change is found
     within ``max_evals`` evaluations or at the parameter's bounds, or ``fn`` is not finite.
     """
-    from scipy.optimize import brentq
-
     if bracket is None and (x0 is None or not (math.isfinite(x0) and x0 > 0.0)):
         raise DesignPointError(
             f"{describe}: the start value {x0!r} must be > 0 (set it in the scenario) or give target.bracket"
@@ -434,8 +336,6 @@ class DesignPoint:
 
 def with_value(scenario: Any, parameter: str, value: float) -> Any:
     """The scenario with ``parameter`` (component.parameter, SI) set to ``value``."""
-    from edtsim.fixed_condition import CLASSES as FIXED
-    from edtsim.fixed_condition import is_fixed_condition_scenario
 
     classes = FIXED if is_fixed_condition_scenario(scenario) else None
     return scenario.with_overrides([f"{parameter}={float(value)!r}"], classes=classes)
@@ -510,8 +410,6 @@ def solve_scenario(
     Used as is where no run files are wanted (sweep workers: no extra final run); the summary
     then lacks ``design_point`` — add :meth:`DesignPoint.record`.
     """
-    from edtsim.runner import run_scenario
-    from edtsim.transports.registry import DEFAULT_TRANSPORT
 
     common = dict(
         transport=transport or DEFAULT_TRANSPORT,
@@ -552,8 +450,6 @@ def run_design_point(
     the summary (and ``summary.json`` in ``out_dir``) gains ``design_point``.  The solved
     value and its residual are printed with ``log`` (stderr by default).
     """
-    from edtsim.runner import run_scenario, write_summary
-    from edtsim.transports.registry import DEFAULT_TRANSPORT
 
     transport = transport or DEFAULT_TRANSPORT
     common = dict(transport=transport, master=master, transport_options=transport_options, accumulator=accumulator)

@@ -45,60 +45,32 @@ import signal
 import threading
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any
 
-from components.contract import Component, EdtsimError, StepError
-from edtsim.scenario import GAUSS_SEIDEL, JACOBI, MASTERS
+from components.contract import Component, StepError
+from edtsim.runtypes import (
+    COMPLETED,
+    FAILED,
+    GAUSS_SEIDEL,
+    INTERRUPTED,
+    JACOBI,
+    MASTERS,
+    ConfigurationError,
+    Connection,
+    RunError,
+    RunMeta,
+    RunStatus,
+    observer_name,
+)
 from edtsim.transports.base import ComponentHandle
+from edtsim.transports.registry import make_handles
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
 
-NS_PER_S = 1_000_000_000
-
-COMPLETED = "completed"
-FAILED = "failed"
-INTERRUPTED = "interrupted"
-
-
-class ConfigurationError(EdtsimError, ValueError):
-    """The set of handles cannot be connected or run (missing source, bad order, …)."""
-
-
-class RunError(EdtsimError, RuntimeError):
-    """A run stopped on a failure: which component (or observer), when, and why."""
-
-    def __init__(self, component: str, t_ns: int, message: str, step: int | None = None):
-        self.component = component
-        self.t_ns = int(t_ns)
-        self.message = message
-        self.step = step
-        at = f"t = {self.t_ns / NS_PER_S:.3f} s" + (f" (step {step})" if step is not None else "")
-        super().__init__(f"run failed in '{component}' at {at}: {message}")
-
-
 # --------------------------------------------------------------------------------------
 # Connection graph
 # --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Connection:
-    """``consumer.input ← producer.output``."""
-
-    consumer: str
-    input: str
-    producer: str
-    output: str
-
-    @property
-    def source(self) -> str:
-        return f"{self.producer}.{self.output}"
-
-    @property
-    def target(self) -> str:
-        return f"{self.consumer}.{self.input}"
 
 
 def connection_graph(
@@ -143,111 +115,6 @@ def connection_graph(
 def _compatible(out, inp) -> bool:
     # an integer output may feed a real input (exact), nothing else converts silently
     return out.kind.value == "integer" and inp.kind.value == "real"
-
-
-# --------------------------------------------------------------------------------------
-# Observer protocol and run records
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RunMeta:
-    """What observers learn before the first sample."""
-
-    t0_ns: int
-    dt_ns: int
-    n_steps: int
-    master: str
-    order: tuple[str, ...]
-    classes: Mapping[str, type[Component]]
-    connections: tuple[Connection, ...]
-    output_keys: tuple[str, ...]
-    transport: str = "inprocess"
-    scenario: Scenario | None = None
-
-    @property
-    def end_ns(self) -> int:
-        return self.t0_ns + self.n_steps * self.dt_ns
-
-
-@dataclass(frozen=True)
-class RunStatus:
-    """How a run ended.
-
-    ``steps_completed`` macro steps were completed; ``t_end_ns`` is the simulation time of
-    the last sample given to the observers (``t0`` when none was completed).
-    """
-
-    status: str
-    steps_completed: int
-    t_end_ns: int
-    wall_time_s: float
-    error: RunError | None = None
-    timings_s: Mapping[str, float] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.status == COMPLETED
-
-    @property
-    def interrupted(self) -> bool:
-        return self.status == INTERRUPTED
-
-    @property
-    def t_end_s(self) -> float:
-        return self.t_end_ns / NS_PER_S
-
-
-@runtime_checkable
-class ObserverProtocol(Protocol):
-    def on_start(self, meta: RunMeta) -> None: ...
-
-    def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None: ...
-
-    def on_end(self, status: RunStatus) -> None: ...
-
-
-class Observer:
-    """Convenience base class: every hook does nothing."""
-
-    #: shown in timings and in errors
-    name: str = "observer"
-
-    def on_start(self, meta: RunMeta) -> None:
-        """Before the first sample."""
-
-    def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
-        """Sample ``k`` at ``t_ns``; ``values`` is a fresh dict the observer may keep."""
-
-    def on_end(self, status: RunStatus) -> None:
-        """Exactly once, whatever the outcome."""
-
-
-def _observer_name(obs: Any) -> str:
-    return getattr(obs, "name", None) or type(obs).__name__
-
-
-class CollectingObserver(Observer):
-    """Keeps every sample in memory (tests, small runs): ``samples = [(k, t_ns, values)]``."""
-
-    name = "collector"
-
-    def __init__(self) -> None:
-        self.meta: RunMeta | None = None
-        self.samples: list[tuple[int, int, Mapping[str, Any]]] = []
-        self.status: RunStatus | None = None
-
-    def on_start(self, meta: RunMeta) -> None:
-        self.meta = meta
-
-    def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
-        self.samples.append((k, t_ns, values))
-
-    def on_end(self, status: RunStatus) -> None:
-        self.status = status
-
-    def series(self, key: str) -> list[Any]:
-        return [v[key] for _, _, v in self.samples]
 
 
 # --------------------------------------------------------------------------------------
@@ -337,8 +204,6 @@ class Orchestrator:
         **transport_options: Any,
     ) -> Orchestrator:
         """Handles from the transport registry, step and duration from the scenario."""
-        from edtsim.transports.registry import make_handles
-
         handles = make_handles(transport, scenario, **transport_options)
         return cls(
             handles,
@@ -390,7 +255,7 @@ class Orchestrator:
         """Initialise, step ``n_steps`` times, finalise; see the module docstring."""
         wall0 = time.perf_counter()
         timings: dict[str, float] = {name: 0.0 for name in self.order}
-        obs_names = [f"observer:{_observer_name(o)}" for o in self.observers]
+        obs_names = [f"observer:{observer_name(o)}" for o in self.observers]
         for n in obs_names:
             timings[n] = 0.0
         started: list[tuple[Any, str]] = []

@@ -69,9 +69,9 @@ from mcap.records import (
     SummaryOffset,
 )
 
-from edtsim import bag, cdr
+from edtsim import __version__, bag, cdr
 from edtsim.msgdefs import full_definition
-from edtsim.orchestrator import Observer, RunMeta, RunStatus
+from edtsim.runtypes import Observer, RunMeta, RunStatus
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -166,9 +166,7 @@ class McapRecorder(Observer):
         self.path = Path(path)
         self.chunk_size = int(chunk_size)
         self.compression = compression
-        if software_version is None:
-            from edtsim import __version__ as software_version
-        self.software_version = software_version
+        self.software_version = __version__ if software_version is None else software_version
         self.end_metadata = end_metadata
         self._file = None
         self._closed = False

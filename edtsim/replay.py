@@ -50,7 +50,8 @@ import numpy as np
 
 from components.contract import EdtsimError
 from edtsim import cdr
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED
+from edtsim.scenario import scenario_from_dict
+from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_name
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -274,8 +275,6 @@ class Recording:
 
     def scenario(self, overrides: Sequence[str] = (), classes=None) -> Scenario:
         """The recorded scenario, validated again (``--set`` style ``overrides`` applied)."""
-        from edtsim.scenario import scenario_from_dict
-
         return scenario_from_dict(
             self.scenario_dict(), overrides=overrides, classes=classes, source=f"{self.path} (recorded scenario)"
         )
@@ -360,8 +359,6 @@ class Recording:
 
     def signal(self, key: str) -> Series:
         """The series of signal ``"component.signal"`` (topic ``/edt/component/signal``)."""
-        from edtsim.topics import topic_name
-
         comp, _, sig = key.partition(".")
         topic = topic_name(comp, sig)
         if topic not in self.topics:

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from components.contract import EdtsimError
+from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
 from edtsim.replay import Recording, Series
 from edtsim.topics import topic_name
 
@@ -170,8 +171,6 @@ _DECODABLE = ("std_msgs/msg/Float64", "std_msgs/msg/Int32", "std_msgs/msg/Bool",
 
 def recompute_summary(recording: Recording, data: RunData) -> dict[str, Any]:
     """The systems-analysis summary from the recorded samples and the recorded scenario."""
-    from edtsim.analysis import SummaryAccumulator
-
     scenario = recording.scenario()
     keys = [k for k, s in data.series.items() if s.msg_type != "geometry_msgs/msg/Vector3Stamped"]
     vectors = [k for k, s in data.series.items() if s.msg_type == "geometry_msgs/msg/Vector3Stamped"]
@@ -345,7 +344,6 @@ def _category(summary: Mapping[str, Any], scenario: Mapping[str, Any] | None) ->
     cat = summary.get("category")
     if isinstance(cat, str):
         return cat
-    from edtsim.analysis import STRATEGY_CATEGORY
 
     strategy = ((scenario or {}).get("controller") or {}).get("strategy", "max_power")
     return STRATEGY_CATEGORY.get(strategy, "generator")

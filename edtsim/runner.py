@@ -21,8 +21,10 @@ from pathlib import Path
 from typing import Any
 
 from edtsim import __version__
-from edtsim.orchestrator import INTERRUPTED, Observer, Orchestrator, RunError, RunMeta, RunStatus
+from edtsim.analysis import SummaryAccumulator
+from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import TIME_CONVENTION, McapRecorder, summary_metadata
+from edtsim.runtypes import INTERRUPTED, Observer, RunError, RunMeta, RunStatus
 from edtsim.scenario import Scenario
 from edtsim.transports.registry import DEFAULT_TRANSPORT
 
@@ -44,9 +46,7 @@ class SummaryObserver(Observer):
         self.status: RunStatus | None = None
 
     def on_start(self, meta: RunMeta) -> None:
-        factory = self.factory
-        if factory is None:
-            from edtsim.analysis import SummaryAccumulator as factory
+        factory = self.factory or SummaryAccumulator
         params = self.scenario.analysis_params()
         self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S)
         self._add = self.accumulator.add
@@ -128,12 +128,12 @@ def default_out_dir(scenario: Scenario, root: str | Path = "runs") -> Path:
     return path
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
     """JSON-safe copy: tuples → lists, numpy scalars → Python, non-finite floats → null."""
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, bool) or value is None or isinstance(value, str):
         return value
     if isinstance(value, int):
@@ -142,10 +142,10 @@ def _jsonable(value: Any) -> Any:
         return value if math.isfinite(value) else None
     item = getattr(value, "item", None)  # numpy scalars and 0-d arrays
     if callable(item):
-        return _jsonable(item())
+        return jsonable(item())
     tolist = getattr(value, "tolist", None)
     if callable(tolist):
-        return _jsonable(tolist())
+        return jsonable(tolist())
     return str(value)
 
 
@@ -159,7 +159,7 @@ def build_summary(
     recorded: bool,
 ) -> dict[str, Any]:
     """The ``summary.json`` document."""
-    out = _jsonable(dict(analysis))
+    out = jsonable(dict(analysis))
     sim_s = status.t_end_s
     run: dict[str, Any] = {
         "status": status.status,
@@ -176,7 +176,7 @@ def build_summary(
         "mcap": MCAP_FILE if recorded else None,
         "time_convention": TIME_CONVENTION if recorded else None,
         "error": None,
-        "timings_s": _jsonable(dict(status.timings_s)),
+        "timings_s": jsonable(dict(status.timings_s)),
     }
     if status.error is not None:
         run["error"] = {

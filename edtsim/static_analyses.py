@@ -11,7 +11,7 @@ as CSV) and a function writing its PNG figures:
   :mod:`components.models.cooling`;
 * :func:`power_systems_table` / :func:`power_systems_plots` — solar array + battery and
   solar array + fuel cell/electrolyser sized for the same power (eqs 114–118, FLAGs P1–P4),
-  from the helpers of :mod:`edtsim.analysis`, optionally compared with a tether run in
+  from the helpers of :mod:`edtsim.sizing`, optionally compared with a tether run in
   mixed mode read from its ``summary.json``.
 
 Values are SI inside; the tables carry display units (km, deg, MPa, kW) in their column
@@ -33,7 +33,8 @@ import numpy as np
 
 from components.models import cooling as cm
 from components.models import deflection as dm
-from edtsim import analysis as an
+from components.models.battery import AG_FE_SPECIFIC_ENERGY, J_PER_WH
+from edtsim import sizing as an
 
 # --------------------------------------------------------------------------------------
 # Tables
@@ -600,7 +601,7 @@ def power_systems_table(
             f"t_SH = {an.T_SHADOW / 60:g} min, t_s = {an.T_SUN / 60:g} min, eta_P = {an.ETA_P:g}, "
             f"eta_CR = {eta_cr_battery:g} (battery) / {eta_cr_fce:g} (FCE, FLAG P4)",
             f"SA {an.SOLAR_ARRAY_SPECIFIC_POWER:.2f} W/kg of P_SA(EOL) (FLAG P3), regulator "
-            f"{an.REGULATOR_KG_PER_KW:g} kg/kW x P_SA(EOL), battery {an.AG_FE_SPECIFIC_ENERGY / an.J_PER_WH:g} Wh/kg"
+            f"{an.REGULATOR_KG_PER_KW:g} kg/kW x P_SA(EOL), battery {AG_FE_SPECIFIC_ENERGY / J_PER_WH:g} Wh/kg"
             " x P t_SH",
             f"FCE: fuel cell {an.FUEL_CELL_KG_PER_KW:g} kg/kW, electrolyser {an.ELECTROLYZER_KG_PER_KW:g} kg/kW of "
             f"charging power, reactants {an.fuel_cell_kg_per_kw_day():.2f} kg/(kW day) x t_SH"

@@ -71,7 +71,11 @@ from pathlib import Path
 from typing import Any
 
 from components.contract import EdtsimError, FieldProblem
-from edtsim.scenario import did_you_mean
+from edtsim import design_point as dpm
+from edtsim.fixed_condition import evaluate, is_fixed_condition, load_fixed_condition
+from edtsim.runner import jsonable, run_scenario
+from edtsim.scenario import NAME_PATTERN, ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
+from edtsim.units import did_you_mean
 
 DYNAMIC = "dynamic"
 FIXED = "fixed_condition"
@@ -173,8 +177,6 @@ class Sweep:
 
 
 def _base_path(base: Any, directory: Path) -> Path:
-    from edtsim.scenario import find_scenario
-
     candidate = (directory / str(base)).resolve()
     if candidate.is_file():
         return candidate
@@ -275,8 +277,6 @@ def sweep_from_dict(
     raw: Mapping[str, Any], directory: str | Path = ".", overrides: Sequence[str] = (), source: str | None = None
 ) -> Sweep:
     """Validate a parsed sweep file; the base (with ``set`` and ``overrides``) is loaded once to check it."""
-    from edtsim.fixed_condition import is_fixed_condition
-    from edtsim.scenario import NAME_PATTERN, ScenarioError, read_yaml
 
     problems: list[FieldProblem] = []
     if not isinstance(raw, Mapping):
@@ -369,15 +369,11 @@ def sweep_from_dict(
 
 def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
     """Load and validate a sweep file (see the module docstring)."""
-    from edtsim.scenario import read_yaml
-
     path = Path(path)
     return sweep_from_dict(read_yaml(path), directory=path.parent, overrides=overrides, source=str(path))
 
 
 def _load_point_scenario(sweep: Sweep, point: Mapping[str, Any]):
-    from edtsim.fixed_condition import load_fixed_condition
-    from edtsim.scenario import load_scenario
 
     applied = [override_text(k, v) for k, v in point.items() if not k.startswith(LABEL_PREFIX)]
     # order: the sweep's set, then the point's values, then the command line (last wins)
@@ -408,8 +404,6 @@ class Item:
 
 def sweep_items(sweep: Sweep, out_dir: str | Path | None = None) -> list[Item]:
     """The sweep's points as :class:`Item` (an invalid point carries its error instead of a scenario)."""
-    from edtsim.scenario import ScenarioError
-
     items = []
     for point in sweep.points:
         cols = {k: _plain(v) for k, v in point.items()}
@@ -461,11 +455,7 @@ def execute(kind: str, scenario: Any, run_dir: str | None = None) -> dict[str, A
 
 
 def _execute(kind: str, scenario: Any, run_dir: str | None) -> dict[str, Any]:
-    from edtsim import design_point as dpm
-
     if kind == FIXED:
-        from edtsim.fixed_condition import evaluate
-
         if dpm.has_target(scenario):
             dp = dpm.solve(scenario, evaluate)
             summary = dict(dp.summary)
@@ -474,7 +464,6 @@ def _execute(kind: str, scenario: Any, run_dir: str | None) -> dict[str, Any]:
             summary = evaluate(scenario)
         summary["scenario_digest"] = scenario.digest()
         return summary
-    from edtsim.runner import run_scenario
 
     if dpm.has_target(scenario) and run_dir is None:  # the solving run's summary: no extra final run
         dp = dpm.solve_scenario(scenario)
@@ -588,8 +577,6 @@ def _read_cache(path: Path) -> dict[str, Any] | None:
 
 
 def _write_cache(path: Path, item: Item, result: Mapping[str, Any]) -> None:
-    from edtsim.runner import _jsonable
-
     path.parent.mkdir(parents=True, exist_ok=True)
     doc = {
         "status": result["status"],
@@ -597,7 +584,7 @@ def _write_cache(path: Path, item: Item, result: Mapping[str, Any]) -> None:
         "kind": item.kind,
         "columns": _plain(item.columns),
         "wall_time_s": result.get("wall_time_s"),
-        "summary": _jsonable(result.get("summary")),
+        "summary": jsonable(result.get("summary")),
         "scenario": item.scenario.canonical() if item.scenario is not None else None,
     }
     tmp = path.with_suffix(".tmp")
@@ -896,8 +883,6 @@ STUDY_COLUMNS = (
 
 
 def library_dir() -> Path:
-    from edtsim.scenario import scenarios_dir
-
     return scenarios_dir() / "thesis"
 
 
@@ -920,8 +905,6 @@ def sweep_files(directory: str | Path | None = None) -> list[Path]:
 
 def library_items(files: Sequence[Path], overrides: Sequence[str] = (), record: bool = False) -> list[Item]:
     """One item per library scenario (columns ``scenario``, ``description``)."""
-    from edtsim.scenario import ScenarioError, load_scenario
-
     items = []
     for path in files:
         cols: dict[str, Any] = {"scenario": path.stem}

@@ -40,6 +40,7 @@ from pythonfmu.builder import FmuBuilder
 
 import components
 from components.contract import Component, EdtsimError
+from components.registry import component_classes
 from fmus.modeldescription import complete_model_description, deterministic_guid, rewrite_in_fmu
 
 FMUS_DIR = Path(__file__).resolve().parent
@@ -196,8 +197,6 @@ def build_fmus(
 ) -> dict[str, Path]:
     """Build one FMU per component (default: the five); return ``name → path``."""
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     digest = source_hash()
     return {
@@ -226,8 +225,6 @@ def cached_fmus(
     discarded).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     digest = source_hash()

@@ -38,9 +38,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from components.contract import Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
+from components.registry import component_classes
 from edtsim.topics import topics_for
 from ros2_nodes import protocol
 from ros2_nodes.msgs import GarbageError, OutputCodec, message_class
+from ros2_nodes.qos import protocol_qos, signal_qos
 
 #: namespace of every edtsim node (node ``/edt/tether``)
 NAMESPACE = "/edt"
@@ -120,8 +122,6 @@ class ComponentNode:
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-
-        from ros2_nodes.qos import protocol_qos, signal_qos
 
         self.cls = cls
         self.name = cls.name
@@ -315,7 +315,6 @@ def load_class(spec: str) -> type[Component]:
         if not (isinstance(obj, type) and issubclass(obj, Component)):
             raise EdtsimError(f"{spec} is not a Component subclass")
         return obj
-    from components.contract import component_classes
 
     classes = component_classes()
     if spec not in classes:

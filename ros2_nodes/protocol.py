@@ -253,6 +253,6 @@ def markdown_layout(classes: Mapping[str, type[Component]]) -> str:
 
 
 if __name__ == "__main__":  # the generated tables of docs/ros2-protocol.md
-    from components.contract import component_classes
+    from components.registry import component_classes
 
     print(markdown_layout(component_classes()), end="")

@@ -18,6 +18,7 @@ from __future__ import annotations
 from edtsim.recorder import CLOCK_QOS as _CLOCK
 from edtsim.recorder import SIGNAL_QOS as _SIGNAL
 from edtsim.recorder import qos_profile
+from edtsim.replay import rclpy_qos
 
 #: rosbag2-style dicts (also what the recorder writes as channel metadata)
 SIGNAL_PROFILE = dict(_SIGNAL)
@@ -26,8 +27,6 @@ PROTOCOL_PROFILE = qos_profile("reliable", 10)
 
 
 def _rclpy(profile):
-    from edtsim.replay import rclpy_qos
-
     return rclpy_qos(profile)
 
 

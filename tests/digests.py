@@ -134,8 +134,11 @@ def sweep_points(path: Path) -> Any:
     except Exception as exc:  # noqa: BLE001 - the digest records whatever happens
         return {"error": f"{type(exc).__name__}: {exc}"}
     return [
-        {"columns": json.loads(json.dumps(i.columns, default=str)), "scenario": i.scenario.canonical() if i.scenario else None,
-         "error": i.error}
+        {
+            "columns": json.loads(json.dumps(i.columns, default=str)),
+            "scenario": i.scenario.canonical() if i.scenario else None,
+            "error": i.error,
+        }
         for i in items
     ]
 

@@ -10,7 +10,7 @@ import pytest
 
 from components.constants import G0
 from components.modes import Mode
-from edtsim import analysis as an
+from edtsim import sizing as an
 from edtsim.analysis import AnalysisError, SummaryAccumulator
 
 GEN = int(Mode.GENERATOR_MAX_POWER)

@@ -11,7 +11,7 @@ import pytest
 import edtsim.cli as cli
 from edtsim import __version__
 from edtsim.commands.topics import markdown_page
-from edtsim.orchestrator import RunError
+from edtsim.runtypes import RunError
 
 REPO = Path(__file__).resolve().parent.parent
 BAD = """name: bad

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 import digests
+import pytest
 
 STORED = json.loads(digests.DIGEST_FILE.read_text(encoding="utf-8"))
 SCENARIOS = [p.relative_to(digests.SCENARIOS).as_posix() for p in digests.scenario_files()]

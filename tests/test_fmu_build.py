@@ -23,7 +23,8 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from components.contract import NS_PER_S, Causality, Kind, component_classes  # noqa: E402
+from components.contract import NS_PER_S, Causality, Kind  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from fmus.build import CO_SIMULATION_FLAGS, cached_fmus, slave_module_source, source_hash  # noqa: E402
 from fmus.modeldescription import UnitError, parse_unit  # noqa: E402

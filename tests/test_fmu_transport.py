@@ -19,11 +19,13 @@ pytest.importorskip("fmpy")
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
-from components.contract import NS_PER_S, StepError, component_classes  # noqa: E402
+from components.contract import NS_PER_S, StepError  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.cli import EXIT_OK  # noqa: E402
 from edtsim.cli import main as cli_main  # noqa: E402
-from edtsim.orchestrator import CollectingObserver, Orchestrator, RunError  # noqa: E402
+from edtsim.orchestrator import Orchestrator  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
+from edtsim.runtypes import CollectingObserver, RunError  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED  # noqa: E402
 from edtsim.transports import inprocess  # noqa: E402

@@ -17,18 +17,8 @@ import pytest
 from toys import Acc, Alg, Faulty
 
 from components.contract import Component, StepError, out
-from edtsim.orchestrator import (
-    COMPLETED,
-    FAILED,
-    INTERRUPTED,
-    CollectingObserver,
-    ConfigurationError,
-    Observer,
-    Orchestrator,
-    RunError,
-    connection_graph,
-    step_times,
-)
+from edtsim.orchestrator import Orchestrator, connection_graph, step_times
+from edtsim.runtypes import COMPLETED, FAILED, INTERRUPTED, CollectingObserver, ConfigurationError, Observer, RunError
 from edtsim.transports.base import ComponentHandle
 from edtsim.transports.inprocess import InProcessHandle
 from edtsim.transports.registry import TransportError, available_transports, get_transport

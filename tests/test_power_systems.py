@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from edtsim import analysis as an
+from edtsim import sizing as an
 from edtsim.static_analyses import load_summary, power_systems_table, tether_from_summary
 
 #: A mixed-mode summary.json with the fields of docs/analysis.md (values of a short mixed run).

@@ -24,8 +24,9 @@ from toys import Acc, Alg, Faulty, Signals, toy_classes
 
 from edtsim import __version__, cdr
 from edtsim.msgdefs import MSG_TEXT, full_definition
-from edtsim.orchestrator import CollectingObserver, Orchestrator, RunError
+from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import CLOCK_QOS, SIGNAL_QOS, TIME_CONVENTION, McapRecorder, read_metadata
+from edtsim.runtypes import CollectingObserver, RunError
 from edtsim.scenario import scenario_from_dict
 from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 from edtsim.transports.inprocess import InProcessHandle, make_handles

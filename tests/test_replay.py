@@ -25,10 +25,11 @@ from rosbags.typesys import Stores, get_typestore
 from toys import Acc, Alg, Signals
 
 from edtsim.cli import main as cli_main
-from edtsim.orchestrator import CollectingObserver, Orchestrator
+from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import McapRecorder
 from edtsim.replay import Recording, RecordingError, decode_message, parse_rate
 from edtsim.runner import run_scenario
+from edtsim.runtypes import CollectingObserver
 from edtsim.scenario import find_scenario, load_scenario
 from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 from edtsim.transports.inprocess import InProcessHandle

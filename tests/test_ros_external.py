@@ -19,8 +19,8 @@ from conftest_ros import check_ros_environment, end_process, our_node_pids, requ
 
 require_rclpy()
 
-from components.contract import component_classes  # noqa: E402
 from components.modes import Mode  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.cli import EXIT_OK  # noqa: E402
 from edtsim.cli import main as cli_main  # noqa: E402
 from edtsim.commands.ros import add_run_arguments, run_transport_options  # noqa: E402

@@ -24,7 +24,8 @@ from conftest_ros import check_ros_environment, require_rclpy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from components.contract import Causality, Kind, component_classes
+from components.contract import Causality, Kind
+from components.registry import component_classes
 from edtsim import cdr
 from edtsim.scenario import find_scenario, load_scenario
 from edtsim.topics import topics_for

@@ -37,10 +37,11 @@ require_rclpy()
 
 from toys import toy_classes  # noqa: E402
 
-from components.contract import component_classes  # noqa: E402
-from edtsim.orchestrator import CollectingObserver, Observer, Orchestrator, RunError  # noqa: E402
+from components.registry import component_classes  # noqa: E402
+from edtsim.orchestrator import Orchestrator  # noqa: E402
 from edtsim.replay import Recording  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
+from edtsim.runtypes import CollectingObserver, Observer, RunError  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario, scenario_from_dict  # noqa: E402
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topic_map  # noqa: E402
 from edtsim.transports import inprocess, ros2  # noqa: E402

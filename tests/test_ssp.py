@@ -18,10 +18,12 @@ pytest.importorskip("fmpy")
 
 from fmpy.ssp.ssd import find_components, get_connections, read_ssd  # noqa: E402
 
-from components.contract import Causality, component_classes  # noqa: E402
+from components.contract import Causality  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.cli import EXIT_OK  # noqa: E402
 from edtsim.cli import main as cli_main  # noqa: E402
-from edtsim.orchestrator import CollectingObserver, Orchestrator  # noqa: E402
+from edtsim.orchestrator import Orchestrator  # noqa: E402
+from edtsim.runtypes import CollectingObserver  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from edtsim.transports.fmu import fmpy_parameter_set, make_handles, simulate_ssp_with_fmpy  # noqa: E402
 from fmus.slave import scalar_variables  # noqa: E402

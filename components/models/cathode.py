@@ -120,10 +120,18 @@ def cathode_mass_flow_coefficient(molecular_weight: float = 40.0, model: str = "
     ``thesis``: 0.035 √M kg/(A·yr) (the stated value, 0.22 kg/(A·yr) for argon);
     ``acoustic``: √(m_i m_e)/e (ion-acoustic over electron-acoustic speed, 0.0077 √M kg/(A·yr)).
     """
-    if model == "thesis":
-        return THESIS_MASS_FLOW_COEFF * math.sqrt(molecular_weight) / SECONDS_PER_YEAR
     if model == "acoustic":
         return math.sqrt(molecular_weight * M_P * M_E) / E_CHARGE
+    return cathode_mass_flow_per_ampere_year(molecular_weight, model) / SECONDS_PER_YEAR
+
+
+def cathode_mass_flow_per_ampere_year(molecular_weight: float = 40.0, model: str = "thesis") -> float:
+    """ṁ/I of the cathode per year, kg/(A·yr) (eq. 84, FLAG C2): the stated 0.035 √M (``thesis``)
+    or √(m_i m_e)/e × 1 yr (``acoustic``)."""
+    if model == "thesis":
+        return THESIS_MASS_FLOW_COEFF * math.sqrt(molecular_weight)
+    if model == "acoustic":
+        return cathode_mass_flow_coefficient(molecular_weight, model) * SECONDS_PER_YEAR
     raise ValueError(f"cathode mass-flow model {model!r}: use one of {list(CATHODE_MASS_FLOW_MODELS)}")
 
 

@@ -41,6 +41,7 @@ from typing import TypeVar
 from scipy.optimize import brentq
 
 from components.constants import OMEGA_EARTH_SIDEREAL
+from components.models import bare
 from components.models.cathode import CathodeModel
 from components.models.contactor import ContactorAnode
 
@@ -720,8 +721,6 @@ def bare_generator_point(
     tip-contactor current is part of the load current, so it enters the cathode and impedance
     drops (done inside :mod:`components.models.bare`).
     """
-    from components.models import bare
-
     i0 = contactor.ion_current if contactor is not None else 0.0
     # a fixed I_ia0 (no ramp): the pure bare tether, or no cap given
     cap = ion_current_cap if contactor is not None and ion_current_cap is not None else i0
@@ -764,8 +763,6 @@ def bare_thruster_point(
     shorten_step: float = 100.0,
 ) -> OperatingPoint:
     """Partly insulated bare thruster at φ_A = 0 with the 100 m shortening thrust cap (§5.4, §5.7.2)."""
-    from components.models import bare
-
     bp = bare.bare_thruster(
         induced_voltage=induced_voltage,
         length=length,

@@ -12,6 +12,8 @@ import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+from edtsim.exitcodes import EXIT_BAD_INPUT
+
 DESCRIPTION = """Static analyses of the thesis (no orbit simulation):
   deflection     static tether deflection over end mass and current (eqs 86-96, Fig. 30)
   cooling        superconducting-tether cooling over flow velocity and jacket size (eqs 104-110, Fig. 32)
@@ -152,8 +154,6 @@ def register(subparsers) -> None:
 
 
 def _no_analysis(args) -> int:
-    from edtsim.cli import EXIT_BAD_INPUT
-
     args._analyze_parser.print_help(sys.stderr)
     return EXIT_BAD_INPUT
 
@@ -169,7 +169,11 @@ def _finish(args, name: str, table, plots: Callable[[Path], Iterable[Path]]) -> 
 
 
 def _deflection(args) -> int:
-    from edtsim.static_analyses import DeflectionSetup, deflection_plots, deflection_table
+    from edtsim.static_analyses import (  # lazy: CLI start-up (edtsim --help)
+        DeflectionSetup,
+        deflection_plots,
+        deflection_table,
+    )
 
     setup = DeflectionSetup(
         length=args.length,
@@ -184,8 +188,8 @@ def _deflection(args) -> int:
 
 
 def _cooling(args) -> int:
-    from components.models.cooling import Coolant
-    from edtsim.static_analyses import CoolingSetup, cooling_plots, cooling_table
+    from components.models.cooling import Coolant  # lazy: CLI start-up (edtsim --help)
+    from edtsim.static_analyses import CoolingSetup, cooling_plots, cooling_table  # lazy: CLI start-up (edtsim --help)
 
     coolant = Coolant(
         name="LN2"
@@ -215,7 +219,11 @@ def _cooling(args) -> int:
 
 
 def _power_systems(args) -> int:
-    from edtsim.static_analyses import load_summary, power_systems_plots, power_systems_table
+    from edtsim.static_analyses import (  # lazy: CLI start-up (edtsim --help)
+        load_summary,
+        power_systems_plots,
+        power_systems_table,
+    )
 
     powers = [kw * 1e3 for kw in args.power]
     summary = load_summary(args.summary) if args.summary else None

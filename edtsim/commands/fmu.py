@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from components.contract import EdtsimError
+from edtsim.exitcodes import EXIT_OK
 
 BUILD_DESCRIPTION = """Build the five components as FMI 2.0 co-simulation FMUs (pythonfmu):
 DIR/Orbit.fmu, Environment.fmu, Controller.fmu, Tether.fmu, Power.fmu.  Each FMU carries the
@@ -88,8 +89,7 @@ def validate(paths) -> None:
 
 
 def build_main(args) -> int:
-    from edtsim.cli import EXIT_OK
-    from fmus.build import build_fmus
+    from fmus.build import build_fmus  # lazy: CLI start-up (edtsim --help)
 
     t0 = time.perf_counter()
     paths = build_fmus(args.out)
@@ -107,8 +107,8 @@ def initial_inputs(scenario, classes) -> dict[str, dict]:
     Dependency order: the ``y(t0)`` of the components initialised before, the declared start
     of the outputs of those after (the feedback paths), exactly as the orchestrator does.
     """
-    from edtsim.orchestrator import Orchestrator
-    from edtsim.transports.inprocess import make_handles
+    from edtsim.orchestrator import Orchestrator  # lazy: CLI start-up (edtsim --help)
+    from edtsim.transports.inprocess import make_handles  # lazy: CLI start-up (edtsim --help)
 
     handles = make_handles(scenario, classes=classes)
     Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=0, master=scenario.master).run()
@@ -117,11 +117,11 @@ def initial_inputs(scenario, classes) -> dict[str, dict]:
 
 def export_ssp(scenario, out: str | Path, fmu_dir: str | Path | None = None, with_initial_inputs: bool = True) -> Path:
     """Write the SSP of ``scenario`` to ``out``; FMUs from ``fmu_dir`` or freshly built."""
-    from components.contract import component_classes
-    from edtsim.orchestrator import connection_graph
-    from edtsim.transports.fmu import fmu_paths
-    from fmus.build import build_fmus
-    from fmus.ssp import write_ssp
+    from components.registry import component_classes  # lazy: CLI start-up (edtsim --help)
+    from edtsim.orchestrator import connection_graph  # lazy: CLI start-up (edtsim --help)
+    from edtsim.transports.fmu import fmu_paths  # lazy: CLI start-up (edtsim --help)
+    from fmus.build import build_fmus  # lazy: CLI start-up (edtsim --help)
+    from fmus.ssp import write_ssp  # lazy: CLI start-up (edtsim --help)
 
     classes = component_classes()
     classes = {name: classes[name] for name in scenario.components}
@@ -145,8 +145,7 @@ def export_ssp(scenario, out: str | Path, fmu_dir: str | Path | None = None, wit
 
 
 def ssp_main(args) -> int:
-    from edtsim.cli import EXIT_OK
-    from edtsim.scenario import find_scenario, load_scenario
+    from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     scenario = load_scenario(find_scenario(args.scenario), overrides=args.overrides)
     path = export_ssp(scenario, args.out, fmu_dir=args.fmu_dir, with_initial_inputs=not args.no_initial_inputs)

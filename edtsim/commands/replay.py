@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
+
 DESCRIPTION = """Publish the messages of a recording onto the ROS 2 graph in simulation-time order,
 each topic with its recorded QoS, and /clock driven from the log (one tick per recorded time,
 so nodes with use_sim_time follow it).  --rate R plays at R x real time; --rate max (or 0)
@@ -58,8 +60,7 @@ def _list(rec) -> None:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_INTERRUPTED, EXIT_OK
-    from edtsim.replay import Recording, RecordingError, parse_rate, play
+    from edtsim.replay import Recording, RecordingError, parse_rate, play  # lazy: CLI start-up (edtsim --help)
 
     rec = Recording(args.mcap)
     if args.list:

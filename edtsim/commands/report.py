@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from edtsim.exitcodes import EXIT_OK
+
 DESCRIPTION = """Write PNG plots (time histories like the thesis figures, the mass breakdown) and
 a one-page HTML report (index.html, with the summary table) for a recorded run.  Everything
 is read from RUN.mcap: the signals from its channels, the summary and the scenario from its
@@ -32,8 +34,7 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_OK
-    from edtsim.report import ReportError, make_report
+    from edtsim.report import ReportError, make_report  # lazy: CLI start-up (edtsim --help)
 
     if not 20 <= args.dpi <= 600:
         raise ReportError(f"--dpi {args.dpi}: must be in [20, 600]")

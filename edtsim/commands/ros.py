@@ -10,6 +10,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from components.contract import FieldProblem
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK
+
 DESCRIPTION = """Run one component (orbit, environment, controller, tether, power) as a ROS 2 node.
 The node publishes every declared output on /edt/NAME/<output>, is stepped by the
 orchestrator of `edtsim run --transport ros2` through /edt/NAME/step and answers on
@@ -45,13 +48,11 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_BAD_INPUT, EXIT_OK
-
     if args.name is None:
         args._node_parser.print_help()
         return EXIT_OK if args.help else EXIT_BAD_INPUT
-    from ros2_nodes.node import load_class
-    from ros2_nodes.node import main as node_main
+    from ros2_nodes.node import load_class  # lazy: CLI start-up (edtsim --help)
+    from ros2_nodes.node import main as node_main  # lazy: CLI start-up (edtsim --help)
 
     cls = load_class(args.name)  # EdtsimError → exit 2 with the list of names
     rest = list(args.rest) + (["--help"] if args.help else [])
@@ -65,8 +66,7 @@ def main(args) -> int:
     args.overrides = [*args.overrides, *known.overrides]
     rest = [*unknown, *rest[cut:]]
     if args.scenario is None and args.overrides:
-        from components.contract import FieldProblem
-        from edtsim.scenario import ScenarioError
+        from edtsim.scenario import ScenarioError  # lazy: CLI start-up (edtsim --help)
 
         raise ScenarioError([FieldProblem("--set", args.overrides, "needs --scenario SCENARIO")])
     if args.scenario is None:
@@ -74,9 +74,9 @@ def main(args) -> int:
     import tempfile
     from pathlib import Path
 
-    from edtsim.scenario import find_scenario, load_scenario
-    from edtsim.transports.ros2 import params_file_text
-    from ros2_nodes.node import NAMESPACE
+    from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
+    from edtsim.transports.ros2 import params_file_text  # lazy: CLI start-up (edtsim --help)
+    from ros2_nodes.node import NAMESPACE  # lazy: CLI start-up (edtsim --help)
 
     scenario = load_scenario(find_scenario(args.scenario), overrides=args.overrides)
     with tempfile.TemporaryDirectory(prefix="edtsim-node-") as tmp:
@@ -113,7 +113,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_transport_options(args) -> dict[str, Any]:
     """Transport options for :func:`edtsim.transports.ros2.make_handles` from the parsed arguments."""
-    from edtsim.transports.ros2 import Ros2TransportError
+    from edtsim.transports.ros2 import Ros2TransportError  # lazy: CLI start-up (edtsim --help)
 
     opts: dict[str, Any] = {}
     if getattr(args, "external", None):

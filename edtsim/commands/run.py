@@ -8,6 +8,11 @@ import sys
 from collections.abc import Mapping
 from typing import Any
 
+from edtsim.commands.ros import add_run_arguments, run_transport_options
+from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
+from edtsim.runtypes import MASTERS, ConfigurationError
+from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
+
 DESCRIPTION = """Run a scenario (default: the thesis baseline, scenarios/baseline.yaml) and write
 OUT/scenario.yaml (canonical), OUT/run.mcap (ROS 2 MCAP recording of every output at every
 step) and OUT/summary.json.  OUT defaults to runs/<scenario-name>-<UTC timestamp>/.
@@ -28,9 +33,6 @@ EPILOG = """examples:
 
 
 def register(subparsers) -> None:
-    from edtsim.scenario import MASTERS
-    from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
-
     p = subparsers.add_parser(
         "run",
         help="run a scenario",
@@ -71,7 +73,6 @@ def register(subparsers) -> None:
         metavar="NAME",
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
-    from edtsim.commands.ros import add_run_arguments
 
     add_run_arguments(p)
     p.set_defaults(func=main)
@@ -90,21 +91,20 @@ def scenario_overrides(args) -> list[str]:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_INTERRUPTED, EXIT_OK
-    from edtsim.design_point import has_target, run_design_point
-    from edtsim.runner import default_out_dir, run_scenario
-    from edtsim.scenario import find_scenario, load_scenario
+    from edtsim.design_point import has_target, run_design_point  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runner import default_out_dir, run_scenario  # lazy: CLI start-up (edtsim --help)
+    from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     replay, replace = getattr(args, "replay", None), list(getattr(args, "replace", None) or [])
     if replay or replace:
-        from edtsim.transports.replay import ReplayError
+        from edtsim.transports.replay import ReplayError  # lazy: CLI start-up (edtsim --help)
 
         if not replay:
             raise ReplayError("--replace needs --replay RUN.mcap (the recording to play the components back from)")
         if not replace:
             raise ReplayError("--replay needs --replace NAME [NAME ...] (the components to play back from the log)")
     if args.scenario is None and replay:
-        from edtsim.replay import Recording
+        from edtsim.replay import Recording  # lazy: CLI start-up (edtsim --help)
 
         scenario = Recording(replay).scenario(overrides=scenario_overrides(args))  # the recorded scenario
     else:
@@ -113,12 +113,10 @@ def main(args) -> int:
     record = False if args.no_record else None
     bag = getattr(args, "bag", False)
     if bag and (args.no_record or not scenario.record):
-        from edtsim.orchestrator import ConfigurationError
 
         raise ConfigurationError(
             "--bag describes the recording, but this run writes none (--no-record / record: false)"
         )
-    from edtsim.commands.ros import run_transport_options
 
     transport, options = args.transport, run_transport_options(args)
     if replay:
@@ -154,8 +152,8 @@ def _write_bag(out_dir) -> None:
     """``OUT/metadata.yaml`` beside ``OUT/run.mcap`` (after a completed, failed or interrupted run)."""
     from pathlib import Path
 
-    from edtsim.bag import BagError, write_bag_metadata
-    from edtsim.runner import MCAP_FILE
+    from edtsim.bag import BagError, write_bag_metadata  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runner import MCAP_FILE  # lazy: CLI start-up (edtsim --help)
 
     mcap = Path(out_dir) / MCAP_FILE
     if not mcap.is_file():

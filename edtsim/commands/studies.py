@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from edtsim.commands._dask_options import add_dask_arguments, bad_workers, print_failures
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED
 
 DESCRIPTION = """Run every scenario of scenarios/thesis/ (design points solved) on Dask and write one combined
 table: OUT/studies.csv, OUT/studies.parquet (every summary field) and OUT/studies.md (the
@@ -37,8 +38,7 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED
-    from edtsim.sweep import STUDY_COLUMNS, format_table, run_studies
+    from edtsim.sweep import STUDY_COLUMNS, format_table, run_studies  # lazy: CLI start-up (edtsim --help)
 
     if bad_workers(args):
         return EXIT_BAD_INPUT

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from edtsim.commands._dask_options import add_dask_arguments, bad_workers, print_failures
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED
 
 DESCRIPTION = """Run the points of a sweep file (cartesian product of parameter values, or a list, over a base
 scenario or a base fixed-condition file) on Dask: a local cluster of --workers processes by
@@ -41,8 +42,7 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED
-    from edtsim.sweep import format_table, load_sweep, print_columns, run_sweep
+    from edtsim.sweep import format_table, load_sweep, print_columns, run_sweep  # lazy: CLI start-up (edtsim --help)
 
     if bad_workers(args):
         return EXIT_BAD_INPUT

@@ -37,13 +37,13 @@ def register(subparsers) -> None:
 
 
 def markdown_page(classes=None) -> str:
-    from edtsim.topics import markdown_table
+    from edtsim.topics import markdown_table  # lazy: CLI start-up (edtsim --help)
 
     return HEADER + markdown_table(classes)
 
 
 def main(args) -> int:
-    from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topic_map
+    from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topic_map  # lazy: CLI start-up (edtsim --help)
 
     if args.markdown:
         print(markdown_page(), end="")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from edtsim.exitcodes import EXIT_BAD_INPUT
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -24,13 +26,12 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.scenario import describe_page, find_scenario, load_scenario
+    from edtsim.scenario import describe_page, find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     if args.describe:
         print(describe_page(), end="")
         return 0
     if args.scenario is None:
-        from edtsim.cli import EXIT_BAD_INPUT
 
         print("edtsim validate: give a SCENARIO (or --describe)")
         return EXIT_BAD_INPUT

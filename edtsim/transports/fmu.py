@@ -55,7 +55,11 @@ from fmpy.fmi2 import (
 )
 
 from components.contract import NS_PER_S, Causality, Component, StepError
+from components.registry import component_classes
+from edtsim.runtypes import ConfigurationError
+from fmus.build import cached_fmus, model_identifier
 from fmus.slave import scalar_variables
+from fmus.ssp import NS_EDTSIM, NS_SSD
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -461,15 +465,11 @@ def fmu_paths(
     cache_dir: str | Path | None = None,
 ) -> dict[str, Path]:
     """``name → .fmu``: from ``fmu_dir`` (prebuilt, as written by ``edtsim build-fmus``) or the build cache."""
-    from fmus.build import cached_fmus, model_identifier
-
     if fmu_dir is None:
         return cached_fmus(classes, cache_dir=cache_dir)
     paths = {name: Path(fmu_dir) / f"{model_identifier(cls)}.fmu" for name, cls in classes.items()}
     missing = [str(p) for p in paths.values() if not p.is_file()]
     if missing:
-        from edtsim.orchestrator import ConfigurationError
-
         raise ConfigurationError(f"missing FMUs (run `edtsim build-fmus --out {fmu_dir}`): {', '.join(missing)}")
     return paths
 
@@ -497,14 +497,10 @@ def make_handles(
         Build cache (default :func:`fmus.build.default_cache_dir`).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     names = list(scenario.components)
     missing = [name for name in names if name not in classes]
     if missing:
-        from edtsim.orchestrator import ConfigurationError
-
         raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
     paths = fmu_paths({n: classes[n] for n in names}, fmu_dir=fmu_dir, cache_dir=cache_dir)
     handles: dict[str, FmuHandle] = {}
@@ -527,8 +523,6 @@ def _ssd_experiment(ssp_path: str | Path) -> dict[str, float]:
     """startTime/stopTime of the SSD's DefaultExperiment and stepSize of edtsim's annotation."""
     import zipfile
     from xml.etree import ElementTree as ET
-
-    from fmus.ssp import NS_EDTSIM, NS_SSD
 
     with zipfile.ZipFile(ssp_path) as z:
         root = ET.fromstring(z.read("SystemStructure.ssd"))

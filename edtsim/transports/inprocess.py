@@ -10,6 +10,8 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from components.contract import Component
+from components.registry import component_classes
+from edtsim.runtypes import ConfigurationError
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -50,12 +52,8 @@ def make_handles(
     pass their own.
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     missing = [name for name in scenario.components if name not in classes]
     if missing:
-        from edtsim.orchestrator import ConfigurationError
-
         raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
     return {name: InProcessHandle(classes[name](**scenario.params_of(name))) for name in scenario.components}

@@ -37,9 +37,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from components.contract import NS_PER_S, Component, Kind, StepError
-from edtsim.orchestrator import ConfigurationError
+from components.registry import component_classes
 from edtsim.replay import Recording, RecordingError
+from edtsim.runtypes import ConfigurationError
 from edtsim.topics import topics_for
+from edtsim.transports.registry import make_handles as make_base
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -138,8 +140,6 @@ def load_replay(
 ) -> dict[str, ReplayHandle]:
     """Replay handles for ``replace`` from the recording at ``path``; every check of the module docstring."""
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     names = list(replace)
     problems: list[str] = []
@@ -258,8 +258,6 @@ def make_handles(
     rest = dataclasses.replace(scenario, params=tuple((n, p) for n, p in scenario.params if n not in replayed))
     others: dict[str, Any] = {}
     if rest.params:
-        from edtsim.transports.registry import make_handles as make_base
-
         if classes is not None:
             options["classes"] = classes
         others = make_base(base, rest, **options)

@@ -67,10 +67,13 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from components.contract import NS_PER_S, Component, EdtsimError, StepError
+from components.registry import component_classes
+from edtsim.runtypes import ConfigurationError
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
 from ros2_nodes import protocol
 from ros2_nodes.msgs import GarbageError, OutputCodec, clock_bytes, message_class
 from ros2_nodes.node import NAMESPACE, PARENT_ENV
+from ros2_nodes.qos import clock_qos, protocol_qos, signal_qos
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -186,8 +189,6 @@ class NodeProcess:
 
 def _is_standard(cls: type[Component]) -> bool:
     try:
-        from components.contract import component_classes
-
         return component_classes().get(cls.name) is cls
     except ImportError:
         return False
@@ -213,8 +214,6 @@ class _Endpoint:
 
     def __init__(self, graph: Ros2Graph, name: str, cls: type[Component], external: bool) -> None:
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
-        from ros2_nodes.qos import protocol_qos, signal_qos
 
         node = graph.node
         self.name = name
@@ -425,7 +424,6 @@ class Ros2Graph:
             self.node = rclpy.create_node(
                 "orchestrator", namespace=NAMESPACE, context=self.context, start_parameter_services=False
             )
-            from ros2_nodes.qos import clock_qos
 
             self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), CLOCK_TOPIC, clock_qos())
             for name, cls in self.classes.items():
@@ -779,14 +777,10 @@ def make_handles(
     ``external_timeout_s``, ``log_dir``, …); ``classes`` replaces the five (tests).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     names = list(scenario.components)
     missing = [n for n in names if n not in classes]
     if missing:
-        from edtsim.orchestrator import ConfigurationError
-
         raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
     unknown = sorted(set(options) - _GRAPH_OPTIONS)
     if unknown:

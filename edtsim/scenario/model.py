@@ -1,4 +1,4 @@
-"""Scenarios: YAML → a validated, frozen, hashable :class:`Scenario`.
+"""The scenario model: a parsed mapping → a validated, frozen, hashable :class:`Scenario`.
 
 A scenario file has a few top-level fields and one section per component::
 
@@ -15,7 +15,7 @@ A scenario file has a few top-level fields and one section per component::
       length_km: 20
 
 The keys of a component section are the component's declared parameter names (SI), or a
-declared name plus a unit suffix (:data:`SUFFIXES`) that is converted once, here, at the
+declared name plus a unit suffix (:data:`edtsim.units.SUFFIXES`) that is converted once, here, at the
 boundary.  A suffix is accepted only onto a parameter whose declared unit is the suffix's
 SI unit (``_deg`` only onto ``rad`` parameters).
 
@@ -50,14 +50,13 @@ from typing import Any
 
 import yaml
 
-from components.constants import E_CHARGE, K_B, SECONDS_PER_DAY
-from components.contract import Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal
-
-NS_PER_S = 1_000_000_000
-
-GAUSS_SEIDEL = "gauss-seidel"
-JACOBI = "jacobi"
-MASTERS = (GAUSS_SEIDEL, JACOBI)
+from components.constants import SECONDS_PER_DAY
+from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal
+from components.registry import component_classes
+from edtsim.runtypes import GAUSS_SEIDEL, MASTERS
+from edtsim.sizing import ANALYSIS_PARAMETERS
+from edtsim.target import TARGET_SECTION, validate_target_section
+from edtsim.units import SUFFIXES, SUFFIXES_BY_LENGTH, Suffix, did_you_mean, parse_number, suffixes_for_unit
 
 EPOCH_PARAMETER = "epoch_unix"
 _UNIX_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
@@ -71,60 +70,6 @@ DT_MIN_S = 1e-3
 DT_MAX_S = 3600.0
 DURATION_MAX_S = 3660.0 * SECONDS_PER_DAY  # ten years
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
-
-
-# --------------------------------------------------------------------------------------
-# Unit suffixes
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Suffix:
-    """A unit suffix: ``key_<suffix>`` onto a parameter declared in ``si_unit``."""
-
-    suffix: str
-    si_unit: str
-    factor: float
-    meaning: str
-
-
-#: Every accepted suffix (longest match first when parsing).  ``_eV`` appears three times:
-#: onto ``J`` (× e), onto ``K`` (temperature, × e/k_B) and onto ``V`` (kT/e, × 1).
-SUFFIXES: tuple[Suffix, ...] = (
-    Suffix("_km", "m", 1e3, "kilometres"),
-    Suffix("_cm", "m", 1e-2, "centimetres"),
-    Suffix("_mm", "m", 1e-3, "millimetres"),
-    Suffix("_um", "m", 1e-6, "micrometres"),
-    Suffix("_m", "m", 1.0, "metres (no conversion)"),
-    Suffix("_deg", "rad", math.pi / 180.0, "degrees"),
-    Suffix("_rad", "rad", 1.0, "radians (no conversion)"),
-    Suffix("_kW", "W", 1e3, "kilowatts"),
-    Suffix("_W", "W", 1.0, "watts (no conversion)"),
-    Suffix("_kWh", "J", 3.6e6, "kilowatt-hours"),
-    Suffix("_Wh", "J", 3600.0, "watt-hours"),
-    Suffix("_J", "J", 1.0, "joules (no conversion)"),
-    Suffix("_Wh_kg", "J/kg", 3600.0, "watt-hours per kilogram"),
-    Suffix("_days", "s", SECONDS_PER_DAY, "days of 86 400 s"),
-    Suffix("_h", "s", 3600.0, "hours"),
-    Suffix("_min", "s", 60.0, "minutes"),
-    Suffix("_s", "s", 1.0, "seconds (no conversion)"),
-    Suffix("_g", "kg", 1e-3, "grams"),
-    Suffix("_kg", "kg", 1.0, "kilograms (no conversion)"),
-    Suffix("_kV", "V", 1e3, "kilovolts"),
-    Suffix("_V", "V", 1.0, "volts (no conversion)"),
-    Suffix("_mA", "A", 1e-3, "milliamperes"),
-    Suffix("_A", "A", 1.0, "amperes (no conversion)"),
-    Suffix("_eV", "J", E_CHARGE, "electronvolts (energy)"),
-    Suffix("_eV", "K", E_CHARGE / K_B, "electronvolts (temperature kT/e)"),
-    Suffix("_eV", "V", 1.0, "electronvolts as kT/e (temperatures declared in V)"),
-    Suffix("_K", "K", 1.0, "kelvin (no conversion)"),
-    Suffix("_pct", "1", 0.01, "percent"),
-)
-_SUFFIXES_BY_LENGTH = sorted(SUFFIXES, key=lambda s: -len(s.suffix))
-
-
-def suffixes_for_unit(unit: str) -> list[Suffix]:
-    return [s for s in SUFFIXES if s.si_unit == unit]
 
 
 # --------------------------------------------------------------------------------------
@@ -299,89 +244,6 @@ class Scenario:
         return scenario_from_dict(self.canonical(), overrides=overrides, classes=classes, source=self.source)
 
 
-# --------------------------------------------------------------------------------------
-# Loading
-# --------------------------------------------------------------------------------------
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate mapping keys (YAML silently keeps the last one)."""
-
-
-def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
-        seen.add(key)
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def _default_classes() -> dict[str, type[Component]]:
-    from components.contract import component_classes
-
-    return component_classes()
-
-
-def read_yaml(path: str | Path) -> Any:
-    """Parse a YAML file (duplicate keys rejected; empty → ``{}``); :class:`ScenarioError` naming the file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError([FieldProblem("file", str(path), f"cannot be read: {exc.strerror or exc}")]) from None
-    try:
-        raw = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ScenarioError([FieldProblem("file", str(path), f"is not valid YAML{where}: {problem}")]) from None
-    return {} if raw is None else raw
-
-
-def load_scenario(
-    path: str | Path,
-    overrides: Sequence[str] = (),
-    classes: Mapping[str, type[Component]] | None = None,
-) -> Scenario:
-    """Load and validate a scenario file; raise :class:`ScenarioError` listing every problem."""
-    return scenario_from_dict(read_yaml(path), overrides=overrides, classes=classes, source=str(path))
-
-
-def scenarios_dir() -> Path:
-    """``scenarios/`` of the source tree (the package is installed editable from the repo)."""
-    return Path(__file__).resolve().parent.parent / "scenarios"
-
-
-BASELINE = "baseline"
-
-
-def find_scenario(name_or_path: str | Path | None = None) -> Path:
-    """A scenario file from a path, or a name in ``scenarios/`` or ``scenarios/examples/``.
-
-    ``None`` means the thesis baseline, ``scenarios/baseline.yaml``.
-    """
-    if name_or_path is None:
-        name_or_path = BASELINE
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    root = scenarios_dir()
-    stem = path.name if path.suffix in (".yaml", ".yml") else f"{path.name}.yaml"
-    for candidate in (root / path, root / stem, root / "examples" / stem):
-        if candidate.is_file():
-            return candidate
-    known = sorted(p.stem for p in [*root.glob("*.yaml"), *root.glob("examples/*.yaml")]) if root.is_dir() else []
-    allowed = "no such file"
-    allowed += f"; known scenario names: {', '.join(known)}" if known else f" (and no scenarios in {root})"
-    raise ScenarioError([FieldProblem("scenario", str(name_or_path), allowed)])
-
-
 def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     """``"tether.length_km=15"`` → ``(("tether", "length_km"), 15)``; the value is YAML."""
     key, sep, value = text.partition("=")
@@ -400,7 +262,6 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
 
 _DURATION_KEYS = {"duration_s": 1.0, "duration_h": 3600.0, "duration_days": SECONDS_PER_DAY}
 ANALYSIS_SECTION = "analysis"
-TARGET_SECTION = "target"  # design-point target, validated by edtsim.design_point
 #: keys of the ``analysis:`` section whose values are text; all others are numbers
 _ANALYSIS_TEXT_KEYS = frozenset({"battery_model", "anode"})
 _TOP_KEYS = (
@@ -416,17 +277,11 @@ _TOP_KEYS = (
 )
 
 
-def _analysis_parameters() -> Mapping[str, str]:
-    from edtsim.analysis import ANALYSIS_PARAMETERS
-
-    return ANALYSIS_PARAMETERS
-
-
 def _base_of(key: str, declared: Mapping[str, Signal]) -> tuple[str, Suffix | None] | None:
     """Resolve a section key to (declared parameter, suffix or None), or None if unknown."""
     if key in declared:
         return key, None
-    for sfx in _SUFFIXES_BY_LENGTH:
+    for sfx in SUFFIXES_BY_LENGTH:
         if key.endswith(sfx.suffix):
             base = key[: -len(sfx.suffix)]
             if base in declared:
@@ -474,14 +329,8 @@ def _apply_overrides(raw: dict, overrides: Sequence[str], classes: Mapping[str, 
         raise ScenarioError(problems)
 
 
-def did_you_mean(word: Any, candidates: Sequence[str]) -> str:
-    """``"; did you mean 'x'?"`` for the closest candidate to ``word`` (difflib, cutoff 0.6), or ``""``."""
-    close = difflib.get_close_matches(str(word), list(candidates), n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
 def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
-    for sfx in _SUFFIXES_BY_LENGTH:
+    for sfx in SUFFIXES_BY_LENGTH:
         if key.endswith(sfx.suffix):
             base = key[: -len(sfx.suffix)]
             close = difflib.get_close_matches(base, list(declared), n=1, cutoff=0.6)
@@ -522,20 +371,6 @@ def epoch_of(when: _dt.datetime) -> float:
     return delta.days * SECONDS_PER_DAY + delta.seconds + delta.microseconds * 1e-6
 
 
-def parse_number(value: Any) -> float | None:
-    """A real number from YAML (also ``"1e5"``, which YAML 1.1 reads as a string)."""
-    if isinstance(value, bool):
-        return None
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):
-        try:
-            return float(value.strip())
-        except ValueError:
-            return None
-    return None
-
-
 def _convert(sig: Signal, value: Any, sfx: Suffix | None) -> tuple[Any, str | None]:
     """Apply a suffix conversion (and number coercion) to one value; (value, problem)."""
     if sig.kind in (Kind.STRING, Kind.BOOLEAN):
@@ -569,7 +404,7 @@ def scenario_from_dict(
 ) -> Scenario:
     """Validate a scenario given as a dict (parsed YAML); see the module docstring."""
     if classes is None:
-        classes = _default_classes()
+        classes = component_classes()
     if not isinstance(raw, Mapping):
         raise ScenarioError([FieldProblem("scenario", raw, "must be a mapping of field: value")], source)
     raw = copy.deepcopy(dict(raw))
@@ -681,7 +516,7 @@ def scenario_from_dict(
     if section is not None and not isinstance(section, Mapping):
         problems.append(FieldProblem(ANALYSIS_SECTION, section, "must be a mapping of figure: value"))
     elif section:
-        allowed_keys = _analysis_parameters()
+        allowed_keys = ANALYSIS_PARAMETERS
         for key, value in section.items():
             path = f"{ANALYSIS_SECTION}.{key}"
             if key not in allowed_keys:
@@ -703,8 +538,6 @@ def scenario_from_dict(
     # --- design-point target (edtsim.design_point) ---
     target: dict[str, Any] = {}
     if raw.get(TARGET_SECTION) is not None:
-        from edtsim.design_point import validate_target_section
-
         target, target_problems = validate_target_section(raw[TARGET_SECTION])
         problems.extend(target_problems)
 
@@ -778,131 +611,3 @@ class _NoSignal:
 _NOSIG = _NoSignal()
 
 
-# --------------------------------------------------------------------------------------
-# Documentation
-# --------------------------------------------------------------------------------------
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:g}"
-    if isinstance(value, tuple):
-        return "(" + ", ".join(_fmt(v) for v in value) + ")"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
-
-
-def describe_markdown(classes: Mapping[str, type[Component]] | None = None) -> str:
-    """Markdown tables of every scenario field (generated from the declarations)."""
-    if classes is None:
-        classes = _default_classes()
-    lines = [
-        "## Top-level fields",
-        "",
-        "| field | unit | default | allowed | description |",
-        "| --- | --- | --- | --- | --- |",
-        "| `name` | — | file name | 1–64 of `A-Za-z0-9_.-` | run directory prefix, summary title |",
-        "| `description` | — | empty | text | free text |",
-        f"| `start` | UTC | `{DEFAULT_START}` | 1900-01-01 … 2030-01-01 | ISO 8601 epoch; sets `epoch_unix` of "
-        "every component |",
-        "| `duration_days` / `duration_h` / `duration_s` | d / h / s | 1 day | (0, 3660 d] | simulated time; the "
-        "run ends at the first step boundary at or after it |",
-        f"| `dt_s` | s | {DEFAULT_DT_S:g} | [{DT_MIN_S:g}, {DT_MAX_S:g}], whole ns | macro step |",
-        f"| `master` | — | `{GAUSS_SEIDEL}` | {', '.join(f'`{m}`' for m in MASTERS)} | master algorithm |",
-        "| `record` | — | `true` | bool | write `run.mcap` |",
-        "",
-        "## Unit suffixes",
-        "",
-        "| suffix | onto parameters in | factor | meaning |",
-        "| --- | --- | --- | --- |",
-    ]
-    for s in SUFFIXES:
-        lines.append(f"| `{s.suffix}` | {s.si_unit} | {s.factor:.10g} | {s.meaning} |")
-    lines += ["", "## Derived defaults", ""]
-    lines.append(f"* `{EPOCH_PARAMETER}` of every component that declares it ← `start` (never given by hand).")
-    for rule in DERIVED_DEFAULTS:
-        lines.append(f"* `{rule.target}` ← {', '.join(f'`{s}`' for s in rule.sources)}: {rule.doc}.")
-    derived = {rule.target for rule in DERIVED_DEFAULTS}
-    for comp, cls in classes.items():
-        lines += [
-            "",
-            f"## `{comp}:`",
-            "",
-            "| key | unit | default | allowed | suffixes | FLAG | description |",
-            "| --- | --- | --- | --- | --- | --- | --- |",
-        ]
-        for sig in cls.parameters().values():
-            if sig.choices is not None:
-                allowed = ", ".join(f"`{c}`" for c in sig.choices)
-            elif sig.kind is Kind.BOOLEAN:
-                allowed = "bool"
-            elif sig.min is not None or sig.max is not None:
-                lo = "-inf" if sig.min is None else _fmt(float(sig.min))
-                hi = "inf" if sig.max is None else _fmt(float(sig.max))
-                allowed = f"[{lo}, {hi}]"
-            else:
-                allowed = "any" if sig.kind is not Kind.STRING else "text"
-            sfx = ", ".join(f"`{s.suffix}`" for s in suffixes_for_unit(sig.unit) if s.factor != 1.0) or "—"
-            default = _fmt(sig.start)
-            if sig.name == EPOCH_PARAMETER:
-                allowed, sfx, default = "from `start`", "—", "`start`"
-            elif f"{comp}.{sig.name}" in derived:
-                default = f"derived ({_fmt(sig.start)})"
-            desc = sig.description.replace("|", "\\|")
-            lines.append(
-                f"| `{sig.name}` | {sig.unit or '—'} | {default} | {allowed} | {sfx} | {sig.flag or ''} | {desc} |"
-            )
-    return "\n".join(lines) + "\n"
-
-
-DESCRIBE_HEADER = """# Scenarios
-
-Generated by `edtsim validate --describe` from the component declarations
-(`edtsim/scenario.py`, `components/*.py`); do not edit by hand.
-
-A scenario is a YAML file: a few top-level fields and one section per component
-(`orbit:`, `environment:`, `controller:`, `tether:`, `power:`). Run one with
-`edtsim run SCENARIO`; check one with `edtsim validate SCENARIO`. SCENARIO is a path or a
-name in `scenarios/` or `scenarios/examples/`; without one, `edtsim run` runs
-`scenarios/baseline.yaml` (the thesis baseline), found next to the installed package
-(editable install of the repository).
-
-```yaml
-name: baseline
-start: 1980-04-15T00:00:00Z      # ISO 8601, UTC
-duration_days: 1
-dt_s: 10
-master: gauss-seidel
-record: true
-orbit:
-  initial_altitude_km: 300       # parameter initial_altitude [m] with suffix _km
-tether:
-  length_km: 20
-```
-
-Rules:
-
-* The keys of a component section are its declared parameter names (SI units, tables
-  below), or a name plus a **unit suffix** that is converted once at load time. A suffix is
-  accepted only onto a parameter declared in the suffix's SI unit (`_deg` only onto `rad`).
-  Giving the same parameter twice (`length` and `length_km`) is an error.
-* **Every problem is reported at once**, each with its field path, the value and the allowed
-  range; unknown keys get a "did you mean" hint. `edtsim` exits with status 2.
-* Numbers such as `1e5` are accepted (YAML 1.1 would read them as text).
-* **Overrides**: `--set key=value` with a dotted path (`--set tether.length_km=15`,
-  `--set dt_s=5`); the value is YAML. An override replaces every other spelling of the same
-  parameter. `edtsim run --days N --dt S --master M` are shorthands.
-* **Canonical form**: every run writes `scenario.yaml` with every parameter of every
-  component in SI (defaults and derived values included; `epoch_unix` left to `start`);
-  it loads back to the same scenario, and its SHA-256 (`scenario_digest` in `summary.json`)
-  identifies the run's inputs.
-* The run ends at the first macro-step boundary at or after the duration
-  (`ceil(duration / dt)` steps).
-
-"""
-
-
-def describe_page(classes: Mapping[str, type[Component]] | None = None) -> str:
-    """docs/scenarios.md: the format, the suffixes and every parameter of every component."""
-    return DESCRIBE_HEADER + describe_markdown(classes)
