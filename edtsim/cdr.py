@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import struct
 
+from components.contract import NS_PER_S
 from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED
 
 #: encapsulation header: CDR little endian, no options
@@ -37,7 +38,6 @@ ENCAPSULATION = b"\x00\x01\x00\x00"
 #: the same four bytes read as a little-endian uint32 (for NumPy layouts)
 ENCAPSULATION_U32 = 0x00000100
 
-NS_PER_S = 1_000_000_000
 INT32_MIN = -(2**31)
 INT32_MAX = 2**31 - 1
 

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from components.contract import EdtsimError
+from components.contract import NS_PER_S, EdtsimError
 from edtsim import cdr
 from edtsim.scenario import scenario_from_dict
 from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_name
@@ -56,7 +56,6 @@ from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
 
-NS_PER_S = 1_000_000_000
 _MESSAGE_OPCODE = 0x05
 _CHUNK_OPCODE = 0x06
 _MESSAGE_INDEX_OPCODE = 0x07

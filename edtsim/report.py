@@ -43,12 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from components.contract import EdtsimError
+from components.contract import NS_PER_S, EdtsimError
 from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
 from edtsim.replay import Recording, Series
 from edtsim.topics import topic_name
 
-NS_PER_S = 1_000_000_000
 INDEX_FILE = "index.html"
 MANIFEST_FILE = "report.json"
 DEG = 180.0 / math.pi

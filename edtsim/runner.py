@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from components.contract import NS_PER_S
 from edtsim import __version__
 from edtsim.analysis import SummaryAccumulator
 from edtsim.orchestrator import Orchestrator
@@ -28,7 +29,6 @@ from edtsim.runtypes import INTERRUPTED, Observer, RunError, RunMeta, RunStatus
 from edtsim.scenario import Scenario
 from edtsim.transports.registry import DEFAULT_TRANSPORT
 
-NS_PER_S = 1_000_000_000
 SUMMARY_FILE = "summary.json"
 MCAP_FILE = "run.mcap"
 SCENARIO_FILE = "scenario.yaml"

@@ -37,7 +37,7 @@ import traceback
 from collections.abc import Sequence
 from typing import Any
 
-from components.contract import Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
+from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
 from components.registry import component_classes
 from edtsim.topics import topics_for
 from ros2_nodes import protocol
@@ -265,7 +265,7 @@ class ComponentNode:
         sub_handle = self.step_sub.handle
         parent = os.environ.get(PARENT_ENV)
         parent_pid = int(parent) if parent and parent.isdigit() else None
-        slice_ns = int(IDLE_SLICE_S * 1e9)
+        slice_ns = int(IDLE_SLICE_S * NS_PER_S)
         last_service = 0.0
         ctx = self.context
         while ctx.ok() and not self.finished:

@@ -22,6 +22,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
+from components.contract import NS_PER_S
 from edtsim import __version__
 from edtsim.bag import (
     BAG_VERSION,
@@ -39,7 +40,7 @@ from edtsim.replay import Recording
 from edtsim.scenario import find_scenario, load_scenario
 from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
 
-S = 1_000_000_000
+S = NS_PER_S
 SHARE = Path(__file__).resolve().parent.parent / ".venv" / "share"
 KILTED = get_typestore(Stores.ROS2_KILTED)
 

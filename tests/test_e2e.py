@@ -15,13 +15,14 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from components.contract import NS_PER_S
 from edtsim import __version__
 from edtsim.recorder import read_metadata
 from edtsim.runner import run_scenario
 from edtsim.scenario import find_scenario, load_scenario
 from edtsim.topics import topic_map
 
-S = 1_000_000_000
+S = NS_PER_S
 
 
 def edtsim(*args, **kwargs) -> subprocess.Popen:

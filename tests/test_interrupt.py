@@ -22,11 +22,12 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
+from components.contract import NS_PER_S
 from edtsim.replay import Recording
 from edtsim.report import make_report
 from edtsim.topics import topic_map
 
-S = 1_000_000_000
+S = NS_PER_S
 DT_S = 10
 
 

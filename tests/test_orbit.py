@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from components.constants import J2, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
-from components.contract import Causality, ParameterError, StepError
+from components.contract import NS_PER_S, Causality, ParameterError, StepError
 from components.models import equinoctial as eq
 from components.models.forces import LocalAcceleration
 from components.models.gravity import gravity_acceleration, zonal_perturbation
@@ -18,7 +18,7 @@ from components.orbit import DEFAULT_EPOCH_UNIX, Orbit, earth_rotation_angle_at_
 
 NOON_1990 = 640180800.0  # 1990-04-15T12:00:00Z
 
-NS = 1_000_000_000
+NS = NS_PER_S
 DAY = 86400.0
 NO_INPUT_FORCES = {"enable_drag": False, "enable_em_force": False}
 

@@ -16,14 +16,14 @@ from __future__ import annotations
 import pytest
 from toys import Acc, Alg, Faulty
 
-from components.contract import Component, StepError, out
+from components.contract import NS_PER_S, Component, StepError, out
 from edtsim.orchestrator import Orchestrator, connection_graph, step_times
 from edtsim.runtypes import COMPLETED, FAILED, INTERRUPTED, CollectingObserver, ConfigurationError, Observer, RunError
 from edtsim.transports.base import ComponentHandle
 from edtsim.transports.inprocess import InProcessHandle
 from edtsim.transports.registry import TransportError, available_transports, get_transport
 
-S = 1_000_000_000
+S = NS_PER_S
 
 
 def handles(*components: Component) -> dict[str, InProcessHandle]:

@@ -22,6 +22,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from toys import Acc, Alg, Faulty, Signals, toy_classes
 
+from components.contract import NS_PER_S
 from edtsim import __version__, cdr
 from edtsim.msgdefs import MSG_TEXT, full_definition
 from edtsim.orchestrator import Orchestrator
@@ -31,7 +32,7 @@ from edtsim.scenario import scenario_from_dict
 from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 from edtsim.transports.inprocess import InProcessHandle, make_handles
 
-S = 1_000_000_000
+S = NS_PER_S
 TS = get_typestore(Stores.ROS2_KILTED)
 T = TS.types
 SHARE = Path(__file__).resolve().parent.parent / ".venv" / "share"

@@ -24,6 +24,7 @@ from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 from toys import Acc, Alg, Signals
 
+from components.contract import NS_PER_S
 from edtsim.cli import main as cli_main
 from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import McapRecorder
@@ -35,7 +36,7 @@ from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_
 from edtsim.transports.inprocess import InProcessHandle
 from edtsim.transports.replay import ReplayError, ReplayHandle, load_replay, make_handles
 
-S = 1_000_000_000
+S = NS_PER_S
 KILTED = get_typestore(Stores.ROS2_KILTED)
 T = KILTED.types
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from components.contract import NS_PER_S
 from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
 
 DESCRIPTION = """Publish the messages of a recording onto the ROS 2 graph in simulation-time order,
@@ -101,7 +102,7 @@ def main(args) -> int:
     if not args.quiet:
         span = ""
         if stats.first_ns is not None:
-            span = f", t = {stats.first_ns / 1e9:g} … {stats.last_ns / 1e9:g} s"
+            span = f", t = {stats.first_ns / NS_PER_S:g} … {stats.last_ns / NS_PER_S:g} s"
         print(
             f"published {stats.messages} messages on {len(stats.topics)} topics and {stats.clock_ticks} /clock ticks"
             f"{span} in {stats.wall_s:.2f} s",
