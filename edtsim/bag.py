@@ -56,7 +56,7 @@ class BagError(EdtsimError, ValueError):
 
 @cache
 def _typestore():
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # lazy: heavy, only for --bag
 
     store = get_typestore(Stores.EMPTY)
     types: dict[str, Any] = {}
@@ -192,8 +192,8 @@ def info_from_mcap(path: str | Path) -> BagInfo:
     The ``custom_data`` of the file's own ``rosbag2`` record is kept when there is one;
     otherwise it is rebuilt from the ``edtsim`` / ``run`` metadata records.
     """
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from mcap.exceptions import McapError  # lazy: only when checking a bag
+    from mcap.reader import make_reader  # lazy: only when checking a bag
 
     path = Path(path)
     try:

@@ -209,7 +209,7 @@ class Panel:
 
 
 def _new_figure(n_panels: int):
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: optional heavy dependency (plots only)
 
     height = 1.0 + 2.0 * n_panels if n_panels > 1 else 3.6
     fig = Figure(figsize=(8.0, height), dpi=100)
@@ -294,7 +294,7 @@ MASS_PARTS = (
 
 def mass_figure(summary: Mapping[str, Any], out_dir: Path, *, dpi: int = 100) -> FigureInfo | None:
     """Bar chart of the mass breakdown (summary ``mass``, §11.2); None if there is none."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: optional heavy dependency (plots only)
 
     mass = summary.get("mass") or {}
     parts = [(label, float(mass[k])) for k, label in MASS_PARTS if _finite(mass.get(k))]

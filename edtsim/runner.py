@@ -15,6 +15,8 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+import sys
+import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,10 +73,7 @@ class ProgressObserver(Observer):
         self.file = file
 
     def on_start(self, meta: RunMeta) -> None:
-        import sys
-        import time
-
-        from tqdm import tqdm
+        from tqdm import tqdm  # lazy: only with a progress bar
 
         self._clock = time.perf_counter
         self._t0 = self._clock()

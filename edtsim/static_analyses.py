@@ -107,7 +107,7 @@ class Table:
 
 
 def _figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (7.0, 5.0)):
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: optional heavy dependency (plots only)
 
     fig = Figure(figsize=size, layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False)

@@ -81,7 +81,7 @@ class FmuValidationError(EdtsimError, RuntimeError):
 
 def validate(paths) -> None:
     """Raise :class:`FmuValidationError` listing every problem fmpy finds in the FMUs."""
-    from fmpy.validation import validate_fmu
+    from fmpy.validation import validate_fmu  # lazy: heavy, only for --validate
 
     problems = [f"{Path(p).name}: {msg}" for p in paths for msg in validate_fmu(str(p))]
     if problems:

@@ -8,6 +8,8 @@ Also the helpers ``edtsim run`` uses for its ROS 2 options (``--external``, ``--
 from __future__ import annotations
 
 import argparse
+import tempfile
+from pathlib import Path
 from typing import Any
 
 from components.contract import FieldProblem
@@ -71,9 +73,6 @@ def main(args) -> int:
         raise ScenarioError([FieldProblem("--set", args.overrides, "needs --scenario SCENARIO")])
     if args.scenario is None:
         return node_main([f"edtsim node {args.name}", *rest], component=cls)
-    import tempfile
-    from pathlib import Path
-
     from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
     from edtsim.transports.ros2 import params_file_text  # lazy: CLI start-up (edtsim --help)
     from ros2_nodes.node import NAMESPACE  # lazy: CLI start-up (edtsim --help)

@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from edtsim.commands.ros import add_run_arguments, run_transport_options
@@ -150,8 +151,6 @@ def main(args) -> int:
 
 def _write_bag(out_dir) -> None:
     """``OUT/metadata.yaml`` beside ``OUT/run.mcap`` (after a completed, failed or interrupted run)."""
-    from pathlib import Path
-
     from edtsim.bag import BagError, write_bag_metadata  # lazy: CLI start-up (edtsim --help)
     from edtsim.runner import MCAP_FILE  # lazy: CLI start-up (edtsim --help)
 

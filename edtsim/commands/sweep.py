@@ -48,7 +48,7 @@ def main(args) -> int:
         return EXIT_BAD_INPUT
     sweep = load_sweep(args.sweep, overrides=args.overrides)
     if args.list:
-        import pandas as pd
+        import pandas as pd  # lazy: optional dependency (the sweep extra)
 
         rows = [{"point": i, **p} for i, p in enumerate(sweep.points)]
         print(f"{sweep.name}: {len(rows)} points over {sweep.base} ({sweep.kind})")

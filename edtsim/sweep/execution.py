@@ -1,0 +1,201 @@
+"""Running the points of a sweep: one point on a worker (:func:`execute`), all of them on Dask
+(or serially) with the cache (:func:`run_items`)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from edtsim import design_point as dpm
+from edtsim.fixed_condition import evaluate
+from edtsim.runner import run_scenario
+from edtsim.sweep.cache import cache_path, read_cache, write_cache
+from edtsim.sweep.spec import FAILED, FIXED, OK, Item, one_line
+from edtsim.sweep.tables import row
+
+
+def execute(kind: str, scenario: Any, run_dir: str | None = None) -> dict[str, Any]:
+    """Run one point; never raises for a failing point (the result carries the error).
+
+    Dynamic: :func:`edtsim.runner.run_scenario` (or the design-point solver when the scenario
+    has a target); fixed condition: :func:`edtsim.fixed_condition.evaluate`.
+    """
+    t0 = time.perf_counter()
+    try:
+        summary = _execute(kind, scenario, run_dir)
+        status, error, tb = OK, None, None
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 — a failing point is recorded, the sweep goes on
+        summary, status = None, FAILED
+        error = f"{type(exc).__name__}: {one_line(exc)}"
+        tb = traceback.format_exc()
+    return {
+        "status": status,
+        "summary": summary,
+        "error": error,
+        "traceback": tb,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+def _execute(kind: str, scenario: Any, run_dir: str | None) -> dict[str, Any]:
+    if kind == FIXED:
+        if dpm.has_target(scenario):
+            dp = dpm.solve(scenario, evaluate)
+            summary = dict(dp.summary)
+            summary["design_point"] = dp.record()
+        else:
+            summary = evaluate(scenario)
+        summary["scenario_digest"] = scenario.digest()
+        return summary
+
+    if dpm.has_target(scenario) and run_dir is None:  # the solving run's summary: no extra final run
+        dp = dpm.solve_scenario(scenario)
+        summary = dict(dp.summary)
+        summary["design_point"] = dp.record()
+        return summary
+    if dpm.has_target(scenario):
+        result = dpm.run_design_point(scenario, run_dir, log=None)
+    else:
+        result = run_scenario(scenario, run_dir)
+    if result.interrupted:
+        raise KeyboardInterrupt
+    return dict(result.summary)
+
+
+@dataclass
+class RunReport:
+    """What :func:`run_items` did."""
+
+    table: Any  #: pandas.DataFrame, one row per item
+    ran: int  #: points actually run now
+    cached: int  #: points taken from the cache
+    failed: int
+    out_dir: Path
+    files: list[Path] = field(default_factory=list)
+
+
+def run_items(
+    items: Sequence[Item],
+    out_dir: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    serial: bool = False,
+    force: bool = False,
+    progress: bool = True,
+    executor: Callable[..., Mapping[str, Any]] = execute,
+) -> RunReport:
+    """Run the items not in the cache (Dask, or serially), write the cache; the table in input order."""
+    import pandas as pd  # lazy: optional dependency (the sweep extra)
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[int, tuple[dict[str, Any], bool]] = {}
+    todo: dict[str, list[int]] = {}  # digest → item indices (identical points run once)
+    for i, item in enumerate(items):
+        if item.scenario is None:
+            results[i] = ({"status": FAILED, "summary": None, "error": item.error, "wall_time_s": 0.0}, False)
+            continue
+        hit = None if force else read_cache(cache_path(out, item.digest))
+        if hit is not None:
+            results[i] = (hit, True)
+        else:
+            todo.setdefault(item.digest, []).append(i)
+
+    def done(digest: str, result: Mapping[str, Any]) -> None:
+        first = items[todo[digest][0]]
+        if result["status"] == OK:
+            write_cache(cache_path(out, digest), first, result)
+        elif progress and result.get("traceback") and os.environ.get("EDTSIM_DEBUG"):
+            print(result["traceback"], file=sys.stderr)
+        for i in todo[digest]:
+            results[i] = (dict(result), False)
+
+    if todo:
+        if serial:
+            _run_serial(items, todo, done, progress, executor)
+        else:
+            _run_dask(items, todo, done, progress, executor, scheduler=scheduler, workers=workers)
+
+    rows = [row(i, items[i], *results[i]) for i in range(len(items))]
+    table = pd.DataFrame(rows)
+    n_failed = sum(1 for r, _ in results.values() if r["status"] != OK)
+    n_cached = sum(1 for _, c in results.values() if c)
+    return RunReport(table, sum(len(v) for v in todo.values()), n_cached, n_failed, out)
+
+
+def _bar(total: int, progress: bool, desc: str):
+    from tqdm import tqdm  # lazy: only when a sweep runs
+
+    return tqdm(total=total, unit="point", desc=desc, file=sys.stderr, disable=not progress, dynamic_ncols=True)
+
+
+def _run_serial(items, todo, done, progress, executor) -> None:
+    with _bar(len(todo), progress, "points") as bar:
+        for digest, idx in todo.items():
+            item = items[idx[0]]
+            done(digest, executor(item.kind, item.scenario, item.run_dir))
+            bar.update(1)
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of ``workers`` processes, one thread each, on 127.0.0.1, no dashboard."""
+    from distributed import LocalCluster  # lazy: optional dependency (the sweep extra)
+
+    return LocalCluster(
+        n_workers=max(1, int(workers)),
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        scheduler_port=0,
+        dashboard_address=None,
+        silence_logs=logging.CRITICAL,  # worker heartbeats racing the close are benign
+    )
+
+
+def default_workers(n_points: int) -> int:
+    return max(1, min(n_points, os.cpu_count() or 1))
+
+
+def _run_dask(items, todo, done, progress, executor, *, scheduler: str | None, workers: int | None) -> None:
+    from distributed import Client, as_completed  # lazy: optional dependency (the sweep extra)
+
+    with ExitStack() as stack:
+        if scheduler:
+            client = stack.enter_context(Client(scheduler))
+        else:
+            cluster = stack.enter_context(local_cluster(workers or default_workers(len(todo))))
+            client = stack.enter_context(Client(cluster))
+        futures = {}
+        for digest, idx in todo.items():
+            item = items[idx[0]]
+            fut = client.submit(
+                executor, item.kind, item.scenario, item.run_dir, key=f"edtsim-point-{digest[:24]}", pure=False
+            )
+            futures[fut] = digest
+        with _bar(len(futures), progress, "points") as bar:
+            for fut in as_completed(futures):
+                digest = futures[fut]
+                try:
+                    result = fut.result()
+                except KeyboardInterrupt:
+                    raise
+                except Exception as exc:  # noqa: BLE001 — e.g. KilledWorker: record and go on
+                    result = {
+                        "status": FAILED,
+                        "summary": None,
+                        "error": f"{type(exc).__name__}: {one_line(exc)}",
+                        "wall_time_s": None,
+                    }
+                done(digest, result)
+                bar.update(1)
