@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,68 @@ STRATEGY_CATEGORY = {
 }
 
 _PHASE_IDLE, _PHASE_GEN, _PHASE_THR = 0, 1, 2
+
+_ALL = frozenset({"generator", "thruster", "mixed", "idle"})
+_OPERATING = frozenset({"generator", "thruster", "mixed"})
+_GEN_LIKE = frozenset({"generator", "mixed"})
+_THR_LIKE = frozenset({"thruster", "mixed"})
+
+
+@dataclass(frozen=True)
+class Needs:
+    """Summary field ``field`` needs one of ``signals`` among the run's outputs, in ``categories``.
+
+    Checked when the accumulator is built: a missing signal is an :class:`AnalysisError` naming
+    the field and the signal, never a silent ``None``.  ``override`` names the ``analysis:`` key
+    that replaces the signal.
+    """
+
+    field: str
+    signals: tuple[str, ...]
+    categories: frozenset[str] = _ALL
+    override: str | None = None
+
+
+#: every summary field that is computed from recorded signals, and the signals it needs
+NEEDS: tuple[Needs, ...] = (
+    Needs("run.orbital_period_s", ("orbit.orbital_period", "orbit.semimajor_axis"), override="orbital_period"),
+    Needs("run.generating_time_s", ("controller.mode", "environment.in_eclipse"), frozenset({"mixed"})),
+    Needs("power.mean_load_W", ("tether.load_power",), _GEN_LIKE),
+    Needs("current.mean_A", ("tether.current",)),
+    Needs("induced_voltage.mean_V", ("tether.induced_voltage",)),
+    Needs("efficiency.mean", ("tether.efficiency",), _OPERATING),
+    Needs("thrust.mean_N", ("tether.thrust",), _THR_LIKE),
+    Needs("supply_power.mean_W", ("tether.supply_power",), _THR_LIKE),
+    Needs("ion_current.mean_A", ("tether.ion_current",), _OPERATING),
+    Needs("battery.simulated_min_state_of_charge", ("power.state_of_charge",)),
+    Needs("battery.simulated_energy_unserved_J", ("power.energy_unserved",)),
+    Needs("battery.simulated_energy_spilled_J", ("power.energy_spilled",)),
+    Needs("drag.mean_along_track_force_N", ("orbit.along_track_force", "tether.force_along_track")),
+    Needs("semimajor_axis_rate_km_per_day", ("orbit.semimajor_axis",)),
+    Needs("orbit.eccentricity_change", ("orbit.eccentricity",)),
+    Needs("orbit.inclination_change_deg", ("orbit.inclination",)),
+    Needs("orbit.raan_change_deg", ("orbit.raan",)),
+    Needs("orbit.arg_perigee_change_deg", ("orbit.arg_perigee",)),
+    Needs("mixed.eq139_residual_J", ("orbit.along_track_force",), frozenset({"mixed"})),
+    Needs("mixed.eq139_residual_J", ("orbit.speed",), frozenset({"mixed"})),
+    Needs("thruster_energy_efficiency", ("tether.force_along_track",), frozenset({"thruster"})),
+    Needs("thruster_energy_efficiency", ("orbit.speed",), frozenset({"thruster"})),
+)
+
+
+def missing_signals(category: str, signals: Iterable[str], analysis: Mapping[str, Any] = ()) -> list[str]:
+    """One line per summary field of ``category`` whose signal is not among ``signals``."""
+    have = set(signals)
+    out = []
+    for need in NEEDS:
+        if category not in need.categories or any(sig in have for sig in need.signals):
+            continue
+        if need.override is not None and need.override in analysis:
+            continue
+        given = " or ".join(need.signals)
+        instead = f" (or give analysis.{need.override})" if need.override else ""
+        out.append(f"summary field {need.field} needs the signal {given}{instead}, which the run does not record")
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -228,13 +291,20 @@ class SummaryAccumulator:
         Macro step, s (the recorded times themselves are used for the integrals).
     t0_s:
         Start time of the run, s.
+    signals:
+        The ``"component.signal"`` keys the run records; every field of :data:`NEEDS` that
+        applies to the run's category must find its signal there (:class:`AnalysisError`
+        otherwise, naming the field and the signal).
 
     Call :meth:`add` once per recorded step (t0 included) with the outputs keyed
-    ``"component.signal"``; missing keys make the fields that need them ``None``.  Memory:
+    ``"component.signal"``.  ``None`` in the summary means "does not apply" (the category,
+    the anode, a run too short), as listed in ``docs/analysis.md``.  Memory:
     three per-step arrays (time, load power, phase) for eq. 137, everything else streamed.
     """
 
-    def __init__(self, params: Mapping[str, Mapping[str, Any]], dt_s: float, t0_s: float = 0.0) -> None:
+    def __init__(
+        self, params: Mapping[str, Mapping[str, Any]], dt_s: float, t0_s: float = 0.0, *, signals: Iterable[str]
+    ) -> None:
         if not isinstance(params, Mapping):
             raise AnalysisError(f"params = {params!r}: must be a mapping component name → parameter dict")
         if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0.0):
@@ -250,6 +320,11 @@ class SummaryAccumulator:
         if self.strategy not in STRATEGY_CATEGORY:
             raise AnalysisError(f"controller.strategy = {self.strategy!r}: must be one of {list(STRATEGY_CATEGORY)}")
         self.category = STRATEGY_CATEGORY[self.strategy]
+        missing = missing_signals(self.category, signals, self.params.get("analysis", {}))
+        if missing:
+            raise AnalysisError(
+                f"the {self.strategy} run cannot be summarised:\n" + "\n".join(f"  - {m}" for m in missing)
+            )
         pw = self.params.get("power", {})
         an = self.params.get("analysis", {})
         self.eta_reg = float(pw.get("regulator_efficiency", REGULATOR_EFFICIENCY))

@@ -178,7 +178,7 @@ def recompute_summary(recording: Recording, data: RunData) -> dict[str, Any]:
     for k in vectors:
         cols[k] = [tuple(v) for v in data.series[k].values[:n].tolist()]
     t_ns = data.series[(keys + vectors)[0]].t_ns[:n]
-    acc = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, float(t_ns[0]) / NS_PER_S)
+    acc = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, float(t_ns[0]) / NS_PER_S, signals=cols)
     names = list(cols)
     for i, t in enumerate(t_ns.tolist()):
         acc.add(t / NS_PER_S, {k: cols[k][i] for k in names})

@@ -50,7 +50,7 @@ class SummaryObserver(Observer):
     def on_start(self, meta: RunMeta) -> None:
         factory = self.factory or SummaryAccumulator
         params = self.scenario.analysis_params()
-        self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S)
+        self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S, signals=meta.output_keys)
         self._add = self.accumulator.add
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:

@@ -10,8 +10,9 @@ import pytest
 
 from components.constants import G0
 from components.modes import Mode
+from components.registry import component_classes
 from edtsim import sizing as an
-from edtsim.analysis import AnalysisError, SummaryAccumulator
+from edtsim.analysis import NEEDS, AnalysisError, SummaryAccumulator
 
 GEN = int(Mode.GENERATOR_MAX_POWER)
 LIM = int(Mode.GENERATOR_LIMITED)
@@ -19,6 +20,8 @@ THR_P = int(Mode.THRUSTER_POWER)
 THR_V = int(Mode.THRUSTER_VOLTAGE)
 
 BASE_TETHER = {"length0": 20e3, "diameter": 2e-3, "n_tethers": 1}
+#: every output of the five components: what a full run records
+ALL = tuple(f"{name}.{sig}" for name, cls in component_classes().items() for sig in cls.output_signals())
 
 
 def feed(acc: SummaryAccumulator, times, rows) -> dict:
@@ -82,7 +85,7 @@ def test_regulator_and_contactor_masses():
 
 
 def test_constant_power_no_battery_and_p_d_097_p():
-    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}, "tether": BASE_TETHER}, 10.0)
+    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}, "tether": BASE_TETHER}, 10.0, signals=ALL)
     rows = [{"tether.load_power": 20e3, "controller.mode": GEN, "orbit.orbital_period": 100.0}] * 31
     s = feed(acc, [10.0 * k for k in range(31)], rows)
     assert s["power"]["delivered_W"] == pytest.approx(0.97 * 20e3)
@@ -101,7 +104,7 @@ def square_wave_rows(**extra):
 
 
 def test_square_wave_exact_deficit_and_e2_capacity():
-    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}, "tether": BASE_TETHER}, 10.0)
+    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}, "tether": BASE_TETHER}, 10.0, signals=ALL)
     s = feed(acc, [0.0, 10.0, 20.0, 30.0, 40.0], square_wave_rows())
     assert s["power"]["mean_load_W"] == pytest.approx(20e3)
     assert s["power"]["delivered_W"] == pytest.approx(19.4e3)
@@ -118,7 +121,7 @@ def test_square_wave_exact_deficit_and_e2_capacity():
 def test_square_wave_eta_b_variant():
     """FLAG E1 variant: η_b E_EXCESS = E_DEFICIT → 0.9 (30 − X) = X − 10, X = 37/1.9 kW."""
     params = {"controller": {"strategy": "max_power"}, "analysis": {"battery_model": "eta_b"}, "tether": BASE_TETHER}
-    s = feed(SummaryAccumulator(params, 10.0), [0.0, 10.0, 20.0, 30.0, 40.0], square_wave_rows())
+    s = feed(SummaryAccumulator(params, 10.0, signals=ALL), [0.0, 10.0, 20.0, 30.0, 40.0], square_wave_rows())
     x = 37e3 / 1.9
     assert s["battery"]["model"] == "eta_b"
     assert s["power"]["delivered_W"] == pytest.approx(0.97 * x, rel=1e-9)
@@ -126,12 +129,12 @@ def test_square_wave_eta_b_variant():
     assert 0.9 * s["battery"]["energy_excess_J"] == pytest.approx(s["battery"]["energy_deficit_J"], rel=1e-9)
     # the power component's parameter is used when the analysis block does not override it
     params = {"controller": {"strategy": "max_power"}, "power": {"battery_model": "eta_b"}, "tether": BASE_TETHER}
-    s2 = feed(SummaryAccumulator(params, 10.0), [0.0, 10.0, 20.0, 30.0, 40.0], square_wave_rows())
+    s2 = feed(SummaryAccumulator(params, 10.0, signals=ALL), [0.0, 10.0, 20.0, 30.0, 40.0], square_wave_rows())
     assert s2["power"]["delivered_W"] == pytest.approx(s["power"]["delivered_W"])
 
 
 def test_uneven_sample_times_use_trapezoid_weights():
-    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}}, 10.0)
+    acc = SummaryAccumulator({"controller": {"strategy": "max_power"}}, 10.0, signals=ALL)
     rows = [{"tether.load_power": p, "controller.mode": GEN} for p in (0.0, 10e3, 10e3)]
     s = feed(acc, [0.0, 10.0, 30.0], rows)
     # ∫P dt = 5·10 + (5 + 10)·10 + 10·10 = 250 kJ... as weights: 5·0 + 15·10e3 + 10·10e3
@@ -182,7 +185,7 @@ def generator_rows(n=11):
 def test_generator_masses_follow_section_11_2():
     params = {"controller": {"strategy": "limited"}, "tether": BASE_TETHER, "power": {}}
     times = [10.0 * k for k in range(11)]
-    s = feed(SummaryAccumulator(params, 10.0), times, generator_rows())
+    s = feed(SummaryAccumulator(params, 10.0, signals=ALL), times, generator_rows())
     m = s["mass"]
     max_i = 10.0
     mean_i = np.dot(an_weights(times), [5.0 + k * 0.5 for k in range(11)]) / 100.0
@@ -231,28 +234,36 @@ def test_pure_bare_tether_has_no_anode_contactor():
     for r in rows:
         r["tether.ion_current"] = 0.0
     times = [10.0 * k for k in range(11)]
-    s = feed(SummaryAccumulator({"tether": dict(BASE_TETHER, anode_model="bare")}, 10.0), times, rows)
+    s = feed(SummaryAccumulator({"tether": dict(BASE_TETHER, anode_model="bare")}, 10.0, signals=ALL), times, rows)
     assert s["mass"]["anode_contactor_kg"] == 0.0
     assert s["ion_current"]["mean_A"] is None and s["gas"]["anode_kg"] is None
     assert s["mass"]["cathode_kg"] > 50.0
     # B2: a bare tether with a tip contactor sizes the contactor by the max total current
-    s2 = feed(SummaryAccumulator({"tether": dict(BASE_TETHER, anode_model="bare_contactor")}, 10.0), times, rows)
+    s2 = feed(
+        SummaryAccumulator({"tether": dict(BASE_TETHER, anode_model="bare_contactor")}, 10.0, signals=ALL), times, rows
+    )
     assert s2["mass"]["anode_contactor_kg"] == pytest.approx(5.0 * 10.0)
     # the analysis override wins over the tether parameter
     s3 = feed(
-        SummaryAccumulator({"tether": dict(BASE_TETHER, anode_model="contactor"), "analysis": {"anode": "bare"}}, 10.0),
+        SummaryAccumulator(
+            {"tether": dict(BASE_TETHER, anode_model="contactor"), "analysis": {"anode": "bare"}}, 10.0, signals=ALL
+        ),
         times,
         rows,
     )
     assert s3["mass"]["anode_contactor_kg"] == 0.0
     with pytest.raises(AnalysisError, match="anode"):
-        feed(SummaryAccumulator({"analysis": {"anode": "plasma"}}, 10.0), times, rows)
+        feed(SummaryAccumulator({"analysis": {"anode": "plasma"}}, 10.0, signals=ALL), times, rows)
 
 
 def test_cathode_gas_model_follows_the_tether_parameter():
     rows = generator_rows()
     times = [10.0 * k for k in range(11)]
-    s = feed(SummaryAccumulator({"tether": dict(BASE_TETHER, cathode_mass_flow_model="acoustic")}, 10.0), times, rows)
+    s = feed(
+        SummaryAccumulator({"tether": dict(BASE_TETHER, cathode_mass_flow_model="acoustic")}, 10.0, signals=ALL),
+        times,
+        rows,
+    )
     assert s["gas"]["cathode_kg_per_A_yr"] == pytest.approx(0.0077 * math.sqrt(40), rel=0.01)  # FLAG C2
 
 
@@ -278,7 +289,7 @@ def test_thruster_voltage_figures_of_merit_and_null_generator_fields():
         }
         for f, ps in zip(thrust, supply)
     ]
-    s = feed(SummaryAccumulator(params, 10.0), times, rows)
+    s = feed(SummaryAccumulator(params, 10.0, signals=ALL), times, rows)
     w = an_weights(times)
     f_mean = float(np.dot(w, thrust) / 40.0)
     p_mean = float(np.dot(w, supply) / 40.0)
@@ -325,7 +336,7 @@ def test_mixed_mode_solar_array_and_eq_139_balance():
                 "orbit.orbital_period": 70.0,
             }
         )
-    s = feed(SummaryAccumulator(params, 10.0), times, rows)
+    s = feed(SummaryAccumulator(params, 10.0, signals=ALL), times, rows)
     assert s["power"]["delivered_W"] == pytest.approx(0.97 * 20e3)
     assert s["mixed"]["thrust_power_W"] == pytest.approx(12e3)
     assert s["mass"]["solar_array_kg"] == pytest.approx((12e3 + 0.97 * 20e3) / 0.97 / (12.5e3 / 305))
@@ -344,7 +355,7 @@ def test_mixed_mode_solar_array_and_eq_139_balance():
 
 def test_idle_run_has_no_system_figures():
     rows = [{"controller.mode": int(Mode.IDLE), "tether.current": 0.0, "orbit.semimajor_axis": 6.678e6}] * 3
-    s = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 10.0), [0.0, 10.0, 20.0], rows)
+    s = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 10.0, signals=ALL), [0.0, 10.0, 20.0], rows)
     assert s["category"] == "idle"
     for key in ("regulator_kg", "battery_kg", "anode_contactor_kg", "cathode_kg", "total_kg"):
         assert s["mass"][key] is None
@@ -353,7 +364,7 @@ def test_idle_run_has_no_system_figures():
 
 
 def test_summary_lists_assumptions_and_single_sample_run():
-    acc = SummaryAccumulator({}, 10.0)
+    acc = SummaryAccumulator({}, 10.0, signals=ALL)
     s = feed(acc, [0.0], [{"tether.load_power": 5e3, "controller.mode": GEN}])
     assert s["run"]["duration_s"] == 0.0 and s["run"]["steps"] == 0 and s["run"]["orbits"] is None
     assert s["power"]["mean_load_W"] == 5e3 and s["power"]["delivered_W"] == pytest.approx(0.97 * 5e3)
@@ -372,11 +383,51 @@ def test_summary_lists_assumptions_and_single_sample_run():
 )
 def test_bad_arguments_raise_analysis_errors(params, dt, match):
     with pytest.raises(AnalysisError, match=match):
-        SummaryAccumulator(params, dt)
+        SummaryAccumulator(params, dt, signals=ALL)
+
+
+def test_every_needed_signal_is_an_output_of_the_components():
+    """The table of needed signals names real outputs (a renamed output must be renamed there too)."""
+    for need in NEEDS:
+        assert all(sig in ALL for sig in need.signals), need
+
+
+@pytest.mark.parametrize(
+    "strategy, dropped, field",
+    [
+        ("max_power", "tether.load_power", "power.mean_load_W"),
+        ("thruster_current", "tether.thrust", "thrust.mean_N"),
+        ("thruster_current", "tether.force_along_track", "thruster_energy_efficiency"),
+        ("idle", "orbit.eccentricity", "orbit.eccentricity_change"),
+        ("mixed", "orbit.speed", "mixed.eq139_residual_J"),
+    ],
+)
+def test_a_missing_signal_is_an_error_when_the_accumulator_is_built(strategy, dropped, field):
+    signals = [s for s in ALL if s != dropped]
+    with pytest.raises(AnalysisError) as info:
+        SummaryAccumulator({"controller": {"strategy": strategy}}, 10.0, signals=signals)
+    assert f"summary field {field} needs the signal {dropped}" in str(info.value)
+
+
+def test_missing_signals_are_all_listed_and_alternatives_accepted():
+    signals = [s for s in ALL if s not in ("orbit.orbital_period", "orbit.semimajor_axis", "tether.current")]
+    with pytest.raises(AnalysisError) as info:
+        SummaryAccumulator({}, 10.0, signals=signals)
+    text = str(info.value)
+    assert "run.orbital_period_s needs the signal orbit.orbital_period or orbit.semimajor_axis" in text
+    assert "current.mean_A needs the signal tether.current" in text
+    assert "semimajor_axis_rate_km_per_day" in text
+    # an analysis override replaces the period signal; the drag has two alternatives
+    signals = [s for s in ALL if s not in ("orbit.orbital_period", "orbit.along_track_force")]
+    SummaryAccumulator({"analysis": {"orbital_period": 5400.0}}, 10.0, signals=signals)
+    # a signal a category does not use may be missing (a generator has no thrust field)
+    SummaryAccumulator(
+        {"controller": {"strategy": "max_power"}}, 10.0, signals=[s for s in ALL if s != "tether.thrust"]
+    )
 
 
 def test_times_must_increase():
-    acc = SummaryAccumulator({}, 10.0)
+    acc = SummaryAccumulator({}, 10.0, signals=ALL)
     acc.add(0.0, {})
     with pytest.raises(AnalysisError, match="t_s"):
         acc.add(0.0, {})
