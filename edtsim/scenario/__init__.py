@@ -11,18 +11,8 @@ from edtsim.runtypes import GAUSS_SEIDEL, JACOBI, MASTERS
 from edtsim.scenario.docs import DESCRIBE_HEADER, describe_markdown, describe_page
 from edtsim.scenario.loader import BASELINE, find_scenario, load_scenario, read_yaml, scenarios_dir
 from edtsim.scenario.model import (
-    ANALYSIS_SECTION,
-    DEFAULT_DT_S,
-    DEFAULT_DURATION_S,
-    DEFAULT_START,
     DERIVED_DEFAULTS,
-    DT_MAX_S,
-    DT_MIN_S,
-    DURATION_MAX_S,
     EPOCH_PARAMETER,
-    NAME_PATTERN,
-    START_MAX,
-    START_MIN,
     DerivedDefault,
     Scenario,
     ScenarioError,
@@ -30,6 +20,18 @@ from edtsim.scenario.model import (
     format_start,
     parse_override,
     scenario_from_dict,
+)
+from edtsim.scenario.schema import (
+    ANALYSIS_SECTION,
+    DEFAULT_DT_S,
+    DEFAULT_DURATION_S,
+    DEFAULT_START,
+    DT_MAX_S,
+    DT_MIN_S,
+    DURATION_MAX_S,
+    NAME_PATTERN,
+    START_MAX,
+    START_MIN,
 )
 
 __all__ = [

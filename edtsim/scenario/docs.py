@@ -7,16 +7,9 @@ from typing import Any
 
 from components.contract import Component, Kind
 from components.registry import component_classes
-from edtsim.scenario.model import (
-    DEFAULT_DT_S,
-    DEFAULT_START,
-    DERIVED_DEFAULTS,
-    DT_MAX_S,
-    DT_MIN_S,
-    EPOCH_PARAMETER,
-    GAUSS_SEIDEL,
-    MASTERS,
-)
+from edtsim.runtypes import GAUSS_SEIDEL, MASTERS
+from edtsim.scenario.model import DERIVED_DEFAULTS, EPOCH_PARAMETER
+from edtsim.scenario.schema import DEFAULT_DT_S, DEFAULT_START, DT_MAX_S, DT_MIN_S
 from edtsim.units import SUFFIXES, suffixes_for_unit
 
 

@@ -42,7 +42,6 @@ import difflib
 import hashlib
 import json
 import math
-import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,23 +52,20 @@ import yaml
 from components.constants import SECONDS_PER_DAY
 from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal
 from components.registry import component_classes
-from edtsim.runtypes import GAUSS_SEIDEL, MASTERS
-from edtsim.sizing import ANALYSIS_PARAMETERS
+from edtsim.scenario.schema import (
+    ANALYSIS_SECTION,
+    DEFAULT_START,
+    DURATION_KEYS,
+    duration_of,
+    parse_start,
+    scenario_schema,
+)
+from edtsim.schema import validate
 from edtsim.target import TARGET_SECTION, validate_target_section
 from edtsim.units import SUFFIXES, SUFFIXES_BY_LENGTH, Suffix, did_you_mean, parse_number, suffixes_for_unit
 
 EPOCH_PARAMETER = "epoch_unix"
 _UNIX_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
-START_MIN = _dt.datetime(1900, 1, 1, tzinfo=_dt.UTC)
-#: the end of the IGRF-14 coefficient file (its secular variation runs to 2030.0)
-START_MAX = _dt.datetime(2030, 1, 1, 0, 0, 0, tzinfo=_dt.UTC)
-DEFAULT_START = "1980-04-15T00:00:00Z"
-DEFAULT_DURATION_S = SECONDS_PER_DAY
-DEFAULT_DT_S = 10.0
-DT_MIN_S = 1e-3
-DT_MAX_S = 3600.0
-DURATION_MAX_S = 3660.0 * SECONDS_PER_DAY  # ten years
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
 
 
 # --------------------------------------------------------------------------------------
@@ -260,23 +256,6 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     return path, parsed
 
 
-_DURATION_KEYS = {"duration_s": 1.0, "duration_h": 3600.0, "duration_days": SECONDS_PER_DAY}
-ANALYSIS_SECTION = "analysis"
-#: keys of the ``analysis:`` section whose values are text; all others are numbers
-_ANALYSIS_TEXT_KEYS = frozenset({"battery_model", "anode"})
-_TOP_KEYS = (
-    "name",
-    "description",
-    "start",
-    *_DURATION_KEYS,
-    "dt_s",
-    "master",
-    "record",
-    ANALYSIS_SECTION,
-    TARGET_SECTION,
-)
-
-
 def _base_of(key: str, declared: Mapping[str, Signal]) -> tuple[str, Suffix | None] | None:
     """Resolve a section key to (declared parameter, suffix or None), or None if unknown."""
     if key in declared:
@@ -303,8 +282,8 @@ def _apply_overrides(raw: dict, overrides: Sequence[str], classes: Mapping[str, 
             continue
         if len(path) == 1:
             key = path[0]
-            if key in _DURATION_KEYS:
-                for other in _DURATION_KEYS:
+            if key in DURATION_KEYS:
+                for other in DURATION_KEYS:
                     raw.pop(other, None)
             raw[key] = value
             continue
@@ -337,26 +316,6 @@ def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
             if close:
                 return f"; did you mean '{close[0]}{sfx.suffix}'?"
     return did_you_mean(key, list(declared))
-
-
-def _parse_start(value: Any) -> tuple[_dt.datetime | None, str | None]:
-    if isinstance(value, _dt.datetime):
-        when = value
-    elif isinstance(value, _dt.date):
-        when = _dt.datetime(value.year, value.month, value.day)
-    elif isinstance(value, str):
-        try:
-            when = _dt.datetime.fromisoformat(value.strip())
-        except ValueError:
-            return None, "must be an ISO 8601 UTC time such as 1980-04-15T00:00:00Z"
-    else:
-        return None, "must be an ISO 8601 UTC time such as 1980-04-15T00:00:00Z"
-    if when.tzinfo is None:
-        when = when.replace(tzinfo=_dt.UTC)
-    when = when.astimezone(_dt.UTC)
-    if not START_MIN <= when <= START_MAX:
-        return None, "must be between 1900-01-01T00:00:00Z and 2030-01-01T00:00:00Z (IGRF-14 coverage)"
-    return when, None
 
 
 def format_start(when: _dt.datetime) -> str:
@@ -413,61 +372,13 @@ def scenario_from_dict(
     except ScenarioError as exc:
         raise ScenarioError(exc.problems, source) from None
 
-    problems: list[FieldProblem] = []
-    known_top = list(_TOP_KEYS) + list(classes)
-    for key in raw:
-        if not isinstance(key, str) or key not in known_top:
-            problems.append(FieldProblem(str(key), raw[key], "unknown field" + did_you_mean(str(key), known_top)))
-
-    # --- top-level fields ---
+    # --- top level and analysis: the file's schema (generated with one section per component) ---
     default_name = Path(source).stem if source else "scenario"
-    name = raw.get("name", default_name)
-    if not isinstance(name, str) or not NAME_PATTERN.match(name):
-        problems.append(FieldProblem("name", name, "must be 1–64 characters of letters, digits, '_', '-', '.'"))
-    description = raw.get("description", "")
-    if description is None:
-        description = ""
-    if not isinstance(description, str):
-        problems.append(FieldProblem("description", description, "must be text"))
-
-    when, problem = _parse_start(raw.get("start", DEFAULT_START))
-    if problem:
-        shown = raw.get("start")
-        if isinstance(shown, (_dt.datetime, _dt.date)):
-            shown = shown.isoformat()  # YAML parses timestamps: show what was written
-        problems.append(FieldProblem("start", shown, problem))
-
-    given = [k for k in _DURATION_KEYS if k in raw]
-    duration_s = DEFAULT_DURATION_S
-    if len(given) > 1:
-        problems.append(FieldProblem(given[1], raw[given[1]], f"give only one of {list(_DURATION_KEYS)}"))
-    elif given:
-        key = given[0]
-        value = parse_number(raw[key])
-        if value is None:
-            problems.append(FieldProblem(key, raw[key], "must be a number"))
-        else:
-            duration_s = value * _DURATION_KEYS[key]
-            if not (0.0 < duration_s <= DURATION_MAX_S):
-                hi = DURATION_MAX_S / _DURATION_KEYS[key]
-                problems.append(FieldProblem(key, raw[key], f"must be in (0, {hi:g}]"))
-
-    dt_raw = raw.get("dt_s", DEFAULT_DT_S)
-    dt_s = parse_number(dt_raw)
-    if dt_s is None or not (DT_MIN_S <= dt_s <= DT_MAX_S):
-        problems.append(FieldProblem("dt_s", dt_raw, f"must be in [{DT_MIN_S:g}, {DT_MAX_S:g}] s"))
-        dt_s = DEFAULT_DT_S
-    elif abs(round(dt_s * NS_PER_S) - dt_s * NS_PER_S) > 1e-3:
-        problems.append(FieldProblem("dt_s", dt_raw, "must be a whole number of nanoseconds"))
-    elif dt_s > duration_s and not any(p.field in _DURATION_KEYS for p in problems):
-        problems.append(FieldProblem("dt_s", dt_raw, f"must not exceed the duration ({duration_s:g} s)"))
-
-    master = raw.get("master", GAUSS_SEIDEL)
-    if master not in MASTERS:
-        problems.append(FieldProblem("master", master, f"must be one of {list(MASTERS)}"))
-    record = raw.get("record", True)
-    if not isinstance(record, bool):
-        problems.append(FieldProblem("record", record, "must be true or false"))
+    top, problems = validate(scenario_schema(tuple(classes)), {"name": default_name, **raw})
+    duration_s, _ = duration_of(raw)
+    when = top.start if top is not None else None
+    if when is None:
+        when, _ = parse_start(raw.get("start", DEFAULT_START))
 
     # --- component sections: keys → SI values ---
     explicit: dict[str, dict[str, Any]] = {}
@@ -510,31 +421,6 @@ def scenario_from_dict(
             explicit[comp][base] = converted
             spelled[comp][base] = (path, value)
 
-    # --- analysis overrides (figures of the systems analysis, edtsim.analysis) ---
-    analysis: dict[str, Any] = {}
-    section = raw.get(ANALYSIS_SECTION)
-    if section is not None and not isinstance(section, Mapping):
-        problems.append(FieldProblem(ANALYSIS_SECTION, section, "must be a mapping of figure: value"))
-    elif section:
-        allowed_keys = ANALYSIS_PARAMETERS
-        for key, value in section.items():
-            path = f"{ANALYSIS_SECTION}.{key}"
-            if key not in allowed_keys:
-                problems.append(
-                    FieldProblem(path, value, "unknown analysis figure" + did_you_mean(str(key), list(allowed_keys)))
-                )
-            elif key in _ANALYSIS_TEXT_KEYS:
-                if not isinstance(value, str):
-                    problems.append(FieldProblem(path, value, f"must be text ({allowed_keys[key]})"))
-                else:
-                    analysis[key] = value
-            else:
-                number = parse_number(value)
-                if number is None or not math.isfinite(number) or number < 0.0:
-                    problems.append(FieldProblem(path, value, f"must be a number ≥ 0 ({allowed_keys[key]})"))
-                else:
-                    analysis[key] = number
-
     # --- design-point target (edtsim.design_point) ---
     target: dict[str, Any] = {}
     if raw.get(TARGET_SECTION) is not None:
@@ -542,7 +428,7 @@ def scenario_from_dict(
         problems.extend(target_problems)
 
     # --- derived defaults ---
-    epoch = epoch_of(when) if when is not None else epoch_of(_parse_start(DEFAULT_START)[0])
+    epoch = epoch_of(when) if when is not None else epoch_of(parse_start(DEFAULT_START)[0])
     for comp, cls in classes.items():
         if EPOCH_PARAMETER in cls.parameters():
             explicit[comp][EPOCH_PARAMETER] = epoch
@@ -583,17 +469,19 @@ def scenario_from_dict(
 
     if problems:
         raise ScenarioError(problems, source)
+    section = raw.get(ANALYSIS_SECTION) or {}
+    figures = top.analysis.model_dump(exclude_unset=True) if top.analysis is not None else {}
     return Scenario(
-        name=name,
-        description=description,
+        name=top.name,
+        description=top.description,
         start=format_start(when),
         epoch_unix=epoch,
         duration_s=float(duration_s),
-        dt_s=float(dt_s),
-        master=master,
-        record=record,
+        dt_s=float(top.dt_s),
+        master=top.master,
+        record=top.record,
         params=tuple(resolved_params),
-        analysis=tuple(analysis.items()),
+        analysis=tuple((key, figures[key]) for key in section if key in figures),
         target=tuple(target.items()),
         source=source,
     )

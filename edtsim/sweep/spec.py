@@ -13,12 +13,14 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
+
+from pydantic import field_validator
 
 from components.contract import EdtsimError, FieldProblem
 from edtsim.fixed_condition import is_fixed_condition, load_fixed_condition
 from edtsim.scenario import NAME_PATTERN, ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
-from edtsim.units import did_you_mean
+from edtsim.schema import FileModel, problem, validate
 
 DYNAMIC = "dynamic"
 FIXED = "fixed_condition"
@@ -29,8 +31,6 @@ RESULTS_CSV = "results.csv"
 RESULTS_PARQUET = "results.parquet"
 CACHE_DIR = "cache"
 RUNS_DIR = "runs"
-_SWEEP_KEYS = ("name", "description", "base", "set", "parameters", "points", "figures", "columns", "record")
-_FIGURE_KEYS = ("name", "x", "y", "series", "title", "xlabel", "ylabel", "logx", "logy", "kind")
 _FIGURE_KINDS = ("line", "scatter")
 #: table columns that describe the point rather than its result
 META_COLUMNS = ("point", "status", "error", "cached", "scenario_digest", "wall_time_s")
@@ -145,65 +145,173 @@ def _axis_values(name: str, values: Any, problems: list[FieldProblem]) -> list[d
     return [{name: v} for v in values]
 
 
-def _parse_figures(raw: Any, problems: list[FieldProblem]) -> list[FigureSpec]:
-    if raw is None:
-        return []
-    if not isinstance(raw, list):
-        problems.append(FieldProblem("figures", raw, "must be a list of {name, x, y, series?}"))
-        return []
-    figures = []
-    names: set[str] = set()
-    for i, spec in enumerate(raw):
-        path = f"figures[{i}]"
-        if not isinstance(spec, Mapping):
-            problems.append(FieldProblem(path, spec, "must be a mapping {name, x, y, series?}"))
-            continue
-        for key in spec:
-            if key not in _FIGURE_KEYS:
-                hint = did_you_mean(key, _FIGURE_KEYS)
-                problems.append(FieldProblem(f"{path}.{key}", spec[key], "unknown figure key" + hint))
-        name, x, y = spec.get("name"), spec.get("x"), spec.get("y")
-        ys = [y] if isinstance(y, str) else y
-        bad = False
-        if not isinstance(name, str) or not name or "/" in name or name in names:
-            problems.append(FieldProblem(f"{path}.name", name, "must be a unique file-name-safe text"))
-            bad = True
+class FigureEntry(FileModel):
+    """One entry of ``figures:`` (a :class:`FigureSpec` once valid)."""
+
+    model_config = {**FileModel.model_config, "validate_default": True}
+    unknown_key: ClassVar[str] = "unknown figure key"
+    not_a_mapping: ClassVar[str] = "must be a mapping {name, x, y, series?}"
+
+    name: Any = None
+    x: Any = None
+    y: Any = None
+    series: Any = None
+    title: Any = ""
+    xlabel: Any = ""
+    ylabel: Any = ""
+    logx: Any = False
+    logy: Any = False
+    kind: Any = "line"
+
+    @field_validator("name", mode="before")
+    @classmethod
+    def _name(cls, name: Any) -> str:
+        if not isinstance(name, str) or not name or "/" in name:
+            raise problem("must be a unique file-name-safe text")
+        return name
+
+    @field_validator("x", mode="before")
+    @classmethod
+    def _x(cls, x: Any) -> str:
         if not isinstance(x, str) or not x:
-            problems.append(FieldProblem(f"{path}.x", x, "must be a table column name"))
-            bad = True
+            raise problem("must be a table column name")
+        return x
+
+    @field_validator("y", mode="before")
+    @classmethod
+    def _y(cls, y: Any) -> tuple[str, ...]:
+        ys = [y] if isinstance(y, str) else y
         if not isinstance(ys, list) or not ys or not all(isinstance(v, str) and v for v in ys):
-            problems.append(FieldProblem(f"{path}.y", y, "must be a column name or a list of them"))
-            bad = True
-        series = spec.get("series")
+            raise problem("must be a column name or a list of them")
+        return tuple(ys)
+
+    @field_validator("series")
+    @classmethod
+    def _series(cls, series: Any) -> str | None:
         if series is not None and not isinstance(series, str):
-            problems.append(FieldProblem(f"{path}.series", series, "must be a column name"))
-            bad = True
-        kind = spec.get("kind", "line")
+            raise problem("must be a column name")
+        return series
+
+    @field_validator("kind")
+    @classmethod
+    def _kind(cls, kind: Any) -> str:
         if kind not in _FIGURE_KINDS:
-            problems.append(FieldProblem(f"{path}.kind", kind, f"must be one of {list(_FIGURE_KINDS)}"))
-            bad = True
-        for flag in ("logx", "logy"):
-            if not isinstance(spec.get(flag, False), bool):
-                problems.append(FieldProblem(f"{path}.{flag}", spec[flag], "must be true or false"))
-                bad = True
-        if bad:
-            continue
-        names.add(name)
-        figures.append(
-            FigureSpec(
-                name=name,
-                x=x,
-                ys=tuple(ys),
-                series=series,
-                title=str(spec.get("title", "")),
-                xlabel=str(spec.get("xlabel", "")),
-                ylabel=str(spec.get("ylabel", "")),
-                logx=bool(spec.get("logx", False)),
-                logy=bool(spec.get("logy", False)),
-                kind=kind,
-            )
+            raise problem(f"must be one of {list(_FIGURE_KINDS)}")
+        return kind
+
+    @field_validator("logx", "logy")
+    @classmethod
+    def _flag(cls, flag: Any) -> bool:
+        if not isinstance(flag, bool):
+            raise problem("must be true or false")
+        return flag
+
+    @field_validator("title", "xlabel", "ylabel")
+    @classmethod
+    def _text(cls, text: Any) -> str:
+        return str(text)
+
+    def spec(self) -> FigureSpec:
+        return FigureSpec(
+            name=self.name,
+            x=self.x,
+            ys=self.y,
+            series=self.series,
+            title=self.title,
+            xlabel=self.xlabel,
+            ylabel=self.ylabel,
+            logx=self.logx,
+            logy=self.logy,
+            kind=self.kind,
         )
-    return figures
+
+
+class SweepFile(FileModel):
+    """A sweep file's schema; the base is resolved and the points expanded by :func:`sweep_from_dict`."""
+
+    model_config = {**FileModel.model_config, "validate_default": True}
+    unknown_key: ClassVar[str] = "unknown sweep field"
+
+    name: Any = None
+    description: Any = None
+    base: Any = None
+    set: Any = None
+    parameters: Any = None
+    points: Any = None
+    figures: list[FigureEntry] | None = None
+    columns: Any = None
+    record: Any = False
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, name: Any) -> str:
+        if not isinstance(name, str) or not NAME_PATTERN.match(name):
+            raise problem("must be 1–64 characters of letters, digits, '_', '-', '.'")
+        return name
+
+    @field_validator("description")
+    @classmethod
+    def _description(cls, text: Any) -> str:
+        return str(text or "")
+
+    @field_validator("record")
+    @classmethod
+    def _record(cls, record: Any) -> bool:
+        if not isinstance(record, bool):
+            raise problem("must be true or false")
+        return record
+
+    @field_validator("figures", mode="before")
+    @classmethod
+    def _figures(cls, figures: Any) -> Any:
+        if figures is not None and not isinstance(figures, list):
+            raise problem("must be a list of {name, x, y, series?}")
+        return figures
+
+    @field_validator("columns")
+    @classmethod
+    def _columns(cls, columns: Any) -> tuple[str, ...]:
+        columns = columns or []
+        if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
+            raise problem("must be a list of column names")
+        return tuple(columns)
+
+    @classmethod
+    def cross_problems(cls, raw: Mapping[str, Any], prefix: str) -> list[FieldProblem]:
+        problems: list[FieldProblem] = []
+        if "base" not in raw:
+            problems.append(FieldProblem("base", None, "required: the base scenario (path relative to the sweep file)"))
+        set_section = raw.get("set") or {}
+        if not isinstance(set_section, Mapping):
+            problems.append(FieldProblem("set", set_section, "must be a mapping of dotted key: value"))
+        else:
+            for key in set_section:
+                _check_key(f"set.{key}", key, problems)
+        params = raw.get("parameters") or {}
+        if not isinstance(params, Mapping):
+            problems.append(FieldProblem("parameters", params, "must be a mapping of key: [values]"))
+        else:
+            for axis_name, values in params.items():
+                _axis_values(str(axis_name), values, problems)
+        explicit = raw.get("points")
+        if explicit is not None:
+            if not isinstance(explicit, list) or not explicit or not all(isinstance(p, Mapping) for p in explicit):
+                problems.append(FieldProblem("points", explicit, "must be a non-empty list of mappings {key: value}"))
+            else:
+                for i, p in enumerate(explicit):
+                    all(_check_key(f"points[{i}]", k, problems) for k in p)
+        figures = raw.get("figures")
+        names: set[str] = set()
+        for i, entry in enumerate(figures if isinstance(figures, list) else []):
+            if isinstance(entry, Mapping):  # unknown keys (reported already) do not make the name invalid
+                entry = {k: v for k, v in entry.items() if k in FigureEntry.keys()}
+            fig, _ = validate(FigureEntry, entry)
+            if fig is None:
+                continue
+            if fig.name in names:
+                problems.append(FieldProblem(f"figures[{i}].name", fig.name, "must be a unique file-name-safe text"))
+            names.add(fig.name)
+        return problems
 
 
 def sweep_from_dict(
@@ -211,26 +319,14 @@ def sweep_from_dict(
 ) -> Sweep:
     """Validate a parsed sweep file; the base (with ``set`` and ``overrides``) is loaded once to check it."""
 
-    problems: list[FieldProblem] = []
     if not isinstance(raw, Mapping):
         raise SweepError([FieldProblem("sweep", raw, "must be a mapping of field: value")], source)
-    for key in raw:
-        if key not in _SWEEP_KEYS:
-            problems.append(FieldProblem(str(key), raw[key], "unknown sweep field" + did_you_mean(key, _SWEEP_KEYS)))
     default_name = Path(source).stem if source else "sweep"
-    name = raw.get("name", default_name)
-    if not isinstance(name, str) or not NAME_PATTERN.match(name):
-        problems.append(FieldProblem("name", name, "must be 1–64 characters of letters, digits, '_', '-', '.'"))
-    description = raw.get("description") or ""
-    record = raw.get("record", False)
-    if not isinstance(record, bool):
-        problems.append(FieldProblem("record", record, "must be true or false"))
+    top, problems = validate(SweepFile, {"name": default_name, **raw})
 
     base_path: Path | None = None
     kind = DYNAMIC
-    if "base" not in raw:
-        problems.append(FieldProblem("base", None, "required: the base scenario (path relative to the sweep file)"))
-    else:
+    if "base" in raw:
         try:
             base_path = _base_path(raw["base"], Path(directory))
         except ScenarioError as exc:
@@ -242,58 +338,30 @@ def sweep_from_dict(
                 problems.extend(exc.problems)
                 base_path = None
 
-    common: list[str] = []
-    set_section = raw.get("set") or {}
-    if not isinstance(set_section, Mapping):
-        problems.append(FieldProblem("set", set_section, "must be a mapping of dotted key: value"))
-    else:
-        for key, value in set_section.items():
-            if _check_key(f"set.{key}", key, problems):
-                common.append(override_text(str(key), value))
+    if problems:
+        raise SweepError(problems, source)
 
-    axes: list[list[dict[str, Any]]] = []
-    params = raw.get("parameters") or {}
-    if not isinstance(params, Mapping):
-        problems.append(FieldProblem("parameters", params, "must be a mapping of key: [values]"))
-    else:
-        for axis_name, values in params.items():
-            axes.append(_axis_values(str(axis_name), values, problems))
-    explicit = raw.get("points")
-    if explicit is not None:
-        if not isinstance(explicit, list) or not explicit or not all(isinstance(p, Mapping) for p in explicit):
-            problems.append(FieldProblem("points", explicit, "must be a non-empty list of mappings {key: value}"))
-        else:
-            entries = []
-            for i, p in enumerate(explicit):
-                if all(_check_key(f"points[{i}]", k, problems) for k in p):
-                    entries.append(dict(p))
-            axes.append(entries)
+    common = [override_text(str(key), value) for key, value in (raw.get("set") or {}).items()]
+    axes = [_axis_values(str(axis), values, []) for axis, values in (raw.get("parameters") or {}).items()]
+    if raw.get("points") is not None:
+        axes.append([dict(p) for p in raw["points"]])
     points: list[dict[str, Any]] = []
     for combo in itertools.product(*axes) if axes else [()]:
         merged: dict[str, Any] = {}
         for part in combo:
             merged.update(part)
         points.append(merged)
-
-    figures = _parse_figures(raw.get("figures"), problems)
-    columns = raw.get("columns") or []
-    if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
-        problems.append(FieldProblem("columns", columns, "must be a list of column names"))
-        columns = []
-    if problems:
-        raise SweepError(problems, source)
-
     sweep = Sweep(
-        name=name,
-        description=str(description),
+        name=top.name,
+        description=top.description,
         path=Path(source) if source else None,
         base=base_path,
         kind=kind,
         overrides=tuple(common),
         points=points,
-        figures=figures,
-        columns=tuple(columns),
-        record=record,
+        figures=[f.spec() for f in top.figures or ()],
+        columns=top.columns,
+        record=top.record,
         cli_overrides=tuple(overrides),
     )
     _load_point_scenario(sweep, {})  # the base itself (with set/overrides) must be valid: ScenarioError
