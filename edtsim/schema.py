@@ -12,6 +12,8 @@ Component parameters are not modelled here: each component validates its own
 
 from __future__ import annotations
 
+import math
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar, TypeVar
 
@@ -19,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from components.contract import FieldProblem
-from edtsim.units import did_you_mean
+from edtsim.units import did_you_mean, parse_number
 
 M = TypeVar("M", bound="FileModel")
 
@@ -34,6 +36,32 @@ def problem(allowed: str, value: Any = None, *, shown: bool = False) -> Pydantic
     if shown:
         ctx["value"] = value
     return PydanticCustomError(PROBLEM, "{allowed}", ctx)
+
+
+#: a scenario or sweep name (the prefix of its run directory)
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
+
+
+def check_name(name: Any) -> str:
+    """A file's ``name``: 1–64 letters, digits, ``_``, ``-``, ``.``."""
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        raise problem("must be 1–64 characters of letters, digits, '_', '-', '.'")
+    return name
+
+
+def check_flag(value: Any) -> bool:
+    """A YAML boolean (``true`` / ``false``, not ``yes`` or 1)."""
+    if not isinstance(value, bool):
+        raise problem("must be true or false")
+    return value
+
+
+def check_positive(value: Any, allowed: str) -> float:
+    """A finite number > 0 (also ``"1e5"``); ``allowed`` is the problem's text otherwise."""
+    x = parse_number(value)
+    if x is None or not (math.isfinite(x) and x > 0.0):
+        raise problem(allowed)
+    return x
 
 
 class FileModel(BaseModel):

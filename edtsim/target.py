@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 from pydantic import field_validator
 
 from components.contract import FieldProblem
-from edtsim.schema import FileModel, problem, validate
+from edtsim.schema import FileModel, check_positive, problem, validate
 from edtsim.units import parse_number
 
 TARGET_SECTION = "target"
@@ -50,10 +50,7 @@ class TargetSection(FileModel):
     @field_validator("mean_thrust_N")
     @classmethod
     def _thrust(cls, v: Any) -> float:
-        x = parse_number(v)
-        if x is None or not (math.isfinite(x) and x > 0.0):
-            raise problem("must be a number > 0 N")
-        return x
+        return check_positive(v, "must be a number > 0 N")
 
     @field_validator("hold_semimajor_axis")
     @classmethod
@@ -93,10 +90,7 @@ class TargetSection(FileModel):
     @field_validator("tolerance")
     @classmethod
     def _tolerance(cls, t: Any) -> float:
-        x = parse_number(t)
-        if x is None or not (math.isfinite(x) and x > 0.0):
-            raise problem("must be a number > 0")
-        return x
+        return check_positive(t, "must be a number > 0")
 
     @field_validator("max_runs")
     @classmethod

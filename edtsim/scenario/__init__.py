@@ -29,10 +29,10 @@ from edtsim.scenario.schema import (
     DT_MAX_S,
     DT_MIN_S,
     DURATION_MAX_S,
-    NAME_PATTERN,
     START_MAX,
     START_MIN,
 )
+from edtsim.schema import NAME_PATTERN
 
 __all__ = [
     "ANALYSIS_SECTION",

@@ -10,7 +10,6 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import math
-import re
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -20,7 +19,7 @@ from pydantic_core import PydanticCustomError
 from components.constants import SECONDS_PER_DAY
 from components.contract import NS_PER_S, FieldProblem
 from edtsim.runtypes import GAUSS_SEIDEL, MASTERS
-from edtsim.schema import FileModel, problem
+from edtsim.schema import FileModel, check_flag, check_name, problem
 from edtsim.sizing import ANALYSIS_PARAMETERS
 from edtsim.units import parse_number
 
@@ -33,7 +32,6 @@ DEFAULT_DT_S = 10.0
 DT_MIN_S = 1e-3
 DT_MAX_S = 3600.0
 DURATION_MAX_S = 3660.0 * SECONDS_PER_DAY  # ten years
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
 DURATION_KEYS = {"duration_s": 1.0, "duration_h": 3600.0, "duration_days": SECONDS_PER_DAY}
 ANALYSIS_SECTION = "analysis"
 #: keys of the ``analysis:`` section whose values are text; all others are numbers
@@ -132,12 +130,7 @@ class ScenarioTop(FileModel):
     analysis: AnalysisFigures | None = None  # type: ignore[valid-type]
     target: Any = None  # validated by edtsim.target.TargetSection
 
-    @field_validator("name")
-    @classmethod
-    def _name(cls, name: Any) -> str:
-        if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise problem("must be 1–64 characters of letters, digits, '_', '-', '.'")
-        return name
+    _name = field_validator("name")(check_name)
 
     @field_validator("description")
     @classmethod
@@ -169,12 +162,7 @@ class ScenarioTop(FileModel):
             raise problem(f"must be one of {list(MASTERS)}")
         return master
 
-    @field_validator("record")
-    @classmethod
-    def _record(cls, record: Any) -> bool:
-        if not isinstance(record, bool):
-            raise problem("must be true or false")
-        return record
+    _record = field_validator("record")(check_flag)
 
     @classmethod
     def cross_problems(cls, raw: Mapping[str, Any], prefix: str) -> list[FieldProblem]:

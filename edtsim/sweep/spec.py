@@ -19,8 +19,8 @@ from pydantic import field_validator
 
 from components.contract import EdtsimError, FieldProblem
 from edtsim.fixed_condition import is_fixed_condition, load_fixed_condition
-from edtsim.scenario import NAME_PATTERN, ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
-from edtsim.schema import FileModel, problem, validate
+from edtsim.scenario import ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
+from edtsim.schema import FileModel, check_flag, check_name, problem, validate
 
 DYNAMIC = "dynamic"
 FIXED = "fixed_condition"
@@ -199,12 +199,7 @@ class FigureEntry(FileModel):
             raise problem(f"must be one of {list(_FIGURE_KINDS)}")
         return kind
 
-    @field_validator("logx", "logy")
-    @classmethod
-    def _flag(cls, flag: Any) -> bool:
-        if not isinstance(flag, bool):
-            raise problem("must be true or false")
-        return flag
+    _flags = field_validator("logx", "logy")(check_flag)
 
     @field_validator("title", "xlabel", "ylabel")
     @classmethod
@@ -242,24 +237,14 @@ class SweepFile(FileModel):
     columns: Any = None
     record: Any = False
 
-    @field_validator("name")
-    @classmethod
-    def _name(cls, name: Any) -> str:
-        if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise problem("must be 1–64 characters of letters, digits, '_', '-', '.'")
-        return name
+    _name = field_validator("name")(check_name)
 
     @field_validator("description")
     @classmethod
     def _description(cls, text: Any) -> str:
         return str(text or "")
 
-    @field_validator("record")
-    @classmethod
-    def _record(cls, record: Any) -> bool:
-        if not isinstance(record, bool):
-            raise problem("must be true or false")
-        return record
+    _record = field_validator("record")(check_flag)
 
     @field_validator("figures", mode="before")
     @classmethod
