@@ -214,7 +214,7 @@ def run_scenario(
     """Run ``scenario``; write the run files into ``out_dir`` (none written if it is None).
 
     ``master`` and ``record`` default to the scenario's.  Raises
-    :class:`~edtsim.orchestrator.RunError` after writing ``summary.json`` (status
+    :class:`~edtsim.runtypes.RunError` after writing ``summary.json`` (status
     ``failed``) when a component fails; returns normally when interrupted (Ctrl-C), with
     ``result.status.status == "interrupted"``.  ``accumulator`` replaces
     ``SummaryAccumulator`` (same constructor and ``add``/``summary`` methods).
