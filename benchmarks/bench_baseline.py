@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _topics():
-    from edtsim.topics import topic_map
+    from edtwire.topics import topic_map
 
     return topic_map()
 

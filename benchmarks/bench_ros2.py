@@ -25,8 +25,8 @@ DAY_S = 86400.0
 def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     from edtsim.orchestrator import Orchestrator
     from edtsim.scenario import find_scenario, load_scenario
-    from edtsim.topics import topic_map
     from edtsim.transports.registry import make_handles
+    from edtwire.topics import topic_map
 
     scenario = load_scenario(find_scenario(scenario_name), overrides=overrides)
     t0 = time.perf_counter()

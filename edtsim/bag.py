@@ -17,7 +17,7 @@ What ``ros2 bag record -s mcap`` (rosbag2 Jazzy/Kilted, ``rosbag2_storage_mcap``
 
 Type hashes are computed with ``rosbags``' implementation of REP-2011 (RIHS01: SHA-256 of
 the canonical JSON type description) from the very ``.msg`` texts embedded in
-:mod:`edtsim.msgdefs` (the MCAP schemas), so hash and schema always describe the same type.
+:mod:`edtwire.msgdefs` (the MCAP schemas), so hash and schema always describe the same type.
 The tests check them against the hashes shipped by the installed ROS 2 message packages
 (``share/<pkg>/msg/<Type>.json``, ``type_hashes``) and against rosbags' Kilted type store.
 
@@ -57,7 +57,7 @@ class BagError(EdtsimError, ValueError):
 def _typestore():
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-    from edtsim.msgdefs import MSG_TEXT
+    from edtwire.msgdefs import MSG_TEXT
 
     store = get_typestore(Stores.EMPTY)
     types: dict[str, Any] = {}
@@ -71,7 +71,7 @@ def _typestore():
 def type_hash(msg_type: str) -> str:
     """RIHS01 type-description hash (REP-2011) of ``msg_type`` (``pkg/msg/Type``).
 
-    Computed from the ``.msg`` text embedded in :mod:`edtsim.msgdefs`; raises
+    Computed from the ``.msg`` text embedded in :mod:`edtwire.msgdefs`; raises
     :class:`BagError` for a type edtsim does not record.
     """
     store = _typestore()

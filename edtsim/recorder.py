@@ -3,9 +3,9 @@
 The file follows the ROS 2 MCAP profile as rosbag2 writes it:
 
 * header profile ``ros2``; one schema per message type, encoding ``ros2msg`` with the
-  complete concatenated definition (:func:`edtsim.msgdefs.full_definition`); message
+  complete concatenated definition (:func:`edtwire.msgdefs.full_definition`); message
   encoding ``cdr``;
-* one channel per topic of :mod:`edtsim.topics` plus ``/clock``, each with channel
+* one channel per topic of :mod:`edtwire.topics` plus ``/clock``, each with channel
   metadata ``offered_qos_profiles`` in rosbag2's YAML form (reliable, keep-last depth 10,
   volatile for the signals; best-effort, keep-last depth 1 for ``/clock``) and
   ``topic_type_hash`` (RIHS01, :func:`edtsim.bag.type_hash`);
@@ -33,7 +33,7 @@ needed to reproduce and to report the run.
 **Speed.**  Messages are not written one by one: the recorder keeps the samples of the
 current chunk and, per chunk, fills one NumPy structured array whose packed layout is the
 byte image of all message records of a step (record header + CDR payload, see
-:mod:`edtsim.cdr`), then writes it, its message indexes and the chunk record at once.
+:mod:`edtwire.cdr`), then writes it, its message indexes and the chunk record at once.
 Memory stays bounded by one chunk.  If the run stops (failure or Ctrl-C) the observer's
 ``on_end`` writes the samples received so far and a complete summary, so the file is valid
 up to the last complete step.
@@ -50,7 +50,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
@@ -69,10 +68,12 @@ from mcap.records import (
     SummaryOffset,
 )
 
-from edtsim import bag, cdr
-from edtsim.msgdefs import full_definition
+from edtsim import bag
 from edtsim.orchestrator import Observer, RunMeta, RunStatus
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
+from edtwire import cdr
+from edtwire.msgdefs import full_definition
+from edtwire.qos import CLOCK_QOS, SIGNAL_QOS, qos_yaml
+from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 PROFILE = "ros2"
@@ -82,35 +83,6 @@ TIME_CONVENTION = (
     "log_time = publish_time = header.stamp = /clock = simulation time t in ns since the scenario "
     "start (t0 = 0); t = 0 is the UTC instant 'start' (epoch_unix s since 1970-01-01T00:00:00Z)"
 )
-
-# rosbag2 (Jazzy and later) writes "infinite" QoS durations as RMW_DURATION_INFINITE
-_INFINITE = {"sec": 9223372036, "nsec": 854775807}
-
-
-def qos_profile(reliability: str, depth: int, durability: str = "volatile") -> dict[str, Any]:
-    """One QoS profile as rosbag2 serialises it (metadata version 9 field names)."""
-    return {
-        "history": "keep_last",
-        "depth": depth,
-        "reliability": reliability,
-        "durability": durability,
-        "deadline": dict(_INFINITE),
-        "lifespan": dict(_INFINITE),
-        "liveliness": "automatic",
-        "liveliness_lease_duration": dict(_INFINITE),
-        "avoid_ros_namespace_conventions": False,
-    }
-
-
-#: QoS of the signal topics and of /clock (also used by the ROS 2 graph)
-SIGNAL_QOS = qos_profile("reliable", 10)
-CLOCK_QOS = qos_profile("best_effort", 1)
-
-
-def qos_yaml(profile: Mapping[str, Any]) -> str:
-    """``offered_qos_profiles`` channel metadata text (a YAML list with one profile)."""
-    return yaml.safe_dump([dict(profile)], sort_keys=False, default_flow_style=False).rstrip("\n")
-
 
 _REC_HEADER = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("lt", "<u8"), ("pt", "<u8")]
 _REC_HEADER_SIZE = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log time, publish time

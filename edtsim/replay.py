@@ -49,8 +49,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from components.contract import EdtsimError
-from edtsim import cdr
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED
+from edtwire import cdr
+from edtwire.msgdefs import message_class
+from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED
+from ros2_nodes.qos import rclpy_qos
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -115,37 +117,6 @@ def _decompress(compression: str, data: bytes, size: int) -> bytes:
 
         return lz4.frame.decompress(data)
     raise RecordingError(f"unsupported MCAP chunk compression {compression!r}")
-
-
-def _gather(buf: np.ndarray, pos: np.ndarray, nbytes: int, dtype: str) -> np.ndarray:
-    """Values of ``dtype`` (``nbytes`` each) starting at the byte offsets ``pos`` of ``buf``."""
-    idx = pos[:, None] + np.arange(nbytes, dtype=np.int64)
-    return np.ascontiguousarray(buf[idx]).view(dtype).reshape(len(pos), -1)
-
-
-def decode_message(msg_type: str, data: bytes) -> Any:
-    """One CDR message of a fixed edtsim type → its value (float, int, bool, ns, 3-tuple).
-
-    Handles both encapsulations (``00 01`` little endian, ``00 00`` big endian).
-    """
-    if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
-        raise RecordingError(f"{msg_type}: not a plain CDR payload (encapsulation {data[:4].hex()})")
-    e = "<" if data[1] == 1 else ">"
-    if msg_type == TYPE_FLOAT64:
-        return struct.unpack_from(e + "d", data, 4)[0]
-    if msg_type == TYPE_INT32:
-        return struct.unpack_from(e + "i", data, 4)[0]
-    if msg_type == TYPE_BOOL:
-        return data[4] != 0
-    if msg_type == CLOCK_TYPE:
-        sec, nanosec = struct.unpack_from(e + "iI", data, 4)
-        return sec * NS_PER_S + nanosec
-    if msg_type == TYPE_VECTOR3_STAMPED:
-        (flen,) = struct.unpack_from(e + "I", data, 12)
-        start = 12 + flen
-        start += (-start) % 8
-        return struct.unpack_from(e + "ddd", data, 4 + start)
-    raise RecordingError(f"no decoder for message type {msg_type!r} (edtsim decodes {list(FIXED_TYPES)})")
 
 
 class _FastPathUnavailable(Exception):
@@ -360,7 +331,7 @@ class Recording:
 
     def signal(self, key: str) -> Series:
         """The series of signal ``"component.signal"`` (topic ``/edt/component/signal``)."""
-        from edtsim.topics import topic_name
+        from edtwire.topics import topic_name
 
         comp, _, sig = key.partition(".")
         topic = topic_name(comp, sig)
@@ -385,11 +356,9 @@ class Recording:
                         continue
                     if np.any(buf[offs] != _MESSAGE_OPCODE):
                         raise RecordingError(f"{self.path}: message index of channel {cid} is corrupt")
-                    payload = offs + _PAYLOAD
-                    enc = _gather(buf, payload, 2, "u1")
-                    if np.any(enc[:, 0] != 0) or np.any(enc[:, 1] != 1):
+                    values = cdr.decode_columns(self.topics[want[cid]].msg_type, buf, offs + _PAYLOAD)
+                    if values is None:
                         raise _FastPathUnavailable("not little-endian CDR")
-                    values = self._decode_columns(self.topics[want[cid]].msg_type, buf, payload)
                     order = np.full(len(offs), n_chunk, dtype=np.int64)
                     parts[cid].append((times, order * (1 << 40) + offs, values))
         out = {}
@@ -406,31 +375,12 @@ class Recording:
             out[topic] = Series(topic, msg_type, t, v)
         return out
 
-    @staticmethod
-    def _decode_columns(msg_type: str, buf: np.ndarray, payload: np.ndarray) -> np.ndarray:
-        body = payload + 4  # after the encapsulation header
-        if msg_type == TYPE_FLOAT64:
-            return _gather(buf, body, 8, "<f8")[:, 0]
-        if msg_type == TYPE_INT32:
-            return _gather(buf, body, 4, "<i4")[:, 0]
-        if msg_type == TYPE_BOOL:
-            return buf[body] != 0
-        if msg_type == CLOCK_TYPE:
-            sec = _gather(buf, body, 4, "<i4")[:, 0].astype(np.int64)
-            nanosec = _gather(buf, body + 4, 4, "<u4")[:, 0].astype(np.int64)
-            return sec * NS_PER_S + nanosec
-        # Vector3Stamped: stamp (8), frame_id length (4) + bytes, pad to 8, then x, y, z
-        flen = _gather(buf, body + 8, 4, "<u4")[:, 0].astype(np.int64)
-        start = 12 + flen
-        start += (-start) % 8
-        return _gather(buf, body + start, 24, "<f8")
-
     def _series_slow(self, names: list[str]) -> dict[str, Series]:
         cols: dict[str, tuple[list[int], list[Any]]] = {t: ([], []) for t in names}
         for topic, t_ns, data in self.messages(names):
             ts, vs = cols[topic]
             ts.append(t_ns)
-            vs.append(decode_message(self.topics[topic].msg_type, data))
+            vs.append(cdr.decode(self.topics[topic].msg_type, data))
         out = {}
         for topic, (ts, vs) in cols.items():
             msg_type = self.topics[topic].msg_type
@@ -484,7 +434,7 @@ class Recording:
                 t, o, c = t[keep], o[keep], c[keep]
                 order = np.lexsort((o, t))
                 t, o, c = t[order], o[order], c[order]
-                lengths = _gather(buf, o + 1, 8, "<u8")[:, 0].astype(np.int64)
+                lengths = cdr.gather(buf, o + 1, 8, "<u8")[:, 0].astype(np.int64)
                 begin = (o + _PAYLOAD).tolist()
                 end = (o + _REC_HEAD + lengths).tolist()
                 for topic_id, t_ns, b, e in zip(c.tolist(), t.tolist(), begin, end):
@@ -565,65 +515,8 @@ CLOCK_QOS: Mapping[str, Any] = {
     "reliability": "best_effort",
     "durability": "volatile",
 }
-_INFINITE_NS = 9223372036854775807
 #: longest wait for reliable subscribers to acknowledge a full history (then the player goes on)
 ACK_TIMEOUT_S = 2.0
-
-
-def rclpy_qos(profile: Mapping[str, Any]):
-    """rosbag2-YAML QoS profile (version 9 names, or the integer enums of version ≤ 8) → ``rclpy.qos.QoSProfile``."""
-    from rclpy.duration import Duration, Infinite
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
-
-    def policy(enum, key: str, default: str):
-        value = profile.get(key, default)
-        if isinstance(value, int):
-            return enum(value)
-        try:
-            return enum.get_from_short_key(str(value))
-        except KeyError:
-            raise RecordingError(f"QoS {key} = {value!r} is not a ROS 2 {enum.__name__}") from None
-
-    def duration(key: str):
-        value = profile.get(key)
-        if not value:
-            return Duration()
-        ns = int(value.get("sec", 0)) * NS_PER_S + int(value.get("nsec", 0))
-        if ns >= _INFINITE_NS or int(value.get("sec", 0)) >= 0x7FFFFFFF:
-            return Infinite
-        return Duration(nanoseconds=ns)
-
-    history = policy(HistoryPolicy, "history", "keep_last")
-    depth = int(profile.get("depth", 10))
-    return QoSProfile(
-        history=history,
-        depth=max(depth, 1) if history == HistoryPolicy.KEEP_LAST else depth,
-        reliability=policy(ReliabilityPolicy, "reliability", "reliable"),
-        durability=policy(DurabilityPolicy, "durability", "volatile"),
-        deadline=duration("deadline"),
-        lifespan=duration("lifespan"),
-        liveliness=policy(LivelinessPolicy, "liveliness", "automatic"),
-        liveliness_lease_duration=duration("liveliness_lease_duration"),
-        avoid_ros_namespace_conventions=bool(profile.get("avoid_ros_namespace_conventions", False)),
-    )
-
-
-def message_class(msg_type: str):
-    """The rclpy message class of ``pkg/msg/Type`` (needs the ROS 2 message package)."""
-    import importlib
-
-    parts = msg_type.split("/")
-    if len(parts) == 2:
-        parts.insert(1, "msg")
-    if len(parts) != 3:
-        raise RecordingError(f"{msg_type!r} is not a ROS 2 type name (pkg/msg/Type)")
-    pkg, kind, name = parts
-    try:
-        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-    except (ImportError, AttributeError):
-        raise RecordingError(
-            f"message type {msg_type} is not installed; install ros-{pkg.replace('_', '-')} (the 'ros' extra)"
-        ) from None
 
 
 @dataclass

@@ -45,7 +45,7 @@ import numpy as np
 
 from components.contract import EdtsimError
 from edtsim.replay import Recording, Series
-from edtsim.topics import topic_name
+from edtwire.topics import topic_name
 
 NS_PER_S = 1_000_000_000
 INDEX_FILE = "index.html"

@@ -9,8 +9,9 @@ For each component class the build
        class Tether(EdtSlave):
            COMPONENT = "components.tether:Tether"
 
-2. stages it with a copy of the ``components`` package and of ``fmus/slave.py`` (pythonfmu
-   puts them into the FMU's ``resources/``, next to its own embedded ``pythonfmu``), so the
+2. stages it with a copy of the ``components`` package, of ``fmus/slave.py`` and of the two
+   modules of ``edtwire`` the slave uses (``layout``, ``loader``; pythonfmu puts them into
+   the FMU's ``resources/``, next to its own embedded ``pythonfmu``), so the
    FMU does not need edtsim installed — only a CPython of the same minor version with the
    components' third-party packages (docs/fmu.md);
 3. calls ``pythonfmu.builder.FmuBuilder.build_FMU`` with honest capability flags
@@ -39,11 +40,13 @@ import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
 import components
+import edtwire
 from components.contract import Component, EdtsimError
 from fmus.modeldescription import complete_model_description, deterministic_guid, rewrite_in_fmu
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMPONENTS_DIR = Path(components.__file__).resolve().parent
+EDTWIRE_DIR = Path(edtwire.__file__).resolve().parent
 
 #: the capability flags written into ``<CoSimulation>`` (all true statements about EdtSlave)
 CO_SIMULATION_FLAGS: dict[str, bool] = {
@@ -63,6 +66,8 @@ CO_SIMULATION_FLAGS: dict[str, bool] = {
 
 #: files of the fmus package that go into every FMU (the slave and its package marker)
 _FMUS_FILES = ("__init__.py", "slave.py")
+#: files of the edtwire package that go into every FMU (what the slave imports)
+_EDTWIRE_FILES = ("__init__.py", "layout.py", "loader.py")
 #: files whose content defines an FMU build (anything else changes no FMU)
 _BUILD_FILES = ("__init__.py", "slave.py", "build.py", "modeldescription.py")
 
@@ -89,6 +94,9 @@ def source_hash() -> str:
     for name in _BUILD_FILES:
         h.update(b"fmus/" + name.encode() + b"\0")
         h.update((FMUS_DIR / name).read_bytes())
+    for name in _EDTWIRE_FILES:
+        h.update(b"edtwire/" + name.encode() + b"\0")
+        h.update((EDTWIRE_DIR / name).read_bytes())
     return h.hexdigest()
 
 
@@ -133,7 +141,11 @@ def _stage(cls: type[Component], staging: Path) -> tuple[Path, list[Path]]:
     fmus_copy.mkdir()
     for name in _FMUS_FILES:
         shutil.copy2(FMUS_DIR / name, fmus_copy / name)
-    return script, [comp_copy, fmus_copy]
+    wire_copy = module_dir / "edtwire"
+    wire_copy.mkdir()
+    for name in _EDTWIRE_FILES:
+        shutil.copy2(EDTWIRE_DIR / name, wire_copy / name)
+    return script, [comp_copy, fmus_copy, wire_copy]
 
 
 @contextlib.contextmanager

@@ -41,7 +41,6 @@ FMI semantics implemented here:
 
 from __future__ import annotations
 
-import importlib
 import math
 import pickle
 from collections.abc import Mapping, Sequence
@@ -53,10 +52,11 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
 from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError
+from edtwire.layout import AXES, Slot, layout
+from edtwire.loader import ComponentLoadError, load_component_class
 
 #: FMI element type of each contract kind
 FMI_TYPE = {Kind.REAL: "Real", Kind.INTEGER: "Integer", Kind.BOOLEAN: "Boolean", Kind.STRING: "String"}
-_AXES = ("x", "y", "z")
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
 CLOCK_TOLERANCE_NS = 1_000
 STATE_FORMAT = "edtsim-fmu-state/1"
@@ -100,7 +100,7 @@ def describe_exception(exc: BaseException) -> str:
 
 
 # --------------------------------------------------------------------------------------
-# Naming scheme: declared signals -> FMI scalar variables
+# Naming scheme: the slots of the declared signals (edtwire.layout) -> FMI scalar variables
 # --------------------------------------------------------------------------------------
 
 
@@ -111,11 +111,18 @@ def variable_name(signal: str, index: int | None) -> str:
 
 @dataclass(frozen=True)
 class ScalarVar:
-    """One FMI scalar variable derived from a declared signal."""
+    """One FMI scalar variable: a slot of :func:`edtwire.layout.layout` of the declared signals."""
 
     name: str
-    signal: Signal
-    index: int | None = None
+    slot: Slot
+
+    @property
+    def signal(self) -> Signal:
+        return self.slot.signal
+
+    @property
+    def index(self) -> int | None:
+        return self.slot.index
 
     @property
     def fmi_type(self) -> str:
@@ -143,14 +150,13 @@ class ScalarVar:
     @property
     def start(self) -> Any:
         """Declared start value of this scalar (an element for a vector)."""
-        s = self.signal.start
-        return s[self.index] if self.index is not None else s
+        return self.slot.start
 
     @property
     def description(self) -> str:
         d = self.signal.description
         if self.index is not None:
-            d = f"{d} [{_AXES[self.index]} component, frame {self.signal.frame}]"
+            d = f"{d} [{AXES[self.index]} component, frame {self.signal.frame}]"
         if self.signal.flag:
             d = f"{d} (FLAG {self.signal.flag})"
         return d
@@ -172,33 +178,16 @@ def fmi_base_name(cls: type[Component], sig: Signal) -> str:
 
 
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
-    """Every FMI scalar variable of a component, in value-reference order.
+    """Every FMI scalar variable of a component, in value-reference order (the slots of ``cls.SIGNALS``).
 
     Raises ``ValueError`` if two variables would get the same FMI name.
     """
-    out: list[ScalarVar] = []
-    for sig in cls.SIGNALS:
-        base = fmi_base_name(cls, sig)
-        if sig.is_vector:
-            out.extend(ScalarVar(variable_name(base, i), sig, i) for i in range(3))
-        else:
-            out.append(ScalarVar(base, sig))
+    out = [ScalarVar(variable_name(fmi_base_name(cls, s.signal), s.index), s) for s in layout(cls.SIGNALS).slots]
     seen: set[str] = set()
     dupes = [v.name for v in out if v.name in seen or seen.add(v.name)]
     if dupes:
         raise ValueError(f"{cls.__name__}: FMI variable names not unique: {dupes}")
     return out
-
-
-def load_component_class(spec: str) -> type[Component]:
-    """``"components.tether:Tether"`` -> the class."""
-    module_name, _, class_name = spec.partition(":")
-    if not module_name or not class_name:
-        raise SlaveError(f"COMPONENT must be 'module:Class', got {spec!r}")
-    cls = getattr(importlib.import_module(module_name), class_name, None)
-    if not (isinstance(cls, type) and issubclass(cls, Component)):
-        raise SlaveError(f"{spec!r} is not a components.contract.Component subclass")
-    return cls
 
 
 _PY_VAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
@@ -235,7 +224,10 @@ class EdtSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        cls = load_component_class(self.COMPONENT)
+        try:
+            cls = load_component_class(self.COMPONENT)
+        except ComponentLoadError as exc:
+            raise SlaveError(f"COMPONENT = {self.COMPONENT!r}: {exc}") from None
         self._cls = cls
         doc = (cls.__doc__ or "").strip().splitlines()
         self.description = doc[0] if doc else f"edtsim component {cls.name}"
@@ -247,12 +239,11 @@ class EdtSlave(Fmi2Slave):
         self._outputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.OUTPUT)
         self._params_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.PARAMETER)
         self._inputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.INPUT)
-        # (causality, signal name) -> value references of its scalar(s)
-        self._vrs_of: dict[tuple[Causality, str], list[int]] = {}
-        for i, v in enumerate(self._vars):
-            self._vrs_of.setdefault((v.signal.causality, v.signal.name), []).append(i)
-        # input signal name -> its value reference(s), for assembling Component.set_inputs
-        self._input_layout = [(name, tuple(vrs)) for (c, name), vrs in self._vrs_of.items() if c is Causality.INPUT]
+        # value references are the slots of the declared signals: parameters and inputs by field
+        self._layout = layout(cls.SIGNALS)
+        fields = self._layout.fields
+        self._param_fields = [f for f in fields if f.signal.causality is Causality.PARAMETER]
+        self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
         self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, list]] = {}
         self._set_plans: dict[tuple[str, tuple[int, ...]], tuple[list[int], list[int], frozenset[str]]] = {}
         self._pending: set[str] = set()  # inputs set since they were last given to the component
@@ -270,22 +261,12 @@ class EdtSlave(Fmi2Slave):
 
     # --- values <-> component -----------------------------------------------------------
 
-    def _signal_value(self, causality: Causality, name: str) -> Any:
-        vrs = self._vrs_of[(causality, name)]
-        if len(vrs) == 3:
-            return tuple(self._values[i] for i in vrs)
-        return self._values[vrs[0]]
-
     def _params(self) -> dict[str, Any]:
-        return {name: self._signal_value(Causality.PARAMETER, name) for name in self._cls.parameters()}
+        return self._layout.unflatten(self._values, self._param_fields)
 
     def _input_values(self, names: set[str] | None = None) -> dict[str, Any]:
-        vals = self._values
-        return {
-            name: vals[vrs[0]] if len(vrs) == 1 else (vals[vrs[0]], vals[vrs[1]], vals[vrs[2]])
-            for name, vrs in self._input_layout
-            if names is None or name in names
-        }
+        fields = self._input_fields if names is None else [f for f in self._input_fields if f.name in names]
+        return self._layout.unflatten(self._values, fields)
 
     def _build(self) -> None:
         params = self._params()
@@ -394,7 +375,7 @@ class EdtSlave(Fmi2Slave):
         comp = self._component
         if comp is None or not has_outputs:
             return [vals[vr] for vr in vrs]
-        outs = comp.outputs
+        outs = comp.get_outputs()
         res: list[Any] = []
         for op, arg in ops:
             if op == 0:

@@ -1,7 +1,7 @@
 """The generic ROS 2 node of one component, generated from the component's declarations.
 
 Nothing in this module knows a signal by name: the publishers are one per declared output
-(:func:`edtsim.topics.topics_for`), the trigger layout is the declared inputs
+(:func:`edtwire.topics.topics_for`), the trigger layout is the declared inputs
 (:class:`ros2_nodes.protocol.InputLayout`), and the ROS parameters are the declared
 parameters.  The physics is the component's own ``initialize`` / ``step``.
 
@@ -16,7 +16,8 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
   :mod:`ros2_nodes.msgs`) and then the acknowledgement.  A
   :class:`~components.contract.StepError` is reported on ``/edt/C/error`` with status 1.
 * **Wake-ups** — the trigger subscription is waited on with an rcl wait set of its own (one
-  entity, ~10× cheaper per step than a full executor spin); the node's single executor
+  entity, ~10× cheaper per step than a full executor spin;
+  :mod:`ros2_nodes.rclpy_compat`); the node's single executor
   services the rest (``/clock`` for ``use_sim_time``, parameter services) when idle and at
   most every 50 ms.
 
@@ -28,7 +29,6 @@ arguments (``--ros-args …``) are stripped before our own options are parsed.
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import signal
 import sys
@@ -38,9 +38,13 @@ from collections.abc import Sequence
 from typing import Any
 
 from components.contract import Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
-from edtsim.topics import topics_for
+from edtwire.loader import load_component_class
+from edtwire.msgdefs import message_class
+from edtwire.topics import topics_for
 from ros2_nodes import protocol
-from ros2_nodes.msgs import GarbageError, OutputCodec, message_class
+from ros2_nodes.msgs import GarbageError, OutputCodec
+from ros2_nodes.qos import protocol_qos, signal_qos
+from ros2_nodes.rclpy_compat import SubscriptionWaitSet, parameter_overrides, publisher_gid, take
 
 #: namespace of every edtsim node (node ``/edt/tether``)
 NAMESPACE = "/edt"
@@ -117,11 +121,8 @@ class ComponentNode:
         match_timeout_s: float = 10.0,
     ) -> None:
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-
-        from ros2_nodes.qos import protocol_qos, signal_qos
 
         self.cls = cls
         self.name = cls.name
@@ -161,7 +162,7 @@ class ComponentNode:
         self._string = message_class(protocol.ERROR_TYPE)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self._ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self.context.handle)
+        self._ws = SubscriptionWaitSet(1, self.context)
         self.initialized = False
         self.finished = False
         self.last_seq: int | None = None
@@ -177,7 +178,7 @@ class ComponentNode:
         for sig in declared.values():
             p = self.node.declare_parameter(sig.name, _ros_value(sig.start), parameter_descriptor(sig))
             values[sig.name] = _py_value(p.value)
-        overrides = getattr(self.node, "_parameter_overrides", {}) or {}
+        overrides = parameter_overrides(self.node)
         unknown = [
             FieldProblem(k, _py_value(getattr(v, "value", v)), f"unknown parameter; known: {sorted(declared)}")
             for k, v in overrides.items()
@@ -210,7 +211,7 @@ class ComponentNode:
         """Handle one ``/edt/C/step`` message (``info``: its rmw message info, for the publisher GID)."""
         data = msg.data
         seq = int(data[0]) if len(data) else 0
-        gid = _gid(info)
+        gid = publisher_gid(info)
         if len(data) > 1 and int(data[1]) != protocol.PHASE_INIT and None not in (gid, self.master_gid):
             if gid != self.master_gid:
                 self.logger.warning(f"ignoring trigger seq {seq} of another orchestrator (not the one of INIT)")
@@ -239,7 +240,7 @@ class ComponentNode:
                     raise StepError(self.name, trig.t_ns, f"STEP trigger {trig.seq} before the INIT trigger")
                 c.set_inputs(trig.inputs)
                 c.step(trig.t_ns, trig.dt_ns)
-            outputs = c.outputs
+            outputs = c.get_outputs()
             stamp = trig.stamp_ns
             for name, encode, publish in self._pub_out:
                 publish(encode(outputs[name], stamp))
@@ -254,25 +255,17 @@ class ComponentNode:
         self.steps += 1
         self._ack(trig.seq, protocol.STATUS_OK)
 
-    def _take_trigger(self):
-        sub = self.step_sub
-        with sub.handle:
-            return sub.handle.take_message(sub.msg_type, False)
-
     def spin(self) -> int:
         """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death."""
         ws = self._ws
-        sub_handle = self.step_sub.handle
+        step_sub = [self.step_sub]
         parent = os.environ.get(PARENT_ENV)
         parent_pid = int(parent) if parent and parent.isdigit() else None
         slice_ns = int(IDLE_SLICE_S * 1e9)
         last_service = 0.0
         ctx = self.context
         while ctx.ok() and not self.finished:
-            ws.clear_entities()
-            ws.add_subscription(sub_handle)
-            ws.wait(slice_ns)
-            got = self._take_trigger() if ws.get_ready_entities("subscription") else None
+            got = take(self.step_sub) if ws.wait(step_sub, slice_ns) else None
             if got is not None:
                 self.on_trigger(*got)
             now = time.monotonic()
@@ -293,34 +286,9 @@ class ComponentNode:
         self.node.destroy_node()
 
 
-def _gid(info) -> bytes | None:
-    try:
-        return bytes(info["publisher_gid"]["data"])
-    except (TypeError, KeyError):
-        return None
-
-
 # --------------------------------------------------------------------------------------
 # Entry points
 # --------------------------------------------------------------------------------------
-
-
-def load_class(spec: str) -> type[Component]:
-    """``NAME`` of one of the five components, or ``MODULE:CLASS``."""
-    if ":" in spec:
-        module, _, qual = spec.partition(":")
-        obj: Any = importlib.import_module(module)
-        for part in qual.split("."):
-            obj = getattr(obj, part)
-        if not (isinstance(obj, type) and issubclass(obj, Component)):
-            raise EdtsimError(f"{spec} is not a Component subclass")
-        return obj
-    from components.contract import component_classes
-
-    classes = component_classes()
-    if spec not in classes:
-        raise EdtsimError(f"unknown component {spec!r}; one of {list(classes)} or MODULE:CLASS")
-    return classes[spec]
 
 
 def build_parser(prog: str, generic: bool) -> argparse.ArgumentParser:
@@ -379,9 +347,9 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
     opts = parser.parse_args(ours)
     try:
         if component is None:
-            cls = load_class(opts.component_class)
+            cls = load_component_class(opts.component_class)
         elif isinstance(component, str):
-            cls = load_class(component)
+            cls = load_component_class(component)
         else:
             cls = component
     except (EdtsimError, ImportError, AttributeError) as exc:

@@ -17,7 +17,7 @@ someone writing a node in C++ or behind a microcontroller bridge.  Per component
 
     ``layout`` is empty; the message has exactly ``4 + n_slots`` elements.
 
-``/edt/C/<output>`` — the output topics of :mod:`edtsim.topics`, node → orchestrator
+``/edt/C/<output>`` — the output topics of :mod:`edtwire.topics`, node → orchestrator
     Exactly one message on every output topic per trigger, all published *before* the
     acknowledgement; ``Vector3Stamped.header.stamp`` is the time the outputs hold (INIT: t0;
     STEP: t_ns + dt_ns) and ``header.frame_id`` the declared frame.
@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from components.contract import Component, EdtsimError, Kind, Signal
+from edtwire.layout import layout
 
 PROTOCOL_VERSION = 1
 
@@ -96,36 +97,17 @@ def from_u64(slot: int) -> int:
     return slot - (1 << 64) if slot >= (1 << 63) else slot
 
 
-@dataclass(frozen=True)
-class Slot:
-    """Where one input sits in the trigger: ``data[HEADER_SLOTS + offset : … + size]``."""
-
-    signal: Signal
-    offset: int
-
-    @property
-    def name(self) -> str:
-        return self.signal.name
-
-    @property
-    def size(self) -> int:
-        return self.signal.size
-
-
 class InputLayout:
-    """The input slots of one component class, in declaration order."""
+    """The input slots of one component class: :func:`edtwire.layout.layout` of its inputs."""
 
     def __init__(self, cls: type[Component]) -> None:
         self.component = cls.name
-        slots, offset = [], 0
-        for sig in cls.input_signals().values():
-            slots.append(Slot(sig, offset))
-            offset += sig.size
-        self.slots: tuple[Slot, ...] = tuple(slots)
-        self.n_slots = offset
-        self._pack = struct.Struct(f"<{offset}d")
-        self._unpack = struct.Struct(f"<{offset}Q")
-        self._names = tuple(s.name for s in self.slots)
+        self.layout = layout(cls.input_signals().values())
+        #: one per input: name, first slot, size (1 or 3), signal
+        self.fields = self.layout.fields
+        self.n_slots = n = len(self.layout)
+        self._pack = struct.Struct(f"<{n}d")
+        self._unpack = struct.Struct(f"<{n}Q")
 
     @property
     def length(self) -> int:
@@ -134,14 +116,7 @@ class InputLayout:
 
     def doubles(self, values: Mapping[str, Any]) -> list[float]:
         """The input values as the flat list of doubles (every input must be present)."""
-        flat: list[float] = []
-        for slot in self.slots:
-            v = values[slot.name]
-            if slot.size == 3:
-                flat.extend((float(v[0]), float(v[1]), float(v[2])))
-            else:
-                flat.append(float(v))
-        return flat
+        return [float(x) for x in self.layout.flatten(values)]
 
     def encode(self, values: Mapping[str, Any]) -> list[int]:
         """Input slots (bit patterns) of ``values``."""
@@ -155,31 +130,22 @@ class InputLayout:
             raise ProtocolError(f"{self.component}: expected {self.n_slots} input slots, got {len(slots)}")
         if not self.n_slots:
             return {}
-        flat = self._pack.unpack(self._unpack.pack(*slots))
-        out: dict[str, Any] = {}
-        for slot in self.slots:
-            o = slot.offset
-            kind = slot.signal.kind
-            if slot.size == 3:
-                out[slot.name] = (flat[o], flat[o + 1], flat[o + 2])
-            elif kind is Kind.BOOLEAN:
-                out[slot.name] = _as_bool(slot.signal, flat[o])
-            elif kind is Kind.INTEGER:
-                out[slot.name] = _as_int(slot.signal, flat[o])
-            else:
-                out[slot.name] = flat[o]
+        out = self.layout.unflatten(self._pack.unpack(self._unpack.pack(*slots)))
+        for name, _, size, sig in self.fields:
+            if size == 1 and sig.kind is Kind.BOOLEAN:
+                out[name] = _as_bool(sig, out[name])
+            elif size == 1 and sig.kind is Kind.INTEGER:
+                out[name] = _as_int(sig, out[name])
         return out
 
     def rows(self) -> list[tuple[int, str, str, str, str]]:
         """``(data index, input, type, unit, description)`` rows for the documentation."""
         rows = []
-        for slot in self.slots:
+        for slot in self.layout.slots:
             s = slot.signal
             kind = "bool (0.0/1.0)" if s.kind is Kind.BOOLEAN else ("int" if s.kind is Kind.INTEGER else "float64")
-            for i in range(s.size):
-                name = s.name + (f".{'xyz'[i]}" if s.size == 3 else "")
-                label = kind + (f", {s.frame}" if s.frame else "")
-                rows.append((HEADER_SLOTS + slot.offset + i, name, label, s.unit or "—", s.description))
+            label = kind + (f", {s.frame}" if s.frame else "")
+            rows.append((HEADER_SLOTS + slot.offset, slot.label, label, s.unit or "—", s.description))
         return rows
 
 

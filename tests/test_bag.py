@@ -33,11 +33,12 @@ from edtsim.bag import (
     write_bag_metadata,
 )
 from edtsim.cli import main as cli_main
-from edtsim.msgdefs import MSG_TEXT
-from edtsim.recorder import CLOCK_QOS, SIGNAL_QOS, TIME_CONVENTION
+from edtsim.recorder import TIME_CONVENTION
 from edtsim.replay import Recording
 from edtsim.scenario import find_scenario, load_scenario
-from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
+from edtwire.msgdefs import MSG_TEXT
+from edtwire.qos import CLOCK_QOS, SIGNAL_QOS
+from edtwire.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
 
 S = 1_000_000_000
 SHARE = Path(__file__).resolve().parent.parent / ".venv" / "share"

@@ -19,7 +19,7 @@ from edtsim import __version__
 from edtsim.recorder import read_metadata
 from edtsim.runner import run_scenario
 from edtsim.scenario import find_scenario, load_scenario
-from edtsim.topics import topic_map
+from edtwire.topics import topic_map
 
 S = 1_000_000_000
 

@@ -25,10 +25,10 @@ from edtsim.cli import main as cli_main  # noqa: E402
 from edtsim.orchestrator import CollectingObserver, Orchestrator, RunError  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
-from edtsim.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED  # noqa: E402
 from edtsim.transports import inprocess  # noqa: E402
 from edtsim.transports.fmu import FmuError, FmuHandle, make_handles  # noqa: E402
 from edtsim.transports.registry import available_transports  # noqa: E402
+from edtwire.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 

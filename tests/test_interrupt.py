@@ -24,7 +24,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from edtsim.replay import Recording
 from edtsim.report import make_report
-from edtsim.topics import topic_map
+from edtwire.topics import topic_map
 
 S = 1_000_000_000
 DT_S = 10

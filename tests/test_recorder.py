@@ -22,13 +22,15 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from toys import Acc, Alg, Faulty, Signals, toy_classes
 
-from edtsim import __version__, cdr
-from edtsim.msgdefs import MSG_TEXT, full_definition
+from edtsim import __version__
 from edtsim.orchestrator import CollectingObserver, Orchestrator, RunError
-from edtsim.recorder import CLOCK_QOS, SIGNAL_QOS, TIME_CONVENTION, McapRecorder, read_metadata
+from edtsim.recorder import TIME_CONVENTION, McapRecorder, read_metadata
 from edtsim.scenario import scenario_from_dict
-from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 from edtsim.transports.inprocess import InProcessHandle, make_handles
+from edtwire import cdr
+from edtwire.msgdefs import MSG_TEXT, full_definition
+from edtwire.qos import CLOCK_QOS, SIGNAL_QOS
+from edtwire.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
 S = 1_000_000_000
 TS = get_typestore(Stores.ROS2_KILTED)

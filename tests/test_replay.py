@@ -27,12 +27,13 @@ from toys import Acc, Alg, Signals
 from edtsim.cli import main as cli_main
 from edtsim.orchestrator import CollectingObserver, Orchestrator
 from edtsim.recorder import McapRecorder
-from edtsim.replay import Recording, RecordingError, decode_message, parse_rate
+from edtsim.replay import Recording, RecordingError, parse_rate
 from edtsim.runner import run_scenario
 from edtsim.scenario import find_scenario, load_scenario
-from edtsim.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 from edtsim.transports.inprocess import InProcessHandle
 from edtsim.transports.replay import ReplayError, ReplayHandle, load_replay, make_handles
+from edtwire import cdr
+from edtwire.topics import CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
 S = 1_000_000_000
 KILTED = get_typestore(Stores.ROS2_KILTED)
@@ -148,7 +149,7 @@ def test_a_truncated_recording_is_read_up_to_its_last_complete_record(toy, tmp_p
     t=st.integers(0, 2**31 * S - 1),
     frame=st.text(alphabet="abcdefghij_", min_size=0, max_size=12),
 )
-def test_decode_message_reads_both_cdr_byte_orders(x, n, b, t, frame):
+def test_the_cdr_decoder_reads_both_byte_orders(x, n, b, t, frame):
     sec, nanosec = divmod(t, S)
     stamp = T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
     msgs = {
@@ -167,7 +168,7 @@ def test_decode_message_reads_both_cdr_byte_orders(x, n, b, t, frame):
     for msg_type, (msg, value) in msgs.items():
         for little in (True, False):
             raw = bytes(KILTED.serialize_cdr(msg, msg_type, little_endian=little))
-            assert decode_message(msg_type, raw) == value, (msg_type, little)
+            assert cdr.decode(msg_type, raw) == value, (msg_type, little)
 
 
 def test_rate_argument():
@@ -327,7 +328,7 @@ def _subscriber(topics: dict[str, str]):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from edtsim.replay import message_class
+    from edtwire.msgdefs import message_class
 
     ctx = Context()
     rclpy.init(args=[], context=ctx)

@@ -27,8 +27,8 @@ from edtsim.commands.ros import add_run_arguments, run_transport_options  # noqa
 from edtsim.replay import Recording  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
-from edtsim.topics import topic_map  # noqa: E402
 from edtsim.transports.ros2 import Ros2TransportError  # noqa: E402
+from edtwire.topics import topic_map  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

@@ -25,10 +25,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from components.contract import Causality, Kind, component_classes
-from edtsim import cdr
 from edtsim.scenario import find_scenario, load_scenario
-from edtsim.topics import topics_for
 from edtsim.transports.ros2 import params_file_text
+from edtwire import cdr
+from edtwire.topics import topics_for
 from ros2_nodes import protocol
 from ros2_nodes.msgs import GarbageError, OutputCodec
 
@@ -83,9 +83,9 @@ def test_trigger_round_trip_is_exact_for_every_input(case, seq):
 def test_trigger_layout_follows_the_declaration_order():
     layout = protocol.InputLayout(CLASSES["tether"])
     inputs = [s for s in CLASSES["tether"].SIGNALS if s.causality is Causality.INPUT]
-    assert [s.name for s in layout.slots] == [s.name for s in inputs]
+    assert [s.name for s in layout.fields] == [s.name for s in inputs]
     assert layout.n_slots == sum(s.size for s in inputs)
-    assert [s.offset for s in layout.slots] == [sum(x.size for x in inputs[:i]) for i in range(len(inputs))]
+    assert [s.offset for s in layout.fields] == [sum(x.size for x in inputs[:i]) for i in range(len(inputs))]
 
 
 def test_malformed_triggers_are_rejected_with_the_reason():

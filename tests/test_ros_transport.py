@@ -42,9 +42,9 @@ from edtsim.orchestrator import CollectingObserver, Observer, Orchestrator, RunE
 from edtsim.replay import Recording  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario, scenario_from_dict  # noqa: E402
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topic_map  # noqa: E402
 from edtsim.transports import inprocess, ros2  # noqa: E402
 from edtsim.transports.registry import available_transports  # noqa: E402
+from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, topic_map  # noqa: E402
 from ros2_nodes import protocol  # noqa: E402
 
 pytestmark = pytest.mark.ros

@@ -50,10 +50,10 @@ def main(args) -> int:
     if args.name is None:
         args._node_parser.print_help()
         return EXIT_OK if args.help else EXIT_BAD_INPUT
-    from ros2_nodes.node import load_class
+    from edtwire.loader import load_component_class
     from ros2_nodes.node import main as node_main
 
-    cls = load_class(args.name)  # EdtsimError → exit 2 with the list of names
+    cls = load_component_class(args.name)  # EdtsimError → exit 2 with the list of names
     rest = list(args.rest) + (["--help"] if args.help else [])
     # --scenario / --set may also follow NAME (before any --ros-args)
     cut = rest.index("--ros-args") if "--ros-args" in rest else len(rest)

@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import calloc, free
+from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2Boolean,
@@ -54,11 +54,17 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
-from components.contract import NS_PER_S, Causality, Component, StepError
-from fmus.slave import scalar_variables
+from components.contract import NS_PER_S, Causality, Component, Signal, StepError
+from edtsim.transports import fmpy_compat
+from edtwire.layout import Layout, layout
+from fmus.slave import FMI_TYPE, scalar_variables
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
+
+#: FMI element types in the order of the per-type get/set calls, and their ctypes
+_TYPE_ORDER = {"Real": 0, "Integer": 1, "Boolean": 2, "String": 3}
+_CTYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean, "String": fmi2String}
 
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
@@ -215,11 +221,9 @@ class FmuHandle:
                 f"{self.fmu_path.name} does not match {self.cls.__name__}'s declarations (rebuild it): "
                 f"missing or different: {', '.join(problems[:8])}{' …' if len(problems) > 8 else ''}",
             )
-        self._var = {v.name: by_name[v.name] for v in svars}
-        # (causality, signal name) -> FMI names of its scalar(s)
-        self._fmi_names: dict[tuple[Causality, str], list[str]] = {}
-        for v in svars:
-            self._fmi_names.setdefault((v.signal.causality, v.signal.name), []).append(v.name)
+        # (causality, signal, axis or None) -> value reference, from the model description
+        self._vr = {(v.signal.causality, v.signal.name, v.index): by_name[v.name].valueReference for v in svars}
+        self._declared = {c: self.cls.signals(c) for c in Causality}
         self._unzip = Path(extract(str(self.fmu_path), unzipdir=str(self._work_dir / "unzipped")))
         self._fmu = FMU2Slave(
             guid=md.guid,
@@ -227,7 +231,6 @@ class FmuHandle:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
-        self._fn = self._fmu._functions  # the ctypes functions (argtypes set by fmpy)
         self._callbacks = _shared_callbacks()
         _HANDLES_BY_INSTANCE[self.name] = self
         try:
@@ -236,41 +239,38 @@ class FmuHandle:
             self._dead = self._fatal = True
             raise FmuError(self.name, self._t_ns, "fmi2Instantiate", FMI2_FATAL, self._last_message(str(exc))) from None
         self._c = self._fmu.component
-        status = self._fn["fmi2SetupExperiment"](self._c, 0, 0.0, self._t_ns / NS_PER_S, 0, 0.0)
-        self._check("fmi2SetupExperiment", status)
+        self._do_step = self._fmu.fmi2DoStep
+        self._call("fmi2SetupExperiment", self._c, 0, 0.0, self._t_ns / NS_PER_S, 0, 0.0)
         if params:
             self._set_values(dict(params), Causality.PARAMETER)
-        self._check("fmi2EnterInitializationMode", self._fn["fmi2EnterInitializationMode"](self._c))
+        self._call("fmi2EnterInitializationMode", self._c)
         self._plan_outputs()
 
+    def _typed_plan(self, signals: list[Signal], causality: Causality, get: bool) -> tuple[Layout, list]:
+        """The slot layout of ``signals`` ordered by FMI type, and one fmi2Get/fmi2Set call per type.
+
+        Each call is ``(fmi type, bound fmpy function, value references, n, ctypes array (type), first slot)``.
+        """
+        ordered = layout(sorted(signals, key=lambda s: _TYPE_ORDER[FMI_TYPE[s.kind]]))
+        by_type: dict[str, list[int]] = {}
+        for slot in ordered.slots:
+            vr = self._vr[(causality, slot.signal.name, slot.index)]
+            by_type.setdefault(FMI_TYPE[slot.signal.kind], []).append(vr)
+        calls, first = [], 0
+        for t, vrs in by_type.items():
+            n = len(vrs)
+            arr = (fmi2ValueReference * n)(*vrs)
+            ctype = _CTYPE[t] * n
+            fn = getattr(self._fmu, f"fmi2{'Get' if get else 'Set'}{t}")
+            calls.append((t, fn, arr, n, ctype() if get else ctype, first))
+            first += n
+        return ordered, calls
+
     def _plan_outputs(self) -> None:
-        """Fixed read plan: one fmi2Get call per type, scalars first, then the vectors' x, y, z."""
-        scalars: dict[str, list[tuple[str, int]]] = {"Real": [], "Integer": [], "Boolean": []}
-        vectors: list[tuple[str, list[int]]] = []
-        for sig in self.cls.output_signals().values():
-            names = self._fmi_names[(Causality.OUTPUT, sig.name)]
-            vrs = [self._var[n].valueReference for n in names]
-            if len(vrs) == 3:
-                vectors.append((sig.name, vrs))
-            else:
-                scalars[self._var[names[0]].type].append((sig.name, vrs[0]))
-        self._real_names = [n for n, _ in scalars["Real"]]
-        self._vec_layout = [(name, len(self._real_names) + 3 * j) for j, (name, _) in enumerate(vectors)]
-        self._int_names = [n for n, _ in scalars["Integer"]]
-        self._bool_names = [n for n, _ in scalars["Boolean"]]
-        vr_lists = {
-            "Real": [vr for _, vr in scalars["Real"]] + [vr for _, vrs in vectors for vr in vrs],
-            "Integer": [vr for _, vr in scalars["Integer"]],
-            "Boolean": [vr for _, vr in scalars["Boolean"]],
-        }
-        self._bufs = {}
-        self._get_calls = []
-        for t, vrs in vr_lists.items():
-            buf = (self._CTYPE[t] * len(vrs))()
-            self._bufs[t] = buf
-            if vrs:
-                arr = (fmi2ValueReference * len(vrs))(*vrs)
-                self._get_calls.append((self._fn[f"fmi2Get{t}"], arr, len(vrs), buf, f"fmi2Get{t}"))
+        """Fixed read plan: one fmi2Get call per type into a preallocated buffer."""
+        self._out_layout, self._get_calls = self._typed_plan(
+            list(self._declared[Causality.OUTPUT].values()), Causality.OUTPUT, get=True
+        )
 
     # --- FMI plumbing -------------------------------------------------------------------
 
@@ -279,10 +279,6 @@ class FmuHandle:
             if status >= FMI2_DISCARD:
                 return _clean_message(text)
         return default
-
-    def _check(self, function: str, status: int) -> None:
-        if status > FMI2_WARNING:
-            self._raise(function, status)
 
     def _raise(self, function: str, status: int) -> None:
         if status in (FMI2_ERROR, FMI2_FATAL):
@@ -296,48 +292,44 @@ class FmuHandle:
             state = "failed" if self._dead else "terminated"
             raise FmuError(self.name, self._t_ns, what, FMI2_ERROR, f"the FMU instance has {state}")
 
+    def _call(self, function: str, *args) -> None:
+        """Call an FMI function through fmpy's public ``FMU2Slave`` method; a failure raises :class:`FmuError`."""
+        try:
+            getattr(self._fmu, function)(*args)
+        except FMICallException as exc:
+            self._raise(function, exc.status)
+
     def _set_plan(self, keys: tuple[str, ...], causality: Causality):
         plan = self._set_plans.get((causality, keys))
         if plan is not None:
             return plan
-        groups: dict[str, list[tuple[str, int, int | None]]] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
-        unknown = [k for k in keys if (causality, k) not in self._fmi_names]
+        declared = self._declared[causality]
+        unknown = [k for k in keys if k not in declared]
         if unknown:
             raise StepError(self.name, self._t_ns, f"{unknown}: not {causality.value}s of {self.cls.__name__}")
-        for key in keys:
-            names = self._fmi_names[(causality, key)]
-            for i, n in enumerate(names):
-                v = self._var[n]
-                groups[v.type].append((key, v.valueReference, i if len(names) == 3 else None))
-        plan = []
-        for t, items in groups.items():
-            if items:
-                vr = (fmi2ValueReference * len(items))(*[vr for _, vr, _ in items])
-                ctype = fmi2String if t == "String" else self._CTYPE[t]
-                plan.append(
-                    (t, self._fn[f"fmi2Set{t}"], vr, len(items), ctype * len(items), [(k, i) for k, _, i in items])
-                )
-        self._set_plans[(causality, keys)] = plan
+        plan = self._set_plans[(causality, keys)] = self._typed_plan([declared[k] for k in keys], causality, get=False)
         return plan
-
-    _CTYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
 
     def _set_values(self, values: Mapping[str, Any], causality: Causality) -> None:
         plan = self._set_plans.get((causality, tuple(values)))
         if plan is None:
             plan = self._set_plan(tuple(values), causality)
+        ordered, calls = plan
         c = self._c
-        for t, f, vr, n, arrtype, items in plan:
+        try:
+            flat = ordered.flatten(values)
+        except (TypeError, IndexError) as exc:
+            raise StepError(self.name, self._t_ns, f"bad {causality.value} value: {exc}") from exc
+        for t, f, vr, n, arrtype, first in calls:
+            part = flat[first : first + n]
             try:
-                if t == "String":
-                    data = arrtype(*[str(values[k]).encode("utf-8") for k, _ in items])
-                else:
-                    data = arrtype(*[values[k] if i is None else values[k][i] for k, i in items])
-            except (TypeError, ValueError, IndexError) as exc:
+                data = arrtype(*[str(x).encode("utf-8") for x in part] if t == "String" else part)
+            except (TypeError, ValueError) as exc:
                 raise StepError(self.name, self._t_ns, f"bad {causality.value} value for {t} variables: {exc}") from exc
-            status = f(c, vr, n, data)
-            if status > FMI2_WARNING:
-                self._raise(f"fmi2Set{t}", status)
+            try:
+                f(c, vr, n, data)
+            except FMICallException as exc:
+                self._raise(f"fmi2Set{t}", exc.status)
 
     # --- the handle protocol --------------------------------------------------------------
 
@@ -359,48 +351,42 @@ class FmuHandle:
                 FMI2_ERROR,
                 f"initialize({t0_ns}) differs from the start time {self._t_ns} ns given to fmi2SetupExperiment",
             )
-        self._check("fmi2ExitInitializationMode", self._fn["fmi2ExitInitializationMode"](self._c))
+        self._call("fmi2ExitInitializationMode", self._c)
         self._initialized = True
 
     def step(self, t_ns: int, dt_ns: int) -> None:
         if self._dead or self._terminated:
             self._alive("step")
         self._t_ns = int(t_ns)
-        status = self._fn["fmi2DoStep"](self._c, t_ns / NS_PER_S, dt_ns / NS_PER_S, 1)
-        if status > FMI2_WARNING:
-            self._raise("fmi2DoStep", status)
+        try:
+            self._do_step(self._c, t_ns / NS_PER_S, dt_ns / NS_PER_S, 1)
+        except FMICallException as exc:
+            self._raise("fmi2DoStep", exc.status)
         self._t_ns = int(t_ns) + int(dt_ns)
 
     def get_outputs(self) -> dict[str, Any]:
         if self._dead or self._terminated:
             self._alive("get_outputs")
         c = self._c
-        for f, vr, n, buf, fname in self._get_calls:
-            status = f(c, vr, n, buf)
-            if status > FMI2_WARNING:
-                self._raise(fname, status)
-        r = self._bufs["Real"][:]
-        out: dict[str, Any] = dict(zip(self._real_names, r))
-        for name, i in self._vec_layout:
-            out[name] = (r[i], r[i + 1], r[i + 2])
-        if self._int_names:
-            out.update(zip(self._int_names, self._bufs["Integer"][:]))
-        if self._bool_names:
-            out.update(zip(self._bool_names, map(bool, self._bufs["Boolean"][:])))
-        return out
+        flat: list[Any] = []
+        for t, f, vr, n, buf, _ in self._get_calls:
+            try:
+                f(c, vr, n, buf)
+            except FMICallException as exc:
+                self._raise(f"fmi2Get{t}", exc.status)
+            flat.extend(map(bool, buf) if t == "Boolean" else buf[:])
+        return self._out_layout.unflatten(flat)
 
     def get_state(self) -> FmuState:
         self._alive("get_state")
         fmu = self._fmu
         state = ctypes.c_void_p()
-        self._check("fmi2GetFMUstate", self._fn["fmi2GetFMUstate"](self._c, ctypes.byref(state)))
+        self._call("fmi2GetFMUstate", self._c, ctypes.byref(state))
         try:
             size = ctypes.c_size_t()
-            self._check(
-                "fmi2SerializedFMUstateSize", self._fn["fmi2SerializedFMUstateSize"](self._c, state, ctypes.byref(size))
-            )
+            self._call("fmi2SerializedFMUstateSize", self._c, state, ctypes.byref(size))
             buf = ctypes.create_string_buffer(size.value)
-            self._check("fmi2SerializeFMUstate", self._fn["fmi2SerializeFMUstate"](self._c, state, buf, size))
+            self._call("fmi2SerializeFMUstate", self._c, state, buf, size)
             data = buf.raw
         finally:
             if not self._dead:
@@ -413,12 +399,9 @@ class FmuHandle:
             raise StepError(self.name, self._t_ns, f"not an FMU state of {self.name}: {type(state).__name__}")
         st = ctypes.c_void_p()
         buf = ctypes.create_string_buffer(state.data, len(state.data))
-        self._check(
-            "fmi2DeSerializeFMUstate",
-            self._fn["fmi2DeSerializeFMUstate"](self._c, buf, len(state.data), ctypes.byref(st)),
-        )
+        self._call("fmi2DeSerializeFMUstate", self._c, buf, len(state.data), ctypes.byref(st))
         try:
-            self._check("fmi2SetFMUstate", self._fn["fmi2SetFMUstate"](self._c, st))
+            self._call("fmi2SetFMUstate", self._c, st)
         finally:
             if not self._dead:
                 self._fmu.fmi2FreeFMUstate(self._c, ctypes.byref(st))
@@ -607,9 +590,6 @@ def simulate_ssp_with_fmpy(
     Returns fmpy's structured array: row ``i`` has ``time = t0 + i·dt`` and the connector
     values *after* the step from that time, i.e. y(t0 + (i+1)·dt).
     """
-    from unittest import mock
-
-    import fmpy.ssp.simulation as sim
     from fmpy.ssp.ssd import get_connections
 
     exp = _ssd_experiment(ssp_path)
@@ -617,15 +597,13 @@ def simulate_ssp_with_fmpy(
     stop_time = exp.get("stopTime") if stop_time is None else stop_time
     step_size = exp.get("stepSize") if step_size is None else step_size
     parameter_set = fmpy_parameter_set(ssp_path)
-    original = sim.instantiate_fmu
     seeded: set[int] = set()
     links: dict[int, list] = {}
 
-    def instantiate_and_seed(component, ssp_unzipdir, start_time, stop_time=None, parameter_set=None):
-        original(component, ssp_unzipdir, start_time, stop_time, parameter_set)
+    def seed(component) -> None:
         for connector in component.connectors:
             if connector.kind == "output":
-                connector.value = sim.get_value(component, connector.name)
+                connector.value = fmpy_compat.ssp_get_value(component, connector.name)
         seeded.add(id(component))
         root = component.parent
         while root.parent is not None:
@@ -636,7 +614,11 @@ def simulate_ssp_with_fmpy(
             if id(a.parent) in seeded:
                 b.value = a.value
 
-    with mock.patch.object(sim, "instantiate_fmu", instantiate_and_seed):
-        return sim.simulate_ssp(
-            str(ssp_path), start_time=start_time, stop_time=stop_time, step_size=step_size, parameter_set=parameter_set
-        )
+    return fmpy_compat.simulate_ssp_seeded(
+        str(ssp_path),
+        seed,
+        start_time=start_time,
+        stop_time=stop_time,
+        step_size=step_size,
+        parameter_set=parameter_set,
+    )

@@ -39,7 +39,7 @@ import numpy as np
 from components.contract import NS_PER_S, Component, Kind, StepError
 from edtsim.orchestrator import ConfigurationError
 from edtsim.replay import Recording, RecordingError
-from edtsim.topics import topics_for
+from edtwire.topics import topics_for
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario

@@ -6,7 +6,7 @@ creates the orchestrator node ``/edt/orchestrator`` in this process and hands th
 one :class:`Ros2Handle` per component, so the run goes through the same master algorithm
 (Gauss–Seidel by default, Jacobi selectable) as in-process and gives the same numbers bit
 for bit: parameters travel as shortest round-trip decimal text, inputs and outputs as IEEE
-doubles (:mod:`ros2_nodes.protocol`, :mod:`ros2_nodes.msgs`).
+doubles (:mod:`ros2_nodes.protocol`, :mod:`ros2_nodes.msgs`, :mod:`edtwire.cdr`).
 
 One macro step of one handle::
 
@@ -67,10 +67,14 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from components.contract import NS_PER_S, Component, EdtsimError, StepError
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
+from edtwire import cdr
+from edtwire.msgdefs import message_class
+from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
 from ros2_nodes import protocol
-from ros2_nodes.msgs import GarbageError, OutputCodec, clock_bytes, message_class
+from ros2_nodes.msgs import GarbageError, OutputCodec
 from ros2_nodes.node import NAMESPACE, PARENT_ENV
+from ros2_nodes.qos import clock_qos, protocol_qos, signal_qos
+from ros2_nodes.rclpy_compat import SubscriptionWaitSet, publisher_gid, take
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -212,10 +216,6 @@ class _Endpoint:
     """The orchestrator's view of one component node."""
 
     def __init__(self, graph: Ros2Graph, name: str, cls: type[Component], external: bool) -> None:
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
-        from ros2_nodes.qos import protocol_qos, signal_qos
-
         node = graph.node
         self.name = name
         self.cls = cls
@@ -235,7 +235,7 @@ class _Endpoint:
             message_class(protocol.ERROR_TYPE), protocol.error_topic(name), _ignore, pq
         )
         self.step_msg = multi()
-        self.ws = _rclpy.WaitSet(len(self.out_subs) + 1, 0, 0, 0, 0, 0, graph.context.handle)
+        self.ws = SubscriptionWaitSet(len(self.out_subs) + 1, graph.context)
         self.terminated = False
         self.fault: str | None = None
         #: publisher GID of every output topic (and the acknowledgement), learnt at INIT
@@ -265,18 +265,6 @@ def _ignore(_msg) -> None:  # subscriptions are read through wait sets, never by
 
 
 _second_publisher = "a sample from a second publisher (another node of this component on the same ROS_DOMAIN_ID?)"
-
-
-def _gid(info) -> bytes | None:
-    try:
-        return bytes(info["publisher_gid"]["data"])
-    except (TypeError, KeyError):
-        return None
-
-
-def _take(sub, raw: bool):
-    with sub.handle:
-        return sub.handle.take_message(sub.msg_type, raw)
 
 
 #: graphs not yet closed; closed at interpreter exit so that no node process is left behind
@@ -425,8 +413,6 @@ class Ros2Graph:
             self.node = rclpy.create_node(
                 "orchestrator", namespace=NAMESPACE, context=self.context, start_parameter_services=False
             )
-            from ros2_nodes.qos import clock_qos
-
             self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), CLOCK_TOPIC, clock_qos())
             for name, cls in self.classes.items():
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
@@ -493,7 +479,7 @@ class Ros2Graph:
 
     def publish_clock(self, t_ns: int) -> None:
         if t_ns != self._clock_t:
-            self.clock_pub.publish(clock_bytes(t_ns))
+            self.clock_pub.publish(cdr.serialize_clock(t_ns))
             self._clock_t = t_ns
 
     def send(self, name: str, seq: int, phase: int, t_ns: int, dt_ns: int, inputs: Mapping[str, Any]) -> tuple:
@@ -546,9 +532,9 @@ class Ros2Graph:
             # the acknowledgement comes last: wait for it first, then take the outputs in one
             # sweep (one or two wake-ups per node and step instead of one per sample)
             if not acked:
-                got = _take(ep.done_sub, False)
+                got = take(ep.done_sub)
                 if got is not None:
-                    gid = _gid(got[1])
+                    gid = publisher_gid(got[1])
                     if gid != gids[-1]:
                         if gids[-1] is not None or seq != 0:
                             why = f"{ep.done_sub.topic_name}: {_second_publisher}"
@@ -565,13 +551,13 @@ class Ros2Graph:
             if acked and pending:
                 still = []
                 for i in pending:
-                    got = _take(subs[i], True)
+                    got = take(subs[i], True)
                     if got is None:
                         still.append(i)
                         continue
                     data, info = got
                     c = codecs[i]
-                    gid = _gid(info)
+                    gid = publisher_gid(info)
                     if gid != gids[i]:
                         if gids[i] is not None or seq != 0:
                             raise self._fault(ep, t_ns, seq, "garbage", f"{c.topic}: {_second_publisher}")
@@ -588,17 +574,11 @@ class Ros2Graph:
                 pending = still
             if acked and not pending:
                 return
-            ws.clear_entities()
-            if acked:
-                for i in pending:
-                    ws.add_subscription(subs[i].handle)
-            else:
-                ws.add_subscription(ep.done_sub.handle)
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise self._fault(ep, t_ns, seq, "hung", self._missing(ep, pending, acked, timeout))
-            ws.wait(min(slice_ns, int(remaining * NS_PER_S) + 1))
-            if not ws.get_ready_entities("subscription"):
+            waiting = [subs[i] for i in pending] if acked else [ep.done_sub]
+            if not ws.wait(waiting, min(slice_ns, int(remaining * NS_PER_S) + 1)):
                 self._check_alive(ep, t_ns, seq, pending, acked)
 
     def _missing(self, ep: _Endpoint, pending: list[int], acked: bool, timeout: float) -> str:
@@ -620,7 +600,7 @@ class Ros2Graph:
     def _error_text(self, ep: _Endpoint, seq: int) -> str:
         deadline = time.monotonic() + 1.0
         while time.monotonic() < deadline:
-            got = _take(ep.err_sub, False)
+            got = take(ep.err_sub)
             if got is not None:
                 return got[0].data
             time.sleep(0.005)

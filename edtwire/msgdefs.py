@@ -7,11 +7,16 @@ here so that recording does not need the ROS 2 packages.  :func:`full_definition
 rosbag2's ``LocalMessageDefinitionSource::get_full_text``: the root text, then every
 dependency not yet seen, depth first in sorted name order, each preceded by ``\n``, a line
 of 80 ``=`` and ``MSG: <type as written in the field>``.
+
+:func:`message_class` is the rclpy class of a type name (needs the ROS 2 message packages).
 """
 
 from __future__ import annotations
 
+import importlib
 import re
+
+from components.contract import EdtsimError
 
 MSG_TEXT: dict[str, str] = {
     "builtin_interfaces/msg/Time": (
@@ -152,3 +157,23 @@ def full_definition(msg_type: str, texts: dict[str, str] | None = None) -> str:
         return out
 
     return append(msg_type)
+
+
+class MessageTypeError(EdtsimError, LookupError):
+    """A type name is malformed or its ROS 2 message package is not installed."""
+
+
+def message_class(msg_type: str):
+    """The rclpy message class of ``pkg/msg/Type`` (or ``pkg/Type``); needs the ROS 2 message package."""
+    parts = msg_type.split("/")
+    if len(parts) == 2:
+        parts.insert(1, "msg")
+    if len(parts) != 3:
+        raise MessageTypeError(f"{msg_type!r} is not a ROS 2 type name (pkg/msg/Type)")
+    pkg, kind, name = parts
+    try:
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ImportError, AttributeError):
+        raise MessageTypeError(
+            f"message type {msg_type} is not installed; install ros-{pkg.replace('_', '-')} (the 'ros' extra)"
+        ) from None

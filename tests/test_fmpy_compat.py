@@ -1,0 +1,85 @@
+"""What edtsim assumes of fmpy and pythonfmu beyond their public API, checked against the
+installed versions: an upgrade that changes one of them fails here, by name.
+
+* fmpy: :mod:`edtsim.transports.fmpy_compat` swaps ``fmpy.ssp.simulation.instantiate_fmu``
+  during ``simulate_ssp`` (its signature, its lookup as a module global) and reads values
+  with ``get_value``; :mod:`edtsim.transports.fmu` calls the public ``FMU2Slave.fmi2*``
+  methods and relies on them raising ``FMICallException`` with ``function`` and ``status``.
+* pythonfmu 0.7: :class:`fmus.slave.EdtSlave` implements the FMU state through the
+  underscore hooks ``Fmi2Slave`` defines for it (its C layer calls them by name).
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+import fmpy.ssp.simulation as sim  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from pythonfmu import Fmi2Slave  # noqa: E402
+
+from edtsim.transports import fmpy_compat  # noqa: E402
+from fmus.slave import EdtSlave  # noqa: E402
+
+
+def test_instantiate_fmu_is_the_hook_simulate_ssp_calls_by_global_name():
+    params = tuple(inspect.signature(sim.instantiate_fmu).parameters)
+    assert params == fmpy_compat.INSTANTIATE_FMU_PARAMETERS, params
+    assert "instantiate_fmu" in sim.simulate_ssp.__code__.co_names
+    assert tuple(inspect.signature(sim.get_value).parameters) == ("component", "name")
+    assert {"start_time", "stop_time", "step_size", "parameter_set"} <= set(
+        inspect.signature(sim.simulate_ssp).parameters
+    )
+
+
+def test_the_hook_is_restored_even_when_the_simulation_fails(tmp_path):
+    original = sim.instantiate_fmu
+    with pytest.raises(Exception):  # noqa: B017 — whatever fmpy raises for a missing file
+        fmpy_compat.simulate_ssp_seeded(str(tmp_path / "missing.ssp"), lambda c: None, step_size=1.0)
+    assert sim.instantiate_fmu is original
+
+
+@pytest.mark.parametrize(
+    "method",
+    [
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2DoStep",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2Terminate",
+        "fmi2FreeInstance",
+    ],
+)
+def test_fmu2slave_has_the_fmi_functions_the_handle_calls(method):
+    params = list(inspect.signature(getattr(FMU2Slave, method)).parameters)
+    assert params[:2] == ["self", "c"], (method, params)
+
+
+def test_a_failed_fmi_call_raises_fmi_call_exception_with_function_and_status():
+    exc = FMICallException(function="fmi2DoStep", status=4)
+    assert (exc.function, exc.status) == ("fmi2DoStep", 4)
+
+
+@pytest.mark.parametrize("hook", ["_get_fmu_state", "_set_fmu_state", "_fmu_state_to_bytes", "_fmu_state_from_bytes"])
+def test_pythonfmu_state_hooks_exist_and_edtslave_overrides_them(hook):
+    base = getattr(Fmi2Slave, hook)
+    ours = getattr(EdtSlave, hook)
+    assert ours is not base
+    assert len(inspect.signature(base).parameters) == len(inspect.signature(ours).parameters)
