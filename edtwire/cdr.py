@@ -213,19 +213,21 @@ def decode_vector3_stamped(data: bytes) -> tuple[int, bytes, tuple[float, float,
     return sec * NS_PER_S + nanosec, data[16 : 15 + flen], _D_XYZ[o].unpack_from(data, start)
 
 
+_DECODERS = {
+    TYPE_FLOAT64: decode_float64,
+    TYPE_INT32: decode_int32,
+    TYPE_BOOL: decode_bool,
+    CLOCK_TYPE: decode_clock,
+    TYPE_VECTOR3_STAMPED: lambda data: decode_vector3_stamped(data)[2],
+}
+
+
 def decode(msg_type: str, data: bytes) -> Any:
     """One CDR message → its value: float, int, bool, the clock's ns, or the vector's (x, y, z)."""
-    if msg_type == TYPE_FLOAT64:
-        return decode_float64(data)
-    if msg_type == TYPE_INT32:
-        return decode_int32(data)
-    if msg_type == TYPE_BOOL:
-        return decode_bool(data)
-    if msg_type == CLOCK_TYPE:
-        return decode_clock(data)
-    if msg_type == TYPE_VECTOR3_STAMPED:
-        return decode_vector3_stamped(data)[2]
-    raise CdrError(f"no CDR decoder for message type {msg_type!r}")
+    decoder = _DECODERS.get(msg_type)
+    if decoder is None:
+        raise CdrError(f"no CDR decoder for message type {msg_type!r}")
+    return decoder(data)
 
 
 def gather(buf: np.ndarray, pos: np.ndarray, nbytes: int, dtype: str) -> np.ndarray:

@@ -5,8 +5,8 @@ pythonfmu 0.7 writes variables without ``unit``/``min``/``max``, no ``UnitDefini
 complains).  :func:`complete_model_description` adds, from the component's declarations:
 
 * ``UnitDefinitions``: one ``Unit`` per unit string used by a Real variable, with its
-  ``BaseUnit`` SI exponents (kg, m, s, A, K, mol, cd, rad) and factor/offset
-  (:func:`parse_unit`);
+  ``BaseUnit`` SI exponents (kg, m, s, A, K, mol, cd, rad) and factor, from the table of
+  the declared units (:data:`UNITS`);
 * ``TypeDefinitions``: one ``SimpleType`` per quantity (``Length``, ``Velocity``,
   ``MagneticFluxDensity`` …) and a ``declaredType`` + ``unit`` on every Real variable;
 * ``min``/``max`` of parameters and inputs where declared (outputs keep their documented
@@ -40,164 +40,70 @@ BASE_DIMS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 class UnitError(ValueError):
-    """A declared unit string cannot be expressed in SI base units."""
+    """A declared unit string is not in :data:`UNITS`."""
 
 
 @dataclass(frozen=True)
-class SIUnit:
-    """A unit as SI base-unit exponents, a factor and an offset (FMI ``BaseUnit``)."""
+class Unit:
+    """One declared unit: its quantity (the FMI ``SimpleType``) and its FMI ``BaseUnit``."""
 
-    exps: tuple[int, ...] = (0,) * 8
+    quantity: str
+    #: SI base-unit exponents in :data:`BASE_DIMS` order
+    exps: tuple[int, ...]
     factor: float = 1.0
-    offset: float = 0.0
-
-    def __mul__(self, other: SIUnit) -> SIUnit:
-        return SIUnit(tuple(a + b for a, b in zip(self.exps, other.exps)), self.factor * other.factor)
-
-    def __pow__(self, n: int) -> SIUnit:
-        return SIUnit(tuple(a * n for a in self.exps), self.factor**n)
 
     def base_unit_attrib(self) -> dict[str, str]:
         attrib = {d: str(e) for d, e in zip(BASE_DIMS, self.exps) if e}
         if self.factor != 1.0:
             attrib["factor"] = repr(self.factor)
-        if self.offset != 0.0:
-            attrib["offset"] = repr(self.offset)
         return attrib
 
 
-def _u(kg=0, m=0, s=0, A=0, K=0, mol=0, cd=0, rad=0, factor=1.0) -> SIUnit:
-    return SIUnit((kg, m, s, A, K, mol, cd, rad), factor)
+def _unit(quantity: str, factor: float = 1.0, **exps: int) -> Unit:
+    return Unit(quantity, tuple(exps.get(d, 0) for d in BASE_DIMS), factor)
 
 
-#: unit symbols (no prefix) -> SI
-_SYMBOLS: dict[str, SIUnit] = {
-    "1": _u(),
-    "kg": _u(kg=1),
-    "g": _u(kg=1, factor=1e-3),
-    "m": _u(m=1),
-    "s": _u(s=1),
-    "A": _u(A=1),
-    "K": _u(K=1),
-    "mol": _u(mol=1),
-    "cd": _u(cd=1),
-    "rad": _u(rad=1),
-    "sr": _u(rad=2),
-    "deg": _u(rad=1, factor=math.pi / 180.0),
-    "min": _u(s=1, factor=60.0),
-    "h": _u(s=1, factor=3600.0),
-    "d": _u(s=1, factor=86400.0),
-    "day": _u(s=1, factor=86400.0),
-    "yr": _u(s=1, factor=365.25 * 86400.0),  # Julian year
-    "Hz": _u(s=-1),
-    "N": _u(kg=1, m=1, s=-2),
-    "Pa": _u(kg=1, m=-1, s=-2),
-    "J": _u(kg=1, m=2, s=-2),
-    "W": _u(kg=1, m=2, s=-3),
-    "Wh": _u(kg=1, m=2, s=-2, factor=3600.0),
-    "C": _u(A=1, s=1),
-    "V": _u(kg=1, m=2, s=-3, A=-1),
-    "Ohm": _u(kg=1, m=2, s=-3, A=-2),
-    "ohm": _u(kg=1, m=2, s=-3, A=-2),
-    "Ω": _u(kg=1, m=2, s=-3, A=-2),
-    "S": _u(kg=-1, m=-2, s=3, A=2),
-    "F": _u(kg=-1, m=-2, s=4, A=2),
-    "H": _u(kg=1, m=2, s=-2, A=-2),
-    "T": _u(kg=1, s=-2, A=-1),
-    "Wb": _u(kg=1, m=2, s=-2, A=-1),
-    "eV": _u(kg=1, m=2, s=-2, factor=1.602176634e-19),
-    "sfu": _u(kg=1, s=-2, factor=1e-22),  # solar flux unit, 1e-22 W m-2 Hz-1
-}
-_PREFIXES = {"G": 1e9, "M": 1e6, "k": 1e3, "c": 1e-2, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "n": 1e-9, "p": 1e-12}
-_PREFIXABLE = {"g", "m", "s", "A", "K", "N", "Pa", "J", "W", "Wh", "C", "V", "Ohm", "Ω", "T", "Wb", "eV", "Hz"}
-_FACTOR_RE = re.compile(r"^([A-Za-zΩµ]+|1)(?:\^?(-?\d+))?$")
-
-#: quantity names for the SimpleTypes of the common units
-QUANTITIES: dict[str, str] = {
-    "m": "Length",
-    "m2": "Area",
-    "m3": "Volume",
-    "m/s": "Velocity",
-    "m/s2": "Acceleration",
-    "s": "Time",
-    "h": "Time",
-    "kg": "Mass",
-    "kg/s": "MassFlowRate",
-    "kg/m3": "Density",
-    "rad": "Angle",
-    "rad/s": "AngularVelocity",
-    "N": "Force",
-    "J": "Energy",
-    "J/kg": "SpecificEnergy",
-    "Wh/kg": "SpecificEnergy",
-    "W": "Power",
-    "W/m2": "Irradiance",
-    "V": "Voltage",
-    "A": "ElectricCurrent",
-    "A/m2": "CurrentDensity",
-    "A.m": "CurrentMoment",
-    "Ohm": "Resistance",
-    "Ohm/m": "ResistancePerLength",
-    "T": "MagneticFluxDensity",
-    "K": "ThermodynamicTemperature",
-    "m-3": "NumberDensity",
-    "1": "Dimensionless",
-    "1/K": "ThermalExpansionCoefficient",
-    "J/(kg.K)": "SpecificHeatCapacity",
-    "ohm": "Resistance",
-    "yr": "Time",
-    "sfu": "SpectralFluxDensity",
+#: Every unit string the components declare, in SI base units (SI brochure, 9th ed., table 4).
+#: Exactly the declared ones: ``tests/test_fmu_build.py`` fails on a declared unit missing
+#: here and on an entry no signal uses.  A new unit is one line.
+UNITS: dict[str, Unit] = {
+    "1": _unit("Dimensionless"),
+    "1/K": _unit("ThermalExpansionCoefficient", K=-1),
+    "A": _unit("ElectricCurrent", A=1),
+    "A.m": _unit("CurrentMoment", m=1, A=1),
+    "A/m2": _unit("CurrentDensity", m=-2, A=1),
+    "J": _unit("Energy", kg=1, m=2, s=-2),
+    "J/(kg.K)": _unit("SpecificHeatCapacity", m=2, s=-2, K=-1),
+    "J/kg": _unit("SpecificEnergy", m=2, s=-2),
+    "K": _unit("ThermodynamicTemperature", K=1),
+    "N": _unit("Force", kg=1, m=1, s=-2),
+    "T": _unit("MagneticFluxDensity", kg=1, s=-2, A=-1),
+    "V": _unit("Voltage", kg=1, m=2, s=-3, A=-1),
+    "W": _unit("Power", kg=1, m=2, s=-3),
+    "W/m2": _unit("Irradiance", kg=1, s=-3),
+    "h": _unit("Time", 3600.0, s=1),
+    "kg": _unit("Mass", kg=1),
+    "kg/m3": _unit("Density", kg=1, m=-3),
+    "kg/s": _unit("MassFlowRate", kg=1, s=-1),
+    "m": _unit("Length", m=1),
+    "m-3": _unit("NumberDensity", m=-3),
+    "m/s": _unit("Velocity", m=1, s=-1),
+    "m2": _unit("Area", m=2),
+    "ohm": _unit("Resistance", kg=1, m=2, s=-3, A=-2),
+    "rad": _unit("Angle", rad=1),
+    "rad/s": _unit("AngularVelocity", s=-1, rad=1),
+    "s": _unit("Time", s=1),
+    "sfu": _unit("SpectralFluxDensity", 1e-22, kg=1, s=-2),  # solar flux unit, 1e-22 W m-2 Hz-1
+    "yr": _unit("Time", 365.25 * 86400.0, s=1),  # Julian year
 }
 
 
-def parse_unit(unit: str) -> SIUnit:
-    """SI form of a declared unit string.
-
-    Grammar: factors joined by ``.``, ``*`` or a space, divided by ``/`` (every factor after
-    a ``/`` is in the denominator); a factor is a symbol with an optional SI prefix and an
-    optional integer exponent (``m2``, ``m-3``, ``s^-1``).  ``"1"`` is dimensionless;
-    parentheses group a denominator (``J/(kg.K)``).
-    ``degC`` is kelvin with offset 273.15.
-    """
-    text = unit.strip()
-    if not text:
-        raise UnitError("empty unit string has no SI form")
-    if text == "degC":
-        return SIUnit(_u(K=1).exps, 1.0, 273.15)
-    if re.search(r"\)\s*[^/\s)]", text) or "((" in text:
-        raise UnitError(f"unit {unit!r}: only one level of parentheses, right after '/', is understood")
-    parts = text.replace("(", "").replace(")", "").split("/")
-    result = _u()
-    for n, part in enumerate(parts):
-        sign = 1 if n == 0 else -1
-        for factor in re.split(r"[.* ]+", part.strip()):
-            if not factor:
-                raise UnitError(f"unit {unit!r}: empty factor")
-            result = result * (_factor(unit, factor) ** sign)
-    return result
-
-
-def _factor(unit: str, text: str) -> SIUnit:
-    m = _FACTOR_RE.match(text)
-    if not m:
-        raise UnitError(f"unit {unit!r}: cannot read factor {text!r}")
-    sym, exp = m.group(1), int(m.group(2) or 1)
-    if sym in _SYMBOLS:
-        base = _SYMBOLS[sym]
-    elif len(sym) > 1 and sym[0] in _PREFIXES and sym[1:] in _PREFIXABLE:
-        b = _SYMBOLS[sym[1:]]
-        base = SIUnit(b.exps, b.factor * _PREFIXES[sym[0]])
-    else:
-        raise UnitError(f"unit {unit!r}: unknown symbol {sym!r}; known: {sorted(_SYMBOLS)} with SI prefixes")
-    return base**exp
-
-
-def quantity_of(unit: str) -> str:
-    """Quantity name of a unit (table above; otherwise derived from the unit text)."""
-    if unit in QUANTITIES:
-        return QUANTITIES[unit]
-    token = re.sub(r"[^A-Za-z0-9]+", "_", unit.replace("/", "_per_")).strip("_")
-    return f"Quantity_{token}"
+def unit_definition(unit: str) -> Unit:
+    """The :data:`UNITS` entry of a declared unit string."""
+    try:
+        return UNITS[unit]
+    except KeyError:
+        raise UnitError(f"unit {unit!r} is not in fmus.modeldescription.UNITS (known: {sorted(UNITS)})") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -256,17 +162,17 @@ def complete_model_description(
         cs.set(key, "true" if value else "false")
 
     # units and types of the Real variables
-    units: dict[str, SIUnit] = {}
+    units: dict[str, Unit] = {}
     for v in svars:
         if v.fmi_type == "Real" and v.signal.unit:
             try:
-                units.setdefault(v.signal.unit, parse_unit(v.signal.unit))
+                units.setdefault(v.signal.unit, unit_definition(v.signal.unit))
             except UnitError as exc:
                 raise UnitError(f"{cls.name}.{v.signal.name}: {exc}") from None
     type_names: dict[str, str] = {}
     used: dict[str, str] = {}
     for unit in sorted(units):
-        q = quantity_of(unit)
+        q = units[unit].quantity
         name = q if q not in used else f"{q}_{re.sub(r'[^A-Za-z0-9]+', '_', unit)}"
         used[name] = unit
         type_names[unit] = name
@@ -284,7 +190,7 @@ def complete_model_description(
         td = ET.Element("TypeDefinitions")
         for unit in sorted(units):
             st = ET.SubElement(td, "SimpleType", name=type_names[unit])
-            ET.SubElement(st, "Real", quantity=quantity_of(unit), unit=unit)
+            ET.SubElement(st, "Real", quantity=units[unit].quantity, unit=unit)
         root.insert(pos, ud)
         root.insert(pos + 1, td)
 

@@ -28,7 +28,7 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from components.contract import Causality, Component
-from fmus.modeldescription import parse_unit
+from fmus.modeldescription import unit_definition
 from fmus.slave import ScalarVar, scalar_variables
 
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -190,7 +190,7 @@ def system_structure(
         ue = ET.SubElement(root, _q(NS_SSD, "Units"))
         for unit in units:
             u = ET.SubElement(ue, _q(NS_SSC, "Unit"), {"name": unit})
-            ET.SubElement(u, _q(NS_SSC, "BaseUnit"), parse_unit(unit).base_unit_attrib())
+            ET.SubElement(u, _q(NS_SSC, "BaseUnit"), unit_definition(unit).base_unit_attrib())
 
     # default experiment (+ the step size and master, which SSP 1.0 cannot state)
     de_attrib = {"startTime": repr(float(start_time))}

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -26,7 +27,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 from components.contract import NS_PER_S, Causality, Kind, component_classes  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from fmus.build import CO_SIMULATION_FLAGS, cached_fmus, slave_module_source, source_hash  # noqa: E402
-from fmus.modeldescription import UnitError, parse_unit  # noqa: E402
+from fmus.modeldescription import BASE_DIMS, UNITS, UnitError, unit_definition  # noqa: E402
 from fmus.slave import scalar_variables, variable_name  # noqa: E402
 
 pytestmark = pytest.mark.fmu
@@ -149,19 +150,38 @@ def test_parameter_sharing_a_name_with_an_output_gets_a_suffix():
         ("m-3", (0, -3, 0, 0, 0, 0, 0, 0), 1.0),
         ("rad/s", (0, 0, -1, 0, 0, 0, 0, 1), 1.0),
         ("h", (0, 0, 1, 0, 0, 0, 0, 0), 3600.0),
-        ("Wh/kg", (0, 2, -2, 0, 0, 0, 0, 0), 3600.0),
-        ("km", (0, 1, 0, 0, 0, 0, 0, 0), 1000.0),
+        ("yr", (0, 0, 1, 0, 0, 0, 0, 0), 365.25 * 86400.0),
         ("sfu", (1, 0, -2, 0, 0, 0, 0, 0), 1e-22),  # 1e-22 W m-2 Hz-1
     ],
 )
 def test_unit_strings_map_to_si_base_units(unit, exps, factor):
-    u = parse_unit(unit)
+    u = unit_definition(unit)
     assert u.exps == exps and u.factor == pytest.approx(factor, rel=1e-15)
+
+
+def test_the_unit_table_is_exactly_the_declared_units():
+    declared = {s.unit for cls in CLASSES.values() for s in cls.SIGNALS if s.unit}
+    assert not declared - set(UNITS), f"declared units missing from UNITS: {declared - set(UNITS)}"
+    assert not set(UNITS) - declared, f"UNITS entries no signal declares: {set(UNITS) - declared}"
+
+
+def test_the_unit_table_is_dimensionally_consistent():
+    """A compound entry (``J/(kg.K)``, ``kg/m3``, ``A.m``) is the product of its symbols' entries:
+    ``.`` multiplies, every factor after ``/`` divides, a trailing integer is a power."""
+    atoms = {k: u.exps for k, u in UNITS.items() if re.fullmatch(r"[A-Za-z]+", k)} | {"1": (0,) * len(BASE_DIMS)}
+    for unit, u in UNITS.items():
+        total = [0] * len(BASE_DIMS)
+        for n, part in enumerate(unit.replace("(", "").replace(")", "").split("/")):
+            for factor in part.split("."):
+                sym, power = re.fullmatch(r"([A-Za-z]+|1)(-?\d*)", factor).groups()
+                for i, e in enumerate(atoms[sym]):
+                    total[i] += e * int(power or 1) * (1 if n == 0 else -1)
+        assert tuple(total) == u.exps, unit
 
 
 def test_unknown_unit_is_an_error_naming_it():
     with pytest.raises(UnitError, match="furlong"):
-        parse_unit("furlong/s")
+        unit_definition("furlong/s")
 
 
 def test_fmu_carries_the_component_source(fmus):
