@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from components.contract import Component, Kind, Signal
+from components.contract import Component, Kind, Signal, component_classes
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -72,8 +72,6 @@ def topics_for(cls: type[Component]) -> list[TopicSpec]:
 def topic_map(classes: dict[str, type[Component]] | None = None) -> list[TopicSpec]:
     """Topic specs of every output of every component, in the default component order."""
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     specs: list[TopicSpec] = []
     for cls in classes.values():

@@ -41,7 +41,7 @@ from pythonfmu.builder import FmuBuilder
 
 import components
 import edtwire
-from components.contract import Component, EdtsimError
+from components.contract import Component, EdtsimError, component_classes
 from fmus.modeldescription import complete_model_description, deterministic_guid, rewrite_in_fmu
 
 FMUS_DIR = Path(__file__).resolve().parent
@@ -208,8 +208,6 @@ def build_fmus(
 ) -> dict[str, Path]:
     """Build one FMU per component (default: the five); return ``name → path``."""
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     digest = source_hash()
     return {
@@ -238,8 +236,6 @@ def cached_fmus(
     discarded).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     digest = source_hash()

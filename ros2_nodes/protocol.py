@@ -39,7 +39,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from components.contract import Component, EdtsimError, Kind, Signal
+from components.contract import Component, EdtsimError, Kind, Signal, component_classes
 from edtwire.layout import layout
 
 PROTOCOL_VERSION = 1
@@ -219,6 +219,4 @@ def markdown_layout(classes: Mapping[str, type[Component]]) -> str:
 
 
 if __name__ == "__main__":  # the generated tables of docs/ros2-protocol.md
-    from components.contract import component_classes
-
     print(markdown_layout(component_classes()), end="")

@@ -34,10 +34,12 @@ import shutil
 import sys
 import tempfile
 import weakref
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from xml.etree import ElementTree as ET
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
@@ -53,11 +55,15 @@ from fmpy.fmi2 import (
     fmi2String,
     fmi2ValueReference,
 )
+from fmpy.logging import addLoggerProxy
+from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, get_connections, read_ssd
 
-from components.contract import NS_PER_S, Causality, Component, Signal, StepError
+from components.contract import NS_PER_S, Causality, Component, Signal, StepError, component_classes
 from edtsim.transports import fmpy_compat
 from edtwire.layout import Layout, layout
+from fmus.build import cached_fmus, model_identifier
 from fmus.slave import FMI_TYPE, scalar_variables
+from fmus.ssp import NS_EDTSIM, NS_SSD
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -116,8 +122,6 @@ def _shared_callbacks():
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:
-            from fmpy.logging import addLoggerProxy
-
             addLoggerProxy(ctypes.byref(callbacks))  # formats the variadic message in C
         except Exception:  # noqa: BLE001 — without the proxy messages arrive unformatted, still readable
             pass
@@ -444,8 +448,6 @@ def fmu_paths(
     cache_dir: str | Path | None = None,
 ) -> dict[str, Path]:
     """``name → .fmu``: from ``fmu_dir`` (prebuilt, as written by ``edtsim build-fmus``) or the build cache."""
-    from fmus.build import cached_fmus, model_identifier
-
     if fmu_dir is None:
         return cached_fmus(classes, cache_dir=cache_dir)
     paths = {name: Path(fmu_dir) / f"{model_identifier(cls)}.fmu" for name, cls in classes.items()}
@@ -480,8 +482,6 @@ def make_handles(
         Build cache (default :func:`fmus.build.default_cache_dir`).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     names = list(scenario.components)
     missing = [name for name in names if name not in classes]
@@ -508,11 +508,6 @@ def make_handles(
 
 def _ssd_experiment(ssp_path: str | Path) -> dict[str, float]:
     """startTime/stopTime of the SSD's DefaultExperiment and stepSize of edtsim's annotation."""
-    import zipfile
-    from xml.etree import ElementTree as ET
-
-    from fmus.ssp import NS_EDTSIM, NS_SSD
-
     with zipfile.ZipFile(ssp_path) as z:
         root = ET.fromstring(z.read("SystemStructure.ssd"))
     out: dict[str, float] = {}
@@ -534,10 +529,6 @@ def fmpy_parameter_set(ssp_path: str | Path):
     would become True) and cannot set Strings: Booleans are converted to 1.0/0.0, and a
     String binding must equal the FMU's start value (else :class:`ValueError`, naming it).
     """
-    import zipfile
-
-    from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, read_ssd
-
     ssd = read_ssd(str(ssp_path))
     starts: dict[str, str] = {}
     with zipfile.ZipFile(ssp_path) as z:
@@ -590,8 +581,6 @@ def simulate_ssp_with_fmpy(
     Returns fmpy's structured array: row ``i`` has ``time = t0 + i·dt`` and the connector
     values *after* the step from that time, i.e. y(t0 + (i+1)·dt).
     """
-    from fmpy.ssp.ssd import get_connections
-
     exp = _ssd_experiment(ssp_path)
     start_time = exp.get("startTime", 0.0) if start_time is None else start_time
     stop_time = exp.get("stopTime") if stop_time is None else stop_time

@@ -66,7 +66,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from components.contract import NS_PER_S, Component, EdtsimError, StepError
+from components.contract import NS_PER_S, Component, EdtsimError, StepError, component_classes
 from edtwire import cdr
 from edtwire.msgdefs import message_class
 from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
@@ -189,12 +189,7 @@ class NodeProcess:
 
 
 def _is_standard(cls: type[Component]) -> bool:
-    try:
-        from components.contract import component_classes
-
-        return component_classes().get(cls.name) is cls
-    except ImportError:
-        return False
+    return component_classes().get(cls.name) is cls
 
 
 def _module_dir(cls: type[Component]) -> str | None:
@@ -759,8 +754,6 @@ def make_handles(
     ``external_timeout_s``, ``log_dir``, …); ``classes`` replaces the five (tests).
     """
     if classes is None:
-        from components.contract import component_classes
-
         classes = component_classes()
     names = list(scenario.components)
     missing = [n for n in names if n not in classes]
