@@ -177,12 +177,17 @@ def fmi_base_name(cls: type[Component], sig: Signal) -> str:
     return sig.name
 
 
+def scalar_variable(cls: type[Component], slot: Slot) -> ScalarVar:
+    """The FMI scalar variable of one slot of a signal of ``cls``."""
+    return ScalarVar(variable_name(fmi_base_name(cls, slot.signal), slot.index), slot)
+
+
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     """Every FMI scalar variable of a component, in value-reference order (the slots of ``cls.SIGNALS``).
 
     Raises ``ValueError`` if two variables would get the same FMI name.
     """
-    out = [ScalarVar(variable_name(fmi_base_name(cls, s.signal), s.index), s) for s in layout(cls.SIGNALS).slots]
+    out = [scalar_variable(cls, s) for s in layout(cls.SIGNALS).slots]
     seen: set[str] = set()
     dupes = [v.name for v in out if v.name in seen or seen.add(v.name)]
     if dupes:

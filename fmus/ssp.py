@@ -28,8 +28,9 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from components.contract import Causality, Component
+from edtwire.layout import layout
 from fmus.modeldescription import unit_definition
-from fmus.slave import ScalarVar, scalar_variables
+from fmus.slave import ScalarVar, scalar_variable, scalar_variables
 
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 NS_SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -84,7 +85,6 @@ def _binding(
     values_by_component: Mapping[str, Mapping[str, Any]],
     causality: Causality,
     classes: Mapping[str, type[Component]],
-    svars: Mapping[str, list[ScalarVar]],
 ) -> None:
     pb = ET.SubElement(bindings, _q(NS_SSD, "ParameterBinding"))
     pv = ET.SubElement(pb, _q(NS_SSD, "ParameterValues"))
@@ -93,17 +93,16 @@ def _binding(
     for comp, values in values_by_component.items():
         if comp not in classes:
             raise ValueError(f"{causality.value} values given for unknown component {comp!r}")
-        by_signal: dict[str, list[ScalarVar]] = {}
-        for v in svars[comp]:
-            if v.signal.causality is causality:
-                by_signal.setdefault(v.signal.name, []).append(v)
-        for pname, value in values.items():
-            if pname not in by_signal:
-                raise ValueError(f"{comp}.{pname} is not a {causality.value} of {classes[comp].__name__}")
-            for v in by_signal[pname]:
-                element_value = value[v.index] if v.index is not None else value
-                p = ET.SubElement(plist, _q(NS_SSV, "Parameter"), {"name": f"{comp}.{v.name}"})
-                _value_element(p, v, element_value)
+        cls = classes[comp]
+        declared = cls.signals(causality)
+        unknown = [name for name in values if name not in declared]
+        if unknown:
+            raise ValueError(f"{comp}.{unknown[0]} is not a {causality.value} of {cls.__name__}")
+        slots = layout([declared[name] for name in values])
+        for slot, value in zip(slots.slots, slots.flatten(values)):
+            v = scalar_variable(cls, slot)
+            p = ET.SubElement(plist, _q(NS_SSV, "Parameter"), {"name": f"{comp}.{v.name}"})
+            _value_element(p, v, value)
 
 
 def system_structure(
@@ -143,7 +142,7 @@ def system_structure(
         (f"{parameter_set_name}-initial-inputs", initial_inputs, Causality.INPUT),
     ):
         if values:
-            _binding(bindings, set_name, values, causality, classes, svars)
+            _binding(bindings, set_name, values, causality, classes)
     if len(bindings):
         system.append(bindings)
 
