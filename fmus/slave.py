@@ -457,6 +457,8 @@ class EdtSlave(Fmi2Slave):
         self._set(vrs, values, "String")
 
     # --- FMU state: the component's full state, hidden state included ----------------------
+    # pythonfmu 0.7 has no public state API: its C layer calls these four underscore hooks of
+    # Fmi2Slave by name (tests/test_fmpy_compat.py fails if a pythonfmu upgrade renames them).
 
     def _get_fmu_state(self) -> dict[str, Any]:
         return {
