@@ -15,11 +15,11 @@ Figures (2 cores, load 4, one simulated day; µs per message in brackets)::
 
     write  hand-written writer + NumPy chunk builder (before)     0.37 s  (0.40)
            mcap Writer + NumPy block (mcap_fast.add_block)        0.45 s  (0.49)   ← edtsim now
-           mcap Writer.add_message + edtsim.cdr payloads          4.3–5.5 s (4.6–6.0)
+           mcap Writer.add_message + edtwire.cdr payloads         4.3–5.5 s (4.6–6.0)
            mcap_ros2 Writer (its own CDR encoder)                 6.3 s   (6.8)
     read   hand-written chunk reader + NumPy series (before)      0.21 s  (0.23)
            mcap summary/chunks + NumPy series (Recording.series)  0.25 s  (0.27)   ← edtsim now
-           mcap iter_messages + edtsim decode_message             14.9 s  (16.1)
+           mcap iter_messages + edtwire.cdr.decode                14.9 s  (16.1)
            mcap iter_decoded_messages + mcap_ros2 decoder         18.7 s  (20.3)
     piece  message indexes, mcap MessageIndex.read                0.51 s
            message indexes, NumPy (mcap_fast.read_chunk)          0.06 s  (chunk read included)
@@ -56,7 +56,7 @@ def synthetic_stream(n_steps: int, dt_s: float = 10.0):
     """RunMeta and the per-step output dicts of the five real components (deterministic values)."""
     from components.registry import component_classes
     from edtsim.runtypes import RunMeta
-    from edtsim.topics import TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, topic_map
+    from edtwire.topics import TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, topic_map
 
     classes = component_classes()
     specs = topic_map(classes)
@@ -106,8 +106,8 @@ def write_mcap_ros2(path: Path, meta, steps) -> float:
     """The library alone: mcap_ros2's Writer encodes message dicts (serialize_dynamic) and writes them."""
     from mcap_ros2.writer import Writer
 
-    from edtsim.msgdefs import full_definition
-    from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
+    from edtwire.msgdefs import full_definition
+    from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
 
     specs = topic_map(meta.classes)
     t0 = time.process_time()
@@ -146,11 +146,11 @@ def read_series(path: Path) -> float:
 
 
 def read_library_edtsim_decode(path: Path) -> float:
-    """The library's message iteration, each payload decoded by edtsim (decode_message), into columns."""
+    """The library's message iteration, each payload decoded by edtwire.cdr.decode, into columns."""
     import numpy as np
     from mcap.reader import make_reader
 
-    from edtsim.replay import decode_message
+    from edtwire.cdr import decode
 
     t0 = time.process_time()
     cols: dict[str, tuple[list, list]] = {}
@@ -159,7 +159,7 @@ def read_library_edtsim_decode(path: Path) -> float:
         for schema, channel, message in reader.iter_messages(log_time_order=True):
             ts, vs = cols.setdefault(channel.topic, ([], []))
             ts.append(message.log_time)
-            vs.append(decode_message(schema.name, message.data))
+            vs.append(decode(schema.name, message.data))
     {t: (np.asarray(ts), np.asarray(vs)) for t, (ts, vs) in cols.items()}
     return time.process_time() - t0
 
@@ -258,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(
             (
                 "write",
-                "mcap Writer.add_message + edtsim.cdr payloads",
+                "mcap Writer.add_message + edtwire.cdr payloads",
                 write_recorder(lib, meta, part, vectorised=False) * scale,
             )
         )
@@ -274,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
                 best(lambda: read_series(ours), args.repeat),
             )
         )
-        rows.append(("read", "mcap iter_messages + edtsim decode_message", read_library_edtsim_decode(lib) * scale))
+        rows.append(("read", "mcap iter_messages + edtwire.cdr.decode", read_library_edtsim_decode(lib) * scale))
         rows.append(("read", "mcap iter_decoded_messages + mcap_ros2 decoder", read_library_mcap_ros2(lib) * scale))
         rows.append(("piece", "message indexes: mcap MessageIndex.read", read_message_indexes(ours, library=True)))
         rows.append(

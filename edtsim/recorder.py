@@ -3,9 +3,9 @@
 The file follows the ROS 2 MCAP profile as rosbag2 writes it:
 
 * header profile ``ros2``; one schema per message type, encoding ``ros2msg`` with the
-  complete concatenated definition (:func:`edtsim.msgdefs.full_definition`); message
+  complete concatenated definition (:func:`edtwire.msgdefs.full_definition`); message
   encoding ``cdr``;
-* one channel per topic of :mod:`edtsim.topics` plus ``/clock``, each with channel
+* one channel per topic of :mod:`edtwire.topics` plus ``/clock``, each with channel
   metadata ``offered_qos_profiles`` in rosbag2's YAML form (reliable, keep-last depth 10,
   volatile for the signals; best-effort, keep-last depth 1 for ``/clock``) and
   ``topic_type_hash`` (RIHS01, :func:`edtsim.bag.type_hash`);
@@ -36,7 +36,7 @@ recorder keeps the samples of the current chunk and, after whole steps (``chunk_
 bytes), hands them to the writer and lets it close the chunk (``Writer.flush``), so every
 chunk holds whole steps and memory stays bounded by one chunk.  The messages of a chunk go
 to the writer as one block: a NumPy structured array whose packed layout is the byte image
-of all message records of a step (record head + CDR payload, see :mod:`edtsim.cdr`), with
+of all message records of a step (record head + CDR payload, see :mod:`edtwire.cdr`), with
 its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
 message costs 4.3–5.5 s per simulated day (924 587 messages) against 0.45 s for the whole
 recorder this way (CPU, ``benchmarks/bench_mcap.py``).  The file is byte for byte the one
@@ -56,16 +56,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from mcap.opcode import Opcode
 from mcap.writer import CompressionType, Writer
 from mcap.writer import __version__ as mcap_version
 
 from edtsim import __version__ as edtsim_version
-from edtsim import bag, cdr, mcap_fast
-from edtsim.msgdefs import full_definition
+from edtsim import bag, mcap_fast
 from edtsim.runtypes import Observer, RunMeta, RunStatus
-from edtsim.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
+from edtwire import cdr
+from edtwire.msgdefs import full_definition
+from edtwire.qos import CLOCK_QOS, SIGNAL_QOS, qos_yaml
+from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32, TYPE_VECTOR3_STAMPED, topic_map
 
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
@@ -74,35 +75,6 @@ TIME_CONVENTION = (
     "log_time = publish_time = header.stamp = /clock = simulation time t in ns since the scenario "
     "start (t0 = 0); t = 0 is the UTC instant 'start' (epoch_unix s since 1970-01-01T00:00:00Z)"
 )
-
-# rosbag2 (Jazzy and later) writes "infinite" QoS durations as RMW_DURATION_INFINITE
-_INFINITE = {"sec": 9223372036, "nsec": 854775807}
-
-
-def qos_profile(reliability: str, depth: int, durability: str = "volatile") -> dict[str, Any]:
-    """One QoS profile as rosbag2 serialises it (metadata version 9 field names)."""
-    return {
-        "history": "keep_last",
-        "depth": depth,
-        "reliability": reliability,
-        "durability": durability,
-        "deadline": dict(_INFINITE),
-        "lifespan": dict(_INFINITE),
-        "liveliness": "automatic",
-        "liveliness_lease_duration": dict(_INFINITE),
-        "avoid_ros_namespace_conventions": False,
-    }
-
-
-#: QoS of the signal topics and of /clock (also used by the ROS 2 graph)
-SIGNAL_QOS = qos_profile("reliable", 10)
-CLOCK_QOS = qos_profile("best_effort", 1)
-
-
-def qos_yaml(profile: Mapping[str, Any]) -> str:
-    """``offered_qos_profiles`` channel metadata text (a YAML list with one profile)."""
-    return yaml.safe_dump([dict(profile)], sort_keys=False, default_flow_style=False).rstrip("\n")
-
 
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
@@ -144,7 +116,7 @@ class McapRecorder(Observer):
     vectorised:
         True (default): the messages of a chunk go to the writer as one NumPy-built block
         (:func:`edtsim.mcap_fast.add_block`).  False: one ``Writer.add_message`` per message
-        with :func:`edtsim.cdr.serialize` payloads — the same file, about ten times slower.
+        with :func:`edtwire.cdr.serialize` payloads — the same file, about ten times slower.
     """
 
     name = "recorder"

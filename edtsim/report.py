@@ -46,7 +46,7 @@ import numpy as np
 from components.contract import NS_PER_S, EdtsimError
 from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
 from edtsim.replay import Recording, Series
-from edtsim.topics import topic_name
+from edtwire.topics import topic_name
 
 INDEX_FILE = "index.html"
 MANIFEST_FILE = "report.json"

@@ -25,7 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 from components.contract import NS_PER_S
 from edtsim.replay import Recording
 from edtsim.report import make_report
-from edtsim.topics import topic_map
+from edtwire.topics import topic_map
 
 S = NS_PER_S
 DT_S = 10

@@ -40,8 +40,8 @@ from components.contract import NS_PER_S, Component, Kind, StepError
 from components.registry import component_classes
 from edtsim.replay import Recording, RecordingError
 from edtsim.runtypes import ConfigurationError
-from edtsim.topics import topics_for
 from edtsim.transports.registry import make_handles as make_base
+from edtwire.topics import topics_for
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
