@@ -19,10 +19,14 @@ finds the electrical operating point that meets them.  Strategies (parameter ``s
   ``mixed_thrust_power`` (W, the constant supply power P_thr of eq. 139).
 * ``idle`` → IDLE: open circuit.
 
-Outputs that do not apply to the mode (UL/LL in a thruster mode, the thrust cap outside the
-bare thruster) carry the configured value and are ignored by the tether; ``setpoint`` is 0
-outside the thruster modes.  The ion-current command is ``ion_current`` (nominal I_ia0 = 1 A)
-and its cap ``ion_current_cap`` (FLAG K1: 2 A), passed through in every mode.
+The commands are the outputs ``setpoint_cmd``, ``power_upper_cmd``, ``power_lower_cmd``,
+``ion_current_cmd``, ``ion_current_cap_cmd`` and ``thrust_cap_cmd`` (the ``_cmd`` suffix keeps
+them apart from the parameters of the same quantity: an output may differ from its parameter,
+e.g. in mixed mode or under battery protection).  Outputs that do not apply to the mode (UL/LL
+in a thruster mode, the thrust cap outside the bare thruster) carry the configured value and
+are ignored by the tether; ``setpoint_cmd`` is 0 outside the thruster modes.  The ion-current
+command follows ``ion_current`` (nominal I_ia0 = 1 A) and its cap ``ion_current_cap`` (FLAG K1:
+2 A), passed through in every mode.
 
 Battery protection (``battery_protection``, off by default so the thesis runs are unchanged):
 a supervisory feature with memory and hysteresis, of the kind a bus power engineer expects:
@@ -85,6 +89,9 @@ PROTECTION_FULL = 1  #: generator upper limit lowered to the bus demand
 PROTECTION_EMPTY = 2  #: thruster supply set point reduced
 
 _MODE_CHOICES = tuple(int(m) for m in Mode)
+
+#: real-valued command outputs (the tether's inputs of the same names)
+_COMMAND_OUTPUTS = ("setpoint_cmd", "power_upper_cmd", "power_lower_cmd", "ion_current_cmd", "ion_current_cap_cmd", "thrust_cap_cmd")
 
 
 class Controller(Component):
@@ -177,12 +184,12 @@ class Controller(Component):
             kind=Kind.INTEGER,
             choices=_MODE_CHOICES,
         ),
-        out("setpoint", "", "thruster set point in the mode's unit (A, V, W, N); 0 in other modes"),
-        out("power_upper", "W", "generator upper limit UL (load power)"),
-        out("power_lower", "W", "generator lower limit LL (0 = none)"),
+        out("setpoint_cmd", "", "commanded thruster set point in the mode's unit (A, V, W, N); 0 in other modes"),
+        out("power_upper_cmd", "W", "commanded generator upper limit UL (load power)"),
+        out("power_lower_cmd", "W", "commanded generator lower limit LL (0 = none)"),
         out("ion_current_cmd", "A", "commanded nominal ion current I_ia0"),
-        out("ion_current_cap", "A", "cap of the I_ia0 ramp (FLAG K1)"),
-        out("thrust_cap", "N", "bare-thruster thrust cap (0 = none)"),
+        out("ion_current_cap_cmd", "A", "commanded cap of the I_ia0 ramp (FLAG K1)"),
+        out("thrust_cap_cmd", "N", "commanded bare-thruster thrust cap (0 = none)"),
         # --- further outputs ----------------------------------------------------------
         out(
             "protection_state",
@@ -271,25 +278,25 @@ class Controller(Component):
         p = self.params
         strategy = p["strategy"]
         cmd: dict[str, Any] = {
-            "setpoint": 0.0,
-            "power_upper": p["power_upper"],
-            "power_lower": p["power_lower"],
+            "setpoint_cmd": 0.0,
+            "power_upper_cmd": p["power_upper"],
+            "power_lower_cmd": p["power_lower"],
             "ion_current_cmd": p["ion_current"],
-            "ion_current_cap": p["ion_current_cap"],
-            "thrust_cap": p["thrust_cap"],
+            "ion_current_cap_cmd": p["ion_current_cap"],
+            "thrust_cap_cmd": p["thrust_cap"],
         }
         if strategy == "mixed":
             if self.inputs["in_eclipse"]:  # FLAG K5: generate in the shadow
                 cmd["mode"] = Mode.GENERATOR_LIMITED
-                cmd["power_upper"] = p["mixed_power_upper"]
-                cmd["power_lower"] = p["mixed_power_lower"]
+                cmd["power_upper_cmd"] = p["mixed_power_upper"]
+                cmd["power_lower_cmd"] = p["mixed_power_lower"]
             else:  # thrust in sunlight at the constant supply power of eq. 139
                 cmd["mode"] = Mode.THRUSTER_POWER
-                cmd["setpoint"] = p["mixed_thrust_power"]
+                cmd["setpoint_cmd"] = p["mixed_thrust_power"]
             return cmd
         cmd["mode"] = _FIXED_MODE[strategy]
         if strategy in _SETPOINT_UNIT:
-            cmd["setpoint"] = p["setpoint"]
+            cmd["setpoint_cmd"] = p["setpoint"]
         return cmd
 
     def _update_protection(self, mode: Mode) -> None:
@@ -322,17 +329,17 @@ class Controller(Component):
             self._update_protection(mode)
             demand = float(self.inputs["regulator_demand"])
             if self._full_active and mode in GENERATOR_MODES and demand > 0.0:
-                upper = demand if mode is Mode.GENERATOR_MAX_POWER else min(cmd["power_upper"], demand)
+                upper = demand if mode is Mode.GENERATOR_MAX_POWER else min(cmd["power_upper_cmd"], demand)
                 cmd["mode"] = mode = Mode.GENERATOR_LIMITED
-                cmd["power_upper"] = upper
-                cmd["power_lower"] = 0.0
+                cmd["power_upper_cmd"] = upper
+                cmd["power_lower_cmd"] = 0.0
                 state = PROTECTION_FULL
             elif self._low_active and mode in THRUSTER_MODES:
                 self._reduce_thruster(cmd, mode)
                 state = PROTECTION_EMPTY
         o = self.outputs
         o["mode"] = int(cmd["mode"])
-        for key in ("setpoint", "power_upper", "power_lower", "ion_current_cmd", "ion_current_cap", "thrust_cap"):
+        for key in _COMMAND_OUTPUTS:
             o[key] = float(cmd[key])
         o["protection_state"] = state
 
@@ -341,20 +348,20 @@ class Controller(Component):
         frac = self.params["low_soc_setpoint_fraction"]
         if frac <= 0.0:
             cmd["mode"] = Mode.IDLE
-            cmd["setpoint"] = 0.0
+            cmd["setpoint_cmd"] = 0.0
             return
         if mode in (Mode.THRUSTER_CURRENT, Mode.THRUSTER_POWER, Mode.THRUSTER_THRUST):
-            cmd["setpoint"] = frac * cmd["setpoint"]
+            cmd["setpoint_cmd"] = frac * cmd["setpoint_cmd"]
         elif mode is Mode.THRUSTER_VOLTAGE:
             if self._latched_supply > 0.0:
                 cmd["mode"] = Mode.THRUSTER_POWER
-                cmd["setpoint"] = frac * self._latched_supply
+                cmd["setpoint_cmd"] = frac * self._latched_supply
             else:  # thruster was off at entry: keep it off
                 cmd["mode"] = Mode.IDLE
-                cmd["setpoint"] = 0.0
+                cmd["setpoint_cmd"] = 0.0
         elif mode is Mode.BARE_THRUSTER:
-            base = cmd["thrust_cap"] if cmd["thrust_cap"] > 0.0 else self._latched_thrust
+            base = cmd["thrust_cap_cmd"] if cmd["thrust_cap_cmd"] > 0.0 else self._latched_thrust
             if base > 0.0:
-                cmd["thrust_cap"] = frac * base
+                cmd["thrust_cap_cmd"] = frac * base
             else:
                 cmd["mode"] = Mode.IDLE

@@ -5,8 +5,8 @@ Generator modes (``mode`` ∈ GENERATOR_MAX_POWER, GENERATOR_LIMITED)
     regulator that delivers a constant, *leveled* power P_D to the bus.  The bus therefore
     draws X = P_D/η_reg from the regulator input and the battery takes the difference
     b = P − X (> 0 charging, < 0 discharging), as in eq. 137.  P_D is the parameter
-    ``delivered_power`` (it shares its name with the output; its FMU variable is
-    ``delivered_power_parameter``) or, when that is 0 (default), eq. 137's P_D = η_reg <P>
+    ``delivered_power`` (the power reaching the bus at each instant is the output
+    ``bus_power``) or, when that is 0 (default), eq. 137's P_D = η_reg <P>
     computed online from the running time mean of P over the generating time (FLAG E1
     ``eta_b``: X = <P> − (1 − η_b) E_EXCESS/T, see
     :func:`components.models.battery.leveled_regulator_input`).
@@ -123,7 +123,7 @@ class Power(Component):
             choices=_MODE_CHOICES,
         ),
         # --- outputs (design.md) ------------------------------------------------------
-        out("delivered_power", "W", "power the regulator delivers to the bus now (P_D, less if the battery is empty)"),
+        out("bus_power", "W", "power the regulator delivers to the bus now (P_D, less if the battery is empty)"),
         out("battery_power", "W", "power at the battery terminal, > 0 charging, < 0 discharging"),
         out("state_of_charge", "1", "battery energy / capacity, in [0, 1]", 0.5, min=0.0, max=1.0),
         out("battery_energy", "J", "energy stored in the battery", min=0.0),
@@ -288,7 +288,7 @@ class Power(Component):
             else:
                 reg_loss = (1.0 - eta) * source
         o = self.outputs
-        o["delivered_power"] = delivered
+        o["bus_power"] = delivered
         o["battery_power"] = battery
         o["state_of_charge"] = min(max(self._energy / self._capacity, 0.0), 1.0)
         o["battery_energy"] = self._energy

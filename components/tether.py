@@ -17,16 +17,16 @@ Each macro step (docs/design.md, "Step semantics"):
    ===================  =========================================================================
    IDLE                 open circuit, I = 0
    GENERATOR_MAX_POWER  maximum load power (eqs 140–141b; bare: over ϕ_A)
-   GENERATOR_LIMITED    §14.2 (FLAGs K1–K3): clip to ``power_upper`` on the high-efficiency
+   GENERATOR_LIMITED    §14.2 (FLAGs K1–K3): clip to ``power_upper_cmd`` on the high-efficiency
                         side; with a contactor (contactor, bare + contactor) ramp I_ia0 by
-                        ``ion_current_step`` up to ``ion_current_cap`` below ``power_lower``
+                        ``ion_current_step`` up to ``ion_current_cap_cmd`` below ``power_lower_cmd``
                         (cap = command: fixed I_ia0); pure bare tether: the upper limit only
-   THRUSTER_CURRENT     eq. 4d at I = ``setpoint`` (A) — contactor tether only
-   THRUSTER_VOLTAGE     eq. 4d at V_PS = ``setpoint`` (V); off below V_PS(I_ia0)
-   THRUSTER_POWER       I V_PS(I) = ``setpoint`` (W)
-   THRUSTER_THRUST      I = F/(L B sin θ_LB), F = ``setpoint`` (N, FLAG K4)
+   THRUSTER_CURRENT     eq. 4d at I = ``setpoint_cmd`` (A) — contactor tether only
+   THRUSTER_VOLTAGE     eq. 4d at V_PS = ``setpoint_cmd`` (V); off below V_PS(I_ia0)
+   THRUSTER_POWER       I V_PS(I) = ``setpoint_cmd`` (W)
+   THRUSTER_THRUST      I = F/(L B sin θ_LB), F = ``setpoint_cmd`` (N, FLAG K4)
    BARE_THRUSTER        bare tether only: φ_A = 0, bare length ``bare_length``, thrust cap
-                        ``thrust_cap`` (N, 0 = none) by 100 m shortening (§5.4, §5.7.2)
+                        ``thrust_cap_cmd`` (N, 0 = none) by 100 m shortening (§5.4, §5.7.2)
    ===================  =========================================================================
 
    A mode the anode model cannot run (a contactor-thruster mode on a bare tether, a bare
@@ -449,26 +449,26 @@ class Tether(Component):
             choices=_MODE_CHOICES,
         ),
         inp(
-            "setpoint",
+            "setpoint_cmd",
             "",
             "thruster set point: A (current), V (voltage), W (power) or N (thrust)",
-            "controller.setpoint",
+            "controller.setpoint_cmd",
             start=0.0,
             min=0.0,
         ),
         inp(
-            "power_upper",
+            "power_upper_cmd",
             "W",
             "generator upper limit UL on I² R_L (FLAG K3)",
-            "controller.power_upper",
+            "controller.power_upper_cmd",
             start=20.0e3,
             min=0.0,
         ),
         inp(
-            "power_lower",
+            "power_lower_cmd",
             "W",
             "generator lower limit LL (0 = none; not for a pure bare tether)",
-            "controller.power_lower",
+            "controller.power_lower_cmd",
             start=19.5e3,
             min=0.0,
         ),
@@ -481,9 +481,9 @@ class Tether(Component):
             min=0.0,
         ),
         inp(
-            "ion_current_cap", "A", "cap of the I_ia0 ramp (FLAG K1)", "controller.ion_current_cap", start=2.0, min=0.0
+            "ion_current_cap_cmd", "A", "cap of the I_ia0 ramp (FLAG K1)", "controller.ion_current_cap_cmd", start=2.0, min=0.0
         ),
-        inp("thrust_cap", "N", "bare-thruster thrust cap (0 = none)", "controller.thrust_cap", start=0.0, min=0.0),
+        inp("thrust_cap_cmd", "N", "bare-thruster thrust cap (0 = none)", "controller.thrust_cap_cmd", start=0.0, min=0.0),
         # --- outputs (design.md) ----------------------------------------------------------
         out("current", "A", "circuit (load/cathode) current, all tethers; along the EMF (up) when generating", min=0.0),
         out("induced_voltage", "V", "V_ind = |(v × B)·L(T) û_r| (eq. 2b)", min=0.0),
@@ -493,7 +493,7 @@ class Tether(Component):
         out("impedance_drop", "V", "I Z_I", min=0.0),
         out("resistance", "ohm", "effective tether resistance R_T(T)/N (eq. 85)", min=0.0),
         out("temperature", "K", "tether temperature (eq. 97)", 200.0, min=0.0),
-        out("length", "m", "tether length L(T) (eq. 85b)", min=0.0),
+        out("length_actual", "m", "tether length L(T) at the current temperature (eq. 85b; parameter length is L0)", min=0.0),
         out("load_power", "W", "load power I² R_L (generator modes; 0 otherwise)", min=0.0),
         out("load_voltage", "V", "load voltage I R_L (generator modes; 0 with no current)", min=0.0),
         out("load_resistance", "ohm", "load resistance R_L (generator modes; 0 with no current)", min=0.0),
@@ -702,7 +702,7 @@ class Tether(Component):
         o["impedance"] = z_i
         o["resistance"] = resistance
         o["temperature"] = temp
-        o["length"] = length
+        o["length_actual"] = length
         o["f_em_eci"] = vec(force)
         o["thrust"] = thrust
         o["force_along_track"] = geom.along_track(force)
@@ -745,13 +745,13 @@ class Tether(Component):
                 return op.limited_generator(
                     circuit_for,
                     ion_cmd,
-                    x["ion_current_cap"],
-                    x["power_upper"],
-                    x["power_lower"],
+                    x["ion_current_cap_cmd"],
+                    x["power_upper_cmd"],
+                    x["power_lower_cmd"],
                     p["ion_current_step"],
                 )
             circuit = circuit_for(ion_cmd)
-            sp = x["setpoint"]
+            sp = x["setpoint_cmd"]
             if mode is Mode.THRUSTER_CURRENT:
                 return op.thruster_at_current(circuit, sp)
             if mode is Mode.THRUSTER_VOLTAGE:
@@ -793,12 +793,12 @@ class Tether(Component):
                 impedance=z_i,
                 n_tethers=cond.n_tethers,
                 contactor=contactor,
-                power_upper=x["power_upper"] if limited else None,
-                power_lower=x["power_lower"] if limited else 0.0,
-                ion_current_cap=x["ion_current_cap"] if limited else None,
+                power_upper=x["power_upper_cmd"] if limited else None,
+                power_lower=x["power_lower_cmd"] if limited else 0.0,
+                ion_current_cap=x["ion_current_cap_cmd"] if limited else None,
                 ion_current_step=p["ion_current_step"],
             )
-        cap = x["thrust_cap"]
+        cap = x["thrust_cap_cmd"]
         return op.bare_thruster_point(
             induced_voltage=v_ind,
             length=length,

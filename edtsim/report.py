@@ -362,8 +362,8 @@ def figure_specs(category: str, anode_model: str) -> list[FigureSpec]:
 
     def power_panels(data: RunData, summary: Mapping[str, Any]) -> list[Panel]:
         lines = [Line("tether.load_power", "generated P = I²R_L", 1e-3)]
-        if data.has("power.delivered_power"):
-            lines.append(Line("power.delivered_power", "delivered to the bus", 1e-3))
+        if data.has("power.bus_power"):
+            lines.append(Line("power.bus_power", "delivered to the bus", 1e-3))
         p_d = _get(summary, "power.delivered_W")
         hl = ((p_d * 1e-3, "battery-leveled P_D = η_reg⟨P⟩ (eq. 137)"),) if _finite(p_d) else ()
         return [Panel("power [kW]", tuple(lines), hlines=hl)]

@@ -13,9 +13,10 @@ battery is nearly full::
             = p_upper_max − (p_upper_max − p_upper_min)·(soc − soc_knee)/(soc_full − soc_knee)
             = p_upper_min                                           soc ≥ soc_full
 
-Outputs: mode = GENERATOR_LIMITED (2) with power_upper = UL and power_lower = 0 (no lower
-limit, so no gas-feed ramp), ion_current_cmd / ion_current_cap passed as parameters,
-setpoint = thrust_cap = 0, protection_state = 1 while derated (UL < p_upper_max), else 0.
+Outputs: mode = GENERATOR_LIMITED (2) with power_upper_cmd = UL and power_lower_cmd = 0 (no
+lower limit, so no gas-feed ramp), ion_current_cmd / ion_current_cap_cmd passed from the
+parameters, setpoint_cmd = thrust_cap_cmd = 0, protection_state = 1 while derated
+(UL < p_upper_max), else 0.
 
 Run (then ``edtsim run SCENARIO --transport ros2 --external controller``)::
 
@@ -57,12 +58,12 @@ INPUTS = (
 #: the controller's outputs: topic /edt/controller/<name>, message type
 OUTPUTS = (
     ("mode", Int32),
-    ("setpoint", Float64),
-    ("power_upper", Float64),
-    ("power_lower", Float64),
+    ("setpoint_cmd", Float64),
+    ("power_upper_cmd", Float64),
+    ("power_lower_cmd", Float64),
     ("ion_current_cmd", Float64),
-    ("ion_current_cap", Float64),
-    ("thrust_cap", Float64),
+    ("ion_current_cap_cmd", Float64),
+    ("thrust_cap_cmd", Float64),
     ("protection_state", Int32),
 )
 GENERATOR_LIMITED = 2
@@ -131,12 +132,12 @@ class ExternalController(Node):
         ul = upper_limit(u["state_of_charge"], **self.law)
         out = {
             "mode": GENERATOR_LIMITED,
-            "setpoint": 0.0,
-            "power_upper": ul,
-            "power_lower": 0.0,
+            "setpoint_cmd": 0.0,
+            "power_upper_cmd": ul,
+            "power_lower_cmd": 0.0,
             "ion_current_cmd": float(self.get_parameter("ion_current").value),
-            "ion_current_cap": float(self.get_parameter("ion_current_cap").value),
-            "thrust_cap": 0.0,
+            "ion_current_cap_cmd": float(self.get_parameter("ion_current_cap").value),
+            "thrust_cap_cmd": 0.0,
             "protection_state": 1 if ul < self.law["p_upper_max"] else 0,
         }
         for name, value in out.items():

@@ -156,21 +156,6 @@ class ScalarVar:
         return d
 
 
-#: suffix of a parameter whose name is also an input or output of the same component
-PARAMETER_SUFFIX = "_parameter"
-
-
-def fmi_base_name(cls: type[Component], sig: Signal) -> str:
-    """FMI base name of a signal: its own name, except a parameter that shares its name with
-    an input or output of the component (the controller's ``setpoint``, the tether's
-    ``length``) is called ``<name>_parameter`` — FMI variable names must be unique."""
-    if sig.causality is Causality.PARAMETER:
-        others = {s.name for s in cls.SIGNALS if s.causality is not Causality.PARAMETER}
-        if sig.name in others:
-            return sig.name + PARAMETER_SUFFIX
-    return sig.name
-
-
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     """Every FMI scalar variable of a component, in value-reference order.
 
@@ -178,11 +163,10 @@ def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     """
     out: list[ScalarVar] = []
     for sig in cls.SIGNALS:
-        base = fmi_base_name(cls, sig)
         if sig.is_vector:
-            out.extend(ScalarVar(variable_name(base, i), sig, i) for i in range(3))
+            out.extend(ScalarVar(variable_name(sig.name, i), sig, i) for i in range(3))
         else:
-            out.append(ScalarVar(base, sig))
+            out.append(ScalarVar(sig.name, sig))
     seen: set[str] = set()
     dupes = [v.name for v in out if v.name in seen or seen.add(v.name)]
     if dupes:

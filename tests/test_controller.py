@@ -11,12 +11,12 @@ from components.modes import Mode
 DT = 10 * NS_PER_S
 REQUIRED_OUTPUTS = {
     "mode",
-    "setpoint",
-    "power_upper",
-    "power_lower",
+    "setpoint_cmd",
+    "power_upper_cmd",
+    "power_lower_cmd",
     "ion_current_cmd",
-    "ion_current_cap",
-    "thrust_cap",
+    "ion_current_cap_cmd",
+    "thrust_cap_cmd",
 }
 
 
@@ -70,10 +70,10 @@ def test_every_strategy_outputs(strategy, mode, setpoint):
         o = evaluate(Controller(**kw), {"in_eclipse": in_eclipse, "state_of_charge": 0.01})
         assert o["mode"] == int(mode)
         assert isinstance(o["mode"], int)
-        assert o["setpoint"] == setpoint
-        assert (o["power_upper"], o["power_lower"]) == (25e3, 24.5e3)
-        assert (o["ion_current_cmd"], o["ion_current_cap"]) == (1.0, 2.0)
-        assert o["thrust_cap"] == 1.5
+        assert o["setpoint_cmd"] == setpoint
+        assert (o["power_upper_cmd"], o["power_lower_cmd"]) == (25e3, 24.5e3)
+        assert (o["ion_current_cmd"], o["ion_current_cap_cmd"]) == (1.0, 2.0)
+        assert o["thrust_cap_cmd"] == 1.5
         assert o["protection_state"] == PROTECTION_NONE
 
 
@@ -88,11 +88,11 @@ def test_mixed_mode_switches_on_eclipse():
     for ecl, o in zip(seq, got):
         if ecl:
             assert o["mode"] == int(Mode.GENERATOR_LIMITED)
-            assert (o["power_upper"], o["power_lower"]) == (25e3, 24.5e3)
-            assert o["setpoint"] == 0.0
+            assert (o["power_upper_cmd"], o["power_lower_cmd"]) == (25e3, 24.5e3)
+            assert o["setpoint_cmd"] == 0.0
         else:
             assert o["mode"] == int(Mode.THRUSTER_POWER)
-            assert o["setpoint"] == 12e3
+            assert o["setpoint_cmd"] == 12e3
 
 
 def test_full_battery_protection_with_hysteresis():
@@ -108,8 +108,8 @@ def test_full_battery_protection_with_hysteresis():
     for o, active in zip(outs, expected):
         if active:
             assert o["mode"] == int(Mode.GENERATOR_LIMITED)
-            assert o["power_upper"] == demand
-            assert o["power_lower"] == 0.0
+            assert o["power_upper_cmd"] == demand
+            assert o["power_lower_cmd"] == 0.0
             assert o["protection_state"] == PROTECTION_FULL
         else:
             assert o["mode"] == int(Mode.GENERATOR_MAX_POWER)
@@ -119,9 +119,9 @@ def test_full_battery_protection_with_hysteresis():
 def test_full_battery_protection_keeps_the_lower_of_ul_and_demand():
     c = Controller(strategy="limited", power_upper=20e3, power_lower=19.5e3, battery_protection=True)
     o = evaluate(c, {"state_of_charge": 0.99, "regulator_demand": 25e3})
-    assert o["power_upper"] == 20e3 and o["power_lower"] == 0.0
+    assert o["power_upper_cmd"] == 20e3 and o["power_lower_cmd"] == 0.0
     o = evaluate(c, {"state_of_charge": 0.99, "regulator_demand": 15e3}, t0=False)
-    assert o["power_upper"] == 15e3
+    assert o["power_upper_cmd"] == 15e3
 
 
 def test_protection_disabled_by_default_leaves_thesis_behaviour():
@@ -130,7 +130,7 @@ def test_protection_disabled_by_default_leaves_thesis_behaviour():
     assert o["mode"] == int(Mode.GENERATOR_MAX_POWER) and o["protection_state"] == PROTECTION_NONE
     c = Controller(strategy="thruster_power", setpoint=10e3)
     o = evaluate(c, {"state_of_charge": 0.0})
-    assert o["setpoint"] == 10e3
+    assert o["setpoint_cmd"] == 10e3
 
 
 @pytest.mark.parametrize(
@@ -145,29 +145,29 @@ def test_protection_disabled_by_default_leaves_thesis_behaviour():
 def test_low_battery_reduces_thruster_setpoint_with_hysteresis(strategy, setpoint, mode, reduced):
     c = Controller(strategy=strategy, setpoint=setpoint, battery_protection=True, soc_low=0.2, soc_low_release=0.3)
     o = evaluate(c, {"state_of_charge": 0.5, "supply_power": 15e3, "thrust": 0.8})
-    assert o["setpoint"] == setpoint
+    assert o["setpoint_cmd"] == setpoint
     o = evaluate(c, {"state_of_charge": 0.19}, t0=False)
-    assert o["mode"] == int(mode) and o["setpoint"] == pytest.approx(reduced)
+    assert o["mode"] == int(mode) and o["setpoint_cmd"] == pytest.approx(reduced)
     assert o["protection_state"] == PROTECTION_EMPTY
     # the reduced operating point feeds back; the latch holds the entry value
     o = evaluate(c, {"state_of_charge": 0.25, "supply_power": 7.5e3}, t0=False)
-    assert o["setpoint"] == pytest.approx(reduced)
+    assert o["setpoint_cmd"] == pytest.approx(reduced)
     o = evaluate(c, {"state_of_charge": 0.31}, t0=False)
-    assert o["setpoint"] == setpoint and o["protection_state"] == PROTECTION_NONE
+    assert o["setpoint_cmd"] == setpoint and o["protection_state"] == PROTECTION_NONE
 
 
 def test_low_battery_fraction_zero_switches_thruster_off():
     c = Controller(strategy="thruster_power", setpoint=10e3, battery_protection=True, low_soc_setpoint_fraction=0.0)
     o = evaluate(c, {"state_of_charge": 0.1})
-    assert o["mode"] == int(Mode.IDLE) and o["setpoint"] == 0.0
+    assert o["mode"] == int(Mode.IDLE) and o["setpoint_cmd"] == 0.0
 
 
 def test_low_battery_bare_thruster_scales_thrust_cap_or_latched_thrust():
     c = Controller(strategy="bare_thruster", thrust_cap=2.0, battery_protection=True)
-    assert evaluate(c, {"state_of_charge": 0.1})["thrust_cap"] == pytest.approx(1.0)
+    assert evaluate(c, {"state_of_charge": 0.1})["thrust_cap_cmd"] == pytest.approx(1.0)
     c = Controller(strategy="bare_thruster", battery_protection=True)  # uncapped: latch the thrust
     o = evaluate(c, {"state_of_charge": 0.1, "thrust": 3.0})
-    assert o["mode"] == int(Mode.BARE_THRUSTER) and o["thrust_cap"] == pytest.approx(1.5)
+    assert o["mode"] == int(Mode.BARE_THRUSTER) and o["thrust_cap_cmd"] == pytest.approx(1.5)
 
 
 def test_mixed_mode_low_battery_latches_at_first_thrusting_step():
@@ -175,7 +175,7 @@ def test_mixed_mode_low_battery_latches_at_first_thrusting_step():
     o = evaluate(c, {"in_eclipse": True, "state_of_charge": 0.1, "supply_power": 0.0})
     assert o["mode"] == int(Mode.GENERATOR_LIMITED)  # low SoC does not touch the generator
     o = evaluate(c, {"in_eclipse": False}, t0=False)
-    assert o["mode"] == int(Mode.THRUSTER_POWER) and o["setpoint"] == pytest.approx(6e3)
+    assert o["mode"] == int(Mode.THRUSTER_POWER) and o["setpoint_cmd"] == pytest.approx(6e3)
 
 
 def test_state_roundtrip_restores_protection_memory():

@@ -132,10 +132,18 @@ def test_vectors_are_three_scalars_named_with_fmi_array_indices(fmus):
     assert variable_name("r_eci", 2) == "r_eci[3]"
 
 
-def test_parameter_sharing_a_name_with_an_output_gets_a_suffix():
+def test_fmi_names_are_the_declared_names():
+    """No component declares a name twice, so every FMU variable is the signal's own name."""
+    for cls in CLASSES.values():
+        names = [s.name for s in cls.SIGNALS]
+        assert len(names) == len(set(names)), cls.__name__
+        assert {v.signal.name for v in scalar_variables(cls)} == set(names)
+        assert {v.name for v in scalar_variables(cls) if not v.signal.is_vector} == {
+            s.name for s in cls.SIGNALS if not s.is_vector
+        }
     tether = {v.name: v for v in scalar_variables(CLASSES["tether"])}
-    assert tether["length"].signal.causality is Causality.OUTPUT
-    assert tether["length_parameter"].signal.causality is Causality.PARAMETER
+    assert tether["length"].signal.causality is Causality.PARAMETER
+    assert tether["length_actual"].signal.causality is Causality.OUTPUT
 
 
 @pytest.mark.parametrize(

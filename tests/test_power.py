@@ -61,7 +61,7 @@ def test_constant_load_levels_to_097_P_and_battery_idle():
     p = Power()
     outs = run(p, [{"load_power": 25e3, "mode": GEN}] * 50)
     for o in outs:
-        assert o["delivered_power"] == pytest.approx(0.97 * 25e3, rel=1e-12)
+        assert o["bus_power"] == pytest.approx(0.97 * 25e3, rel=1e-12)
         assert o["battery_power"] == pytest.approx(0.0, abs=1e-6)
         assert o["state_of_charge"] == pytest.approx(0.5, abs=1e-12)
         assert o["regulator_loss"] == pytest.approx(0.03 * 25e3, rel=1e-9)
@@ -81,7 +81,7 @@ def test_fixed_delivered_power_square_wave_exact_battery():
         expected = 5e6 + (1e5 if k % 2 == 0 else 0.0)
         assert o["battery_energy"] == pytest.approx(expected, abs=1e-6)
         assert o["battery_power"] == pytest.approx(1e4 if k % 2 == 0 else -1e4)
-        assert o["delivered_power"] == pytest.approx(0.97 * 20e3)
+        assert o["bus_power"] == pytest.approx(0.97 * 20e3)
     assert outs[-1]["energy_excess"] == pytest.approx(10 * 1e5)
     assert outs[-1]["energy_deficit"] == pytest.approx(10 * 1e5)
 
@@ -106,7 +106,7 @@ def test_full_battery_spills_and_empty_battery_leaves_load_unserved():
     assert o["energy_spilled"] == pytest.approx(9e4)
     assert o["spilled_power"] == pytest.approx(1e4)
     assert o["battery_power"] == 0.0
-    assert o["delivered_power"] == pytest.approx(0.97 * 20e3)
+    assert o["bus_power"] == pytest.approx(0.97 * 20e3)
     # now discharge at 15 kW: 1e5 J lasts 6.667 s of the 10 s steps, then unserved
     for k in range(2):
         p.set_inputs({"load_power": 5e3})
@@ -115,7 +115,7 @@ def test_full_battery_spills_and_empty_battery_leaves_load_unserved():
     assert o["state_of_charge"] == 0.0
     assert o["energy_unserved"] == pytest.approx(2 * 15e3 * 10.0 - cap)
     assert o["unserved_power"] == pytest.approx(15e3)
-    assert o["delivered_power"] == pytest.approx(0.97 * 5e3)  # the bus gets only η_reg P
+    assert o["bus_power"] == pytest.approx(0.97 * 5e3)  # the bus gets only η_reg P
     assert balance(o, 0.9 * cap) == pytest.approx(0.0, abs=1e-6)
 
 
@@ -152,7 +152,7 @@ def test_thruster_external_source_accounted():
     assert o["external_energy"] == pytest.approx(3 * 10e3 * 10.0)
     assert o["supply_energy"] == pytest.approx(3 * 9.7e3 * 10.0)
     assert o["state_of_charge"] == 0.5
-    assert o["delivered_power"] == 0.0
+    assert o["bus_power"] == 0.0
     assert balance(o, p.params["initial_state_of_charge"] * p.params["battery_capacity"]) == pytest.approx(0, abs=1e-6)
 
 

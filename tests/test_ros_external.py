@@ -91,7 +91,7 @@ def test_the_graph_runs_with_the_external_controller_example(tmp_path, example):
     assert set(rec.topics) == {s.topic for s in topic_map()} | {"/clock"}
     s = rec.series()
     mode = s["/edt/controller/mode"].values
-    ul = s["/edt/controller/power_upper"].values
+    ul = s["/edt/controller/power_upper_cmd"].values
     soc = s["/edt/power/state_of_charge"].values
     load = s["/edt/tether/load_power"].values
     assert len(ul) == 201 and set(mode.tolist()) == {int(Mode.GENERATOR_LIMITED)}

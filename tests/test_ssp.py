@@ -72,8 +72,8 @@ def test_parameter_bindings_hold_the_scenario(ssp):
     sets = {ps.name: ps for b in ssd.system.parameterBindings for ps in b.parameterValues}
     assert set(sets) == {"baseline", "baseline-initial-inputs"}
     bound = {p.name: p for p in sets["baseline"].parameters}
-    assert float(bound["tether.length_parameter"].value) == 15e3
-    assert bound["tether.length_parameter"].unit == "m"
+    assert float(bound["tether.length"].value) == 15e3
+    assert bound["tether.length"].unit == "m"
     assert float(bound["orbit.epoch_unix"].value) == scenario.epoch_unix
     assert bound["controller.strategy"].type == "String"
     n_params = sum(1 for cls in CLASSES.values() for v in scalar_variables(cls) if v.causality == "parameter")

@@ -27,12 +27,12 @@ DESIGN_INPUTS = {
     "cos_zenith",
     "earth_view_factor",
     "mode",
-    "setpoint",
-    "power_upper",
-    "power_lower",
+    "setpoint_cmd",
+    "power_upper_cmd",
+    "power_lower_cmd",
     "ion_current_cmd",
-    "ion_current_cap",
-    "thrust_cap",
+    "ion_current_cap_cmd",
+    "thrust_cap_cmd",
 }
 DESIGN_OUTPUTS = {
     "current",
@@ -43,7 +43,7 @@ DESIGN_OUTPUTS = {
     "impedance_drop",
     "resistance",
     "temperature",
-    "length",
+    "length_actual",
     "load_power",
     "load_voltage",
     "load_resistance",
@@ -103,13 +103,13 @@ def test_initialize_baseline_generator():
     cond = Conductor()
     assert o["temperature"] == 200.0
     assert o["resistance"] == pytest.approx(cond.resistance(200.0), rel=1e-14)
-    assert o["length"] == pytest.approx(cond.length(200.0), rel=1e-14)
+    assert o["length_actual"] == pytest.approx(cond.length(200.0), rel=1e-14)
     r = t.inputs["r_eci"][0]
     v = t.inputs["v_eci"][1]
-    assert o["induced_voltage"] == pytest.approx(v * 3e-5 * o["length"], rel=1e-12)
+    assert o["induced_voltage"] == pytest.approx(v * 3e-5 * o["length_actual"], rel=1e-12)
     assert o["load_power"] > 20e3 and o["has_operating_point"] and o["model_valid"]
     assert o["force_along_track"] == pytest.approx(-o["thrust"], rel=1e-12)  # drag
-    assert o["thrust"] == pytest.approx(o["current"] * o["length"] * 3e-5, rel=1e-12)
+    assert o["thrust"] == pytest.approx(o["current"] * o["length_actual"] * 3e-5, rel=1e-12)
     assert o["ohmic_heat"] == pytest.approx(o["current"] ** 2 * o["resistance"], rel=1e-12)
     assert o["p_max_available"] == pytest.approx(o["load_power"])
     assert o["gas_mass_flow"] > 0 and o["cathode_gas_mass_flow"] > 0
@@ -119,7 +119,7 @@ def test_initialize_baseline_generator():
 
 def test_rollback_reproduces_a_step_bit_for_bit():
     t = Tether(ionization_fraction=0.5)
-    t.set_inputs({"mode": int(Mode.GENERATOR_LIMITED), "power_upper": 25e3, "power_lower": 24e3})
+    t.set_inputs({"mode": int(Mode.GENERATOR_LIMITED), "power_upper_cmd": 25e3, "power_lower_cmd": 24e3})
     t.initialize(0)
     run(t, 5)
     state = t.get_state()
@@ -173,13 +173,13 @@ def test_thruster_modes_through_component():
         (Mode.THRUSTER_POWER, 40e3, "supply_power"),
         (Mode.THRUSTER_THRUST, 2.0, "thrust"),
     ):
-        t.set_inputs({"mode": int(mode), "setpoint": sp})
+        t.set_inputs({"mode": int(mode), "setpoint_cmd": sp})
         t.initialize(0)
         o = t.get_outputs()
         assert o[key] == pytest.approx(sp, rel=1e-9)
         assert o["force_along_track"] > 0 and o["load_power"] == 0.0 and o["p_max_available"] == 0.0
         assert o["efficiency"] == pytest.approx(o["induced_voltage"] / o["supply_voltage"], rel=1e-12)
-    t.set_inputs({"mode": int(Mode.THRUSTER_VOLTAGE), "setpoint": 1000.0})
+    t.set_inputs({"mode": int(Mode.THRUSTER_VOLTAGE), "setpoint_cmd": 1000.0})
     t.step(0, DT)
     o = t.get_outputs()
     assert o["current"] == 0.0 and o["validity_code"] & op.FLAG_THRUSTER_OFF and o["model_valid"]
@@ -189,7 +189,7 @@ def test_thruster_modes_through_component():
 def test_limited_generator_raises_ion_current():
     t = Tether()
     t.set_inputs(
-        {"mode": int(Mode.GENERATOR_LIMITED), "power_upper": 40e3, "power_lower": 33e3, "ion_current_cap": 3.0}
+        {"mode": int(Mode.GENERATOR_LIMITED), "power_upper_cmd": 40e3, "power_lower_cmd": 33e3, "ion_current_cap_cmd": 3.0}
     )
     t.initialize(0)
     o = t.get_outputs()
@@ -205,7 +205,7 @@ _J_PER_N = E_CHARGE * math.sqrt(K_B * 1500.0 / (2 * math.pi * M_E))  # J_e∞/n_
 def _night_bare_contactor(**inputs) -> Tether:
     """Bare + 1 A tip contactor, limited 20/19.5 kW, at n_e = 5e10 m-3 (P_max(1 A) ≈ 14 kW < LL)."""
     t = Tether(anode_model="bare_contactor")
-    night = {"n_e": 5e10, "j_e_sat": 5e10 * _J_PER_N, "power_upper": 20e3, "power_lower": 19.5e3}
+    night = {"n_e": 5e10, "j_e_sat": 5e10 * _J_PER_N, "power_upper_cmd": 20e3, "power_lower_cmd": 19.5e3}
     t.set_inputs({"mode": int(Mode.GENERATOR_LIMITED), **night, **inputs})
     t.initialize(0)
     return t
@@ -213,15 +213,15 @@ def _night_bare_contactor(**inputs) -> Tether:
 
 def test_bare_contactor_limited_raises_ion_current():
     """§14.2 step 3 with a bare + 1 A contactor (FLAGs K1, K2); cap = command fixes I_ia0 (step 5)."""
-    o = _night_bare_contactor(ion_current_cap=2.0).get_outputs()
-    fixed = _night_bare_contactor(ion_current_cap=1.0).get_outputs()
+    o = _night_bare_contactor(ion_current_cap_cmd=2.0).get_outputs()
+    fixed = _night_bare_contactor(ion_current_cap_cmd=1.0).get_outputs()
     assert o["p_max_available"] == pytest.approx(fixed["load_power"], rel=1e-12)  # P_max at the commanded 1 A
     assert fixed["ion_current"] == 1.0 and not fixed["validity_code"] & op.FLAG_ION_CURRENT_RAISED
     assert fixed["load_power"] < 19.5e3
     assert 1.0 < o["ion_current"] <= 2.0 and o["validity_code"] & op.FLAG_ION_CURRENT_RAISED
     assert o["load_power"] >= 19.5e3 and o["load_power"] <= 20e3 * (1 + 1e-9)
     # the step below the chosen I_ia0 is not sufficient (smallest sufficient I_ia0, FLAG K2)
-    below = _night_bare_contactor(ion_current_cmd=o["ion_current"] - 0.1, ion_current_cap=o["ion_current"] - 0.1)
+    below = _night_bare_contactor(ion_current_cmd=o["ion_current"] - 0.1, ion_current_cap_cmd=o["ion_current"] - 0.1)
     assert below.get_outputs()["p_max_available"] < 19.5e3
     assert o["gas_mass_flow"] == pytest.approx(o["ion_current"] * fixed["gas_mass_flow"], rel=1e-12)  # eq. 25
     assert o["anode_current"] > o["ion_current"] and o["model_valid"]
@@ -229,7 +229,7 @@ def test_bare_contactor_limited_raises_ion_current():
 
 def test_bare_contactor_limited_step_timing():
     """The full ramp 1 → 2 A (11 bare + contactor maxima) stays well below 0.1 s per step (docs/tether.md)."""
-    t = _night_bare_contactor(n_e=1e10, j_e_sat=1e10 * _J_PER_N, ion_current_cap=2.0)
+    t = _night_bare_contactor(n_e=1e10, j_e_sat=1e10 * _J_PER_N, ion_current_cap_cmd=2.0)
     assert t.get_outputs()["validity_code"] & op.FLAG_ION_CURRENT_AT_CAP
     best = math.inf
     for k in range(3):
@@ -299,7 +299,7 @@ def test_corotating_option_lowers_induced_voltage():
 )
 def test_bare_models_through_component(anode_model, mode):
     t = Tether(anode_model=anode_model)
-    t.set_inputs({"mode": int(mode), "ion_current_cmd": 0.1, "thrust_cap": 0.0})
+    t.set_inputs({"mode": int(mode), "ion_current_cmd": 0.1, "thrust_cap_cmd": 0.0})
     t.initialize(0)
     run(t, 2)
     o = t.get_outputs()
@@ -321,7 +321,7 @@ def test_bare_models_through_component(anode_model, mode):
 )
 def test_unsupported_mode_is_a_step_error(anode_model, mode):
     t = Tether(anode_model=anode_model)
-    t.set_inputs({"mode": int(mode), "setpoint": 10.0})
+    t.set_inputs({"mode": int(mode), "setpoint_cmd": 10.0})
     with pytest.raises(StepError, match="not available"):
         t.initialize(0)
 
