@@ -9,6 +9,7 @@ import math
 E_CHARGE = 1.602176634e-19  # C, elementary charge
 M_E = 9.1093837015e-31  # kg, electron mass
 M_P = 1.67262192369e-27  # kg, proton mass (ion mass = μ m_p, eq 16b)
+AMU = 1.66053906660e-27  # kg, atomic mass constant (ion mass numbers: O+ 16)
 EPS0 = 8.8541878128e-12  # F/m, vacuum permittivity
 K_B = 1.380649e-23  # J/K, Boltzmann constant
 SIGMA_SB = 5.670374419e-8  # W/(m2 K4), Stefan-Boltzmann constant

@@ -6,6 +6,9 @@ its set points; the tether's operating-point solver (the regulator's fast inner 
 finds the electrical operating point that meets them.  Strategies (parameter ``strategy``):
 
 * ``max_power`` → GENERATOR_MAX_POWER: maximum load power (eqs 140–141).
+* ``fixed_load`` → GENERATOR_FIXED_LOAD: the circuit closes through the fixed resistor
+  ``load_resistance`` (Ω); current, load power and efficiency follow from eq. 4a with
+  V_load = I R_L, no maximum-power tracking (a TEMPEST-style generator).
 * ``limited`` → GENERATOR_LIMITED: UL = ``power_upper``, LL = ``power_lower`` (§14.2, FLAGs
   K1–K3; LL = 0 means no lower limit); the tether ramps I_ia0 up to ``ion_current_cap``.
 * ``thruster_current`` → THRUSTER_CURRENT: ``setpoint`` in A (eq. 4d).
@@ -35,7 +38,8 @@ a supervisory feature with memory and hysteresis, of the kind a bus power engine
   the generator is switched to GENERATOR_LIMITED with its upper limit lowered to what the
   bus needs, ``regulator_demand`` = P_D/η_reg (from the power component), and no lower limit,
   so it stops charging the battery instead of spilling; released when the state of charge
-  falls below ``soc_high_release``.
+  falls below ``soc_high_release``.  A fixed-load generator (``fixed_load``) has no regulator to
+  limit and is left as it is.
 * **empty battery** — when the state of charge falls below ``soc_low`` in a thruster mode
   (relevant when the thruster is fed by the battery, ``power.thruster_source = battery``),
   the supply set point is reduced by ``low_soc_setpoint_fraction`` (current, power and
@@ -60,6 +64,7 @@ from components.modes import GENERATOR_MODES, THRUSTER_MODES, Mode
 STRATEGIES = (
     "max_power",
     "limited",
+    "fixed_load",
     "thruster_current",
     "thruster_voltage",
     "thruster_power",
@@ -73,6 +78,7 @@ STRATEGIES = (
 _FIXED_MODE = {
     "max_power": Mode.GENERATOR_MAX_POWER,
     "limited": Mode.GENERATOR_LIMITED,
+    "fixed_load": Mode.GENERATOR_FIXED_LOAD,
     "thruster_current": Mode.THRUSTER_CURRENT,
     "thruster_voltage": Mode.THRUSTER_VOLTAGE,
     "thruster_power": Mode.THRUSTER_POWER,
@@ -83,6 +89,9 @@ _FIXED_MODE = {
 #: unit of ``setpoint`` for the thruster strategies that use it
 _SETPOINT_UNIT = {"thruster_current": "A", "thruster_voltage": "V", "thruster_power": "W", "thruster_thrust": "N"}
 
+#: generator modes whose regulator the full-battery protection can limit (a fixed resistor has none)
+_REGULATED_GENERATOR_MODES = GENERATOR_MODES - {Mode.GENERATOR_FIXED_LOAD}
+
 #: values of the ``protection_state`` output
 PROTECTION_NONE = 0
 PROTECTION_FULL = 1  #: generator upper limit lowered to the bus demand
@@ -91,7 +100,15 @@ PROTECTION_EMPTY = 2  #: thruster supply set point reduced
 _MODE_CHOICES = tuple(int(m) for m in Mode)
 
 #: real-valued command outputs (the tether's inputs of the same names)
-_COMMAND_OUTPUTS = ("setpoint_cmd", "power_upper_cmd", "power_lower_cmd", "ion_current_cmd", "ion_current_cap_cmd", "thrust_cap_cmd")
+_COMMAND_OUTPUTS = (
+    "setpoint_cmd",
+    "power_upper_cmd",
+    "power_lower_cmd",
+    "ion_current_cmd",
+    "ion_current_cap_cmd",
+    "thrust_cap_cmd",
+    "load_resistance_cmd",
+)
 
 
 class Controller(Component):
@@ -108,6 +125,14 @@ class Controller(Component):
         par("ion_current", "A", "nominal contactor ion current I_ia0 (§14.2)", 1.0, min=0.0),
         par("ion_current_cap", "A", "cap of the I_ia0 ramp below LL (FLAG K1)", 2.0, min=0.0, flag="K1"),
         par("thrust_cap", "N", "bare-thruster thrust cap F_max (§5.7.2); 0 = no cap", 0.0, min=0.0),
+        par(
+            "load_resistance",
+            "ohm",
+            "fixed load resistance R_L of strategy fixed_load (required > 0 there; eq. 4a)",
+            0.0,
+            min=0.0,
+            max=1.0e9,
+        ),
         par(
             "mixed_thrust_power",
             "W",
@@ -190,6 +215,7 @@ class Controller(Component):
         out("ion_current_cmd", "A", "commanded nominal ion current I_ia0"),
         out("ion_current_cap_cmd", "A", "commanded cap of the I_ia0 ramp (FLAG K1)"),
         out("thrust_cap_cmd", "N", "commanded bare-thruster thrust cap (0 = none)"),
+        out("load_resistance_cmd", "ohm", "commanded fixed load resistance R_L (GENERATOR_FIXED_LOAD; 0 otherwise)"),
         # --- further outputs ----------------------------------------------------------
         out(
             "protection_state",
@@ -210,6 +236,10 @@ class Controller(Component):
         if strategy in _SETPOINT_UNIT and not p["setpoint"] > 0.0:
             problems.append(
                 FieldProblem("setpoint", p["setpoint"], f"must be > 0 {_SETPOINT_UNIT[strategy]} for {strategy}")
+            )
+        if strategy == "fixed_load" and not p["load_resistance"] > 0.0:
+            problems.append(
+                FieldProblem("load_resistance", p["load_resistance"], "must be > 0 ohm for strategy fixed_load")
             )
         if strategy == "limited":
             if not p["power_upper"] > 0.0:
@@ -284,6 +314,7 @@ class Controller(Component):
             "ion_current_cmd": p["ion_current"],
             "ion_current_cap_cmd": p["ion_current_cap"],
             "thrust_cap_cmd": p["thrust_cap"],
+            "load_resistance_cmd": p["load_resistance"] if strategy == "fixed_load" else 0.0,
         }
         if strategy == "mixed":
             if self.inputs["in_eclipse"]:  # FLAG K5: generate in the shadow
@@ -328,7 +359,7 @@ class Controller(Component):
         if self.params["battery_protection"]:
             self._update_protection(mode)
             demand = float(self.inputs["regulator_demand"])
-            if self._full_active and mode in GENERATOR_MODES and demand > 0.0:
+            if self._full_active and mode in _REGULATED_GENERATOR_MODES and demand > 0.0:
                 upper = demand if mode is Mode.GENERATOR_MAX_POWER else min(cmd["power_upper_cmd"], demand)
                 cmd["mode"] = mode = Mode.GENERATOR_LIMITED
                 cmd["power_upper_cmd"] = upper

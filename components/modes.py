@@ -18,9 +18,10 @@ class Mode(IntEnum):
     THRUSTER_POWER = 5  #: eq 4d at constant supply power (setpoint in W)
     THRUSTER_THRUST = 6  #: eq 4d at constant thrust magnitude (setpoint in N, FLAG K4)
     BARE_THRUSTER = 7  #: §5.4: partly insulated bare thruster at φ_A = 0, thrust cap by 100 m shortening
+    GENERATOR_FIXED_LOAD = 8  #: eq 4a with a fixed load resistance R_L (load_resistance_cmd in Ω), no power tracking
 
 
-GENERATOR_MODES = frozenset({Mode.GENERATOR_MAX_POWER, Mode.GENERATOR_LIMITED})
+GENERATOR_MODES = frozenset({Mode.GENERATOR_MAX_POWER, Mode.GENERATOR_LIMITED, Mode.GENERATOR_FIXED_LOAD})
 THRUSTER_MODES = frozenset(
     {Mode.THRUSTER_CURRENT, Mode.THRUSTER_VOLTAGE, Mode.THRUSTER_POWER, Mode.THRUSTER_THRUST, Mode.BARE_THRUSTER}
 )

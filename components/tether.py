@@ -6,11 +6,16 @@ Each macro step (docs/design.md, "Step semantics"):
 1. the tether temperature T (eq. 97, the only continuous state) is integrated over the step
    with the new environment inputs held and the ohmic heat of the previous operating point
    (the current distribution is held, so Q_OHM scales with R_T(T)/R_T(T_prev); FLAG B8 for
-   bare tethers);
+   bare tethers); with ``thermal_model = fixed`` T stays at ``fixed_temperature`` (ODE off) and
+   L(T), R_T(T) follow from it; ``fixed_resistance`` > 0 holds R_T itself (the bare wire's σ is
+   then L(T)/(R_T N A));
 2. the operating point is solved at the end time with L(T), R_T(T) (eq. 85) and the inputs:
    V_ind = (v × B)·L(T) û_r (eq. 2b; inertial v by default, the co-rotating-plasma velocity
    v − ω_E × r is the option ``velocity_frame = corotating``), J_e∞ = ``j_e_sat``, Z_I(n_e)
-   (eq. 113), and the mode and set points of the controller:
+   (eq. 113), the cathode drop of eqs 82–83 (``cathode_model = ideal``: ΔV_C = 0, ideal contact),
+   the OML ion collection of a bare generator's negative part when ``ion_collection`` is on
+   (FLAG B9, ion mass ``ion_mass_number``; off by default as in the thesis), and the mode and
+   set points of the controller:
 
    ===================  =========================================================================
    mode                 operating point (components.models.operating)
@@ -21,6 +26,8 @@ Each macro step (docs/design.md, "Step semantics"):
                         side; with a contactor (contactor, bare + contactor) ramp I_ia0 by
                         ``ion_current_step`` up to ``ion_current_cap_cmd`` below ``power_lower_cmd``
                         (cap = command: fixed I_ia0); pure bare tether: the upper limit only
+   GENERATOR_FIXED_LOAD eq. 4a closed through R_L = ``load_resistance_cmd`` (Ω): contactor
+                        V_ind − V_loss(I) = I R_L; bare: V_load(ϕ_A) = I_L R_L (no power tracking)
    THRUSTER_CURRENT     eq. 4d at I = ``setpoint_cmd`` (A) — contactor tether only
    THRUSTER_VOLTAGE     eq. 4d at V_PS = ``setpoint_cmd`` (V); off below V_PS(I_ia0)
    THRUSTER_POWER       I V_PS(I) = ``setpoint_cmd`` (W)
@@ -68,7 +75,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from components.constants import E_CHARGE, K_B, M_E, OMEGA_EARTH_SIDEREAL, R_EARTH
+from components.constants import AMU, E_CHARGE, K_B, M_E, OMEGA_EARTH_SIDEREAL, R_EARTH
 from components.contract import (
     NS_PER_S,
     Component,
@@ -83,7 +90,13 @@ from components.contract import (
     vec,
 )
 from components.models import operating as op
-from components.models.cathode import CATHODE_MASS_FLOW_MODELS, CathodeModel, cathode_mass_flow
+from components.models.cathode import (
+    CATHODE_MASS_FLOW_MODELS,
+    CATHODE_MODELS,
+    CathodeModel,
+    IdealCathode,
+    cathode_mass_flow,
+)
 from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
 from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
 from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
@@ -275,6 +288,12 @@ class Tether(Component):
         ),
         par("cathode_exit_radius", "m", "cathode exit radius a0 (eq. 83)", 0.05, min=1e-4, max=10.0),
         choice(
+            "cathode_model",
+            "cathode drop: contactor (eqs 82–83) or ideal (ΔV_C = 0, ideal contact at the host end)",
+            CATHODE_MODELS,
+            "contactor",
+        ),
+        choice(
             "cathode_mass_flow_model",
             "cathode gas flow: thesis (0.035 √M kg/(A·yr)) or acoustic (√(m_i m_e)/e) (FLAG C2)",
             CATHODE_MASS_FLOW_MODELS,
@@ -326,8 +345,40 @@ class Tether(Component):
             min=1.0,
             max=1e4,
         ),
+        par(
+            "ion_collection",
+            "",
+            "bare generator: OML ion collection on the negatively biased part (off: neglected, thesis; FLAG B9)",
+            False,
+            kind=Kind.BOOLEAN,
+            flag="B9",
+        ),
+        par(
+            "ion_mass_number",
+            "1",
+            "mass number of the ion collected by ion_collection (dominant ionospheric ion O+: 16)",
+            16.0,
+            min=1.0,
+            max=300.0,
+            flag="B9",
+        ),
         # --- parameters: thermal (§2.5.5, eqs 97–103) ------------------------------------
-        par("initial_temperature", "K", "tether temperature at t0", 200.0, min=20.0, max=1000.0),
+        choice(
+            "thermal_model",
+            "ode: lumped temperature of eq. 97 (thesis); fixed: T = fixed_temperature, the ODE off",
+            ("ode", "fixed"),
+            "ode",
+        ),
+        par("fixed_temperature", "K", "tether temperature of thermal_model = fixed", 293.15, min=20.0, max=1000.0),
+        par(
+            "fixed_resistance",
+            "ohm",
+            "effective tether resistance R_T (all tethers in parallel) held fixed; 0 = R_T(T) of eq. 85",
+            0.0,
+            min=0.0,
+            max=1.0e9,
+        ),
+        par("initial_temperature", "K", "tether temperature at t0 (thermal_model = ode)", 200.0, min=20.0, max=1000.0),
         par(
             "specific_heat",
             "J/(kg.K)",
@@ -484,6 +535,14 @@ class Tether(Component):
             "ion_current_cap_cmd", "A", "cap of the I_ia0 ramp (FLAG K1)", "controller.ion_current_cap_cmd", start=2.0, min=0.0
         ),
         inp("thrust_cap_cmd", "N", "bare-thruster thrust cap (0 = none)", "controller.thrust_cap_cmd", start=0.0, min=0.0),
+        inp(
+            "load_resistance_cmd",
+            "ohm",
+            "fixed load resistance R_L of GENERATOR_FIXED_LOAD",
+            "controller.load_resistance_cmd",
+            start=0.0,
+            min=0.0,
+        ),
         # --- outputs (design.md) ----------------------------------------------------------
         out("current", "A", "circuit (load/cathode) current, all tethers; along the EMF (up) when generating", min=0.0),
         out("induced_voltage", "V", "V_ind = |(v × B)·L(T) û_r| (eq. 2b)", min=0.0),
@@ -566,10 +625,14 @@ class Tether(Component):
         p = self.params
         self._conductor = conductor_of(p)
         self._has_contactor = p["anode_model"] in ("contactor", "bare_contactor")
+        self._fixed_temperature = p["thermal_model"] == "fixed"
+        #: μ = √(m_e/m_i) of the bare generator's ion collection (0: neglected, the thesis)
+        self._ion_mass_ratio = math.sqrt(M_E / (p["ion_mass_number"] * AMU)) if p["ion_collection"] else 0.0
         self._reset_state()
 
     def _reset_state(self) -> None:
-        self._temperature = float(self.params["initial_temperature"])
+        p = self.params
+        self._temperature = float(p["fixed_temperature"] if self._fixed_temperature else p["initial_temperature"])
         self._ohmic_heat = 0.0
         self._ohmic_resistance = 0.0
 
@@ -580,8 +643,24 @@ class Tether(Component):
         self._solve(t_ns)
 
     def _step(self, t_ns: int, dt_ns: int) -> None:
-        self._temperature = self._integrate_temperature(dt_ns / NS_PER_S)
+        if not self._fixed_temperature:
+            self._temperature = self._integrate_temperature(dt_ns / NS_PER_S)
         self._solve(t_ns + dt_ns)
+
+    # --- conductor -----------------------------------------------------------------------
+
+    def _resistance(self, temperature: float) -> float:
+        """Effective R_T: ``fixed_resistance`` if given, else R_T(T)/N of eq. 85."""
+        fixed = self.params["fixed_resistance"]
+        return fixed if fixed > 0.0 else self._conductor.resistance(temperature)
+
+    def _conductivity(self, temperature: float) -> float:
+        """σ of the bare-wire scales (eq. 65): from R_T = L/(σ A N) when R_T is fixed, else σ(T)."""
+        cond = self._conductor
+        fixed = self.params["fixed_resistance"]
+        if fixed > 0.0:
+            return cond.length(temperature) / (fixed * cond.n_tethers * cond.area)
+        return cond.conductivity(temperature)
 
     # --- thermal -------------------------------------------------------------------------
 
@@ -619,7 +698,7 @@ class Tether(Component):
         if q_prev > 0.0 and r_prev > 0.0:
             # the current distribution is held over the step: Q_OHM ∝ R_T(T) (per tether)
             def ohmic(t: float) -> float:
-                return q_prev * cond.resistance(t) / (r_prev * n)
+                return q_prev * self._resistance(t) / (r_prev * n)
 
         else:
             ohmic = 0.0
@@ -662,7 +741,7 @@ class Tether(Component):
         cond = self._conductor
         temp = self._temperature
         length = cond.length(temp)
-        resistance = cond.resistance(temp)
+        resistance = self._resistance(temp)
         geom = op.tether_geometry(
             x["r_eci"], x["v_eci"], x["b_eci"], length, p["velocity_frame"], p["earth_rotation_rate"]
         )
@@ -683,7 +762,7 @@ class Tether(Component):
         else:
             z_i = 0.0
         lo, hi = RESISTIVITY_FIT_RANGE
-        if not lo <= temp <= hi:
+        if not lo <= temp <= hi and not p["fixed_resistance"] > 0.0:
             flags |= op.FLAG_TEMPERATURE_RANGE
 
         point = self._operating_point(t_ns, mode, geom, length, resistance, z_i)
@@ -730,7 +809,10 @@ class Tether(Component):
         am = p["anode_model"]
         if mode is Mode.IDLE:
             return op.idle_point()
-        cathode = CathodeModel(x["n_e"], p["cathode_electron_temperature"], p["cathode_exit_radius"])
+        if p["cathode_model"] == "ideal":
+            cathode = IdealCathode()
+        else:
+            cathode = CathodeModel(x["n_e"], p["cathode_electron_temperature"], p["cathode_exit_radius"])
         v_ind = geom.induced_voltage
         generator = mode in GENERATOR_MODES
         if am == "contactor":
@@ -741,6 +823,8 @@ class Tether(Component):
 
             if mode is Mode.GENERATOR_MAX_POWER:
                 return op.generator_max_power(circuit_for(ion_cmd))
+            if mode is Mode.GENERATOR_FIXED_LOAD:
+                return op.generator_at_load(circuit_for(ion_cmd), self._load_resistance(t_ns))
             if mode is Mode.GENERATOR_LIMITED:
                 return op.limited_generator(
                     circuit_for,
@@ -764,12 +848,25 @@ class Tether(Component):
         if not v_ind > 0.0:
             return op.no_operating_point(generator, reason="V_ind = 0: no motional field")
         try:
-            return self._bare_point(mode, geom, length, z_i, cathode, generator)
+            return self._bare_point(t_ns, mode, geom, length, z_i, cathode, generator)
         except ParameterError as exc:  # inputs the bare-wire model rejects: a step failure here
             raise StepError(self.name, t_ns, f"bare-tether model: {exc}") from exc
 
+    def _load_resistance(self, t_ns: int) -> float:
+        r_l = self.inputs["load_resistance_cmd"]
+        if not r_l > 0.0:
+            raise StepError(self.name, t_ns, f"bad input: load_resistance_cmd = {r_l} ohm must be > 0 in GENERATOR_FIXED_LOAD")
+        return r_l
+
     def _bare_point(
-        self, mode: Mode, geom: op.Geometry, length: float, z_i: float, cathode: CathodeModel, generator: bool
+        self,
+        t_ns: int,
+        mode: Mode,
+        geom: op.Geometry,
+        length: float,
+        z_i: float,
+        cathode: CathodeModel | IdealCathode,
+        generator: bool,
     ) -> op.OperatingPoint:
         from components.models import bare
 
@@ -777,13 +874,25 @@ class Tether(Component):
         x = self.inputs
         cond = self._conductor
         scales = bare.bare_scales(
-            x["n_e"], geom.motional_field, cond.conductivity(self._temperature), cond.area, cond.diameter
+            x["n_e"], geom.motional_field, self._conductivity(self._temperature), cond.area, cond.diameter
         )
         v_ind = geom.induced_voltage
         if generator:
             contactor = (
                 self._anode(x["ion_current_cmd"], geom.b_magnitude) if p["anode_model"] == "bare_contactor" else None
             )
+            if mode is Mode.GENERATOR_FIXED_LOAD:
+                return op.bare_fixed_load_point(
+                    induced_voltage=v_ind,
+                    length=length,
+                    scales=scales,
+                    cathode=cathode,
+                    impedance=z_i,
+                    load_resistance=self._load_resistance(t_ns),
+                    n_tethers=cond.n_tethers,
+                    contactor=contactor,
+                    ion_mass_ratio=self._ion_mass_ratio,
+                )
             limited = mode is Mode.GENERATOR_LIMITED
             return op.bare_generator_point(
                 induced_voltage=v_ind,
@@ -797,6 +906,7 @@ class Tether(Component):
                 power_lower=x["power_lower_cmd"] if limited else 0.0,
                 ion_current_cap=x["ion_current_cap_cmd"] if limited else None,
                 ion_current_step=p["ion_current_step"],
+                ion_mass_ratio=self._ion_mass_ratio,
             )
         cap = x["thrust_cap_cmd"]
         return op.bare_thruster_point(

@@ -89,6 +89,7 @@ TANKAGE_RATIO = 0.15
 STRATEGY_CATEGORY = {
     "max_power": "generator",
     "limited": "generator",
+    "fixed_load": "generator",
     "thruster_current": "thruster",
     "thruster_voltage": "thruster",
     "thruster_power": "thruster",

@@ -644,3 +644,85 @@ def test_speed_budget():
     b_perp = kt["scales"].motional_field / V_ORBIT
     assert _best_time(lambda: bare_generator_max_power(**kg)) < 10e-3
     assert _best_time(lambda: bare_thruster(bare_length=2e3, magnetic_field_perp=b_perp, thrust_cap=1.0, **kt)) < 3e-3
+
+
+# --------------------------------------------------------------------------------------
+# OML ion collection on the negative part B–C (FLAG B9) and the fixed load
+# --------------------------------------------------------------------------------------
+
+MU_OXYGEN = math.sqrt(M_E / (16.0 * 1.66053906660e-27))  # √(m_e/m_i), O+
+
+
+def test_ion_law_is_the_oml_current_of_a_uniformly_biased_segment():
+    """The normalised ion law di/dξ = −(3/4) μ ψ^(1/2) is, in SI, the OML current e n d ℓ √(2 e V/m_i)
+    that a segment of length ℓ collects at a uniform bias −V (the electron law of eq 62 with m_i)."""
+    n_e, length_seg, bias = 5e11, 250.0, 120.0
+    sc = conditions(n_e, 4500.0)["scales"]
+    m_i = 16.0 * 1.66053906660e-27
+    oml = E_CHARGE * n_e * D_WIRE * length_seg * math.sqrt(2.0 * E_CHARGE * bias / m_i)
+    model = 0.75 * MU_OXYGEN * math.sqrt(bias / sc.voltage) * (length_seg / sc.length) * sc.current
+    assert model == pytest.approx(oml, rel=1e-12)
+    assert 1.0 / MU_OXYGEN == pytest.approx(171.0, abs=0.5)  # the "×171 smaller" of §2.3.3
+
+
+def _integrate_with_ions(phi_a: float, xi_c: float, mu: float):
+    """Eqs 62–63 normalised over the whole tether, with di/dξ = −(3/4) μ (−ϕ)^(1/2) where ϕ < 0.
+
+    Returns ϕ_C, i_C, ∫i dξ, ∫i² dξ and ∫ϕ di (the sheath losses of electrons and ions)."""
+
+    def rhs(_x, y):
+        phi, i = y[0], y[1]
+        di = 0.75 * math.sqrt(phi) if phi > 0.0 else -0.75 * mu * math.sqrt(-phi)
+        return [i - 1.0, di, i, i * i, phi * di]
+
+    sol = solve_ivp(rhs, (0.0, xi_c), [phi_a, 0.0, 0.0, 0.0, 0.0], rtol=1e-12, atol=1e-14)
+    assert sol.success
+    return tuple(float(v) for v in sol.y[:, -1])
+
+
+@pytest.mark.parametrize("n_e, v_ind, phi_a", [(5e11, 4500.0, 0.68), (1e11, 3000.0, 0.43)])
+def test_generator_with_ion_collection_against_direct_integration(n_e, v_ind, phi_a):
+    kw = conditions(n_e, v_ind)
+    sc: BareScales = kw["scales"]
+    pt = bare_generator(phi_a, ion_mass_ratio=MU_OXYGEN, **kw)
+    assert pt.valid, pt.reason
+    xi_c = kw["length"] / sc.length
+    phi_c, i_c, s1, s2, s3 = _integrate_with_ions(phi_a, xi_c, MU_OXYGEN)
+    assert pt.current == pytest.approx(i_c * sc.current, rel=1e-8)
+    assert pt.load_voltage == pytest.approx(-phi_c * sc.voltage - pt.cathode_drop - pt.impedance_drop, rel=1e-8)
+    assert pt.current_length_integral == pytest.approx(s1 * sc.current * sc.length, rel=1e-8)
+    assert pt.ohmic_heat == pytest.approx(s2 * sc.current * sc.voltage, rel=1e-8)
+    mech = sc.motional_field * pt.current_length_integral
+    losses = pt.load_power + pt.current * (pt.cathode_drop + pt.impedance_drop) + pt.ohmic_heat
+    assert mech == pytest.approx(losses + s3 * sc.current * sc.voltage, rel=1e-8)
+    # the ions lower the current towards the cathode, by a fraction of order 1/171
+    without = bare_generator(phi_a, **kw)
+    assert pt.collecting_length == pytest.approx(without.collecting_length, rel=1e-12)  # A–B unchanged
+    drop = 1.0 - pt.current / without.current
+    assert 1e-4 < drop < 3.0 / 171.0
+
+
+def test_ion_collection_off_is_the_thesis_model():
+    kw = conditions(5e11, 4500.0)
+    assert bare_generator_max_power(ion_mass_ratio=0.0, **kw) == bare_generator_max_power(**kw)
+    with pytest.raises(ParameterError, match="ion_mass_ratio"):
+        bare_generator(0.5, ion_mass_ratio=1.5, **kw)
+
+
+@pytest.mark.parametrize("mu", [0.0, MU_OXYGEN])
+@pytest.mark.parametrize("load", [20.0, 180.0, 2000.0])
+def test_fixed_load_closes_the_circuit_through_the_resistor(load, mu):
+    """V_load = I_L R_L at the returned point, and it lies on the generator curve (eq 71)."""
+    from components.models.bare import generator_problem
+
+    kw = conditions(5e11, 4500.0)
+    gen = generator_problem(ion_mass_ratio=mu, **kw)
+    pt = gen.at_load_resistance(load)
+    assert pt.valid, pt.reason
+    assert pt.load_voltage == pytest.approx(pt.current * load, rel=1e-9)
+    again = gen.point_at(pt.tip_potential / kw["scales"].voltage)
+    assert again.current == pytest.approx(pt.current, rel=1e-12)
+    # a larger load takes less current (R_L(ϕ_A) falls monotonically along the curve)
+    assert gen.at_load_resistance(2.0 * load).current < pt.current
+    with pytest.raises(ParameterError, match="load_resistance"):
+        gen.at_load_resistance(0.0)

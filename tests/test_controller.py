@@ -196,6 +196,7 @@ def test_state_roundtrip_restores_protection_memory():
         ({"strategy": "limited", "power_upper": 10e3, "power_lower": 12e3}, "power_lower"),
         ({"strategy": "limited", "power_upper": 0.0, "power_lower": 0.0}, "power_upper"),
         ({"strategy": "mixed"}, "mixed_thrust_power"),
+        ({"strategy": "fixed_load"}, "load_resistance"),
         ({"strategy": "mixed", "mixed_thrust_power": 1e3, "mixed_power_lower": 3e4}, "mixed_power_lower"),
         ({"ion_current": 2.5}, "ion_current_cap"),
         ({"power_upper": -1.0}, "power_upper"),
@@ -220,3 +221,11 @@ def test_bad_input_is_a_step_error():
     c = Controller()
     with pytest.raises(StepError, match="in_eclipse"):
         c.set_inputs({"in_eclipse": "maybe"})
+
+
+def test_fixed_load_commands_the_resistor_and_is_not_limited_by_the_battery():
+    c = Controller(strategy="fixed_load", load_resistance=180.0, battery_protection=True)
+    o = evaluate(c, {"state_of_charge": 0.99})  # a full battery limits only regulated generators
+    assert o["mode"] == int(Mode.GENERATOR_FIXED_LOAD) and o["load_resistance_cmd"] == 180.0
+    assert o["protection_state"] == PROTECTION_NONE and o["setpoint_cmd"] == 0.0
+    assert evaluate(Controller(strategy="max_power", load_resistance=180.0))["load_resistance_cmd"] == 0.0

@@ -33,6 +33,7 @@ DESIGN_INPUTS = {
     "ion_current_cmd",
     "ion_current_cap_cmd",
     "thrust_cap_cmd",
+    "load_resistance_cmd",
 }
 DESIGN_OUTPUTS = {
     "current",
@@ -350,3 +351,103 @@ def test_parameter_errors_name_the_field():
         Tether(anode_model="balloon")
     with pytest.raises(ParameterError, match="ionization_fraction"):
         Tether(ionization_fraction=1.5)
+
+
+# --------------------------------------------------------------------------------------
+# Fixed load, fixed temperature / resistance, ion collection (beyond the thesis)
+# --------------------------------------------------------------------------------------
+
+FIXED_LOAD = {"mode": int(Mode.GENERATOR_FIXED_LOAD), "load_resistance_cmd": 180.0}
+
+
+def test_fixed_load_contactor_on_a_constant_condition_step():
+    """I = (V_ind − ΔV_A(I) − ΔV_C(I)) / (R_T + Z_I + R_L), held over a step at constant conditions."""
+    t = Tether(thermal_model="fixed", fixed_temperature=293.15)
+    t.set_inputs(FIXED_LOAD)
+    t.initialize(0)
+    first = t.get_outputs()
+    run(t, 3)
+    o = t.get_outputs()
+    assert o == first  # constant conditions, fixed temperature: the same point every step
+    i = o["current"]
+    assert i > o["ion_current"] and o["has_operating_point"]
+    drops = o["anode_drop"] + o["cathode_drop"]
+    assert i == pytest.approx((o["induced_voltage"] - drops) / (o["resistance"] + o["impedance"] + 180.0), rel=1e-10)
+    assert o["load_voltage"] == pytest.approx(i * 180.0, rel=1e-12)
+    assert o["load_power"] == pytest.approx(i * i * 180.0, rel=1e-12)
+    assert o["efficiency"] == pytest.approx(i * 180.0 / o["induced_voltage"], rel=1e-12)
+
+
+def test_fixed_load_with_ideal_contact_is_ohms_law():
+    """Ideal cathode, no impedance, a 'bare' anode replaced by a contactor at I_ia0 ≈ 0: nearly V/(R_T + R_L)."""
+    t = Tether(cathode_model="ideal", impedance_model="fixed", impedance_fixed=0.0, fixed_resistance=70.0)
+    t.set_inputs(FIXED_LOAD)
+    t.initialize(0)
+    o = t.get_outputs()
+    assert o["cathode_drop"] == 0.0 and o["impedance_drop"] == 0.0 and o["resistance"] == 70.0
+    expected = (o["induced_voltage"] - o["anode_drop"]) / (70.0 + 180.0)
+    assert o["current"] == pytest.approx(expected, rel=1e-10)
+
+
+def test_fixed_load_without_a_resistance_is_a_step_error():
+    t = Tether()
+    t.set_inputs({"mode": int(Mode.GENERATOR_FIXED_LOAD), "load_resistance_cmd": 0.0})
+    with pytest.raises(StepError, match="load_resistance_cmd"):
+        t.initialize(0)
+
+
+@pytest.mark.parametrize("anode_model", ["bare", "bare_contactor"])
+def test_fixed_load_bare(anode_model):
+    t = Tether(anode_model=anode_model)
+    t.set_inputs(FIXED_LOAD)
+    t.initialize(0)
+    o = t.get_outputs()
+    assert o["has_operating_point"] and o["current"] > 0.0
+    assert o["load_voltage"] == pytest.approx(o["current"] * 180.0, rel=1e-9)
+
+
+def test_fixed_temperature_sets_resistance_and_length():
+    """R_T = ρ(T) L(T)/A (eq. 85) and L(T) = L0 (1 + α (T − 273.15 K)) at the fixed T; the ODE is off."""
+    t_fix = 293.15
+    t = Tether(thermal_model="fixed", fixed_temperature=t_fix, initial_temperature=150.0)
+    t.set_inputs({"in_eclipse": True, "cos_zenith": -1.0})  # would cool the tether quickly
+    t.initialize(0)
+    run(t, 5)
+    o = t.get_outputs()
+    area = math.pi * (2e-3) ** 2 / 4.0
+    rho = (-0.1497 + 3.8885e-3 * t_fix + 2.3237e-5 * t_fix**2) * 1e-8
+    length = 20e3 * (1.0 + 12.9e-6 * (t_fix - 273.15))
+    assert o["temperature"] == t_fix
+    assert o["length_actual"] == pytest.approx(length, rel=1e-14)
+    assert o["resistance"] == pytest.approx(rho * length / area, rel=1e-12)
+
+
+def test_fixed_resistance_holds_r_t_and_the_bare_conductivity():
+    fixed = Tether(fixed_resistance=150.0, anode_model="bare")
+    fixed.initialize(0)
+    run(fixed, 2)
+    assert fixed.get_outputs()["resistance"] == 150.0
+    # the same R_T from the conductor: same bare operating point
+    cond = Conductor()
+    natural = Tether(anode_model="bare", thermal_model="fixed", fixed_temperature=200.0)
+    natural.initialize(0)
+    r_t = cond.resistance(200.0)
+    same = Tether(anode_model="bare", thermal_model="fixed", fixed_temperature=200.0, fixed_resistance=r_t)
+    same.initialize(0)
+    assert same.get_outputs()["current"] == pytest.approx(natural.get_outputs()["current"], rel=1e-12)
+
+
+def test_ion_collection_changes_the_bare_generator_current_slightly():
+    """FLAG B9: the ions change the current by a fraction of order √(m_e/m_i) = 1/171 (O+)."""
+    changes = {}
+    for label, inputs in (("max", {}), ("fixed", FIXED_LOAD)):
+        currents = []
+        for kw in ({}, {"ion_collection": True}, {"ion_collection": True, "ion_mass_number": 32.0}):
+            t = Tether(anode_model="bare", **kw)
+            t.set_inputs(inputs)
+            t.initialize(0)
+            currents.append(t.get_outputs()["current"])
+        i0, i1, i2 = currents
+        changes[label] = (abs(i1 / i0 - 1.0), abs(i2 / i0 - 1.0))
+    for small, smaller in changes.values():
+        assert 1e-4 < small < 0.02 and smaller < small  # a heavier ion (O2+) is collected less

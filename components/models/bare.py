@@ -40,7 +40,9 @@ Model choices (keyword parameters, documented defaults):
 * ``shared_contactor=True``: with a tip contactor and N tethers, one contactor serves all tips
   (model-notes §7, "N parallel tethers on one contactor"), so each tether receives I_A/N;
   ``False`` gives every tether its own tip contactor delivering ``contactor_current(φ_A)``.
-* Ion collection on the negative part B–C (generator) is neglected (×171 smaller, §2.3.3).
+* Ion collection on the negative part B–C (generator) is neglected by default (×171 smaller,
+  §2.3.3); ``ion_mass_ratio`` = √(m_e/m_i) > 0 adds the OML ion current there (the current then
+  falls from B to C; :meth:`BareGenerator._negative_segment`, docs/bare-tether.md).
 * The electromagnetic force uses the current integral (model-notes §1, FLAG bare tether):
   F = (∫_0^L I dy) û_L × B; ohmic heat Q = ∫ I² dR (FLAG B8).
 
@@ -476,6 +478,8 @@ class BareGenerator:
     contactor_current: Callable[[float], float] | None
     shared_contactor: bool
     per_tether_drops: bool
+    #: μ = √(m_e/m_i) of the OML ion collection on the negative part B–C; 0 = neglected (thesis)
+    ion_mass_ratio: float = 0.0
 
     def evaluate(self, a: np.ndarray) -> dict[str, np.ndarray]:
         """Vectorised eqs 68–72 (73a,b with a tip contactor) at normalised tip potentials ``a`` ≥ 0.
@@ -513,6 +517,11 @@ class BareGenerator:
         code[(code == 0) & (xi_b >= self.xi_c)] = 4
         live = code == 0
         i_l = np.where(live, 1.0 - np.sqrt(np.maximum(c, 0.0)), 0.0)
+        ions = self.ion_mass_ratio > 0.0
+        if ions:
+            i_l, psi_c, w2 = self._negative_segment(live, c, xi_b)
+            code[(code == 0) & (i_l <= 0.0)] = 6
+            live = code == 0
         current = (self.n * sc.current) * i_l
         drop_current = current / self.n if self.per_tether_drops else current
         if live.all():
@@ -522,10 +531,15 @@ class BareGenerator:
             if np.any(live):
                 dv_c[live] = _call_each(self.cathode_drop, drop_current[live], "cathode_drop")
         dv_i = drop_current * self.impedance
-        v_load = sc.voltage * (self.xi_c - xi_b) * (1.0 - i_l) - dv_c - dv_i
+        if ions:  # the cathode end sits at −ψ_C V* (ion collection on B–C)
+            v_load = sc.voltage * psi_c - dv_c - dv_i
+        else:
+            v_load = sc.voltage * (self.xi_c - xi_b) * (1.0 - i_l) - dv_c - dv_i
         code[(code == 0) & (v_load <= 0)] = 5
         power = np.where(code == 0, current * v_load, -np.inf)
+        extra = {"psi_c": psi_c, "w2": w2} if ions else {}
         return {
+            **extra,
             "a": a,
             "i_a": i_a,
             "xi_b": xi_b,
@@ -553,10 +567,18 @@ class BareGenerator:
         current = float(ev["current"][k])
         v_load = float(ev["v_load"][k])
         power = current * v_load
-        # ∫_0^ξC i dξ = (ξ_B − ϕ_A) + i_L (ξ_C − ξ_B)       (denominator of eq 72)
-        integral = self.n * sc.current * sc.length * ((xi_b - a) + i_l * (self.xi_c - xi_b))
-        # ∫ i² dξ = ξ_B − 2ϕ_A + J + i_L² (ξ_C − ξ_B), Q = N I* V* ∫ i² dξ   (FLAG B8; I*² L*/(σA) = I* V*)
-        heat = self.n * sc.current * sc.voltage * (xi_b - 2.0 * a + float(ev["j"][k]) + i_l * i_l * (self.xi_c - xi_b))
+        if "psi_c" in ev:  # ion collection on B–C: i = 1 − w, w = dψ/dξ (see _negative_segment)
+            psi_c = float(ev["psi_c"][k])
+            ell = self.xi_c - xi_b
+            bc_integral = ell - psi_c
+            bc_heat = ell - 2.0 * psi_c + float(ev["w2"][k])
+        else:  # constant current i_L on B–C
+            bc_integral = i_l * (self.xi_c - xi_b)
+            bc_heat = i_l * i_l * (self.xi_c - xi_b)
+        # ∫_0^ξC i dξ = (ξ_B − ϕ_A) + ∫_B^C i dξ       (denominator of eq 72)
+        integral = self.n * sc.current * sc.length * ((xi_b - a) + bc_integral)
+        # ∫ i² dξ = ξ_B − 2ϕ_A + J + ∫_B^C i² dξ, Q = N I* V* ∫ i² dξ   (FLAG B8; I*² L*/(σA) = I* V*)
+        heat = self.n * sc.current * sc.voltage * (xi_b - 2.0 * a + float(ev["j"][k]) + bc_heat)
         mech = sc.motional_field * integral
         i_a_total = self.n * float(ev["i_a"][k]) * sc.current  # per-tether i_A (I_A/N when shared) × N
         return BarePoint(
@@ -574,6 +596,83 @@ class BareGenerator:
             cathode_drop=float(ev["dv_c"][k]),
             impedance_drop=float(ev["dv_i"][k]),
             valid=True,
+        )
+
+    def _negative_segment(
+        self, live: np.ndarray, c: np.ndarray, xi_b: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """OML ion collection on the negatively biased part B–C (ψ = −ϕ ≥ 0, μ = √(m_e/m_i)).
+
+        dI/dy = −e n d √(2 e |φ|/m_i) (the ion OML current per length, the electron law of eq 62
+        with m_i for m_e: the collected ions lower the current towards the cathode), i.e.
+        di/dξ = −(3/4) μ ψ^(1/2), with dψ/dξ = w = 1 − i.  The first integral is
+        w² = k² + μ ψ^(3/2), k = 1 − i_B = √c, so that, with ψ = μ^(−2/3) k^(4/3) s::
+
+            ℓ = ξ_C − ξ_B = μ^(−2/3) k^(1/3) ξ(s_C, 1)   →   s_C by the thruster inverse of ξ(·, 1)
+            ψ_C = μ^(−2/3) k^(4/3) s_C,   i_C = 1 − k √(1 + s_C^(3/2))
+            ∫_B^C w² dξ = ∫ w dψ = μ^(−2/3) k^(7/3) J(s_C, 1)
+
+        Returns (i_C, ψ_C, ∫_B^C w² dξ) for every evaluation (0 where not ``live``).  μ → 0
+        gives ψ_C → k ℓ and i_C → i_B (the thesis's constant current on B–C).
+        """
+        mu23 = self.ion_mass_ratio ** (2.0 / 3.0)
+        m = c.size
+        k = np.sqrt(np.maximum(c, 0.0))
+        i_c = np.where(live, 1.0 - k, 0.0)
+        psi_c = np.zeros(m)
+        w2 = np.zeros(m)
+        go = live & (k > 0.0) & (self.xi_c > xi_b)
+        if np.any(go):
+            kg = k[go]
+            s_c, j = _thruster_solve((self.xi_c - xi_b[go]) * mu23 / np.cbrt(kg))
+            scale = np.cbrt(kg) ** 4 / mu23
+            psi_c[go] = scale * s_c
+            i_c[go] = 1.0 - kg * np.sqrt(1.0 + s_c * np.sqrt(s_c))
+            w2[go] = scale * kg * j
+        return i_c, psi_c, w2
+
+    def at_load_resistance(self, load_resistance: float) -> BarePoint:
+        """The generator point closed through a fixed load R_L: V_load(ϕ_A) = R_L I_L(ϕ_A) (eq 71, ρ_L given).
+
+        f(ϕ_A) = R_L I_L − V_load rises from −V_load(0) < 0 to > 0 where the load voltage vanishes;
+        its root is bracketed on the 24-point grid of the maximum search and refined by the
+        Illinois iteration (|f| ≤ 1e-12 V_ind).  Zero-current point if no ϕ_A > 0 closes the circuit.
+        """
+        problems: list[FieldProblem] = []
+        _positive(problems, "load_resistance", load_resistance)
+        _raise(problems)
+        r_l = float(load_resistance)
+        v_ind = self.scales.voltage * self.xi_c
+
+        def mismatch(ev: dict[str, np.ndarray]) -> np.ndarray:
+            f = r_l * ev["current"] - ev["v_load"]
+            # no net current (ϕ_A = 0, or the ions cancel it: codes 1, 6): f < 0; beyond the valid range
+            # (codes 2–4) the load voltage is gone: f > 0
+            code = ev["code"]
+            return np.where((code == 0) | (code == 5), f, np.where((code == 1) | (code == 6), -v_ind, v_ind))
+
+        a_hi = self.a_max()
+        if a_hi > 0.0:
+            grid = a_hi * np.arange(1, _GRID0 + 1) / _GRID0
+            f_grid = mismatch(self.evaluate(grid))
+            up = np.flatnonzero(f_grid >= 0.0)
+            if up.size:
+                j = int(up[0])
+                lo, f_lo = (float(grid[j - 1]), float(f_grid[j - 1])) if j > 0 else (0.0, -v_ind)
+                a_root = _bracketed_root(
+                    lambda x: float(mismatch(self.evaluate(np.array([x])))[0]),
+                    lo,
+                    float(grid[j]),
+                    f_lo,
+                    float(f_grid[j]),
+                    ftol=1e-12 * v_ind,
+                    xtol=1e-15,
+                )
+                pt = self.point(self.evaluate(np.array([a_root])), 0)
+                if pt.valid:
+                    return pt
+        return _zero_point(
+            f"no tip potential closes the circuit through R_L = {r_l:g} ohm", effective_length=self.length
         )
 
     def power(self, a: float) -> float:
@@ -688,6 +787,7 @@ _GENERATOR_REASONS = {
     3: "(1 - i_A)^2 < phi_A^(3/2): no zero-potential point B for this tip potential (eqs 73a,b)",
     4: "xi_B >= xi_C: the zero-potential point B lies beyond the cathode end of the tether (eq 68)",
     5: "no operating point: load voltage <= 0 (rho_L <= 0 in eq 71), the drops exceed the EMF of the insulated part",
+    6: "the ions collected on the negative part B-C cancel the whole current before the cathode",
 }
 
 
@@ -703,10 +803,12 @@ def generator_problem(
     shared_contactor: bool = True,
     drops_at: str = "total",
     motional_field_rtol: float = 1e-6,
+    ion_mass_ratio: float = 0.0,
 ) -> BareGenerator:
     """Validate the bare-tether generator problem (eqs 68–72; §5.3 eqs 73a,b) once.
 
-    The tether is deployed upward and fully bare; the negative part B–C collects no ions.
+    The tether is deployed upward and fully bare; the negative part B–C collects no ions unless
+    ``ion_mass_ratio`` > 0 (:meth:`BareGenerator._negative_segment`).
     These keywords (the "problem") are also those of :func:`bare_generator`,
     :func:`bare_generator_max_power` and :func:`bare_generator_at_power`.
 
@@ -737,6 +839,8 @@ def generator_problem(
         per-tether current.
     motional_field_rtol:
         Allowed relative mismatch between induced_voltage/length and scales.voltage/scales.length.
+    ion_mass_ratio:
+        μ = √(m_e/m_i) ∈ [0, 1) of the ion collected on B–C (O⁺: 1/171); 0 (default) neglects it.
 
     Raises :class:`~components.contract.ParameterError` naming every bad field.
     """
@@ -758,6 +862,9 @@ def generator_problem(
         )
     if not isinstance(shared_contactor, bool):
         problems.append(FieldProblem("shared_contactor", shared_contactor, "must be true or false"))
+    _positive(problems, "ion_mass_ratio", ion_mass_ratio, allow_zero=True)
+    if not problems and not ion_mass_ratio < 1.0:
+        problems.append(FieldProblem("ion_mass_ratio", ion_mass_ratio, "must be in [0, 1): sqrt(m_e/m_i)"))
     _raise(problems)
     return BareGenerator(
         scales=scales,
@@ -769,6 +876,7 @@ def generator_problem(
         contactor_current=contactor_current,
         shared_contactor=shared_contactor,
         per_tether_drops=drops_at == "per_tether",
+        ion_mass_ratio=float(ion_mass_ratio),
     )
 
 

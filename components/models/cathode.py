@@ -103,6 +103,28 @@ class CathodeModel:
         return self.electron_temperature / current
 
 
+class IdealCathode:
+    """Ideal electron emission at the cathode end: ΔV_C = 0 at every current (no contactor model;
+    the "ideal contact" of tether codes such as TEMPEST).  Same interface as :class:`CathodeModel`."""
+
+    __slots__ = ()
+
+    def drop(self, current: float) -> float:
+        return 0.0
+
+    __call__ = drop
+
+    def guard_active(self, current: float) -> bool:
+        return False
+
+    def differential_resistance(self, current: float) -> float:
+        return 0.0
+
+
+#: Allowed cathode models: eqs 82–83, or ideal contact (ΔV_C = 0)
+CATHODE_MODELS = ("contactor", "ideal")
+
+
 def cathode_drop(
     current: float,
     n_e: float,

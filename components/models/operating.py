@@ -498,6 +498,33 @@ def generator_at_power(
     return pt
 
 
+def generator_at_load(circuit: ContactorCircuit, load_resistance: float) -> OperatingPoint:
+    """Contactor generator closed through a fixed load R_L (eq. 4a with V_load = I R_L).
+
+    The root of V_ind − V_loss(I) − I R_L = 0 on [I_ia0, I_hi]; the left side decreases strictly
+    (V_loss increases), so the root is unique.  No operating point when even I = I_ia0 needs
+    more than V_ind (V_loss(I_ia0) + I_ia0 R_L ≥ V_ind).
+    """
+    if not load_resistance > 0.0:
+        raise ValueError(f"load_resistance = {load_resistance!r} ohm must be > 0")
+    i0 = circuit.ion_current
+    v_ind = circuit.induced_voltage
+
+    def excess(i: float) -> float:
+        return v_ind - circuit.loss_voltage(i) - i * load_resistance
+
+    if excess(i0) <= 0.0:
+        return no_operating_point(
+            True,
+            reason="V_ind below the losses and I_ia0 R_L at I = I_ia0",
+            ion_current=i0,
+            alpha_bar=circuit.anode.alpha_bar,
+        )
+    hi = circuit.upper_current(v_ind)
+    i = brentq(excess, i0, hi, xtol=1e-12, rtol=1e-13)
+    return circuit.generator_point(i)
+
+
 def ion_current_ramp(
     max_power_at: Callable[[float], tuple[OperatingPoint, T]],
     ion_current_cmd: float,
@@ -706,6 +733,7 @@ def bare_generator_point(
     power_lower: float = 0.0,
     ion_current_cap: float | None = None,
     ion_current_step: float = 0.1,
+    ion_mass_ratio: float = 0.0,
 ) -> OperatingPoint:
     """Bare (or bare + tip contactor) generator at maximum power, clipped to ``power_upper``.
 
@@ -718,7 +746,8 @@ def bare_generator_point(
     I_ia0 (cap = command, or no cap) have only the upper limit (§14.2 step 5).
     ``p_max_available`` is the maximum power at the commanded I_ia0.  FLAG B2: the
     tip-contactor current is part of the load current, so it enters the cathode and impedance
-    drops (done inside :mod:`components.models.bare`).
+    drops (done inside :mod:`components.models.bare`).  ``ion_mass_ratio`` = √(m_e/m_i) > 0
+    adds the OML ion collection of the negative part (FLAG B9; 0: neglected, the thesis).
     """
     from components.models import bare
 
@@ -737,6 +766,7 @@ def bare_generator_point(
             impedance=impedance,
             n_tethers=n_tethers,
             contactor_current=anode.current_at_drop if anode is not None else None,
+            ion_mass_ratio=ion_mass_ratio,
         )
         best, clipped = problem.limited(power_upper)
         return from_bare_point(best, generator=True, contactor=anode), (clipped if clipped is not best else None, anode)
@@ -747,6 +777,42 @@ def bare_generator_point(
     if pt.current > 0.0 and cathode.guard_active(pt.current):
         pt.flags |= FLAG_CATHODE_GUARD
     pt.p_max_available = p_avail
+    return pt
+
+
+def bare_fixed_load_point(
+    *,
+    induced_voltage: float,
+    length: float,
+    scales,
+    cathode: CathodeModel,
+    impedance: float,
+    load_resistance: float,
+    n_tethers: int = 1,
+    contactor: ContactorAnode | None = None,
+    ion_mass_ratio: float = 0.0,
+) -> OperatingPoint:
+    """Bare (or bare + tip contactor) generator closed through a fixed load R_L (eq. 71 with ρ_L given).
+
+    :meth:`components.models.bare.BareGenerator.at_load_resistance`: the tip potential ϕ_A
+    at which V_load/I_L = R_L.  ``ion_mass_ratio`` = √(m_e/m_i) turns on the OML ion collection
+    of the negative part (0: neglected, the thesis).
+    """
+    from components.models import bare
+
+    problem = bare.generator_problem(
+        induced_voltage=induced_voltage,
+        length=length,
+        scales=scales,
+        cathode_drop=cathode.drop,
+        impedance=impedance,
+        n_tethers=n_tethers,
+        contactor_current=contactor.current_at_drop if contactor is not None else None,
+        ion_mass_ratio=ion_mass_ratio,
+    )
+    pt = from_bare_point(problem.at_load_resistance(load_resistance), generator=True, contactor=contactor)
+    if pt.current > 0.0 and cathode.guard_active(pt.current):
+        pt.flags |= FLAG_CATHODE_GUARD
     return pt
 
 
