@@ -12,7 +12,10 @@ G6, T2, T5, O1. Every step it evaluates, at the vehicle position given by the or
 * ρ_atm from the thesis model (eq 103a,b) or NRLMSIS 2.x (daily grid).
 * Sun: declination (thesis formula or astronomical, fixed over the run, FLAG T5), direction
   (cos δ, 0, sin δ) (FLAG T2), hour angle HRANG = atan2(Y, X) (FLAG O1), local solar time,
-  cos z (eq 98), cylindrical shadow (FLAG T2) and Earth view factor (eq 100b).
+  cos z (eq 98), cylindrical shadow (FLAG T2) and Earth view factor (eq 100b).  With
+  ``frame = inertial`` (X toward the vernal equinox, from ``orbit.frame``) the Sun moves along
+  the ecliptic: its direction and declination are evaluated at every step and HRANG is the
+  vehicle's right ascension minus the Sun's.
 
 Inputs are used as follows: r = |r_eci| for IGRF, the shadow, the view factor and the
 geodetic conversion; ``latitude`` (geocentric) and ``longitude`` (east, Earth-fixed) for
@@ -230,8 +233,16 @@ class Environment(Component):
             flag="F1",
         ),
         choice(
+            "frame",
+            "thesis: Sun fixed at (cos δ, 0, sin δ) (FLAG T2); inertial: X toward the vernal equinox, "
+            "the Sun on the ecliptic at each instant (set from orbit.frame)",
+            ("thesis", "inertial"),
+            "thesis",
+            flag="O1",
+        ),
+        choice(
             "declination_model",
-            "solar declination: thesis (−23.5° cos(πM/6), month of the epoch) or "
+            "solar declination of the thesis frame: thesis (−23.5° cos(πM/6), month of the epoch) or "
             "astronomical (at the epoch); fixed over the run",
             ("thesis", "astronomical"),
             flag="T5",
@@ -300,16 +311,16 @@ class Environment(Component):
         out(
             "sun_eci",
             "1",
-            "unit vector to the Sun, (cos δ, 0, sin δ) (FLAG T2)",
+            "unit vector to the Sun: (cos δ, 0, sin δ) in the thesis frame (FLAG T2), on the ecliptic in the inertial one",
             start=(1.0, 0.0, 0.0),
             size=3,
             frame="eci",
         ),
-        out("solar_declination", "rad", "solar declination δ (fixed over the run, FLAG T5)"),
+        out("solar_declination", "rad", "solar declination δ (thesis frame: fixed over the run, FLAG T5)"),
         out(
             "hour_angle",
             "rad",
-            "hour angle of the sub-vehicle point, atan2(Y, X); 0 at local noon, > 0 afternoon (FLAG O1)",
+            "hour angle of the sub-vehicle point, atan2(Y, X) − RA of the Sun; 0 at local noon, > 0 afternoon (FLAG O1)",
         ),
         out("local_solar_time", "h", "12 h + HRANG/15°, in [0, 24)"),
         out("cos_zenith", "1", "cos of the solar zenith angle of the sub-vehicle point, eq 98"),
@@ -353,7 +364,8 @@ class Environment(Component):
         t_igrf = decimal_year_to_unix(p["igrf_epoch"]) if self._igrf_fixed else self._igrf_time(self.epoch_unix)
         self._igrf = IGRF(t_igrf, nmax=p["igrf_degree"], coefficients=coeffs)
         self._igrf_day = math.floor(self.epoch_unix / 86400.0)
-        # Sun (FLAGs T2, T5)
+        # Sun (FLAGs T2, T5); the inertial frame moves it at every evaluation
+        self._inertial = p["frame"] == "inertial"
         if p["declination_model"] == "thesis":
             self.declination = sun.declination_thesis(_utc_month(self.epoch_unix))
         else:
@@ -428,7 +440,13 @@ class Environment(Component):
         b = ned_to_eci(b_ned, lat, lon, theta)
 
         # Sun geometry (eqs 98, 100b; FLAGs T2, O1)
-        hrang = math.atan2(y, x)
+        if self._inertial:  # the Sun's annual motion: right ascension α_s and declination now
+            self.sun_eci = sun.sun_direction_equatorial(t_unix)
+            self.declination = math.asin(self.sun_eci[2])
+            d = math.atan2(y, x) - math.atan2(self.sun_eci[1], self.sun_eci[0])
+            hrang = math.atan2(math.sin(d), math.cos(d))
+        else:
+            hrang = math.atan2(y, x)
         cz = sun.cos_zenith(lat, self.declination, hrang)
         eclipse = sun.in_cylindrical_shadow(r_eci, self.sun_eci)
         view = sun.earth_view_factor(r)

@@ -17,7 +17,12 @@ Outputs are evaluated at the end of the step, t + dt:
 
 * Earth rotation angle Θ(t) = Θ0 + ω_E t, Θ0 = 2π·UT0/24 h − π, UT0 the UT of
   ``epoch_unix`` (Greenwich faces the Sun, i.e. +X, at 12:00 UT; design.md "Frames and
-  time", FLAG O1).  Simulation time t = 0 is the epoch.
+  time", FLAG O1), ω_E = ``earth_rotation_rate``.  Simulation time t = 0 is the epoch.
+  Option ``frame = inertial``: X toward the vernal equinox and Θ(t) = GMST(epoch) + ω_G t
+  (IAU 1982 at the epoch, ω_G = 360.98564736629°/day, the sidereal rate; the environment then
+  moves the Sun along the ecliptic); Ω, ω, f are measured from the equinox.
+* Drag (eq. 128): v_rel = v − ω_E × r with the frame's ω_E (``drag_atmosphere = corotating``)
+  or v_rel = v (``inertial``); ``ballistic_coefficient`` > 0 sets C_d A⊥ = M/(that value).
 * latitude: geocentric, asin(Z/|r|); longitude: atan2(Y, X) − Θ wrapped to (−π, π], east
   positive; altitude: |r| − R_E above the equatorial-radius *sphere* (not the ellipsoid).
 * osculating classical elements with the fall-backs of
@@ -33,10 +38,11 @@ from __future__ import annotations
 import math
 
 from components.constants import DEFAULT_EPOCH_UNIX, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
-from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, inp, out, par
+from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, choice, inp, out, par
 from components.models import equinoctial as eq
 from components.models.forces import AerodynamicDrag, ConstantForce, ForceModel, ZonalGravity
 from components.models.gravity import ZONAL_DEGREES
+from components.models.sun import OMEGA_GMST, greenwich_sidereal_angle
 
 TWO_PI = 2.0 * math.pi
 _ANGLE = (-TWO_PI, TWO_PI)
@@ -148,9 +154,31 @@ class Orbit(Component):
         ),
         par("drag_coefficient", "1", "drag coefficient C_d of eq. 128", 2.2, min=0.0, max=10.0),
         par(
+            "ballistic_coefficient",
+            "kg/m2",
+            "M/(C_d A⊥) of the drag; 0 = from vehicle_mass, drag_coefficient and drag_area",
+            0.0,
+            min=0.0,
+            max=1.0e9,
+        ),
+        choice(
+            "frame",
+            "thesis: X toward the mean Sun, Θ = Θ0 + ω_E t (earth_rotation_rate), Sun fixed; "
+            "inertial: X toward the vernal equinox, Θ = GMST (sidereal), the Sun moves",
+            ("thesis", "inertial"),
+            "thesis",
+            flag="O1",
+        ),
+        choice(
+            "drag_atmosphere",
+            "atmosphere of the drag: corotating (v_rel = v − ω_E × r, ω_E of the frame) or inertial (v_rel = v)",
+            ("corotating", "inertial"),
+            "corotating",
+        ),
+        par(
             "earth_rotation_rate",
             "rad/s",
-            "ω_E for Θ(t) and the co-rotating atmosphere v_rel = v − ω_E × r (thesis: 2π per day)",
+            "ω_E of the thesis frame: Θ(t) and the co-rotating atmosphere (thesis: 2π per day)",
             OMEGA_EARTH_THESIS,
             min=0.0,
             max=1.0e-3,
@@ -258,6 +286,10 @@ class Orbit(Component):
     def _validate_parameters(self) -> list[FieldProblem]:
         p = self.params
         problems: list[FieldProblem] = []
+        if p["ballistic_coefficient"] > 0.0 and not p["drag_coefficient"] > 0.0:
+            problems.append(
+                FieldProblem("drag_coefficient", p["drag_coefficient"], "must be > 0 with a ballistic_coefficient")
+            )
         e, f0, h0 = p["initial_eccentricity"], p["initial_true_anomaly"], p["initial_altitude"]
         if isinstance(e, float) and isinstance(f0, float) and isinstance(h0, float) and 0.0 <= e < 1.0:
             r0 = R_EARTH + h0
@@ -277,10 +309,18 @@ class Orbit(Component):
         p = self.params
         self.mu = MU_EARTH
         self.mass = p["vehicle_mass"]
-        self.omega_e = p["earth_rotation_rate"]
-        self.theta0 = earth_rotation_angle_at_epoch(p["epoch_unix"])
+        if p["frame"] == "inertial":  # X toward the vernal equinox, sidereal rotation
+            self.omega_e = OMEGA_GMST
+            self.theta0 = greenwich_sidereal_angle(p["epoch_unix"])
+        else:  # the thesis frame (FLAG O1)
+            self.omega_e = p["earth_rotation_rate"]
+            self.theta0 = earth_rotation_angle_at_epoch(p["epoch_unix"])
         self.gravity = ZonalGravity(p["zonal_degree"]) if p["zonal_degree"] > 0 else None
-        self.drag = AerodynamicDrag(p["drag_area"], p["drag_coefficient"], self.mass, self.omega_e)
+        area = p["drag_area"]
+        if p["ballistic_coefficient"] > 0.0:  # C_d A⊥ = M / (ballistic coefficient)
+            area = self.mass / (p["ballistic_coefficient"] * p["drag_coefficient"])
+        w_atm = self.omega_e if p["drag_atmosphere"] == "corotating" else 0.0
+        self.drag = AerodynamicDrag(area, p["drag_coefficient"], self.mass, w_atm)
         self.em = ConstantForce((0.0, 0.0, 0.0), self.mass)
         #: Further force models (Python-level hook, e.g. verification or thruster studies);
         #: configuration, not state: they are not part of get_state/set_state.

@@ -182,6 +182,12 @@ DERIVED_DEFAULTS: tuple[DerivedDefault, ...] = (
         "orbit drag area A⊥ = tether diameter × length (FLAG O2: d·L, 40 m² for 2 mm × 20 km)",
     ),
     DerivedDefault(
+        "environment.frame",
+        ("orbit.frame",),
+        str,
+        "the environment's Sun uses the orbit's frame (thesis or inertial)",
+    ),
+    DerivedDefault(
         "environment.band_latitude",
         ("orbit.initial_inclination",),
         _band_from_inclination,

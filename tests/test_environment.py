@@ -396,3 +396,23 @@ def test_geodetic_reference_points() -> None:
     # 45° geocentric at 300 km: geodetic latitude is larger by ≈ 0.19°
     lat45, _ = geodesy.geocentric_to_geodetic(math.pi / 4, R300)
     assert math.degrees(lat45) - 45.0 == pytest.approx(0.185, abs=0.01)
+
+
+def test_inertial_frame_moves_the_sun() -> None:
+    """frame = inertial: the Sun on the ecliptic (mid-April: RA ≈ 1.5 h, δ ≈ +10°), LST from the RA difference."""
+    epoch = 640137600.0  # 1990-04-15T00:00Z
+    env = _const_env(epoch_unix=epoch, frame="inertial")
+    env.set_inputs(orbit_inputs(0.0, 0.0, 0.0))
+    env.initialize(0)
+    o = env.get_outputs()
+    ra = math.degrees(math.atan2(o["sun_eci"][1], o["sun_eci"][0]))
+    assert ra == pytest.approx(23.0, abs=0.5) and math.degrees(o["solar_declination"]) == pytest.approx(9.7, abs=0.5)
+    assert math.degrees(o["solar_declination"]) == pytest.approx(math.degrees(env.declination), abs=0.0)
+    assert o["local_solar_time"] == pytest.approx(12.0 - ra / 15.0, abs=1e-9)  # vehicle at RA 0
+    env.step(0, 30 * 86400 * NS_PER_S)  # a month later the Sun has moved ≈ 29° along the ecliptic
+    later = math.degrees(math.atan2(env.outputs["sun_eci"][1], env.outputs["sun_eci"][0]))
+    assert later - ra == pytest.approx(29.5, abs=1.5)
+    thesis = _const_env(epoch_unix=epoch)
+    thesis.set_inputs(orbit_inputs(0.0, 0.0, 0.0))
+    thesis.initialize(0)
+    assert thesis.outputs["sun_eci"][1] == 0.0 and thesis.outputs["local_solar_time"] == 12.0

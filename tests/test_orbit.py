@@ -464,3 +464,53 @@ def test_step_cost_budget():
             k += 1
         best = min(best, (time.perf_counter() - t0) / 400)
     assert best < 100e-6, f"{best * 1e6:.1f} µs per step"
+
+
+# --------------------------------------------------------------------------------------
+# Inertial frame (sidereal rotation), drag atmosphere, ballistic coefficient
+# --------------------------------------------------------------------------------------
+
+SIDEREAL_DAY = 86164.0905  # s: 86400 × 360 / 360.98564736629
+
+
+def test_inertial_frame_theta_after_one_sidereal_day():
+    """Θ = GMST: it returns to its value after one sidereal day, and matches GMST at the epoch."""
+    j2000 = Orbit(epoch_unix=946728000.0, frame="inertial", **NO_INPUT_FORCES)  # 2000-01-01T12:00Z
+    j2000.initialize(0)
+    # IAU 1982: GMST(J2000.0) = 280.46061837° (18h 41m 50.548s) by definition
+    assert math.degrees(j2000.outputs["earth_rotation_angle"]) == pytest.approx(280.46061837, abs=1e-9)
+    epoch = 639792000.0  # 1990-04-10T00:00Z
+    o = Orbit(epoch_unix=epoch, frame="inertial", zonal_degree=0, **NO_INPUT_FORCES)
+    o.initialize(0)
+    theta0 = o.outputs["earth_rotation_angle"]
+    o.step(0, int(round(SIDEREAL_DAY * NS)))
+    assert math.remainder(o.outputs["earth_rotation_angle"] - theta0, 2 * math.pi) == pytest.approx(0.0, abs=1e-7)
+    o.step(int(round(SIDEREAL_DAY * NS)), int(round((DAY - SIDEREAL_DAY) * NS)))  # to one solar day
+    gain = math.remainder(o.outputs["earth_rotation_angle"] - theta0, 2 * math.pi)
+    assert gain == pytest.approx(2 * math.pi * (DAY / SIDEREAL_DAY - 1.0), rel=1e-6)  # ≈ 0.9856°
+    thesis = Orbit(epoch_unix=epoch, zonal_degree=0, **NO_INPUT_FORCES)
+    thesis.initialize(0)
+    thesis.step(0, int(DAY * NS))
+    assert thesis.outputs["earth_rotation_angle"] == pytest.approx(math.pi)  # 00:00 UT again, 2π per day
+
+
+def test_inertial_frame_longitude_of_a_tempest_start():
+    """RAAN 0 from the vernal equinox at 1990-04-15T00:00Z: the host starts near 157° E."""
+    o = Orbit(epoch_unix=640137600.0, frame="inertial", initial_altitude=300e3, **NO_INPUT_FORCES)
+    o.initialize(0)
+    assert math.degrees(o.outputs["longitude"]) == pytest.approx(157.0, abs=1.0)
+
+
+@pytest.mark.parametrize("atmosphere, omega", [("corotating", OMEGA_EARTH_THESIS), ("inertial", 0.0)])
+def test_drag_atmosphere_is_chosen_on_its_own(atmosphere, omega):
+    rho = 4e-11
+    o = Orbit(drag_atmosphere=atmosphere, ballistic_coefficient=1136.0)
+    o.set_inputs({"rho_atm": rho})
+    o.initialize(0)
+    r, v = np.array(o.outputs["r_eci"]), np.array(o.outputs["v_eci"])
+    vrel = v - np.cross([0.0, 0.0, omega], r)
+    ref = -0.5 * rho * (1.0e5 / 1136.0) * np.linalg.norm(vrel) * vrel  # C_d A = M / BC
+    np.testing.assert_allclose(o.outputs["aero_drag_eci"], ref, rtol=1e-12)
+    assert o.outputs["earth_rotation_angle"] == pytest.approx(math.pi)  # Θ is the frame's, not the drag's
+    with pytest.raises(ParameterError, match="drag_coefficient"):
+        Orbit(ballistic_coefficient=1136.0, drag_coefficient=0.0)

@@ -1,8 +1,11 @@
-"""Sun geometry in the thesis's inertial frame (model-notes §9, §12.2, §13; FLAGs T2, T5, O1).
+"""Sun geometry (model-notes §9, §12.2, §13; FLAGs T2, T5, O1).
 
-The inertial frame has Z along the spin axis and X toward the (mean) Sun; the annual motion
-of the Sun is ignored over a run (§4.2.1), so the Sun direction is fixed:
-ŝ = (cos δ, 0, sin δ) (FLAG T2).
+The thesis's inertial frame has Z along the spin axis and X toward the (mean) Sun; the annual
+motion of the Sun is ignored over a run (§4.2.1), so the Sun direction is fixed:
+ŝ = (cos δ, 0, sin δ) (FLAG T2).  The option ``frame = inertial`` (orbit and environment) uses a
+truly inertial equatorial frame instead: X toward the vernal equinox, the Earth turning at the
+sidereal rate (:func:`greenwich_sidereal_angle`) and the Sun moving along the ecliptic
+(:func:`sun_direction_equatorial`).
 
 * Declination δ: the thesis formula δ = −23.5° cos(π M / 6), M = month number 1–12
   (§2.5.5; April → +11.75°; FLAG T5: the month enters only here and through the
@@ -37,20 +40,53 @@ def declination_thesis(month: int) -> float:
     return -THESIS_OBLIQUITY * math.cos(math.pi * month / 6.0)
 
 
-def declination_astronomical(t_unix: float) -> float:
-    """Apparent solar declination (rad) at Unix time ``t_unix`` (UTC ≈ TT here).
+def _ecliptic_longitude(t_unix: float) -> tuple[float, float]:
+    """(λ, ε): apparent ecliptic longitude of the Sun and obliquity (rad) at Unix time ``t_unix``.
 
     Low-precision formulae of the Astronomical Almanac (section C, "Sun"):
     n = JD − 2451545.0, L = 280.460° + 0.9856474° n, g = 357.528° + 0.9856003° n,
-    λ = L + 1.915° sin g + 0.020° sin 2g, ε = 23.439° − 4e-7° n, sin δ = sin ε sin λ.
-    Accuracy about 0.01° over 1950–2050 and a few hundredths of a degree over 1900–2030.
+    λ = L + 1.915° sin g + 0.020° sin 2g, ε = 23.439° − 4e-7° n (UTC ≈ TT here).
     """
     n = t_unix / 86400.0 + _JD_UNIX_EPOCH - _J2000
     L = (280.460 + 0.9856474 * n) * _DEG
     g = (357.528 + 0.9856003 * n) * _DEG
     lam = L + (1.915 * math.sin(g) + 0.020 * math.sin(2.0 * g)) * _DEG
     eps = (23.439 - 4.0e-7 * n) * _DEG
+    return lam, eps
+
+
+def declination_astronomical(t_unix: float) -> float:
+    """Apparent solar declination (rad) at Unix time ``t_unix``: sin δ = sin ε sin λ.
+
+    Accuracy about 0.01° over 1950–2050 and a few hundredths of a degree over 1900–2030.
+    """
+    lam, eps = _ecliptic_longitude(t_unix)
     return math.asin(math.sin(eps) * math.sin(lam))
+
+
+def sun_direction_equatorial(t_unix: float) -> tuple[float, float, float]:
+    """Unit vector to the Sun in the inertial equatorial frame (X toward the vernal equinox, Z
+    along the spin axis) at Unix time ``t_unix``: (cos λ, cos ε sin λ, sin ε sin λ) (the Sun's
+    annual motion; same accuracy as :func:`declination_astronomical`)."""
+    lam, eps = _ecliptic_longitude(t_unix)
+    sl = math.sin(lam)
+    return (math.cos(lam), math.cos(eps) * sl, math.sin(eps) * sl)
+
+
+#: Earth rotation rate of the GMST formula below: 360.98564736629° per day of 86400 s, rad/s
+OMEGA_GMST = 360.98564736629 * _DEG / 86400.0
+
+
+def greenwich_sidereal_angle(t_unix: float) -> float:
+    """Greenwich mean sidereal angle Θ_G (rad, in [0, 2π)) at Unix time ``t_unix`` (UT1 ≈ UTC).
+
+    IAU 1982: GMST = 280.46061837° + 360.98564736629° D + 0.000387933° T² − T³/38710000°,
+    D = JD − 2451545.0, T = D/36525 (the angle from the vernal equinox to Greenwich).
+    """
+    d = t_unix / 86400.0 + _JD_UNIX_EPOCH - _J2000
+    tc = d / 36525.0
+    deg = 280.46061837 + 360.98564736629 * d + 0.000387933 * tc * tc - tc * tc * tc / 38710000.0
+    return math.fmod(deg, 360.0) * _DEG % (2.0 * math.pi)
 
 
 def sun_direction(declination: float) -> tuple[float, float, float]:
