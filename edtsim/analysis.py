@@ -558,6 +558,25 @@ def _finite_or_none(v: Any) -> Any:
 # --------------------------------------------------------------------------------------
 
 
+#: below this eccentricity the argument of perigee is not defined: no perigee rate
+PERIGEE_MIN_ECCENTRICITY = 1e-3
+
+
+def _perigee_rate(min_eccentricity: float | None, slope_rad_per_s: float | None) -> dict[str, Any]:
+    """``arg_perigee_rate_deg_per_day``: the least-squares slope of the unwrapped ω over the run, or
+    ``None`` with the reason when e < 1e-3 at some sample (ω undefined) or ω was not recorded."""
+    if min_eccentricity is None or slope_rad_per_s is None:
+        return {"arg_perigee_rate_deg_per_day": None, "arg_perigee_rate_note": "orbit.arg_perigee not recorded"}
+    if min_eccentricity < PERIGEE_MIN_ECCENTRICITY:
+        note = (
+            f"eccentricity {min_eccentricity:.3g} < {PERIGEE_MIN_ECCENTRICITY:g} during the run: "
+            "the argument of perigee is not defined"
+        )
+        return {"arg_perigee_rate_deg_per_day": None, "arg_perigee_rate_note": note}
+    rate = math.degrees(slope_rad_per_s) * SECONDS_PER_DAY
+    return {"arg_perigee_rate_deg_per_day": rate, "arg_perigee_rate_note": None}
+
+
 class SummaryAccumulator:
     """Streaming systems analysis of one run (model-notes §11, §14.4, §15 step 3).
 
@@ -611,7 +630,7 @@ class SummaryAccumulator:
         names = (
             "load_gen current current_abs vind eff_gen eff_thrusting eff_all_op thrust_all thrust_thr thrust_thrusting "
             "supply_all supply_thr supply_thrusting ion at_all at_night at_day em_at work_thr_mech period a speed "
-            "soc gen_time thr_time thrusting_time eff_thrusting_mech"
+            "soc gen_time thr_time thrusting_time eff_thrusting_mech bmag n_e"
         ).split()
         self._s = {n: _Stat() for n in names}
         self._fit_a = _LinearFit()
@@ -619,6 +638,7 @@ class SummaryAccumulator:
         self._inc = _Unwrap()
         self._raan = _Unwrap()
         self._aop = _Unwrap()
+        self._fit_aop = _LinearFit()
         self._last: dict[str, Any] = {}
         self._has: set[str] = set()
 
@@ -679,6 +699,8 @@ class SummaryAccumulator:
         put("current", cur)
         put("current_abs", None if cur is None else abs(cur))
         put("vind", get("tether.induced_voltage"))
+        put("bmag", get("environment.b_magnitude"))
+        put("n_e", get("environment.n_e"))
         put("ion", get("tether.ion_current"))
         put("at_all", at)
         put("em_at", em_at)
@@ -737,6 +759,8 @@ class SummaryAccumulator:
             v = get(key)
             if v is not None:
                 unwrap.add(v)
+        if self._aop.first is not None and get("orbit.arg_perigee") is not None:
+            self._fit_aop.add(t, self._aop.first + self._aop.change)
         for key in ("power.energy_unserved", "power.energy_spilled", "power.external_energy", "power.state_of_charge"):
             v = get(key)
             if v is not None:
@@ -962,8 +986,9 @@ class SummaryAccumulator:
             peak = s["load_gen"].max
         elif cat == "thruster":
             peak = s["supply_all"].max
-        elif cat == "mixed":
-            cands = [v for v in (s["load_gen"].max, s["supply_thr"].max, sa_power) if v is not None]
+        elif cat == "mixed":  # the tether circuit's power: thrust supply or the generator's upper limit
+            upper = self.params.get("controller", {}).get("mixed_power_upper", s["load_gen"].max)
+            cands = [v for v in (upper, s["supply_thr"].max) if v is not None]
             peak = max(cands) if cands else None
         else:
             peak = None
@@ -1034,11 +1059,7 @@ class SummaryAccumulator:
                 if self._raan.first is not None and duration > 0.0
                 else None
             ),
-            "arg_perigee_rate_deg_per_day": (
-                math.degrees(self._aop.change) / duration * SECONDS_PER_DAY
-                if self._aop.first is not None and duration > 0.0
-                else None
-            ),
+            **_perigee_rate(self._ecc.min, self._fit_aop.slope),
         }
 
         # ---- thruster figures of merit (§5.7, E4) -------------------------------------------
@@ -1076,6 +1097,14 @@ class SummaryAccumulator:
             "power": power,
             "current": current,
             "induced_voltage": induced_voltage,
+            "environment": {
+                "b_mean_T": s["bmag"].mean,
+                "b_max_T": s["bmag"].max,
+                "b_min_T": s["bmag"].min,
+                "n_e_mean_m3": s["n_e"].mean,
+                "n_e_max_m3": s["n_e"].max,
+                "n_e_min_m3": s["n_e"].min,
+            },
             "efficiency": efficiency,
             "thrust": thrust if thr_like else {k: None for k in thrust},
             "supply_power": supply_power if thr_like else {k: None for k in supply_power},

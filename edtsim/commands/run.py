@@ -185,6 +185,8 @@ HEADLINE = (
     "power.mean_load_W", "power.max_load_W", "power.min_load_W", "power.delivered_W",
     "current.mean_A", "current.max_A", "current.min_A",
     "induced_voltage.mean_V", "induced_voltage.max_V", "induced_voltage.min_V", "efficiency.mean",
+    "environment.b_mean_T", "environment.b_max_T", "environment.b_min_T",
+    "environment.n_e_mean_m3", "environment.n_e_max_m3", "environment.n_e_min_m3",
     "thrust.mean_N", "thrust.max_N", "thrust.min_N",
     "supply_power.mean_W", "supply_power.max_W", "supply_power.min_W",
     "mass.tether_kg", "mass.regulator_kg", "mass.battery_kg", "mass.anode_contactor_kg", "mass.cathode_kg",
