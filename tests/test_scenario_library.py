@@ -112,9 +112,11 @@ def test_thruster_cases_and_design_points():
     ]:
         sc, c, t = _p(name)
         assert (c["strategy"], c["setpoint"], t["anode_model"]) == (strategy, setpoint, "contactor"), name
+        assert c["ion_current"] == 1.0, name  # the fixed-level cases: I_ia0 = 1 A (model-notes §14.3)
         assert not sc.target
     for mode in ("current", "voltage", "power", "thrust"):
         sc, c, _ = _p(f"thruster-{mode}-mean4N")
+        assert c["ion_current"] == 2.0  # §5.7.1: 2 A for the 4-7 A point designs
         tg = target_of(sc)
         assert (c["strategy"], tg.field, tg.value, tg.parameter) == (
             f"thruster_{mode}",
@@ -180,3 +182,37 @@ def test_two_library_cases_run_a_few_steps():
     assert res.status.status == "completed"
     assert 0.0 < res.summary["thrust"]["max_N"] <= 4.0 * (1 + 1e-9)  # the thrust cap holds
     assert res.summary["category"] == "thruster"
+
+
+def test_validation_scenarios_state_the_tempest_and_tss_settings():
+    """scenarios/validation/: the settings docs/validation.md lists, as the issue specifies them."""
+    from components.constants import R_EARTH
+
+    for inc in ("1", "28.5"):
+        sc = load_scenario(REPO / "scenarios" / "validation" / f"tempest-bare-generator-{inc}deg.yaml")
+        o, e, c, t = (sc.params_of(k) for k in ("orbit", "environment", "controller", "tether"))
+        assert R_EARTH + o["initial_altitude"] == pytest.approx(6671.2e3, abs=0.5)  # 300 km over 6371.2 km
+        assert math.degrees(o["initial_inclination"]) == pytest.approx(float(inc))
+        assert (o["frame"], o["zonal_degree"], o["drag_atmosphere"], o["ballistic_coefficient"]) == (
+            "inertial",
+            0,
+            "inertial",
+            1136.0,
+        )
+        assert o["initial_raan"] == o["initial_arg_perigee"] == o["initial_true_anomaly"] == 0.0
+        assert sc.start == "1990-04-15T00:00:00Z" and sc.duration_s == 86400.0 and sc.dt_s == 10.0
+        assert (e["frame"], e["igrf_epoch"], e["igrf_degree"], e["f107_override"], e["atmosphere_model"]) == (
+            "inertial",
+            1990.0,
+            10,
+            110.6,
+            "msis",
+        )
+        assert (c["strategy"], c["load_resistance"]) == ("fixed_load", 180.0)
+        assert (t["length"], t["diameter"], t["anode_model"], t["velocity_frame"]) == (20e3, 2e-3, "bare", "corotating")
+        assert (t["thermal_model"], t["fixed_temperature"], t["cathode_model"]) == ("fixed", 293.15, "ideal")
+    sc = load_scenario(REPO / "scenarios" / "validation" / "tss-1r.yaml")
+    o, e, c, t = (sc.params_of(k) for k in ("orbit", "environment", "controller", "tether"))
+    assert sc.start == "1996-02-25T00:00:00Z" and c["strategy"] == "idle" and t["length"] == 19.7e3
+    assert (e["f107_override"], e["igrf_epoch"], t["velocity_frame"]) == (70.0, 1996.0, "corotating")
+    assert math.degrees(o["initial_inclination"]) == pytest.approx(28.5)

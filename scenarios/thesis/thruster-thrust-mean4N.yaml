@@ -20,7 +20,7 @@ environment:
 controller:
   strategy: thruster_thrust
   setpoint: 4                # N; start value of the design point
-  ion_current: 1.0
+  ion_current: 2.0             # A: §5.7.1, 2 A is the best choice for currents of 4-7 A
 tether:
   length_km: 20
   diameter_mm: 2
