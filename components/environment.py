@@ -311,7 +311,7 @@ class Environment(Component):
         out(
             "sun_eci",
             "1",
-            "unit vector to the Sun: (cos δ, 0, sin δ) in the thesis frame (FLAG T2), on the ecliptic in the inertial one",
+            "unit vector to the Sun: (cos δ, 0, sin δ) in the thesis frame (FLAG T2); on the ecliptic (inertial)",
             start=(1.0, 0.0, 0.0),
             size=3,
             frame="eci",
@@ -320,7 +320,7 @@ class Environment(Component):
         out(
             "hour_angle",
             "rad",
-            "hour angle of the sub-vehicle point, atan2(Y, X) − RA of the Sun; 0 at local noon, > 0 afternoon (FLAG O1)",
+            "hour angle of the sub-vehicle point, atan2(Y, X) − RA of the Sun; 0 at noon, > 0 afternoon (FLAG O1)",
         ),
         out("local_solar_time", "h", "12 h + HRANG/15°, in [0, 24)"),
         out("cos_zenith", "1", "cos of the solar zenith angle of the sub-vehicle point, eq 98"),

@@ -532,9 +532,21 @@ class Tether(Component):
             min=0.0,
         ),
         inp(
-            "ion_current_cap_cmd", "A", "cap of the I_ia0 ramp (FLAG K1)", "controller.ion_current_cap_cmd", start=2.0, min=0.0
+            "ion_current_cap_cmd",
+            "A",
+            "cap of the I_ia0 ramp (FLAG K1)",
+            "controller.ion_current_cap_cmd",
+            start=2.0,
+            min=0.0,
         ),
-        inp("thrust_cap_cmd", "N", "bare-thruster thrust cap (0 = none)", "controller.thrust_cap_cmd", start=0.0, min=0.0),
+        inp(
+            "thrust_cap_cmd",
+            "N",
+            "bare-thruster thrust cap (0 = none)",
+            "controller.thrust_cap_cmd",
+            start=0.0,
+            min=0.0,
+        ),
         inp(
             "load_resistance_cmd",
             "ohm",
@@ -552,7 +564,12 @@ class Tether(Component):
         out("impedance_drop", "V", "I Z_I", min=0.0),
         out("resistance", "ohm", "effective tether resistance R_T(T)/N (eq. 85)", min=0.0),
         out("temperature", "K", "tether temperature (eq. 97)", 200.0, min=0.0),
-        out("length_actual", "m", "tether length L(T) at the current temperature (eq. 85b; parameter length is L0)", min=0.0),
+        out(
+            "length_actual",
+            "m",
+            "tether length L(T) at the current temperature (eq. 85b; parameter length is L0)",
+            min=0.0,
+        ),
         out("load_power", "W", "load power I² R_L (generator modes; 0 otherwise)", min=0.0),
         out("load_voltage", "V", "load voltage I R_L (generator modes; 0 with no current)", min=0.0),
         out("load_resistance", "ohm", "load resistance R_L (generator modes; 0 with no current)", min=0.0),
@@ -855,7 +872,9 @@ class Tether(Component):
     def _load_resistance(self, t_ns: int) -> float:
         r_l = self.inputs["load_resistance_cmd"]
         if not r_l > 0.0:
-            raise StepError(self.name, t_ns, f"bad input: load_resistance_cmd = {r_l} ohm must be > 0 in GENERATOR_FIXED_LOAD")
+            raise StepError(
+                self.name, t_ns, f"bad input: load_resistance_cmd = {r_l} ohm must be > 0 in GENERATOR_FIXED_LOAD"
+            )
         return r_l
 
     def _bare_point(
@@ -881,19 +900,8 @@ class Tether(Component):
             contactor = (
                 self._anode(x["ion_current_cmd"], geom.b_magnitude) if p["anode_model"] == "bare_contactor" else None
             )
-            if mode is Mode.GENERATOR_FIXED_LOAD:
-                return op.bare_fixed_load_point(
-                    induced_voltage=v_ind,
-                    length=length,
-                    scales=scales,
-                    cathode=cathode,
-                    impedance=z_i,
-                    load_resistance=self._load_resistance(t_ns),
-                    n_tethers=cond.n_tethers,
-                    contactor=contactor,
-                    ion_mass_ratio=self._ion_mass_ratio,
-                )
             limited = mode is Mode.GENERATOR_LIMITED
+            fixed = mode is Mode.GENERATOR_FIXED_LOAD
             return op.bare_generator_point(
                 induced_voltage=v_ind,
                 length=length,
@@ -907,6 +915,7 @@ class Tether(Component):
                 ion_current_cap=x["ion_current_cap_cmd"] if limited else None,
                 ion_current_step=p["ion_current_step"],
                 ion_mass_ratio=self._ion_mass_ratio,
+                load_resistance=self._load_resistance(t_ns) if fixed else None,
             )
         cap = x["thrust_cap_cmd"]
         return op.bare_thruster_point(

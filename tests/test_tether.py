@@ -190,7 +190,12 @@ def test_thruster_modes_through_component():
 def test_limited_generator_raises_ion_current():
     t = Tether()
     t.set_inputs(
-        {"mode": int(Mode.GENERATOR_LIMITED), "power_upper_cmd": 40e3, "power_lower_cmd": 33e3, "ion_current_cap_cmd": 3.0}
+        {
+            "mode": int(Mode.GENERATOR_LIMITED),
+            "power_upper_cmd": 40e3,
+            "power_lower_cmd": 33e3,
+            "ion_current_cap_cmd": 3.0,
+        }
     )
     t.initialize(0)
     o = t.get_outputs()

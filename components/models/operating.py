@@ -734,8 +734,10 @@ def bare_generator_point(
     ion_current_cap: float | None = None,
     ion_current_step: float = 0.1,
     ion_mass_ratio: float = 0.0,
+    load_resistance: float | None = None,
 ) -> OperatingPoint:
-    """Bare (or bare + tip contactor) generator at maximum power, clipped to ``power_upper``.
+    """Bare (or bare + tip contactor) generator at maximum power, clipped to ``power_upper``,
+    or closed through the fixed load ``load_resistance`` (Ω).
 
     Maximum power over the tip potential ϕ_A (model-notes §5.2/5.3, §14.1); with an upper
     limit the root with the smaller ϕ_A (higher efficiency) is used (§14.2 step 2).  With a tip
@@ -748,6 +750,9 @@ def bare_generator_point(
     tip-contactor current is part of the load current, so it enters the cathode and impedance
     drops (done inside :mod:`components.models.bare`).  ``ion_mass_ratio`` = √(m_e/m_i) > 0
     adds the OML ion collection of the negative part (FLAG B9; 0: neglected, the thesis).
+    With ``load_resistance`` the point is the ϕ_A with V_load = R_L I_L
+    (:meth:`components.models.bare.BareGenerator.at_load_resistance`; no limits, no ramp,
+    ``p_max_available`` = 0).
     """
     from components.models import bare
 
@@ -755,10 +760,8 @@ def bare_generator_point(
     # a fixed I_ia0 (no ramp): the pure bare tether, or no cap given
     cap = ion_current_cap if contactor is not None and ion_current_cap is not None else i0
 
-    def max_power_at(ion: float) -> tuple[OperatingPoint, tuple]:
-        """The maximum at I_ia0 = ``ion``; context: (the UL-clipped bare point or None, the anode)."""
-        anode = contactor if ion == i0 else contactor.with_ion_current(ion)
-        problem = bare.generator_problem(
+    def problem_with(anode: ContactorAnode | None) -> bare.BareGenerator:
+        return bare.generator_problem(
             induced_voltage=induced_voltage,
             length=length,
             scales=scales,
@@ -768,51 +771,27 @@ def bare_generator_point(
             contactor_current=anode.current_at_drop if anode is not None else None,
             ion_mass_ratio=ion_mass_ratio,
         )
-        best, clipped = problem.limited(power_upper)
+
+    def max_power_at(ion: float) -> tuple[OperatingPoint, tuple]:
+        """The maximum at I_ia0 = ``ion``; context: (the UL-clipped bare point or None, the anode)."""
+        anode = contactor if ion == i0 else contactor.with_ion_current(ion)
+        best, clipped = problem_with(anode).limited(power_upper)
         return from_bare_point(best, generator=True, contactor=anode), (clipped if clipped is not best else None, anode)
 
-    opt, (clipped, anode), flags, p_avail = ion_current_ramp(max_power_at, i0, cap, power_lower, ion_current_step)
-    pt = opt if clipped is None else from_bare_point(clipped, generator=True, contactor=anode, flags=FLAG_POWER_LIMITED)
+    if load_resistance is not None:
+        fixed = problem_with(contactor).at_load_resistance(load_resistance)
+        pt, flags, p_avail = from_bare_point(fixed, generator=True, contactor=contactor), 0, 0.0
+    else:
+        opt, (clipped, anode), flags, p_avail = ion_current_ramp(max_power_at, i0, cap, power_lower, ion_current_step)
+        pt = (
+            opt
+            if clipped is None
+            else from_bare_point(clipped, generator=True, contactor=anode, flags=FLAG_POWER_LIMITED)
+        )
     pt.flags |= flags
     if pt.current > 0.0 and cathode.guard_active(pt.current):
         pt.flags |= FLAG_CATHODE_GUARD
     pt.p_max_available = p_avail
-    return pt
-
-
-def bare_fixed_load_point(
-    *,
-    induced_voltage: float,
-    length: float,
-    scales,
-    cathode: CathodeModel,
-    impedance: float,
-    load_resistance: float,
-    n_tethers: int = 1,
-    contactor: ContactorAnode | None = None,
-    ion_mass_ratio: float = 0.0,
-) -> OperatingPoint:
-    """Bare (or bare + tip contactor) generator closed through a fixed load R_L (eq. 71 with ρ_L given).
-
-    :meth:`components.models.bare.BareGenerator.at_load_resistance`: the tip potential ϕ_A
-    at which V_load/I_L = R_L.  ``ion_mass_ratio`` = √(m_e/m_i) turns on the OML ion collection
-    of the negative part (0: neglected, the thesis).
-    """
-    from components.models import bare
-
-    problem = bare.generator_problem(
-        induced_voltage=induced_voltage,
-        length=length,
-        scales=scales,
-        cathode_drop=cathode.drop,
-        impedance=impedance,
-        n_tethers=n_tethers,
-        contactor_current=contactor.current_at_drop if contactor is not None else None,
-        ion_mass_ratio=ion_mass_ratio,
-    )
-    pt = from_bare_point(problem.at_load_resistance(load_resistance), generator=True, contactor=contactor)
-    if pt.current > 0.0 and cathode.guard_active(pt.current):
-        pt.flags |= FLAG_CATHODE_GUARD
     return pt
 
 
