@@ -15,8 +15,8 @@ battery is nearly full::
 
 Outputs: mode = GENERATOR_LIMITED (2) with power_upper_cmd = UL and power_lower_cmd = 0 (no
 lower limit, so no gas-feed ramp), ion_current_cmd / ion_current_cap_cmd passed from the
-parameters, setpoint_cmd = thrust_cap_cmd = 0, protection_state = 1 while derated
-(UL < p_upper_max), else 0.
+parameters, setpoint_cmd = thrust_cap_cmd = load_resistance_cmd = 0, protection_state = 1
+while derated (UL < p_upper_max), else 0.
 
 Run (then ``edtsim run SCENARIO --transport ros2 --external controller``)::
 
@@ -64,6 +64,7 @@ OUTPUTS = (
     ("ion_current_cmd", Float64),
     ("ion_current_cap_cmd", Float64),
     ("thrust_cap_cmd", Float64),
+    ("load_resistance_cmd", Float64),
     ("protection_state", Int32),
 )
 GENERATOR_LIMITED = 2
@@ -138,6 +139,7 @@ class ExternalController(Node):
             "ion_current_cmd": float(self.get_parameter("ion_current").value),
             "ion_current_cap_cmd": float(self.get_parameter("ion_current_cap").value),
             "thrust_cap_cmd": 0.0,
+            "load_resistance_cmd": 0.0,
             "protection_state": 1 if ul < self.law["p_upper_max"] else 0,
         }
         for name, value in out.items():
