@@ -626,6 +626,12 @@ class Tether(Component):
             )
         if p["bare_length"] > p["length"]:
             problems.append(FieldProblem("bare_length", p["bare_length"], f"must be ≤ length = {p['length']} m"))
+        if p["superconducting"] and p["fixed_resistance"] > 0.0:
+            problems.append(
+                FieldProblem(
+                    "fixed_resistance", p["fixed_resistance"], "must be 0 for a superconducting tether (R_T = 0)"
+                )
+            )
         if p["superconducting"] and p["anode_model"] != "contactor":
             problems.append(
                 FieldProblem("superconducting", True, "only with anode_model = contactor (a bare OML wire needs σ < ∞)")

@@ -428,6 +428,8 @@ def test_fixed_temperature_sets_resistance_and_length():
 
 
 def test_fixed_resistance_holds_r_t_and_the_bare_conductivity():
+    with pytest.raises(ParameterError, match="fixed_resistance"):
+        Tether(superconducting=True, fixed_resistance=10.0)
     fixed = Tether(fixed_resistance=150.0, anode_model="bare")
     fixed.initialize(0)
     run(fixed, 2)
