@@ -166,24 +166,9 @@ class ScalarVar:
         return d
 
 
-#: suffix of a parameter whose name is also an input or output of the same component
-PARAMETER_SUFFIX = "_parameter"
-
-
-def fmi_base_name(cls: type[Component], sig: Signal) -> str:
-    """FMI base name of a signal: its own name, except a parameter that shares its name with
-    an input or output of the component (the controller's ``setpoint``, the tether's
-    ``length``) is called ``<name>_parameter`` — FMI variable names must be unique."""
-    if sig.causality is Causality.PARAMETER:
-        others = {s.name for s in cls.SIGNALS if s.causality is not Causality.PARAMETER}
-        if sig.name in others:
-            return sig.name + PARAMETER_SUFFIX
-    return sig.name
-
-
 def scalar_variable(cls: type[Component], slot: Slot) -> ScalarVar:
-    """The FMI scalar variable of one slot of a signal of ``cls``."""
-    return ScalarVar(variable_name(fmi_base_name(cls, slot.signal), slot.index), slot)
+    """The FMI scalar variable of one slot of a signal of ``cls`` (named after the signal)."""
+    return ScalarVar(variable_name(slot.signal.name, slot.index), slot)
 
 
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
