@@ -83,6 +83,7 @@ UNITS: dict[str, Unit] = {
     "W/m2": _unit("Irradiance", kg=1, s=-3),
     "h": _unit("Time", 3600.0, s=1),
     "kg": _unit("Mass", kg=1),
+    "kg/m2": _unit("AreaDensity", kg=1, m=-2),  # ballistic coefficient m/(C_D A)
     "kg/m3": _unit("Density", kg=1, m=-3),
     "kg/s": _unit("MassFlowRate", kg=1, s=-1),
     "m": _unit("Length", m=1),

@@ -356,10 +356,12 @@ def test_mixed_mode_solar_array_and_eq_139_balance():
     assert s["mass"]["regulator_kg"] == pytest.approx(6.0 * 20.0)  # 6 kg/kW (FLAG E3)
     # with the upper limit given, the regulator is sized on it (here above the thrust supply power)
     limited = dict(params, controller={**params["controller"], "mixed_power_upper": 25e3})
-    s2 = feed(SummaryAccumulator(limited, 10.0), times, rows)
+    s2 = feed(SummaryAccumulator(limited, 10.0, signals=ALL), times, rows)
     assert s2["power"]["regulator_peak_W"] == pytest.approx(25e3)
     big_thrust = dict(params, controller={**params["controller"], "mixed_power_upper": 5e3})
-    assert feed(SummaryAccumulator(big_thrust, 10.0), times, rows)["power"]["regulator_peak_W"] == pytest.approx(12e3)
+    assert feed(SummaryAccumulator(big_thrust, 10.0, signals=ALL), times, rows)["power"][
+        "regulator_peak_W"
+    ] == pytest.approx(12e3)
 
 
 def _orbit_rows(e0: float, omega_rate: float) -> tuple[list[float], list[dict]]:
@@ -374,12 +376,12 @@ def _orbit_rows(e0: float, omega_rate: float) -> tuple[list[float], list[dict]]:
 def test_perigee_rate_is_fitted_or_null_with_the_reason():
     rate = math.radians(16.96) / 86400.0  # J2 at 300 km, 1°
     times, rows = _orbit_rows(2e-3, rate)
-    o = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 600.0), times, rows)["orbit"]
+    o = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 600.0, signals=ALL), times, rows)["orbit"]
     assert o["arg_perigee_rate_deg_per_day"] == pytest.approx(16.96, rel=1e-9)  # through the 2π wrap
     assert o["arg_perigee_rate_note"] is None
     times, rows = _orbit_rows(2e-3, rate)
     rows[0] = dict(rows[0], **{"orbit.eccentricity": 0.0})  # starts circular: ω undefined there
-    o = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 600.0), times, rows)["orbit"]
+    o = feed(SummaryAccumulator({"controller": {"strategy": "idle"}}, 600.0, signals=ALL), times, rows)["orbit"]
     assert o["arg_perigee_rate_deg_per_day"] is None and "not defined" in o["arg_perigee_rate_note"]
     assert o["raan_rate_deg_per_day"] == 0.0
 
