@@ -33,8 +33,8 @@ from typing import Any
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from components.contract import Causality, Component, Kind
-from fmus.slave import ScalarVar, scalar_variables
+from components.contract import Causality, Component, Kind, Signal
+from fmus.slave import ScalarVar, enum_value, scalar_variables
 
 BASE_DIMS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -120,6 +120,11 @@ def _fmt(value: Any, fmi_type: str) -> str:
     return str(int(value)) if fmi_type == "Integer" else str(value)
 
 
+def enumeration_type_name(sig: Signal) -> str:
+    """``TypeDefinitions`` name of a string choice's Enumeration type (its parameter name)."""
+    return sig.name
+
+
 def _range_attrib(v: ScalarVar) -> dict[str, str]:
     sig = v.signal
     if sig.causality is Causality.OUTPUT or sig.kind not in (Kind.REAL, Kind.INTEGER):
@@ -146,8 +151,13 @@ def complete_model_description(
     default_experiment: Mapping[str, float] | None = None,
     co_simulation: Mapping[str, bool] | None = None,
     generation_tool: str | None = None,
+    starts: list[Any] | None = None,
+    description: str | None = None,
 ) -> bytes:
-    """Return the completed ``modelDescription.xml`` (UTF-8 bytes) for component ``cls``."""
+    """Return the completed ``modelDescription.xml`` (UTF-8 bytes) for component ``cls``.
+
+    ``starts``: the start value of every scalar variable, in value-reference order (default:
+    the declared ones; :func:`fmus.slave.start_values`); ``description`` replaces the model's."""
     root = ET.fromstring(xml_text)
     svars = scalar_variables(cls)
     mv = root.find("ModelVariables")
@@ -161,6 +171,10 @@ def complete_model_description(
         root.set("version", version)
     if generation_tool is not None:
         root.set("generationTool", generation_tool)
+    if description is not None:
+        root.set("description", description)
+    if starts is None:
+        starts = [v.start for v in svars]
     cs = root.find("CoSimulation")
     for key, value in (co_simulation or {}).items():
         cs.set(key, "true" if value else "false")
@@ -181,6 +195,7 @@ def complete_model_description(
         used[name] = unit
         type_names[unit] = name
 
+    enums = [v.signal for v in svars if v.fmi_type == "Enumeration"]
     for tag in ("UnitDefinitions", "TypeDefinitions"):
         old = root.find(tag)
         if old is not None:
@@ -191,27 +206,39 @@ def complete_model_description(
         for unit in sorted(units):
             u = ET.SubElement(ud, "Unit", name=unit)
             ET.SubElement(u, "BaseUnit", units[unit].base_unit_attrib())
+        root.insert(pos, ud)
+        pos += 1
+    if units or enums:
         td = ET.Element("TypeDefinitions")
         for unit in sorted(units):
             st = ET.SubElement(td, "SimpleType", name=type_names[unit])
             ET.SubElement(st, "Real", quantity=units[unit].quantity, unit=unit)
-        root.insert(pos, ud)
-        root.insert(pos + 1, td)
+        for sig in enums:  # a string choice: one Item per choice, valued 1, 2, … in declaration order
+            st = ET.SubElement(td, "SimpleType", name=enumeration_type_name(sig), description=sig.description)
+            en = ET.SubElement(st, "Enumeration")
+            for k, item in enumerate(sig.choices, start=1):
+                ET.SubElement(en, "Item", name=str(item), value=str(k))
+        root.insert(pos, td)
 
-    for e, v in zip(elements, svars):
+    for e, v, start in zip(elements, svars, starts):
         e.set("description", v.description)
-        typed = e.find(v.fmi_type)
+        written = "Integer" if v.fmi_type == "Enumeration" else v.fmi_type  # pythonfmu writes an Integer
+        typed = e.find(written)
         if typed is None:
-            raise ValueError(f"{cls.name}.{v.name}: expected a {v.fmi_type} element")
+            raise ValueError(f"{cls.name}.{v.name}: expected a {written} element")
         attrib = dict(typed.attrib)
         typed.attrib.clear()
+        if v.fmi_type == "Enumeration":
+            typed.tag = "Enumeration"
+            typed.set("declaredType", enumeration_type_name(v.signal))
+            attrib["start"] = enum_value(v.signal, start)
         if v.fmi_type == "Real" and v.signal.unit:
             typed.set("declaredType", type_names[v.signal.unit])
             typed.set("unit", v.signal.unit)
         for key, value in _range_attrib(v).items():
             typed.set(key, value)
         if "start" in attrib:
-            typed.set("start", _fmt(v.start, v.fmi_type))
+            typed.set("start", str(attrib["start"]) if v.fmi_type == "Enumeration" else _fmt(start, v.fmi_type))
         for key, value in attrib.items():
             if key not in ("start",) and key not in typed.attrib:
                 typed.set(key, value)

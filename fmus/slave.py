@@ -56,8 +56,31 @@ from components.contract import NS_PER_S, Causality, Component, Kind, Signal, St
 from edtwire.layout import AXES, Slot, layout
 from edtwire.loader import ComponentLoadError, load_component_class
 
-#: FMI element type of each contract kind
+#: FMI element type of each contract kind (a string parameter with choices is an Enumeration: fmi_type)
 FMI_TYPE = {Kind.REAL: "Real", Kind.INTEGER: "Integer", Kind.BOOLEAN: "Boolean", Kind.STRING: "String"}
+#: the fmi2Get*/fmi2Set* family that carries each FMI type (FMI 2.0 §2.2.7: Enumerations are Integers)
+CALL_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Integer"}
+
+
+def fmi_type(sig: Signal) -> str:
+    """FMI type of a declared signal: a string choice (``anode_model``, ``strategy``) is an
+    ``Enumeration`` whose items are its choices, in declaration order, valued 1, 2, …"""
+    return "Enumeration" if sig.kind is Kind.STRING and sig.choices else FMI_TYPE[sig.kind]
+
+
+def enum_value(sig: Signal, item: str) -> int:
+    """The FMI Enumeration value (1-based) of one of ``sig``'s choices."""
+    return sig.choices.index(item) + 1
+
+
+def enum_item(sig: Signal, value: Any) -> str:
+    """The choice of ``sig`` that an FMI Enumeration value stands for; SlaveError outside 1..n."""
+    n = len(sig.choices)
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= n:
+        items = ", ".join(f"{i + 1} = {c}" for i, c in enumerate(sig.choices))
+        raise SlaveError(f"{sig.name} = {value!r}: an Enumeration value in 1..{n} ({items})")
+    return sig.choices[value - 1]
+
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
 CLOCK_TOLERANCE_NS = 1_000
 STATE_FORMAT = "edtsim-fmu-state/1"
@@ -130,7 +153,7 @@ class ScalarVar:
 
     @property
     def fmi_type(self) -> str:
-        return FMI_TYPE[self.signal.kind]
+        return fmi_type(self.signal)
 
     @property
     def causality(self) -> str:
@@ -171,6 +194,26 @@ def scalar_variable(cls: type[Component], slot: Slot) -> ScalarVar:
     return ScalarVar(variable_name(slot.signal.name, slot.index), slot)
 
 
+def start_values(cls: type[Component], defaults: Mapping[str, Any]) -> list[Any]:
+    """Start value of every scalar variable of ``cls``: the declared one, or from ``defaults``
+    (parameter or input name → value, a vector as three numbers).  ``ValueError`` lists every
+    name that is not a parameter or input of ``cls`` and every vector that is not three numbers."""
+    settable = {n: s for n, s in cls.signals().items() if s.causality is not Causality.OUTPUT}
+    problems = [f"{n}: not a parameter or input of {cls.__name__}" for n in defaults if n not in settable]
+    problems += [f"{n}: a vector needs three values" for n, v in defaults.items()
+                 if n in settable and settable[n].is_vector and len(tuple(v)) != 3]  # fmt: skip
+    if problems:
+        raise ValueError("; ".join(problems))
+    out = []
+    for v in scalar_variables(cls):
+        if v.signal.name in defaults and v.signal.causality is not Causality.OUTPUT:
+            x = defaults[v.signal.name]
+            out.append(tuple(x)[v.index] if v.index is not None else x)
+        else:
+            out.append(v.start)
+    return out
+
+
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     """Every FMI scalar variable of a component, in value-reference order (the slots of ``cls.SIGNALS``).
 
@@ -184,7 +227,8 @@ def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     return out
 
 
-_PY_VAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+#: pythonfmu variable class per FMI type (pythonfmu 0.7 has no Enumeration: an Integer, retyped in the XML)
+_PY_VAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String, "Enumeration": Integer}
 _COERCE = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
 
@@ -211,6 +255,16 @@ class EdtSlave(Fmi2Slave):
 
     #: ``"module:Class"`` of the component this slave serves
     COMPONENT: ClassVar[str] = ""
+    #: parameter and input start values other than the declared ones (an FMU configured for one
+    #: scenario, e.g. inside an exported SSP system); see :func:`start_values`
+    DEFAULTS: ClassVar[Mapping[str, Any]] = {}
+    #: keep the inputs the component was initialised with over the first communication step,
+    #: ignoring what the master sets before the first fmi2DoStep.  Under a Jacobi master those
+    #: are the same values (every input at t0 is its source's output at t0), so the results do
+    #: not change; a master that never reads the outputs after initialisation and sets its
+    #: connectors' initial zeros (fmpy 0.3's SSP loop) then still computes the Jacobi result.
+    #: True only in the FMUs of an exported SSP system (docs/fmu.md).
+    HOLD_INITIAL_INPUTS: ClassVar[bool] = False
     author = "edtsim"
     license = "MIT"
 
@@ -226,10 +280,15 @@ class EdtSlave(Fmi2Slave):
         doc = (cls.__doc__ or "").strip().splitlines()
         self.description = doc[0] if doc else f"edtsim component {cls.name}"
         self._vars = scalar_variables(cls)
-        self._values: list[Any] = [v.start for v in self._vars]
-        self._by_type: dict[str, frozenset[int]] = {
-            t: frozenset(i for i, v in enumerate(self._vars) if v.fmi_type == t) for t in _PY_VAR
+        try:
+            self._values: list[Any] = start_values(cls, self.DEFAULTS)
+        except ValueError as exc:
+            raise SlaveError(f"DEFAULTS of {type(self).__name__}: {exc}") from None
+        self._holding = False  # the first step after initialisation ignores the inputs set (HOLD_INITIAL_INPUTS)
+        self._by_type: dict[str, frozenset[int]] = {  # by the fmi2Get/Set family that reaches them
+            t: frozenset(i for i, v in enumerate(self._vars) if CALL_TYPE[v.fmi_type] == t) for t in _COERCE
         }
+        self._enums = frozenset(i for i, v in enumerate(self._vars) if v.fmi_type == "Enumeration")
         self._outputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.OUTPUT)
         self._params_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.PARAMETER)
         self._inputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.INPUT)
@@ -249,11 +308,22 @@ class EdtSlave(Fmi2Slave):
         self._needs_init = True  # inputs/parameters changed since the last initialise (init mode)
         for i, v in enumerate(self._vars):
             self.register_variable(
-                _pythonfmu_variable(v, getter=lambda i=i: self._values[i], setter=lambda x, i=i: self._set([i], [x])),
+                _pythonfmu_variable(v, getter=lambda i=i: self._fmi_value(i), setter=lambda x, i=i: self._set([i], [x])),
                 nested=False,
             )
 
     # --- values <-> component -----------------------------------------------------------
+
+    def _fmi_value(self, vr: int) -> Any:
+        """A stored (non-output) value as FMI carries it: an Enumeration's choice as its number."""
+        v = self._values[vr]
+        return enum_value(self._vars[vr].signal, v) if vr in self._enums else v
+
+    def _from_fmi(self, vr: int, x: Any) -> Any:
+        var = self._vars[vr]
+        if vr in self._enums:
+            return enum_item(var.signal, x)
+        return _COERCE[var.fmi_type](x)
 
     def _params(self) -> dict[str, Any]:
         return self._layout.unflatten(self._values, self._param_fields)
@@ -276,6 +346,7 @@ class EdtSlave(Fmi2Slave):
         self._t_ns = self._t0_ns
         self._pending.clear()
         self._needs_init = False
+        self._holding = self.HOLD_INITIAL_INPUTS
 
     def _guard(self, what: str, fn, *args):
         try:
@@ -312,11 +383,13 @@ class EdtSlave(Fmi2Slave):
         comp = self._component
         try:
             if self._pending:
-                comp.set_inputs(self._input_values(self._pending))
+                if not self._holding:
+                    comp.set_inputs(self._input_values(self._pending))
                 self._pending.clear()
             comp.step(t_ns, dt_ns)
         except Exception as exc:
             raise SlaveError(describe_exception(exc)) from exc
+        self._holding = False
         self._t_ns = t_ns + dt_ns
         return True
 
@@ -341,7 +414,7 @@ class EdtSlave(Fmi2Slave):
             vr = vrs[i]
             v = self._vars[vr]
             if vr not in self._outputs_vr:
-                ops.append((3, vr))
+                ops.append((4 if vr in self._enums else 3, vr))
                 i += 1
             elif v.index is None:
                 if ops and ops[-1][0] == 0:
@@ -368,7 +441,7 @@ class EdtSlave(Fmi2Slave):
         vals = self._values
         comp = self._component
         if comp is None or not has_outputs:
-            return [vals[vr] for vr in vrs]
+            return [self._fmi_value(vr) for vr in vrs]
         outs = comp.get_outputs()
         res: list[Any] = []
         for op, arg in ops:
@@ -378,8 +451,10 @@ class EdtSlave(Fmi2Slave):
                 res.extend(outs[arg])
             elif op == 2:
                 res.append(outs[arg[0]][arg[1]])
-            else:
+            elif op == 3:
                 res.append(vals[arg])
+            else:
+                res.append(self._fmi_value(arg))
         return res
 
     def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str = "") -> None:
@@ -401,7 +476,7 @@ class EdtSlave(Fmi2Slave):
                 fixed = [self._vars[vr].name for vr in params]
                 raise SlaveError(f"parameters {fixed} are fixed: set them before exitInitializationMode")
             for vr, x in zip(vrs, values):
-                vals[vr] = _COERCE[self._vars[vr].fmi_type](x)
+                vals[vr] = self._from_fmi(vr, x)
             self._needs_init = True
             return
         if self._mode == self._STEP:
@@ -410,7 +485,7 @@ class EdtSlave(Fmi2Slave):
             self._pending |= names
         else:
             for vr, x in zip(vrs, values):
-                vals[vr] = _COERCE[self._vars[vr].fmi_type](x)
+                vals[vr] = self._from_fmi(vr, x)
             self._needs_init = True
 
     def get_real(self, vrs):
@@ -454,6 +529,7 @@ class EdtSlave(Fmi2Slave):
             "t_ns": self._t_ns,
             "needs_init": self._needs_init,
             "pending": sorted(self._pending),
+            "holding": self._holding,
             "values": list(self._values),
             "built_params": dict(self._built_params) if self._built_params is not None else None,
             "component_state": self._component.get_state() if self._component is not None else None,
@@ -479,6 +555,7 @@ class EdtSlave(Fmi2Slave):
             self._guard("setFMUstate", self._component.set_state, cs)
         self._needs_init = bool(state["needs_init"])
         self._pending = set(state.get("pending", ()))
+        self._holding = bool(state.get("holding", False))
 
     @staticmethod
     def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:

@@ -46,8 +46,16 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def _fmi_type_element(parent: ET.Element, v: ScalarVar) -> None:
-    attrib = {"unit": v.signal.unit} if v.fmi_type == "Real" and v.signal.unit else {}
+def enumeration_name(component: str, v: ScalarVar) -> str:
+    """Name of a string choice's enumeration in the SSD's ``Enumerations`` (``tether.anode_model``)."""
+    return f"{component}.{v.signal.name}"
+
+
+def _fmi_type_element(parent: ET.Element, component: str, v: ScalarVar) -> None:
+    if v.fmi_type == "Enumeration":
+        attrib = {"name": enumeration_name(component, v)}
+    else:
+        attrib = {"unit": v.signal.unit} if v.fmi_type == "Real" and v.signal.unit else {}
     ET.SubElement(parent, _q(NS_SSC, v.fmi_type), attrib)
 
 
@@ -74,7 +82,7 @@ def _value_element(parent: ET.Element, v: ScalarVar, value: Any) -> None:
         attrib = {"value": str(int(value))}
     elif t == "Boolean":
         attrib = {"value": "true" if value else "false"}
-    else:
+    else:  # String, or an Enumeration by its item name (SSV 1.0)
         attrib = {"value": str(value)}
     ET.SubElement(parent, _q(NS_SSV, t), attrib)
 
@@ -118,9 +126,15 @@ def system_structure(
     start_time: float = 0.0,
     stop_time: float | None = None,
     step_size: float | None = None,
-    master: str | None = None,
+    master: str | None = "jacobi",
 ) -> bytes:
     """The ``SystemStructure.ssd`` document (UTF-8 bytes).
+
+    Every component has a connector for each input and output scalar and for each parameter
+    scalar the ``parameters`` bind (``kind="parameter"``); string choices are SSP
+    Enumerations, defined once in the SSD's ``Enumerations``.  ``master`` is the master
+    algorithm the annotation states: the FMUs of :func:`edtsim`'s export are configured for a
+    Jacobi master (``docs/fmu.md``).
 
     ``fmu_names`` maps component name → FMU file name inside ``resources/``.
     ``parameters`` maps component name → ``{parameter: value}`` (declared names, SI).
@@ -155,11 +169,12 @@ def system_structure(
             {"name": comp, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{fmu_names[comp]}"},
         )
         conns = ET.SubElement(c, _q(NS_SSD, "Connectors"))
+        bound = set((parameters or {}).get(comp, {}))
         for v in svars[comp]:
-            if v.signal.causality is Causality.PARAMETER:
+            if v.signal.causality is Causality.PARAMETER and v.signal.name not in bound:
                 continue
             k = ET.SubElement(conns, _q(NS_SSD, "Connector"), {"name": v.name, "kind": v.causality})
-            _fmi_type_element(k, v)
+            _fmi_type_element(k, comp, v)
 
     # connections, scalar by scalar
     links = list(connections) if connections is not None else declared_connections(classes)
@@ -182,6 +197,20 @@ def system_structure(
             )
     if problems:
         raise ValueError("cannot connect the SSP system:\n" + "\n".join(f"  - {p}" for p in problems))
+
+    # enumerations of the string choices that have a connector
+    enums = [
+        (enumeration_name(comp, v), v.signal.choices)
+        for comp in classes
+        for v in svars[comp]
+        if v.fmi_type == "Enumeration" and v.signal.name in set((parameters or {}).get(comp, {}))
+    ]
+    if enums:
+        ee = ET.SubElement(root, _q(NS_SSD, "Enumerations"))
+        for ename, choices in enums:
+            en = ET.SubElement(ee, _q(NS_SSC, "Enumeration"), {"name": ename})
+            for k, item in enumerate(choices, start=1):
+                ET.SubElement(en, _q(NS_SSC, "Item"), {"name": str(item), "value": str(k)})
 
     # units
     units = sorted({v.signal.unit for vs in svars.values() for v in vs if v.fmi_type == "Real" and v.signal.unit})

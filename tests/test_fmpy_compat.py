@@ -1,10 +1,8 @@
 """What edtsim assumes of fmpy and pythonfmu beyond their public API, checked against the
 installed versions: an upgrade that changes one of them fails here, by name.
 
-* fmpy: :mod:`edtsim.transports.fmpy_compat` swaps ``fmpy.ssp.simulation.instantiate_fmu``
-  during ``simulate_ssp`` (its signature, its lookup as a module global) and reads values
-  with ``get_value``; :mod:`edtsim.transports.fmu` calls the public ``FMU2Slave.fmi2*``
-  methods and relies on them raising ``FMICallException`` with ``function`` and ``status``.
+* fmpy: :mod:`edtsim.transports.fmu` calls the public ``FMU2Slave.fmi2*`` methods and relies
+  on them raising ``FMICallException`` with ``function`` and ``status``.
 * pythonfmu 0.7: :class:`fmus.slave.EdtSlave` implements the FMU state through the
   underscore hooks ``Fmi2Slave`` defines for it (its C layer calls them by name).
 """
@@ -17,30 +15,11 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-import fmpy.ssp.simulation as sim  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from pythonfmu import Fmi2Slave  # noqa: E402
 
-from edtsim.transports import fmpy_compat  # noqa: E402
 from fmus.slave import EdtSlave  # noqa: E402
-
-
-def test_instantiate_fmu_is_the_hook_simulate_ssp_calls_by_global_name():
-    params = tuple(inspect.signature(sim.instantiate_fmu).parameters)
-    assert params == fmpy_compat.INSTANTIATE_FMU_PARAMETERS, params
-    assert "instantiate_fmu" in sim.simulate_ssp.__code__.co_names
-    assert tuple(inspect.signature(sim.get_value).parameters) == ("component", "name")
-    assert {"start_time", "stop_time", "step_size", "parameter_set"} <= set(
-        inspect.signature(sim.simulate_ssp).parameters
-    )
-
-
-def test_the_hook_is_restored_even_when_the_simulation_fails(tmp_path):
-    original = sim.instantiate_fmu
-    with pytest.raises(Exception):  # noqa: B017 — whatever fmpy raises for a missing file
-        fmpy_compat.simulate_ssp_seeded(str(tmp_path / "missing.ssp"), lambda c: None, step_size=1.0)
-    assert sim.instantiate_fmu is original
 
 
 @pytest.mark.parametrize(

@@ -29,7 +29,7 @@ from components.registry import component_classes  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from fmus.build import CO_SIMULATION_FLAGS, cached_fmus, slave_module_source, source_hash  # noqa: E402
 from fmus.modeldescription import BASE_DIMS, UNITS, UnitError, unit_definition  # noqa: E402
-from fmus.slave import scalar_variables, variable_name  # noqa: E402
+from fmus.slave import enum_value, scalar_variables, variable_name  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 
@@ -98,7 +98,12 @@ def test_model_description_follows_the_declarations(fmus, name):
     for mv, sv in zip(md.modelVariables, svars):
         sig = sv.signal
         assert mv.description and sig.description in mv.description
-        assert mv.type == {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[sig.kind]
+        expected = {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[sig.kind]
+        if sig.kind is Kind.STRING and sig.choices:  # a string choice is an FMI Enumeration of its choices
+            expected = "Enumeration"
+            items = [(i.name, int(i.value)) for i in mv.declaredType.items]
+            assert items == [(c, k) for k, c in enumerate(sig.choices, start=1)]
+        assert mv.type == expected
         assert mv.causality == sig.causality.value
         if sig.causality is Causality.PARAMETER:
             assert (mv.variability, mv.initial) == ("fixed", "exact")
@@ -107,6 +112,8 @@ def test_model_description_follows_the_declarations(fmus, name):
                 assert float(mv.start) == float(start)  # repr(): exact round trip
             elif sig.kind is Kind.BOOLEAN:
                 assert mv.start in ("true", "false") and (mv.start == "true") == bool(start)
+            elif expected == "Enumeration":
+                assert int(mv.start) == sig.choices.index(start) + 1
             else:
                 assert str(mv.start) == str(start)
         elif sig.causality is Causality.OUTPUT:
@@ -254,7 +261,8 @@ def test_each_fmu_alone_with_fmpy_simulate_matches_the_component(fmus, scenario,
         if v.signal.causality is Causality.OUTPUT or v.signal.name not in source:
             continue
         value = source[v.signal.name]
-        start_values[v.name] = value[v.index] if v.index is not None else value
+        value = value[v.index] if v.index is not None else value
+        start_values[v.name] = enum_value(v.signal, value) if v.fmi_type == "Enumeration" else value
     dt, n = 10.0, 6
     outputs = [v.name for v in scalar_variables(cls) if v.signal.causality is Causality.OUTPUT]
     result = simulate_fmu(

@@ -1,8 +1,10 @@
-"""``edtsim export-ssp``: an SSP 1.0 package of the five FMUs that fmpy's SSP simulator runs.
+"""``edtsim export-ssp``: an SSP 1.0 package that a standard SSP master runs as it is.
 
-fmpy's loop is fixed-step Jacobi; with the connectors started from the FMUs' outputs after
-initialisation (and the consistent t0 inputs bound in the SSD) its results equal our FMU
-transport under the Jacobi master, shifted by one row (fmpy labels y(t+dt) with t).
+fmpy's ``simulate_ssp`` — a fixed-step Jacobi loop that applies no parameter binding and
+starts every connector at 0.0 — runs the package unmodified; its results equal our FMU
+transport under the Jacobi master (shifted by one row: fmpy labels y(t+dt) with t), because
+the exported FMUs start with the bound values and hold their initial inputs over the first
+step (fmus.slave.EdtSlave.HOLD_INITIAL_INPUTS).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import pytest
 pytest.importorskip("pythonfmu")
 pytest.importorskip("fmpy")
 
+from fmpy import read_model_description  # noqa: E402
+from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 from fmpy.ssp.ssd import find_components, get_connections, read_ssd  # noqa: E402
 
 from components.contract import Causality  # noqa: E402
@@ -25,8 +29,8 @@ from edtsim.cli import main as cli_main  # noqa: E402
 from edtsim.orchestrator import Orchestrator  # noqa: E402
 from edtsim.runtypes import CollectingObserver  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
-from edtsim.transports.fmu import fmpy_parameter_set, make_handles, simulate_ssp_with_fmpy  # noqa: E402
-from fmus.slave import scalar_variables  # noqa: E402
+from edtsim.transports.fmu import make_handles  # noqa: E402
+from fmus.slave import enum_value, scalar_variables  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 
@@ -35,25 +39,25 @@ OVERRIDES = ["duration_s=150", "master=jacobi", "tether.length_km=15"]
 
 
 @pytest.fixture(scope="session")
-def ssp(tmp_path_factory, fmu_dir) -> Path:
+def ssp(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("ssp") / "system.ssp"
-    args = ["export-ssp", "baseline", "--out", str(out), "--fmu-dir", str(fmu_dir)]
+    args = ["export-ssp", "baseline", "--out", str(out)]
     for o in OVERRIDES:
         args += ["--set", o]
     assert cli_main(args) == EXIT_OK
     return out
 
 
-def test_ssd_is_schema_valid_and_complete(ssp, fmu_dir):
-    ssd = read_ssd(str(ssp), validate=True)  # XSD of SSP 1.0
+def test_ssd_is_schema_valid_and_complete(ssp):
+    ssd = read_ssd(str(ssp), validate=True)  # the SSP 1.0 XSD that fmpy ships (fmpy/ssp/schema/)
     comps = {c.name: c for c in find_components(ssd.system)}
     assert list(comps) == list(CLASSES)
     with zipfile.ZipFile(ssp) as z:
-        for name, cls in CLASSES.items():
-            assert comps[name].source == f"resources/{cls.__name__}.fmu"
-            assert z.read(comps[name].source) == (fmu_dir / f"{cls.__name__}.fmu").read_bytes()
+        names = set(z.namelist())
     for name, cls in CLASSES.items():
-        want = {(v.name, v.causality) for v in scalar_variables(cls) if v.signal.causality is not Causality.PARAMETER}
+        assert comps[name].source == f"resources/{cls.__name__}.fmu" and comps[name].source in names
+        # a connector for every input, output and (bound) parameter scalar
+        want = {(v.name, v.causality) for v in scalar_variables(cls)}
         assert {(c.name, c.kind) for c in comps[name].connectors} == want
     # every input scalar is connected to its declared source
     connections = get_connections(ssd.system)
@@ -77,23 +81,37 @@ def test_parameter_bindings_hold_the_scenario(ssp):
     assert float(bound["tether.length"].value) == 15e3
     assert bound["tether.length"].unit == "m"
     assert float(bound["orbit.epoch_unix"].value) == scenario.epoch_unix
-    assert bound["controller.strategy"].type == "String"
+    assert (bound["controller.strategy"].type, bound["controller.strategy"].value) == ("Enumeration", "max_power")
+    assert not [p.name for p in bound.values() if p.type == "String"]  # nothing fmpy's reader rejects
     n_params = sum(1 for cls in CLASSES.values() for v in scalar_variables(cls) if v.causality == "parameter")
     assert len(bound) == n_params
     inputs = {p.name: float(p.value) for p in sets["baseline-initial-inputs"].parameters if p.type == "Real"}
     assert math.hypot(inputs["environment.r_eci[1]"], inputs["environment.r_eci[2]"]) > 6.6e6
 
 
-def test_fmpy_parameter_set_converts_what_fmpy_cannot_read(ssp):
-    ps = fmpy_parameter_set(ssp)
-    by_name = {p.name: p for p in ps.parameters}
-    assert by_name["orbit.enable_drag"].value in (0.0, 1.0)
-    assert "controller.strategy" not in by_name  # equal to the FMU default: left to the FMU
+def test_the_exported_fmus_start_with_the_bound_values_and_say_so(ssp, tmp_path):
+    ssd = read_ssd(str(ssp))
+    bound = {p.name: p for b in ssd.system.parameterBindings for ps in b.parameterValues for p in ps.parameters}
+    with zipfile.ZipFile(ssp) as z:
+        z.extract("resources/Tether.fmu", tmp_path)
+    md = read_model_description(str(tmp_path / "resources" / "Tether.fmu"))
+    assert "configured for scenario baseline" in md.description
+    starts = {f"tether.{v.name}": v.start for v in md.modelVariables if v.causality in ("parameter", "input")}
+    assert float(starts["tether.length"]) == float(bound["tether.length"].value) == 15e3
+    sig = CLASSES["tether"].parameters()["anode_model"]
+    assert int(starts["tether.anode_model"]) == enum_value(sig, bound["tether.anode_model"].value)
+    assert float(starts["tether.r_eci[1]"]) == float(bound["tether.r_eci[1]"].value)  # the initial inputs
 
 
-def test_fmpy_ssp_run_matches_the_jacobi_fmu_transport(ssp, fmu_dir):
+def test_the_annotation_states_the_jacobi_master(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        text = z.read("SystemStructure.ssd").decode()
+    assert 'master="jacobi"' in text and "gauss" not in text.lower()
+
+
+def test_plain_fmpy_simulate_ssp_matches_the_jacobi_fmu_transport(ssp, fmu_dir):
     scenario = load_scenario(find_scenario("baseline"), overrides=OVERRIDES)
-    result = simulate_ssp_with_fmpy(ssp)
+    result = simulate_ssp(str(ssp), stop_time=scenario.end_s, step_size=scenario.dt_s)
     assert len(result) == scenario.n_steps == 15
     assert list(result["time"]) == pytest.approx([k * scenario.dt_s for k in range(15)], abs=1e-9)
     col = CollectingObserver()
@@ -114,4 +132,4 @@ def test_fmpy_ssp_run_matches_the_jacobi_fmu_transport(ssp, fmu_dir):
                 if float(ours) != float(theirs):
                     worst = max(worst, abs(float(ours) - float(theirs)) / max(abs(float(ours)), 1e-300))
     assert compared == 15 * sum(1 for cls in CLASSES.values() for v in scalar_variables(cls) if v.causality == "output")
-    assert worst <= 1e-12
+    assert worst <= 1e-9

@@ -22,18 +22,20 @@ BUILD_EPILOG = """examples:
   edtsim build-fmus --out /tmp/fmus
   fmpy info fmus/Tether.fmu"""
 
-SSP_DESCRIPTION = """Write an SSP 1.0 package: SystemStructure.ssd (the five FMUs, every connection,
-the scenario's parameter values as a parameter binding, units, default experiment) and the
-FMUs under resources/.  The inputs every component is initialised with at t0 are bound too
-(a second parameter set), so that an importer starts the system consistently.  SCENARIO
-is a path or a name in scenarios/ (default: baseline).  fmpy runs the package with
-edtsim.transports.fmu.simulate_ssp_with_fmpy (docs/fmu.md says why plain
-fmpy.ssp.simulation.simulate_ssp cannot start it)."""
+SSP_DESCRIPTION = """Write an SSP 1.0 package that standard SSP masters run as it is:
+SystemStructure.ssd (the five FMUs, every connection, a connector for every bound parameter,
+the scenario's parameter values and the inputs every component is initialised with at t0 as
+parameter bindings, units, default experiment, an annotation with the step and the master
+algorithm, Jacobi) and the FMUs under resources/, built for this scenario: their start values
+are the bound values, so a master that applies no binding runs the same system, and they hold
+their initial inputs over the first step, so a master that starts its connectors at zero
+(fmpy's) computes the Jacobi result.  Results equal `edtsim run SCENARIO --transport fmu
+--master jacobi` (docs/fmu.md).  SCENARIO is a path or a name in scenarios/ (default: baseline)."""
 
 SSP_EPILOG = """examples:
   edtsim export-ssp
   edtsim export-ssp baseline --out baseline.ssp --set tether.length_km=15
-  python -c "from edtsim.transports.fmu import simulate_ssp_with_fmpy as f; print(f('system.ssp', 600))"
+  python -c "from fmpy.ssp.simulation import simulate_ssp as f; print(f('system.ssp', stop_time=600, step_size=10))"
 """
 
 
@@ -66,7 +68,6 @@ def register(subparsers) -> None:
         metavar="KEY=VALUE",
         help="override a scenario field, dotted path (tether.length_km=15); repeatable",
     )
-    s.add_argument("--fmu-dir", metavar="DIR", help="use the FMUs in DIR (default: build them)")
     s.add_argument(
         "--no-initial-inputs",
         action="store_true",
@@ -108,27 +109,31 @@ def initial_inputs(scenario, classes) -> dict[str, dict]:
     of the outputs of those after (the feedback paths), exactly as the orchestrator does.
     """
     from edtsim.orchestrator import Orchestrator  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runtypes import JACOBI  # lazy: CLI start-up (edtsim --help)
     from edtsim.transports.inprocess import make_handles  # lazy: CLI start-up (edtsim --help)
 
     handles = make_handles(scenario, classes=classes)
-    Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=0, master=scenario.master).run()
+    Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=0, master=JACOBI).run()
     return {name: dict(h.component.inputs) for name, h in handles.items()}
 
 
-def export_ssp(scenario, out: str | Path, fmu_dir: str | Path | None = None, with_initial_inputs: bool = True) -> Path:
-    """Write the SSP of ``scenario`` to ``out``; FMUs from ``fmu_dir`` or freshly built."""
+def export_ssp(scenario, out: str | Path, with_initial_inputs: bool = True) -> Path:
+    """Write the SSP of ``scenario`` to ``out``, with FMUs built for it (see SSP_DESCRIPTION)."""
     from components.registry import component_classes  # lazy: CLI start-up (edtsim --help)
     from edtsim.orchestrator import connection_graph  # lazy: CLI start-up (edtsim --help)
-    from edtsim.transports.fmu import fmu_paths  # lazy: CLI start-up (edtsim --help)
-    from fmus.build import build_fmus  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runtypes import JACOBI  # lazy: CLI start-up (edtsim --help)
+    from fmus.build import build_fmu  # lazy: CLI start-up (edtsim --help)
+    from fmus.native import ShimBuild  # lazy: CLI start-up (edtsim --help)
     from fmus.ssp import write_ssp  # lazy: CLI start-up (edtsim --help)
 
     classes = component_classes()
     classes = {name: classes[name] for name in scenario.components}
     links = [(c.consumer, c.input, c.producer, c.output) for c in connection_graph(classes)]
+    parameters = {name: scenario.params_of(name) for name in scenario.components}
+    inputs = initial_inputs(scenario, classes)
     options = dict(
-        parameters={name: scenario.params_of(name) for name in scenario.components},
-        initial_inputs=initial_inputs(scenario, classes) if with_initial_inputs else None,
+        parameters=parameters,
+        initial_inputs=inputs if with_initial_inputs else None,
         connections=links,
         name=scenario.name,
         description=scenario.description or f"edtsim scenario {scenario.name}",
@@ -136,18 +141,27 @@ def export_ssp(scenario, out: str | Path, fmu_dir: str | Path | None = None, wit
         start_time=0.0,
         stop_time=scenario.end_s,
         step_size=scenario.dt_s,
-        master=scenario.master,
+        master=JACOBI,
     )
-    if fmu_dir is not None:
-        return write_ssp(out, fmu_paths(classes, fmu_dir=fmu_dir), classes, **options)
-    with tempfile.TemporaryDirectory(prefix="edtsim-ssp-") as tmp:
-        return write_ssp(out, build_fmus(tmp, classes), classes, **options)
+    with tempfile.TemporaryDirectory(prefix="edtsim-ssp-") as tmp, ShimBuild() as shim:
+        fmus = {
+            name: build_fmu(
+                cls,
+                tmp,
+                shim=shim,
+                defaults={**parameters[name], **inputs[name]},
+                hold_initial_inputs=True,
+                description=f"edtsim component {name}, configured for scenario {scenario.name} (SSP export)",
+            )
+            for name, cls in classes.items()
+        }
+        return write_ssp(out, fmus, classes, **options)
 
 
 def ssp_main(args) -> int:
     from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     scenario = load_scenario(find_scenario(args.scenario), overrides=args.overrides)
-    path = export_ssp(scenario, args.out, fmu_dir=args.fmu_dir, with_initial_inputs=not args.no_initial_inputs)
+    path = export_ssp(scenario, args.out, with_initial_inputs=not args.no_initial_inputs)
     print(path)
     return EXIT_OK

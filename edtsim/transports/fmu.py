@@ -34,12 +34,10 @@ import shutil
 import sys
 import tempfile
 import weakref
-import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
-from xml.etree import ElementTree as ET
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
@@ -56,22 +54,19 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 from fmpy.logging import addLoggerProxy
-from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, get_connections, read_ssd
 
 from components.contract import NS_PER_S, Causality, Component, Signal, StepError
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
-from edtsim.transports import fmpy_compat
 from edtwire.layout import Layout, layout
 from fmus.build import cached_fmus, model_identifier
-from fmus.slave import FMI_TYPE, scalar_variables
-from fmus.ssp import NS_EDTSIM, NS_SSD
+from fmus.slave import CALL_TYPE, enum_value, fmi_type, scalar_variables
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
 
 #: FMI element types in the order of the per-type get/set calls, and their ctypes
-_TYPE_ORDER = {"Real": 0, "Integer": 1, "Boolean": 2, "String": 3}
+_TYPE_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 2, "Boolean": 3, "String": 4}
 _CTYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean, "String": fmi2String}
 
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -255,20 +250,22 @@ class FmuHandle:
     def _typed_plan(self, signals: list[Signal], causality: Causality, get: bool) -> tuple[Layout, list]:
         """The slot layout of ``signals`` ordered by FMI type, and one fmi2Get/fmi2Set call per type.
 
-        Each call is ``(fmi type, bound fmpy function, value references, n, ctypes array (type), first slot)``.
+        Each call is ``(fmi type, bound fmpy function, value references, n, ctypes array (type),
+        first slot, signals)``; an Enumeration crosses as fmi2Get/SetInteger of its choices' numbers.
         """
-        ordered = layout(sorted(signals, key=lambda s: _TYPE_ORDER[FMI_TYPE[s.kind]]))
-        by_type: dict[str, list[int]] = {}
+        ordered = layout(sorted(signals, key=lambda s: _TYPE_ORDER[fmi_type(s)]))
+        by_type: dict[str, list] = {}
         for slot in ordered.slots:
             vr = self._vr[(causality, slot.signal.name, slot.index)]
-            by_type.setdefault(FMI_TYPE[slot.signal.kind], []).append(vr)
+            by_type.setdefault(fmi_type(slot.signal), []).append((vr, slot.signal))
         calls, first = [], 0
-        for t, vrs in by_type.items():
-            n = len(vrs)
-            arr = (fmi2ValueReference * n)(*vrs)
-            ctype = _CTYPE[t] * n
-            fn = getattr(self._fmu, f"fmi2{'Get' if get else 'Set'}{t}")
-            calls.append((t, fn, arr, n, ctype() if get else ctype, first))
+        for t, entries in by_type.items():
+            n = len(entries)
+            arr = (fmi2ValueReference * n)(*(vr for vr, _ in entries))
+            family = CALL_TYPE[t]
+            ctype = _CTYPE[family] * n
+            fn = getattr(self._fmu, f"fmi2{'Get' if get else 'Set'}{family}")
+            calls.append((t, fn, arr, n, ctype() if get else ctype, first, tuple(sig for _, sig in entries)))
             first += n
         return ordered, calls
 
@@ -326,16 +323,24 @@ class FmuHandle:
             flat = ordered.flatten(values)
         except (TypeError, IndexError) as exc:
             raise StepError(self.name, self._t_ns, f"bad {causality.value} value: {exc}") from exc
-        for t, f, vr, n, arrtype, first in calls:
+        for t, f, vr, n, arrtype, first, sigs in calls:
             part = flat[first : first + n]
+            if t == "String":
+                part = [str(x).encode("utf-8") for x in part]
+            elif t == "Enumeration":
+                try:
+                    part = [enum_value(sig, x) for sig, x in zip(sigs, part)]
+                except ValueError:
+                    bad = {sig.name: x for sig, x in zip(sigs, part) if x not in sig.choices}
+                    raise StepError(self.name, self._t_ns, f"bad {causality.value} value: {bad}") from None
             try:
-                data = arrtype(*[str(x).encode("utf-8") for x in part] if t == "String" else part)
+                data = arrtype(*part)
             except (TypeError, ValueError) as exc:
                 raise StepError(self.name, self._t_ns, f"bad {causality.value} value for {t} variables: {exc}") from exc
             try:
                 f(c, vr, n, data)
             except FMICallException as exc:
-                self._raise(f"fmi2Set{t}", exc.status)
+                self._raise(f"fmi2Set{CALL_TYPE[t]}", exc.status)
 
     # --- the handle protocol --------------------------------------------------------------
 
@@ -375,11 +380,11 @@ class FmuHandle:
             self._alive("get_outputs")
         c = self._c
         flat: list[Any] = []
-        for t, f, vr, n, buf, _ in self._get_calls:
+        for t, f, vr, n, buf, _, _ in self._get_calls:
             try:
                 f(c, vr, n, buf)
             except FMICallException as exc:
-                self._raise(f"fmi2Get{t}", exc.status)
+                self._raise(f"fmi2Get{CALL_TYPE[t]}", exc.status)
             flat.extend(map(bool, buf) if t == "Boolean" else buf[:])
         return self._out_layout.unflatten(flat)
 
@@ -497,115 +502,3 @@ def make_handles(
             h.terminate()
         raise
     return handles
-
-
-# --------------------------------------------------------------------------------------
-# Running the SSP package with fmpy's own SSP simulator
-# --------------------------------------------------------------------------------------
-
-
-def _ssd_experiment(ssp_path: str | Path) -> dict[str, float]:
-    """startTime/stopTime of the SSD's DefaultExperiment and stepSize of edtsim's annotation."""
-    with zipfile.ZipFile(ssp_path) as z:
-        root = ET.fromstring(z.read("SystemStructure.ssd"))
-    out: dict[str, float] = {}
-    de = root.find(f"{{{NS_SSD}}}DefaultExperiment")
-    if de is not None:
-        for key in ("startTime", "stopTime"):
-            if de.get(key) is not None:
-                out[key] = float(de.get(key))
-        exp = de.find(f".//{{{NS_EDTSIM}}}Experiment")
-        if exp is not None and exp.get("stepSize") is not None:
-            out["stepSize"] = float(exp.get("stepSize"))
-    return out
-
-
-def fmpy_parameter_set(ssp_path: str | Path):
-    """All parameter bindings of the SSD merged into one fmpy ``ParameterSet`` that fmpy can apply.
-
-    fmpy 0.3's ``set_value`` reads a Boolean as ``value != 0.0`` (the SSV text ``"false"``
-    would become True) and cannot set Strings: Booleans are converted to 1.0/0.0, and a
-    String binding must equal the FMU's start value (else :class:`ValueError`, naming it).
-    """
-    ssd = read_ssd(str(ssp_path))
-    starts: dict[str, str] = {}
-    with zipfile.ZipFile(ssp_path) as z:
-        for comp in find_components(ssd.system):
-            with z.open(comp.source) as f, tempfile.TemporaryDirectory() as tmp:
-                fmu = Path(tmp) / "c.fmu"
-                fmu.write_bytes(f.read())
-                md = read_model_description(str(fmu), validate=False)
-            for v in md.modelVariables:
-                if v.type == "String":
-                    starts[f"{comp.name}.{v.name}"] = v.start
-    merged = ParameterSet(name="+".join(ps.name for b in ssd.system.parameterBindings for ps in b.parameterValues))
-    problems = []
-    for binding in ssd.system.parameterBindings:
-        for ps in binding.parameterValues:
-            for p in ps.parameters:
-                if p.type == "String":
-                    if starts.get(p.name) != p.value:
-                        problems.append(f"{p.name} = {p.value!r} (FMU default {starts.get(p.name)!r})")
-                    continue
-                value = p.value
-                if p.type == "Boolean":
-                    value = 1.0 if str(value).lower() in ("true", "1") else 0.0
-                merged.parameters.append(Parameter(name=p.name, type=p.type, value=value))
-    if problems:
-        raise ValueError(
-            "fmpy's SSP simulator cannot set String parameters; these differ from the defaults: " + ", ".join(problems)
-        )
-    return merged
-
-
-def simulate_ssp_with_fmpy(
-    ssp_path: str | Path,
-    stop_time: float | None = None,
-    step_size: float | None = None,
-    start_time: float | None = None,
-):
-    """Run an edtsim SSP package with ``fmpy.ssp.simulation.simulate_ssp`` (fmpy's fixed-step Jacobi loop).
-
-    Two things fmpy 0.3 does not do are supplied here, and nothing else is changed:
-
-    * the SSD's parameter bindings are applied (:func:`fmpy_parameter_set`; fmpy only
-      applies a ``parameter_set`` passed to it);
-    * the connectors start from the FMUs' outputs after initialisation: fmpy sets every
-      connector to 0.0, so the first ``fmi2DoStep`` of every FMU would see zero inputs
-      (a position of (0, 0, 0), which the environment and the tether reject).  The wrapped
-      ``instantiate_fmu`` reads each FMU's outputs after ``fmi2ExitInitializationMode`` into
-      its output connectors and copies them along the connections.
-
-    Returns fmpy's structured array: row ``i`` has ``time = t0 + i·dt`` and the connector
-    values *after* the step from that time, i.e. y(t0 + (i+1)·dt).
-    """
-    exp = _ssd_experiment(ssp_path)
-    start_time = exp.get("startTime", 0.0) if start_time is None else start_time
-    stop_time = exp.get("stopTime") if stop_time is None else stop_time
-    step_size = exp.get("stepSize") if step_size is None else step_size
-    parameter_set = fmpy_parameter_set(ssp_path)
-    seeded: set[int] = set()
-    links: dict[int, list] = {}
-
-    def seed(component) -> None:
-        for connector in component.connectors:
-            if connector.kind == "output":
-                connector.value = fmpy_compat.ssp_get_value(component, connector.name)
-        seeded.add(id(component))
-        root = component.parent
-        while root.parent is not None:
-            root = root.parent
-        if id(root) not in links:
-            links[id(root)] = get_connections(root)
-        for a, b in links[id(root)]:
-            if id(a.parent) in seeded:
-                b.value = a.value
-
-    return fmpy_compat.simulate_ssp_seeded(
-        str(ssp_path),
-        seed,
-        start_time=start_time,
-        stop_time=stop_time,
-        step_size=step_size,
-        parameter_set=parameter_set,
-    )
