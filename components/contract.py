@@ -236,7 +236,40 @@ def _check_value(sig: Signal, value: Any) -> tuple[Any, str | None]:
     return value, None
 
 
-class Component:
+class Declared:
+    """What a co-simulation unit declares of itself: its name and its signals.
+
+    :class:`Component` declares its own; :func:`declared` makes the same from signals that a
+    model describes of itself (a foreign FMU's ``modelDescription.xml``), so the connection
+    graph, the topic map, the recorder and the summary take either, through these queries.
+    """
+
+    name: ClassVar[str] = "component"
+    SIGNALS: ClassVar[tuple[Signal, ...]] = ()
+
+    @classmethod
+    def signals(cls, causality: Causality | None = None) -> dict[str, Signal]:
+        return {s.name: s for s in cls.SIGNALS if causality is None or s.causality is causality}
+
+    @classmethod
+    def parameters(cls) -> dict[str, Signal]:
+        return cls.signals(Causality.PARAMETER)
+
+    @classmethod
+    def input_signals(cls) -> dict[str, Signal]:
+        return cls.signals(Causality.INPUT)
+
+    @classmethod
+    def output_signals(cls) -> dict[str, Signal]:
+        return cls.signals(Causality.OUTPUT)
+
+
+def declared(label: str, name: str, signals: Sequence[Signal]) -> type[Declared]:
+    """The declarations of a model that is not a :class:`Component` (``label`` names it)."""
+    return type(label, (Declared,), {"name": name, "SIGNALS": tuple(signals), "__doc__": f"declarations of {label}"})
+
+
+class Component(Declared):
     """Base class of the five components.
 
     Subclasses set ``name`` and ``SIGNALS`` and implement :meth:`_initialize` and
@@ -244,8 +277,6 @@ class Component:
     ``STATE_ATTRS`` so that :meth:`get_state` / :meth:`set_state` capture it.
     """
 
-    name: ClassVar[str] = "component"
-    SIGNALS: ClassVar[tuple[Signal, ...]] = ()
     #: names of instance attributes that hold hidden state (deep-copied by get_state)
     STATE_ATTRS: ClassVar[tuple[str, ...]] = ()
 
@@ -268,24 +299,6 @@ class Component:
         self.outputs: dict[str, Any] = {s.name: s.start for s in self.SIGNALS if s.causality is Causality.OUTPUT}
         self.time_ns: int = 0
         self._setup()
-
-    # --- declarations -----------------------------------------------------------------
-
-    @classmethod
-    def signals(cls, causality: Causality | None = None) -> dict[str, Signal]:
-        return {s.name: s for s in cls.SIGNALS if causality is None or s.causality is causality}
-
-    @classmethod
-    def parameters(cls) -> dict[str, Signal]:
-        return cls.signals(Causality.PARAMETER)
-
-    @classmethod
-    def input_signals(cls) -> dict[str, Signal]:
-        return cls.signals(Causality.INPUT)
-
-    @classmethod
-    def output_signals(cls) -> dict[str, Signal]:
-        return cls.signals(Causality.OUTPUT)
 
     # --- hooks for subclasses ---------------------------------------------------------
 

@@ -156,8 +156,13 @@ def build_summary(
     transport: str,
     master: str,
     recorded: bool,
+    foreign_fmus: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document."""
+    """The ``summary.json`` document.
+
+    ``foreign_fmus`` (``edtsim run --fmu NAME=PATH``): ``run.foreign_fmus`` names the components
+    that ran as FMUs made elsewhere, and their files; their scenario sections were applied only
+    where the FMU has the parameter."""
     out = jsonable(dict(analysis))
     sim_s = status.t_end_s
     run: dict[str, Any] = {
@@ -177,6 +182,8 @@ def build_summary(
         "error": None,
         "timings_s": jsonable(dict(status.timings_s)),
     }
+    if foreign_fmus:
+        run["foreign_fmus"] = {name: str(path) for name, path in foreign_fmus.items()}
     if status.error is not None:
         run["error"] = {
             "component": status.error.component,
@@ -234,7 +241,13 @@ def run_scenario(
         if not final:
             final.update(
                 build_summary(
-                    scenario, summary_obs.summary(), status, transport=transport, master=master, recorded=recorded
+                    scenario,
+                    summary_obs.summary(),
+                    status,
+                    transport=transport,
+                    master=master,
+                    recorded=recorded,
+                    foreign_fmus=(transport_options or {}).get("foreign_fmus"),
                 )
             )
         return final

@@ -307,10 +307,8 @@ class EdtSlave(Fmi2Slave):
         self._t_ns = 0
         self._needs_init = True  # inputs/parameters changed since the last initialise (init mode)
         for i, v in enumerate(self._vars):
-            self.register_variable(
-                _pythonfmu_variable(v, getter=lambda i=i: self._fmi_value(i), setter=lambda x, i=i: self._set([i], [x])),
-                nested=False,
-            )
+            getter, setter = (lambda i=i: self._fmi_value(i)), (lambda x, i=i: self._set([i], [x]))
+            self.register_variable(_pythonfmu_variable(v, getter=getter, setter=setter), nested=False)
 
     # --- values <-> component -----------------------------------------------------------
 

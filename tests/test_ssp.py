@@ -22,7 +22,6 @@ from fmpy import read_model_description  # noqa: E402
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 from fmpy.ssp.ssd import find_components, get_connections, read_ssd  # noqa: E402
 
-from components.contract import Causality  # noqa: E402
 from components.registry import component_classes  # noqa: E402
 from edtsim.cli import EXIT_OK  # noqa: E402
 from edtsim.cli import main as cli_main  # noqa: E402

@@ -75,8 +75,30 @@ def register(subparsers) -> None:
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
 
+    p.add_argument(
+        "--fmu",
+        action="append",
+        default=[],
+        metavar="NAME=PATH.fmu",
+        help="run component NAME as this FMI 2.0 co-simulation FMU, made by any tool: its variables carry "
+        "NAME's declared names (vectors as name[1..3]); repeatable (docs/fmu.md)",
+    )
+
     add_run_arguments(p)
     p.set_defaults(func=main)
+
+
+def foreign_fmus(specs: list[str]) -> dict[str, str]:
+    """``--fmu NAME=PATH`` options → ``{NAME: PATH}``; a malformed or repeated NAME is a ConfigurationError."""
+    out: dict[str, str] = {}
+    for spec in specs:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not path:
+            raise ConfigurationError(f"--fmu {spec!r}: expected NAME=PATH.fmu (e.g. controller=my_controller.fmu)")
+        if name in out:
+            raise ConfigurationError(f"--fmu {name}: given twice")
+        out[name] = path
+    return out
 
 
 def scenario_overrides(args) -> list[str]:
@@ -124,6 +146,9 @@ def main(args) -> int:
         transport, options = "replay", {"replay": replay, "replace": replace, "base": args.transport}
         if not args.quiet:
             print(f"replaying {', '.join(replace)} from {replay}", file=sys.stderr)
+    fmus = foreign_fmus(args.fmu)
+    if fmus:
+        options = {**options, "foreign_fmus": fmus}
     runner = run_design_point if has_target(scenario) else run_scenario  # target: solve the set point first
     try:
         result = runner(

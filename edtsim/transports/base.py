@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
-from components.contract import Component
+from components.contract import Declared
 
 
 @runtime_checkable
@@ -20,8 +20,11 @@ class ComponentHandle(Protocol):
 
     #: component name ("orbit", "environment", "controller", "tether", "power")
     name: str
-    #: the component class whose declarations this handle follows
-    cls: type[Component]
+    #: the declarations this handle follows (name, signals): the component's class, or for a
+    #: model made elsewhere what it describes of itself (:func:`components.contract.declared`
+    #: from a foreign FMU's modelDescription.xml); the connection graph, the recorder's topics
+    #: and the summary come from these, never from the implementation
+    cls: type[Declared]
 
     def set_inputs(self, values: Mapping[str, Any]) -> None:
         """Set inputs (subset allowed) before initialize/step."""

@@ -55,7 +55,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from components.contract import NS_PER_S, Causality, Component, Signal, StepError
+from components.contract import NS_PER_S, Causality, Component, Declared, Signal, StepError, declared
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
 from edtwire.layout import Layout, layout
@@ -502,3 +502,101 @@ def make_handles(
             h.terminate()
         raise
     return handles
+
+
+# --------------------------------------------------------------------------------------
+# Any FMU as a component (edtsim run --fmu NAME=PATH)
+# --------------------------------------------------------------------------------------
+
+
+class ForeignFmuError(ConfigurationError):
+    """An FMU cannot take a component's place (the message lists every mismatch)."""
+
+
+def foreign_declarations(cls: type[Component], fmu_path: str | Path) -> type[Declared]:
+    """What an FMU made by any tool offers in place of component ``cls``, from its model description.
+
+    The FMU must be FMI 2.0 co-simulation and carry every declared output of ``cls`` under its
+    name (a vector as ``name[1]``, ``name[2]``, ``name[3]``) with the same FMI type; the inputs
+    and parameters it has must be declared ones of the same type (the others are simply not
+    used); an input it has that ``cls`` does not declare cannot be connected.  Every mismatch
+    is listed at once (:class:`ForeignFmuError`).
+    """
+    path = Path(fmu_path)
+    if not path.is_file():
+        raise ForeignFmuError(f"--fmu {cls.name}={path}: no such file")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # noqa: BLE001 — fmpy raises plain exceptions for a bad zip or XML
+        raise ForeignFmuError(f"--fmu {cls.name}={path}: not a readable FMU ({type(exc).__name__}: {exc})") from None
+    where = f"{path.name} cannot replace component '{cls.name}'"
+    if md.fmiVersion != "2.0" or md.coSimulation is None:
+        raise ForeignFmuError(f"{where}: it must be an FMI 2.0 co-simulation FMU (fmiVersion {md.fmiVersion})")
+    by_name = {v.name: v for v in md.modelVariables}
+    problems: list[str] = []
+    offered: list[Signal] = []
+    for sig in cls.SIGNALS:
+        names = [sig.name] if not sig.is_vector else [f"{sig.name}[{i}]" for i in (1, 2, 3)]
+        present = [n for n in names if n in by_name]
+        expected = f"{sig.causality.value} {fmi_type(sig)}"
+        if not present:
+            if sig.causality is Causality.OUTPUT:
+                problems.append(f"missing output {' '.join(names)} ({fmi_type(sig)}, {sig.unit or 'no unit'})")
+            continue
+        if len(present) != len(names):
+            problems.append(f"{sig.name}: a vector needs all of {', '.join(names)}, has {', '.join(present)}")
+            continue
+        wrong = [n for n in names if (by_name[n].causality, by_name[n].type) != (sig.causality.value, fmi_type(sig))]
+        if wrong:
+            got = ", ".join(f"{n} is {by_name[n].causality} {by_name[n].type}" for n in wrong)
+            problems.append(f"{got}; expected {expected}")
+            continue
+        offered.append(sig)
+    known = {v.name for v in scalar_variables(cls)}
+    problems += [
+        f"input {v.name} is not an input of {cls.name} (nothing could be connected to it)"
+        for v in md.modelVariables
+        if v.causality == "input" and v.name not in known
+    ]
+    if problems:
+        raise ForeignFmuError(f"{where}:\n" + "\n".join(f"  - {p}" for p in problems))
+    return declared(md.modelName or path.stem, cls.name, offered)
+
+
+def foreign_handles(
+    scenario: Scenario, fmus: Mapping[str, str | Path], classes: Mapping[str, type[Component]] | None = None
+) -> dict[str, FmuHandle]:
+    """FMU handles for the components named in ``fmus`` (``name → .fmu``), each FMU checked first.
+
+    A handle sets the scenario's parameters that its FMU has; the others are not used (say so:
+    :func:`unused_parameters`).
+    """
+    classes = component_classes() if classes is None else classes
+    unknown = [n for n in fmus if n not in scenario.components]
+    if unknown:
+        raise ForeignFmuError(
+            f"--fmu {', '.join(unknown)}: not a component of the scenario {list(scenario.components)}"
+        )
+    decls, problems = {}, []
+    for name, path in fmus.items():
+        try:
+            decls[name] = foreign_declarations(classes[name], path)
+        except ForeignFmuError as exc:
+            problems.append(str(exc))
+    if problems:
+        raise ForeignFmuError("\n".join(problems))
+    handles: dict[str, FmuHandle] = {}
+    try:
+        for name, path in fmus.items():
+            params = {k: v for k, v in scenario.params_of(name).items() if k in decls[name].parameters()}
+            handles[name] = FmuHandle(name, decls[name], path, params)
+    except BaseException:
+        for h in handles.values():
+            h.terminate()
+        raise
+    return handles
+
+
+def unused_parameters(scenario: Scenario, name: str, decl: type[Declared]) -> list[str]:
+    """The scenario's parameters of component ``name`` that a foreign FMU does not have."""
+    return [k for k in scenario.params_of(name) if k not in decl.parameters()]

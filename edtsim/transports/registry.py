@@ -9,9 +9,12 @@ optional); the module is imported only when the transport is chosen.  Adding
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import pkgutil
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 import edtsim.transports as _package
@@ -39,21 +42,43 @@ def available_transports() -> list[str]:
     return sorted(names, key=lambda n: (n != DEFAULT_TRANSPORT, n))
 
 
-def get_transport(name: str) -> Callable[..., dict[str, ComponentHandle]]:
-    """The ``make_handles`` function of transport ``name``."""
+def transport_module(name: str) -> ModuleType:
+    """The module of transport ``name``, imported on first use (transports are plugins)."""
     known = available_transports()
     if name not in known:
         raise TransportError(f"unknown transport {name!r}; available: {', '.join(known)}")
     try:
-        module = importlib.import_module(f"{_package.__name__}.{name}")
+        return importlib.import_module(f"{_package.__name__}.{name}")
     except ImportError as exc:
         raise TransportError(f"transport {name!r} cannot be loaded: {exc}") from exc
+
+
+def get_transport(name: str) -> Callable[..., dict[str, ComponentHandle]]:
+    """The ``make_handles`` function of transport ``name``."""
+    module = transport_module(name)
     factory = getattr(module, "make_handles", None)
     if not callable(factory):
         raise TransportError(f"transport module {module.__name__} has no make_handles(scenario, **options)")
     return factory
 
 
-def make_handles(name: str, scenario: Scenario, **options: Any) -> dict[str, ComponentHandle]:
-    """Build the handles of ``scenario`` with transport ``name``."""
-    return get_transport(name)(scenario, **options)
+def make_handles(
+    name: str, scenario: Scenario, *, foreign_fmus: Mapping[str, str | Path] | None = None, **options: Any
+) -> dict[str, ComponentHandle]:
+    """Build the handles of ``scenario`` with transport ``name``.
+
+    ``foreign_fmus`` (``component → .fmu``, ``edtsim run --fmu NAME=PATH``): those components run
+    as the given FMUs, made by any tool (:func:`edtsim.transports.fmu.foreign_handles`), the
+    others with transport ``name``.  Returned in the scenario's order.
+    """
+    if not foreign_fmus:
+        return get_transport(name)(scenario, **options)
+    foreign = transport_module("fmu").foreign_handles(scenario, foreign_fmus, options.get("classes"))
+    rest = dataclasses.replace(scenario, params=tuple((n, p) for n, p in scenario.params if n not in foreign))
+    try:
+        others = get_transport(name)(rest, **options) if rest.params else {}
+    except BaseException:
+        for h in foreign.values():
+            h.terminate()
+        raise
+    return {n: foreign[n] if n in foreign else others[n] for n in scenario.components}
