@@ -258,13 +258,14 @@ class EdtSlave(Fmi2Slave):
     #: parameter and input start values other than the declared ones (an FMU configured for one
     #: scenario, e.g. inside an exported SSP system); see :func:`start_values`
     DEFAULTS: ClassVar[Mapping[str, Any]] = {}
-    #: keep the inputs the component was initialised with over the first communication step,
-    #: ignoring what the master sets before the first fmi2DoStep.  Under a Jacobi master those
-    #: are the same values (every input at t0 is its source's output at t0), so the results do
-    #: not change; a master that never reads the outputs after initialisation and sets its
-    #: connectors' initial zeros (fmpy 0.3's SSP loop) then still computes the Jacobi result.
-    #: True only in the FMUs of an exported SSP system (docs/fmu.md).
-    HOLD_INITIAL_INPUTS: ClassVar[bool] = False
+    #: the inputs of the first communication step under a Jacobi master — every input is its
+    #: source's output at t0 — computed when the FMU was configured for a scenario; the first
+    #: fmi2DoStep after initialisation uses them in place of what the master set.  A correct
+    #: Jacobi master sets exactly these values, so nothing changes for it; a master that never
+    #: reads the outputs after initialisation and starts its connectors at zero (fmpy 0.3's SSP
+    #: loop) then still computes the Jacobi result.  Set only in the FMUs of an exported SSP
+    #: system (docs/fmu.md).
+    FIRST_STEP_INPUTS: ClassVar[Mapping[str, Any]] = {}
     author = "edtsim"
     license = "MIT"
 
@@ -284,7 +285,10 @@ class EdtSlave(Fmi2Slave):
             self._values: list[Any] = start_values(cls, self.DEFAULTS)
         except ValueError as exc:
             raise SlaveError(f"DEFAULTS of {type(self).__name__}: {exc}") from None
-        self._holding = False  # the first step after initialisation ignores the inputs set (HOLD_INITIAL_INPUTS)
+        unknown = [n for n in self.FIRST_STEP_INPUTS if n not in cls.input_signals()]
+        if unknown:
+            raise SlaveError(f"FIRST_STEP_INPUTS of {type(self).__name__}: {unknown} are not inputs of {cls.__name__}")
+        self._first_step = False  # the next step is the first after initialisation (FIRST_STEP_INPUTS)
         self._by_type: dict[str, frozenset[int]] = {  # by the fmi2Get/Set family that reaches them
             t: frozenset(i for i, v in enumerate(self._vars) if CALL_TYPE[v.fmi_type] == t) for t in _COERCE
         }
@@ -344,7 +348,7 @@ class EdtSlave(Fmi2Slave):
         self._t_ns = self._t0_ns
         self._pending.clear()
         self._needs_init = False
-        self._holding = self.HOLD_INITIAL_INPUTS
+        self._first_step = True
 
     def _guard(self, what: str, fn, *args):
         try:
@@ -380,14 +384,16 @@ class EdtSlave(Fmi2Slave):
         dt_ns = round(step_size * NS_PER_S)
         comp = self._component
         try:
-            if self._pending:
-                if not self._holding:
-                    comp.set_inputs(self._input_values(self._pending))
+            if self._first_step and self.FIRST_STEP_INPUTS:
+                comp.set_inputs(self.FIRST_STEP_INPUTS)
+                self._pending.clear()
+            elif self._pending:
+                comp.set_inputs(self._input_values(self._pending))
                 self._pending.clear()
             comp.step(t_ns, dt_ns)
         except Exception as exc:
             raise SlaveError(describe_exception(exc)) from exc
-        self._holding = False
+        self._first_step = False
         self._t_ns = t_ns + dt_ns
         return True
 
@@ -527,7 +533,7 @@ class EdtSlave(Fmi2Slave):
             "t_ns": self._t_ns,
             "needs_init": self._needs_init,
             "pending": sorted(self._pending),
-            "holding": self._holding,
+            "first_step": self._first_step,
             "values": list(self._values),
             "built_params": dict(self._built_params) if self._built_params is not None else None,
             "component_state": self._component.get_state() if self._component is not None else None,
@@ -553,7 +559,7 @@ class EdtSlave(Fmi2Slave):
             self._guard("setFMUstate", self._component.set_state, cs)
         self._needs_init = bool(state["needs_init"])
         self._pending = set(state.get("pending", ()))
-        self._holding = bool(state.get("holding", False))
+        self._first_step = bool(state.get("first_step", False))
 
     @staticmethod
     def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:

@@ -3,8 +3,9 @@
 fmpy's ``simulate_ssp`` — a fixed-step Jacobi loop that applies no parameter binding and
 starts every connector at 0.0 — runs the package unmodified; its results equal our FMU
 transport under the Jacobi master (shifted by one row: fmpy labels y(t+dt) with t), because
-the exported FMUs start with the bound values and hold their initial inputs over the first
-step (fmus.slave.EdtSlave.HOLD_INITIAL_INPUTS).
+the exported FMUs start with the bound values and know the inputs of the first Jacobi step
+(fmus.slave.EdtSlave.FIRST_STEP_INPUTS).  The reference is run in the same process after the
+SSP's FMUs, so a slave-module clash between the generic and the exported FMUs would show.
 """
 
 from __future__ import annotations
@@ -117,7 +118,7 @@ def test_plain_fmpy_simulate_ssp_matches_the_jacobi_fmu_transport(ssp, fmu_dir):
     handles = make_handles(scenario, fmu_dir=fmu_dir)
     Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, master="jacobi", observers=[col]).run()
     compared = 0
-    worst = 0.0
+    worst, where = 0.0, ""
     for i, row in enumerate(result):
         _, _, values = col.samples[i + 1]  # fmpy's row i holds y(t_i + dt)
         for comp, cls in CLASSES.items():
@@ -129,6 +130,8 @@ def test_plain_fmpy_simulate_ssp_matches_the_jacobi_fmu_transport(ssp, fmu_dir):
                 theirs = row[f"{comp}.{v.name}"]
                 compared += 1
                 if float(ours) != float(theirs):
-                    worst = max(worst, abs(float(ours) - float(theirs)) / max(abs(float(ours)), 1e-300))
+                    rel = abs(float(ours) - float(theirs)) / max(abs(float(ours)), 1e-300)
+                    if rel > worst:
+                        worst, where = rel, f"row {i} {comp}.{v.name}: ours {ours!r}, fmpy {theirs!r}"
     assert compared == 15 * sum(1 for cls in CLASSES.values() for v in scalar_variables(cls) if v.causality == "output")
-    assert worst <= 1e-9
+    assert worst <= 1e-9, where

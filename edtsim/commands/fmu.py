@@ -27,9 +27,9 @@ SystemStructure.ssd (the five FMUs, every connection, a connector for every boun
 the scenario's parameter values and the inputs every component is initialised with at t0 as
 parameter bindings, units, default experiment, an annotation with the step and the master
 algorithm, Jacobi) and the FMUs under resources/, built for this scenario: their start values
-are the bound values, so a master that applies no binding runs the same system, and they hold
-their initial inputs over the first step, so a master that starts its connectors at zero
-(fmpy's) computes the Jacobi result.  Results equal `edtsim run SCENARIO --transport fmu
+are the bound values, so a master that applies no binding runs the same system, and they know
+the inputs of the first Jacobi step (every source's output at t0), so a master that starts its
+connectors at zero (fmpy's) computes the Jacobi result.  Results equal `edtsim run SCENARIO --transport fmu
 --master jacobi` (docs/fmu.md).  SCENARIO is a path or a name in scenarios/ (default: baseline)."""
 
 SSP_EPILOG = """examples:
@@ -102,19 +102,26 @@ def build_main(args) -> int:
     return EXIT_OK
 
 
-def initial_inputs(scenario, classes) -> dict[str, dict]:
-    """The inputs each component is initialised with at t0 by the master (in-process, no step).
+def initial_inputs(scenario, classes) -> tuple[dict[str, dict], dict[str, dict]]:
+    """The inputs each component is initialised with at t0, and the inputs of the first Jacobi step.
 
-    Dependency order: the ``y(t0)`` of the components initialised before, the declared start
-    of the outputs of those after (the feedback paths), exactly as the orchestrator does.
+    Initialisation (in-process, no step) goes in dependency order: the ``y(t0)`` of the
+    components initialised before, the declared start of the outputs of those after (the
+    feedback paths), exactly as the orchestrator does.  The first step under the Jacobi master
+    then gives every input its source's ``y(t0)``.
     """
-    from edtsim.orchestrator import Orchestrator  # lazy: CLI start-up (edtsim --help)
+    from edtsim.orchestrator import Orchestrator, connection_graph  # lazy: CLI start-up (edtsim --help)
     from edtsim.runtypes import JACOBI  # lazy: CLI start-up (edtsim --help)
     from edtsim.transports.inprocess import make_handles  # lazy: CLI start-up (edtsim --help)
 
     handles = make_handles(scenario, classes=classes)
     Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=0, master=JACOBI).run()
-    return {name: dict(h.component.inputs) for name, h in handles.items()}
+    init = {name: dict(h.component.inputs) for name, h in handles.items()}
+    y0 = {name: h.component.get_outputs() for name, h in handles.items()}
+    first: dict[str, dict] = {name: {} for name in handles}
+    for c in connection_graph(classes):
+        first[c.consumer][c.input] = y0[c.producer][c.output]
+    return init, first
 
 
 def export_ssp(scenario, out: str | Path, with_initial_inputs: bool = True) -> Path:
@@ -130,7 +137,7 @@ def export_ssp(scenario, out: str | Path, with_initial_inputs: bool = True) -> P
     classes = {name: classes[name] for name in scenario.components}
     links = [(c.consumer, c.input, c.producer, c.output) for c in connection_graph(classes)]
     parameters = {name: scenario.params_of(name) for name in scenario.components}
-    inputs = initial_inputs(scenario, classes)
+    inputs, first_step = initial_inputs(scenario, classes)
     options = dict(
         parameters=parameters,
         initial_inputs=inputs if with_initial_inputs else None,
@@ -150,7 +157,7 @@ def export_ssp(scenario, out: str | Path, with_initial_inputs: bool = True) -> P
                 tmp,
                 shim=shim,
                 defaults={**parameters[name], **inputs[name]},
-                hold_initial_inputs=True,
+                first_step_inputs=first_step[name],
                 description=f"edtsim component {name}, configured for scenario {scenario.name} (SSP export)",
             )
             for name, cls in classes.items()
