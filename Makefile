@@ -24,6 +24,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_baseline.py
+	$(PY) benchmarks/bench_sweep.py
 
 studies: $(STAMP)
 	$(VENV)/bin/edtsim studies --sweeps --out runs/studies

@@ -1,0 +1,129 @@
+"""Benchmark: how a sweep scales — serial, a local Dask cluster, separate Dask processes.
+
+The same sweep (``--points`` baseline points of ``--days`` each, the tether length varied) is
+run three ways in one invocation, each with a cold result cache:
+
+* ``serial``: every point in this process, one after the other;
+* ``local``: ``edtsim sweep --workers N`` (a LocalCluster of N one-thread worker processes);
+* ``processes``: ``dask scheduler`` + N ``dask worker`` processes started here on 127.0.0.1,
+  then ``edtsim sweep --scheduler ADDRESS`` — the way a user spreads a sweep over machines.
+
+It prints the wall time of each, the speed-up against serial (target ≥ 1.8× on 2 workers for
+16 one-day points), and whether the three result tables are identical (they must be).
+
+    .venv/bin/python benchmarks/bench_sweep.py [--points 16] [--days 1] [--workers 2]
+
+A day of the baseline takes 5–8 s here, so the defaults take about three minutes on a
+2-core machine.  The machine's load matters: run it on a quiet machine for the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from edtsim.cli import main as cli_main
+
+REPO = Path(__file__).resolve().parent.parent
+DASK = Path(sys.executable).with_name("dask")
+
+
+def write_sweep(folder: Path, points: int, days: float) -> Path:
+    (folder / "base.yaml").write_text((REPO / "scenarios" / "baseline.yaml").read_text(), encoding="utf-8")
+    lengths = [round(10.0 + 15.0 * k / max(points - 1, 1), 6) for k in range(points)]
+    spec = {
+        "name": "bench",
+        "base": "base.yaml",
+        "set": {"duration_days": days},
+        "parameters": {"tether.length_km": lengths},
+    }
+    path = folder / "sweep.yaml"
+    path.write_text(yaml.safe_dump(spec), encoding="utf-8")
+    return path
+
+
+def timed(argv: list[str]) -> float:
+    t0 = time.perf_counter()
+    code = cli_main(argv)
+    if code != 0:
+        raise SystemExit(f"edtsim {' '.join(argv)} exited {code}")
+    return time.perf_counter() - t0
+
+
+def start_cluster(folder: Path, workers: int) -> tuple[str, list[subprocess.Popen]]:
+    info = folder / "scheduler.json"
+    procs = [subprocess.Popen(
+        [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )]  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not info.is_file() or not info.read_text().strip():
+        if time.monotonic() > deadline or procs[0].poll() is not None:
+            stop(procs)
+            raise SystemExit("the dask scheduler did not start")
+        time.sleep(0.2)
+    for k in range(workers):
+        procs.append(subprocess.Popen(
+            [str(DASK), "worker", "--scheduler-file", str(info), "--host", "127.0.0.1", "--nthreads", "1",
+             "--nworkers", "1", "--no-dashboard", "--name", f"bench-{k}"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        ))  # fmt: skip
+    return json.loads(info.read_text())["address"], procs
+
+
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGTERM)
+    for p in procs:
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+
+
+def table(out: Path) -> pd.DataFrame:
+    t = pd.read_csv(out / "results.csv")
+    return t.drop(columns=[c for c in t.columns if "wall_time" in c or "real_time" in c or "timings" in c])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=16)
+    ap.add_argument("--days", type=float, default=1.0)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="edtsim-bench-sweep-") as tmp:
+        folder = Path(tmp)
+        sweep = write_sweep(folder, args.points, args.days)
+        common = ["sweep", str(sweep), "--quiet", "--force"]
+        times = {"serial": timed([*common, "--serial", "--out", str(folder / "serial")])}
+        times["local"] = timed([*common, "--workers", str(args.workers), "--out", str(folder / "local")])
+        address, procs = start_cluster(folder, args.workers)
+        try:
+            times["processes"] = timed([*common, "--scheduler", address, "--out", str(folder / "processes")])
+        finally:
+            stop(procs)
+        ref = table(folder / "serial")
+        same = {k: table(folder / k).equals(ref) for k in ("local", "processes")}
+    print(f"sweep of {args.points} points × {args.days:g} day, {args.workers} workers, {os.cpu_count()} CPUs")
+    print(f"{'run':<12}{'wall s':>10}{'speed-up':>10}  results")
+    for k, t in times.items():
+        verdict = "reference" if k == "serial" else "identical" if same[k] else "DIFFERENT"
+        print(f"{k:<12}{t:>10.1f}{times['serial'] / t:>9.2f}×  {verdict}")
+    print(f"target: local speed-up ≥ 1.8× with 2 workers; measured {times['serial'] / times['local']:.2f}×")
+    return 0 if all(same.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
