@@ -55,7 +55,7 @@ def _rss_mb() -> float:
 
 def child(overrides: list[str], days: float) -> dict:
     """Run the baseline with ``overrides`` for ``days`` in this process; figures as a dict."""
-    from edtsim.orchestrator import Observer
+    from edtsim.runtypes import Observer
     from edtsim.runner import run_scenario
     from edtsim.scenario import find_scenario, load_scenario
 

@@ -17,7 +17,7 @@ What ``ros2 bag record -s mcap`` (rosbag2 Jazzy/Kilted, ``rosbag2_storage_mcap``
 
 Type hashes are computed with ``rosbags``' implementation of REP-2011 (RIHS01: SHA-256 of
 the canonical JSON type description) from the very ``.msg`` texts embedded in
-:mod:`edtsim.msgdefs` (the MCAP schemas), so hash and schema always describe the same type.
+:mod:`edtwire.msgdefs` (the MCAP schemas), so hash and schema always describe the same type.
 The tests check them against the hashes shipped by the installed ROS 2 message packages
 (``share/<pkg>/msg/<Type>.json``, ``type_hashes``) and against rosbags' Kilted type store.
 
@@ -37,6 +37,7 @@ from typing import Any
 import yaml
 
 from components.contract import EdtsimError
+from edtwire.msgdefs import MSG_TEXT
 
 #: rosbag2 metadata version written (Jazzy and later)
 BAG_VERSION = 9
@@ -55,9 +56,7 @@ class BagError(EdtsimError, ValueError):
 
 @cache
 def _typestore():
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    from edtsim.msgdefs import MSG_TEXT
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # lazy: heavy, only for --bag
 
     store = get_typestore(Stores.EMPTY)
     types: dict[str, Any] = {}
@@ -71,7 +70,7 @@ def _typestore():
 def type_hash(msg_type: str) -> str:
     """RIHS01 type-description hash (REP-2011) of ``msg_type`` (``pkg/msg/Type``).
 
-    Computed from the ``.msg`` text embedded in :mod:`edtsim.msgdefs`; raises
+    Computed from the ``.msg`` text embedded in :mod:`edtwire.msgdefs`; raises
     :class:`BagError` for a type edtsim does not record.
     """
     store = _typestore()
@@ -193,8 +192,8 @@ def info_from_mcap(path: str | Path) -> BagInfo:
     The ``custom_data`` of the file's own ``rosbag2`` record is kept when there is one;
     otherwise it is rebuilt from the ``edtsim`` / ``run`` metadata records.
     """
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from mcap.exceptions import McapError  # lazy: only when checking a bag
+    from mcap.reader import make_reader  # lazy: only when checking a bag
 
     path = Path(path)
     try:

@@ -43,11 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from components.contract import EdtsimError
+from components.contract import NS_PER_S, EdtsimError
+from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
 from edtsim.replay import Recording, Series
-from edtsim.topics import topic_name
+from edtwire.topics import topic_name
 
-NS_PER_S = 1_000_000_000
 INDEX_FILE = "index.html"
 MANIFEST_FILE = "report.json"
 DEG = 180.0 / math.pi
@@ -170,8 +170,6 @@ _DECODABLE = ("std_msgs/msg/Float64", "std_msgs/msg/Int32", "std_msgs/msg/Bool",
 
 def recompute_summary(recording: Recording, data: RunData) -> dict[str, Any]:
     """The systems-analysis summary from the recorded samples and the recorded scenario."""
-    from edtsim.analysis import SummaryAccumulator
-
     scenario = recording.scenario()
     keys = [k for k, s in data.series.items() if s.msg_type != "geometry_msgs/msg/Vector3Stamped"]
     vectors = [k for k, s in data.series.items() if s.msg_type == "geometry_msgs/msg/Vector3Stamped"]
@@ -180,7 +178,7 @@ def recompute_summary(recording: Recording, data: RunData) -> dict[str, Any]:
     for k in vectors:
         cols[k] = [tuple(v) for v in data.series[k].values[:n].tolist()]
     t_ns = data.series[(keys + vectors)[0]].t_ns[:n]
-    acc = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, float(t_ns[0]) / NS_PER_S)
+    acc = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, float(t_ns[0]) / NS_PER_S, signals=cols)
     names = list(cols)
     for i, t in enumerate(t_ns.tolist()):
         acc.add(t / NS_PER_S, {k: cols[k][i] for k in names})
@@ -211,7 +209,7 @@ class Panel:
 
 
 def _new_figure(n_panels: int):
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: optional heavy dependency (plots only)
 
     height = 1.0 + 2.0 * n_panels if n_panels > 1 else 3.6
     fig = Figure(figsize=(8.0, height), dpi=100)
@@ -296,7 +294,7 @@ MASS_PARTS = (
 
 def mass_figure(summary: Mapping[str, Any], out_dir: Path, *, dpi: int = 100) -> FigureInfo | None:
     """Bar chart of the mass breakdown (summary ``mass``, §11.2); None if there is none."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: optional heavy dependency (plots only)
 
     mass = summary.get("mass") or {}
     parts = [(label, float(mass[k])) for k, label in MASS_PARTS if _finite(mass.get(k))]
@@ -345,7 +343,6 @@ def _category(summary: Mapping[str, Any], scenario: Mapping[str, Any] | None) ->
     cat = summary.get("category")
     if isinstance(cat, str):
         return cat
-    from edtsim.analysis import STRATEGY_CATEGORY
 
     strategy = ((scenario or {}).get("controller") or {}).get("strategy", "max_power")
     return STRATEGY_CATEGORY.get(strategy, "generator")
@@ -362,8 +359,8 @@ def figure_specs(category: str, anode_model: str) -> list[FigureSpec]:
 
     def power_panels(data: RunData, summary: Mapping[str, Any]) -> list[Panel]:
         lines = [Line("tether.load_power", "generated P = I²R_L", 1e-3)]
-        if data.has("power.delivered_power"):
-            lines.append(Line("power.delivered_power", "delivered to the bus", 1e-3))
+        if data.has("power.bus_power"):
+            lines.append(Line("power.bus_power", "delivered to the bus", 1e-3))
         p_d = _get(summary, "power.delivered_W")
         hl = ((p_d * 1e-3, "battery-leveled P_D = η_reg⟨P⟩ (eq. 137)"),) if _finite(p_d) else ()
         return [Panel("power [kW]", tuple(lines), hlines=hl)]

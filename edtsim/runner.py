@@ -15,20 +15,24 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+import sys
+import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from components.contract import NS_PER_S
 from edtsim import __version__, gridcache
-from edtsim.orchestrator import INTERRUPTED, Observer, Orchestrator, RunError, RunMeta, RunStatus
+from edtsim.analysis import SummaryAccumulator
+from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import TIME_CONVENTION, McapRecorder, summary_metadata
+from edtsim.runtypes import INTERRUPTED, Observer, RunError, RunMeta, RunStatus
 from edtsim.scenario import Scenario
 from edtsim.transports.registry import DEFAULT_TRANSPORT
 
 gridcache.install()  # the environment's day grids persist between runs (edtsim/gridcache.py)
 
-NS_PER_S = 1_000_000_000
 SUMMARY_FILE = "summary.json"
 MCAP_FILE = "run.mcap"
 SCENARIO_FILE = "scenario.yaml"
@@ -46,11 +50,9 @@ class SummaryObserver(Observer):
         self.status: RunStatus | None = None
 
     def on_start(self, meta: RunMeta) -> None:
-        factory = self.factory
-        if factory is None:
-            from edtsim.analysis import SummaryAccumulator as factory
+        factory = self.factory or SummaryAccumulator
         params = self.scenario.analysis_params()
-        self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S)
+        self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S, signals=meta.output_keys)
         self._add = self.accumulator.add
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
@@ -73,10 +75,7 @@ class ProgressObserver(Observer):
         self.file = file
 
     def on_start(self, meta: RunMeta) -> None:
-        import sys
-        import time
-
-        from tqdm import tqdm
+        from tqdm import tqdm  # lazy: only with a progress bar
 
         self._clock = time.perf_counter
         self._t0 = self._clock()
@@ -130,12 +129,12 @@ def default_out_dir(scenario: Scenario, root: str | Path = "runs") -> Path:
     return path
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
     """JSON-safe copy: tuples → lists, numpy scalars → Python, non-finite floats → null."""
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, bool) or value is None or isinstance(value, str):
         return value
     if isinstance(value, int):
@@ -144,10 +143,10 @@ def _jsonable(value: Any) -> Any:
         return value if math.isfinite(value) else None
     item = getattr(value, "item", None)  # numpy scalars and 0-d arrays
     if callable(item):
-        return _jsonable(item())
+        return jsonable(item())
     tolist = getattr(value, "tolist", None)
     if callable(tolist):
-        return _jsonable(tolist())
+        return jsonable(tolist())
     return str(value)
 
 
@@ -159,9 +158,14 @@ def build_summary(
     transport: str,
     master: str,
     recorded: bool,
+    foreign_fmus: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document."""
-    out = _jsonable(dict(analysis))
+    """The ``summary.json`` document.
+
+    ``foreign_fmus`` (``edtsim run --fmu NAME=PATH``): ``run.foreign_fmus`` names the components
+    that ran as FMUs made elsewhere, and their files; their scenario sections were applied only
+    where the FMU has the parameter."""
+    out = jsonable(dict(analysis))
     sim_s = status.t_end_s
     run: dict[str, Any] = {
         "status": status.status,
@@ -178,8 +182,10 @@ def build_summary(
         "mcap": MCAP_FILE if recorded else None,
         "time_convention": TIME_CONVENTION if recorded else None,
         "error": None,
-        "timings_s": _jsonable(dict(status.timings_s)),
+        "timings_s": jsonable(dict(status.timings_s)),
     }
+    if foreign_fmus:
+        run["foreign_fmus"] = {name: str(path) for name, path in foreign_fmus.items()}
     if status.error is not None:
         run["error"] = {
             "component": status.error.component,
@@ -217,7 +223,7 @@ def run_scenario(
     """Run ``scenario``; write the run files into ``out_dir`` (none written if it is None).
 
     ``master`` and ``record`` default to the scenario's.  Raises
-    :class:`~edtsim.orchestrator.RunError` after writing ``summary.json`` (status
+    :class:`~edtsim.runtypes.RunError` after writing ``summary.json`` (status
     ``failed``) when a component fails; returns normally when interrupted (Ctrl-C), with
     ``result.status.status == "interrupted"``.  ``accumulator`` replaces
     ``SummaryAccumulator`` (same constructor and ``add``/``summary`` methods).
@@ -237,7 +243,13 @@ def run_scenario(
         if not final:
             final.update(
                 build_summary(
-                    scenario, summary_obs.summary(), status, transport=transport, master=master, recorded=recorded
+                    scenario,
+                    summary_obs.summary(),
+                    status,
+                    transport=transport,
+                    master=master,
+                    recorded=recorded,
+                    foreign_fmus=(transport_options or {}).get("foreign_fmus"),
                 )
             )
         return final

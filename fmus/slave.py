@@ -42,7 +42,6 @@ FMI semantics implemented here:
 from __future__ import annotations
 
 import ctypes
-import importlib
 import math
 import pickle
 from collections.abc import Mapping, Sequence
@@ -54,10 +53,34 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
 from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError
+from edtwire.layout import AXES, Slot, layout
+from edtwire.loader import ComponentLoadError, load_component_class
 
-#: FMI element type of each contract kind
+#: FMI element type of each contract kind (a string parameter with choices is an Enumeration: fmi_type)
 FMI_TYPE = {Kind.REAL: "Real", Kind.INTEGER: "Integer", Kind.BOOLEAN: "Boolean", Kind.STRING: "String"}
-_AXES = ("x", "y", "z")
+#: the fmi2Get*/fmi2Set* family that carries each FMI type (FMI 2.0 §2.2.7: Enumerations are Integers)
+CALL_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Integer"}
+
+
+def fmi_type(sig: Signal) -> str:
+    """FMI type of a declared signal: a string choice (``anode_model``, ``strategy``) is an
+    ``Enumeration`` whose items are its choices, in declaration order, valued 1, 2, …"""
+    return "Enumeration" if sig.kind is Kind.STRING and sig.choices else FMI_TYPE[sig.kind]
+
+
+def enum_value(sig: Signal, item: str) -> int:
+    """The FMI Enumeration value (1-based) of one of ``sig``'s choices."""
+    return sig.choices.index(item) + 1
+
+
+def enum_item(sig: Signal, value: Any) -> str:
+    """The choice of ``sig`` that an FMI Enumeration value stands for; SlaveError outside 1..n."""
+    n = len(sig.choices)
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= n:
+        items = ", ".join(f"{i + 1} = {c}" for i, c in enumerate(sig.choices))
+        raise SlaveError(f"{sig.name} = {value!r}: an Enumeration value in 1..{n} ({items})")
+    return sig.choices[value - 1]
+
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
 CLOCK_TOLERANCE_NS = 1_000
 STATE_FORMAT = "edtsim-fmu-state/1"
@@ -104,7 +127,7 @@ def describe_exception(exc: BaseException) -> str:
 
 
 # --------------------------------------------------------------------------------------
-# Naming scheme: declared signals -> FMI scalar variables
+# Naming scheme: the slots of the declared signals (edtwire.layout) -> FMI scalar variables
 # --------------------------------------------------------------------------------------
 
 
@@ -115,15 +138,22 @@ def variable_name(signal: str, index: int | None) -> str:
 
 @dataclass(frozen=True)
 class ScalarVar:
-    """One FMI scalar variable derived from a declared signal."""
+    """One FMI scalar variable: a slot of :func:`edtwire.layout.layout` of the declared signals."""
 
     name: str
-    signal: Signal
-    index: int | None = None
+    slot: Slot
+
+    @property
+    def signal(self) -> Signal:
+        return self.slot.signal
+
+    @property
+    def index(self) -> int | None:
+        return self.slot.index
 
     @property
     def fmi_type(self) -> str:
-        return FMI_TYPE[self.signal.kind]
+        return fmi_type(self.signal)
 
     @property
     def causality(self) -> str:
@@ -147,46 +177,49 @@ class ScalarVar:
     @property
     def start(self) -> Any:
         """Declared start value of this scalar (an element for a vector)."""
-        s = self.signal.start
-        return s[self.index] if self.index is not None else s
+        return self.slot.start
 
     @property
     def description(self) -> str:
         d = self.signal.description
         if self.index is not None:
-            d = f"{d} [{_AXES[self.index]} component, frame {self.signal.frame}]"
+            d = f"{d} [{AXES[self.index]} component, frame {self.signal.frame}]"
         if self.signal.flag:
             d = f"{d} (FLAG {self.signal.flag})"
         return d
 
 
-#: suffix of a parameter whose name is also an input or output of the same component
-PARAMETER_SUFFIX = "_parameter"
+def scalar_variable(cls: type[Component], slot: Slot) -> ScalarVar:
+    """The FMI scalar variable of one slot of a signal of ``cls`` (named after the signal)."""
+    return ScalarVar(variable_name(slot.signal.name, slot.index), slot)
 
 
-def fmi_base_name(cls: type[Component], sig: Signal) -> str:
-    """FMI base name of a signal: its own name, except a parameter that shares its name with
-    an input or output of the component (the controller's ``setpoint``, the tether's
-    ``length``) is called ``<name>_parameter`` — FMI variable names must be unique."""
-    if sig.causality is Causality.PARAMETER:
-        others = {s.name for s in cls.SIGNALS if s.causality is not Causality.PARAMETER}
-        if sig.name in others:
-            return sig.name + PARAMETER_SUFFIX
-    return sig.name
+def start_values(cls: type[Component], defaults: Mapping[str, Any]) -> list[Any]:
+    """Start value of every scalar variable of ``cls``: the declared one, or from ``defaults``
+    (parameter or input name → value, a vector as three numbers).  ``ValueError`` lists every
+    name that is not a parameter or input of ``cls`` and every vector that is not three numbers."""
+    settable = {n: s for n, s in cls.signals().items() if s.causality is not Causality.OUTPUT}
+    problems = [f"{n}: not a parameter or input of {cls.__name__}" for n in defaults if n not in settable]
+    problems += [f"{n}: a vector needs three values" for n, v in defaults.items()
+                 if n in settable and settable[n].is_vector and len(tuple(v)) != 3]  # fmt: skip
+    if problems:
+        raise ValueError("; ".join(problems))
+    out = []
+    for v in scalar_variables(cls):
+        if v.signal.name in defaults and v.signal.causality is not Causality.OUTPUT:
+            x = defaults[v.signal.name]
+            out.append(tuple(x)[v.index] if v.index is not None else x)
+        else:
+            out.append(v.start)
+    return out
 
 
 def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
-    """Every FMI scalar variable of a component, in value-reference order.
+    """Every FMI scalar variable of a component, in value-reference order (the slots of ``cls.SIGNALS``).
 
     Raises ``ValueError`` if two variables would get the same FMI name.
     """
-    out: list[ScalarVar] = []
-    for sig in cls.SIGNALS:
-        base = fmi_base_name(cls, sig)
-        if sig.is_vector:
-            out.extend(ScalarVar(variable_name(base, i), sig, i) for i in range(3))
-        else:
-            out.append(ScalarVar(base, sig))
+    out = [scalar_variable(cls, s) for s in layout(cls.SIGNALS).slots]
     seen: set[str] = set()
     dupes = [v.name for v in out if v.name in seen or seen.add(v.name)]
     if dupes:
@@ -194,18 +227,8 @@ def scalar_variables(cls: type[Component]) -> list[ScalarVar]:
     return out
 
 
-def load_component_class(spec: str) -> type[Component]:
-    """``"components.tether:Tether"`` -> the class."""
-    module_name, _, class_name = spec.partition(":")
-    if not module_name or not class_name:
-        raise SlaveError(f"COMPONENT must be 'module:Class', got {spec!r}")
-    cls = getattr(importlib.import_module(module_name), class_name, None)
-    if not (isinstance(cls, type) and issubclass(cls, Component)):
-        raise SlaveError(f"{spec!r} is not a components.contract.Component subclass")
-    return cls
-
-
-_PY_VAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+#: pythonfmu variable class per FMI type (pythonfmu 0.7 has no Enumeration: an Integer, retyped in the XML)
+_PY_VAR = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String, "Enumeration": Integer}
 _COERCE = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
 
@@ -232,6 +255,17 @@ class EdtSlave(Fmi2Slave):
 
     #: ``"module:Class"`` of the component this slave serves
     COMPONENT: ClassVar[str] = ""
+    #: parameter and input start values other than the declared ones (an FMU configured for one
+    #: scenario, e.g. inside an exported SSP system); see :func:`start_values`
+    DEFAULTS: ClassVar[Mapping[str, Any]] = {}
+    #: the inputs of the first communication step under a Jacobi master — every input is its
+    #: source's output at t0 — computed when the FMU was configured for a scenario; the first
+    #: fmi2DoStep after initialisation uses them in place of what the master set.  A correct
+    #: Jacobi master sets exactly these values, so nothing changes for it; a master that never
+    #: reads the outputs after initialisation and starts its connectors at zero (fmpy 0.3's SSP
+    #: loop) then still computes the Jacobi result.  Set only in the FMUs of an exported SSP
+    #: system (docs/fmu.md).
+    FIRST_STEP_INPUTS: ClassVar[Mapping[str, Any]] = {}
     author = "edtsim"
     license = "MIT"
 
@@ -239,24 +273,34 @@ class EdtSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        cls = load_component_class(self.COMPONENT)
+        try:
+            cls = load_component_class(self.COMPONENT)
+        except ComponentLoadError as exc:
+            raise SlaveError(f"COMPONENT = {self.COMPONENT!r}: {exc}") from None
         self._cls = cls
         doc = (cls.__doc__ or "").strip().splitlines()
         self.description = doc[0] if doc else f"edtsim component {cls.name}"
         self._vars = scalar_variables(cls)
-        self._values: list[Any] = [v.start for v in self._vars]
-        self._by_type: dict[str, frozenset[int]] = {
-            t: frozenset(i for i, v in enumerate(self._vars) if v.fmi_type == t) for t in _PY_VAR
+        try:
+            self._values: list[Any] = start_values(cls, self.DEFAULTS)
+        except ValueError as exc:
+            raise SlaveError(f"DEFAULTS of {type(self).__name__}: {exc}") from None
+        unknown = [n for n in self.FIRST_STEP_INPUTS if n not in cls.input_signals()]
+        if unknown:
+            raise SlaveError(f"FIRST_STEP_INPUTS of {type(self).__name__}: {unknown} are not inputs of {cls.__name__}")
+        self._first_step = False  # the next step is the first after initialisation (FIRST_STEP_INPUTS)
+        self._by_type: dict[str, frozenset[int]] = {  # by the fmi2Get/Set family that reaches them
+            t: frozenset(i for i, v in enumerate(self._vars) if CALL_TYPE[v.fmi_type] == t) for t in _COERCE
         }
+        self._enums = frozenset(i for i, v in enumerate(self._vars) if v.fmi_type == "Enumeration")
         self._outputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.OUTPUT)
         self._params_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.PARAMETER)
         self._inputs_vr = frozenset(i for i, v in enumerate(self._vars) if v.signal.causality is Causality.INPUT)
-        # (causality, signal name) -> value references of its scalar(s)
-        self._vrs_of: dict[tuple[Causality, str], list[int]] = {}
-        for i, v in enumerate(self._vars):
-            self._vrs_of.setdefault((v.signal.causality, v.signal.name), []).append(i)
-        # input signal name -> its value reference(s), for assembling Component.set_inputs
-        self._input_layout = [(name, tuple(vrs)) for (c, name), vrs in self._vrs_of.items() if c is Causality.INPUT]
+        # value references are the slots of the declared signals: parameters and inputs by field
+        self._layout = layout(cls.SIGNALS)
+        fields = self._layout.fields
+        self._param_fields = [f for f in fields if f.signal.causality is Causality.PARAMETER]
+        self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
         self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, list]] = {}
         self._set_plans: dict[tuple[str, tuple[int, ...]], tuple[list[int], list[int], frozenset[str]]] = {}
         self._pending: set[str] = set()  # inputs set since they were last given to the component
@@ -267,29 +311,28 @@ class EdtSlave(Fmi2Slave):
         self._t_ns = 0
         self._needs_init = True  # inputs/parameters changed since the last initialise (init mode)
         for i, v in enumerate(self._vars):
-            self.register_variable(
-                _pythonfmu_variable(v, getter=lambda i=i: self._values[i], setter=lambda x, i=i: self._set([i], [x])),
-                nested=False,
-            )
+            getter, setter = (lambda i=i: self._fmi_value(i)), (lambda x, i=i: self._set([i], [x]))
+            self.register_variable(_pythonfmu_variable(v, getter=getter, setter=setter), nested=False)
 
     # --- values <-> component -----------------------------------------------------------
 
-    def _signal_value(self, causality: Causality, name: str) -> Any:
-        vrs = self._vrs_of[(causality, name)]
-        if len(vrs) == 3:
-            return tuple(self._values[i] for i in vrs)
-        return self._values[vrs[0]]
+    def _fmi_value(self, vr: int) -> Any:
+        """A stored (non-output) value as FMI carries it: an Enumeration's choice as its number."""
+        v = self._values[vr]
+        return enum_value(self._vars[vr].signal, v) if vr in self._enums else v
+
+    def _from_fmi(self, vr: int, x: Any) -> Any:
+        var = self._vars[vr]
+        if vr in self._enums:
+            return enum_item(var.signal, x)
+        return _COERCE[var.fmi_type](x)
 
     def _params(self) -> dict[str, Any]:
-        return {name: self._signal_value(Causality.PARAMETER, name) for name in self._cls.parameters()}
+        return self._layout.unflatten(self._values, self._param_fields)
 
     def _input_values(self, names: set[str] | None = None) -> dict[str, Any]:
-        vals = self._values
-        return {
-            name: vals[vrs[0]] if len(vrs) == 1 else (vals[vrs[0]], vals[vrs[1]], vals[vrs[2]])
-            for name, vrs in self._input_layout
-            if names is None or name in names
-        }
+        fields = self._input_fields if names is None else [f for f in self._input_fields if f.name in names]
+        return self._layout.unflatten(self._values, fields)
 
     def _build(self) -> None:
         params = self._params()
@@ -305,6 +348,7 @@ class EdtSlave(Fmi2Slave):
         self._t_ns = self._t0_ns
         self._pending.clear()
         self._needs_init = False
+        self._first_step = True
 
     def _guard(self, what: str, fn, *args):
         try:
@@ -340,12 +384,16 @@ class EdtSlave(Fmi2Slave):
         dt_ns = round(step_size * NS_PER_S)
         comp = self._component
         try:
-            if self._pending:
+            if self._first_step and self.FIRST_STEP_INPUTS:
+                comp.set_inputs(self.FIRST_STEP_INPUTS)
+                self._pending.clear()
+            elif self._pending:
                 comp.set_inputs(self._input_values(self._pending))
                 self._pending.clear()
             comp.step(t_ns, dt_ns)
         except Exception as exc:
             raise SlaveError(describe_exception(exc)) from exc
+        self._first_step = False
         self._t_ns = t_ns + dt_ns
         return True
 
@@ -370,7 +418,7 @@ class EdtSlave(Fmi2Slave):
             vr = vrs[i]
             v = self._vars[vr]
             if vr not in self._outputs_vr:
-                ops.append((3, vr))
+                ops.append((4 if vr in self._enums else 3, vr))
                 i += 1
             elif v.index is None:
                 if ops and ops[-1][0] == 0:
@@ -397,8 +445,8 @@ class EdtSlave(Fmi2Slave):
         vals = self._values
         comp = self._component
         if comp is None or not has_outputs:
-            return [vals[vr] for vr in vrs]
-        outs = comp.outputs
+            return [self._fmi_value(vr) for vr in vrs]
+        outs = comp.get_outputs()
         res: list[Any] = []
         for op, arg in ops:
             if op == 0:
@@ -407,8 +455,10 @@ class EdtSlave(Fmi2Slave):
                 res.extend(outs[arg])
             elif op == 2:
                 res.append(outs[arg[0]][arg[1]])
-            else:
+            elif op == 3:
                 res.append(vals[arg])
+            else:
+                res.append(self._fmi_value(arg))
         return res
 
     def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str = "") -> None:
@@ -430,7 +480,7 @@ class EdtSlave(Fmi2Slave):
                 fixed = [self._vars[vr].name for vr in params]
                 raise SlaveError(f"parameters {fixed} are fixed: set them before exitInitializationMode")
             for vr, x in zip(vrs, values):
-                vals[vr] = _COERCE[self._vars[vr].fmi_type](x)
+                vals[vr] = self._from_fmi(vr, x)
             self._needs_init = True
             return
         if self._mode == self._STEP:
@@ -439,7 +489,7 @@ class EdtSlave(Fmi2Slave):
             self._pending |= names
         else:
             for vr, x in zip(vrs, values):
-                vals[vr] = _COERCE[self._vars[vr].fmi_type](x)
+                vals[vr] = self._from_fmi(vr, x)
             self._needs_init = True
 
     def get_real(self, vrs):
@@ -471,6 +521,8 @@ class EdtSlave(Fmi2Slave):
         self._set(vrs, values, "String")
 
     # --- FMU state: the component's full state, hidden state included ----------------------
+    # pythonfmu 0.7 has no public state API: its C layer calls these four underscore hooks of
+    # Fmi2Slave by name (tests/test_fmpy_compat.py fails if a pythonfmu upgrade renames them).
 
     def _get_fmu_state(self) -> dict[str, Any]:
         return {
@@ -481,6 +533,7 @@ class EdtSlave(Fmi2Slave):
             "t_ns": self._t_ns,
             "needs_init": self._needs_init,
             "pending": sorted(self._pending),
+            "first_step": self._first_step,
             "values": list(self._values),
             "built_params": dict(self._built_params) if self._built_params is not None else None,
             "component_state": self._component.get_state() if self._component is not None else None,
@@ -506,6 +559,7 @@ class EdtSlave(Fmi2Slave):
             self._guard("setFMUstate", self._component.set_state, cs)
         self._needs_init = bool(state["needs_init"])
         self._pending = set(state.get("pending", ()))
+        self._first_step = bool(state.get("first_step", False))
 
     @staticmethod
     def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:

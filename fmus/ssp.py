@@ -28,8 +28,9 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from components.contract import Causality, Component
-from fmus.modeldescription import parse_unit
-from fmus.slave import ScalarVar, scalar_variables
+from edtwire.layout import layout
+from fmus.modeldescription import unit_definition
+from fmus.slave import ScalarVar, scalar_variable, scalar_variables
 
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 NS_SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -45,8 +46,16 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def _fmi_type_element(parent: ET.Element, v: ScalarVar) -> None:
-    attrib = {"unit": v.signal.unit} if v.fmi_type == "Real" and v.signal.unit else {}
+def enumeration_name(component: str, v: ScalarVar) -> str:
+    """Name of a string choice's enumeration in the SSD's ``Enumerations`` (``tether.anode_model``)."""
+    return f"{component}.{v.signal.name}"
+
+
+def _fmi_type_element(parent: ET.Element, component: str, v: ScalarVar) -> None:
+    if v.fmi_type == "Enumeration":
+        attrib = {"name": enumeration_name(component, v)}
+    else:
+        attrib = {"unit": v.signal.unit} if v.fmi_type == "Real" and v.signal.unit else {}
     ET.SubElement(parent, _q(NS_SSC, v.fmi_type), attrib)
 
 
@@ -73,7 +82,7 @@ def _value_element(parent: ET.Element, v: ScalarVar, value: Any) -> None:
         attrib = {"value": str(int(value))}
     elif t == "Boolean":
         attrib = {"value": "true" if value else "false"}
-    else:
+    else:  # String, or an Enumeration by its item name (SSV 1.0)
         attrib = {"value": str(value)}
     ET.SubElement(parent, _q(NS_SSV, t), attrib)
 
@@ -84,7 +93,6 @@ def _binding(
     values_by_component: Mapping[str, Mapping[str, Any]],
     causality: Causality,
     classes: Mapping[str, type[Component]],
-    svars: Mapping[str, list[ScalarVar]],
 ) -> None:
     pb = ET.SubElement(bindings, _q(NS_SSD, "ParameterBinding"))
     pv = ET.SubElement(pb, _q(NS_SSD, "ParameterValues"))
@@ -93,17 +101,16 @@ def _binding(
     for comp, values in values_by_component.items():
         if comp not in classes:
             raise ValueError(f"{causality.value} values given for unknown component {comp!r}")
-        by_signal: dict[str, list[ScalarVar]] = {}
-        for v in svars[comp]:
-            if v.signal.causality is causality:
-                by_signal.setdefault(v.signal.name, []).append(v)
-        for pname, value in values.items():
-            if pname not in by_signal:
-                raise ValueError(f"{comp}.{pname} is not a {causality.value} of {classes[comp].__name__}")
-            for v in by_signal[pname]:
-                element_value = value[v.index] if v.index is not None else value
-                p = ET.SubElement(plist, _q(NS_SSV, "Parameter"), {"name": f"{comp}.{v.name}"})
-                _value_element(p, v, element_value)
+        cls = classes[comp]
+        declared = cls.signals(causality)
+        unknown = [name for name in values if name not in declared]
+        if unknown:
+            raise ValueError(f"{comp}.{unknown[0]} is not a {causality.value} of {cls.__name__}")
+        slots = layout([declared[name] for name in values])
+        for slot, value in zip(slots.slots, slots.flatten(values)):
+            v = scalar_variable(cls, slot)
+            p = ET.SubElement(plist, _q(NS_SSV, "Parameter"), {"name": f"{comp}.{v.name}"})
+            _value_element(p, v, value)
 
 
 def system_structure(
@@ -119,9 +126,15 @@ def system_structure(
     start_time: float = 0.0,
     stop_time: float | None = None,
     step_size: float | None = None,
-    master: str | None = None,
+    master: str | None = "jacobi",
 ) -> bytes:
     """The ``SystemStructure.ssd`` document (UTF-8 bytes).
+
+    Every component has a connector for each input and output scalar and for each parameter
+    scalar the ``parameters`` bind (``kind="parameter"``); string choices are SSP
+    Enumerations, defined once in the SSD's ``Enumerations``.  ``master`` is the master
+    algorithm the annotation states: the FMUs of :func:`edtsim`'s export are configured for a
+    Jacobi master (``docs/fmu.md``).
 
     ``fmu_names`` maps component name → FMU file name inside ``resources/``.
     ``parameters`` maps component name → ``{parameter: value}`` (declared names, SI).
@@ -143,7 +156,7 @@ def system_structure(
         (f"{parameter_set_name}-initial-inputs", initial_inputs, Causality.INPUT),
     ):
         if values:
-            _binding(bindings, set_name, values, causality, classes, svars)
+            _binding(bindings, set_name, values, causality, classes)
     if len(bindings):
         system.append(bindings)
 
@@ -156,11 +169,12 @@ def system_structure(
             {"name": comp, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{fmu_names[comp]}"},
         )
         conns = ET.SubElement(c, _q(NS_SSD, "Connectors"))
+        bound = set((parameters or {}).get(comp, {}))
         for v in svars[comp]:
-            if v.signal.causality is Causality.PARAMETER:
+            if v.signal.causality is Causality.PARAMETER and v.signal.name not in bound:
                 continue
             k = ET.SubElement(conns, _q(NS_SSD, "Connector"), {"name": v.name, "kind": v.causality})
-            _fmi_type_element(k, v)
+            _fmi_type_element(k, comp, v)
 
     # connections, scalar by scalar
     links = list(connections) if connections is not None else declared_connections(classes)
@@ -184,13 +198,27 @@ def system_structure(
     if problems:
         raise ValueError("cannot connect the SSP system:\n" + "\n".join(f"  - {p}" for p in problems))
 
+    # enumerations of the string choices that have a connector
+    enums = [
+        (enumeration_name(comp, v), v.signal.choices)
+        for comp in classes
+        for v in svars[comp]
+        if v.fmi_type == "Enumeration" and v.signal.name in set((parameters or {}).get(comp, {}))
+    ]
+    if enums:
+        ee = ET.SubElement(root, _q(NS_SSD, "Enumerations"))
+        for ename, choices in enums:
+            en = ET.SubElement(ee, _q(NS_SSC, "Enumeration"), {"name": ename})
+            for k, item in enumerate(choices, start=1):
+                ET.SubElement(en, _q(NS_SSC, "Item"), {"name": str(item), "value": str(k)})
+
     # units
     units = sorted({v.signal.unit for vs in svars.values() for v in vs if v.fmi_type == "Real" and v.signal.unit})
     if units:
         ue = ET.SubElement(root, _q(NS_SSD, "Units"))
         for unit in units:
             u = ET.SubElement(ue, _q(NS_SSC, "Unit"), {"name": unit})
-            ET.SubElement(u, _q(NS_SSC, "BaseUnit"), parse_unit(unit).base_unit_attrib())
+            ET.SubElement(u, _q(NS_SSC, "BaseUnit"), unit_definition(unit).base_unit_attrib())
 
     # default experiment (+ the step size and master, which SSP 1.0 cannot state)
     de_attrib = {"startTime": repr(float(start_time))}

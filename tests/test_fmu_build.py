@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -23,11 +24,12 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from components.contract import NS_PER_S, Causality, Kind, component_classes  # noqa: E402
+from components.contract import NS_PER_S, Causality, Kind  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
 from fmus.build import CO_SIMULATION_FLAGS, cached_fmus, slave_module_source, source_hash  # noqa: E402
-from fmus.modeldescription import UnitError, parse_unit  # noqa: E402
-from fmus.slave import scalar_variables, variable_name  # noqa: E402
+from fmus.modeldescription import BASE_DIMS, UNITS, UnitError, unit_definition  # noqa: E402
+from fmus.slave import enum_value, scalar_variables, variable_name  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 
@@ -96,7 +98,12 @@ def test_model_description_follows_the_declarations(fmus, name):
     for mv, sv in zip(md.modelVariables, svars):
         sig = sv.signal
         assert mv.description and sig.description in mv.description
-        assert mv.type == {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[sig.kind]
+        expected = {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[sig.kind]
+        if sig.kind is Kind.STRING and sig.choices:  # a string choice is an FMI Enumeration of its choices
+            expected = "Enumeration"
+            items = [(i.name, int(i.value)) for i in mv.declaredType.items]
+            assert items == [(c, k) for k, c in enumerate(sig.choices, start=1)]
+        assert mv.type == expected
         assert mv.causality == sig.causality.value
         if sig.causality is Causality.PARAMETER:
             assert (mv.variability, mv.initial) == ("fixed", "exact")
@@ -105,6 +112,8 @@ def test_model_description_follows_the_declarations(fmus, name):
                 assert float(mv.start) == float(start)  # repr(): exact round trip
             elif sig.kind is Kind.BOOLEAN:
                 assert mv.start in ("true", "false") and (mv.start == "true") == bool(start)
+            elif expected == "Enumeration":
+                assert int(mv.start) == sig.choices.index(start) + 1
             else:
                 assert str(mv.start) == str(start)
         elif sig.causality is Causality.OUTPUT:
@@ -132,10 +141,18 @@ def test_vectors_are_three_scalars_named_with_fmi_array_indices(fmus):
     assert variable_name("r_eci", 2) == "r_eci[3]"
 
 
-def test_parameter_sharing_a_name_with_an_output_gets_a_suffix():
+def test_fmi_names_are_the_declared_names():
+    """No component declares a name twice, so every FMU variable is the signal's own name."""
+    for cls in CLASSES.values():
+        names = [s.name for s in cls.SIGNALS]
+        assert len(names) == len(set(names)), cls.__name__
+        assert {v.signal.name for v in scalar_variables(cls)} == set(names)
+        assert {v.name for v in scalar_variables(cls) if not v.signal.is_vector} == {
+            s.name for s in cls.SIGNALS if not s.is_vector
+        }
     tether = {v.name: v for v in scalar_variables(CLASSES["tether"])}
-    assert tether["length"].signal.causality is Causality.OUTPUT
-    assert tether["length_parameter"].signal.causality is Causality.PARAMETER
+    assert tether["length"].signal.causality is Causality.PARAMETER
+    assert tether["length_actual"].signal.causality is Causality.OUTPUT
 
 
 @pytest.mark.parametrize(
@@ -149,19 +166,38 @@ def test_parameter_sharing_a_name_with_an_output_gets_a_suffix():
         ("m-3", (0, -3, 0, 0, 0, 0, 0, 0), 1.0),
         ("rad/s", (0, 0, -1, 0, 0, 0, 0, 1), 1.0),
         ("h", (0, 0, 1, 0, 0, 0, 0, 0), 3600.0),
-        ("Wh/kg", (0, 2, -2, 0, 0, 0, 0, 0), 3600.0),
-        ("km", (0, 1, 0, 0, 0, 0, 0, 0), 1000.0),
+        ("yr", (0, 0, 1, 0, 0, 0, 0, 0), 365.25 * 86400.0),
         ("sfu", (1, 0, -2, 0, 0, 0, 0, 0), 1e-22),  # 1e-22 W m-2 Hz-1
     ],
 )
 def test_unit_strings_map_to_si_base_units(unit, exps, factor):
-    u = parse_unit(unit)
+    u = unit_definition(unit)
     assert u.exps == exps and u.factor == pytest.approx(factor, rel=1e-15)
+
+
+def test_the_unit_table_is_exactly_the_declared_units():
+    declared = {s.unit for cls in CLASSES.values() for s in cls.SIGNALS if s.unit}
+    assert not declared - set(UNITS), f"declared units missing from UNITS: {declared - set(UNITS)}"
+    assert not set(UNITS) - declared, f"UNITS entries no signal declares: {set(UNITS) - declared}"
+
+
+def test_the_unit_table_is_dimensionally_consistent():
+    """A compound entry (``J/(kg.K)``, ``kg/m3``, ``A.m``) is the product of its symbols' entries:
+    ``.`` multiplies, every factor after ``/`` divides, a trailing integer is a power."""
+    atoms = {k: u.exps for k, u in UNITS.items() if re.fullmatch(r"[A-Za-z]+", k)} | {"1": (0,) * len(BASE_DIMS)}
+    for unit, u in UNITS.items():
+        total = [0] * len(BASE_DIMS)
+        for n, part in enumerate(unit.replace("(", "").replace(")", "").split("/")):
+            for factor in part.split("."):
+                sym, power = re.fullmatch(r"([A-Za-z]+|1)(-?\d*)", factor).groups()
+                for i, e in enumerate(atoms[sym]):
+                    total[i] += e * int(power or 1) * (1 if n == 0 else -1)
+        assert tuple(total) == u.exps, unit
 
 
 def test_unknown_unit_is_an_error_naming_it():
     with pytest.raises(UnitError, match="furlong"):
-        parse_unit("furlong/s")
+        unit_definition("furlong/s")
 
 
 def test_fmu_carries_the_component_source(fmus):
@@ -225,7 +261,8 @@ def test_each_fmu_alone_with_fmpy_simulate_matches_the_component(fmus, scenario,
         if v.signal.causality is Causality.OUTPUT or v.signal.name not in source:
             continue
         value = source[v.signal.name]
-        start_values[v.name] = value[v.index] if v.index is not None else value
+        value = value[v.index] if v.index is not None else value
+        start_values[v.name] = enum_value(v.signal, value) if v.fmi_type == "Enumeration" else value
     dt, n = 10.0, 6
     outputs = [v.name for v in scalar_variables(cls) if v.signal.causality is Causality.OUTPUT]
     result = simulate_fmu(

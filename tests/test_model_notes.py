@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from components.contract import component_classes
+from components.registry import component_classes
 
 REPO = Path(__file__).resolve().parent.parent
 NOTES = REPO / "docs" / "model-notes.md"

@@ -19,16 +19,16 @@ from conftest_ros import check_ros_environment, end_process, our_node_pids, requ
 
 require_rclpy()
 
-from components.contract import component_classes  # noqa: E402
 from components.modes import Mode  # noqa: E402
+from components.registry import component_classes  # noqa: E402
 from edtsim.cli import EXIT_OK  # noqa: E402
 from edtsim.cli import main as cli_main  # noqa: E402
 from edtsim.commands.ros import add_run_arguments, run_transport_options  # noqa: E402
 from edtsim.replay import Recording  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
-from edtsim.topics import topic_map  # noqa: E402
 from edtsim.transports.ros2 import Ros2TransportError  # noqa: E402
+from edtwire.topics import topic_map  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -91,7 +91,7 @@ def test_the_graph_runs_with_the_external_controller_example(tmp_path, example):
     assert set(rec.topics) == {s.topic for s in topic_map()} | {"/clock"}
     s = rec.series()
     mode = s["/edt/controller/mode"].values
-    ul = s["/edt/controller/power_upper"].values
+    ul = s["/edt/controller/power_upper_cmd"].values
     soc = s["/edt/power/state_of_charge"].values
     load = s["/edt/tether/load_power"].values
     assert len(ul) == 201 and set(mode.tolist()) == {int(Mode.GENERATOR_LIMITED)}

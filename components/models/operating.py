@@ -41,6 +41,7 @@ from typing import TypeVar
 from scipy.optimize import brentq
 
 from components.constants import OMEGA_EARTH_SIDEREAL
+from components.models import bare
 from components.models.cathode import CathodeModel
 from components.models.contactor import ContactorAnode
 
@@ -498,6 +499,33 @@ def generator_at_power(
     return pt
 
 
+def generator_at_load(circuit: ContactorCircuit, load_resistance: float) -> OperatingPoint:
+    """Contactor generator closed through a fixed load R_L (eq. 4a with V_load = I R_L).
+
+    The root of V_ind − V_loss(I) − I R_L = 0 on [I_ia0, I_hi]; the left side decreases strictly
+    (V_loss increases), so the root is unique.  No operating point when even I = I_ia0 needs
+    more than V_ind (V_loss(I_ia0) + I_ia0 R_L ≥ V_ind).
+    """
+    if not load_resistance > 0.0:
+        raise ValueError(f"load_resistance = {load_resistance!r} ohm must be > 0")
+    i0 = circuit.ion_current
+    v_ind = circuit.induced_voltage
+
+    def excess(i: float) -> float:
+        return v_ind - circuit.loss_voltage(i) - i * load_resistance
+
+    if excess(i0) <= 0.0:
+        return no_operating_point(
+            True,
+            reason="V_ind below the losses and I_ia0 R_L at I = I_ia0",
+            ion_current=i0,
+            alpha_bar=circuit.anode.alpha_bar,
+        )
+    hi = circuit.upper_current(v_ind)
+    i = brentq(excess, i0, hi, xtol=1e-12, rtol=1e-13)
+    return circuit.generator_point(i)
+
+
 def ion_current_ramp(
     max_power_at: Callable[[float], tuple[OperatingPoint, T]],
     ion_current_cmd: float,
@@ -706,8 +734,11 @@ def bare_generator_point(
     power_lower: float = 0.0,
     ion_current_cap: float | None = None,
     ion_current_step: float = 0.1,
+    ion_mass_ratio: float = 0.0,
+    load_resistance: float | None = None,
 ) -> OperatingPoint:
-    """Bare (or bare + tip contactor) generator at maximum power, clipped to ``power_upper``.
+    """Bare (or bare + tip contactor) generator at maximum power, clipped to ``power_upper``,
+    or closed through the fixed load ``load_resistance`` (Ω).
 
     Maximum power over the tip potential ϕ_A (model-notes §5.2/5.3, §14.1); with an upper
     limit the root with the smaller ϕ_A (higher efficiency) is used (§14.2 step 2).  With a tip
@@ -718,18 +749,18 @@ def bare_generator_point(
     I_ia0 (cap = command, or no cap) have only the upper limit (§14.2 step 5).
     ``p_max_available`` is the maximum power at the commanded I_ia0.  FLAG B2: the
     tip-contactor current is part of the load current, so it enters the cathode and impedance
-    drops (done inside :mod:`components.models.bare`).
+    drops (done inside :mod:`components.models.bare`).  ``ion_mass_ratio`` = √(m_e/m_i) > 0
+    adds the OML ion collection of the negative part (FLAG B9; 0: neglected, the thesis).
+    With ``load_resistance`` the point is the ϕ_A with V_load = R_L I_L
+    (:meth:`components.models.bare.BareGenerator.at_load_resistance`; no limits, no ramp,
+    ``p_max_available`` = 0).
     """
-    from components.models import bare
-
     i0 = contactor.ion_current if contactor is not None else 0.0
     # a fixed I_ia0 (no ramp): the pure bare tether, or no cap given
     cap = ion_current_cap if contactor is not None and ion_current_cap is not None else i0
 
-    def max_power_at(ion: float) -> tuple[OperatingPoint, tuple]:
-        """The maximum at I_ia0 = ``ion``; context: (the UL-clipped bare point or None, the anode)."""
-        anode = contactor if ion == i0 else contactor.with_ion_current(ion)
-        problem = bare.generator_problem(
+    def problem_with(anode: ContactorAnode | None) -> bare.BareGenerator:
+        return bare.generator_problem(
             induced_voltage=induced_voltage,
             length=length,
             scales=scales,
@@ -737,12 +768,25 @@ def bare_generator_point(
             impedance=impedance,
             n_tethers=n_tethers,
             contactor_current=anode.current_at_drop if anode is not None else None,
+            ion_mass_ratio=ion_mass_ratio,
         )
-        best, clipped = problem.limited(power_upper)
+
+    def max_power_at(ion: float) -> tuple[OperatingPoint, tuple]:
+        """The maximum at I_ia0 = ``ion``; context: (the UL-clipped bare point or None, the anode)."""
+        anode = contactor if ion == i0 else contactor.with_ion_current(ion)
+        best, clipped = problem_with(anode).limited(power_upper)
         return from_bare_point(best, generator=True, contactor=anode), (clipped if clipped is not best else None, anode)
 
-    opt, (clipped, anode), flags, p_avail = ion_current_ramp(max_power_at, i0, cap, power_lower, ion_current_step)
-    pt = opt if clipped is None else from_bare_point(clipped, generator=True, contactor=anode, flags=FLAG_POWER_LIMITED)
+    if load_resistance is not None:
+        fixed = problem_with(contactor).at_load_resistance(load_resistance)
+        pt, flags, p_avail = from_bare_point(fixed, generator=True, contactor=contactor), 0, 0.0
+    else:
+        opt, (clipped, anode), flags, p_avail = ion_current_ramp(max_power_at, i0, cap, power_lower, ion_current_step)
+        pt = (
+            opt
+            if clipped is None
+            else from_bare_point(clipped, generator=True, contactor=anode, flags=FLAG_POWER_LIMITED)
+        )
     pt.flags |= flags
     if pt.current > 0.0 and cathode.guard_active(pt.current):
         pt.flags |= FLAG_CATHODE_GUARD
@@ -764,8 +808,6 @@ def bare_thruster_point(
     shorten_step: float = 100.0,
 ) -> OperatingPoint:
     """Partly insulated bare thruster at φ_A = 0 with the 100 m shortening thrust cap (§5.4, §5.7.2)."""
-    from components.models import bare
-
     bp = bare.bare_thruster(
         induced_voltage=induced_voltage,
         length=length,

@@ -6,7 +6,13 @@ import argparse
 import math
 import sys
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+from edtsim.commands.ros import add_run_arguments, run_transport_options
+from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
+from edtsim.runtypes import MASTERS, ConfigurationError
+from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
 
 DESCRIPTION = """Run a scenario (default: the thesis baseline, scenarios/baseline.yaml) and write
 OUT/scenario.yaml (canonical), OUT/run.mcap (ROS 2 MCAP recording of every output at every
@@ -28,9 +34,6 @@ EPILOG = """examples:
 
 
 def register(subparsers) -> None:
-    from edtsim.scenario import MASTERS
-    from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
-
     p = subparsers.add_parser(
         "run",
         help="run a scenario",
@@ -71,10 +74,31 @@ def register(subparsers) -> None:
         metavar="NAME",
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
-    from edtsim.commands.ros import add_run_arguments
+
+    p.add_argument(
+        "--fmu",
+        action="append",
+        default=[],
+        metavar="NAME=PATH.fmu",
+        help="run component NAME as this FMI 2.0 co-simulation FMU, made by any tool: its variables carry "
+        "NAME's declared names (vectors as name[1..3]); repeatable (docs/fmu.md)",
+    )
 
     add_run_arguments(p)
     p.set_defaults(func=main)
+
+
+def foreign_fmus(specs: list[str]) -> dict[str, str]:
+    """``--fmu NAME=PATH`` options → ``{NAME: PATH}``; a malformed or repeated NAME is a ConfigurationError."""
+    out: dict[str, str] = {}
+    for spec in specs:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not path:
+            raise ConfigurationError(f"--fmu {spec!r}: expected NAME=PATH.fmu (e.g. controller=my_controller.fmu)")
+        if name in out:
+            raise ConfigurationError(f"--fmu {name}: given twice")
+        out[name] = path
+    return out
 
 
 def scenario_overrides(args) -> list[str]:
@@ -90,21 +114,20 @@ def scenario_overrides(args) -> list[str]:
 
 
 def main(args) -> int:
-    from edtsim.cli import EXIT_INTERRUPTED, EXIT_OK
-    from edtsim.design_point import has_target, run_design_point
-    from edtsim.runner import default_out_dir, run_scenario
-    from edtsim.scenario import find_scenario, load_scenario
+    from edtsim.design_point import has_target, run_design_point  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runner import default_out_dir, run_scenario  # lazy: CLI start-up (edtsim --help)
+    from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     replay, replace = getattr(args, "replay", None), list(getattr(args, "replace", None) or [])
     if replay or replace:
-        from edtsim.transports.replay import ReplayError
+        from edtsim.transports.replay import ReplayError  # lazy: CLI start-up (edtsim --help)
 
         if not replay:
             raise ReplayError("--replace needs --replay RUN.mcap (the recording to play the components back from)")
         if not replace:
             raise ReplayError("--replay needs --replace NAME [NAME ...] (the components to play back from the log)")
     if args.scenario is None and replay:
-        from edtsim.replay import Recording
+        from edtsim.replay import Recording  # lazy: CLI start-up (edtsim --help)
 
         scenario = Recording(replay).scenario(overrides=scenario_overrides(args))  # the recorded scenario
     else:
@@ -113,18 +136,19 @@ def main(args) -> int:
     record = False if args.no_record else None
     bag = getattr(args, "bag", False)
     if bag and (args.no_record or not scenario.record):
-        from edtsim.orchestrator import ConfigurationError
 
         raise ConfigurationError(
             "--bag describes the recording, but this run writes none (--no-record / record: false)"
         )
-    from edtsim.commands.ros import run_transport_options
 
     transport, options = args.transport, run_transport_options(args)
     if replay:
         transport, options = "replay", {"replay": replay, "replace": replace, "base": args.transport}
         if not args.quiet:
             print(f"replaying {', '.join(replace)} from {replay}", file=sys.stderr)
+    fmus = foreign_fmus(args.fmu)
+    if fmus:
+        options = {**options, "foreign_fmus": fmus}
     runner = run_design_point if has_target(scenario) else run_scenario  # target: solve the set point first
     try:
         result = runner(
@@ -152,10 +176,8 @@ def main(args) -> int:
 
 def _write_bag(out_dir) -> None:
     """``OUT/metadata.yaml`` beside ``OUT/run.mcap`` (after a completed, failed or interrupted run)."""
-    from pathlib import Path
-
-    from edtsim.bag import BagError, write_bag_metadata
-    from edtsim.runner import MCAP_FILE
+    from edtsim.bag import BagError, write_bag_metadata  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runner import MCAP_FILE  # lazy: CLI start-up (edtsim --help)
 
     mcap = Path(out_dir) / MCAP_FILE
     if not mcap.is_file():
@@ -185,6 +207,8 @@ HEADLINE = (
     "power.mean_load_W", "power.max_load_W", "power.min_load_W", "power.delivered_W",
     "current.mean_A", "current.max_A", "current.min_A",
     "induced_voltage.mean_V", "induced_voltage.max_V", "induced_voltage.min_V", "efficiency.mean",
+    "environment.b_mean_T", "environment.b_max_T", "environment.b_min_T",
+    "environment.n_e_mean_m3", "environment.n_e_max_m3", "environment.n_e_min_m3",
     "thrust.mean_N", "thrust.max_N", "thrust.min_N",
     "supply_power.mean_W", "supply_power.max_W", "supply_power.min_W",
     "mass.tether_kg", "mass.regulator_kg", "mass.battery_kg", "mass.anode_contactor_kg", "mass.cathode_kg",
