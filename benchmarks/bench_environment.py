@@ -55,8 +55,8 @@ def _rss_mb() -> float:
 
 def child(overrides: list[str], days: float) -> dict:
     """Run the baseline with ``overrides`` for ``days`` in this process; figures as a dict."""
-    from edtsim.runtypes import Observer
     from edtsim.runner import run_scenario
+    from edtsim.runtypes import Observer
     from edtsim.scenario import find_scenario, load_scenario
 
     class DailyMeter(Observer):
