@@ -248,6 +248,9 @@ class Component:
     SIGNALS: ClassVar[tuple[Signal, ...]] = ()
     #: names of instance attributes that hold hidden state (deep-copied by get_state)
     STATE_ATTRS: ClassVar[tuple[str, ...]] = ()
+    #: boolean outputs that end the run when true (an event, not a failure: the orbit's
+    #: ``reentered``); the master stops at that step and names the run status after the flag
+    END_FLAGS: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **parameters: Any) -> None:
         self.params: dict[str, Any] = {}

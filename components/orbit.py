@@ -166,6 +166,16 @@ class Orbit(Component):
         par("enable_drag", "", "apply the aerodynamic drag of eq. 128", True, kind=Kind.BOOLEAN),
         par("enable_em_force", "", "apply the electrodynamic force input f_em_eci (eq. 124)", True, kind=Kind.BOOLEAN),
         par(
+            "reentry_altitude",
+            "m",
+            "re-entry floor: altitude below which the run ends as the event 'reentered' (default: the thesis "
+            "atmosphere's 70 km floor, eq 103a)",
+            70.0e3,
+            min=0.0,
+            max=1.0e6,
+            flag="orbit",
+        ),
+        par(
             "substeps",
             "",
             "RK4 steps per macro step (RK4 step = dt/substeps)",
@@ -236,10 +246,18 @@ class Orbit(Component):
         ),
         out("along_track_force", "N", "(f_em + f_aero)·v̂ of the applied forces; negative = drag", 0.0),
         out("speed", "m/s", "|v| (inertial)", _V0, min=0.0),
+        out(
+            "reentered",
+            "",
+            "altitude < reentry_altitude: the vehicle has re-entered (ends the run)",
+            False,
+            kind=Kind.BOOLEAN,
+        ),
         out("orbital_period", "s", "Keplerian period 2π √(a³/μ) (osculating a)", TWO_PI * _A0 / _V0, min=0.0),
     )
 
     STATE_ATTRS = ("_elements",)
+    END_FLAGS = ("reentered",)
 
     # ----------------------------------------------------------------------------------
 
@@ -259,6 +277,10 @@ class Orbit(Component):
         p = self.params
         problems: list[FieldProblem] = []
         e, f0, h0 = p["initial_eccentricity"], p["initial_true_anomaly"], p["initial_altitude"]
+        if isinstance(h0, float) and isinstance(p["reentry_altitude"], float) and h0 <= p["reentry_altitude"]:
+            problems.append(
+                FieldProblem("reentry_altitude", p["reentry_altitude"], f"must be below initial_altitude = {h0} m")
+            )
         if isinstance(e, float) and isinstance(f0, float) and isinstance(h0, float) and 0.0 <= e < 1.0:
             r0 = R_EARTH + h0
             rp = r0 * (1.0 + e * math.cos(f0)) / (1.0 + e)
@@ -451,4 +473,5 @@ class Orbit(Component):
         o["aero_drag_eci"] = fd
         o["along_track_force"] = along
         o["speed"] = speed
+        o["reentered"] = altitude < self.params["reentry_altitude"]
         o["orbital_period"] = TWO_PI * math.sqrt(a * a * a / mu)

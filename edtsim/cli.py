@@ -8,9 +8,12 @@ imports light (import rclpy, fmpy, dask … inside the handler): every module is
 to build the parser.  A module that fails to import is still listed; running it reports
 the import error.
 
-Exit codes: 0 success; 1 the run failed (a component raised); 2 invalid input (scenario,
-arguments); 130 interrupted (Ctrl-C).  Errors are printed as one readable message, never as a
-traceback (``EDTSIM_DEBUG=1`` shows the traceback).
+Exit codes: 0 success (also a run that ended as an event, e.g. re-entry: status
+``reentered``); 1 the run failed (a component raised, or the run files could not be written);
+2 invalid input (scenario, arguments, output folder); 128 + N stopped by signal N: 130 SIGINT
+(Ctrl-C), 143 SIGTERM, 129 SIGHUP (``edtsim run`` stops at a step boundary with the
+recording finalised; a second signal forces the stop).  Errors are printed as one readable
+message, never as a traceback (``EDTSIM_DEBUG=1`` shows the traceback).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import argparse
 import importlib
 import os
 import pkgutil
+import signal
 import sys
 import traceback
 from collections.abc import Sequence
@@ -26,8 +30,8 @@ from collections.abc import Sequence
 import edtsim.commands as _commands
 from components.contract import EdtsimError
 from edtsim import __version__
-from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED
-from edtsim.runtypes import RunError
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, exit_status_for_signal
+from edtsim.runtypes import STOP, RunError, signal_name
 
 EPILOG = """examples:
   edtsim run                                   # the thesis baseline, one day, dt = 10 s
@@ -78,8 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _print_error(message: str) -> None:
+def _print_error(message: str, notes: Sequence[str] = ()) -> None:
     print(f"edtsim: error: {message}", file=sys.stderr)
+    for note in notes:
+        print(f"  {note}", file=sys.stderr)
     if os.environ.get("EDTSIM_DEBUG"):
         traceback.print_exc()
 
@@ -96,14 +102,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(func(args) or 0)
     except RunError as exc:
-        _print_error(str(exc))
+        _print_error(str(exc), getattr(exc, "__notes__", ()))
         return EXIT_RUN_FAILED
     except EdtsimError as exc:
         _print_error(str(exc))
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("edtsim: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:  # a stop signal outside a run's stepping loop
+        signum = getattr(exc, "signum", None) or STOP.signum or signal.SIGINT
+        print(f"edtsim: interrupted by {signal_name(signum)}", file=sys.stderr)
+        return exit_status_for_signal(signum)
     except BrokenPipeError:  # `edtsim topics | head`: silence the flush at exit
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -443,6 +443,7 @@ def run_design_point(
     transport_options: Mapping[str, Any] | None = None,
     accumulator: Callable[..., Any] | None = None,
     log: Callable[[str], None] | None = _stderr,
+    overwrite: bool = False,
 ):
     """Solve the target by intermediate runs, then make the final run like :func:`edtsim.runner.run_scenario`.
 
@@ -454,7 +455,9 @@ def run_design_point(
     transport = transport or DEFAULT_TRANSPORT
     common = dict(transport=transport, master=master, transport_options=transport_options, accumulator=accumulator)
     dp = solve_scenario(scenario, log=log, **common)
-    result = run_scenario(dp.scenario, out_dir, record=record, progress=progress, observers=observers, **common)
+    result = run_scenario(
+        dp.scenario, out_dir, record=record, progress=progress, observers=observers, overwrite=overwrite, **common
+    )
     try:
         final_residual = float(get_field(result.summary, dp.target.field)) - dp.target.value
     except (KeyError, TypeError, ValueError):

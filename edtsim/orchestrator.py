@@ -33,16 +33,29 @@ Observers
 Failures
     A :class:`~components.contract.StepError` or any other exception from a handle (or an
     observer) stops the run: observers are finalised with status ``"failed"``, handles are
-    terminated, and :class:`RunError` (component, time, message) is raised.  A
-    ``KeyboardInterrupt`` finalises the observers with status ``"interrupted"`` and
-    :meth:`Orchestrator.run` returns that status (the simulated time reached is in it).
+    terminated, and :class:`RunError` (component, time, message) is raised.
+
+Stop signals
+    SIGINT (Ctrl-C), SIGTERM and SIGHUP (:data:`edtsim.runtypes.STOP`) only set a flag
+    during the run; the master checks it at every step boundary, so the recording ends with
+    the last complete step.  A second signal forces the stop inside the step.  Either way
+    the observers are finalised with status ``"interrupted"`` (signals ignored meanwhile),
+    the handles are terminated (FMU instances freed, ROS 2 node processes ended) and
+    :meth:`Orchestrator.run` returns that status with the signal's name and the simulated
+    time reached.
+
+End events
+    A component class may list boolean outputs in ``END_FLAGS`` (the orbit's ``reentered``).
+    When one of them is true after a step — checked right after that component's step, before
+    any other component reads its outputs — the run ends as an event: that step's sample is
+    not delivered (the others would be evaluated outside their models' ranges), observers are
+    finalised with the flag's name as status (``"reentered"``), and ``run`` returns normally
+    with ``event = "orbit.reentered"`` and ``event_t_ns`` = the time of that sample.
 """
 
 from __future__ import annotations
 
 import contextlib
-import signal
-import threading
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
@@ -55,6 +68,7 @@ from edtsim.runtypes import (
     INTERRUPTED,
     JACOBI,
     MASTERS,
+    STOP,
     ConfigurationError,
     Connection,
     RunError,
@@ -192,6 +206,7 @@ class Orchestrator:
             name: [(s, f"{name}.{s}") for s in cls.output_signals()] for name, cls in self.classes.items()
         }
         self.output_keys = tuple(key for name in self.order for _, key in self._out_keys[name])
+        self._end_flags = end_flags(self.classes)
 
     @classmethod
     def from_scenario(
@@ -271,9 +286,12 @@ class Orchestrator:
         handles = self.handles
         order = self.order
         routes = self._routes
-        stop = _InterruptFlag()
+        ends = self._end_flags
+        event: str | None = None
+        forced = False
+        guard = contextlib.ExitStack()
+        stop = guard.enter_context(STOP.deferred())
         try:
-            stop.install()
             meta = self.meta
             for obs, oname in zip(self.observers, obs_names):
                 current = oname
@@ -307,7 +325,7 @@ class Orchestrator:
             # ---- macro steps ----
             dt = self.dt_ns
             jacobi = self.master == JACOBI
-            for k in range(self.n_steps):
+            for k in range(0 if stop.requested else self.n_steps):
                 k_now = k
                 t_now = self.t0_ns + k * dt
                 if jacobi:
@@ -328,6 +346,7 @@ class Orchestrator:
                         t = perf()
                         new[name] = handles[name].get_outputs()
                         timings[name] += perf() - t
+                    event = next((e for name in ends if (e := _raised(name, ends[name], new[name]))), None)
                     latest = new
                 else:
                     for name in order:
@@ -338,9 +357,14 @@ class Orchestrator:
                         if r:
                             h.set_inputs({inp: latest[src][out] for inp, src, out in r})
                         h.step(t_now, dt)
-                        latest[name] = h.get_outputs()
+                        latest[name] = outs = h.get_outputs()
                         timings[name] += perf() - t
+                        if name in ends and (event := _raised(name, ends[name], outs)):
+                            break  # the others must not read outputs beyond the component's end
                 t_next = self.t0_ns + (k + 1) * dt
+                if event:
+                    status = event.partition(".")[2]
+                    break
                 values = self._values(latest)
                 for obs, oname in started:
                     current = oname
@@ -352,10 +376,11 @@ class Orchestrator:
                 if stop.requested:
                     status = INTERRUPTED
                     break
-            if stop.requested:
+            if stop.requested and not event:
                 status = INTERRUPTED
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # a second stop signal (forced), or a foreign Ctrl-C
             status = INTERRUPTED
+            forced = getattr(exc, "forced", False)
         except RunError as exc:
             status, error, cause = FAILED, exc, exc
         except StepError as exc:
@@ -365,22 +390,29 @@ class Orchestrator:
             status, cause = FAILED, exc
             error = RunError(current, t_now, f"{type(exc).__name__}: {exc}", k_now)
 
-        stop.uninstall()
         wall = perf() - wall0
         timings["total"] = wall
-        run_status = RunStatus(status, k_done, t_done, wall, error, timings)
+        run_status = RunStatus(
+            status,
+            k_done,
+            t_done,
+            wall,
+            error,
+            timings,
+            signal=(stop.name or "SIGINT") if status == INTERRUPTED else None,
+            forced=forced,
+            event=event,
+            event_t_ns=self.t0_ns + (k_done + 1) * self.dt_ns if event else None,
+        )
         late: list[str] = []
-        with _sigint_deferred():  # a second Ctrl-C must not cut the recording short
+        with STOP.ignored():  # another stop signal must not cut the recording short
             for obs, oname in started:
                 try:
                     obs.on_end(run_status)
                 except Exception as exc:  # noqa: BLE001 — finalise the others first, then report
                     late.append(f"{oname}.on_end: {type(exc).__name__}: {exc}")
-            for name in order:
-                try:
-                    handles[name].terminate()
-                except Exception as exc:  # noqa: BLE001
-                    late.append(f"{name}.terminate: {type(exc).__name__}: {exc}")
+            late.extend(self.close())
+        guard.close()
         if error is not None:
             for note in late:
                 error.add_note(note)
@@ -389,57 +421,43 @@ class Orchestrator:
             raise RunError("finalisation", t_done, "; ".join(late), k_done)
         return run_status
 
+    def close(self) -> list[str]:
+        """Terminate every handle (FMU instances freed, node processes ended); the problems met.
 
-class _InterruptFlag:
-    """Ctrl-C during the run sets a flag that the master checks between macro steps.
-
-    A ``KeyboardInterrupt`` raised at an arbitrary point could land in the middle of an
-    observer's write (a half-written MCAP chunk); the flag makes the stop happen at a step
-    boundary, so the recording always ends with the last complete step. A second Ctrl-C
-    before the boundary is reached falls back to ``KeyboardInterrupt`` (forced stop).
-    Main thread only; elsewhere a no-op (plain ``KeyboardInterrupt`` handling remains).
-    """
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous: Any = None
-        self._installed = False
-
-    def _handler(self, signum: int, frame: Any) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
-
-    def install(self) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return
-        try:
-            self._previous = signal.signal(signal.SIGINT, self._handler)
-            self._installed = True
-        except (ValueError, OSError):
-            pass
-
-    def uninstall(self) -> None:
-        if self._installed:
-            signal.signal(signal.SIGINT, self._previous)
-            self._installed = False
+        :meth:`run` does it at its end; call it for handles that will never run.
+        """
+        late: list[str] = []
+        for name in self.order:
+            try:
+                self.handles[name].terminate()
+            except Exception as exc:  # noqa: BLE001 — terminate the others first, then report
+                late.append(f"{name}.terminate: {type(exc).__name__}: {exc}")
+        return late
 
 
-@contextlib.contextmanager
-def _sigint_deferred():
-    """Ignore SIGINT while observers are finalised (main thread only; elsewhere a no-op)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except (ValueError, OSError):  # no signal support here
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+def end_flags(classes: Mapping[str, type[Component]]) -> dict[str, tuple[str, ...]]:
+    """``name → END_FLAGS`` of the classes that declare any; each must be a boolean output."""
+    flags: dict[str, tuple[str, ...]] = {}
+    problems = []
+    for name, cls in classes.items():
+        declared = tuple(getattr(cls, "END_FLAGS", ()))
+        outs = cls.output_signals()
+        for f in declared:
+            if f not in outs or outs[f].kind.value != "boolean":
+                problems.append(f"{name}.END_FLAGS: '{f}' is not a boolean output of {cls.__name__}")
+        if declared:
+            flags[name] = declared
+    if problems:
+        raise ConfigurationError("cannot build the orchestrator:\n" + "\n".join(f"  - {p}" for p in problems))
+    return flags
+
+
+def _raised(name: str, flags: tuple[str, ...], outputs: Mapping[str, Any]) -> str | None:
+    """``"name.flag"`` of the first end flag that is set in ``outputs``, else None."""
+    for f in flags:
+        if outputs[f]:
+            return f"{name}.{f}"
+    return None
 
 
 def step_times(t0_ns: int, dt_ns: int, n_steps: int) -> list[int]:

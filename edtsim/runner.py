@@ -7,14 +7,29 @@ It writes into ``out_dir``:
 * ``run.mcap`` — the recording (unless ``record`` is false), see :mod:`edtsim.recorder`;
 * ``summary.json`` — :class:`edtsim.analysis.SummaryAccumulator`'s summary plus
   ``scenario`` (canonical echo), ``software.version`` and ``run`` (status,
-  ``interrupted_at_s``, transport, master, wall time, …), also after a failure or Ctrl-C.
+  ``interrupted_at_s``, ``signal``, ``event``, transport, master, wall time, …), also after
+  a failure, a stop signal or an end event (re-entry).
+
+The output folder (:class:`RunFolder`) is checked before anything runs (a file, below a file,
+read-only, a name too long, or already holding files: one clear error, nothing created) and
+created only once the run can start; a run refused before it starts leaves no folder behind.
+Files are written under temporary names and renamed into place: the recording is streamed to
+``.partial/run.mcap`` and becomes ``run.mcap`` once finalised (``run.mcap.incomplete`` when it
+could not be, e.g. on a full disk), ``summary.json`` and ``scenario.yaml`` are replaced in one
+rename.  A folder that already holds files is refused unless ``overwrite``; then the earlier
+run's folder is replaced as a whole (renamed aside and removed before the new run starts), so
+a folder never mixes two runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import errno
 import json
 import math
+import os
+import shutil
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -22,18 +37,25 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from components.contract import NS_PER_S
+from components.contract import NS_PER_S, EdtsimError
 from edtsim import __version__
 from edtsim.analysis import SummaryAccumulator
 from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import TIME_CONVENTION, McapRecorder, summary_metadata
-from edtsim.runtypes import INTERRUPTED, Observer, RunError, RunMeta, RunStatus
+from edtsim.runtypes import INTERRUPTED, STOP, Observer, RunError, RunMeta, RunStatus
 from edtsim.scenario import Scenario
 from edtsim.transports.registry import DEFAULT_TRANSPORT
 
 SUMMARY_FILE = "summary.json"
 MCAP_FILE = "run.mcap"
 SCENARIO_FILE = "scenario.yaml"
+#: where the recording is streamed until it is finalised (then renamed to ``run.mcap``)
+PARTIAL_DIR = ".partial"
+#: a recording that could not be finalised (full disk): the complete chunks written before
+INCOMPLETE_MCAP = "run.mcap.incomplete"
+#: the files of a run folder (``metadata.yaml``: ``edtsim run --bag``)
+RUN_FILES = (SCENARIO_FILE, MCAP_FILE, SUMMARY_FILE, "metadata.yaml", INCOMPLETE_MCAP, PARTIAL_DIR)
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 class SummaryObserver(Observer):
@@ -163,6 +185,10 @@ def build_summary(
     run: dict[str, Any] = {
         "status": status.status,
         "interrupted_at_s": sim_s if status.status == INTERRUPTED else None,
+        "signal": status.signal,
+        "forced_stop": status.forced,
+        "event": status.event,
+        "event_at_s": status.event_t_s,
         "transport": transport,
         "master": master,
         "wall_time_s": status.wall_time_s,
@@ -193,10 +219,176 @@ def build_summary(
 
 
 def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
-    """Write ``out_dir/summary.json`` (indented JSON, key order kept); returns its path."""
-    path = Path(out_dir) / SUMMARY_FILE
-    path.write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    """Write ``out_dir/summary.json`` (indented JSON, key order kept) in one rename; its path."""
+    return write_atomic(Path(out_dir) / SUMMARY_FILE, json.dumps(summary, indent=2, sort_keys=False) + "\n")
+
+
+def write_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary name: the old file or the new one, never half."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
+
+
+class OutputPathError(EdtsimError, ValueError):
+    """The output folder cannot hold the run (a file, read-only, a name too long, not empty…)."""
+
+
+def _os_problem(exc: OSError) -> str:
+    if exc.errno == errno.ENOSPC:
+        return "the disk is full (no space left on the device)"
+    if exc.errno == errno.EROFS:
+        return "the file system is read-only"
+    return exc.strerror or str(exc)
+
+
+class RunFolder:
+    """The output folder of one run (see the module docstring).
+
+    :meth:`check` has no side effects and raises :class:`OutputPathError` naming the problem;
+    :meth:`create` makes (or, with ``overwrite``, replaces) the folder; :meth:`discard` removes
+    what :meth:`create` made when the run is refused before it starts; :meth:`place_recording`
+    renames the finalised recording into place.
+    """
+
+    def __init__(self, path: str | Path, overwrite: bool = False) -> None:
+        self.path = Path(path)
+        self.overwrite = bool(overwrite)
+        self._made: list[Path] = []
+
+    @property
+    def partial_mcap(self) -> Path:
+        return self.path / PARTIAL_DIR / MCAP_FILE
+
+    def _fail(self, problem: str) -> OutputPathError:
+        return OutputPathError(f"output folder {self.path}: {problem}")
+
+    def check(self) -> None:
+        """Every problem that can be seen before writing, as one :class:`OutputPathError`."""
+        full = Path(os.path.abspath(self.path))
+        ancestor = full
+        while not os.path.lexists(ancestor) and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            if ancestor == full:
+                raise self._fail("it is a file, not a folder")
+            raise self._fail(f"{ancestor} is a file, so no folder can be made below it")
+        name_max = _pathconf(ancestor, "PC_NAME_MAX", 255)
+        path_max = _pathconf(ancestor, "PC_PATH_MAX", 4096)
+        for part in full.parts:
+            if len(os.fsencode(part)) > name_max:
+                raise self._fail(
+                    f"the name '{part[:40]}…' is {len(os.fsencode(part))} bytes long; "
+                    f"this file system allows {name_max}"
+                )
+        if len(os.fsencode(str(full / PARTIAL_DIR / INCOMPLETE_MCAP))) >= path_max:
+            raise self._fail(f"the path is too long for this file system (at most {path_max} bytes)")
+        if ancestor == full:
+            entries = sorted(os.listdir(full))
+            if entries and not self.overwrite:
+                shown = ", ".join(entries[:5]) + (", …" if len(entries) > 5 else "")
+                raise self._fail(
+                    f"it already holds files ({shown}); choose another --out, or --overwrite to replace "
+                    "the earlier run in it"
+                )
+            if entries and not set(entries) & set(RUN_FILES):
+                raise self._fail(
+                    "--overwrite replaces an earlier run folder, and this one holds no run "
+                    f"({', '.join(RUN_FILES[:3])}); choose another --out"
+                )
+        if not os.access(ancestor, os.W_OK | os.X_OK):
+            why = "the file system is read-only" if _read_only(ancestor) else "no permission to write"
+            raise self._fail(f"cannot write in {ancestor}: {why}")
+
+    def create(self) -> None:
+        """Make the folder (and missing parents), or replace a non-empty one (``overwrite``)."""
+        self.check()
+        try:
+            if self.path.is_dir():
+                if any(self.path.iterdir()):
+                    self._clear()
+                return
+            missing = []
+            p = self.path
+            while not p.exists():
+                missing.append(p)
+                p = p.parent
+            for d in reversed(missing):
+                d.mkdir()
+                self._made.append(d)
+        except OSError as exc:
+            raise self._fail(f"cannot create it: {_os_problem(exc)}") from None
+
+    def _clear(self) -> None:
+        """The earlier run goes at once: renamed aside in one step, then removed."""
+        aside = self.path.with_name(f".{self.path.name}.replaced-{os.getpid()}")
+        try:
+            os.rename(self.path, aside)
+        except OSError:  # a mount point, or the parent is not writable: remove in place
+            for entry in self.path.iterdir():
+                shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
+            return
+        self.path.mkdir()
+        shutil.rmtree(aside, ignore_errors=True)
+
+    def write(self, name: str, text: str) -> Path:
+        try:
+            return write_atomic(self.path / name, text)
+        except OSError as exc:
+            raise self._fail(f"cannot write {name}: {_os_problem(exc)}") from None
+
+    def discard(self) -> None:
+        """Remove what :meth:`create` made (and the files written since): no folder left behind."""
+        for name in (SCENARIO_FILE, f"{PARTIAL_DIR}/{MCAP_FILE}", PARTIAL_DIR):
+            target = self.path / name
+            with contextlib.suppress(OSError):
+                target.rmdir() if target.is_dir() else target.unlink(missing_ok=True)
+        for d in reversed(self._made):
+            with contextlib.suppress(OSError):
+                d.rmdir()
+
+    def place_recording(self) -> str | None:
+        """``.partial/run.mcap`` → ``run.mcap`` if finalised, else ``run.mcap.incomplete``; the name."""
+        src = self.partial_mcap
+        if not src.is_file():
+            return None
+        name = MCAP_FILE if _finalised(src) else INCOMPLETE_MCAP
+        os.replace(src, self.path / name)
+        with contextlib.suppress(OSError):
+            src.parent.rmdir()
+        return name
+
+
+def _pathconf(path: Path, name: str, default: int) -> int:
+    try:
+        return int(os.pathconf(path, name))
+    except (OSError, ValueError, AttributeError):
+        return default
+
+
+def _read_only(path: Path) -> bool:
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        return False
+
+
+def _finalised(path: Path) -> bool:
+    """The file ends with the MCAP magic: the writer finished (summary section and footer)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() < 2 * len(_MCAP_MAGIC):
+                return False
+            f.seek(-len(_MCAP_MAGIC), os.SEEK_END)
+            return f.read() == _MCAP_MAGIC
+    except OSError:
+        return False
 
 
 def run_scenario(
@@ -210,21 +402,24 @@ def run_scenario(
     observers: Iterable[Any] = (),
     transport_options: Mapping[str, Any] | None = None,
     accumulator: Callable[..., Any] | None = None,
+    overwrite: bool = False,
 ) -> RunResult:
     """Run ``scenario``; write the run files into ``out_dir`` (none written if it is None).
 
     ``master`` and ``record`` default to the scenario's.  Raises
     :class:`~edtsim.runtypes.RunError` after writing ``summary.json`` (status
-    ``failed``) when a component fails; returns normally when interrupted (Ctrl-C), with
-    ``result.status.status == "interrupted"``.  ``accumulator`` replaces
-    ``SummaryAccumulator`` (same constructor and ``add``/``summary`` methods).
+    ``failed``) when a component fails; returns normally when interrupted (a stop signal),
+    with ``result.status.status == "interrupted"``, and when a component ended the run
+    (``"reentered"``).  ``accumulator`` replaces ``SummaryAccumulator`` (same constructor and
+    ``add``/``summary`` methods).  ``out_dir`` must not hold files unless ``overwrite``
+    (:class:`RunFolder`; :class:`OutputPathError` otherwise, before anything runs).
     """
     master = master or scenario.master
     record = scenario.record if record is None else bool(record)
-    out = Path(out_dir) if out_dir is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / SCENARIO_FILE).write_text(scenario.to_yaml(), encoding="utf-8")
+    folder = RunFolder(out_dir, overwrite) if out_dir is not None else None
+    if folder is not None:
+        folder.check()
+    out = folder.path if folder is not None else None
     recorded = record and out is not None
 
     summary_obs = SummaryObserver(scenario, accumulator)
@@ -241,7 +436,7 @@ def run_scenario(
 
     chain: list[Any] = [summary_obs]
     if recorded:
-        chain.append(McapRecorder(out / MCAP_FILE, end_metadata=lambda st: summary_metadata(finalise(st))))
+        chain.append(McapRecorder(folder.partial_mcap, end_metadata=lambda st: summary_metadata(finalise(st))))
     chain.extend(observers)
     if progress:
         chain.append(ProgressObserver())
@@ -249,6 +444,15 @@ def run_scenario(
     orchestrator = Orchestrator.from_scenario(
         scenario, transport=transport, observers=chain, master=master, **dict(transport_options or {})
     )
+    try:
+        if folder is not None:
+            folder.create()
+            folder.write(SCENARIO_FILE, scenario.to_yaml())
+    except BaseException:  # refused (or stopped) before the run: release the handles, leave nothing
+        orchestrator.close()
+        if folder is not None:
+            folder.discard()
+        raise
     error: RunError | None = None
     try:
         status = orchestrator.run()
@@ -256,10 +460,46 @@ def run_scenario(
         error = exc
         status = summary_obs.status
         if status is None:  # failed before the observers started
+            if folder is not None:
+                folder.discard()
             raise
-    summary = finalise(status)
-    if out is not None:
-        write_summary(out, summary)
+    with STOP.ignored():  # the stop was asked for already: the run files are written whole
+        summary = finalise(status)
+        if folder is not None:
+            _write_run_files(folder, summary, status, error)
     if error is not None:
         raise error
     return RunResult(summary, status, out)
+
+
+def _write_run_files(folder: RunFolder, summary: dict[str, Any], status: RunStatus, error: RunError | None) -> None:
+    """The recording renamed into place and ``summary.json``; a failure to write is a :class:`RunError`
+    (added as a note to the run's own error when there is one: the cause comes first)."""
+    notes: list[str] = []
+    cause = error.__cause__ if error is not None else None
+    if isinstance(cause, OSError) and cause.errno == errno.ENOSPC:
+        notes.append(
+            f"the disk is full: the run stopped cleanly at t = {status.t_end_s:g} s after "
+            f"{status.steps_completed} steps; the steps before are kept in {folder.path}"
+        )
+    try:
+        placed = folder.place_recording()
+    except OSError as exc:
+        placed = f"{PARTIAL_DIR}/{MCAP_FILE}"
+        notes.append(f"the recording stays in {folder.partial_mcap}: {_os_problem(exc)}")
+    if placed is not None and isinstance(summary.get("run"), dict):
+        summary["run"]["mcap"] = placed
+    if placed == INCOMPLETE_MCAP:
+        notes.append(
+            f"the recording could not be finalised; the steps written before the failure are kept in "
+            f"{folder.path / INCOMPLETE_MCAP}"
+        )
+    try:
+        write_summary(folder.path, summary)
+    except OSError as exc:
+        notes.append(f"summary.json could not be written: {_os_problem(exc)}")
+    if error is not None:
+        for note in notes:
+            error.add_note(note)
+    elif notes:
+        raise RunError("run files", status.t_end_ns, "; ".join(notes), status.steps_completed)

@@ -8,7 +8,10 @@ import another to learn them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -25,6 +28,8 @@ MASTERS = (GAUSS_SEIDEL, JACOBI)
 COMPLETED = "completed"
 FAILED = "failed"
 INTERRUPTED = "interrupted"
+#: the run status of a component's end event (``Component.END_FLAGS``) is the flag's name
+REENTERED = "reentered"
 
 
 class ConfigurationError(EdtsimError, ValueError):
@@ -95,6 +100,14 @@ class RunStatus:
     wall_time_s: float
     error: RunError | None = None
     timings_s: Mapping[str, float] = field(default_factory=dict)
+    #: the stop signal of an interrupted run (``"SIGTERM"``), else None
+    signal: str | None = None
+    #: an interrupted run whose step was cut short by a second signal (no step boundary)
+    forced: bool = False
+    #: the end flag that ended the run (``"orbit.reentered"``) and the time it was raised:
+    #: the sample after the last delivered one (``t_end_ns + dt``), which is not delivered
+    event: str | None = None
+    event_t_ns: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -107,6 +120,10 @@ class RunStatus:
     @property
     def t_end_s(self) -> float:
         return self.t_end_ns / NS_PER_S
+
+    @property
+    def event_t_s(self) -> float | None:
+        return None if self.event_t_ns is None else self.event_t_ns / NS_PER_S
 
 
 @runtime_checkable
@@ -159,3 +176,136 @@ class CollectingObserver(Observer):
 
     def series(self, key: str) -> list[Any]:
         return [v[key] for _, _, v in self.samples]
+
+
+# --------------------------------------------------------------------------------------
+# Stop signals
+# --------------------------------------------------------------------------------------
+
+#: the signals that stop a run cleanly: Ctrl-C, ``kill``/``docker stop``/systemd/CI time-outs,
+#: a closed terminal (the exit status is 128 + the signal number: 130, 143, 129)
+STOP_SIGNALS = tuple(s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP")) if s is not None)
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A stop signal ended the work outside a run's stepping loop, or forced the stop.
+
+    A ``KeyboardInterrupt`` so that every ``try``/``finally`` and ``except BaseException``
+    clean-up on the way (FMU instances, ROS 2 node processes, half-made run folders) runs
+    exactly as for Ctrl-C.
+    """
+
+    def __init__(self, signum: int, forced: bool = False) -> None:
+        self.signum = int(signum)
+        self.forced = forced
+        super().__init__(signal_name(signum))
+
+
+def signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+class StopSignals:
+    """SIGINT, SIGTERM and SIGHUP as one stop request (main thread; elsewhere a no-op).
+
+    While :meth:`installed`, the first stop signal is recorded (:attr:`signum`) and
+
+    * inside :meth:`deferred` (the orchestrator's run) only recorded: the master stops at the
+      next step boundary, so that the recording ends with the last complete step;
+    * outside it (scenario loading, FMU build, ROS 2 start-up, design-point solving between
+      runs) raised at once as :class:`RunInterrupted`, so that the clean-up on the way runs.
+
+    A second stop signal before the stop is complete raises :class:`RunInterrupted` with
+    ``forced=True`` wherever the program is (the forced stop).  :meth:`ignored` holds every
+    stop signal back while observers are finalised.  One instance per process:
+    :data:`STOP`.
+    """
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._deferring = 0
+        self._depth = 0
+        self._previous: dict[int, Any] = {}
+
+    @property
+    def requested(self) -> bool:
+        """A stop signal arrived while the handlers are installed (in any thread's view)."""
+        return self._depth > 0 and self.signum is not None
+
+    @property
+    def name(self) -> str | None:
+        return None if self.signum is None else signal_name(self.signum)
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.signum is not None:
+            raise RunInterrupted(signum, forced=True)
+        self.signum = signum
+        if not self._deferring:
+            raise RunInterrupted(signum)
+
+    @staticmethod
+    def _main_thread() -> bool:
+        return threading.current_thread() is threading.main_thread()
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[StopSignals]:
+        """Handle the stop signals for the duration (nested uses share the outer one)."""
+        if self._depth or not self._main_thread():
+            self._depth += 1
+            try:
+                yield self
+            finally:
+                self._depth -= 1
+            return
+        self.signum = None
+        previous: dict[int, Any] = {}
+        try:
+            for s in STOP_SIGNALS:
+                previous[s] = signal.signal(s, self._handler)
+        except (ValueError, OSError):  # no signal support here
+            pass
+        self._depth += 1
+        try:
+            yield self
+        finally:
+            self._depth -= 1
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    @contextlib.contextmanager
+    def deferred(self) -> Iterator[StopSignals]:
+        """A stop signal only sets :attr:`signum`; the caller checks it at safe points."""
+        if not self._main_thread():  # a worker thread: the main thread's handling stays as it is
+            yield self
+            return
+        with self.installed():
+            self._deferring += 1
+            try:
+                yield self
+            finally:
+                self._deferring -= 1
+
+    @contextlib.contextmanager
+    def ignored(self) -> Iterator[None]:
+        """Ignore every stop signal (finalising the recording must not be cut short)."""
+        if not self._main_thread():
+            yield
+            return
+        previous: dict[int, Any] = {}
+        try:
+            for s in STOP_SIGNALS:
+                previous[s] = signal.signal(s, signal.SIG_IGN)
+        except (ValueError, OSError):
+            pass
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+
+#: the process's stop-signal handling (``edtsim run`` installs it for the whole command)
+STOP = StopSignals()

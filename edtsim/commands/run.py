@@ -10,14 +10,25 @@ from pathlib import Path
 from typing import Any
 
 from edtsim.commands.ros import add_run_arguments, run_transport_options
-from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
-from edtsim.runtypes import MASTERS, ConfigurationError
+from edtsim.exitcodes import EXIT_OK, exit_status_for_signal
+from edtsim.runtypes import MASTERS, STOP, ConfigurationError
 from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
 
 DESCRIPTION = """Run a scenario (default: the thesis baseline, scenarios/baseline.yaml) and write
 OUT/scenario.yaml (canonical), OUT/run.mcap (ROS 2 MCAP recording of every output at every
 step) and OUT/summary.json.  OUT defaults to runs/<scenario-name>-<UTC timestamp>/.
 SCENARIO is a path or a name in scenarios/ or scenarios/examples/.
+
+OUT must not hold files (an earlier run) unless --overwrite: then that run's folder is
+replaced as a whole before the new run starts.  Files appear under their names only when
+complete (the recording streams to OUT/.partial/run.mcap until finalised).  A run refused
+before it starts creates no folder.
+
+SIGINT (Ctrl-C), SIGTERM and SIGHUP stop the run at the next step boundary with the recording
+finalised and summary.json saying "interrupted" and which signal; a second signal forces the
+stop.  Exit status: 0 completed (also a run ended by re-entry: status "reentered", when the
+altitude falls below orbit.reentry_altitude_km), 1 failed, 2 invalid input, 128 + N after
+signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
 
 --bag also writes OUT/metadata.yaml (rosbag2 metadata version 9), so that OUT is a rosbag2
 bag that `ros2 bag info OUT` / `ros2 bag play OUT` accept.  --replay RUN.mcap --replace NAME
@@ -60,6 +71,7 @@ def register(subparsers) -> None:
         default=DEFAULT_TRANSPORT,
         help=f"how components are reached (default: {DEFAULT_TRANSPORT})",
     )
+    p.add_argument("--overwrite", action="store_true", help="replace the earlier run in --out DIR (refused otherwise)")
     p.add_argument("--no-record", action="store_true", help="do not write run.mcap")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
     p.add_argument(
@@ -92,8 +104,15 @@ def scenario_overrides(args) -> list[str]:
 
 
 def main(args) -> int:
+    # the stop signals are handled for the whole command: a signal during the FMU build, the
+    # ROS 2 start-up or between design-point runs unwinds through every clean-up (RunInterrupted)
+    with STOP.installed():
+        return _run(args)
+
+
+def _run(args) -> int:
     from edtsim.design_point import has_target, run_design_point  # lazy: CLI start-up (edtsim --help)
-    from edtsim.runner import default_out_dir, run_scenario  # lazy: CLI start-up (edtsim --help)
+    from edtsim.runner import RunFolder, default_out_dir, run_scenario  # lazy: CLI start-up (edtsim --help)
     from edtsim.scenario import find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
 
     replay, replace = getattr(args, "replay", None), list(getattr(args, "replace", None) or [])
@@ -111,10 +130,11 @@ def main(args) -> int:
     else:
         scenario = load_scenario(find_scenario(args.scenario), overrides=scenario_overrides(args))
     out_dir = args.out or default_out_dir(scenario)
+    overwrite = bool(getattr(args, "overwrite", False))
+    RunFolder(out_dir, overwrite).check()  # before any solving or building
     record = False if args.no_record else None
     bag = getattr(args, "bag", False)
     if bag and (args.no_record or not scenario.record):
-
         raise ConfigurationError(
             "--bag describes the recording, but this run writes none (--no-record / record: false)"
         )
@@ -133,6 +153,7 @@ def main(args) -> int:
             record=record,
             progress=not args.quiet,
             transport_options=options,
+            overwrite=overwrite,
         )
     finally:
         if bag:
@@ -140,12 +161,22 @@ def main(args) -> int:
     if not args.quiet:
         print(format_summary(result.summary, full=args.full_summary))
         print(f"\nrun files: {result.out_dir}", file=sys.stderr)
+    status = result.status
     if result.interrupted:
+        how = "forced stop" if status.forced else "stopped at a step boundary"
         print(
-            f"edtsim: interrupted at t = {result.status.t_end_s:.0f} s; recording and summary were finalised",
+            f"edtsim: interrupted by {status.signal} at t = {status.t_end_s:.0f} s ({how}); "
+            "recording and summary were finalised",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return exit_status_for_signal(STOP.signum)
+    if status.event and not args.quiet:
+        print(
+            f"edtsim: the run ended as an event at t = {status.event_t_s:.0f} s: {status.event} "
+            f"(status '{status.status}'); the summary and the recording cover the run up to "
+            f"t = {status.t_end_s:.0f} s",
+            file=sys.stderr,
+        )
     return EXIT_OK
 
 

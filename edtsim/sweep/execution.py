@@ -64,9 +64,9 @@ def _execute(kind: str, scenario: Any, run_dir: str | None) -> dict[str, Any]:
         summary["design_point"] = dp.record()
         return summary
     if dpm.has_target(scenario):
-        result = dpm.run_design_point(scenario, run_dir, log=None)
+        result = dpm.run_design_point(scenario, run_dir, log=None, overwrite=True)
     else:
-        result = run_scenario(scenario, run_dir)
+        result = run_scenario(scenario, run_dir, overwrite=True)  # a point run again replaces its folder
     if result.interrupted:
         raise KeyboardInterrupt
     return dict(result.summary)
