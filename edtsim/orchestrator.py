@@ -292,92 +292,97 @@ class Orchestrator:
         guard = contextlib.ExitStack()
         stop = guard.enter_context(STOP.deferred())
         try:
-            meta = self.meta
-            for obs, oname in zip(self.observers, obs_names):
-                current = oname
-                obs.on_start(meta)
-                started.append((obs, oname))
+            stop.forcible = True
+            try:
+                meta = self.meta
+                for obs, oname in zip(self.observers, obs_names):
+                    current = oname
+                    obs.on_start(meta)
+                    started.append((obs, oname))
 
-            # ---- initialisation at t0 in dependency order ----
-            latest: dict[str, dict[str, Any]] = {
-                name: {s: sig.start for s, sig in cls.output_signals().items()} for name, cls in self.classes.items()
-            }
-            for name in order:
-                current = name
-                t = perf()
-                h = handles[name]
-                if routes[name]:
-                    h.set_inputs(self._inputs(name, latest))
-                h.initialize(self.t0_ns)
-                outs = h.get_outputs()
-                timings[name] += perf() - t
-                missing = [s for s, _ in self._out_keys[name] if s not in outs]
-                if missing:
-                    raise RunError(name, self.t0_ns, f"get_outputs() lacks declared outputs {missing}", 0)
-                latest[name] = outs
-            values = self._values(latest)
-            for obs, oname in started:
-                current = oname
-                t = perf()
-                obs.on_step(0, self.t0_ns, values)
-                timings[oname] += perf() - t
-
-            # ---- macro steps ----
-            dt = self.dt_ns
-            jacobi = self.master == JACOBI
-            for k in range(0 if stop.requested else self.n_steps):
-                k_now = k
-                t_now = self.t0_ns + k * dt
-                if jacobi:
-                    inputs = {name: self._inputs(name, latest) for name in order}
-                    new: dict[str, dict[str, Any]] = {}
-                    # every handle steps first, then all outputs are collected: a remote
-                    # transport (ROS 2) then runs the components of one Jacobi step in parallel
-                    for name in order:
-                        current = name
-                        t = perf()
-                        h = handles[name]
-                        if inputs[name]:
-                            h.set_inputs(inputs[name])
-                        h.step(t_now, dt)
-                        timings[name] += perf() - t
-                    for name in order:
-                        current = name
-                        t = perf()
-                        new[name] = handles[name].get_outputs()
-                        timings[name] += perf() - t
-                    event = next((e for name in ends if (e := _raised(name, ends[name], new[name]))), None)
-                    latest = new
-                else:
-                    for name in order:
-                        current = name
-                        t = perf()
-                        h = handles[name]
-                        r = routes[name]
-                        if r:
-                            h.set_inputs({inp: latest[src][out] for inp, src, out in r})
-                        h.step(t_now, dt)
-                        latest[name] = outs = h.get_outputs()
-                        timings[name] += perf() - t
-                        if name in ends and (event := _raised(name, ends[name], outs)):
-                            break  # the others must not read outputs beyond the component's end
-                t_next = self.t0_ns + (k + 1) * dt
-                if event:
-                    status = event.partition(".")[2]
-                    break
+                # ---- initialisation at t0 in dependency order ----
+                latest: dict[str, dict[str, Any]] = {
+                    name: {s: sig.start for s, sig in cls.output_signals().items()}
+                    for name, cls in self.classes.items()
+                }
+                for name in order:
+                    current = name
+                    t = perf()
+                    h = handles[name]
+                    if routes[name]:
+                        h.set_inputs(self._inputs(name, latest))
+                    h.initialize(self.t0_ns)
+                    outs = h.get_outputs()
+                    timings[name] += perf() - t
+                    missing = [s for s, _ in self._out_keys[name] if s not in outs]
+                    if missing:
+                        raise RunError(name, self.t0_ns, f"get_outputs() lacks declared outputs {missing}", 0)
+                    latest[name] = outs
                 values = self._values(latest)
                 for obs, oname in started:
                     current = oname
                     t = perf()
-                    obs.on_step(k + 1, t_next, values)
+                    obs.on_step(0, self.t0_ns, values)
                     timings[oname] += perf() - t
-                k_done = k + 1
-                t_done = t_next
-                if stop.requested:
+
+                # ---- macro steps ----
+                dt = self.dt_ns
+                jacobi = self.master == JACOBI
+                for k in range(0 if stop.requested else self.n_steps):
+                    k_now = k
+                    t_now = self.t0_ns + k * dt
+                    if jacobi:
+                        inputs = {name: self._inputs(name, latest) for name in order}
+                        new: dict[str, dict[str, Any]] = {}
+                        # every handle steps first, then all outputs are collected: a remote
+                        # transport (ROS 2) then runs the components of one Jacobi step in parallel
+                        for name in order:
+                            current = name
+                            t = perf()
+                            h = handles[name]
+                            if inputs[name]:
+                                h.set_inputs(inputs[name])
+                            h.step(t_now, dt)
+                            timings[name] += perf() - t
+                        for name in order:
+                            current = name
+                            t = perf()
+                            new[name] = handles[name].get_outputs()
+                            timings[name] += perf() - t
+                        event = next((e for name in ends if (e := _raised(name, ends[name], new[name]))), None)
+                        latest = new
+                    else:
+                        for name in order:
+                            current = name
+                            t = perf()
+                            h = handles[name]
+                            r = routes[name]
+                            if r:
+                                h.set_inputs({inp: latest[src][out] for inp, src, out in r})
+                            h.step(t_now, dt)
+                            latest[name] = outs = h.get_outputs()
+                            timings[name] += perf() - t
+                            if name in ends and (event := _raised(name, ends[name], outs)):
+                                break  # the others must not read outputs beyond the component's end
+                    t_next = self.t0_ns + (k + 1) * dt
+                    if event:
+                        status = event.partition(".")[2]
+                        break
+                    values = self._values(latest)
+                    for obs, oname in started:
+                        current = oname
+                        t = perf()
+                        obs.on_step(k + 1, t_next, values)
+                        timings[oname] += perf() - t
+                    k_done = k + 1
+                    t_done = t_next
+                    if stop.requested:
+                        status = INTERRUPTED
+                        break
+                if stop.requested and not event:
                     status = INTERRUPTED
-                    break
-            if stop.requested and not event:
-                status = INTERRUPTED
+            finally:  # from here on another signal waits: the observers are finalised whole
+                stop.forcible = False
         except KeyboardInterrupt as exc:  # a second stop signal (forced), or a foreign Ctrl-C
             status = INTERRUPTED
             forced = getattr(exc, "forced", False)

@@ -444,29 +444,32 @@ def run_scenario(
     orchestrator = Orchestrator.from_scenario(
         scenario, transport=transport, observers=chain, master=master, **dict(transport_options or {})
     )
-    try:
-        if folder is not None:
-            folder.create()
-            folder.write(SCENARIO_FILE, scenario.to_yaml())
-    except BaseException:  # refused (or stopped) before the run: release the handles, leave nothing
-        orchestrator.close()
-        if folder is not None:
-            folder.discard()
-        raise
-    error: RunError | None = None
-    try:
-        status = orchestrator.run()
-    except RunError as exc:
-        error = exc
-        status = summary_obs.status
-        if status is None:  # failed before the observers started
+    # from here a stop signal only asks the run to stop (it then ends at t0 at the latest), so
+    # that the folder is never left half made and the run files are always written
+    with STOP.deferred():
+        try:
+            if folder is not None:
+                folder.create()
+                folder.write(SCENARIO_FILE, scenario.to_yaml())
+        except BaseException:  # refused before the run: release the handles, leave nothing behind
+            orchestrator.close()
             if folder is not None:
                 folder.discard()
             raise
-    with STOP.ignored():  # the stop was asked for already: the run files are written whole
-        summary = finalise(status)
-        if folder is not None:
-            _write_run_files(folder, summary, status, error)
+        error: RunError | None = None
+        try:
+            status = orchestrator.run()
+        except RunError as exc:
+            error = exc
+            status = summary_obs.status
+            if status is None:  # failed before the observers started
+                if folder is not None:
+                    folder.discard()
+                raise
+        with STOP.ignored():  # the run files are written whole
+            summary = finalise(status)
+            if folder is not None:
+                _write_run_files(folder, summary, status, error)
     if error is not None:
         raise error
     return RunResult(summary, status, out)

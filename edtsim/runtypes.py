@@ -218,14 +218,17 @@ class StopSignals:
     * outside it (scenario loading, FMU build, ROS 2 start-up, design-point solving between
       runs) raised at once as :class:`RunInterrupted`, so that the clean-up on the way runs.
 
-    A second stop signal before the stop is complete raises :class:`RunInterrupted` with
-    ``forced=True`` wherever the program is (the forced stop).  :meth:`ignored` holds every
-    stop signal back while observers are finalised.  One instance per process:
-    :data:`STOP`.
+    A second stop signal raises :class:`RunInterrupted` with ``forced=True`` wherever the
+    program is (the forced stop) while :attr:`forcible`: the orchestrator clears it once its
+    stepping is over, so that the finalisation (bounded: flush the recording, write the
+    summary) is never cut short.  :meth:`ignored` holds every stop signal back meanwhile.
+    One instance per process: :data:`STOP`.
     """
 
     def __init__(self) -> None:
         self.signum: int | None = None
+        #: a second signal forces the stop (raises) rather than waiting for the first's stop
+        self.forcible = True
         self._deferring = 0
         self._depth = 0
         self._previous: dict[int, Any] = {}
@@ -241,7 +244,9 @@ class StopSignals:
 
     def _handler(self, signum: int, frame: Any) -> None:
         if self.signum is not None:
-            raise RunInterrupted(signum, forced=True)
+            if self.forcible:
+                raise RunInterrupted(signum, forced=True)
+            return  # the stop is under way and bounded
         self.signum = signum
         if not self._deferring:
             raise RunInterrupted(signum)
@@ -261,6 +266,7 @@ class StopSignals:
                 self._depth -= 1
             return
         self.signum = None
+        self.forcible = True
         previous: dict[int, Any] = {}
         try:
             for s in STOP_SIGNALS:

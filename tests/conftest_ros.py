@@ -51,9 +51,9 @@ def alive(pid: int) -> bool:
     return state is not None and state not in ("Z", "X")
 
 
-def our_node_pids() -> list[int]:
-    """Live processes whose environment names this process as their orchestrator."""
-    marker = f"{PARENT_ENV}={os.getpid()}".encode()
+def our_node_pids(parent: int | None = None) -> list[int]:
+    """Live processes whose environment names this process (or ``parent``) as their orchestrator."""
+    marker = f"{PARENT_ENV}={os.getpid() if parent is None else parent}".encode()
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():

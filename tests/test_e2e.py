@@ -93,16 +93,18 @@ def test_ctrl_c_finalises_the_recording_and_the_summary(tmp_path):
     out = tmp_path / "run"
     proc = edtsim("run", "--days", "1", "--out", str(out))
     deadline = time.monotonic() + 240
-    # wait until stepping has started: the first chunk of the recording is on disk
+    # wait until stepping has started: the first chunk of the recording is on disk (streamed to
+    # .partial/run.mcap, renamed to run.mcap once finalised)
+    partial = out / ".partial" / "run.mcap"
     while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "run.mcap").exists() and (out / "run.mcap").stat().st_size > 100_000:
+        if partial.exists() and partial.stat().st_size > 100_000:
             break
         time.sleep(0.2)
     assert proc.poll() is None, proc.communicate()[1]
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
-    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    assert "interrupted by SIGINT at t =" in stderr and "Traceback" not in stderr
     summary = json.loads((out / "summary.json").read_text())
     at = summary["run"]["interrupted_at_s"]
     assert summary["run"]["status"] == "interrupted" and 0 < at < 86400 and at % 10 == 0

@@ -42,7 +42,7 @@ def interrupted(tmp_path_factory):
         text=True,
         env=env,
     )
-    mcap = out / "run.mcap"
+    mcap = out / ".partial" / "run.mcap"  # streamed there until finalised
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -63,7 +63,7 @@ def test_exit_code_message_and_progress_bar(interrupted):
     assert rc == 130, stderr
     assert "Traceback" not in stderr
     assert "× real time" in stderr and "t=" in stderr  # tqdm: simulated time and real-time factor
-    assert "interrupted at t =" in stderr and "recording and summary were finalised" in stderr
+    assert "interrupted by SIGINT at t =" in stderr and "recording and summary were finalised" in stderr
     assert "run.status" in stdout and "interrupted" in stdout  # the summary table is still printed
 
 
