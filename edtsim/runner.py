@@ -223,11 +223,22 @@ def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
     return write_atomic(Path(out_dir) / SUMMARY_FILE, json.dumps(summary, indent=2, sort_keys=False) + "\n")
 
 
+#: space kept for summary.json from the start of a run, so that it is written on a full disk too
+SUMMARY_RESERVE_BYTES = 256 * 1024
+
+
 def write_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary name: the old file or the new one, never half."""
+    """Write ``text`` to ``path`` through a temporary name: the old file or the new one, never half.
+
+    A temporary file made beforehand (:meth:`RunFolder.create` reserves one for
+    ``summary.json``) is written in place, in the space it already holds.
+    """
     tmp = path.with_name(f".{path.name}.tmp")
+    data = text.encode("utf-8")
     try:
-        tmp.write_text(text, encoding="utf-8")
+        with open(tmp, "r+b" if tmp.is_file() else "wb") as f:
+            f.write(data)
+            f.truncate(len(data))
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -323,6 +334,15 @@ class RunFolder:
                 self._made.append(d)
         except OSError as exc:
             raise self._fail(f"cannot create it: {_os_problem(exc)}") from None
+        self._reserve()
+
+    def _reserve(self) -> None:
+        """Keep the space of summary.json (``SUMMARY_RESERVE_BYTES``) before the recording fills the disk."""
+        try:
+            with open(self.path / f".{SUMMARY_FILE}.tmp", "wb") as f:
+                f.write(bytes(SUMMARY_RESERVE_BYTES))  # written, not sparse: the blocks are ours
+        except OSError as exc:
+            raise self._fail(f"cannot write in it: {_os_problem(exc)}") from None
 
     def _clear(self) -> None:
         """The earlier run goes at once: renamed aside in one step, then removed."""
@@ -344,7 +364,7 @@ class RunFolder:
 
     def discard(self) -> None:
         """Remove what :meth:`create` made (and the files written since): no folder left behind."""
-        for name in (SCENARIO_FILE, f"{PARTIAL_DIR}/{MCAP_FILE}", PARTIAL_DIR):
+        for name in (SCENARIO_FILE, f".{SUMMARY_FILE}.tmp", f"{PARTIAL_DIR}/{MCAP_FILE}", PARTIAL_DIR):
             target = self.path / name
             with contextlib.suppress(OSError):
                 target.rmdir() if target.is_dir() else target.unlink(missing_ok=True)
@@ -482,8 +502,7 @@ def _write_run_files(folder: RunFolder, summary: dict[str, Any], status: RunStat
     cause = error.__cause__ if error is not None else None
     if isinstance(cause, OSError) and cause.errno == errno.ENOSPC:
         notes.append(
-            f"the disk is full: the run stopped cleanly at t = {status.t_end_s:g} s after "
-            f"{status.steps_completed} steps; the steps before are kept in {folder.path}"
+            f"the disk is full: the run stopped at t = {status.t_end_s:g} s after {status.steps_completed} steps"
         )
     try:
         placed = folder.place_recording()
