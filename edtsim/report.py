@@ -647,8 +647,14 @@ def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi
         at = run.get("interrupted_at_s")
         if at is None and run_rec.get("t_end_ns"):
             at = int(run_rec["t_end_ns"]) / NS_PER_S
-        banner = f"The run was interrupted (Ctrl-C) at simulated time t = {_fmt(at)} s; figures show the part recorded."
+        how = "Ctrl-C" if run.get("signal") in (None, "SIGINT") else run["signal"]
+        banner = f"The run was interrupted ({how}) at simulated time t = {_fmt(at)} s; figures show the part recorded."
         banner_class = ""
+    elif run.get("event"):
+        banner = (
+            f"The run ended as an event ({run['event']}, status {status}) at simulated time "
+            f"t = {_fmt(run.get('event_at_s'))} s; figures show the run up to then."
+        )
     elif status == "failed":
         err = run.get("error") or run_rec.get("error") or ""
         banner = f"The run failed: {err if isinstance(err, str) else json.dumps(err)}"
