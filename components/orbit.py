@@ -248,7 +248,7 @@ class Orbit(Component):
         out("speed", "m/s", "|v| (inertial)", _V0, min=0.0),
         out(
             "reentered",
-            "",
+            "1",
             "altitude < reentry_altitude: the vehicle has re-entered (ends the run)",
             False,
             kind=Kind.BOOLEAN,
@@ -277,10 +277,9 @@ class Orbit(Component):
         p = self.params
         problems: list[FieldProblem] = []
         e, f0, h0 = p["initial_eccentricity"], p["initial_true_anomaly"], p["initial_altitude"]
-        if isinstance(h0, float) and isinstance(p["reentry_altitude"], float) and h0 <= p["reentry_altitude"]:
-            problems.append(
-                FieldProblem("reentry_altitude", p["reentry_altitude"], f"must be below initial_altitude = {h0} m")
-            )
+        floor, h_min = p["reentry_altitude"], self.parameters()["initial_altitude"].min
+        if isinstance(h0, float) and isinstance(floor, float) and h_min <= h0 <= floor:  # else h0 is the problem
+            problems.append(FieldProblem("reentry_altitude", floor, f"must be below initial_altitude = {h0} m"))
         if isinstance(e, float) and isinstance(f0, float) and isinstance(h0, float) and 0.0 <= e < 1.0:
             r0 = R_EARTH + h0
             rp = r0 * (1.0 + e * math.cos(f0)) / (1.0 + e)

@@ -42,6 +42,8 @@ REENTRY = [
     "orbit.initial_true_anomaly=3.141592653589793",
     "orbit.initial_eccentricity=0.0183",
 ]
+#: the same orbit without the re-entry floor: the atmosphere below its 70 km floor fails the run
+NO_FLOOR = [*REENTRY, "orbit.reentry_altitude=0"]
 
 
 def _decoded(schema_name: str, msg):
@@ -107,7 +109,7 @@ def test_jacobi_fmu_run_matches_inprocess(fmu_dir):
 
 def test_failure_inside_an_fmu_stops_the_run_cleanly(tmp_path, fmu_dir):
     """Same component, time and message as in-process; the MCAP written so far is readable."""
-    scenario = load_scenario(find_scenario("baseline"), overrides=REENTRY)
+    scenario = load_scenario(find_scenario("baseline"), overrides=NO_FLOOR)
     with pytest.raises(RunError) as want:
         run_scenario(scenario, tmp_path / "inproc")
     with pytest.raises(RunError) as got:
@@ -124,6 +126,16 @@ def test_failure_inside_an_fmu_stops_the_run_cleanly(tmp_path, fmu_dir):
     summary = json.loads((tmp_path / "fmu" / "summary.json").read_text())
     assert summary["run"]["status"] == "failed"
     assert summary["run"]["error"]["component"] == "environment" and summary["run"]["error"]["t_s"] == 2040.0
+
+
+def test_reentry_ends_an_fmu_run_as_an_event_at_the_same_step(tmp_path, fmu_dir):
+    scenario = load_scenario(find_scenario("baseline"), overrides=[*REENTRY, "record=false"])
+    a = run_scenario(scenario, None).status
+    b = run_scenario(scenario, None, transport="fmu", transport_options={"fmu_dir": fmu_dir}).status
+    assert a.status == b.status == "reentered" and a.event == b.event == "orbit.reentered"
+    assert (a.steps_completed, a.t_end_ns, a.event_t_ns) == (b.steps_completed, b.t_end_ns, b.event_t_ns)
+    # the failed run's last sample (the atmosphere failed in the step from 2040 s), now an event at 2100 s
+    assert (a.t_end_ns, a.event_t_ns) == (2040 * NS_PER_S, 2100 * NS_PER_S)
 
 
 def test_bad_input_is_reported_with_component_and_time(fmu_dir):

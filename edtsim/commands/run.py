@@ -170,7 +170,7 @@ def _run(args) -> int:
             file=sys.stderr,
         )
         return exit_status_for_signal(STOP.signum)
-    if status.event and not args.quiet:
+    if status.event:
         print(
             f"edtsim: the run ended as an event at t = {status.event_t_s:.0f} s: {status.event} "
             f"(status '{status.status}'); the summary and the recording cover the run up to "
