@@ -173,7 +173,6 @@ class Orbit(Component):
             70.0e3,
             min=0.0,
             max=1.0e6,
-            flag="orbit",
         ),
         par(
             "substeps",
