@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.tracemalloc:
             tracemalloc.start()
         t0, c0 = time.perf_counter(), time.process_time()
-        result = run_scenario(scenario, out, master=args.master, record=not args.no_record)
+        result = run_scenario(scenario, out, master=args.master, record=not args.no_record, overwrite=True)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         traced_peak = tracemalloc.get_traced_memory()[1] if args.tracemalloc else None
         rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

@@ -346,10 +346,13 @@ class RunFolder:
 
     def _clear(self) -> None:
         """The earlier run goes at once: renamed aside in one step, then removed."""
-        aside = self.path.with_name(f".{self.path.name}.replaced-{os.getpid()}")
+        full = Path(os.path.abspath(self.path))
+        aside = full.with_name(f".{full.name}.replaced-{os.getpid()}")
         try:
-            os.rename(self.path, aside)
-        except OSError:  # a mount point, or the parent is not writable: remove in place
+            if full == Path.cwd() or full in Path.cwd().parents:
+                raise OSError(errno.EBUSY, "the working directory is inside it")
+            os.rename(full, aside)
+        except OSError:  # the working directory, a mount point, or the parent is not writable: in place
             for entry in self.path.iterdir():
                 shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
             return

@@ -205,3 +205,12 @@ def test_run_folder_check_has_no_side_effects(tmp_path):
     (tmp_path / "f").write_text("1")
     with pytest.raises(OutputPathError, match="already holds files"):
         RunFolder(tmp_path).check()
+
+
+def test_overwrite_of_the_working_directory_clears_it_in_place(tmp_path):
+    out = tmp_path / "run"
+    assert edtsim(*short("--out", str(out))).returncode == 0
+    res = edtsim(*short("--no-record", "--overwrite", "--out", "."), cwd=out)
+    assert res.returncode == 0, res.stderr
+    assert sorted(os.listdir(out)) == ["scenario.yaml", "summary.json"]
+    assert sorted(os.listdir(tmp_path)) == ["run"]
