@@ -67,3 +67,25 @@ def test_the_report_says_the_run_ended_by_reentry(tmp_path):
     run_scenario(sc, tmp_path / "run")
     html = make_report(tmp_path / "run" / "run.mcap", tmp_path / "report").html.read_text()
     assert "The run ended as an event (orbit.reentered, status reentered)" in html
+
+
+#: an eccentric orbit started at apogee: the perigee pass dips below 70 km within one orbit
+DIP = [
+    "duration_s=5400",
+    "dt_s=60",
+    "orbit.initial_true_anomaly=3.141592653589793",
+    "orbit.initial_eccentricity=0.0183",
+]
+
+
+def test_reentry_ends_a_ros2_run_at_the_same_step_as_in_process():
+    from conftest_ros import check_ros_environment, require_rclpy
+
+    require_rclpy()
+    check_ros_environment()
+    sc = load_scenario(find_scenario("baseline"), overrides=[*DIP, "record=false"])
+    a = run_scenario(sc, None).status
+    # the environment rebuilds its grids when the orbit leaves their altitude band: slow on a loaded machine
+    b = run_scenario(sc, None, transport="ros2", transport_options={"step_timeout_s": 120}).status
+    assert a.status == b.status == "reentered" and a.event == b.event == "orbit.reentered"
+    assert (a.steps_completed, a.t_end_ns, a.event_t_ns) == (b.steps_completed, b.t_end_ns, b.event_t_ns)
