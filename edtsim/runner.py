@@ -300,7 +300,10 @@ class RunFolder:
         if len(os.fsencode(str(full / PARTIAL_DIR / INCOMPLETE_MCAP))) >= path_max:
             raise self._fail(f"the path is too long for this file system (at most {path_max} bytes)")
         if ancestor == full:
-            entries = sorted(os.listdir(full))
+            try:
+                entries = sorted(os.listdir(full))
+            except OSError as exc:
+                raise self._fail(f"cannot read it: {_os_problem(exc)}") from None
             if entries and not self.overwrite:
                 shown = ", ".join(entries[:5]) + (", …" if len(entries) > 5 else "")
                 raise self._fail(
@@ -323,15 +326,15 @@ class RunFolder:
             if self.path.is_dir():
                 if any(self.path.iterdir()):
                     self._clear()
-                return
-            missing = []
-            p = self.path
-            while not p.exists():
-                missing.append(p)
-                p = p.parent
-            for d in reversed(missing):
-                d.mkdir()
-                self._made.append(d)
+            else:
+                missing = []
+                p = self.path
+                while not p.exists():
+                    missing.append(p)
+                    p = p.parent
+                for d in reversed(missing):
+                    d.mkdir()
+                    self._made.append(d)
         except OSError as exc:
             raise self._fail(f"cannot create it: {_os_problem(exc)}") from None
         self._reserve()

@@ -112,6 +112,12 @@ def test_files_appear_only_when_complete(tmp_path):
     run_scenario(sc, out, observers=[Look()])
     assert seen == [[".partial", ".summary.json.tmp", "scenario.yaml"], ["run.mcap"]]
     assert sorted(os.listdir(out)) == RUN_FILES
+    # an existing empty folder is used as it is, with the same temporary names
+    seen.clear()
+    (tmp_path / "empty").mkdir()
+    out = tmp_path / "empty"
+    run_scenario(sc, out, observers=[Look()])
+    assert seen == [[".partial", ".summary.json.tmp", "scenario.yaml"], ["run.mcap"]]
 
 
 def test_the_default_out_folder_still_works(tmp_path):
