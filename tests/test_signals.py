@@ -212,3 +212,34 @@ def test_sigterm_during_the_ros2_start_up_cleans_up_and_leaves_no_folder(tmp_pat
     assert "interrupted by SIGTERM" in stderr and "Traceback" not in stderr
     assert not out.exists()
     assert len(nodes) == 5 and _children_gone(nodes) == []
+
+
+def test_a_signal_between_design_point_runs_ends_the_command_with_no_folder(tmp_path, monkeypatch, capsys):
+    import edtsim.design_point as dpm
+    from edtsim.cli import main as cli_main
+
+    real = dpm.run_scenario
+    runs = []
+
+    def run_then_signal(*args, **kwargs):  # the signal arrives right after the first solving run
+        result = real(*args, **kwargs)
+        runs.append(result.status.status)
+        if len(runs) == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return result
+
+    monkeypatch.setattr(dpm, "run_scenario", run_then_signal)
+    out = tmp_path / "run"
+    argv = [
+        "run",
+        str(REPO / "scenarios" / "thesis" / "thruster-power-mean4N.yaml"),
+        "--days",
+        "0.02",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
+    assert cli_main(argv) == 143
+    assert runs == ["completed"] and not out.exists()
+    assert "interrupted by SIGTERM" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
