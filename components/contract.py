@@ -336,6 +336,15 @@ class Component:
         self._guard(self._step, int(t_ns), int(dt_ns))
         self.time_ns = int(t_ns) + int(dt_ns)
 
+    def prepare(self, t_end_ns: int) -> list[str]:
+        """After :meth:`initialize`: do now the costly set-up that steps up to ``t_end_ns`` would do.
+
+        Never changes a result (only *when* deterministic work happens); a node of a
+        distributed run calls it so that no step does unbounded work.  Returns one line per
+        thing prepared (for the log); the default prepares nothing.
+        """
+        return []
+
     def _guard(self, fn, *args) -> None:
         try:
             fn(*args)

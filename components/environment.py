@@ -53,6 +53,7 @@ from components.constants import DEFAULT_EPOCH_UNIX, R_EARTH
 from components.contract import Component, FieldProblem, Kind, choice, inp, out, par
 from components.models import sun
 from components.models.atmosphere import MSIS_VERSIONS, MSISAtmosphere, exospheric_temperature, thesis_density
+from components.models import daygrid
 from components.models.daygrid import GridSpec
 from components.models.geodesy import geocentric_to_geodetic
 from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci
@@ -498,6 +499,34 @@ class Environment(Component):
         o["earth_view_factor"] = view
         o["f107"] = self.f107
 
+    def prepare(self, t_end_ns: int) -> list[str]:
+        """Build now the PyIRI/MSIS day grids of every UT day up to ``t_end_ns`` (at most GRID_CACHE_SIZE).
+
+        The grids of later days go to the process-wide cache over the band set up at
+        ``initialize`` (:mod:`components.models.daygrid`), where the step that reaches the
+        day finds them: the same grid objects a lazy build would make, so the results do not
+        change.  A band widened later (the vehicle leaving it) still rebuilds at that step.
+        """
+        models = [m.grid for m in (self._iono, self._msis) if m is not None]
+        if not models:
+            return []
+        t0_unix = self.epoch_unix + self.time_ns * 1e-9
+        t_end_unix = self.epoch_unix + int(t_end_ns) * 1e-9
+        day0 = math.floor(t0_unix / 86400.0)
+        last = math.floor((t_end_unix - 1e-6) / 86400.0)  # a day is needed once t is strictly inside it
+        days = list(range(day0, min(last, day0 + daygrid.GRID_CACHE_SIZE - 1) + 1))
+        lat, alt = self.inputs["latitude"], self.inputs["altitude"]
+        if self._geodetic:
+            x, y, z = self.inputs["r_eci"]
+            lat, alt = geocentric_to_geodetic(lat, math.sqrt(x * x + y * y + z * z))
+        done = []
+        for grid in models:
+            for day in days:
+                grid.prepare(day, lat, alt)
+            grid.prepare(day0, lat, alt)  # the current day in front again (a cache hit)
+            done.append(f"{grid.name}: day grids of {len(days)} UT day(s) from {_utc_date(day0 * 86400.0)}")
+        return done
+
     # --- introspection (tests, docs) ------------------------------------------------------
 
     def grid_models(self) -> dict[str, Any]:
@@ -508,6 +537,10 @@ class Environment(Component):
         if self._msis is not None:
             out_["atmosphere"] = self._msis.grid
         return out_
+
+
+def _utc_date(t_unix: float) -> str:
+    return (_dt.datetime(1970, 1, 1) + _dt.timedelta(seconds=math.floor(t_unix))).date().isoformat()
 
 
 def _utc_month(t_unix: float) -> int:

@@ -12,9 +12,14 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
   (:class:`~components.contract.ParameterError`, exit code 2).  Unknown parameters for this
   node are errors too.  ``use_sim_time`` is true.
 * **Lockstep** — see :mod:`ros2_nodes.protocol`: on each trigger the node sets the inputs it
-  carries, calls ``initialize(t0)`` or ``step(t, dt)``, publishes every output (CDR bytes,
-  :mod:`ros2_nodes.msgs`) and then the acknowledgement.  A
-  :class:`~components.contract.StepError` is reported on ``/edt/C/error`` with status 1.
+  carries, calls ``initialize(t0)`` (then ``prepare(t_end)``, ``--prepare-until``) or
+  ``step(t, dt)``, publishes every output (CDR bytes, :mod:`ros2_nodes.msgs`) and then the
+  state (the acknowledgement).  A :class:`~components.contract.StepError` is reported on
+  ``N/C/error`` instead of the state.  A trigger that takes longer than
+  :data:`~ros2_nodes.protocol.HEARTBEAT_S` sends heartbeats from a thread (and a log line
+  every 10 s), so the orchestrator tells busy from hung.
+* **Runs** — started by ``edtsim run`` (``EDTSIM_ROS_PARENT_PID`` set) the node exits after
+  TERMINATE; started by hand it resets its component and waits for the next init trigger.
 * **Wake-ups** — the trigger subscription is waited on with an rcl wait set of its own (one
   entity, ~10× cheaper per step than a full executor spin;
   :mod:`ros2_nodes.rclpy_compat`); the node's single executor
@@ -32,6 +37,7 @@ import argparse
 import os
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Sequence
@@ -46,8 +52,8 @@ from ros2_nodes.msgs import GarbageError, OutputCodec
 from ros2_nodes.qos import protocol_qos, signal_qos
 from ros2_nodes.rclpy_compat import SubscriptionWaitSet, parameter_overrides, publisher_gid, take
 
-#: namespace of every edtsim node (node ``/edt/tether``)
-NAMESPACE = "/edt"
+#: default namespace of the nodes (node ``/edt/tether``); ``--namespace`` puts a run elsewhere
+NAMESPACE = protocol.DEFAULT_NAMESPACE
 #: the executor is serviced at least this often while stepping (s)
 SERVICE_PERIOD_S = 0.05
 #: wait-set slice while idle (s)
@@ -98,6 +104,10 @@ def parameter_descriptor(sig: Signal):
     )
 
 
+def _ignore(_msg) -> None:  # the trigger is taken through the node's own wait set
+    return None
+
+
 def _ros_value(value: Any) -> Any:
     return [float(c) for c in value] if isinstance(value, tuple) else value
 
@@ -119,6 +129,8 @@ class ComponentNode:
         node_name: str | None = None,
         namespace: str = NAMESPACE,
         match_timeout_s: float = 10.0,
+        prepare_until_s: float = 0.0,
+        standalone: bool | None = None,
     ) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
@@ -126,10 +138,14 @@ class ComponentNode:
 
         self.cls = cls
         self.name = cls.name
+        self.namespace = ns = protocol.check_namespace(namespace)
         self.match_timeout_s = float(match_timeout_s)
+        self.prepare_until_ns = int(round(float(prepare_until_s) * NS_PER_S))
+        #: a node nobody started serves one run after the other (no exit at TERMINATE)
+        self.standalone = (PARENT_ENV not in os.environ) if standalone is None else bool(standalone)
         self.node = Node(
             node_name or cls.name,
-            namespace=namespace,
+            namespace=ns,
             context=context,
             parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)],
         )
@@ -146,29 +162,40 @@ class ComponentNode:
         except BaseException:
             self.node.destroy_node()
             raise
-        self.layout = protocol.InputLayout(cls)
+        self.inputs = protocol.InputLayout(cls)
+        self.outputs = protocol.OutputLayout(cls)
         self.codecs = [OutputCodec(spec) for spec in topics_for(cls)]
-        sq = signal_qos()
-        self.publishers = [self.node.create_publisher(message_class(c.msg_type), c.topic, sq) for c in self.codecs]
+        sq, pq = signal_qos(), protocol_qos()
+        pub = self.node.create_publisher
+        self.publishers = [
+            pub(message_class(c.msg_type), protocol.signal_topic(c.topic, ns), sq) for c in self.codecs
+        ]
         self._pub_out = [(c.name, c.encode, p.publish) for c, p in zip(self.codecs, self.publishers)]
-        multi = message_class(protocol.STEP_TYPE)
-        pq = protocol_qos()
-        self.done_pub = self.node.create_publisher(multi, protocol.done_topic(self.name), pq)
-        self.error_pub = self.node.create_publisher(
-            message_class(protocol.ERROR_TYPE), protocol.error_topic(self.name), pq
-        )
-        self.step_sub = self.node.create_subscription(multi, protocol.step_topic(self.name), self._on_trigger_cb, pq)
-        self._done_msg = multi()
+        self.state_pub = pub(message_class(protocol.STATE_TYPE), protocol.state_topic(self.name, ns), pq)
+        self.heartbeat_pub = pub(message_class(protocol.HEARTBEAT_TYPE), protocol.heartbeat_topic(self.name, ns), pq)
+        self.error_pub = pub(message_class(protocol.ERROR_TYPE), protocol.error_topic(self.name, ns), pq)
         self._string = message_class(protocol.ERROR_TYPE)
+        self.step_sub = self.node.create_subscription(
+            message_class(protocol.TRIGGER_TYPE), protocol.step_topic(self.name, ns), _ignore, pq, raw=True
+        )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._ws = SubscriptionWaitSet(1, self.context)
-        self.initialized = False
         self.finished = False
-        self.last_seq: int | None = None
+        #: simulation time the component holds (None before INIT)
+        self.t_ns: int | None = None
         self.steps = 0
         #: GID of the publisher of the INIT trigger: triggers of any other orchestrator are ignored
         self.master_gid: bytes | None = None
+        #: (stamp, monotonic start, description) of the trigger being worked on, for the heartbeat
+        self._busy: tuple[int, float, str] | None = None
+        self._stop = threading.Event()
+        self._beat = threading.Thread(target=self._heartbeat, name=f"{self.name}-heartbeat", daemon=True)
+        self._beat.start()
+        self.logger.info(
+            f"ready: component {cls.__module__}.{cls.__qualname__} as {ns}/{self.name} (pid {os.getpid()}), "
+            f"waiting for triggers on {protocol.step_topic(self.name, ns)}"
+        )
 
     # --- parameters -----------------------------------------------------------------------
 
@@ -188,72 +215,111 @@ class ComponentNode:
 
     # --- the protocol ---------------------------------------------------------------------
 
-    def _ack(self, seq: int, status: int) -> None:
-        self._done_msg.data = [int(seq), int(status)]
-        self.done_pub.publish(self._done_msg)
+    def _heartbeat(self) -> None:
+        """While a trigger takes longer than HEARTBEAT_S: a heartbeat every HEARTBEAT_S, a log line every 10 s."""
+        period = protocol.HEARTBEAT_S
+        logged = 0.0
+        while not self._stop.wait(period):
+            busy = self._busy
+            if busy is None:
+                continue
+            stamp, since, what = busy
+            now = time.monotonic()
+            if now - since < period:
+                continue
+            try:
+                self.heartbeat_pub.publish(protocol.encode_header(stamp, self.name))
+            except Exception:  # noqa: BLE001 — the node is being destroyed
+                return
+            if now - since >= 5.0 and now - logged >= 10.0:
+                self.logger.info(f"{what}: still working after {now - since:.0f} s")
+                logged = now
 
-    def _fail(self, seq: int, reason: str) -> None:
-        self.logger.error(f"step {seq}: {reason}")
-        self.error_pub.publish(self._string(data=f"seq {seq}: {reason}"))
-        self._ack(seq, protocol.STATUS_FAILED)
+    def _fail(self, stamp: int, what: str, reason: str) -> None:
+        self.logger.error(f"{what}: {reason}")
+        self.error_pub.publish(self._string(data=f"{what}: {reason}"))
 
     def _wait_matched(self) -> None:
-        """Before the first outputs: wait (bounded) until every writer has a matched reader."""
+        """Before the first answer: wait (bounded) until the orchestrator's readers of state and error matched.
+
+        The signal topics are not waited for: their subscribers (ROS tools) may never come.
+        """
         deadline = time.monotonic() + self.match_timeout_s
-        pubs = [*self.publishers, self.done_pub, self.error_pub]
+        pubs = [self.state_pub, self.error_pub]
         while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in pubs):
             time.sleep(0.005)
 
-    def _on_trigger_cb(self, msg, info) -> None:
-        self.on_trigger(msg, info)
+    def _reset(self) -> None:
+        """After TERMINATE of a stand-alone node: a fresh component for the next INIT."""
+        self.component = self.cls(**self.parameters)
+        self.t_ns = None
+        self.master_gid = None
+        self.steps = 0
 
-    def on_trigger(self, msg, info=None) -> None:
-        """Handle one ``/edt/C/step`` message (``info``: its rmw message info, for the publisher GID)."""
-        data = msg.data
-        seq = int(data[0]) if len(data) else 0
-        gid = publisher_gid(info)
-        if len(data) > 1 and int(data[1]) != protocol.PHASE_INIT and None not in (gid, self.master_gid):
-            if gid != self.master_gid:
-                self.logger.warning(f"ignoring trigger seq {seq} of another orchestrator (not the one of INIT)")
-                return
+    def on_trigger(self, data: bytes, info=None) -> None:
+        """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
         try:
-            trig = protocol.decode_trigger(self.layout, data)
+            trig = protocol.decode_trigger(self.inputs, data)
         except protocol.ProtocolError as exc:
-            self._fail(seq, f"bad trigger: {exc}")
+            self._fail(0, "trigger", f"bad trigger: {exc}")
             return
-        if trig.phase == protocol.PHASE_INIT:
-            self.master_gid = gid
+        gid = publisher_gid(info)
+        if trig.phase != protocol.PHASE_INIT and None not in (gid, self.master_gid) and gid != self.master_gid:
+            self.logger.warning(f"ignoring a {trig.phase} trigger of another orchestrator (not the one of INIT)")
+            return
+        stamp = trig.stamp_ns
+        what = f"{trig.phase} to t = {stamp / NS_PER_S:.9g} s"
         if trig.phase == protocol.PHASE_TERMINATE:
             self.component.terminate()
-            self.finished = True
-            self._ack(trig.seq, protocol.STATUS_OK)
+            self.logger.info(f"terminate after {self.steps} steps")
+            if self.standalone:
+                self._reset()
+                self.logger.info("run over; waiting for the next init trigger")
+            else:
+                self.finished = True
             return
         c = self.component
+        self._busy = (stamp, time.monotonic(), what)
         try:
             if trig.phase == protocol.PHASE_INIT:
+                self.master_gid = gid
+                self.logger.info(f"{what}")
                 self._wait_matched()
                 c.set_inputs(trig.inputs)
-                c.initialize(trig.t_ns)
-                self.initialized = True
+                c.initialize(stamp)
+                self._prepare(stamp)
             else:
-                if not self.initialized:
-                    raise StepError(self.name, trig.t_ns, f"STEP trigger {trig.seq} before the INIT trigger")
+                if self.t_ns is None:
+                    raise StepError(self.name, stamp, "step trigger before the init trigger")
+                if stamp <= self.t_ns:
+                    raise StepError(self.name, stamp, f"step trigger to t = {stamp} ns is not after t = {self.t_ns} ns")
                 c.set_inputs(trig.inputs)
-                c.step(trig.t_ns, trig.dt_ns)
+                c.step(self.t_ns, stamp - self.t_ns)
             outputs = c.get_outputs()
-            stamp = trig.stamp_ns
             for name, encode, publish in self._pub_out:
                 publish(encode(outputs[name], stamp))
+            state = self.outputs.state.encode(stamp, self.outputs.doubles(outputs))
         except (StepError, GarbageError) as exc:
-            self._fail(trig.seq, str(exc))
+            self._fail(stamp, what, str(exc))
             return
         except Exception as exc:  # noqa: BLE001 — report any failure of the component, keep serving
             self.logger.error(traceback.format_exc())
-            self._fail(trig.seq, f"{type(exc).__name__}: {exc}")
+            self._fail(stamp, what, f"{type(exc).__name__}: {exc}")
             return
-        self.last_seq = trig.seq
+        finally:
+            self._busy = None
+        self.t_ns = stamp
         self.steps += 1
-        self._ack(trig.seq, protocol.STATUS_OK)
+        self.state_pub.publish(state)
+
+    def _prepare(self, t0_ns: int) -> None:
+        if self.prepare_until_ns <= t0_ns:
+            return
+        t = time.monotonic()
+        self.logger.info(f"preparing the steps up to t = {self.prepare_until_ns / NS_PER_S:.9g} s")
+        for line in self.component.prepare(self.prepare_until_ns):
+            self.logger.info(f"prepared {line}")
+        self.logger.info(f"prepared in {time.monotonic() - t:.1f} s")
 
     def spin(self) -> int:
         """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death."""
@@ -265,7 +331,7 @@ class ComponentNode:
         last_service = 0.0
         ctx = self.context
         while ctx.ok() and not self.finished:
-            got = take(self.step_sub) if ws.wait(step_sub, slice_ns) else None
+            got = take(self.step_sub, True) if ws.wait(step_sub, slice_ns) else None
             if got is not None:
                 self.on_trigger(*got)
             now = time.monotonic()
@@ -278,6 +344,8 @@ class ComponentNode:
         return EXIT_OK
 
     def destroy(self) -> None:
+        self._stop.set()
+        self._beat.join(timeout=2.0)
         try:
             self.executor.remove_node(self.node)
             self.executor.shutdown(timeout_sec=0)
@@ -295,35 +363,57 @@ def build_parser(prog: str, generic: bool) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=prog,
         description="Run one edtsim component as a ROS 2 node speaking the lockstep protocol "
-        "(docs/ros2-protocol.md). ROS arguments go after --ros-args.",
+        "(docs/ros2-protocol.md). ROS arguments go after --ros-args. Started by hand (not by "
+        "'edtsim run'), the node serves one run after the other until Ctrl-C / SIGTERM.",
         epilog="examples:\n  edtsim node tether --params-file tether.yaml\n"
         "  python -m ros2_nodes.tether --ros-args -p length:=15000.0 --log-level warn\n"
+        "  edtsim node environment --namespace /edt2 --prepare-until 86400\n"
         "  edtsim node controller --describe",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     if generic:
         p.add_argument("--component-class", required=True, metavar="NAME|MODULE:CLASS", help="component to serve")
-    p.add_argument("--params-file", action="append", default=[], metavar="FILE", help="ROS 2 parameters YAML file")
-    p.add_argument("--namespace", default=NAMESPACE, help=f"node namespace (default {NAMESPACE})")
+    p.add_argument(
+        "--params-file", action="append", default=[], metavar="FILE", help="ROS 2 parameters YAML file (repeatable)"
+    )
+    p.add_argument(
+        "--namespace",
+        default=NAMESPACE,
+        help=f"namespace of the run to join (default {NAMESPACE}); outside {NAMESPACE} the node's /clock is "
+        "remapped to NAMESPACE/clock",
+    )
     p.add_argument(
         "--match-timeout",
         type=float,
         default=10.0,
         metavar="S",
-        help="at INIT, wait at most S s for the orchestrator to match every output (default 10)",
+        help="at the init trigger, wait at most S s until the orchestrator's readers of the state and error "
+        "topics are matched (default 10; the signal topics are never waited for)",
     )
-    p.add_argument("--describe", action="store_true", help="print the node's topics and trigger layout, then exit")
+    p.add_argument(
+        "--prepare-until",
+        type=float,
+        default=0.0,
+        metavar="T",
+        help="at the init trigger, do the set-up the steps up to simulation time T s need (e.g. the environment's "
+        "day grids) before answering (default 0: none); 'edtsim run' passes the run's end",
+    )
+    p.add_argument("--describe", action="store_true", help="print the node's topics and message layouts, then exit")
     return p
 
 
-def describe(cls: type[Component]) -> str:
-    lines = [f"node {NAMESPACE}/{cls.name} (component {cls.__module__}.{cls.__qualname__})", "", "publishes:"]
-    lines += [f"  {s.topic}  {s.msg_type}  [{s.signal.unit or '-'}]" for s in topics_for(cls)]
-    lines.append(f"  {protocol.done_topic(cls.name)}  {protocol.DONE_TYPE}")
-    lines.append(f"  {protocol.error_topic(cls.name)}  {protocol.ERROR_TYPE}")
-    lines += ["subscribes:", f"  {protocol.step_topic(cls.name)}  {protocol.STEP_TYPE}", "", "trigger layout:"]
-    lines.append("  data[0..3] = seq, phase (0 INIT, 1 STEP, 2 TERMINATE), t_ns, dt_ns")
-    lines += [f"  data[{i}] = {n}  {k}  [{u}]" for i, n, k, u, _ in protocol.InputLayout(cls).rows()]
+def describe(cls: type[Component], namespace: str = NAMESPACE) -> str:
+    ns = namespace
+    lines = [f"node {ns}/{cls.name} (component {cls.__module__}.{cls.__qualname__})", "", "publishes:"]
+    lines += [f"  {protocol.signal_topic(s.topic, ns)}  {s.msg_type}  [{s.signal.unit or '-'}]" for s in topics_for(cls)]
+    lines.append(f"  {protocol.state_topic(cls.name, ns)}  {protocol.STATE_TYPE}  (the acknowledgement)")
+    lines.append(f"  {protocol.heartbeat_topic(cls.name, ns)}  {protocol.HEARTBEAT_TYPE}")
+    lines.append(f"  {protocol.error_topic(cls.name, ns)}  {protocol.ERROR_TYPE}")
+    lines += ["subscribes:", f"  {protocol.step_topic(cls.name, ns)}  {protocol.TRIGGER_TYPE}", ""]
+    lines.append("trigger: header.stamp = time to reach, header.frame_id = init | step | terminate, name/position:")
+    lines += [f"  [{i}] {n}  {k}  [{u}]" for i, n, k, u, _ in protocol.InputLayout(cls).rows()]
+    lines.append("state: header.stamp = time of the values, header.frame_id = " + cls.name + ", name/position:")
+    lines += [f"  [{i}] {n}  {k}  [{u}]" for i, n, k, u, _ in protocol.OutputLayout(cls).rows()]
     lines += ["", "parameters:"]
     lines += [f"  {s.name} = {s.start!r}  [{s.unit or '-'}]  {s.description}" for s in cls.parameters().values()]
     return "\n".join(lines)
@@ -355,13 +445,20 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
     except (EdtsimError, ImportError, AttributeError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    try:
+        namespace = protocol.check_namespace(opts.namespace)
+    except protocol.ProtocolError as exc:
+        print(f"{prog}: error: --namespace: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if opts.describe:
-        print(describe(cls))
+        print(describe(cls, namespace))
         return EXIT_OK
     ros_argv = list(argv)
-    if opts.params_file:  # before the user's own --ros-args, so that those override them
-        files = [a for f in opts.params_file for a in ("--params-file", f)]
-        ros_argv = [argv[0], "--ros-args", *files, "--", *argv[1:]]
+    ours_first = [a for f in opts.params_file for a in ("--params-file", f)]
+    if namespace != NAMESPACE:
+        ours_first += ["-r", f"/clock:={protocol.clock_topic(namespace)}"]
+    if ours_first:  # before the user's own --ros-args, so that those override them
+        ros_argv = [argv[0], "--ros-args", *ours_first, "--", *argv[1:]]
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     from rclpy.context import Context
@@ -376,7 +473,13 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # SIGTERM (also PR_SET_PDEATHSIG) ends cleanly
         signal.signal(signal.SIGTERM, _interrupt)
     try:
-        node = ComponentNode(cls, context=context, namespace=opts.namespace, match_timeout_s=opts.match_timeout)
+        node = ComponentNode(
+            cls,
+            context=context,
+            namespace=namespace,
+            match_timeout_s=opts.match_timeout,
+            prepare_until_s=opts.prepare_until,
+        )
         return node.spin()
     except ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

@@ -71,9 +71,9 @@ from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
 from edtwire import cdr
 from edtwire.msgdefs import message_class
-from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
+from edtwire.topics import CLOCK_TYPE
 from ros2_nodes import protocol
-from ros2_nodes.msgs import GarbageError, OutputCodec
+from ros2_nodes.msgs import GarbageError
 from ros2_nodes.node import NAMESPACE, PARENT_ENV
 from ros2_nodes.qos import clock_qos, protocol_qos, signal_qos
 from ros2_nodes.rclpy_compat import SubscriptionWaitSet, publisher_gid, take
@@ -87,6 +87,8 @@ DEFAULT_STARTUP_TIMEOUT_S = 60.0
 DEFAULT_EXTERNAL_TIMEOUT_S = 60.0
 DEFAULT_TERMINATE_TIMEOUT_S = 2.0
 POLL_S = 0.05
+#: how long the start watches the graph for another run in the same namespace (s)
+DISCOVERY_GRACE_S = 1.0
 RMW_DEFAULT = "rmw_fastrtps_cpp"
 
 
@@ -160,6 +162,11 @@ class NodeProcess:
                 return f"killed by signal {-rc}"
         return f"exited with code {rc}"
 
+    def last_log_line(self) -> str:
+        """The last non-empty line of the node's log ("" if none)."""
+        tail = self.log_tail(1)
+        return tail[len("    | ") :] if tail else ""
+
     def log_tail(self, lines: int = 8) -> str:
         try:
             self._log.flush()
@@ -213,48 +220,42 @@ class _Endpoint:
     """The orchestrator's view of one component node."""
 
     def __init__(self, graph: Ros2Graph, name: str, cls: type[Component], external: bool) -> None:
-        node = graph.node
+        node, ns = graph.node, graph.namespace
         self.name = name
         self.cls = cls
         self.external = external
         self.process: NodeProcess | None = None
-        self.layout = protocol.InputLayout(cls)
-        self.codecs = [OutputCodec(spec) for spec in topics_for(cls)]
-        sq = signal_qos()
-        self.out_subs = [
-            node.create_subscription(message_class(c.msg_type), c.topic, _ignore, sq, raw=True) for c in self.codecs
-        ]
-        multi = message_class(protocol.STEP_TYPE)
+        self.inputs = protocol.InputLayout(cls)
+        self.outputs = protocol.OutputLayout(cls)
         pq = protocol_qos()
-        self.step_pub = node.create_publisher(multi, protocol.step_topic(name), pq)
-        self.done_sub = node.create_subscription(multi, protocol.done_topic(name), _ignore, pq)
-        self.err_sub = node.create_subscription(
-            message_class(protocol.ERROR_TYPE), protocol.error_topic(name), _ignore, pq
+        joint = message_class(protocol.STATE_TYPE)
+        self.step_pub = node.create_publisher(joint, protocol.step_topic(name, ns), pq)
+        self.state_sub = node.create_subscription(joint, protocol.state_topic(name, ns), _ignore, pq, raw=True)
+        self.heartbeat_sub = node.create_subscription(
+            message_class(protocol.HEARTBEAT_TYPE), protocol.heartbeat_topic(name, ns), _ignore, pq, raw=True
         )
-        self.step_msg = multi()
-        self.ws = SubscriptionWaitSet(len(self.out_subs) + 1, graph.context)
+        self.err_sub = node.create_subscription(
+            message_class(protocol.ERROR_TYPE), protocol.error_topic(name, ns), _ignore, pq
+        )
+        self.ws = SubscriptionWaitSet(3, graph.context)
         self.terminated = False
         self.fault: str | None = None
-        #: publisher GID of every output topic (and the acknowledgement), learnt at INIT
-        self.gids: list[bytes | None] = [None] * (len(self.codecs) + 1)
+        #: publisher GID of the state topic, learnt at INIT
+        self.state_gid: bytes | None = None
+        #: time.monotonic() of the last heartbeat (None: none in this run)
+        self.last_heartbeat: float | None = None
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
         miss = []
         if self.step_pub.get_subscription_count() < 1:
-            miss.append(f"a subscriber of {protocol.step_topic(self.name)}")
-        if self.done_sub.get_publisher_count() < 1:
-            miss.append(f"a publisher of {protocol.done_topic(self.name)}")
-        absent = [c.topic for c, s in zip(self.codecs, self.out_subs) if s.get_publisher_count() < 1]
-        if absent:
-            miss.append(f"publishers of {len(absent)} output topics (e.g. {absent[0]})")
+            miss.append(f"a subscriber of {self.step_pub.topic_name}")
+        if self.state_sub.get_publisher_count() < 1:
+            miss.append(f"a publisher of {self.state_sub.topic_name}")
         return miss
 
     def duplicated_endpoints(self) -> list[str]:
-        dup = [c.topic for c, s in zip(self.codecs, self.out_subs) if s.get_publisher_count() > 1]
-        if self.done_sub.get_publisher_count() > 1:
-            dup.append(protocol.done_topic(self.name))
-        return dup
+        return [self.state_sub.topic_name] if self.state_sub.get_publisher_count() > 1 else []
 
 
 def _ignore(_msg) -> None:  # subscriptions are read through wait sets, never by an executor
@@ -299,7 +300,15 @@ class Ros2Graph:
     check_source_time:
         Reject samples published before their trigger (DDS ``source_timestamp``).
     node_log_level:
-        ``--log-level`` of the nodes.
+        ``--log-level`` of the nodes (``info``: a few lines per run, and a line every 10 s of a
+        long trigger; the last one is quoted when a node hangs).
+    namespace:
+        ROS namespace of the run (default ``/edt``): its orchestrator ``NS/orchestrator``, its
+        nodes ``NS/C``, its clock ``/clock`` (``NS/clock`` outside ``/edt``).  A namespace
+        in use by another run's orchestrator on the domain is refused at start.
+    prepare_until_s:
+        Simulation time (s) the nodes prepare for at INIT (``--prepare-until``; make_handles
+        passes the scenario's end): e.g. every day grid the run needs is built then.
     discovery_range:
         ``ROS_AUTOMATIC_DISCOVERY_RANGE`` for this process and the nodes.
     python:
@@ -320,9 +329,11 @@ class Ros2Graph:
         terminate_timeout_s: float = DEFAULT_TERMINATE_TIMEOUT_S,
         log_dir: str | Path | None = None,
         check_source_time: bool = True,
-        node_log_level: str = "warn",
+        node_log_level: str = "info",
         discovery_range: str = "LOCALHOST",
         python: str | None = None,
+        namespace: str = NAMESPACE,
+        prepare_until_s: float = 0.0,
     ) -> None:
         self.classes = dict(classes)
         self.parameters = {k: dict(v) for k, v in parameters.items()}
@@ -343,6 +354,12 @@ class Ros2Graph:
         ):
             if not (isinstance(value, (int, float)) and 0 < float(value) < 1e6):
                 problems.append(f"{key} = {value!r}: must be a number of seconds > 0")
+        try:
+            self.namespace = protocol.check_namespace(namespace)
+        except protocol.ProtocolError as exc:
+            problems.append(f"namespace: {exc}")
+        if not (isinstance(prepare_until_s, (int, float)) and 0 <= float(prepare_until_s) < 1e12):
+            problems.append(f"prepare_until_s = {prepare_until_s!r}: must be a simulation time in s ≥ 0")
         if problems:
             raise Ros2TransportError("invalid ROS 2 transport options:\n" + "\n".join(f"  - {p}" for p in problems))
         self.external = tuple(n for n in self.classes if n in ext)
@@ -353,6 +370,7 @@ class Ros2Graph:
         self.terminate_timeout_s = float(terminate_timeout_s)
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
+        self.prepare_until_s = float(prepare_until_s)
         self.discovery_range = discovery_range
         self.python = python or sys.executable
         self._own_log_dir = log_dir is None
@@ -386,6 +404,7 @@ class Ros2Graph:
             cmd = [self.python, "-m", f"ros2_nodes.{name}"]
         else:
             cmd = [self.python, "-m", "ros2_nodes.node", "--component-class", f"{cls.__module__}:{cls.__qualname__}"]
+        cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]
         return [*cmd, "--ros-args", "--params-file", str(params_path), "--log-level", self.node_log_level]
 
     def start(self) -> Ros2Graph:
@@ -408,9 +427,11 @@ class Ros2Graph:
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
             self.node = rclpy.create_node(
-                "orchestrator", namespace=NAMESPACE, context=self.context, start_parameter_services=False
+                "orchestrator", namespace=self.namespace, context=self.context, start_parameter_services=False
             )
-            self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), CLOCK_TOPIC, clock_qos())
+            self._refuse_taken_namespace()
+            clock = protocol.clock_topic(self.namespace)
+            self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), clock, clock_qos())
             for name, cls in self.classes.items():
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
             env = self._env()
@@ -418,13 +439,30 @@ class Ros2Graph:
                 if ep.external:
                     continue
                 path = self.log_dir / f"{name}.params.yaml"
-                path.write_text(params_file_text(f"{NAMESPACE}/{name}", self.parameters.get(name, {})))
+                path.write_text(params_file_text(f"{self.namespace}/{name}", self.parameters.get(name, {})))
                 ep.process = NodeProcess(name, self._command(name, ep.cls, path), env, self.log_dir / f"{name}.log")
             self._wait_discovery()
         except BaseException:
             self.close(clean=False)
             raise
         return self
+
+    def _refuse_taken_namespace(self) -> None:
+        """Refuse at once (within DISCOVERY_GRACE_S) a namespace another run's orchestrator holds.
+
+        Nodes already in the namespace are no reason: stand-alone nodes wait there for a run
+        (``--external``); a second node of a component this run starts is refused later.
+        """
+        deadline = time.monotonic() + DISCOVERY_GRACE_S
+        me = ("orchestrator", self.namespace)
+        while time.monotonic() < deadline:
+            if self.node.get_node_names_and_namespaces().count(me) > 1:  # ours is listed too
+                raise Ros2TransportError(
+                    f"namespace {self.namespace} is taken on ROS_DOMAIN_ID {self.domain_id}: another run's "
+                    f"orchestrator {self.namespace}/orchestrator is on the graph; give this run its own "
+                    "--namespace (e.g. --namespace /edt2) or wait for the other run to end"
+                )
+            time.sleep(0.05)
 
     def _wait_discovery(self) -> None:
         t0 = time.monotonic()
@@ -479,33 +517,29 @@ class Ros2Graph:
             self.clock_pub.publish(cdr.serialize_clock(t_ns))
             self._clock_t = t_ns
 
-    def send(self, name: str, seq: int, phase: int, t_ns: int, dt_ns: int, inputs: Mapping[str, Any]) -> tuple:
-        """Publish one INIT/STEP trigger of ``name``; :meth:`collect` waits for its answer."""
+    def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any]) -> tuple:
+        """Publish one INIT/STEP trigger of ``name`` (to reach ``stamp_ns``); :meth:`collect` awaits its state."""
         ep = self.endpoints[name]
         if self.faulted:
             raise Ros2TransportError(f"the ROS 2 graph stopped after a fault; cannot step '{name}'")
-        self.publish_clock(t_ns)
-        msg = ep.step_msg
-        msg.data = protocol.encode_trigger(ep.layout, seq, phase, t_ns, dt_ns, inputs)
+        self.publish_clock(stamp_ns)
+        data = protocol.encode_trigger(ep.inputs, phase, stamp_ns, inputs)
         wall_ns = time.time_ns()
-        ep.step_pub.publish(msg)
-        stamp = t_ns + dt_ns if phase == protocol.PHASE_STEP else t_ns
+        ep.step_pub.publish(data)
         timeout = self.init_timeout_s if phase == protocol.PHASE_INIT else self.step_timeout_s
-        return (ep, seq, stamp, t_ns, timeout, wall_ns)
+        return (ep, seq, stamp_ns, timeout, wall_ns)
 
     def collect(self, pending: tuple, into: dict) -> None:
-        """Wait for every output and the acknowledgement of a trigger (outputs written into ``into``)."""
+        """Wait for the state answering a trigger (its values written into ``into``)."""
         try:
             self._await(*pending, into)
         except NodeFault:
             self.faulted = True
             raise
 
-    def exchange(
-        self, name: str, seq: int, phase: int, t_ns: int, dt_ns: int, inputs: Mapping[str, Any], into: dict
-    ) -> None:
+    def exchange(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], into: dict) -> None:
         """:meth:`send` then :meth:`collect`."""
-        self.collect(self.send(name, seq, phase, t_ns, dt_ns, inputs), into)
+        self.collect(self.send(name, seq, phase, stamp_ns, inputs), into)
 
     def _fault(self, ep: _Endpoint, t_ns: int, seq: int, kind: str, reason: str) -> NodeFault:
         where = ""
@@ -515,93 +549,75 @@ class Ros2Graph:
         ep.fault = kind
         return NodeFault(ep.name, t_ns, reason + where, seq=seq, kind=kind)
 
-    def _await(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, timeout: float, wall_ns: int, into) -> None:
-        # the timeout counts from the trigger: a deferred collect (Jacobi) does not extend it
-        pending = list(range(len(ep.codecs)))
-        codecs, subs = ep.codecs, ep.out_subs
-        acked = False
-        gids = ep.gids
-        check_time = self.check_source_time
+    def _await(self, ep: _Endpoint, seq: int, stamp: int, timeout: float, wall_ns: int, into: dict) -> None:
+        # the timeout is a bound on silence: it counts from the trigger (a deferred collect,
+        # Jacobi, does not extend it) and restarts at every heartbeat of this trigger
         deadline = time.monotonic() + timeout - (time.time_ns() - wall_ns) / NS_PER_S
-        ws = ep.ws
+        subs = [ep.state_sub, ep.err_sub, ep.heartbeat_sub]
         slice_ns = int(POLL_S * NS_PER_S)
+        ws = ep.ws
+        t_ns = stamp  # the time the step computes to: named in every fault
         while True:
-            # the acknowledgement comes last: wait for it first, then take the outputs in one
-            # sweep (one or two wake-ups per node and step instead of one per sample)
-            if not acked:
-                got = take(ep.done_sub)
-                if got is not None:
-                    gid = publisher_gid(got[1])
-                    if gid != gids[-1]:
-                        if gids[-1] is not None or seq != 0:
-                            why = f"{ep.done_sub.topic_name}: {_second_publisher}"
-                            raise self._fault(ep, t_ns, seq, "garbage", why)
-                        gids[-1] = gid
-                    ack = list(got[0].data)
-                    if len(ack) != 2 or ack[0] != seq:
-                        raise self._fault(
-                            ep, t_ns, seq, "garbage", f"acknowledgement {ack} while waiting for [seq {seq}, status]"
-                        )
-                    if ack[1] != protocol.STATUS_OK:
-                        raise self._fault(ep, t_ns, seq, "failed", self._error_text(ep, seq))
-                    acked = True
-            if acked and pending:
-                still = []
-                for i in pending:
-                    got = take(subs[i], True)
-                    if got is None:
-                        still.append(i)
-                        continue
-                    data, info = got
-                    c = codecs[i]
-                    gid = publisher_gid(info)
-                    if gid != gids[i]:
-                        if gids[i] is not None or seq != 0:
-                            raise self._fault(ep, t_ns, seq, "garbage", f"{c.topic}: {_second_publisher}")
-                        gids[i] = gid
-                    src = info.get("source_timestamp") or 0
-                    if check_time and 0 < src < wall_ns:
-                        raise self._fault(
-                            ep, t_ns, seq, "garbage", f"{c.topic}: a sample published before this step's trigger"
-                        )
-                    try:
-                        into[c.name] = c.decode(data, stamp)
-                    except GarbageError as exc:
-                        raise self._fault(ep, t_ns, seq, "garbage", str(exc)) from None
-                pending = still
-            if acked and not pending:
+            got = take(ep.state_sub, True)
+            if got is not None:
+                self._accept_state(ep, seq, stamp, wall_ns, got, into)
                 return
+            got = take(ep.err_sub)
+            if got is not None:
+                raise self._fault(ep, t_ns, seq, "failed", got[0].data)
+            got = take(ep.heartbeat_sub, True)
+            if got is not None:
+                try:
+                    beat, _ = protocol.decode_header(got[0])
+                except protocol.ProtocolError:
+                    beat = None
+                if beat == stamp:
+                    ep.last_heartbeat = time.monotonic()
+                    deadline = ep.last_heartbeat + timeout
+                continue
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise self._fault(ep, t_ns, seq, "hung", self._missing(ep, pending, acked, timeout))
-            waiting = [subs[i] for i in pending] if acked else [ep.done_sub]
-            if not ws.wait(waiting, min(slice_ns, int(remaining * NS_PER_S) + 1)):
-                self._check_alive(ep, t_ns, seq, pending, acked)
+                raise self._fault(ep, t_ns, seq, "hung", self._silence(ep, timeout))
+            if not ws.wait(subs, min(slice_ns, int(remaining * NS_PER_S) + 1)):
+                self._check_alive(ep, t_ns, seq)
 
-    def _missing(self, ep: _Endpoint, pending: list[int], acked: bool, timeout: float) -> str:
-        parts = []
-        if pending:
-            names = [ep.codecs[i].name for i in pending]
-            parts.append(f"{len(names)} of {len(ep.codecs)} outputs missing ({', '.join(names[:4])}…)")
-        if not acked:
-            parts.append("no acknowledgement")
-        return f"no complete answer within {timeout:g} s: " + ", ".join(parts)
+    def _accept_state(self, ep: _Endpoint, seq: int, stamp: int, wall_ns: int, got, into: dict) -> None:
+        data, info = got
+        topic = ep.state_sub.topic_name
+        gid = publisher_gid(info)
+        if gid != ep.state_gid:
+            if ep.state_gid is not None or seq != 0:
+                raise self._fault(ep, stamp, seq, "garbage", f"{topic}: {_second_publisher}")
+            ep.state_gid = gid
+        src = info.get("source_timestamp") or 0
+        if self.check_source_time and 0 < src < wall_ns:
+            raise self._fault(ep, stamp, seq, "garbage", f"{topic}: a sample published before this step's trigger")
+        try:
+            got_stamp, values = ep.outputs.state.decode(data)
+            if got_stamp != stamp:
+                raise protocol.ProtocolError(
+                    f"header.stamp {got_stamp} ns, expected {stamp} ns (the trigger's; stale or early sample)"
+                )
+            into.update(ep.outputs.decode(values))
+        except (protocol.ProtocolError, GarbageError) as exc:
+            raise self._fault(ep, stamp, seq, "garbage", f"{topic}: {exc}") from None
 
-    def _check_alive(self, ep: _Endpoint, t_ns: int, seq: int, pending, acked) -> None:
+    def _silence(self, ep: _Endpoint, timeout: float) -> str:
+        beat = "no heartbeat" if ep.last_heartbeat is None else (
+            f"last heartbeat {time.monotonic() - ep.last_heartbeat:.1f} s ago"
+        )
+        text = f"no state, no error and no heartbeat for {timeout:g} s ({beat})"
+        if ep.process is not None:
+            last = ep.process.last_log_line()
+            text += f"; the node's last log line: {last!r}" if last else "; the node logged nothing"
+        return text
+
+    def _check_alive(self, ep: _Endpoint, t_ns: int, seq: int) -> None:
         if ep.process is not None:
             if ep.process.poll() is not None:
                 raise self._fault(ep, t_ns, seq, "died", f"process {ep.process.describe_exit()}")
-        elif ep.done_sub.get_publisher_count() < 1:
-            raise self._fault(ep, t_ns, seq, "died", f"external node left the graph ({ep.done_sub.topic_name})")
-
-    def _error_text(self, ep: _Endpoint, seq: int) -> str:
-        deadline = time.monotonic() + 1.0
-        while time.monotonic() < deadline:
-            got = take(ep.err_sub)
-            if got is not None:
-                return got[0].data
-            time.sleep(0.005)
-        return f"node reported status 1 for seq {seq} (no reason on {protocol.error_topic(ep.name)})"
+        elif ep.state_sub.get_publisher_count() < 1:
+            raise self._fault(ep, t_ns, seq, "died", f"external node left the graph ({ep.state_sub.topic_name})")
 
     # --- end ------------------------------------------------------------------------------
 
@@ -612,8 +628,7 @@ class Ros2Graph:
         for ep in self.endpoints.values():
             if ep.external or (ep.process is not None and ep.process.poll() is None):
                 with contextlib.suppress(Exception):
-                    ep.step_msg.data = protocol.encode_trigger(ep.layout, 0, protocol.PHASE_TERMINATE, 0, 0)
-                    ep.step_pub.publish(ep.step_msg)
+                    ep.step_pub.publish(protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0))
 
     def end_component(self, name: str) -> None:
         """Terminate one node: TERMINATE (to all at the first call), then end our process by PID."""
@@ -697,7 +712,7 @@ class Ros2Handle:
         self._finish()
         self._seq = 0
         self._t_ns = int(t0_ns)
-        self.graph.exchange(self.name, 0, protocol.PHASE_INIT, int(t0_ns), 0, self._inputs, self._outputs)
+        self.graph.exchange(self.name, 0, protocol.PHASE_INIT, int(t0_ns), self._inputs, self._outputs)
         self._initialized = True
 
     def step(self, t_ns: int, dt_ns: int) -> None:
@@ -713,8 +728,8 @@ class Ros2Handle:
             raise StepError(self.name, t_ns, "step() before initialize()")
         self._seq += 1
         self._t_ns = int(t_ns)
-        step = protocol.PHASE_STEP
-        self._pending = self.graph.send(self.name, self._seq, step, int(t_ns), int(dt_ns), self._inputs)
+        stamp = int(t_ns) + int(dt_ns)
+        self._pending = self.graph.send(self.name, self._seq, protocol.PHASE_STEP, stamp, self._inputs)
 
     def _finish(self) -> None:
         pending, self._pending = self._pending, None
@@ -768,6 +783,7 @@ def make_handles(
         {n: classes[n] for n in names},
         {n: scenario.params_of(n) for n in names},
         external=external,
+        prepare_until_s=scenario.end_s,
         **options,
     ).start()
     return {n: Ros2Handle(graph, n) for n in names}
@@ -786,5 +802,6 @@ _GRAPH_OPTIONS = frozenset(
         "node_log_level",
         "discovery_range",
         "python",
+        "namespace",
     }
 )
