@@ -92,52 +92,53 @@ def end_process(proc: subprocess.Popen) -> None:
             proc.wait(timeout=5)
 
 
-#: plain-rclpy node for the toy component ``sig`` (no inputs; outputs r, n, flag, v_eci, w_body);
-#: argv[1] = fault (none | nan | frame | stamp | ack | silent), argv[2] = seq at which to inject it
+#: plain-rclpy node for the toy component ``sig`` (no inputs; outputs r, n, flag, v_eci, w_body),
+#: written from docs/ros2-protocol.md alone; argv[1] = fault (none | nan | frame | stamp | names |
+#: silent | error), argv[2] = the trigger (0 = init, k = the k-th step) at which to inject it
 FAKE_SIG_NODE = r"""
-import math, struct, sys, time
+import math, sys, time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
-from std_msgs.msg import Bool, Float64, Int32, UInt64MultiArray
-from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 fault, at = sys.argv[1], int(sys.argv[2])
 Q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                durability=DurabilityPolicy.VOLATILE)
+NAMES = ["r", "n", "flag", "v_eci.x", "v_eci.y", "v_eci.z", "w_body.x", "w_body.y", "w_body.z"]
 rclpy.init()
 node = rclpy.create_node("sig", namespace="/edt")
-pub = {n: node.create_publisher(t, f"/edt/sig/{n}", Q) for n, t in
-       (("r", Float64), ("n", Int32), ("flag", Bool), ("v_eci", Vector3Stamped), ("w_body", Vector3Stamped))}
-done = node.create_publisher(UInt64MultiArray, "/edt/sig/step_done", Q)
+state = node.create_publisher(JointState, "/edt/sig/state", Q)
+error = node.create_publisher(String, "/edt/sig/error", Q)
+count = [-1]
 finished = [False]
 
-def vec(t_ns, frame, x):
-    m = Vector3Stamped()
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
-    m.header.frame_id = frame
-    m.vector.x, m.vector.y, m.vector.z = x
-    return m
-
 def on_step(msg):
-    seq, phase, t, dt = msg.data[0], msg.data[1], msg.data[2], msg.data[3]
-    if phase == 2:
-        done.publish(UInt64MultiArray(data=[seq, 0])); finished[0] = True; return
-    if phase == 0:
-        while any(p.get_subscription_count() < 1 for p in [*pub.values(), done]):
+    if msg.header.frame_id == "terminate":
+        finished[0] = True
+        return
+    count[0] = seq = 0 if msg.header.frame_id == "init" else count[0] + 1
+    if seq == 0:
+        while state.get_subscription_count() < 1:
             time.sleep(0.005)
-    stamp = t + dt if phase == 1 else t
     bad = seq == at
     if bad and fault == "silent":
         return
-    pub["r"].publish(Float64(data=math.nan if bad and fault == "nan" else 1.5 * seq))
-    pub["n"].publish(Int32(data=int(seq)))
-    pub["flag"].publish(Bool(data=bool(seq % 2)))
-    pub["v_eci"].publish(vec(stamp, "ecef" if bad and fault == "frame" else "eci", (1.0, 2.0, float(seq))))
-    pub["w_body"].publish(vec(stamp - (1 if bad and fault == "stamp" else 0), "body_fixed", (0.0, 0.0, 1.0)))
-    done.publish(UInt64MultiArray(data=[seq - 1 if bad and fault == "ack" else seq, 0]))
+    if bad and fault == "error":
+        error.publish(String(data=f"fake failure at trigger {seq}"))
+        return
+    out = JointState()
+    out.header.stamp = msg.header.stamp
+    if bad and fault == "stamp":
+        out.header.stamp.nanosec += 1
+    out.header.frame_id = "sog" if bad and fault == "frame" else "sig"
+    out.name = NAMES[::-1] if bad and fault == "names" else NAMES
+    r = math.nan if bad and fault == "nan" else 1.5 * seq
+    out.position = [r, float(seq), float(seq % 2), 1.0, 2.0, float(seq), 0.0, 0.0, 1.0]
+    state.publish(out)
 
-node.create_subscription(UInt64MultiArray, "/edt/sig/step", on_step, Q)
+node.create_subscription(JointState, "/edt/sig/step", on_step, Q)
 ex = SingleThreadedExecutor(); ex.add_node(node)
 deadline = time.monotonic() + 60
 while rclpy.ok() and not finished[0] and time.monotonic() < deadline:

@@ -1,7 +1,8 @@
 """The generated nodes and the lockstep protocol.
 
-* trigger layout: exact round trip of every input value (bit patterns, booleans, integers,
-  negative times) — a Hypothesis property — and clear errors for malformed triggers;
+* trigger (``sensor_msgs/JointState``: stamp, phase in frame_id, input names and values):
+  exact round trip of every input value — a Hypothesis property — and clear errors for
+  malformed triggers and states;
 * the CDR bytes the nodes publish are the bytes rclpy's own serialiser produces for the
   standard messages, and the orchestrator's decoder rejects garbage;
 * a node declares every component parameter as a read-only, documented ROS parameter,
@@ -54,20 +55,18 @@ def _value_strategy(sig):
 def _trigger_case(draw):
     cls = draw(st.sampled_from(list(CLASSES.values())))
     values = {n: draw(_value_strategy(s)) for n, s in cls.input_signals().items()}
-    t = draw(st.integers(-(2**62), 2**62))
-    dt = draw(st.integers(1, 2**40))
-    return cls, values, t, dt
+    stamp = draw(st.integers(-(2**40), 2**60))
+    return cls, values, stamp
 
 
 @settings(max_examples=200, deadline=None)
-@given(_trigger_case(), st.integers(0, 2**40))
-def test_trigger_round_trip_is_exact_for_every_input(case, seq):
-    cls, values, t, dt = case
+@given(_trigger_case(), st.sampled_from([protocol.PHASE_INIT, protocol.PHASE_STEP]))
+def test_trigger_round_trip_is_exact_for_every_input(case, phase):
+    cls, values, stamp = case
     layout = protocol.InputLayout(cls)
-    data = protocol.encode_trigger(layout, seq, protocol.PHASE_STEP, t, dt, values)
-    assert len(data) == 4 + layout.n_slots and all(0 <= x < 2**64 for x in data)
+    data = protocol.encode_trigger(layout, phase, stamp, values)
     trig = protocol.decode_trigger(layout, data)
-    assert (trig.seq, trig.phase, trig.t_ns, trig.dt_ns, trig.stamp_ns) == (seq, protocol.PHASE_STEP, t, dt, t + dt)
+    assert (trig.phase, trig.stamp_ns) == (phase, stamp)
     assert set(trig.inputs) == set(values)
     for name, v in values.items():
         got = trig.inputs[name]
@@ -81,38 +80,74 @@ def test_trigger_round_trip_is_exact_for_every_input(case, seq):
             assert _bits(got) == _bits(v)  # -0.0, NaN payloads and subnormals included
 
 
-def test_trigger_layout_follows_the_declaration_order():
-    layout = protocol.InputLayout(CLASSES["tether"])
-    inputs = [s for s in CLASSES["tether"].SIGNALS if s.causality is Causality.INPUT]
+def test_trigger_and_state_names_follow_the_declaration_order():
+    cls = CLASSES["tether"]
+    layout = protocol.InputLayout(cls)
+    inputs = [s for s in cls.SIGNALS if s.causality is Causality.INPUT]
     assert [s.name for s in layout.fields] == [s.name for s in inputs]
     assert layout.n_slots == sum(s.size for s in inputs)
-    assert [s.offset for s in layout.fields] == [sum(x.size for x in inputs[:i]) for i in range(len(inputs))]
+    assert layout.names[:3] == ["r_eci.x", "r_eci.y", "r_eci.z"]
+    outputs = protocol.OutputLayout(cls)
+    assert [f.name for f in outputs.fields] == list(cls.output_signals())
+    assert outputs.state.frame_id == "tether"
 
 
 def test_malformed_triggers_are_rejected_with_the_reason():
     layout = protocol.InputLayout(CLASSES["controller"])
     values = {n: s.start for n, s in CLASSES["controller"].input_signals().items()}
-    good = protocol.encode_trigger(layout, 1, protocol.PHASE_STEP, 0, 10, values)
-    with pytest.raises(protocol.ProtocolError, match="a trigger has 11 elements"):
-        protocol.decode_trigger(layout, good[:-1])
-    with pytest.raises(protocol.ProtocolError, match="unknown phase 7"):
-        protocol.decode_trigger(layout, [1, 7, *good[2:]])
-    with pytest.raises(protocol.ProtocolError, match="dt_ns = 0"):
-        protocol.decode_trigger(layout, [1, protocol.PHASE_STEP, 0, 0, *good[4:]])
-    bad_bool = list(good)
-    bad_bool[4] = _bits(0.5)  # in_eclipse is the first input
-    with pytest.raises(protocol.ProtocolError, match="in_eclipse: boolean slot holds 0.5"):
-        protocol.decode_trigger(layout, bad_bool)
-    assert protocol.from_u64(protocol.to_u64(-5)) == -5
-    with pytest.raises(protocol.ProtocolError):
-        protocol.to_u64(2**63)
+    good = protocol.encode_trigger(layout, protocol.PHASE_STEP, 10, values)
+    with pytest.raises(protocol.ProtocolError, match="truncated"):
+        protocol.decode_trigger(layout, good[:-12])
+    with pytest.raises(protocol.ProtocolError, match="'jump' is not a phase"):
+        protocol.decode_trigger(layout, protocol.NamedValues("jump", layout.names).encode(10, [0.0] * layout.n_slots))
+    with pytest.raises(protocol.ProtocolError, match="expected the inputs"):
+        protocol.decode_trigger(layout, protocol.NamedValues("step", ["a"]).encode(10, [0.0]))
+    flat = layout.doubles(values)
+    flat[0] = 0.5  # in_eclipse is the first input
+    with pytest.raises(protocol.ProtocolError, match="in_eclipse: boolean holds 0.5"):
+        protocol.decode_trigger(layout, layout.trigger["step"].encode(10, flat))
+    with pytest.raises(protocol.ProtocolError, match="unknown phase"):
+        protocol.encode_trigger(layout, "jump", 0, values)
+    assert protocol.decode_trigger(layout, protocol.encode_trigger(layout, "terminate", 5)).phase == "terminate"
+
+
+def test_the_orchestrator_decoder_of_the_state_rejects_garbage():
+    out = protocol.OutputLayout(CLASSES["controller"])
+    values = {n: s.start for n, s in CLASSES["controller"].output_signals().items()}
+    flat = out.doubles(values)
+    stamp, got = out.state.decode(out.state.encode(7, flat))
+    assert stamp == 7 and out.decode(got) == values
+    bad = list(flat)
+    bad[1] = math.nan  # setpoint_cmd
+    with pytest.raises(protocol.ProtocolError, match="non-finite value of setpoint_cmd"):
+        out.decode(bad)
+    bad = list(flat)
+    bad[0] = 2.5  # mode
+    with pytest.raises(protocol.ProtocolError, match="mode: integer holds 2.5"):
+        out.decode(bad)
+    with pytest.raises(protocol.ProtocolError, match="header.frame_id 'tether', expected 'controller'"):
+        out.state.decode(protocol.NamedValues("tether", out.names).encode(7, flat))
+    with pytest.raises(protocol.ProtocolError, match="name"):
+        out.state.decode(protocol.NamedValues("controller", out.names[::-1]).encode(7, flat))
+    with pytest.raises(protocol.ProtocolError, match="not a CDR payload"):
+        out.state.decode(b"\x07\x07\x00\x00")
+    assert protocol.decode_header(protocol.encode_header(-3, "tether")) == (-3, "tether")
+
+
+def test_namespaces_are_checked_and_place_every_topic():
+    assert protocol.check_namespace("edt2") == "/edt2"
+    with pytest.raises(protocol.ProtocolError, match="namespace '/2x'"):
+        protocol.check_namespace("/2x")
+    assert protocol.step_topic("orbit", "/a/b") == "/a/b/orbit/step"
+    assert protocol.signal_topic("/edt/orbit/r_eci", "/a") == "/a/orbit/r_eci"
+    assert protocol.clock_topic() == "/clock" and protocol.clock_topic("/a") == "/a/clock"
 
 
 def _spec(component: str, signal: str):
     return next(s for s in topics_for(CLASSES[component]) if s.signal.name == signal)
 
 
-def test_the_orchestrator_decoder_rejects_garbage():
+def test_the_signal_codec_rejects_garbage():
     vec = OutputCodec(_spec("tether", "f_em_eci"))
     good = vec.encode((1.0, -2.0, 3.5), 10**9)
     assert vec.decode(good, 10**9) == (1.0, -2.0, 3.5)
@@ -145,7 +180,7 @@ def test_big_endian_payloads_are_read_too():
     assert f.decode(b"\x00\x00\x00\x00" + struct.pack(">d", 2.5), 0) == 2.5
 
 
-def test_the_docs_list_the_trigger_layout_as_declared():
+def test_the_docs_list_the_trigger_and_state_layouts_as_declared():
     doc = (ROOT / "docs" / "ros2-protocol.md").read_text()
     assert protocol.markdown_layout(CLASSES) in doc, "regenerate with: python -m ros2_nodes.protocol"
 
@@ -202,6 +237,19 @@ def test_node_bytes_are_what_rclpy_serialises(ros_context):
         assert theirs[: len(ours)] == ours and len(theirs) - len(ours) < 4, spec.topic
         assert deserialize_message(ours, type(msg)) == msg
         assert codec.decode(theirs, stamp) == value
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Header
+
+    layout = protocol.InputLayout(CLASSES["power"])
+    values = {"load_power": 1.25e4, "supply_power": 0.0, "mode": 3}
+    trig = deserialize_message(protocol.encode_trigger(layout, "step", stamp, values), JointState)
+    assert (trig.header.stamp.sec, trig.header.stamp.nanosec, trig.header.frame_id) == (12, 345, "step")
+    assert list(trig.name) == ["load_power", "supply_power", "mode"] and list(trig.position) == [1.25e4, 0.0, 3.0]
+    assert protocol.decode_trigger(layout, serialize_message(trig)).inputs == values
+    head = Header(frame_id="power")
+    head.stamp.sec, head.stamp.nanosec = 12, 345
+    assert deserialize_message(protocol.encode_header(stamp, "power"), Header) == head
+    assert protocol.decode_header(serialize_message(head)) == (stamp, "power")
 
 
 @pytest.mark.ros
@@ -227,9 +275,11 @@ def test_a_node_declares_documented_read_only_parameters_and_uses_sim_time(ros_c
         pubs = {name: types for name, types in n.get_publisher_names_and_types_by_node("controller", "/edt")}
         for spec in topics_for(CLASSES["controller"]):
             assert pubs[spec.topic] == [spec.msg_type]
-        assert pubs[protocol.done_topic("controller")] == [protocol.DONE_TYPE]
+        for topic, msg_type in protocol.protocol_topics("controller").items():
+            if topic != protocol.step_topic("controller"):
+                assert pubs[topic] == [msg_type]
         subs = dict(n.get_subscriber_names_and_types_by_node("controller", "/edt"))
-        assert subs[protocol.step_topic("controller")] == [protocol.STEP_TYPE]
+        assert subs[protocol.step_topic("controller")] == [protocol.TRIGGER_TYPE]
     finally:
         node.destroy()
 
@@ -281,7 +331,7 @@ def test_main_strips_ros_arguments_before_its_own_options(capsys):
     out = capsys.readouterr().out
     for spec in topics_for(CLASSES["tether"]):
         assert f"  {spec.topic}  {spec.msg_type}" in out
-    assert "data[4] = r_eci.x" in out
+    assert "  [0] r_eci.x" in out and "state: header.stamp" in out
     assert main(["x", "--component-class", "toys:Acc", "--describe"]) == 0
     assert "/edt/acc/x" in capsys.readouterr().out
     assert main(["x", "--component-class", "toys:nothing"]) == 2

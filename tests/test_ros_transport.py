@@ -202,7 +202,12 @@ def test_a_hung_node_is_detected_within_the_step_timeout():
         orch.run()
     detected = err.value.__cause__.detected_monotonic - stopper.when
     assert err.value.component == "alg" and err.value.step == 5
-    assert "node hung during step 5" in str(err.value) and "within 1 s" in str(err.value)
+    assert "node hung during step 5" in str(err.value) and "no heartbeat for 1 s" in str(err.value)
+    fault = err.value.__cause__
+    last = str(fault).split("the node's last log line: ", 1)[1].split("' [pid", 1)[0].strip("'")
+    assert "[edt.alg]" in last
+    log = next(iter(handles.values())).graph.log_dir / "alg.log"
+    assert last in log.read_text()  # the node's log file holds the line the message quotes
     assert 1.0 <= detected < 1.5  # the step timeout, then the next 50 ms poll
     assert wait_gone([pid]) == []
 
@@ -220,11 +225,12 @@ def test_a_step_error_inside_a_node_is_reported_with_its_reason():
 @pytest.mark.parametrize(
     ("fault", "kind", "text"),
     [
-        ("nan", "garbage", "/edt/sig/r: non-finite value nan"),
-        ("frame", "garbage", "frame_id 'ecef', expected the declared 'eci'"),
-        ("stamp", "garbage", "/edt/sig/w_body: header.stamp"),
-        ("ack", "garbage", "acknowledgement [2, 0] while waiting for [seq 3"),
-        ("silent", "hung", "5 of 5 outputs missing"),
+        ("nan", "garbage", "/edt/sig/state: non-finite value of r"),
+        ("frame", "garbage", "/edt/sig/state: header.frame_id 'sog', expected 'sig'"),
+        ("stamp", "garbage", "/edt/sig/state: header.stamp 30000000001 ns, expected 30000000000 ns"),
+        ("names", "garbage", "/edt/sig/state: name ['w_body.z'"),
+        ("silent", "hung", "no state, no error and no heartbeat for 1 s (no heartbeat)"),
+        ("error", "failed", "fake failure at trigger 3"),
     ],
 )
 def test_garbage_from_an_external_node_is_detected(tmp_path, fault, kind, text):

@@ -517,8 +517,8 @@ class Ros2Graph:
             self.clock_pub.publish(cdr.serialize_clock(t_ns))
             self._clock_t = t_ns
 
-    def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any]) -> tuple:
-        """Publish one INIT/STEP trigger of ``name`` (to reach ``stamp_ns``); :meth:`collect` awaits its state."""
+    def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], t_ns: int) -> tuple:
+        """Publish one INIT/STEP trigger of ``name`` (from ``t_ns`` to ``stamp_ns``); :meth:`collect` awaits its state."""
         ep = self.endpoints[name]
         if self.faulted:
             raise Ros2TransportError(f"the ROS 2 graph stopped after a fault; cannot step '{name}'")
@@ -527,7 +527,7 @@ class Ros2Graph:
         wall_ns = time.time_ns()
         ep.step_pub.publish(data)
         timeout = self.init_timeout_s if phase == protocol.PHASE_INIT else self.step_timeout_s
-        return (ep, seq, stamp_ns, timeout, wall_ns)
+        return (ep, seq, stamp_ns, t_ns, timeout, wall_ns)
 
     def collect(self, pending: tuple, into: dict) -> None:
         """Wait for the state answering a trigger (its values written into ``into``)."""
@@ -538,8 +538,8 @@ class Ros2Graph:
             raise
 
     def exchange(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], into: dict) -> None:
-        """:meth:`send` then :meth:`collect`."""
-        self.collect(self.send(name, seq, phase, stamp_ns, inputs), into)
+        """:meth:`send` then :meth:`collect` of an INIT (``t_ns`` = ``stamp_ns``)."""
+        self.collect(self.send(name, seq, phase, stamp_ns, inputs, stamp_ns), into)
 
     def _fault(self, ep: _Endpoint, t_ns: int, seq: int, kind: str, reason: str) -> NodeFault:
         where = ""
@@ -549,18 +549,18 @@ class Ros2Graph:
         ep.fault = kind
         return NodeFault(ep.name, t_ns, reason + where, seq=seq, kind=kind)
 
-    def _await(self, ep: _Endpoint, seq: int, stamp: int, timeout: float, wall_ns: int, into: dict) -> None:
+    def _await(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, timeout: float, wall_ns: int, into) -> None:
         # the timeout is a bound on silence: it counts from the trigger (a deferred collect,
         # Jacobi, does not extend it) and restarts at every heartbeat of this trigger
         deadline = time.monotonic() + timeout - (time.time_ns() - wall_ns) / NS_PER_S
         subs = [ep.state_sub, ep.err_sub, ep.heartbeat_sub]
         slice_ns = int(POLL_S * NS_PER_S)
         ws = ep.ws
-        t_ns = stamp  # the time the step computes to: named in every fault
+        # faults name t_ns, the start of the step, as the in-process StepError does
         while True:
             got = take(ep.state_sub, True)
             if got is not None:
-                self._accept_state(ep, seq, stamp, wall_ns, got, into)
+                self._accept_state(ep, seq, stamp, t_ns, wall_ns, got, into)
                 return
             got = take(ep.err_sub)
             if got is not None:
@@ -581,17 +581,17 @@ class Ros2Graph:
             if not ws.wait(subs, min(slice_ns, int(remaining * NS_PER_S) + 1)):
                 self._check_alive(ep, t_ns, seq)
 
-    def _accept_state(self, ep: _Endpoint, seq: int, stamp: int, wall_ns: int, got, into: dict) -> None:
+    def _accept_state(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, wall_ns: int, got, into: dict) -> None:
         data, info = got
         topic = ep.state_sub.topic_name
         gid = publisher_gid(info)
         if gid != ep.state_gid:
             if ep.state_gid is not None or seq != 0:
-                raise self._fault(ep, stamp, seq, "garbage", f"{topic}: {_second_publisher}")
+                raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: {_second_publisher}")
             ep.state_gid = gid
         src = info.get("source_timestamp") or 0
         if self.check_source_time and 0 < src < wall_ns:
-            raise self._fault(ep, stamp, seq, "garbage", f"{topic}: a sample published before this step's trigger")
+            raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: a sample published before this step's trigger")
         try:
             got_stamp, values = ep.outputs.state.decode(data)
             if got_stamp != stamp:
@@ -600,7 +600,7 @@ class Ros2Graph:
                 )
             into.update(ep.outputs.decode(values))
         except (protocol.ProtocolError, GarbageError) as exc:
-            raise self._fault(ep, stamp, seq, "garbage", f"{topic}: {exc}") from None
+            raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: {exc}") from None
 
     def _silence(self, ep: _Endpoint, timeout: float) -> str:
         beat = "no heartbeat" if ep.last_heartbeat is None else (
@@ -729,7 +729,7 @@ class Ros2Handle:
         self._seq += 1
         self._t_ns = int(t_ns)
         stamp = int(t_ns) + int(dt_ns)
-        self._pending = self.graph.send(self.name, self._seq, protocol.PHASE_STEP, stamp, self._inputs)
+        self._pending = self.graph.send(self.name, self._seq, protocol.PHASE_STEP, stamp, self._inputs, int(t_ns))
 
     def _finish(self) -> None:
         pending, self._pending = self._pending, None
