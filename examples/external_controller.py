@@ -22,13 +22,14 @@ Run (then ``edtsim run SCENARIO --transport ros2 --external controller``)::
 
     python examples/external_controller.py --ros-args -p p_upper_max:=15000.0
 
-The node exits after the orchestrator's TERMINATE (``--serve-forever`` keeps it for the next run).
+The node exits after the orchestrator's TERMINATE (``--serve-forever`` keeps it for the next
+run; ``--namespace /edt2`` joins a run started with that namespace).  Its read-only
+parameter ``strategy`` says what it does; the run's summary reports it.
 """
 
 from __future__ import annotations
 
 import argparse
-import struct
 import sys
 import time
 
@@ -39,13 +40,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
-from std_msgs.msg import Float64, Int32, String, UInt64MultiArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Int32, String
 
 COMPONENT = "controller"
-# --- protocol constants (docs/ros2-protocol.md) -----------------------------------------
-INIT, STEP, TERMINATE = 0, 1, 2
-OK, FAILED = 0, 1
-#: the controller's inputs in trigger order (data[4:]); one float64 bit pattern each
+STRATEGY = "external_soc_derating"
+#: the controller's inputs: the trigger's name[] (and position[] in the same order)
 INPUTS = (
     "in_eclipse",
     "load_power",
@@ -55,7 +55,7 @@ INPUTS = (
     "state_of_charge",
     "regulator_demand",
 )
-#: the controller's outputs: topic /edt/controller/<name>, message type
+#: the controller's outputs: topic NS/controller/<name>, message type; also the state's name[]
 OUTPUTS = (
     ("mode", Int32),
     ("setpoint_cmd", Float64),
@@ -86,9 +86,10 @@ def upper_limit(soc: float, p_upper_max: float, p_upper_min: float, soc_knee: fl
 
 
 class ExternalController(Node):
-    def __init__(self, serve_forever: bool = False) -> None:
-        super().__init__(COMPONENT, namespace="/edt", parameter_overrides=[Parameter("use_sim_time", value=True)])
+    def __init__(self, serve_forever: bool = False, namespace: str = "/edt") -> None:
+        super().__init__(COMPONENT, namespace=namespace, parameter_overrides=[Parameter("use_sim_time", value=True)])
         d = ParameterDescriptor
+        self.declare_parameter("strategy", STRATEGY, d(description="what this controller does", read_only=True))
         self.declare_parameter("p_upper_max", 20.0e3, d(description="UL when the battery is not full [W]"))
         self.declare_parameter("p_upper_min", 2.0e3, d(description="UL at soc_full and above [W]"))
         self.declare_parameter("soc_knee", 0.8, d(description="derating starts above this state of charge [1]"))
@@ -101,34 +102,25 @@ class ExternalController(Node):
         self.law = p
         self.serve_forever = serve_forever
         self.finished = False
-        self.pubs = {name: (self.create_publisher(t, f"/edt/{COMPONENT}/{name}", RELIABLE), t) for name, t in OUTPUTS}
-        self.done = self.create_publisher(UInt64MultiArray, f"/edt/{COMPONENT}/step_done", RELIABLE)
-        self.error = self.create_publisher(String, f"/edt/{COMPONENT}/error", RELIABLE)
-        self.create_subscription(UInt64MultiArray, f"/edt/{COMPONENT}/step", self.on_step, RELIABLE)
+        base = f"{namespace}/{COMPONENT}"
+        self.pubs = {name: (self.create_publisher(t, f"{base}/{name}", RELIABLE), t) for name, t in OUTPUTS}
+        self.state = self.create_publisher(JointState, f"{base}/state", RELIABLE)
+        self.error = self.create_publisher(String, f"{base}/error", RELIABLE)
+        self.create_subscription(JointState, f"{base}/step", self.on_step, RELIABLE)
         self.get_logger().info(f"external controller ready, law {self.law}")
 
-    def ack(self, seq: int, status: int) -> None:
-        self.done.publish(UInt64MultiArray(data=[seq, status]))
-
-    def on_step(self, msg: UInt64MultiArray) -> None:
-        data = list(msg.data)
-        seq = data[0] if data else 0
-        if len(data) != 4 + len(INPUTS):
-            self.error.publish(String(data=f"expected {4 + len(INPUTS)} elements, got {len(data)}"))
-            self.ack(seq, FAILED)
-            return
-        phase = data[1]
-        if phase == TERMINATE:
-            self.ack(seq, OK)
+    def on_step(self, msg: JointState) -> None:
+        phase = msg.header.frame_id
+        if phase == "terminate":
             self.finished = not self.serve_forever
             return
-        # inputs: IEEE-754 bit patterns → doubles
-        values = struct.unpack(f"<{len(INPUTS)}d", struct.pack(f"<{len(INPUTS)}Q", *data[4:]))
-        u = dict(zip(INPUTS, values))
-        if phase == INIT:  # the orchestrator must be matched before the first outputs (bounded wait)
+        if list(msg.name) != list(INPUTS):
+            self.error.publish(String(data=f"trigger inputs {list(msg.name)}, expected {list(INPUTS)}"))
+            return
+        u = dict(zip(msg.name, msg.position))
+        if phase == "init":  # the orchestrator must be matched before the first answer (bounded wait)
             deadline = time.monotonic() + 10.0
-            pubs = [pub for pub, _ in self.pubs.values()] + [self.done]
-            while time.monotonic() < deadline and any(pub.get_subscription_count() < 1 for pub in pubs):
+            while time.monotonic() < deadline and self.state.get_subscription_count() < 1:
                 time.sleep(0.005)
         ul = upper_limit(u["state_of_charge"], **self.law)
         out = {
@@ -145,16 +137,20 @@ class ExternalController(Node):
         for name, value in out.items():
             pub, msg_type = self.pubs[name]
             pub.publish(msg_type(data=value))
-        self.ack(seq, OK)
+        # the acknowledgement: every output, as doubles, stamped with the trigger's time
+        state = JointState(name=list(out), position=[float(v) for v in out.values()])
+        state.header.stamp, state.header.frame_id = msg.header.stamp, COMPONENT
+        self.state.publish(state)
 
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else list(args)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--serve-forever", action="store_true", help="stay up after TERMINATE (several runs)")
+    parser.add_argument("--namespace", default="/edt", help="namespace of the run (default /edt)")
     opts = parser.parse_args(remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
-    node = ExternalController(serve_forever=opts.serve_forever)
+    node = ExternalController(serve_forever=opts.serve_forever, namespace=opts.namespace)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
