@@ -464,6 +464,7 @@ def figure_specs(category: str, anode_model: str) -> list[FigureSpec]:
 #: key figures of the summary: (label, path, unit, scale)
 KEY_FIGURES = (
     ("controller strategy", "strategy", "", None),
+    ("external components (hardware in the loop)", "run.external_components", "", None),
     ("category", "category", "", None),
     ("mean load power ⟨P⟩", "power.mean_load_W", "kW", 1e-3),
     ("battery-leveled delivered power P_D", "power.delivered_W", "kW", 1e-3),
@@ -490,6 +491,8 @@ KEY_FIGURES = (
 
 
 def _fmt(v: Any, scale: float | None = None) -> str:
+    if isinstance(v, list):
+        return ", ".join(map(str, v))
     if isinstance(v, bool) or v is None or isinstance(v, str):
         return str(v)
     if isinstance(v, (int, float)):

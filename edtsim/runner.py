@@ -156,8 +156,9 @@ def build_summary(
     transport: str,
     master: str,
     recorded: bool,
+    external: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document."""
+    """The ``summary.json`` document; ``external`` as :func:`external_components` returns it."""
     out = jsonable(dict(analysis))
     sim_s = status.t_end_s
     run: dict[str, Any] = {
@@ -189,7 +190,22 @@ def build_summary(
     out["software"] = {"name": "edtsim", "version": __version__}
     analysis_run = out.get("run") if isinstance(out.get("run"), dict) else {}
     out["run"] = {**analysis_run, **run}
+    if external:  # hardware in the loop: say which components the run did not compute itself
+        out["run"]["external_components"] = sorted(external)
+        out["run"]["external_nodes"] = {n: e.get("node") for n, e in sorted(external.items())}
+        if "controller" in external and "strategy" in out:
+            declared = external["controller"].get("declared", {}).get("strategy")
+            out["strategy"] = str(declared) if declared is not None else "external"
     return out
+
+
+def external_components(handles: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """``name → {"node", "declared"}`` of the handles served by external nodes (``handle.external``)."""
+    return {
+        n: {"node": getattr(h, "node_name", n), "declared": dict(getattr(h, "declared", {}) or {})}
+        for n, h in handles.items()
+        if getattr(h, "external", False)
+    }
 
 
 def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
@@ -229,12 +245,19 @@ def run_scenario(
 
     summary_obs = SummaryObserver(scenario, accumulator)
     final: dict[str, Any] = {}
+    handles: dict[str, Any] = {}
 
     def finalise(status: RunStatus) -> dict[str, Any]:
         if not final:
             final.update(
                 build_summary(
-                    scenario, summary_obs.summary(), status, transport=transport, master=master, recorded=recorded
+                    scenario,
+                    summary_obs.summary(),
+                    status,
+                    transport=transport,
+                    master=master,
+                    recorded=recorded,
+                    external=external_components(handles),
                 )
             )
         return final
@@ -249,6 +272,7 @@ def run_scenario(
     orchestrator = Orchestrator.from_scenario(
         scenario, transport=transport, observers=chain, master=master, **dict(transport_options or {})
     )
+    handles.update(orchestrator.handles)
     error: RunError | None = None
     try:
         status = orchestrator.run()

@@ -105,6 +105,17 @@ def test_the_graph_runs_with_the_external_controller_example(tmp_path, example):
     assert np.all(load[1:] > 0.5 * ul[1:])  # and uses it (sunlit generator, P_max ≫ UL)
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["run"]["transport"] == "ros2" and summary["run"]["status"] == "completed"
+    # hardware in the loop, said everywhere: the summary, the MCAP metadata, the report
+    assert summary["strategy"] == example.STRATEGY  # what the external node declares, not the scenario's
+    assert summary["run"]["external_components"] == ["controller"]
+    assert summary["run"]["external_nodes"] == {"controller": "/edt/controller"}
+    recorded = rec.summary()
+    assert recorded["strategy"] == example.STRATEGY and recorded["run"]["external_components"] == ["controller"]
+    from edtsim.report import key_figure_rows
+
+    rows = {label: value for label, value, _ in key_figure_rows(summary)}
+    assert rows["external components (hardware in the loop)"] == "controller"
+    assert rows["controller strategy"] == example.STRATEGY
 
 
 def test_run_options_for_the_ros2_transport():

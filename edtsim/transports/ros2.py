@@ -244,6 +244,8 @@ class _Endpoint:
         self.state_gid: bytes | None = None
         #: time.monotonic() of the last heartbeat (None: none in this run)
         self.last_heartbeat: float | None = None
+        #: an external node's own values of the component's parameters (read at start)
+        self.declared: dict[str, Any] = {}
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
@@ -442,10 +444,50 @@ class Ros2Graph:
                 path.write_text(params_file_text(f"{self.namespace}/{name}", self.parameters.get(name, {})))
                 ep.process = NodeProcess(name, self._command(name, ep.cls, path), env, self.log_dir / f"{name}.log")
             self._wait_discovery()
+            for ep in self.endpoints.values():
+                if ep.external:
+                    ep.declared = self._read_parameters(ep)
         except BaseException:
             self.close(clean=False)
             raise
         return self
+
+    def _read_parameters(self, ep: _Endpoint, timeout_s: float = 5.0) -> dict[str, Any]:
+        """The values an external node gives the component's declared parameters (its parameter services).
+
+        ``{}`` when the node has no parameter services or does not answer within ``timeout_s``;
+        parameters the node does not declare are left out.
+        """
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import parameter_value_to_python
+
+        base = f"{self.namespace}/{ep.name}"
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self.node)
+        clients = []
+
+        def call(srv, name, request):
+            client = self.node.create_client(srv, f"{base}/{name}")
+            clients.append(client)
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                return None
+            future = client.call_async(request)
+            executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+            return future.result() if future.done() else None
+
+        try:
+            listed = call(ListParameters, "list_parameters", ListParameters.Request())
+            names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
+            got = call(GetParameters, "get_parameters", GetParameters.Request(names=names)) if names else None
+            if got is None or len(got.values) != len(names):
+                return {}
+            return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
+        finally:
+            executor.remove_node(self.node)
+            executor.shutdown(timeout_sec=0)
+            for client in clients:
+                self.node.destroy_client(client)
 
     def _refuse_taken_namespace(self) -> None:
         """Refuse at once (within DISCOVERY_GRACE_S) a namespace another run's orchestrator holds.
@@ -701,6 +743,15 @@ class Ros2Handle:
     @property
     def external(self) -> bool:
         return self.graph.endpoints[self.name].external
+
+    @property
+    def declared(self) -> dict[str, Any]:
+        """An external node's own values of the component's parameters ({} for ours)."""
+        return dict(self.graph.endpoints[self.name].declared)
+
+    @property
+    def node_name(self) -> str:
+        return f"{self.graph.namespace}/{self.name}"
 
     def set_inputs(self, values: Mapping[str, Any]) -> None:
         unknown = [k for k in values if k not in self._declared_inputs]
