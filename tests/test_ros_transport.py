@@ -304,3 +304,98 @@ def test_the_nodes_die_with_a_killed_orchestrator(tmp_path):
         proc.kill()  # SIGKILL: no clean-up code of the orchestrator runs
         proc.wait(timeout=10)
     assert wait_gone(pids, timeout_s=5.0) == []  # PR_SET_PDEATHSIG → SIGTERM → the nodes exit
+
+
+def _client_node():
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("hil_engineer", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    return ctx, node, ex
+
+
+def _call(node, ex, srv, name, request, timeout=30.0):
+    client = node.create_client(srv, name)
+    assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
+    future = client.call_async(request)
+    ex.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done(), f"no answer from {name} within {timeout} s"
+    return future.result()
+
+
+def _until(cond, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, "condition not reached in time"
+        time.sleep(0.02)
+
+
+def test_the_orchestrator_node_has_parameters_and_pause_step_resume_services():
+    import threading
+
+    import rclpy
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from rclpy.parameter import Parameter, parameter_value_to_python
+    from std_srvs.srv import Trigger
+
+    handles = ros2.make_handles(_toy_scenario("acc", "alg"), toy_classes("acc", "alg"))
+    col = CollectingObserver()
+    orch = Orchestrator(handles, dt_ns=10**10, n_steps=20, observers=[col])
+    ctx, node, ex = _client_node()
+    base = "/edt/orchestrator"
+
+    def params(*names):
+        got = _call(node, ex, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=list(names)))
+        return [parameter_value_to_python(v) for v in got.values]
+
+    def trigger(name):
+        return _call(node, ex, Trigger, f"{base}/{name}", Trigger.Request())
+
+    errors = []
+    runner = threading.Thread(target=lambda: errors.append(_run_catching(orch)))
+    try:
+        assert params("scenario", "dt_s", "n_steps", "components", "external", "pid", "namespace") == [
+            "toy", 10.0, 20, ["acc", "alg"], [], os.getpid(), "/edt"
+        ]
+        assert params("run_state") == ["running"]
+        refused = _call(
+            node, ex, SetParameters, f"{base}/set_parameters",
+            SetParameters.Request(parameters=[Parameter("dt_s", value=1.0).to_parameter_msg()]),
+        )
+        assert not refused.results[0].successful and "read-only" in refused.results[0].reason
+        assert not trigger("resume").success and not trigger("step_once").success  # nothing to do yet
+        assert trigger("pause").success
+        runner.start()
+        _until(lambda: params("run_state") == ["paused"])
+        assert col.samples == []  # paused before the initialisation
+        assert trigger("step_once").success
+        _until(lambda: len(col.samples) == 1 and params("run_state") == ["paused"])
+        time.sleep(0.5)
+        assert len(col.samples) == 1  # held: the world stands still
+        assert trigger("step_once").success
+        _until(lambda: len(col.samples) == 2 and params("run_state") == ["paused"])
+        assert params("step", "sim_time_s") == [2, 20.0]  # paused before macro step 2 (to t = 20 s)
+        assert trigger("resume").success
+        runner.join(timeout=120)
+        assert not runner.is_alive() and errors == [None]
+        assert len(col.samples) == 21
+    finally:
+        if runner.is_alive():
+            trigger("resume")
+            runner.join(timeout=60)
+        ex.shutdown(timeout_sec=0)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def _run_catching(orch):
+    try:
+        orch.run()
+    except Exception as exc:  # noqa: BLE001 — reported by the test
+        return exc
+    return None

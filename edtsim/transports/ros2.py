@@ -220,7 +220,7 @@ class _Endpoint:
     """The orchestrator's view of one component node."""
 
     def __init__(self, graph: Ros2Graph, name: str, cls: type[Component], external: bool) -> None:
-        node, ns = graph.node, graph.namespace
+        node, inbox, ns = graph.node, graph.inbox, graph.namespace
         self.name = name
         self.cls = cls
         self.external = external
@@ -230,11 +230,11 @@ class _Endpoint:
         pq = protocol_qos()
         joint = message_class(protocol.STATE_TYPE)
         self.step_pub = node.create_publisher(joint, protocol.step_topic(name, ns), pq)
-        self.state_sub = node.create_subscription(joint, protocol.state_topic(name, ns), _ignore, pq, raw=True)
-        self.heartbeat_sub = node.create_subscription(
+        self.state_sub = inbox.create_subscription(joint, protocol.state_topic(name, ns), _ignore, pq, raw=True)
+        self.heartbeat_sub = inbox.create_subscription(
             message_class(protocol.HEARTBEAT_TYPE), protocol.heartbeat_topic(name, ns), _ignore, pq, raw=True
         )
-        self.err_sub = node.create_subscription(
+        self.err_sub = inbox.create_subscription(
             message_class(protocol.ERROR_TYPE), protocol.error_topic(name, ns), _ignore, pq
         )
         self.ws = SubscriptionWaitSet(3, graph.context)
@@ -308,6 +308,9 @@ class Ros2Graph:
         ROS namespace of the run (default ``/edt``): its orchestrator ``NS/orchestrator``, its
         nodes ``NS/C``, its clock ``/clock`` (``NS/clock`` outside ``/edt``).  A namespace
         in use by another run's orchestrator on the domain is refused at start.
+    run_info:
+        ``scenario``, ``dt_s``, ``n_steps``, ``master`` of the run: parameters of the
+        orchestrator node (:mod:`edtsim.transports.ros2_control`).
     prepare_until_s:
         Simulation time (s) the nodes prepare for at INIT (``--prepare-until``; make_handles
         passes the scenario's end): e.g. every day grid the run needs is built then.
@@ -336,6 +339,7 @@ class Ros2Graph:
         python: str | None = None,
         namespace: str = NAMESPACE,
         prepare_until_s: float = 0.0,
+        run_info: Mapping[str, Any] | None = None,
     ) -> None:
         self.classes = dict(classes)
         self.parameters = {k: dict(v) for k, v in parameters.items()}
@@ -373,6 +377,10 @@ class Ros2Graph:
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
         self.prepare_until_s = float(prepare_until_s)
+        self.run_info = dict(run_info or {})
+        self.control = None
+        self._executor = None
+        self._boundaries = 0
         self.discovery_range = discovery_range
         self.python = python or sys.executable
         self._own_log_dir = log_dir is None
@@ -380,6 +388,7 @@ class Ros2Graph:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.context = None
         self.node = None
+        self.inbox = None
         self.endpoints: dict[str, _Endpoint] = {}
         self._clock_t: int | None = None
         self._shutting_down = False
@@ -428,10 +437,27 @@ class Ros2Graph:
             rclpy.init(
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
-            self.node = rclpy.create_node(
-                "orchestrator", namespace=self.namespace, context=self.context, start_parameter_services=False
+            from rclpy.executors import SingleThreadedExecutor
+
+            from edtsim.transports.ros2_control import OrchestratorControl
+
+            self.node = rclpy.create_node("orchestrator", namespace=self.namespace, context=self.context)
+            self.inbox = rclpy.create_node(
+                "_orchestrator_inbox", namespace=self.namespace, context=self.context, start_parameter_services=False
             )
+            self._executor = SingleThreadedExecutor(context=self.context)
+            self._executor.add_node(self.node)
             self._refuse_taken_namespace()
+            info = {
+                **self.run_info,
+                "namespace": self.namespace,
+                "domain_id": self.domain_id,
+                "pid": os.getpid(),
+                "components": list(self.classes),
+                "external": list(self.external),
+            }
+            self.control = OrchestratorControl(self.node, self._executor, info, alive=self._check_processes)
+            self.control.start()
             clock = protocol.clock_topic(self.namespace)
             self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), clock, clock_qos())
             for name, cls in self.classes.items():
@@ -447,6 +473,7 @@ class Ros2Graph:
             for ep in self.endpoints.values():
                 if ep.external:
                     ep.declared = self._read_parameters(ep)
+            self.control.set(run_state="running")
         except BaseException:
             self.close(clean=False)
             raise
@@ -459,21 +486,20 @@ class Ros2Graph:
         parameters the node does not declare are left out.
         """
         from rcl_interfaces.srv import GetParameters, ListParameters
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import parameter_value_to_python
 
         base = f"{self.namespace}/{ep.name}"
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self.node)
         clients = []
 
-        def call(srv, name, request):
+        def call(srv, name, request):  # the orchestrator node's executor thread completes the future
             client = self.node.create_client(srv, f"{base}/{name}")
             clients.append(client)
             if not client.wait_for_service(timeout_sec=timeout_s):
                 return None
             future = client.call_async(request)
-            executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+            deadline = time.monotonic() + timeout_s
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.01)
             return future.result() if future.done() else None
 
         try:
@@ -484,8 +510,6 @@ class Ros2Graph:
                 return {}
             return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
         finally:
-            executor.remove_node(self.node)
-            executor.shutdown(timeout_sec=0)
             for client in clients:
                 self.node.destroy_client(client)
 
@@ -555,9 +579,22 @@ class Ros2Graph:
     # --- stepping -------------------------------------------------------------------------
 
     def publish_clock(self, t_ns: int) -> None:
+        """At a macro step boundary (a new time to reach): pause point, then ``/clock`` ← ``t_ns``."""
         if t_ns != self._clock_t:
+            if self.control is not None:
+                self.control.checkpoint(self._boundaries, t_ns)
+            self._boundaries += 1
             self.clock_pub.publish(cdr.serialize_clock(t_ns))
             self._clock_t = t_ns
+
+    def _check_processes(self) -> None:
+        """While paused: a node process we started that exited is a fault now."""
+        for ep in self.endpoints.values():
+            if ep.process is not None and ep.process.poll() is not None:
+                self.faulted = True
+                raise self._fault(
+                    ep, self._clock_t or 0, self._boundaries, "died", f"process {ep.process.describe_exit()}"
+                )
 
     def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], t_ns: int) -> tuple:
         """Publish one INIT/STEP trigger of ``name`` (from ``t_ns`` to ``stamp_ns``); :meth:`collect` awaits its state."""
@@ -696,9 +733,15 @@ class Ros2Graph:
                 ep.terminated = True
                 if ep.process is not None:
                     ep.process.end(self.terminate_timeout_s, voluntary=ep.fault != "hung")
-            if self.node is not None:
+            if self.control is not None:
                 with contextlib.suppress(Exception):
-                    self.node.destroy_node()
+                    self.control.set(run_state="failed" if self.faulted else "finished")
+                with contextlib.suppress(Exception):
+                    self.control.stop()
+            for node in (self.inbox, self.node):
+                if node is not None:
+                    with contextlib.suppress(Exception):
+                        node.destroy_node()
             if self.context is not None and self.context.ok():
                 import rclpy
 
@@ -835,6 +878,7 @@ def make_handles(
         {n: scenario.params_of(n) for n in names},
         external=external,
         prepare_until_s=scenario.end_s,
+        run_info={"scenario": scenario.name, "dt_s": scenario.dt_s, "n_steps": scenario.n_steps, "master": scenario.master},
         **options,
     ).start()
     return {n: Ros2Handle(graph, n) for n in names}

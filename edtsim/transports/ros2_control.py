@@ -1,0 +1,169 @@
+"""What ROS users see of the orchestrator node ``NS/orchestrator``: parameters and services.
+
+* **Parameters** (standard parameter services: ``ros2 param dump /edt/orchestrator``) —
+  ``scenario``, ``dt_s``, ``n_steps``, ``master``, ``namespace``, ``domain_id``, ``pid``,
+  ``components``, ``external`` and ``run_state`` (``starting``, ``running``, ``paused``,
+  ``finished``, ``failed``), plus ``step`` (the macro step being computed) and ``sim_time_s``
+  (its end).  They describe the run: a ``ros2 param set`` is refused.
+* **Services** (``std_srvs/srv/Trigger``): ``NS/orchestrator/pause`` stops the simulated world
+  before the next macro step (every node holds its state at the last complete step, ``/clock``
+  stands still); ``NS/orchestrator/step_once`` runs one macro step while paused;
+  ``NS/orchestrator/resume`` goes on.  Each answers ``success`` and a message saying what it
+  did (and ``success = false`` when it has nothing to do, e.g. ``resume`` while running).
+
+The orchestrator node's executor runs in a thread of its own (:meth:`OrchestratorControl.start`),
+so parameters and services answer at any time; the node has no subscriptions (the
+orchestrator's readers live on the hidden node ``NS/_orchestrator_inbox``, read through wait
+sets by the stepping thread).  The graph calls :meth:`OrchestratorControl.checkpoint` at every
+macro step boundary: it blocks while paused and refreshes ``step`` / ``sim_time_s`` at most
+every :data:`SERVICE_PERIOD_S`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+#: while running, the orchestrator's services and parameters are serviced at most this often (s)
+SERVICE_PERIOD_S = 0.05
+#: while paused, one wait slice (s)
+PAUSED_SLICE_S = 0.05
+
+RUN_STATES = ("starting", "running", "paused", "finished", "failed")
+
+
+class OrchestratorControl:
+    """Parameters and pause / resume / step-once services of the orchestrator node."""
+
+    def __init__(self, node, executor, info: Mapping[str, Any], alive: Callable[[], None] | None = None) -> None:
+        from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+        from rclpy.parameter import Parameter
+        from std_srvs.srv import Trigger
+
+        self.node = node
+        self.executor = executor
+        self._alive = alive
+        self._internal = False
+        self.paused = False
+        self._step_once = False
+        self._wake = threading.Condition()
+        self._serviced = 0.0
+        self._thread: threading.Thread | None = None
+        self._result = SetParametersResult
+        values = {**dict(info), "run_state": "starting", "step": 0, "sim_time_s": 0.0}
+        arrays = {}
+        for name, value in values.items():
+            if isinstance(value, (list, tuple)):  # a string array, possibly empty: declared by type, set below
+                arrays[name] = value
+                value = Parameter.Type.STRING_ARRAY
+            node.declare_parameter(name, value, ParameterDescriptor(description=_DESCRIPTIONS.get(name, name)))
+        self.set(**arrays)
+        node.add_on_set_parameters_callback(self._on_set)
+        base = node.get_fully_qualified_name()
+        self.services = [
+            node.create_service(Trigger, f"{base}/pause", self._pause),
+            node.create_service(Trigger, f"{base}/resume", self._resume),
+            node.create_service(Trigger, f"{base}/step_once", self._step),
+        ]
+
+    # --- parameters -----------------------------------------------------------------------
+
+    def _on_set(self, params):
+        if self._internal:
+            return self._result(successful=True)
+        return self._result(successful=False, reason="the orchestrator's parameters describe the run (read-only)")
+
+    def set(self, **values: Any) -> None:
+        from rclpy.parameter import Parameter
+
+        self._internal = True
+        try:
+            self.node.set_parameters(
+                [
+                    Parameter(k, Parameter.Type.STRING_ARRAY, [str(x) for x in v])
+                    if isinstance(v, (list, tuple))
+                    else Parameter(k, value=v)
+                    for k, v in values.items()
+                ]
+            )
+        finally:
+            self._internal = False
+
+    # --- services -------------------------------------------------------------------------
+
+    def _pause(self, request, response):
+        with self._wake:
+            response.success = not self.paused
+            response.message = "already paused" if self.paused else "pausing before the next macro step"
+            self.paused = True
+        return response
+
+    def _resume(self, request, response):
+        with self._wake:
+            response.success = self.paused
+            response.message = "resumed" if self.paused else "not paused"
+            self.paused = False
+            self._step_once = False
+            self._wake.notify_all()
+        return response
+
+    def _step(self, request, response):
+        with self._wake:
+            response.success = self.paused
+            response.message = "one macro step" if self.paused else "not paused: call pause first"
+            self._step_once = self.paused
+            self._wake.notify_all()
+        return response
+
+    # --- threads --------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Service the orchestrator node from a thread of its own until :meth:`stop`."""
+
+        def spin() -> None:
+            try:
+                self.executor.spin()
+            except Exception:  # noqa: BLE001, S110 — the context is being shut down
+                pass
+
+        self._thread = threading.Thread(target=spin, name="orchestrator-services", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def checkpoint(self, step: int, t_ns: int) -> None:
+        """At the boundary before macro step ``step`` (to ``t_ns``): block while paused."""
+        now = time.monotonic()
+        if not self.paused and now - self._serviced < SERVICE_PERIOD_S:
+            return
+        self._serviced = now
+        if self.paused and not self._step_once:
+            self.set(run_state="paused", step=int(step), sim_time_s=t_ns / 1e9)
+            with self._wake:
+                while self.paused and not self._step_once:
+                    self._wake.wait(PAUSED_SLICE_S)
+                    if self._alive is not None:
+                        self._alive()
+        self._step_once = False
+        self.set(run_state="running", step=int(step), sim_time_s=t_ns / 1e9)
+
+
+_DESCRIPTIONS = {
+    "scenario": "name of the scenario being run",
+    "dt_s": "macro step [s]",
+    "n_steps": "macro steps of the run",
+    "master": "master algorithm of the scenario (gauss-seidel or jacobi)",
+    "namespace": "ROS namespace of the run",
+    "domain_id": "ROS_DOMAIN_ID of the run",
+    "pid": "process id of the orchestrator",
+    "components": "components of the run, in stepping order",
+    "external": "components served by external nodes (hardware in the loop)",
+    "run_state": f"one of {list(RUN_STATES)}",
+    "step": "macro step being computed, or next while paused (0 = initialisation; updated every 50 ms)",
+    "sim_time_s": "simulation time that step computes to [s]",
+}
