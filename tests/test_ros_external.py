@@ -124,8 +124,14 @@ def test_run_options_for_the_ros2_transport():
     add_run_arguments(parser)
     args = parser.parse_args(
         ["--transport", "ros2", "--external", "controller", "power", "--ros-domain-id", "7", "--ros-step-timeout", "2"]
+        + ["--namespace", "/hil"]
     )
-    assert run_transport_options(args) == {"external": ["controller", "power"], "domain_id": 7, "step_timeout_s": 2.0}
+    assert run_transport_options(args) == {
+        "external": ["controller", "power"],
+        "domain_id": 7,
+        "step_timeout_s": 2.0,
+        "namespace": "/hil",
+    }
     assert run_transport_options(parser.parse_args(["--transport", "ros2"])) == {}
     with pytest.raises(Ros2TransportError, match="need --transport ros2"):
         run_transport_options(parser.parse_args(["--external", "controller"]))

@@ -399,3 +399,42 @@ def _run_catching(orch):
     except Exception as exc:  # noqa: BLE001 — reported by the test
         return exc
     return None
+
+
+def test_a_taken_namespace_is_refused_at_once_naming_the_other_orchestrator():
+    scenario = _toy_scenario("acc", "alg")
+    first = ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="/taken")
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(ros2.Ros2TransportError) as err:
+            ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="taken")
+        assert time.monotonic() - t0 < 5  # at once: no process was started for the second run
+        msg = str(err.value)
+        assert "namespace /taken is taken" in msg and "orchestrator /taken/orchestrator" in msg
+        assert "--namespace" in msg
+        # the first run is untouched
+        Orchestrator(first, dt_ns=10**10, n_steps=20).run()
+    finally:
+        for h in first.values():
+            h.terminate()
+
+
+def test_two_runs_started_together_on_one_domain_in_two_namespaces_both_equal_inprocess(tmp_path):
+    edtsim = [sys.executable, "-m", "edtsim", "run", "short", "--set", "duration_s=1500", "--quiet"]
+    subprocess.run([*edtsim, "--out", str(tmp_path / "inproc")], check=True, timeout=600)
+    runs = {
+        ns: subprocess.Popen(
+            [*edtsim, "--transport", "ros2", "--namespace", ns, "--out", str(tmp_path / ns)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for ns in ("run_a", "run_b")
+    }
+    for ns, proc in runs.items():
+        out, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, f"{ns}: {out[-3000:]}"
+    for ns in runs:
+        n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / ns / "run.mcap")
+        assert problems == [] and n == (len(topic_map()) + 1) * 151, ns
+        assert json.loads((tmp_path / ns / "summary.json").read_text())["run"]["status"] == "completed"

@@ -16,11 +16,21 @@ from components.contract import FieldProblem
 from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK
 
 DESCRIPTION = """Run one component (orbit, environment, controller, tether, power) as a ROS 2 node.
-The node publishes every declared output on /edt/NAME/<output>, is stepped by the
-orchestrator of `edtsim run --transport ros2` through /edt/NAME/step and answers on
-/edt/NAME/step_done (docs/ros2-protocol.md).  Its ROS parameters are the component's
-declared parameters (read-only, validated); give them with --params-file or after
---ros-args.  Start it by hand and run the graph with `--external NAME` to attach it."""
+The node publishes every declared output on NS/NAME/<output> (NS = --namespace, default
+/edt), is stepped by the orchestrator of `edtsim run --transport ros2` through NS/NAME/step
+(sensor_msgs/JointState) and answers on NS/NAME/state (docs/ros2-protocol.md).  Its ROS
+parameters are the component's declared parameters (read-only, validated); give them with
+--scenario/--set, --params-file or after --ros-args.  Start it by hand and run the graph with
+`--external NAME` to attach it; it serves one run after the other until Ctrl-C.
+
+node options (after NAME):
+  --namespace NS        namespace of the run to join (default /edt)
+  --params-file FILE    ROS 2 parameters YAML (repeatable; -p after --ros-args overrides)
+  --match-timeout S     at the init trigger, wait at most S s for the orchestrator's readers
+                        of state and error (default 10; the signal topics are never waited for)
+  --prepare-until T     at the init trigger, prepare the steps up to simulation time T s
+                        (the environment builds its day grids; default 0 = none)
+  --describe            print the topics, message layouts and parameters, then exit"""
 
 EPILOG = """examples:
   edtsim node tether --scenario short --set tether.length_km=15   # the scenario's parameters
@@ -80,9 +90,19 @@ def main(args) -> int:
     scenario = load_scenario(find_scenario(args.scenario), overrides=args.overrides)
     with tempfile.TemporaryDirectory(prefix="edtsim-node-") as tmp:
         path = Path(tmp) / f"{args.name}.params.yaml"
-        path.write_text(params_file_text(f"{NAMESPACE}/{args.name}", scenario.params_of(args.name)))
+        path.write_text(params_file_text(f"{_namespace_of(rest, NAMESPACE)}/{args.name}", scenario.params_of(args.name)))
         # the scenario's values first: a --params-file or -p of the user's overrides them
         return node_main([f"edtsim node {args.name}", "--params-file", str(path), *rest], component=cls)
+
+
+def _namespace_of(rest: list[str], default: str) -> str:
+    """The ``--namespace`` among the node options (the params file names the node by it)."""
+    from ros2_nodes.protocol import check_namespace  # lazy: CLI start-up (edtsim --help)
+
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--namespace", default=default)
+    known, _ = pre.parse_known_args(rest[: rest.index("--ros-args")] if "--ros-args" in rest else rest)
+    return check_namespace(known.namespace)
 
 
 # --------------------------------------------------------------------------------------
@@ -103,10 +123,19 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--ros-domain-id", type=int, metavar="ID", help="ROS_DOMAIN_ID (default: the environment's)")
     g.add_argument(
-        "--ros-step-timeout", type=float, metavar="S", help="a node that does not answer a step within S s is hung (3)"
+        "--ros-step-timeout",
+        type=float,
+        metavar="S",
+        help="a node silent for S s during a step (no state, no error, no heartbeat) is hung (3)",
     )
     g.add_argument(
         "--ros-external-timeout", type=float, metavar="S", help="wait at most S s for the external nodes (60)"
+    )
+    g.add_argument(
+        "--namespace",
+        metavar="NS",
+        help="ROS namespace of the run (default /edt): runs with different namespaces share a ROS_DOMAIN_ID; "
+        "a namespace another run's orchestrator holds is refused",
     )
 
 
@@ -123,6 +152,8 @@ def run_transport_options(args) -> dict[str, Any]:
         opts["step_timeout_s"] = args.ros_step_timeout
     if getattr(args, "ros_external_timeout", None) is not None:
         opts["external_timeout_s"] = args.ros_external_timeout
+    if getattr(args, "namespace", None) is not None:
+        opts["namespace"] = args.namespace
     if opts and getattr(args, "transport", "ros2") != "ros2":
         raise Ros2TransportError(f"{', '.join(sorted(opts))}: ROS 2 options need --transport ros2")
     return opts
