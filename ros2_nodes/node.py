@@ -171,6 +171,8 @@ class ComponentNode:
             pub(message_class(c.msg_type), protocol.signal_topic(c.topic, ns), sq) for c in self.codecs
         ]
         self._pub_out = [(c.name, c.encode, p.publish) for c, p in zip(self.codecs, self.publishers)]
+        self._listening = self._pub_out
+        self._counted = 0.0
         self.state_pub = pub(message_class(protocol.STATE_TYPE), protocol.state_topic(self.name, ns), pq)
         self.heartbeat_pub = pub(message_class(protocol.HEARTBEAT_TYPE), protocol.heartbeat_topic(self.name, ns), pq)
         self.error_pub = pub(message_class(protocol.ERROR_TYPE), protocol.error_topic(self.name, ns), pq)
@@ -249,6 +251,20 @@ class ComponentNode:
         while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in pubs):
             time.sleep(0.005)
 
+    def _listened(self) -> list:
+        """The signal publishers that have a subscriber (re-counted every SERVICE_PERIOD_S).
+
+        Nobody listening: the values still reach the orchestrator in the state; a tool that
+        subscribes (``ros2 topic echo``, a bag recorder) gets samples from the next step.
+        """
+        now = time.monotonic()
+        if now - self._counted >= SERVICE_PERIOD_S:
+            self._counted = now
+            self._listening = [
+                out for out, p in zip(self._pub_out, self.publishers) if p.get_subscription_count() > 0
+            ]
+        return self._listening
+
     def _reset(self) -> None:
         """After TERMINATE of a stand-alone node: a fresh component for the next INIT."""
         self.component = self.cls(**self.parameters)
@@ -296,7 +312,7 @@ class ComponentNode:
                 c.set_inputs(trig.inputs)
                 c.step(self.t_ns, stamp - self.t_ns)
             outputs = c.get_outputs()
-            for name, encode, publish in self._pub_out:
+            for name, encode, publish in self._listened():
                 publish(encode(outputs[name], stamp))
             state = self.outputs.state.encode(stamp, self.outputs.doubles(outputs))
         except (StepError, GarbageError) as exc:

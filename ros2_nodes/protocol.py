@@ -227,12 +227,19 @@ class NamedValues:
             (ENCAPSULATION, struct.pack("<iI", sec, nanosec), self._mid, self._values.pack(*values), self._tail)
         )
 
-    def decode(self, data: bytes) -> tuple[int, tuple[float, ...]]:
-        """``(stamp ns, values)``; ProtocolError naming what differs from this frame and these names."""
+    def fast(self, data: bytes) -> tuple[int, tuple[float, ...]] | None:
+        """``(stamp ns, values)`` if ``data`` is this frame and these names as we serialise them, else None."""
         at = self._values_at
         if len(data) >= self.size and data[:4] == ENCAPSULATION and data[12:at] == self._mid:
             sec, nanosec = struct.unpack_from("<iI", data, 4)
             return sec * 1_000_000_000 + nanosec, self._values.unpack_from(data, at)
+        return None
+
+    def decode(self, data: bytes) -> tuple[int, tuple[float, ...]]:
+        """``(stamp ns, values)``; ProtocolError naming what differs from this frame and these names."""
+        got = self.fast(data)
+        if got is not None:
+            return got
         stamp, frame, names, position = decode_joint_state(data)
         if frame != self.frame_id:
             raise ProtocolError(f"header.frame_id {frame!r}, expected {self.frame_id!r}")
@@ -344,6 +351,10 @@ def encode_trigger(lay: InputLayout, phase: str, stamp_ns: int, values: Mapping[
 
 
 def decode_trigger(lay: InputLayout, data: bytes) -> Trigger:
+    for phase in (PHASE_STEP, PHASE_INIT):  # the bytes of our own orchestrator: no parsing
+        got = lay.trigger[phase].fast(data)
+        if got is not None:
+            return Trigger(phase, got[0], lay.decode(got[1]))
     stamp, frame, names, position = decode_joint_state(data)
     if frame not in PHASES:
         raise ProtocolError(f"{lay.component}: header.frame_id {frame!r} is not a phase ({', '.join(PHASES)})")

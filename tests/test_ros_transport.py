@@ -438,3 +438,23 @@ def test_two_runs_started_together_on_one_domain_in_two_namespaces_both_equal_in
         n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / ns / "run.mcap")
         assert problems == [] and n == (len(topic_map()) + 1) * 151, ns
         assert json.loads((tmp_path / ns / "summary.json").read_text())["run"]["status"] == "completed"
+
+
+def _equal_over_ros(tmp_path, overrides, steps):
+    scenario = load_scenario(find_scenario("baseline"), overrides=overrides)
+    assert scenario.n_steps == steps
+    run_scenario(scenario, tmp_path / "inproc")
+    result = run_scenario(scenario, tmp_path / "ros2", transport="ros2")
+    assert result.status.ok and result.status.steps_completed == steps
+    n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
+    assert problems == [] and n == (len(topic_map()) + 1) * (steps + 1)
+
+
+def test_a_run_across_utc_midnight_completes_and_equals_inprocess(tmp_path):
+    """The environment's day grid of 16 April is built at INIT (prepare), not in the step crossing midnight."""
+    _equal_over_ros(tmp_path, ["start=1980-04-15T23:58:00Z", "duration_days=0.005"], 44)
+
+
+@pytest.mark.slow
+def test_a_three_day_run_from_23h_ut_completes_and_equals_inprocess(tmp_path):
+    _equal_over_ros(tmp_path, ["start=1980-04-15T23:00:00Z", "duration_days=3", "dt_s=60"], 4320)
