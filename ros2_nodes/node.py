@@ -108,6 +108,38 @@ def _ignore(_msg) -> None:  # the trigger is taken through the node's own wait s
     return None
 
 
+def _managed_node_class():
+    """``rclpy.lifecycle.LifecycleNode`` whose transitions call the :class:`ComponentNode` owning it."""
+    from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+    class ManagedNode(LifecycleNode):
+        def __init__(self, owner, *args, **kwargs) -> None:
+            self.owner = owner
+            super().__init__(*args, **kwargs)
+
+        def on_configure(self, state):
+            failed = self.owner.configure()
+            return TransitionCallbackReturn.FAILURE if failed else TransitionCallbackReturn.SUCCESS
+
+        def on_activate(self, state):
+            self.owner.activate()
+            return TransitionCallbackReturn.SUCCESS
+
+        def on_deactivate(self, state):
+            self.owner.deactivate()
+            return TransitionCallbackReturn.SUCCESS
+
+        def on_cleanup(self, state):
+            self.owner.cleanup()
+            return TransitionCallbackReturn.SUCCESS
+
+        def on_shutdown(self, state):
+            self.owner.shutdown()
+            return TransitionCallbackReturn.SUCCESS
+
+    return ManagedNode
+
+
 def _ros_value(value: Any) -> Any:
     return [float(c) for c in value] if isinstance(value, tuple) else value
 
@@ -133,7 +165,6 @@ class ComponentNode:
         standalone: bool | None = None,
     ) -> None:
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
         from rclpy.parameter import Parameter
 
         self.cls = cls
@@ -143,7 +174,8 @@ class ComponentNode:
         self.prepare_until_ns = int(round(float(prepare_until_s) * NS_PER_S))
         #: a node nobody started serves one run after the other (no exit at TERMINATE)
         self.standalone = (PARENT_ENV not in os.environ) if standalone is None else bool(standalone)
-        self.node = Node(
+        self.node = _managed_node_class()(
+            self,
             node_name or cls.name,
             namespace=ns,
             context=context,
@@ -184,6 +216,9 @@ class ComponentNode:
         self.executor.add_node(self.node)
         self._ws = SubscriptionWaitSet(1, self.context)
         self.finished = False
+        #: lifecycle: triggers are served only while active (a node nobody manages is active from the start)
+        self.active = False
+        self.managed = False
         #: simulation time the component holds (None before INIT)
         self.t_ns: int | None = None
         self.steps = 0
@@ -272,6 +307,39 @@ class ComponentNode:
         self.master_gid = None
         self.steps = 0
 
+    # --- lifecycle (rclpy.lifecycle; the orchestrator drives it through NS/C/change_state) ---
+
+    def configure(self) -> str | None:
+        """configure: the parameters as they are now, a fresh component (None, or why it cannot be)."""
+        self.managed = True
+        try:
+            self.parameters = {n: _py_value(self.node.get_parameter(n).value) for n in self.cls.parameters()}
+            self.component = self.cls(**self.parameters)
+        except ParameterError as exc:
+            self.logger.error(f"configure: {exc}")
+            return str(exc)
+        self.t_ns, self.master_gid, self.steps = None, None, 0
+        self.logger.info("configured")
+        return None
+
+    def activate(self) -> None:
+        self.active = True
+        self.logger.info("active: serving triggers")
+
+    def deactivate(self) -> None:
+        self.active = False
+        self.logger.info(f"inactive after {self.steps} steps")
+
+    def cleanup(self) -> None:
+        self.active = False
+        self.component.terminate()
+        self.logger.info("cleaned up: unconfigured")
+
+    def shutdown(self) -> None:
+        self.active = False
+        self.finished = True
+        self.logger.info("shut down")
+
     def on_trigger(self, data: bytes, info=None) -> None:
         """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
         try:
@@ -285,6 +353,9 @@ class ComponentNode:
             return
         stamp = trig.stamp_ns
         what = f"{trig.phase} to t = {stamp / NS_PER_S:.9g} s"
+        if self.managed and not self.active:
+            self._fail(stamp, what, "the node is not active (lifecycle): activate it through its change_state service")
+            return
         if trig.phase == protocol.PHASE_TERMINATE:
             self.component.terminate()
             self.logger.info(f"terminate after {self.steps} steps")

@@ -12,12 +12,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -458,3 +460,70 @@ def test_a_run_across_utc_midnight_completes_and_equals_inprocess(tmp_path):
 @pytest.mark.slow
 def test_a_three_day_run_from_23h_ut_completes_and_equals_inprocess(tmp_path):
     _equal_over_ros(tmp_path, ["start=1980-04-15T23:00:00Z", "duration_days=3", "dt_s=60"], 4320)
+
+
+def test_nodes_are_lifecycle_nodes_and_one_process_serves_run_after_run(tmp_path):
+    """A stand-alone generated node: configured and activated by each run, cleaned up after it, shut down on request."""
+    import rclpy
+
+    from edtsim.transports.ros2_control import change_state, lifecycle_state
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    log = open(tmp_path / "sig.log", "wb")  # noqa: SIM115
+    node_proc = subprocess.Popen(
+        [sys.executable, "-m", "ros2_nodes.node", "--component-class", "toys:Signals"],
+        stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env,
+    )
+    ctx, node, ex = _client_node()
+    ex.shutdown(timeout_sec=0)
+    spinner = _spin_in_thread(node, ctx)
+    try:
+        assert lifecycle_state(node, "/edt/sig", 30.0) == "unconfigured"
+        scenario = _toy_scenario("sig")
+        expected = _collect(inprocess.make_handles(scenario, toy_classes("sig")))
+        for _ in range(2):  # the same process, re-configured by each run
+            handles = ros2.make_handles(scenario, toy_classes("sig"), external=["sig"], external_timeout_s=60)
+            assert handles["sig"].graph.endpoints["sig"].managed
+            got = _collect(handles)
+            assert got == expected  # bit for bit, from a fresh configuration each time
+            assert node_proc.poll() is None
+            assert lifecycle_state(node, "/edt/sig", 10.0) == "unconfigured"  # cleaned up after the run
+        for label, state in (("configure", "inactive"), ("activate", "active"), ("deactivate", "inactive")):
+            assert change_state(node, "/edt/sig", label, 10.0)
+            assert lifecycle_state(node, "/edt/sig", 10.0) == state
+        assert change_state(node, "/edt/sig", "shutdown", 10.0)
+        assert node_proc.wait(timeout=10) == 0  # shutdown ends the process
+    finally:
+        spinner.stop()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        end_process(node_proc)
+        log.close()
+
+
+def _collect(handles):
+    col = CollectingObserver()
+    Orchestrator(handles, dt_ns=10**10, n_steps=20, observers=[col]).run()
+    return col.samples
+
+
+class _spin_in_thread:
+    """Spin one node in a thread (the client side of service calls made with ros2_control.call_service)."""
+
+    def __init__(self, node, ctx):
+        import threading
+
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        with contextlib.suppress(Exception):
+            self.ex.spin()
+
+    def stop(self):
+        self.ex.shutdown(timeout_sec=1)
+        self.thread.join(timeout=5)

@@ -246,6 +246,8 @@ class _Endpoint:
         self.last_heartbeat: float | None = None
         #: an external node's own values of the component's parameters (read at start)
         self.declared: dict[str, Any] = {}
+        #: the node is a lifecycle node, driven through its change_state service
+        self.managed = False
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
@@ -473,6 +475,7 @@ class Ros2Graph:
             for ep in self.endpoints.values():
                 if ep.external:
                     ep.declared = self._read_parameters(ep)
+                self._activate(ep)
             self.control.set(run_state="running")
         except BaseException:
             self.close(clean=False)
@@ -488,30 +491,48 @@ class Ros2Graph:
         from rcl_interfaces.srv import GetParameters, ListParameters
         from rclpy.parameter import parameter_value_to_python
 
+        from edtsim.transports.ros2_control import call_service
+
         base = f"{self.namespace}/{ep.name}"
-        clients = []
+        listed = call_service(self.node, ListParameters, f"{base}/list_parameters", ListParameters.Request(), timeout_s)
+        names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
+        if not names:
+            return {}
+        got = call_service(self.node, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=names), timeout_s)
+        if got is None or len(got.values) != len(names):
+            return {}
+        return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
 
-        def call(srv, name, request):  # the orchestrator node's executor thread completes the future
-            client = self.node.create_client(srv, f"{base}/{name}")
-            clients.append(client)
-            if not client.wait_for_service(timeout_sec=timeout_s):
-                return None
-            future = client.call_async(request)
-            deadline = time.monotonic() + timeout_s
-            while not future.done() and time.monotonic() < deadline:
-                time.sleep(0.01)
-            return future.result() if future.done() else None
+    def _activate(self, ep: _Endpoint) -> None:
+        """Bring a managed node to ``active`` through its lifecycle services (a fresh configuration)."""
+        from edtsim.transports.ros2_control import TO_ACTIVE, change_state, lifecycle_state
 
-        try:
-            listed = call(ListParameters, "list_parameters", ListParameters.Request())
-            names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
-            got = call(GetParameters, "get_parameters", GetParameters.Request(names=names)) if names else None
-            if got is None or len(got.values) != len(names):
-                return {}
-            return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
-        finally:
-            for client in clients:
-                self.node.destroy_client(client)
+        fqn = f"{self.namespace}/{ep.name}"
+        timeout = self.startup_timeout_s if ep.process is not None else 2.0
+        state = lifecycle_state(self.node, fqn, timeout)
+        ep.managed = state is not None
+        if state is None:
+            return  # not a lifecycle node (e.g. a plain external node): served from the first trigger
+        for label in TO_ACTIVE.get(state, ()):
+            if not change_state(self.node, fqn, label, self.startup_timeout_s):
+                where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
+                raise Ros2TransportError(
+                    f"node {fqn}: lifecycle transition {label!r} (from {state!r} towards active) failed{where}"
+                )
+
+    def _release(self, ep: _Endpoint) -> None:
+        """End of the run for a managed node: deactivate, clean up, and shut down the ones we started."""
+        from edtsim.transports.ros2_control import TO_UNCONFIGURED, change_state, lifecycle_state
+
+        if not ep.managed or ep.fault is not None:
+            return
+        fqn = f"{self.namespace}/{ep.name}"
+        timeout = self.terminate_timeout_s
+        state = lifecycle_state(self.node, fqn, timeout)
+        steps = TO_UNCONFIGURED.get(state or "", ()) + (("shutdown",) if ep.process is not None else ())
+        for label in steps if state is not None else ():
+            if not change_state(self.node, fqn, label, timeout):
+                return
 
     def _refuse_taken_namespace(self) -> None:
         """Refuse at once (within DISCOVERY_GRACE_S) a namespace another run's orchestrator holds.
@@ -705,8 +726,12 @@ class Ros2Graph:
             return
         self._shutting_down = True
         for ep in self.endpoints.values():
-            if ep.external or (ep.process is not None and ep.process.poll() is None):
-                with contextlib.suppress(Exception):
+            if ep.process is not None and ep.process.poll() is not None:
+                continue
+            with contextlib.suppress(Exception):
+                if ep.managed and ep.fault is None:
+                    self._release(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
+                else:
                     ep.step_pub.publish(protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0))
 
     def end_component(self, name: str) -> None:

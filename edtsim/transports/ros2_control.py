@@ -167,3 +167,52 @@ _DESCRIPTIONS = {
     "step": "macro step being computed, or next while paused (0 = initialisation; updated every 50 ms)",
     "sim_time_s": "simulation time that step computes to [s]",
 }
+
+
+# --------------------------------------------------------------------------------------
+# Calls from the stepping thread (the executor thread completes the futures)
+# --------------------------------------------------------------------------------------
+
+
+def call_service(node, srv_type, name: str, request, timeout_s: float):
+    """Call service ``name`` of type ``srv_type``; the response, or None (no service / no answer in time)."""
+    client = node.create_client(srv_type, name)
+    try:
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            return None
+        future = client.call_async(request)
+        deadline = time.monotonic() + timeout_s
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return future.result() if future.done() else None
+    finally:
+        node.destroy_client(client)
+
+
+def lifecycle_state(node, fqn: str, timeout_s: float) -> str | None:
+    """Label of the lifecycle state of node ``fqn`` (``unconfigured``, ``inactive``, ``active`` …); None: not managed."""
+    from lifecycle_msgs.srv import GetState
+
+    got = call_service(node, GetState, f"{fqn}/get_state", GetState.Request(), timeout_s)
+    return None if got is None else got.current_state.label
+
+
+def change_state(node, fqn: str, label: str, timeout_s: float) -> bool:
+    """Trigger the lifecycle transition ``label`` (``configure``, ``activate`` …) of node ``fqn``; True if it succeeded."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+
+    got = call_service(
+        node, ChangeState, f"{fqn}/change_state", ChangeState.Request(transition=Transition(label=label)), timeout_s
+    )
+    return bool(got is not None and got.success)
+
+
+#: transitions from each state to ``active`` (a fresh configuration: an active node is reset)
+TO_ACTIVE = {
+    "unconfigured": ("configure", "activate"),
+    "inactive": ("cleanup", "configure", "activate"),
+    "active": ("deactivate", "cleanup", "configure", "activate"),
+}
+#: transitions from each state to ``unconfigured`` (the end of a run)
+TO_UNCONFIGURED = {"active": ("deactivate", "cleanup"), "inactive": ("cleanup",), "unconfigured": ()}
