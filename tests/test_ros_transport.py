@@ -527,3 +527,62 @@ class _spin_in_thread:
     def stop(self):
         self.ex.shutdown(timeout_sec=1)
         self.thread.join(timeout=5)
+
+
+def _doc_reader() -> str:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "ros2-protocol.md").read_text()
+    block = doc.split("<!-- reader:begin -->", 1)[1].split("<!-- reader:end -->", 1)[0]
+    return block.split("```python\n", 1)[1].rsplit("```", 1)[0]
+
+
+def test_a_plain_rclpy_reader_written_from_the_doc_decodes_every_trigger_state_and_signal_topic(tmp_path):
+    code = _doc_reader()
+    assert "edtsim" not in code.replace("an edtsim ROS 2 run", "") and "ros2_nodes" not in code
+    script = tmp_path / "reader.py"
+    script.write_text(code)
+    out = open(tmp_path / "reader.jsonl", "w")  # noqa: SIM115
+    reader = subprocess.Popen([sys.executable, str(script), "/edt", "300"], stdout=out, stderr=subprocess.STDOUT)
+    try:
+        time.sleep(2.0)  # the reader is up and watching the graph before the nodes appear
+        scenario = load_scenario(find_scenario("short"), overrides=["duration_s=3000"])
+        run_scenario(scenario, tmp_path / "run", transport="ros2")
+        time.sleep(1.0)
+    finally:
+        end_process(reader)
+        out.close()
+    lines = [json.loads(x) for x in (tmp_path / "reader.jsonl").read_text().splitlines() if x.startswith("{")]
+    rec = Recording(tmp_path / "run" / "run.mcap").series()
+    classes = component_classes()
+    by_topic: dict[str, list] = {}
+    for x in lines:
+        by_topic.setdefault(x["topic"], []).append(x)
+
+    def recorded(component, slot, t_ns):
+        name, _, axis = slot.partition(".")
+        s = rec[f"/edt/{component}/{name}"]
+        v = s.values[list(s.t_ns).index(t_ns)]
+        return float(v["xyz".index(axis)] if axis else v)
+
+    for name, cls in classes.items():
+        states = [x for x in by_topic.get(f"/edt/{name}/state", []) if x["frame_id"] == name]
+        triggers = [x for x in by_topic.get(f"/edt/{name}/step", []) if x["frame_id"] == "step"]
+        assert states and triggers, f"{name}: no state or trigger decoded"
+        assert states[0]["names"] == protocol.OutputLayout(cls).names
+        assert triggers[0]["names"] == protocol.InputLayout(cls).names
+        for x in states[:: max(1, len(states) // 20)]:  # the values the orchestrator recorded, bit for bit
+            assert x["values"] == [recorded(name, n, x["stamp_ns"]) for n in x["names"]], (name, x["stamp_ns"])
+    # a trigger's inputs are the master's: the environment gets the orbit's outputs of the same step
+    env = [x for x in by_topic["/edt/environment/step"] if x["frame_id"] == "step"][5]
+    got = dict(zip(env["names"], env["values"]))
+    assert got["altitude"] == recorded("orbit", "altitude", env["stamp_ns"])
+    # every signal topic (typed) is decoded too, with recorded values
+    for spec in topic_map():
+        samples = by_topic.get(spec.topic)
+        assert samples, f"{spec.topic}: nothing decoded"
+        series = rec[spec.topic]
+        for x in samples[-3:]:
+            if "stamp_ns" in x:  # Vector3Stamped
+                assert x["frame_id"] == spec.signal.frame
+                assert x["value"] == list(series.values[list(series.t_ns).index(x["stamp_ns"])])
+            else:
+                assert x["value"] in series.values.tolist(), spec.topic

@@ -36,10 +36,124 @@ def register(subparsers) -> None:
     p.set_defaults(func=main)
 
 
+ECHO = """
+## What `ros2 topic echo` prints
+
+The baseline at *t* = 10 s (after the first macro step), one example per kind of topic.  In a
+ROS 2 run (`edtsim run --transport ros2`) the topics live under the run's namespace
+(`--namespace`, default `/edt`); the protocol topics are described in `docs/ros2-protocol.md`.
+A node publishes its signal topics while someone subscribes to them (the values always reach
+the orchestrator in the node's `state`).
+
+`ros2 topic echo /edt/power/state_of_charge` (`std_msgs/msg/Float64`; `Int32` and `Bool` alike):
+
+```yaml
+data: 0.5
+---
+```
+
+`ros2 topic echo /edt/tether/model_valid` (`std_msgs/msg/Bool`):
+
+```yaml
+data: true
+---
+```
+
+`ros2 topic echo /edt/orbit/r_eci` (`geometry_msgs/msg/Vector3Stamped`, stamp = *t*):
+
+```yaml
+header:
+  stamp:
+    sec: 10
+    nanosec: 0
+  frame_id: eci
+vector:
+  x: 6677689.455526883
+  y: 77244.10343255004
+  z: 1348.299790684561
+---
+```
+
+`ros2 topic echo /clock` (`rosgraph_msgs/msg/Clock`; the time every message of the step carries):
+
+```yaml
+clock:
+  sec: 10
+  nanosec: 0
+---
+```
+
+`ros2 topic echo /edt/power/step` (`sensor_msgs/msg/JointState`, the trigger: stamp = the
+time to reach, `frame_id` = the phase, `name`/`position` = the inputs):
+
+```yaml
+header:
+  stamp:
+    sec: 10
+    nanosec: 0
+  frame_id: step
+name:
+- load_power
+- supply_power
+- mode
+position:
+- 28444.843774965062
+- 0.0
+- 1.0
+velocity: []
+effort: []
+---
+```
+
+`ros2 topic echo /edt/power/state` (`sensor_msgs/msg/JointState`, the acknowledgement: stamp =
+the time of the values, `frame_id` = the component, `name`/`position` = every output; 21 for
+power, shortened here):
+
+```yaml
+header:
+  stamp:
+    sec: 10
+    nanosec: 0
+  frame_id: power
+name:
+- bus_power
+- battery_power
+- state_of_charge
+- ...
+position:
+- 27591.49846171611
+- 0.0
+- 0.5
+- ...
+velocity: []
+effort: []
+---
+```
+
+`ros2 topic echo /edt/environment/heartbeat` (`std_msgs/msg/Header`, only while a trigger
+takes longer than 0.5 s, e.g. day grids being built at the initialisation):
+
+```yaml
+stamp:
+  sec: 0
+  nanosec: 0
+frame_id: environment
+---
+```
+
+`ros2 topic echo /edt/tether/error` (`std_msgs/msg/String`, instead of the state when a step fails):
+
+```yaml
+data: 'step to t = 410 s: component ''tether'' failed at t = 400.000 s: operating point not found'
+---
+```
+"""
+
+
 def markdown_page(classes=None) -> str:
     from edtwire.topics import markdown_table  # lazy: CLI start-up (edtsim --help)
 
-    return HEADER + markdown_table(classes)
+    return HEADER + markdown_table(classes) + ECHO
 
 
 def main(args) -> int:
