@@ -1,11 +1,15 @@
 """Benchmark: the ROS 2 transport on a fraction of the baseline day, next to in-process.
 
-Each transport runs in a fresh interpreter (the same cold start for both), through the
-orchestrator without recording.  Reported: set-up time (ROS 2: node processes, discovery),
-run time, steps/s, the real-time factor (simulated s / wall s), the wall time extrapolated
-to one simulated day, and for ROS 2 the cost per message (≈ 106 output samples, 5 triggers,
-5 acknowledgements and one /clock per macro step).  Target: ROS 2 ≥ 1000× real time
-(dt = 10 s → ≥ 100 steps/s).
+Each transport runs in a fresh interpreter started from this one (the same process tree and
+cold start for both), through the orchestrator without recording.  Reported: set-up time
+(ROS 2: node processes, discovery, lifecycle), run time, steps/s, the real-time factor
+(simulated s / wall s), the wall time extrapolated to one simulated day, the ratio ROS 2 /
+in-process, and where the ROS 2 time goes per macro step: the components' physics (measured
+inside the nodes), the nodes' protocol work (decode, publish), the orchestrator's own work
+(triggers, states) and the rest — DDS delivery and the wake-ups of the processes (5 triggers,
+5 states, one /clock per macro step; no signal topic has a subscriber).  Target: ROS 2 ≥ 2000×
+real time on a 2-core machine.  The machine's load is printed with the result: on a loaded
+machine the in-process run itself may be slower than the target, and the result says so.
 
     .venv/bin/python benchmarks/bench_ros2.py                 # baseline, 0.1 day, dt 10 s
     .venv/bin/python benchmarks/bench_ros2.py --days 0.25 --repeat 3 --master jacobi
@@ -15,9 +19,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 DAY_S = 86400.0
 
@@ -29,22 +37,65 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     from edtwire.topics import topic_map
 
     scenario = load_scenario(find_scenario(scenario_name), overrides=overrides)
+    log_dir = tempfile.mkdtemp(prefix="bench-ros2-")
     t0 = time.perf_counter()
-    handles = make_handles(transport, scenario)
+    handles = make_handles(transport, scenario, **({"log_dir": log_dir} if transport == "ros2" else {}))
     t1 = time.perf_counter()
     status = Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, master=scenario.master).run()
     t2 = time.perf_counter()
     n_components = len(handles)
+    extra = {}
+    if transport == "ros2":
+        extra["orchestrator_s"] = dict(next(iter(handles.values())).graph.stats)
+        extra["nodes_s"] = _node_stats(Path(log_dir))
     return {
+        **extra,
         "transport": transport,
         "master": scenario.master,
         "steps": status.steps_completed,
         "dt_s": scenario.dt_s,
         "setup_s": t1 - t0,
         "run_s": t2 - t1,
-        "messages_per_step": len(topic_map()) + 2 * n_components + 1,
+        "messages_per_step": 2 * n_components + 1,
+        "signal_topics": len(topic_map()),
         "per_component_s": {k: round(v, 4) for k, v in status.timings_s.items() if k != "total"},
     }
+
+
+_STATS = re.compile(r"stats: (\d+) triggers, init ([0-9.]+) s, component ([0-9.]+) s, protocol ([0-9.]+) s")
+
+
+def _node_stats(log_dir: Path) -> dict:
+    """``{component: {"init_s", "component_s", "protocol_s"}}`` from the nodes' last ``stats:`` log lines."""
+    out = {}
+    for log in sorted(log_dir.glob("*.log")):
+        found = _STATS.findall(log.read_text(errors="replace"))
+        if found:
+            _, init, comp, proto = found[-1]
+            out[log.stem] = {"init_s": float(init), "component_s": float(comp), "protocol_s": float(proto)}
+    return out
+
+
+def _where(ros: dict, inp: dict) -> list[str]:
+    """Per macro step, where the ROS 2 run's wall time goes (ms)."""
+    n = ros["steps"]
+    nodes = ros.get("nodes_s", {})
+    comp = sum(v["component_s"] for v in nodes.values())
+    proto = sum(v["protocol_s"] for v in nodes.values())
+    orch = ros.get("orchestrator_s", {})
+    own = orch.get("trigger_s", 0.0) + orch.get("state_s", 0.0)
+    init = sum(v["init_s"] for v in nodes.values())
+    rest = ros["run_s"] - init - comp - proto - own
+    rows = [
+        ("initialisation in the nodes (day grids built there, spread over the steps)", init),
+        ("components' physics, in the nodes", comp),
+        ("nodes' protocol work (decode trigger, encode, publish state)", proto),
+        ("orchestrator: triggers (encode, publish) and states (take, decode)", own),
+        ("DDS delivery, process wake-ups, master loop (the rest)", rest),
+    ]
+    lines = [f"where the ROS 2 time goes, per macro step ({n} steps; in-process: {1e3 * inp['run_s'] / n:.2f} ms):"]
+    lines += [f"  {label:<76} {1e3 * v / n:7.2f} ms  {100 * v / ros['run_s']:5.1f} %" for label, v in rows]
+    return lines
 
 
 def main(argv=None) -> int:
@@ -89,12 +140,24 @@ def main(argv=None) -> int:
         )
     ros, inp = results["ros2"], results["inprocess"]
     overhead = (ros["run_s"] - inp["run_s"]) / ros["steps"]
+    print(f"ROS 2 / in-process wall time: {ros['run_s'] / inp['run_s']:.2f}")
     print(
         f"ROS 2 overhead {1e3 * overhead:.2f} ms per macro step, "
-        f"{1e6 * overhead / ros['messages_per_step']:.1f} µs per message ({ros['messages_per_step']} per step)"
+        f"{1e6 * overhead / ros['messages_per_step']:.1f} µs per protocol message ({ros['messages_per_step']} per step)"
     )
+    for line in _where(ros, inp):
+        print(line)
     rtf = ros["steps"] * ros["dt_s"] / ros["run_s"]
-    print(f"target ≥ 1000× real time: {'met' if rtf >= 1000 else 'NOT met'} ({rtf:,.0f}×)")
+    rtf_inp = inp["steps"] * inp["dt_s"] / inp["run_s"]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {os.cpu_count()} cores, load average {load:.2f} (1 min)")
+    verdict = "met" if rtf >= 2000 else "NOT met"
+    print(f"target ≥ 2000× real time: {verdict} ({rtf:,.0f}×)")
+    if rtf < 2000 and rtf_inp < 2000:
+        print(
+            f"  the in-process run itself reached only {rtf_inp:,.0f}× here: the machine is too loaded "
+            "(or too slow) to show the target; compare the ratio to in-process instead"
+        )
     if args.json:
         print(json.dumps(results, indent=2))
     return 0

@@ -222,6 +222,11 @@ class ComponentNode:
         #: simulation time the component holds (None before INIT)
         self.t_ns: int | None = None
         self.steps = 0
+        #: wall seconds of the step triggers: in all, and in the component's step (the rest is protocol)
+        self.busy_s = 0.0
+        self.compute_s = 0.0
+        #: wall seconds of the init trigger (initialize and prepare)
+        self.init_s = 0.0
         #: GID of the publisher of the INIT trigger: triggers of any other orchestrator are ignored
         self.master_gid: bytes | None = None
         #: (stamp, monotonic start, description) of the trigger being worked on, for the heartbeat
@@ -319,6 +324,7 @@ class ComponentNode:
             self.logger.error(f"configure: {exc}")
             return str(exc)
         self.t_ns, self.master_gid, self.steps = None, None, 0
+        self.busy_s = self.compute_s = self.init_s = 0.0
         self.logger.info("configured")
         return None
 
@@ -328,7 +334,7 @@ class ComponentNode:
 
     def deactivate(self) -> None:
         self.active = False
-        self.logger.info(f"inactive after {self.steps} steps")
+        self.logger.info(f"inactive; {self.stats_line()}")
 
     def cleanup(self) -> None:
         self.active = False
@@ -340,8 +346,16 @@ class ComponentNode:
         self.finished = True
         self.logger.info("shut down")
 
+    def stats_line(self) -> str:
+        """One log line: where this node's time went (read by benchmarks/bench_ros2.py)."""
+        return (
+            f"stats: {self.steps} triggers, init {self.init_s:.6f} s, component {self.compute_s:.6f} s, "
+            f"protocol {self.busy_s - self.compute_s:.6f} s"
+        )
+
     def on_trigger(self, data: bytes, info=None) -> None:
         """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
+        t_start = time.perf_counter()
         try:
             trig = protocol.decode_trigger(self.inputs, data)
         except protocol.ProtocolError as exc:
@@ -358,7 +372,7 @@ class ComponentNode:
             return
         if trig.phase == protocol.PHASE_TERMINATE:
             self.component.terminate()
-            self.logger.info(f"terminate after {self.steps} steps")
+            self.logger.info(f"terminate; {self.stats_line()}")
             if self.standalone:
                 self._reset()
                 self.logger.info("run over; waiting for the next init trigger")
@@ -381,7 +395,9 @@ class ComponentNode:
                 if stamp <= self.t_ns:
                     raise StepError(self.name, stamp, f"step trigger to t = {stamp} ns is not after t = {self.t_ns} ns")
                 c.set_inputs(trig.inputs)
+                t_compute = time.perf_counter()
                 c.step(self.t_ns, stamp - self.t_ns)
+                self.compute_s += time.perf_counter() - t_compute
             outputs = c.get_outputs()
             for name, encode, publish in self._listened():
                 publish(encode(outputs[name], stamp))
@@ -398,6 +414,10 @@ class ComponentNode:
         self.t_ns = stamp
         self.steps += 1
         self.state_pub.publish(state)
+        if trig.phase == protocol.PHASE_STEP:
+            self.busy_s += time.perf_counter() - t_start
+        else:
+            self.init_s = time.perf_counter() - t_start
 
     def _prepare(self, t0_ns: int) -> None:
         if self.prepare_until_ns <= t0_ns:

@@ -380,6 +380,8 @@ class Ros2Graph:
         self.node_log_level = node_log_level
         self.prepare_until_s = float(prepare_until_s)
         self.run_info = dict(run_info or {})
+        #: wall seconds of the stepping thread: triggers (encode, publish), waiting, states (take, decode)
+        self.stats = {"trigger_s": 0.0, "wait_s": 0.0, "state_s": 0.0}
         self.control = None
         self._executor = None
         self._boundaries = 0
@@ -623,9 +625,11 @@ class Ros2Graph:
         if self.faulted:
             raise Ros2TransportError(f"the ROS 2 graph stopped after a fault; cannot step '{name}'")
         self.publish_clock(stamp_ns)
+        t = time.perf_counter()
         data = protocol.encode_trigger(ep.inputs, phase, stamp_ns, inputs)
         wall_ns = time.time_ns()
         ep.step_pub.publish(data)
+        self.stats["trigger_s"] += time.perf_counter() - t
         timeout = self.init_timeout_s if phase == protocol.PHASE_INIT else self.step_timeout_s
         return (ep, seq, stamp_ns, t_ns, timeout, wall_ns)
 
@@ -656,11 +660,14 @@ class Ros2Graph:
         subs = [ep.state_sub, ep.err_sub, ep.heartbeat_sub]
         slice_ns = int(POLL_S * NS_PER_S)
         ws = ep.ws
+        stats = self.stats
         # faults name t_ns, the start of the step, as the in-process StepError does
         while True:
+            t = time.perf_counter()
             got = take(ep.state_sub, True)
             if got is not None:
                 self._accept_state(ep, seq, stamp, t_ns, wall_ns, got, into)
+                stats["state_s"] += time.perf_counter() - t
                 return
             got = take(ep.err_sub)
             if got is not None:
@@ -678,7 +685,10 @@ class Ros2Graph:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise self._fault(ep, t_ns, seq, "hung", self._silence(ep, timeout))
-            if not ws.wait(subs, min(slice_ns, int(remaining * NS_PER_S) + 1)):
+            t = time.perf_counter()
+            ready = ws.wait(subs, min(slice_ns, int(remaining * NS_PER_S) + 1))
+            stats["wait_s"] += time.perf_counter() - t
+            if not ready:
                 self._check_alive(ep, t_ns, seq)
 
     def _accept_state(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, wall_ns: int, got, into: dict) -> None:
