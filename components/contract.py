@@ -385,4 +385,3 @@ def _non_finite(v: Any) -> bool:
     if isinstance(v, float):
         return not math.isfinite(v)
     return False
-

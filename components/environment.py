@@ -51,9 +51,8 @@ from typing import Any
 
 from components.constants import DEFAULT_EPOCH_UNIX, R_EARTH
 from components.contract import Component, FieldProblem, Kind, choice, inp, out, par
-from components.models import sun
+from components.models import daygrid, sun
 from components.models.atmosphere import MSIS_VERSIONS, MSISAtmosphere, exospheric_temperature, thesis_density
-from components.models import daygrid
 from components.models.daygrid import GridSpec
 from components.models.geodesy import geocentric_to_geodetic
 from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci

@@ -18,8 +18,13 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
   ``N/C/error`` instead of the state.  A trigger that takes longer than
   :data:`~ros2_nodes.protocol.HEARTBEAT_S` sends heartbeats from a thread (and a log line
   every 10 s), so the orchestrator tells busy from hung.
-* **Runs** — started by ``edtsim run`` (``EDTSIM_ROS_PARENT_PID`` set) the node exits after
-  TERMINATE; started by hand it resets its component and waits for the next init trigger.
+* **Lifecycle** — an ``rclpy.lifecycle`` node: configure = the parameters as they are now
+  and a fresh component, active = serving triggers, deactivate, cleanup (unconfigured again),
+  shutdown (the process exits).  The orchestrator drives it through ``NS/C/change_state``; a
+  node nobody manages serves triggers from the start.
+* **Runs** — started by ``edtsim run`` (``EDTSIM_ROS_PARENT_PID`` set) the node is shut down
+  at the end (or exits after a ``terminate`` trigger); started by hand it serves one run
+  after the other.
 * **Wake-ups** — the trigger subscription is waited on with an rcl wait set of its own (one
   entity, ~10× cheaper per step than a full executor spin;
   :mod:`ros2_nodes.rclpy_compat`); the node's single executor
@@ -199,9 +204,7 @@ class ComponentNode:
         self.codecs = [OutputCodec(spec) for spec in topics_for(cls)]
         sq, pq = signal_qos(), protocol_qos()
         pub = self.node.create_publisher
-        self.publishers = [
-            pub(message_class(c.msg_type), protocol.signal_topic(c.topic, ns), sq) for c in self.codecs
-        ]
+        self.publishers = [pub(message_class(c.msg_type), protocol.signal_topic(c.topic, ns), sq) for c in self.codecs]
         self._pub_out = [(c.name, c.encode, p.publish) for c, p in zip(self.codecs, self.publishers)]
         self._listening = self._pub_out
         self._counted = 0.0
@@ -300,9 +303,7 @@ class ComponentNode:
         now = time.monotonic()
         if now - self._counted >= SERVICE_PERIOD_S:
             self._counted = now
-            self._listening = [
-                out for out, p in zip(self._pub_out, self.publishers) if p.get_subscription_count() > 0
-            ]
+            self._listening = [out for out, p in zip(self._pub_out, self.publishers) if p.get_subscription_count() > 0]
         return self._listening
 
     def _reset(self) -> None:
@@ -512,7 +513,9 @@ def build_parser(prog: str, generic: bool) -> argparse.ArgumentParser:
 def describe(cls: type[Component], namespace: str = NAMESPACE) -> str:
     ns = namespace
     lines = [f"node {ns}/{cls.name} (component {cls.__module__}.{cls.__qualname__})", "", "publishes:"]
-    lines += [f"  {protocol.signal_topic(s.topic, ns)}  {s.msg_type}  [{s.signal.unit or '-'}]" for s in topics_for(cls)]
+    lines += [
+        f"  {protocol.signal_topic(s.topic, ns)}  {s.msg_type}  [{s.signal.unit or '-'}]" for s in topics_for(cls)
+    ]
     lines.append(f"  {protocol.state_topic(cls.name, ns)}  {protocol.STATE_TYPE}  (the acknowledgement)")
     lines.append(f"  {protocol.heartbeat_topic(cls.name, ns)}  {protocol.HEARTBEAT_TYPE}")
     lines.append(f"  {protocol.error_topic(cls.name, ns)}  {protocol.ERROR_TYPE}")

@@ -4,12 +4,12 @@ The signal topics and ``/clock`` use the profiles the MCAP recording declares in
 ``offered_qos_profiles`` (:data:`edtwire.qos.SIGNAL_QOS`, :data:`edtwire.qos.CLOCK_QOS`),
 so the graph and ``run.mcap`` agree:
 
-* signal topics: reliable, keep last 10, volatile — a lost sample would break the step, so
-  the barrier waits for every one of them;
+* signal topics: reliable, keep last 10, volatile — what a bag recorder of the graph
+  expects (the orchestrator's barrier is the state, not these);
 * ``/clock``: best effort, keep last 1 (what rclpy's time source subscribes with); it is
   information for ``use_sim_time``, never the barrier;
-* protocol topics (``/edt/C/step``, ``/edt/C/step_done``, ``/edt/C/error``): reliable, keep last
-  10, volatile.  Nothing is latched: a node that (re)joins late must not act on an old
+* protocol topics (``NS/C/step``, ``NS/C/state``, ``NS/C/heartbeat``, ``NS/C/error``):
+  reliable, keep last 10, volatile.  Nothing is latched: a node that (re)joins late must not act on an old
   trigger; the orchestrator waits for discovery before the first trigger instead.
 
 :func:`rclpy_qos` converts any rosbag2-YAML profile (also the player's, :func:`edtsim.replay.play`).

@@ -362,11 +362,20 @@ def test_the_orchestrator_node_has_parameters_and_pause_step_resume_services():
     runner = threading.Thread(target=lambda: errors.append(_run_catching(orch)))
     try:
         assert params("scenario", "dt_s", "n_steps", "components", "external", "pid", "namespace") == [
-            "toy", 10.0, 20, ["acc", "alg"], [], os.getpid(), "/edt"
+            "toy",
+            10.0,
+            20,
+            ["acc", "alg"],
+            [],
+            os.getpid(),
+            "/edt",
         ]
         assert params("run_state") == ["running"]
         refused = _call(
-            node, ex, SetParameters, f"{base}/set_parameters",
+            node,
+            ex,
+            SetParameters,
+            f"{base}/set_parameters",
             SetParameters.Request(parameters=[Parameter("dt_s", value=1.0).to_parameter_msg()]),
         )
         assert not refused.results[0].successful and "read-only" in refused.results[0].reason
@@ -472,7 +481,10 @@ def test_nodes_are_lifecycle_nodes_and_one_process_serves_run_after_run(tmp_path
     log = open(tmp_path / "sig.log", "wb")  # noqa: SIM115
     node_proc = subprocess.Popen(
         [sys.executable, "-m", "ros2_nodes.node", "--component-class", "toys:Signals"],
-        stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env,
+        stdin=subprocess.DEVNULL,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env=env,
     )
     ctx, node, ex = _client_node()
     ex.shutdown(timeout_sec=0)

@@ -90,7 +90,9 @@ def main(args) -> int:
     scenario = load_scenario(find_scenario(args.scenario), overrides=args.overrides)
     with tempfile.TemporaryDirectory(prefix="edtsim-node-") as tmp:
         path = Path(tmp) / f"{args.name}.params.yaml"
-        path.write_text(params_file_text(f"{_namespace_of(rest, NAMESPACE)}/{args.name}", scenario.params_of(args.name)))
+        path.write_text(
+            params_file_text(f"{_namespace_of(rest, NAMESPACE)}/{args.name}", scenario.params_of(args.name))
+        )
         # the scenario's values first: a --params-file or -p of the user's overrides them
         return node_main([f"edtsim node {args.name}", "--params-file", str(path), *rest], component=cls)
 

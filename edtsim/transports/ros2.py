@@ -1,51 +1,56 @@
 """ROS 2 transport: each component is a ROS 2 node in its own process, stepped in lockstep.
 
 ``edtsim run SCENARIO --transport ros2`` starts one process per component
-(``python -m ros2_nodes.NAME --ros-args --params-file …`` with the scenario's parameters),
-creates the orchestrator node ``/edt/orchestrator`` in this process and hands the master
-one :class:`Ros2Handle` per component, so the run goes through the same master algorithm
-(Gauss–Seidel by default, Jacobi selectable) as in-process and gives the same numbers bit
-for bit: parameters travel as shortest round-trip decimal text, inputs and outputs as IEEE
-doubles (:mod:`ros2_nodes.protocol`, :mod:`ros2_nodes.msgs`, :mod:`edtwire.cdr`).
+(``python -m ros2_nodes.NAME --namespace NS --prepare-until T --ros-args --params-file …``
+with the scenario's parameters), creates the orchestrator node ``NS/orchestrator`` in this
+process, brings every lifecycle node to ``active`` through its ``change_state`` service and
+hands the master one :class:`Ros2Handle` per component, so the run goes through the same
+master algorithm (Gauss–Seidel by default, Jacobi selectable) as in-process and gives the
+same numbers bit for bit: parameters travel as shortest round-trip decimal text, inputs and
+outputs as IEEE doubles (:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
 
-One macro step of one handle::
+One macro step k of one handle (every stamp is t_k+1, the time the step computes to)::
 
-    /clock ← t_k                                      (once per macro step, best effort)
-    /edt/C/step ← [seq, STEP, t_k, dt, inputs…]        (reliable; the master's set_inputs)
-    wait until every /edt/C/<output> sample of seq and /edt/C/step_done = [seq, 0] arrived
+    NS/clock ← t_k+1                                    (once per macro step, best effort)
+    NS/C/step ← JointState(stamp t_k+1, "step", inputs) (reliable; the master's set_inputs)
+    wait for NS/C/state = JointState(stamp t_k+1, "C", outputs), or NS/C/error;
+    every NS/C/heartbeat of the step restarts the silence timeout
 
 ``external=("controller",)`` (CLI ``--external controller``) starts no process for those
 components: the orchestrator waits (``external_timeout_s``) for a node speaking the same
 protocol — any implementation, e.g. ``examples/external_controller.py`` — and steps it like
-the others.  Its parameters are its own business (the scenario's are not applied).
+the others.  Its parameters are its own business (the scenario's are not applied); the ones
+it declares are read at start (:attr:`Ros2Handle.declared`, the summary's strategy).
 
 **Faults** are detected within a bounded time and raised as :class:`NodeFault` (a
 :class:`~components.contract.StepError`: the orchestrator stops the run with the node's
-name, the step and the reason, finalises the MCAP up to the last complete step and
-terminates every handle):
+name, the step, the simulated time and the reason, finalises the MCAP up to the last
+complete step and terminates every handle):
 
-* *died* — a process we started exited (checked every ``poll_s`` = 50 ms while waiting), or
-  an external node's acknowledgement publisher left the graph;
-* *hung* — no complete answer within ``step_timeout_s`` (default 3 s; ``init_timeout_s``,
-  default 30 s, for the initialisation);
-* *garbage* — a non-finite value, a boolean byte other than 0/1, a wrong ``frame_id`` or
+* *died* — a process we started exited (checked every ``POLL_S`` = 50 ms while waiting), or
+  an external node's state publisher left the graph;
+* *hung* — silence (no state, error or heartbeat) for ``step_timeout_s`` (default 3 s;
+  ``init_timeout_s``, default 30 s, for the initialisation); the message quotes the node's
+  last log line;
+* *garbage* — a non-finite real, a boolean other than 0/1, a wrong ``frame_id``, ``name`` or
   ``header.stamp``, a malformed payload, a sample published before its trigger
-  (``source_timestamp``), or an acknowledgement of another step;
-* *failed* — the node reported a :class:`~components.contract.StepError` (status 1).
+  (``source_timestamp``), or a state from a second publisher;
+* *failed* — the node reported why on ``NS/C/error``.
 
-**Processes**: only the ones started here are ever signalled, by PID: at the end
-``TERMINATE`` is published, then SIGTERM after ``terminate_timeout_s``, then SIGKILL.  They
-also die with the orchestrator (``PR_SET_PDEATHSIG`` and a parent-pid watch).  Their output
-goes to ``log_dir/NAME.log`` (a temporary folder, kept and named in the error when a run
-fails).
+**Processes**: only the ones started here are ever signalled, by PID: at the end managed
+nodes are deactivated, cleaned up and shut down (others get the ``terminate`` trigger), then
+SIGTERM after ``terminate_timeout_s``, then SIGKILL.  They also die with the orchestrator
+(``PR_SET_PDEATHSIG`` and a parent-pid watch).  Their output goes to ``log_dir/NAME.log`` (a
+temporary folder, kept and named in the error when a run fails).
 
 **Environment**: ``ROS_AUTOMATIC_DISCOVERY_RANGE`` = ``discovery_range`` (``LOCALHOST``),
 ``ROS_DOMAIN_ID`` = ``domain_id`` (default: the environment's, else 0) and
 ``RMW_IMPLEMENTATION`` (default ``rmw_fastrtps_cpp``), for this process and the nodes.
 
-No executor runs in this process: the orchestrator waits on an rcl wait set of the
-subscriptions it expects and takes the raw CDR samples itself (like ``rclpy.wait_for_message``),
-which keeps the Python cost per message at a few microseconds.
+The stepping thread runs no executor: it waits on an rcl wait set of the subscriptions it
+expects (on the hidden node ``NS/_orchestrator_inbox``) and takes the raw CDR states itself;
+the orchestrator node's parameters and services (:mod:`edtsim.transports.ros2_control`)
+are served by an executor in a thread of their own.
 """
 
 from __future__ import annotations
@@ -75,7 +80,7 @@ from edtwire.topics import CLOCK_TYPE
 from ros2_nodes import protocol
 from ros2_nodes.msgs import GarbageError
 from ros2_nodes.node import NAMESPACE, PARENT_ENV
-from ros2_nodes.qos import clock_qos, protocol_qos, signal_qos
+from ros2_nodes.qos import clock_qos, protocol_qos
 from ros2_nodes.rclpy_compat import SubscriptionWaitSet, publisher_gid, take
 
 if TYPE_CHECKING:
@@ -500,7 +505,9 @@ class Ros2Graph:
         names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
         if not names:
             return {}
-        got = call_service(self.node, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=names), timeout_s)
+        got = call_service(
+            self.node, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=names), timeout_s
+        )
         if got is None or len(got.values) != len(names):
             return {}
         return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
@@ -620,7 +627,7 @@ class Ros2Graph:
                 )
 
     def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], t_ns: int) -> tuple:
-        """Publish one INIT/STEP trigger of ``name`` (from ``t_ns`` to ``stamp_ns``); :meth:`collect` awaits its state."""
+        """Publish one INIT/STEP trigger of ``name`` (``t_ns`` → ``stamp_ns``); :meth:`collect` awaits its state."""
         ep = self.endpoints[name]
         if self.faulted:
             raise Ros2TransportError(f"the ROS 2 graph stopped after a fault; cannot step '{name}'")
@@ -713,8 +720,10 @@ class Ros2Graph:
             raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: {exc}") from None
 
     def _silence(self, ep: _Endpoint, timeout: float) -> str:
-        beat = "no heartbeat" if ep.last_heartbeat is None else (
-            f"last heartbeat {time.monotonic() - ep.last_heartbeat:.1f} s ago"
+        beat = (
+            "no heartbeat"
+            if ep.last_heartbeat is None
+            else (f"last heartbeat {time.monotonic() - ep.last_heartbeat:.1f} s ago")
         )
         text = f"no state, no error and no heartbeat for {timeout:g} s ({beat})"
         if ep.process is not None:
@@ -742,7 +751,9 @@ class Ros2Graph:
                 if ep.managed and ep.fault is None:
                     self._release(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
                 else:
-                    ep.step_pub.publish(protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0))
+                    ep.step_pub.publish(
+                        protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0)
+                    )
 
     def end_component(self, name: str) -> None:
         """Terminate one node: TERMINATE (to all at the first call), then end our process by PID."""
@@ -913,7 +924,12 @@ def make_handles(
         {n: scenario.params_of(n) for n in names},
         external=external,
         prepare_until_s=scenario.end_s,
-        run_info={"scenario": scenario.name, "dt_s": scenario.dt_s, "n_steps": scenario.n_steps, "master": scenario.master},
+        run_info={
+            "scenario": scenario.name,
+            "dt_s": scenario.dt_s,
+            "n_steps": scenario.n_steps,
+            "master": scenario.master,
+        },
         **options,
     ).start()
     return {n: Ros2Handle(graph, n) for n in names}

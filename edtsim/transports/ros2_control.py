@@ -190,7 +190,7 @@ def call_service(node, srv_type, name: str, request, timeout_s: float):
 
 
 def lifecycle_state(node, fqn: str, timeout_s: float) -> str | None:
-    """Label of the lifecycle state of node ``fqn`` (``unconfigured``, ``inactive``, ``active`` …); None: not managed."""
+    """Lifecycle state of node ``fqn`` (``unconfigured``, ``inactive``, ``active`` …); None: not managed."""
     from lifecycle_msgs.srv import GetState
 
     got = call_service(node, GetState, f"{fqn}/get_state", GetState.Request(), timeout_s)
@@ -198,7 +198,7 @@ def lifecycle_state(node, fqn: str, timeout_s: float) -> str | None:
 
 
 def change_state(node, fqn: str, label: str, timeout_s: float) -> bool:
-    """Trigger the lifecycle transition ``label`` (``configure``, ``activate`` …) of node ``fqn``; True if it succeeded."""
+    """Trigger lifecycle transition ``label`` (``configure``, ``activate`` …) of node ``fqn``; True if it succeeded."""
     from lifecycle_msgs.msg import Transition
     from lifecycle_msgs.srv import ChangeState
 
