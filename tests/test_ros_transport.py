@@ -121,6 +121,7 @@ def test_jacobi_graph_matches_inprocess_and_publishes_the_topic_map():
         want = {s.topic: s.msg_type for s in topic_map()} | {CLOCK_TOPIC: CLOCK_TYPE}
         for name in component_classes():
             want |= protocol.protocol_topics(name)
+            want[f"/edt/{name}/transition_event"] = "lifecycle_msgs/msg/TransitionEvent"  # lifecycle nodes
         want_nodes = {f"/edt/{n}" for n in component_classes()} | {"/edt/orchestrator"}
         deadline = time.monotonic() + 10
         while True:

@@ -93,7 +93,7 @@ DEFAULT_EXTERNAL_TIMEOUT_S = 60.0
 DEFAULT_TERMINATE_TIMEOUT_S = 2.0
 POLL_S = 0.05
 #: how long the start watches the graph for another run in the same namespace (s)
-DISCOVERY_GRACE_S = 1.0
+DISCOVERY_GRACE_S = 2.0
 RMW_DEFAULT = "rmw_fastrtps_cpp"
 
 
@@ -543,27 +543,31 @@ class Ros2Graph:
             if not change_state(self.node, fqn, label, timeout):
                 return
 
-    def _refuse_taken_namespace(self) -> None:
-        """Refuse at once (within DISCOVERY_GRACE_S) a namespace another run's orchestrator holds.
+    def _refuse_taken_namespace(self, grace_s: float = DISCOVERY_GRACE_S) -> None:
+        """Refuse a namespace another run's orchestrator holds: watched for ``grace_s`` before any
+        process starts, and again all through the discovery of the nodes.
 
         Nodes already in the namespace are no reason: stand-alone nodes wait there for a run
         (``--external``); a second node of a component this run starts is refused later.
         """
-        deadline = time.monotonic() + DISCOVERY_GRACE_S
+        deadline = time.monotonic() + grace_s
         me = ("orchestrator", self.namespace)
-        while time.monotonic() < deadline:
+        while True:
             if self.node.get_node_names_and_namespaces().count(me) > 1:  # ours is listed too
                 raise Ros2TransportError(
                     f"namespace {self.namespace} is taken on ROS_DOMAIN_ID {self.domain_id}: another run's "
                     f"orchestrator {self.namespace}/orchestrator is on the graph; give this run its own "
                     "--namespace (e.g. --namespace /edt2) or wait for the other run to end"
                 )
+            if time.monotonic() >= deadline:
+                return
             time.sleep(0.05)
 
     def _wait_discovery(self) -> None:
         t0 = time.monotonic()
         announced = False
         while True:
+            self._refuse_taken_namespace(grace_s=0.0)
             waiting = {}
             for name, ep in self.endpoints.items():
                 if ep.process is not None and ep.process.poll() is not None:
