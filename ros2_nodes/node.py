@@ -109,10 +109,6 @@ def parameter_descriptor(sig: Signal):
     )
 
 
-def _ignore(_msg) -> None:  # the trigger is taken through the node's own wait set
-    return None
-
-
 def _managed_node_class():
     """``rclpy.lifecycle.LifecycleNode`` whose transitions call the :class:`ComponentNode` owning it."""
     from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
@@ -213,7 +209,7 @@ class ComponentNode:
         self.error_pub = pub(message_class(protocol.ERROR_TYPE), protocol.error_topic(self.name, ns), pq)
         self._string = message_class(protocol.ERROR_TYPE)
         self.step_sub = self.node.create_subscription(
-            message_class(protocol.TRIGGER_TYPE), protocol.step_topic(self.name, ns), _ignore, pq, raw=True
+            message_class(protocol.TRIGGER_TYPE), protocol.step_topic(self.name, ns), self._on_trigger_cb, pq, raw=True
         )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -353,6 +349,10 @@ class ComponentNode:
             f"stats: {self.steps} triggers, init {self.init_s:.6f} s, component {self.compute_s:.6f} s, "
             f"protocol {self.busy_s - self.compute_s:.6f} s"
         )
+
+    def _on_trigger_cb(self, data, info) -> None:
+        """A trigger the executor took while servicing the rest (the wait set takes all others)."""
+        self.on_trigger(data, info)
 
     def on_trigger(self, data: bytes, info=None) -> None:
         """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
