@@ -599,3 +599,19 @@ def test_a_plain_rclpy_reader_written_from_the_doc_decodes_every_trigger_state_a
                 assert x["value"] == list(series.values[list(series.t_ns).index(x["stamp_ns"])])
             else:
                 assert x["value"] in series.values.tolist(), spec.topic
+
+
+def test_a_busy_node_sends_heartbeats_and_is_not_taken_for_hung(tmp_path):
+    """A step of 6 s under a 1 s step timeout: the timeout counts silence, the heartbeats say "busy"."""
+    scenario = _toy_scenario("acc", "alg", "slow", slow={"slow_at_step": 2, "seconds": 6.0})
+    handles = ros2.make_handles(
+        scenario, toy_classes("acc", "alg", "slow"), step_timeout_s=1.0, log_dir=tmp_path / "logs"
+    )
+    graph = handles["slow"].graph
+    col = CollectingObserver()
+    Orchestrator(handles, dt_ns=10**10, n_steps=5, observers=[col]).run()
+    assert len(col.samples) == 6
+    assert graph.endpoints["slow"].last_heartbeat is not None
+    assert graph.endpoints["acc"].last_heartbeat is None  # quick steps send none
+    log = (tmp_path / "logs" / "slow.log").read_text()
+    assert "step to t = 30 s: still working after" in log

@@ -7,6 +7,7 @@ Jacobi sequences can be written down by hand (see tests/test_orchestrator.py).
 from __future__ import annotations
 
 import math
+import time
 
 from components.contract import NS_PER_S, Component, Kind, StepError, inp, out, par
 
@@ -122,6 +123,31 @@ class Signals(Component):
         self._values(t_ns + dt_ns)
 
 
+class Slow(Component):
+    """Copies its input; one step takes ``seconds`` of wall time (a busy node, not a hung one)."""
+
+    name = "slow"
+    SIGNALS = (
+        par("slow_at_step", "", "step index that is slow (-1: none)", -1, kind=Kind.INTEGER, min=-1),
+        par("seconds", "s", "wall time of the slow step", 0.0, min=0.0, max=60.0),
+        inp("x", "1", "input", source="acc.x"),
+        out("z", "1", "copy of x", start=0.0),
+    )
+    STATE_ATTRS = ("k",)
+
+    def _setup(self) -> None:
+        self.k = 0
+
+    def _initialize(self, t_ns: int) -> None:
+        self.outputs["z"] = self.inputs["x"]
+
+    def _step(self, t_ns: int, dt_ns: int) -> None:
+        if self.k == self.params["slow_at_step"]:
+            time.sleep(self.params["seconds"])
+        self.outputs["z"] = self.inputs["x"]
+        self.k += 1
+
+
 def toy_classes(*names: str) -> dict[str, type[Component]]:
-    all_ = {c.name: c for c in (Acc, Alg, Faulty, Signals)}
+    all_ = {c.name: c for c in (Acc, Alg, Faulty, Signals, Slow)}
     return {n: all_[n] for n in names}
