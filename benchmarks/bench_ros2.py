@@ -89,7 +89,7 @@ def _where(ros: dict, inp: dict) -> list[str]:
     rows = [
         ("initialisation in the nodes (day grids built there, spread over the steps)", init),
         ("components' physics, in the nodes", comp),
-        ("nodes' protocol work (decode trigger, encode, publish state)", proto),
+        ("nodes' protocol work (decode trigger, set inputs, get outputs, encode, publish)", proto),
         ("orchestrator: triggers (encode, publish) and states (take, decode)", own),
         ("DDS delivery, process wake-ups, master loop (the rest)", rest),
     ]

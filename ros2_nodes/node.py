@@ -29,7 +29,7 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
   entity, ~10× cheaper per step than a full executor spin;
   :mod:`ros2_nodes.rclpy_compat`); the node's single executor
   services the rest (``/clock`` for ``use_sim_time``, parameter services) when idle and at
-  most every 50 ms.
+  most every 200 ms.
 
 Run it as ``edtsim node NAME``, ``python -m ros2_nodes.NAME`` or ``python -m ros2_nodes.node
 --component-class MODULE:CLASS`` (any :class:`~components.contract.Component`); ROS
@@ -60,7 +60,7 @@ from ros2_nodes.rclpy_compat import SubscriptionWaitSet, parameter_overrides, pu
 #: default namespace of the nodes (node ``/edt/tether``); ``--namespace`` puts a run elsewhere
 NAMESPACE = protocol.DEFAULT_NAMESPACE
 #: the executor is serviced at least this often while stepping (s)
-SERVICE_PERIOD_S = 0.05
+SERVICE_PERIOD_S = 0.2
 #: wait-set slice while idle (s)
 IDLE_SLICE_S = 0.05
 #: environment variable naming the orchestrator's pid (a node exits when it is gone)

@@ -27,7 +27,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 #: while running, the orchestrator's services and parameters are serviced at most this often (s)
-SERVICE_PERIOD_S = 0.05
+SERVICE_PERIOD_S = 0.2
 #: while paused, one wait slice (s)
 PAUSED_SLICE_S = 0.05
 
@@ -164,7 +164,7 @@ _DESCRIPTIONS = {
     "components": "components of the run, in stepping order",
     "external": "components served by external nodes (hardware in the loop)",
     "run_state": f"one of {list(RUN_STATES)}",
-    "step": "macro step being computed, or next while paused (0 = initialisation; updated every 50 ms)",
+    "step": "macro step being computed, or next while paused (0 = initialisation; updated every 200 ms)",
     "sim_time_s": "simulation time that step computes to [s]",
 }
 
