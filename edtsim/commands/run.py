@@ -114,6 +114,7 @@ def main(args) -> int:
     record = False if args.no_record else None
     bag = getattr(args, "bag", False)
     if bag and (args.no_record or not scenario.record):
+
         raise ConfigurationError(
             "--bag describes the recording, but this run writes none (--no-record / record: false)"
         )
