@@ -352,6 +352,15 @@ class Component(Declared):
         self._guard(self._step, int(t_ns), int(dt_ns))
         self.time_ns = int(t_ns) + int(dt_ns)
 
+    def prepare(self, t_end_ns: int) -> list[str]:
+        """After :meth:`initialize`: do now the costly set-up that steps up to ``t_end_ns`` would do.
+
+        Never changes a result (only *when* deterministic work happens); a node of a
+        distributed run calls it so that no step does unbounded work.  Returns one line per
+        thing prepared (for the log); the default prepares nothing.
+        """
+        return []
+
     def _guard(self, fn, *args) -> None:
         try:
             fn(*args)
@@ -392,4 +401,3 @@ def _non_finite(v: Any) -> bool:
     if isinstance(v, float):
         return not math.isfinite(v)
     return False
-

@@ -181,8 +181,9 @@ def build_summary(
     master: str,
     recorded: bool,
     foreign_fmus: Mapping[str, Any] | None = None,
+    external: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document.
+    """The ``summary.json`` document; ``external`` as :func:`external_components` returns it.
 
     ``foreign_fmus`` (``edtsim run --fmu NAME=PATH``): ``run.foreign_fmus`` names the components
     that ran as FMUs made elsewhere, and their files; their scenario sections were applied only
@@ -224,7 +225,22 @@ def build_summary(
     out["software"] = {"name": "edtsim", "version": __version__}
     analysis_run = out.get("run") if isinstance(out.get("run"), dict) else {}
     out["run"] = {**analysis_run, **run}
+    if external:  # hardware in the loop: say which components the run did not compute itself
+        out["run"]["external_components"] = sorted(external)
+        out["run"]["external_nodes"] = {n: e.get("node") for n, e in sorted(external.items())}
+        if "controller" in external and "strategy" in out:
+            declared = external["controller"].get("declared", {}).get("strategy")
+            out["strategy"] = str(declared) if declared is not None else "external"
     return out
+
+
+def external_components(handles: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """``name → {"node", "declared"}`` of the handles served by external nodes (``handle.external``)."""
+    return {
+        n: {"node": getattr(h, "node_name", n), "declared": dict(getattr(h, "declared", {}) or {})}
+        for n, h in handles.items()
+        if getattr(h, "external", False)
+    }
 
 
 def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
@@ -459,6 +475,7 @@ def run_scenario(
 
     summary_obs = SummaryObserver(scenario, accumulator)
     final: dict[str, Any] = {}
+    handles: dict[str, Any] = {}
 
     def finalise(status: RunStatus) -> dict[str, Any]:
         if not final:
@@ -471,6 +488,7 @@ def run_scenario(
                     master=master,
                     recorded=recorded,
                     foreign_fmus=(transport_options or {}).get("foreign_fmus"),
+                    external=external_components(handles),
                 )
             )
         return final
@@ -485,6 +503,7 @@ def run_scenario(
     orchestrator = Orchestrator.from_scenario(
         scenario, transport=transport, observers=chain, master=master, **dict(transport_options or {})
     )
+    handles.update(orchestrator.handles)
     # from here a stop signal only asks the run to stop (it then ends at t0 at the latest), so
     # that the folder is never left half made and the run files are always written
     with STOP.deferred():

@@ -12,12 +12,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,6 +121,7 @@ def test_jacobi_graph_matches_inprocess_and_publishes_the_topic_map():
         want = {s.topic: s.msg_type for s in topic_map()} | {CLOCK_TOPIC: CLOCK_TYPE}
         for name in component_classes():
             want |= protocol.protocol_topics(name)
+            want[f"/edt/{name}/transition_event"] = "lifecycle_msgs/msg/TransitionEvent"  # lifecycle nodes
         want_nodes = {f"/edt/{n}" for n in component_classes()} | {"/edt/orchestrator"}
         deadline = time.monotonic() + 10
         while True:
@@ -202,7 +205,12 @@ def test_a_hung_node_is_detected_within_the_step_timeout():
         orch.run()
     detected = err.value.__cause__.detected_monotonic - stopper.when
     assert err.value.component == "alg" and err.value.step == 5
-    assert "node hung during step 5" in str(err.value) and "within 1 s" in str(err.value)
+    assert "node hung during step 5" in str(err.value) and "no heartbeat for 1 s" in str(err.value)
+    fault = err.value.__cause__
+    last = str(fault).split("the node's last log line: ", 1)[1].split("' [pid", 1)[0].strip("'")
+    assert "[edt.alg]" in last
+    log = next(iter(handles.values())).graph.log_dir / "alg.log"
+    assert last in log.read_text()  # the node's log file holds the line the message quotes
     assert 1.0 <= detected < 1.5  # the step timeout, then the next 50 ms poll
     assert wait_gone([pid]) == []
 
@@ -220,11 +228,12 @@ def test_a_step_error_inside_a_node_is_reported_with_its_reason():
 @pytest.mark.parametrize(
     ("fault", "kind", "text"),
     [
-        ("nan", "garbage", "/edt/sig/r: non-finite value nan"),
-        ("frame", "garbage", "frame_id 'ecef', expected the declared 'eci'"),
-        ("stamp", "garbage", "/edt/sig/w_body: header.stamp"),
-        ("ack", "garbage", "acknowledgement [2, 0] while waiting for [seq 3"),
-        ("silent", "hung", "5 of 5 outputs missing"),
+        ("nan", "garbage", "/edt/sig/state: non-finite value of r"),
+        ("frame", "garbage", "/edt/sig/state: header.frame_id 'sog', expected 'sig'"),
+        ("stamp", "garbage", "/edt/sig/state: header.stamp 30000000001 ns, expected 30000000000 ns"),
+        ("names", "garbage", "/edt/sig/state: name ['w_body.z'"),
+        ("silent", "hung", "no state, no error and no heartbeat for 1 s (no heartbeat)"),
+        ("error", "failed", "fake failure at trigger 3"),
     ],
 )
 def test_garbage_from_an_external_node_is_detected(tmp_path, fault, kind, text):
@@ -298,3 +307,311 @@ def test_the_nodes_die_with_a_killed_orchestrator(tmp_path):
         proc.kill()  # SIGKILL: no clean-up code of the orchestrator runs
         proc.wait(timeout=10)
     assert wait_gone(pids, timeout_s=5.0) == []  # PR_SET_PDEATHSIG → SIGTERM → the nodes exit
+
+
+def _client_node():
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("hil_engineer", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    return ctx, node, ex
+
+
+def _call(node, ex, srv, name, request, timeout=30.0):
+    client = node.create_client(srv, name)
+    assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
+    future = client.call_async(request)
+    ex.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done(), f"no answer from {name} within {timeout} s"
+    return future.result()
+
+
+def _until(cond, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, "condition not reached in time"
+        time.sleep(0.02)
+
+
+def test_the_orchestrator_node_has_parameters_and_pause_step_resume_services():
+    import threading
+
+    import rclpy
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from rclpy.parameter import Parameter, parameter_value_to_python
+    from std_srvs.srv import Trigger
+
+    handles = ros2.make_handles(_toy_scenario("acc", "alg"), toy_classes("acc", "alg"))
+    col = CollectingObserver()
+    orch = Orchestrator(handles, dt_ns=10**10, n_steps=20, observers=[col])
+    ctx, node, ex = _client_node()
+    base = "/edt/orchestrator"
+
+    def params(*names):
+        got = _call(node, ex, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=list(names)))
+        return [parameter_value_to_python(v) for v in got.values]
+
+    def trigger(name):
+        return _call(node, ex, Trigger, f"{base}/{name}", Trigger.Request())
+
+    errors = []
+    runner = threading.Thread(target=lambda: errors.append(_run_catching(orch)))
+    try:
+        assert params("scenario", "dt_s", "n_steps", "components", "external", "pid", "namespace") == [
+            "toy",
+            10.0,
+            20,
+            ["acc", "alg"],
+            [],
+            os.getpid(),
+            "/edt",
+        ]
+        assert params("run_state") == ["running"]
+        refused = _call(
+            node,
+            ex,
+            SetParameters,
+            f"{base}/set_parameters",
+            SetParameters.Request(parameters=[Parameter("dt_s", value=1.0).to_parameter_msg()]),
+        )
+        assert not refused.results[0].successful and "read-only" in refused.results[0].reason
+        assert not trigger("resume").success and not trigger("step_once").success  # nothing to do yet
+        assert trigger("pause").success
+        runner.start()
+        _until(lambda: params("run_state") == ["paused"])
+        assert col.samples == []  # paused before the initialisation
+        assert trigger("step_once").success
+        _until(lambda: len(col.samples) == 1 and params("run_state") == ["paused"])
+        time.sleep(0.5)
+        assert len(col.samples) == 1  # held: the world stands still
+        assert trigger("step_once").success
+        _until(lambda: len(col.samples) == 2 and params("run_state") == ["paused"])
+        assert params("step", "sim_time_s") == [2, 20.0]  # paused before macro step 2 (to t = 20 s)
+        assert trigger("resume").success
+        runner.join(timeout=120)
+        assert not runner.is_alive() and errors == [None]
+        assert len(col.samples) == 21
+    finally:
+        if runner.is_alive():
+            trigger("resume")
+            runner.join(timeout=60)
+        ex.shutdown(timeout_sec=0)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def _run_catching(orch):
+    try:
+        orch.run()
+    except Exception as exc:  # noqa: BLE001 — reported by the test
+        return exc
+    return None
+
+
+def test_a_taken_namespace_is_refused_at_once_naming_the_other_orchestrator():
+    scenario = _toy_scenario("acc", "alg")
+    first = ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="/taken")
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(ros2.Ros2TransportError) as err:
+            ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="taken")
+        assert time.monotonic() - t0 < 5  # at once: no process was started for the second run
+        msg = str(err.value)
+        assert "namespace /taken is taken" in msg and "orchestrator /taken/orchestrator" in msg
+        assert "--namespace" in msg
+        # the first run is untouched
+        Orchestrator(first, dt_ns=10**10, n_steps=20).run()
+    finally:
+        for h in first.values():
+            h.terminate()
+
+
+def test_two_runs_started_together_on_one_domain_in_two_namespaces_both_equal_inprocess(tmp_path):
+    edtsim = [sys.executable, "-m", "edtsim", "run", "short", "--set", "duration_s=1500", "--quiet"]
+    subprocess.run([*edtsim, "--out", str(tmp_path / "inproc")], check=True, timeout=600)
+    runs = {
+        ns: subprocess.Popen(
+            [*edtsim, "--transport", "ros2", "--namespace", ns, "--out", str(tmp_path / ns)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for ns in ("run_a", "run_b")
+    }
+    for ns, proc in runs.items():
+        out, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, f"{ns}: {out[-3000:]}"
+    for ns in runs:
+        n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / ns / "run.mcap")
+        assert problems == [] and n == (len(topic_map()) + 1) * 151, ns
+        assert json.loads((tmp_path / ns / "summary.json").read_text())["run"]["status"] == "completed"
+
+
+def _equal_over_ros(tmp_path, overrides, steps):
+    scenario = load_scenario(find_scenario("baseline"), overrides=overrides)
+    assert scenario.n_steps == steps
+    run_scenario(scenario, tmp_path / "inproc")
+    result = run_scenario(scenario, tmp_path / "ros2", transport="ros2")
+    assert result.status.ok and result.status.steps_completed == steps
+    n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
+    assert problems == [] and n == (len(topic_map()) + 1) * (steps + 1)
+
+
+def test_a_run_across_utc_midnight_completes_and_equals_inprocess(tmp_path):
+    """The environment's day grid of 16 April is built at INIT (prepare), not in the step crossing midnight."""
+    _equal_over_ros(tmp_path, ["start=1980-04-15T23:58:00Z", "duration_days=0.005"], 44)
+
+
+@pytest.mark.slow
+def test_a_three_day_run_from_23h_ut_completes_and_equals_inprocess(tmp_path):
+    _equal_over_ros(tmp_path, ["start=1980-04-15T23:00:00Z", "duration_days=3", "dt_s=60"], 4320)
+
+
+def test_nodes_are_lifecycle_nodes_and_one_process_serves_run_after_run(tmp_path):
+    """A stand-alone generated node: configured and activated by each run, cleaned up after it, shut down on request."""
+    import rclpy
+
+    from edtsim.transports.ros2_control import change_state, lifecycle_state
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    log = open(tmp_path / "sig.log", "wb")  # noqa: SIM115
+    node_proc = subprocess.Popen(
+        [sys.executable, "-m", "ros2_nodes.node", "--component-class", "toys:Signals"],
+        stdin=subprocess.DEVNULL,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env=env,
+    )
+    ctx, node, ex = _client_node()
+    ex.shutdown(timeout_sec=0)
+    spinner = _spin_in_thread(node, ctx)
+    try:
+        assert lifecycle_state(node, "/edt/sig", 30.0) == "unconfigured"
+        scenario = _toy_scenario("sig")
+        expected = _collect(inprocess.make_handles(scenario, toy_classes("sig")))
+        for _ in range(2):  # the same process, re-configured by each run
+            handles = ros2.make_handles(scenario, toy_classes("sig"), external=["sig"], external_timeout_s=60)
+            assert handles["sig"].graph.endpoints["sig"].managed
+            got = _collect(handles)
+            assert got == expected  # bit for bit, from a fresh configuration each time
+            assert node_proc.poll() is None
+            assert lifecycle_state(node, "/edt/sig", 10.0) == "unconfigured"  # cleaned up after the run
+        for label, state in (("configure", "inactive"), ("activate", "active"), ("deactivate", "inactive")):
+            assert change_state(node, "/edt/sig", label, 10.0)
+            assert lifecycle_state(node, "/edt/sig", 10.0) == state
+        assert change_state(node, "/edt/sig", "shutdown", 10.0)
+        assert node_proc.wait(timeout=10) == 0  # shutdown ends the process
+    finally:
+        spinner.stop()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        end_process(node_proc)
+        log.close()
+
+
+def _collect(handles):
+    col = CollectingObserver()
+    Orchestrator(handles, dt_ns=10**10, n_steps=20, observers=[col]).run()
+    return col.samples
+
+
+class _spin_in_thread:
+    """Spin one node in a thread (the client side of service calls made with ros2_control.call_service)."""
+
+    def __init__(self, node, ctx):
+        import threading
+
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        with contextlib.suppress(Exception):
+            self.ex.spin()
+
+    def stop(self):
+        self.ex.shutdown(timeout_sec=1)
+        self.thread.join(timeout=5)
+
+
+def _doc_reader() -> str:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "ros2-protocol.md").read_text()
+    block = doc.split("<!-- reader:begin -->", 1)[1].split("<!-- reader:end -->", 1)[0]
+    return block.split("```python\n", 1)[1].rsplit("```", 1)[0]
+
+
+def test_a_plain_rclpy_reader_written_from_the_doc_decodes_every_trigger_state_and_signal_topic(tmp_path):
+    code = _doc_reader()
+    assert "edtsim" not in code.replace("an edtsim ROS 2 run", "") and "ros2_nodes" not in code
+    script = tmp_path / "reader.py"
+    script.write_text(code)
+    out = open(tmp_path / "reader.jsonl", "w")  # noqa: SIM115
+    reader = subprocess.Popen([sys.executable, str(script), "/edt", "300"], stdout=out, stderr=subprocess.STDOUT)
+    try:
+        time.sleep(2.0)  # the reader is up and watching the graph before the nodes appear
+        scenario = load_scenario(find_scenario("short"), overrides=["duration_s=3000"])
+        run_scenario(scenario, tmp_path / "run", transport="ros2")
+        time.sleep(1.0)
+    finally:
+        end_process(reader)
+        out.close()
+    lines = [json.loads(x) for x in (tmp_path / "reader.jsonl").read_text().splitlines() if x.startswith("{")]
+    rec = Recording(tmp_path / "run" / "run.mcap").series()
+    classes = component_classes()
+    by_topic: dict[str, list] = {}
+    for x in lines:
+        by_topic.setdefault(x["topic"], []).append(x)
+
+    def recorded(component, slot, t_ns):
+        name, _, axis = slot.partition(".")
+        s = rec[f"/edt/{component}/{name}"]
+        v = s.values[list(s.t_ns).index(t_ns)]
+        return float(v["xyz".index(axis)] if axis else v)
+
+    for name, cls in classes.items():
+        states = [x for x in by_topic.get(f"/edt/{name}/state", []) if x["frame_id"] == name]
+        triggers = [x for x in by_topic.get(f"/edt/{name}/step", []) if x["frame_id"] == "step"]
+        assert states and triggers, f"{name}: no state or trigger decoded"
+        assert states[0]["names"] == protocol.OutputLayout(cls).names
+        assert triggers[0]["names"] == protocol.InputLayout(cls).names
+        for x in states[:: max(1, len(states) // 20)]:  # the values the orchestrator recorded, bit for bit
+            assert x["values"] == [recorded(name, n, x["stamp_ns"]) for n in x["names"]], (name, x["stamp_ns"])
+    # a trigger's inputs are the master's: the environment gets the orbit's outputs of the same step
+    env = [x for x in by_topic["/edt/environment/step"] if x["frame_id"] == "step"][5]
+    got = dict(zip(env["names"], env["values"]))
+    assert got["altitude"] == recorded("orbit", "altitude", env["stamp_ns"])
+    # every signal topic (typed) is decoded too, with recorded values
+    for spec in topic_map():
+        samples = by_topic.get(spec.topic)
+        assert samples, f"{spec.topic}: nothing decoded"
+        series = rec[spec.topic]
+        for x in samples[-3:]:
+            if "stamp_ns" in x:  # Vector3Stamped
+                assert x["frame_id"] == spec.signal.frame
+                assert x["value"] == list(series.values[list(series.t_ns).index(x["stamp_ns"])])
+            else:
+                assert x["value"] in series.values.tolist(), spec.topic
+
+
+def test_a_busy_node_sends_heartbeats_and_is_not_taken_for_hung(tmp_path):
+    """A step of 6 s under a 1 s step timeout: the timeout counts silence, the heartbeats say "busy"."""
+    scenario = _toy_scenario("acc", "alg", "slow", slow={"slow_at_step": 2, "seconds": 6.0})
+    handles = ros2.make_handles(
+        scenario, toy_classes("acc", "alg", "slow"), step_timeout_s=1.0, log_dir=tmp_path / "logs"
+    )
+    graph = handles["slow"].graph
+    col = CollectingObserver()
+    Orchestrator(handles, dt_ns=10**10, n_steps=5, observers=[col]).run()
+    assert len(col.samples) == 6
+    assert graph.endpoints["slow"].last_heartbeat is not None
+    assert graph.endpoints["acc"].last_heartbeat is None  # quick steps send none
+    log = (tmp_path / "logs" / "slow.log").read_text()
+    assert "step to t = 30 s: still working after" in log

@@ -1,51 +1,56 @@
 """ROS 2 transport: each component is a ROS 2 node in its own process, stepped in lockstep.
 
 ``edtsim run SCENARIO --transport ros2`` starts one process per component
-(``python -m ros2_nodes.NAME --ros-args --params-file …`` with the scenario's parameters),
-creates the orchestrator node ``/edt/orchestrator`` in this process and hands the master
-one :class:`Ros2Handle` per component, so the run goes through the same master algorithm
-(Gauss–Seidel by default, Jacobi selectable) as in-process and gives the same numbers bit
-for bit: parameters travel as shortest round-trip decimal text, inputs and outputs as IEEE
-doubles (:mod:`ros2_nodes.protocol`, :mod:`ros2_nodes.msgs`, :mod:`edtwire.cdr`).
+(``python -m ros2_nodes.NAME --namespace NS --prepare-until T --ros-args --params-file …``
+with the scenario's parameters), creates the orchestrator node ``NS/orchestrator`` in this
+process, brings every lifecycle node to ``active`` through its ``change_state`` service and
+hands the master one :class:`Ros2Handle` per component, so the run goes through the same
+master algorithm (Gauss–Seidel by default, Jacobi selectable) as in-process and gives the
+same numbers bit for bit: parameters travel as shortest round-trip decimal text, inputs and
+outputs as IEEE doubles (:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
 
-One macro step of one handle::
+One macro step k of one handle (every stamp is t_k+1, the time the step computes to)::
 
-    /clock ← t_k                                      (once per macro step, best effort)
-    /edt/C/step ← [seq, STEP, t_k, dt, inputs…]        (reliable; the master's set_inputs)
-    wait until every /edt/C/<output> sample of seq and /edt/C/step_done = [seq, 0] arrived
+    NS/clock ← t_k+1                                    (once per macro step, best effort)
+    NS/C/step ← JointState(stamp t_k+1, "step", inputs) (reliable; the master's set_inputs)
+    wait for NS/C/state = JointState(stamp t_k+1, "C", outputs), or NS/C/error;
+    every NS/C/heartbeat of the step restarts the silence timeout
 
 ``external=("controller",)`` (CLI ``--external controller``) starts no process for those
 components: the orchestrator waits (``external_timeout_s``) for a node speaking the same
 protocol — any implementation, e.g. ``examples/external_controller.py`` — and steps it like
-the others.  Its parameters are its own business (the scenario's are not applied).
+the others.  Its parameters are its own business (the scenario's are not applied); the ones
+it declares are read at start (:attr:`Ros2Handle.declared`, the summary's strategy).
 
 **Faults** are detected within a bounded time and raised as :class:`NodeFault` (a
 :class:`~components.contract.StepError`: the orchestrator stops the run with the node's
-name, the step and the reason, finalises the MCAP up to the last complete step and
-terminates every handle):
+name, the step, the simulated time and the reason, finalises the MCAP up to the last
+complete step and terminates every handle):
 
-* *died* — a process we started exited (checked every ``poll_s`` = 50 ms while waiting), or
-  an external node's acknowledgement publisher left the graph;
-* *hung* — no complete answer within ``step_timeout_s`` (default 3 s; ``init_timeout_s``,
-  default 30 s, for the initialisation);
-* *garbage* — a non-finite value, a boolean byte other than 0/1, a wrong ``frame_id`` or
+* *died* — a process we started exited (checked every ``POLL_S`` = 50 ms while waiting), or
+  an external node's state publisher left the graph;
+* *hung* — silence (no state, error or heartbeat) for ``step_timeout_s`` (default 3 s;
+  ``init_timeout_s``, default 30 s, for the initialisation); the message quotes the node's
+  last log line;
+* *garbage* — a non-finite real, a boolean other than 0/1, a wrong ``frame_id``, ``name`` or
   ``header.stamp``, a malformed payload, a sample published before its trigger
-  (``source_timestamp``), or an acknowledgement of another step;
-* *failed* — the node reported a :class:`~components.contract.StepError` (status 1).
+  (``source_timestamp``), or a state from a second publisher;
+* *failed* — the node reported why on ``NS/C/error``.
 
-**Processes**: only the ones started here are ever signalled, by PID: at the end
-``TERMINATE`` is published, then SIGTERM after ``terminate_timeout_s``, then SIGKILL.  They
-also die with the orchestrator (``PR_SET_PDEATHSIG`` and a parent-pid watch).  Their output
-goes to ``log_dir/NAME.log`` (a temporary folder, kept and named in the error when a run
-fails).
+**Processes**: only the ones started here are ever signalled, by PID: at the end managed
+nodes are deactivated, cleaned up and shut down (others get the ``terminate`` trigger), then
+SIGTERM after ``terminate_timeout_s``, then SIGKILL.  They also die with the orchestrator
+(``PR_SET_PDEATHSIG`` and a parent-pid watch).  Their output goes to ``log_dir/NAME.log`` (a
+temporary folder, kept and named in the error when a run fails).
 
 **Environment**: ``ROS_AUTOMATIC_DISCOVERY_RANGE`` = ``discovery_range`` (``LOCALHOST``),
 ``ROS_DOMAIN_ID`` = ``domain_id`` (default: the environment's, else 0) and
 ``RMW_IMPLEMENTATION`` (default ``rmw_fastrtps_cpp``), for this process and the nodes.
 
-No executor runs in this process: the orchestrator waits on an rcl wait set of the
-subscriptions it expects and takes the raw CDR samples itself (like ``rclpy.wait_for_message``),
-which keeps the Python cost per message at a few microseconds.
+The stepping thread runs no executor: it waits on an rcl wait set of the subscriptions it
+expects (on the hidden node ``NS/_orchestrator_inbox``) and takes the raw CDR states itself;
+the orchestrator node's parameters and services (:mod:`edtsim.transports.ros2_control`)
+are served by an executor in a thread of their own.
 """
 
 from __future__ import annotations
@@ -71,11 +76,11 @@ from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
 from edtwire import cdr
 from edtwire.msgdefs import message_class
-from edtwire.topics import CLOCK_TOPIC, CLOCK_TYPE, topics_for
+from edtwire.topics import CLOCK_TYPE
 from ros2_nodes import protocol
-from ros2_nodes.msgs import GarbageError, OutputCodec
+from ros2_nodes.msgs import GarbageError
 from ros2_nodes.node import NAMESPACE, PARENT_ENV
-from ros2_nodes.qos import clock_qos, protocol_qos, signal_qos
+from ros2_nodes.qos import clock_qos, protocol_qos
 from ros2_nodes.rclpy_compat import SubscriptionWaitSet, publisher_gid, take
 
 if TYPE_CHECKING:
@@ -87,6 +92,8 @@ DEFAULT_STARTUP_TIMEOUT_S = 60.0
 DEFAULT_EXTERNAL_TIMEOUT_S = 60.0
 DEFAULT_TERMINATE_TIMEOUT_S = 2.0
 POLL_S = 0.05
+#: how long the start watches the graph for another run in the same namespace (s)
+DISCOVERY_GRACE_S = 2.0
 RMW_DEFAULT = "rmw_fastrtps_cpp"
 
 
@@ -160,6 +167,11 @@ class NodeProcess:
                 return f"killed by signal {-rc}"
         return f"exited with code {rc}"
 
+    def last_log_line(self) -> str:
+        """The last non-empty line of the node's log ("" if none)."""
+        tail = self.log_tail(1)
+        return tail[len("    | ") :] if tail else ""
+
     def log_tail(self, lines: int = 8) -> str:
         try:
             self._log.flush()
@@ -213,48 +225,46 @@ class _Endpoint:
     """The orchestrator's view of one component node."""
 
     def __init__(self, graph: Ros2Graph, name: str, cls: type[Component], external: bool) -> None:
-        node = graph.node
+        node, inbox, ns = graph.node, graph.inbox, graph.namespace
         self.name = name
         self.cls = cls
         self.external = external
         self.process: NodeProcess | None = None
-        self.layout = protocol.InputLayout(cls)
-        self.codecs = [OutputCodec(spec) for spec in topics_for(cls)]
-        sq = signal_qos()
-        self.out_subs = [
-            node.create_subscription(message_class(c.msg_type), c.topic, _ignore, sq, raw=True) for c in self.codecs
-        ]
-        multi = message_class(protocol.STEP_TYPE)
+        self.inputs = protocol.InputLayout(cls)
+        self.outputs = protocol.OutputLayout(cls)
         pq = protocol_qos()
-        self.step_pub = node.create_publisher(multi, protocol.step_topic(name), pq)
-        self.done_sub = node.create_subscription(multi, protocol.done_topic(name), _ignore, pq)
-        self.err_sub = node.create_subscription(
-            message_class(protocol.ERROR_TYPE), protocol.error_topic(name), _ignore, pq
+        joint = message_class(protocol.STATE_TYPE)
+        self.step_pub = node.create_publisher(joint, protocol.step_topic(name, ns), pq)
+        self.state_sub = inbox.create_subscription(joint, protocol.state_topic(name, ns), _ignore, pq, raw=True)
+        self.heartbeat_sub = inbox.create_subscription(
+            message_class(protocol.HEARTBEAT_TYPE), protocol.heartbeat_topic(name, ns), _ignore, pq, raw=True
         )
-        self.step_msg = multi()
-        self.ws = SubscriptionWaitSet(len(self.out_subs) + 1, graph.context)
+        self.err_sub = inbox.create_subscription(
+            message_class(protocol.ERROR_TYPE), protocol.error_topic(name, ns), _ignore, pq
+        )
+        self.ws = SubscriptionWaitSet(3, graph.context)
         self.terminated = False
         self.fault: str | None = None
-        #: publisher GID of every output topic (and the acknowledgement), learnt at INIT
-        self.gids: list[bytes | None] = [None] * (len(self.codecs) + 1)
+        #: publisher GID of the state topic, learnt at INIT
+        self.state_gid: bytes | None = None
+        #: time.monotonic() of the last heartbeat (None: none in this run)
+        self.last_heartbeat: float | None = None
+        #: an external node's own values of the component's parameters (read at start)
+        self.declared: dict[str, Any] = {}
+        #: the node is a lifecycle node, driven through its change_state service
+        self.managed = False
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
         miss = []
         if self.step_pub.get_subscription_count() < 1:
-            miss.append(f"a subscriber of {protocol.step_topic(self.name)}")
-        if self.done_sub.get_publisher_count() < 1:
-            miss.append(f"a publisher of {protocol.done_topic(self.name)}")
-        absent = [c.topic for c, s in zip(self.codecs, self.out_subs) if s.get_publisher_count() < 1]
-        if absent:
-            miss.append(f"publishers of {len(absent)} output topics (e.g. {absent[0]})")
+            miss.append(f"a subscriber of {self.step_pub.topic_name}")
+        if self.state_sub.get_publisher_count() < 1:
+            miss.append(f"a publisher of {self.state_sub.topic_name}")
         return miss
 
     def duplicated_endpoints(self) -> list[str]:
-        dup = [c.topic for c, s in zip(self.codecs, self.out_subs) if s.get_publisher_count() > 1]
-        if self.done_sub.get_publisher_count() > 1:
-            dup.append(protocol.done_topic(self.name))
-        return dup
+        return [self.state_sub.topic_name] if self.state_sub.get_publisher_count() > 1 else []
 
 
 def _ignore(_msg) -> None:  # subscriptions are read through wait sets, never by an executor
@@ -299,7 +309,18 @@ class Ros2Graph:
     check_source_time:
         Reject samples published before their trigger (DDS ``source_timestamp``).
     node_log_level:
-        ``--log-level`` of the nodes.
+        ``--log-level`` of the nodes (``info``: a few lines per run, and a line every 10 s of a
+        long trigger; the last one is quoted when a node hangs).
+    namespace:
+        ROS namespace of the run (default ``/edt``): its orchestrator ``NS/orchestrator``, its
+        nodes ``NS/C``, its clock ``/clock`` (``NS/clock`` outside ``/edt``).  A namespace
+        in use by another run's orchestrator on the domain is refused at start.
+    run_info:
+        ``scenario``, ``dt_s``, ``n_steps``, ``master`` of the run: parameters of the
+        orchestrator node (:mod:`edtsim.transports.ros2_control`).
+    prepare_until_s:
+        Simulation time (s) the nodes prepare for at INIT (``--prepare-until``; make_handles
+        passes the scenario's end): e.g. every day grid the run needs is built then.
     discovery_range:
         ``ROS_AUTOMATIC_DISCOVERY_RANGE`` for this process and the nodes.
     python:
@@ -320,9 +341,12 @@ class Ros2Graph:
         terminate_timeout_s: float = DEFAULT_TERMINATE_TIMEOUT_S,
         log_dir: str | Path | None = None,
         check_source_time: bool = True,
-        node_log_level: str = "warn",
+        node_log_level: str = "info",
         discovery_range: str = "LOCALHOST",
         python: str | None = None,
+        namespace: str = NAMESPACE,
+        prepare_until_s: float = 0.0,
+        run_info: Mapping[str, Any] | None = None,
     ) -> None:
         self.classes = dict(classes)
         self.parameters = {k: dict(v) for k, v in parameters.items()}
@@ -343,6 +367,12 @@ class Ros2Graph:
         ):
             if not (isinstance(value, (int, float)) and 0 < float(value) < 1e6):
                 problems.append(f"{key} = {value!r}: must be a number of seconds > 0")
+        try:
+            self.namespace = protocol.check_namespace(namespace)
+        except protocol.ProtocolError as exc:
+            problems.append(f"namespace: {exc}")
+        if not (isinstance(prepare_until_s, (int, float)) and 0 <= float(prepare_until_s) < 1e12):
+            problems.append(f"prepare_until_s = {prepare_until_s!r}: must be a simulation time in s ≥ 0")
         if problems:
             raise Ros2TransportError("invalid ROS 2 transport options:\n" + "\n".join(f"  - {p}" for p in problems))
         self.external = tuple(n for n in self.classes if n in ext)
@@ -353,6 +383,13 @@ class Ros2Graph:
         self.terminate_timeout_s = float(terminate_timeout_s)
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
+        self.prepare_until_s = float(prepare_until_s)
+        self.run_info = dict(run_info or {})
+        #: wall seconds of the stepping thread: triggers (encode, publish), waiting, states (take, decode)
+        self.stats = {"trigger_s": 0.0, "wait_s": 0.0, "state_s": 0.0}
+        self.control = None
+        self._executor = None
+        self._boundaries = 0
         self.discovery_range = discovery_range
         self.python = python or sys.executable
         self._own_log_dir = log_dir is None
@@ -360,6 +397,7 @@ class Ros2Graph:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.context = None
         self.node = None
+        self.inbox = None
         self.endpoints: dict[str, _Endpoint] = {}
         self._clock_t: int | None = None
         self._shutting_down = False
@@ -386,6 +424,7 @@ class Ros2Graph:
             cmd = [self.python, "-m", f"ros2_nodes.{name}"]
         else:
             cmd = [self.python, "-m", "ros2_nodes.node", "--component-class", f"{cls.__module__}:{cls.__qualname__}"]
+        cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]
         return [*cmd, "--ros-args", "--params-file", str(params_path), "--log-level", self.node_log_level]
 
     def start(self) -> Ros2Graph:
@@ -407,10 +446,29 @@ class Ros2Graph:
             rclpy.init(
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
-            self.node = rclpy.create_node(
-                "orchestrator", namespace=NAMESPACE, context=self.context, start_parameter_services=False
+            from rclpy.executors import SingleThreadedExecutor
+
+            from edtsim.transports.ros2_control import OrchestratorControl
+
+            self.node = rclpy.create_node("orchestrator", namespace=self.namespace, context=self.context)
+            self.inbox = rclpy.create_node(
+                "_orchestrator_inbox", namespace=self.namespace, context=self.context, start_parameter_services=False
             )
-            self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), CLOCK_TOPIC, clock_qos())
+            self._executor = SingleThreadedExecutor(context=self.context)
+            self._executor.add_node(self.node)
+            self._refuse_taken_namespace()
+            info = {
+                **self.run_info,
+                "namespace": self.namespace,
+                "domain_id": self.domain_id,
+                "pid": os.getpid(),
+                "components": list(self.classes),
+                "external": list(self.external),
+            }
+            self.control = OrchestratorControl(self.node, self._executor, info, alive=self._check_processes)
+            self.control.start()
+            clock = protocol.clock_topic(self.namespace)
+            self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), clock, clock_qos())
             for name, cls in self.classes.items():
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
             env = self._env()
@@ -418,18 +476,98 @@ class Ros2Graph:
                 if ep.external:
                     continue
                 path = self.log_dir / f"{name}.params.yaml"
-                path.write_text(params_file_text(f"{NAMESPACE}/{name}", self.parameters.get(name, {})))
+                path.write_text(params_file_text(f"{self.namespace}/{name}", self.parameters.get(name, {})))
                 ep.process = NodeProcess(name, self._command(name, ep.cls, path), env, self.log_dir / f"{name}.log")
             self._wait_discovery()
+            for ep in self.endpoints.values():
+                if ep.external:
+                    ep.declared = self._read_parameters(ep)
+                self._activate(ep)
+            self.control.set(run_state="running")
         except BaseException:
             self.close(clean=False)
             raise
         return self
 
+    def _read_parameters(self, ep: _Endpoint, timeout_s: float = 5.0) -> dict[str, Any]:
+        """The values an external node gives the component's declared parameters (its parameter services).
+
+        ``{}`` when the node has no parameter services or does not answer within ``timeout_s``;
+        parameters the node does not declare are left out.
+        """
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        from rclpy.parameter import parameter_value_to_python
+
+        from edtsim.transports.ros2_control import call_service
+
+        base = f"{self.namespace}/{ep.name}"
+        listed = call_service(self.node, ListParameters, f"{base}/list_parameters", ListParameters.Request(), timeout_s)
+        names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
+        if not names:
+            return {}
+        got = call_service(
+            self.node, GetParameters, f"{base}/get_parameters", GetParameters.Request(names=names), timeout_s
+        )
+        if got is None or len(got.values) != len(names):
+            return {}
+        return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
+
+    def _activate(self, ep: _Endpoint) -> None:
+        """Bring a managed node to ``active`` through its lifecycle services (a fresh configuration)."""
+        from edtsim.transports.ros2_control import TO_ACTIVE, change_state, lifecycle_state
+
+        fqn = f"{self.namespace}/{ep.name}"
+        timeout = self.startup_timeout_s if ep.process is not None else 2.0
+        state = lifecycle_state(self.node, fqn, timeout)
+        ep.managed = state is not None
+        if state is None:
+            return  # not a lifecycle node (e.g. a plain external node): served from the first trigger
+        for label in TO_ACTIVE.get(state, ()):
+            if not change_state(self.node, fqn, label, self.startup_timeout_s):
+                where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
+                raise Ros2TransportError(
+                    f"node {fqn}: lifecycle transition {label!r} (from {state!r} towards active) failed{where}"
+                )
+
+    def _release(self, ep: _Endpoint) -> None:
+        """End of the run for a managed node: deactivate, clean up, and shut down the ones we started."""
+        from edtsim.transports.ros2_control import TO_UNCONFIGURED, change_state, lifecycle_state
+
+        if not ep.managed or ep.fault is not None:
+            return
+        fqn = f"{self.namespace}/{ep.name}"
+        timeout = self.terminate_timeout_s
+        state = lifecycle_state(self.node, fqn, timeout)
+        steps = TO_UNCONFIGURED.get(state or "", ()) + (("shutdown",) if ep.process is not None else ())
+        for label in steps if state is not None else ():
+            if not change_state(self.node, fqn, label, timeout):
+                return
+
+    def _refuse_taken_namespace(self, grace_s: float = DISCOVERY_GRACE_S) -> None:
+        """Refuse a namespace another run's orchestrator holds: watched for ``grace_s`` before any
+        process starts, and again all through the discovery of the nodes.
+
+        Nodes already in the namespace are no reason: stand-alone nodes wait there for a run
+        (``--external``); a second node of a component this run starts is refused later.
+        """
+        deadline = time.monotonic() + grace_s
+        me = ("orchestrator", self.namespace)
+        while True:
+            if self.node.get_node_names_and_namespaces().count(me) > 1:  # ours is listed too
+                raise Ros2TransportError(
+                    f"namespace {self.namespace} is taken on ROS_DOMAIN_ID {self.domain_id}: another run's "
+                    f"orchestrator {self.namespace}/orchestrator is on the graph; give this run its own "
+                    "--namespace (e.g. --namespace /edt2) or wait for the other run to end"
+                )
+            if time.monotonic() >= deadline:
+                return
+            time.sleep(0.05)
+
     def _wait_discovery(self) -> None:
         t0 = time.monotonic()
         announced = False
         while True:
+            self._refuse_taken_namespace(grace_s=0.0)
             waiting = {}
             for name, ep in self.endpoints.items():
                 if ep.process is not None and ep.process.poll() is not None:
@@ -475,37 +613,48 @@ class Ros2Graph:
     # --- stepping -------------------------------------------------------------------------
 
     def publish_clock(self, t_ns: int) -> None:
+        """At a macro step boundary (a new time to reach): pause point, then ``/clock`` ← ``t_ns``."""
         if t_ns != self._clock_t:
+            if self.control is not None:
+                self.control.checkpoint(self._boundaries, t_ns)
+            self._boundaries += 1
             self.clock_pub.publish(cdr.serialize_clock(t_ns))
             self._clock_t = t_ns
 
-    def send(self, name: str, seq: int, phase: int, t_ns: int, dt_ns: int, inputs: Mapping[str, Any]) -> tuple:
-        """Publish one INIT/STEP trigger of ``name``; :meth:`collect` waits for its answer."""
+    def _check_processes(self) -> None:
+        """While paused: a node process we started that exited is a fault now."""
+        for ep in self.endpoints.values():
+            if ep.process is not None and ep.process.poll() is not None:
+                self.faulted = True
+                raise self._fault(
+                    ep, self._clock_t or 0, self._boundaries, "died", f"process {ep.process.describe_exit()}"
+                )
+
+    def send(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], t_ns: int) -> tuple:
+        """Publish one INIT/STEP trigger of ``name`` (``t_ns`` → ``stamp_ns``); :meth:`collect` awaits its state."""
         ep = self.endpoints[name]
         if self.faulted:
             raise Ros2TransportError(f"the ROS 2 graph stopped after a fault; cannot step '{name}'")
-        self.publish_clock(t_ns)
-        msg = ep.step_msg
-        msg.data = protocol.encode_trigger(ep.layout, seq, phase, t_ns, dt_ns, inputs)
+        self.publish_clock(stamp_ns)
+        t = time.perf_counter()
+        data = protocol.encode_trigger(ep.inputs, phase, stamp_ns, inputs)
         wall_ns = time.time_ns()
-        ep.step_pub.publish(msg)
-        stamp = t_ns + dt_ns if phase == protocol.PHASE_STEP else t_ns
+        ep.step_pub.publish(data)
+        self.stats["trigger_s"] += time.perf_counter() - t
         timeout = self.init_timeout_s if phase == protocol.PHASE_INIT else self.step_timeout_s
-        return (ep, seq, stamp, t_ns, timeout, wall_ns)
+        return (ep, seq, stamp_ns, t_ns, timeout, wall_ns)
 
     def collect(self, pending: tuple, into: dict) -> None:
-        """Wait for every output and the acknowledgement of a trigger (outputs written into ``into``)."""
+        """Wait for the state answering a trigger (its values written into ``into``)."""
         try:
             self._await(*pending, into)
         except NodeFault:
             self.faulted = True
             raise
 
-    def exchange(
-        self, name: str, seq: int, phase: int, t_ns: int, dt_ns: int, inputs: Mapping[str, Any], into: dict
-    ) -> None:
-        """:meth:`send` then :meth:`collect`."""
-        self.collect(self.send(name, seq, phase, t_ns, dt_ns, inputs), into)
+    def exchange(self, name: str, seq: int, phase: str, stamp_ns: int, inputs: Mapping[str, Any], into: dict) -> None:
+        """:meth:`send` then :meth:`collect` of an INIT (``t_ns`` = ``stamp_ns``)."""
+        self.collect(self.send(name, seq, phase, stamp_ns, inputs, stamp_ns), into)
 
     def _fault(self, ep: _Endpoint, t_ns: int, seq: int, kind: str, reason: str) -> NodeFault:
         where = ""
@@ -516,92 +665,82 @@ class Ros2Graph:
         return NodeFault(ep.name, t_ns, reason + where, seq=seq, kind=kind)
 
     def _await(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, timeout: float, wall_ns: int, into) -> None:
-        # the timeout counts from the trigger: a deferred collect (Jacobi) does not extend it
-        pending = list(range(len(ep.codecs)))
-        codecs, subs = ep.codecs, ep.out_subs
-        acked = False
-        gids = ep.gids
-        check_time = self.check_source_time
+        # the timeout is a bound on silence: it counts from the trigger (a deferred collect,
+        # Jacobi, does not extend it) and restarts at every heartbeat of this trigger
         deadline = time.monotonic() + timeout - (time.time_ns() - wall_ns) / NS_PER_S
-        ws = ep.ws
+        subs = [ep.state_sub, ep.err_sub, ep.heartbeat_sub]
         slice_ns = int(POLL_S * NS_PER_S)
+        ws = ep.ws
+        stats = self.stats
+        # faults name t_ns, the start of the step, as the in-process StepError does
         while True:
-            # the acknowledgement comes last: wait for it first, then take the outputs in one
-            # sweep (one or two wake-ups per node and step instead of one per sample)
-            if not acked:
-                got = take(ep.done_sub)
-                if got is not None:
-                    gid = publisher_gid(got[1])
-                    if gid != gids[-1]:
-                        if gids[-1] is not None or seq != 0:
-                            why = f"{ep.done_sub.topic_name}: {_second_publisher}"
-                            raise self._fault(ep, t_ns, seq, "garbage", why)
-                        gids[-1] = gid
-                    ack = list(got[0].data)
-                    if len(ack) != 2 or ack[0] != seq:
-                        raise self._fault(
-                            ep, t_ns, seq, "garbage", f"acknowledgement {ack} while waiting for [seq {seq}, status]"
-                        )
-                    if ack[1] != protocol.STATUS_OK:
-                        raise self._fault(ep, t_ns, seq, "failed", self._error_text(ep, seq))
-                    acked = True
-            if acked and pending:
-                still = []
-                for i in pending:
-                    got = take(subs[i], True)
-                    if got is None:
-                        still.append(i)
-                        continue
-                    data, info = got
-                    c = codecs[i]
-                    gid = publisher_gid(info)
-                    if gid != gids[i]:
-                        if gids[i] is not None or seq != 0:
-                            raise self._fault(ep, t_ns, seq, "garbage", f"{c.topic}: {_second_publisher}")
-                        gids[i] = gid
-                    src = info.get("source_timestamp") or 0
-                    if check_time and 0 < src < wall_ns:
-                        raise self._fault(
-                            ep, t_ns, seq, "garbage", f"{c.topic}: a sample published before this step's trigger"
-                        )
-                    try:
-                        into[c.name] = c.decode(data, stamp)
-                    except GarbageError as exc:
-                        raise self._fault(ep, t_ns, seq, "garbage", str(exc)) from None
-                pending = still
-            if acked and not pending:
+            t = time.perf_counter()
+            got = take(ep.state_sub, True)
+            if got is not None:
+                self._accept_state(ep, seq, stamp, t_ns, wall_ns, got, into)
+                stats["state_s"] += time.perf_counter() - t
                 return
+            got = take(ep.err_sub)
+            if got is not None:
+                raise self._fault(ep, t_ns, seq, "failed", got[0].data)
+            got = take(ep.heartbeat_sub, True)
+            if got is not None:
+                try:
+                    beat, _ = protocol.decode_header(got[0])
+                except protocol.ProtocolError:
+                    beat = None
+                if beat == stamp:
+                    ep.last_heartbeat = time.monotonic()
+                    deadline = ep.last_heartbeat + timeout
+                continue
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise self._fault(ep, t_ns, seq, "hung", self._missing(ep, pending, acked, timeout))
-            waiting = [subs[i] for i in pending] if acked else [ep.done_sub]
-            if not ws.wait(waiting, min(slice_ns, int(remaining * NS_PER_S) + 1)):
-                self._check_alive(ep, t_ns, seq, pending, acked)
+                raise self._fault(ep, t_ns, seq, "hung", self._silence(ep, timeout))
+            t = time.perf_counter()
+            ready = ws.wait(subs, min(slice_ns, int(remaining * NS_PER_S) + 1))
+            stats["wait_s"] += time.perf_counter() - t
+            if not ready:
+                self._check_alive(ep, t_ns, seq)
 
-    def _missing(self, ep: _Endpoint, pending: list[int], acked: bool, timeout: float) -> str:
-        parts = []
-        if pending:
-            names = [ep.codecs[i].name for i in pending]
-            parts.append(f"{len(names)} of {len(ep.codecs)} outputs missing ({', '.join(names[:4])}…)")
-        if not acked:
-            parts.append("no acknowledgement")
-        return f"no complete answer within {timeout:g} s: " + ", ".join(parts)
+    def _accept_state(self, ep: _Endpoint, seq: int, stamp: int, t_ns: int, wall_ns: int, got, into: dict) -> None:
+        data, info = got
+        topic = ep.state_sub.topic_name
+        gid = publisher_gid(info)
+        if gid != ep.state_gid:
+            if ep.state_gid is not None or seq != 0:
+                raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: {_second_publisher}")
+            ep.state_gid = gid
+        src = info.get("source_timestamp") or 0
+        if self.check_source_time and 0 < src < wall_ns:
+            raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: a sample published before this step's trigger")
+        try:
+            got_stamp, values = ep.outputs.state.decode(data)
+            if got_stamp != stamp:
+                raise protocol.ProtocolError(
+                    f"header.stamp {got_stamp} ns, expected {stamp} ns (the trigger's; stale or early sample)"
+                )
+            into.update(ep.outputs.decode(values))
+        except (protocol.ProtocolError, GarbageError) as exc:
+            raise self._fault(ep, t_ns, seq, "garbage", f"{topic}: {exc}") from None
 
-    def _check_alive(self, ep: _Endpoint, t_ns: int, seq: int, pending, acked) -> None:
+    def _silence(self, ep: _Endpoint, timeout: float) -> str:
+        beat = (
+            "no heartbeat"
+            if ep.last_heartbeat is None
+            else (f"last heartbeat {time.monotonic() - ep.last_heartbeat:.1f} s ago")
+        )
+        text = f"no state, no error and no heartbeat for {timeout:g} s ({beat})"
+        if ep.process is not None:
+            last = ep.process.last_log_line()
+            text += f"; the node's last log line: {last!r}" if last else "; the node logged nothing"
+        return text
+
+    def _check_alive(self, ep: _Endpoint, t_ns: int, seq: int) -> None:
         if ep.process is not None:
             if ep.process.poll() is not None:
                 raise self._fault(ep, t_ns, seq, "died", f"process {ep.process.describe_exit()}")
-        elif ep.done_sub.get_publisher_count() < 1:
-            raise self._fault(ep, t_ns, seq, "died", f"external node left the graph ({ep.done_sub.topic_name})")
-
-    def _error_text(self, ep: _Endpoint, seq: int) -> str:
-        deadline = time.monotonic() + 1.0
-        while time.monotonic() < deadline:
-            got = take(ep.err_sub)
-            if got is not None:
-                return got[0].data
-            time.sleep(0.005)
-        return f"node reported status 1 for seq {seq} (no reason on {protocol.error_topic(ep.name)})"
+        elif ep.state_sub.get_publisher_count() < 1:
+            raise self._fault(ep, t_ns, seq, "died", f"external node left the graph ({ep.state_sub.topic_name})")
 
     # --- end ------------------------------------------------------------------------------
 
@@ -610,10 +749,15 @@ class Ros2Graph:
             return
         self._shutting_down = True
         for ep in self.endpoints.values():
-            if ep.external or (ep.process is not None and ep.process.poll() is None):
-                with contextlib.suppress(Exception):
-                    ep.step_msg.data = protocol.encode_trigger(ep.layout, 0, protocol.PHASE_TERMINATE, 0, 0)
-                    ep.step_pub.publish(ep.step_msg)
+            if ep.process is not None and ep.process.poll() is not None:
+                continue
+            with contextlib.suppress(Exception):
+                if ep.managed and ep.fault is None:
+                    self._release(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
+                else:
+                    ep.step_pub.publish(
+                        protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0)
+                    )
 
     def end_component(self, name: str) -> None:
         """Terminate one node: TERMINATE (to all at the first call), then end our process by PID."""
@@ -639,9 +783,15 @@ class Ros2Graph:
                 ep.terminated = True
                 if ep.process is not None:
                     ep.process.end(self.terminate_timeout_s, voluntary=ep.fault != "hung")
-            if self.node is not None:
+            if self.control is not None:
                 with contextlib.suppress(Exception):
-                    self.node.destroy_node()
+                    self.control.set(run_state="failed" if self.faulted else "finished")
+                with contextlib.suppress(Exception):
+                    self.control.stop()
+            for node in (self.inbox, self.node):
+                if node is not None:
+                    with contextlib.suppress(Exception):
+                        node.destroy_node()
             if self.context is not None and self.context.ok():
                 import rclpy
 
@@ -687,6 +837,15 @@ class Ros2Handle:
     def external(self) -> bool:
         return self.graph.endpoints[self.name].external
 
+    @property
+    def declared(self) -> dict[str, Any]:
+        """An external node's own values of the component's parameters ({} for ours)."""
+        return dict(self.graph.endpoints[self.name].declared)
+
+    @property
+    def node_name(self) -> str:
+        return f"{self.graph.namespace}/{self.name}"
+
     def set_inputs(self, values: Mapping[str, Any]) -> None:
         unknown = [k for k in values if k not in self._declared_inputs]
         if unknown:
@@ -697,7 +856,7 @@ class Ros2Handle:
         self._finish()
         self._seq = 0
         self._t_ns = int(t0_ns)
-        self.graph.exchange(self.name, 0, protocol.PHASE_INIT, int(t0_ns), 0, self._inputs, self._outputs)
+        self.graph.exchange(self.name, 0, protocol.PHASE_INIT, int(t0_ns), self._inputs, self._outputs)
         self._initialized = True
 
     def step(self, t_ns: int, dt_ns: int) -> None:
@@ -713,8 +872,8 @@ class Ros2Handle:
             raise StepError(self.name, t_ns, "step() before initialize()")
         self._seq += 1
         self._t_ns = int(t_ns)
-        step = protocol.PHASE_STEP
-        self._pending = self.graph.send(self.name, self._seq, step, int(t_ns), int(dt_ns), self._inputs)
+        stamp = int(t_ns) + int(dt_ns)
+        self._pending = self.graph.send(self.name, self._seq, protocol.PHASE_STEP, stamp, self._inputs, int(t_ns))
 
     def _finish(self) -> None:
         pending, self._pending = self._pending, None
@@ -768,6 +927,13 @@ def make_handles(
         {n: classes[n] for n in names},
         {n: scenario.params_of(n) for n in names},
         external=external,
+        prepare_until_s=scenario.end_s,
+        run_info={
+            "scenario": scenario.name,
+            "dt_s": scenario.dt_s,
+            "n_steps": scenario.n_steps,
+            "master": scenario.master,
+        },
         **options,
     ).start()
     return {n: Ros2Handle(graph, n) for n in names}
@@ -786,5 +952,6 @@ _GRAPH_OPTIONS = frozenset(
         "node_log_level",
         "discovery_range",
         "python",
+        "namespace",
     }
 )
