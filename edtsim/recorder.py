@@ -15,11 +15,14 @@ The file follows the ROS 2 MCAP profile as rosbag2 writes it:
   statistics, metadata indexes and summary offsets, so readers can seek.
 
 **Time convention.**  ``log_time`` = ``publish_time`` = ``header.stamp`` of stamped messages
-= ``/clock`` = the *simulation time* ``t`` in ns, counted from the scenario start
-(``t0 = 0``).  The UTC instant of ``t = 0`` is the scenario ``start`` (``epoch_unix``),
-stored in the ``edtsim`` metadata record.  Unix-epoch log times were rejected because MCAP
-log times are unsigned (scenarios may start in 1900–1969) and because the ROS 2 graph
-publishes the same simulation time on ``/clock``, so a bag recorded there and this file agree.
+= ``/clock`` = the simulated UTC instant in ns since 1970-01-01T00:00:00Z: the scenario's
+``start`` plus the simulation time ``t`` (the orchestrator's clock, ``t0 = 0`` at ``start``),
+so a viewer shows the simulated date.  The offset (``start`` in ns, :func:`log_time_offset_ns`)
+is the ``edtsim`` metadata key ``log_time_offset_ns``; readers subtract it to get ``t`` back
+(:class:`edtsim.replay.Recording`), and ``t`` itself is recorded on :data:`SIM_TIME_TOPIC`
+(``std_msgs/Float64``, s) for plots.  MCAP log times are unsigned, so a scenario starting
+before 1970 is recorded with offset 0 (log time = ``t``, the convention of recordings before
+this one, which carry no ``log_time_offset_ns`` key and are read with offset 0 too).
 
 **Metadata records**: ``edtsim`` (software version, time convention, start, epoch, dt,
 master, transport, component order), ``scenario`` (canonical YAML and JSON, digest) at the
@@ -52,6 +55,7 @@ import operator
 import time
 import warnings
 from collections.abc import Callable, Mapping
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -72,9 +76,12 @@ PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
 TIME_CONVENTION = (
-    "log_time = publish_time = header.stamp = /clock = simulation time t in ns since the scenario "
-    "start (t0 = 0); t = 0 is the UTC instant 'start' (epoch_unix s since 1970-01-01T00:00:00Z)"
+    "log_time = publish_time = header.stamp = /clock = log_time_offset_ns + t: UTC ns since "
+    "1970-01-01T00:00:00Z, log_time_offset_ns = the scenario 'start' (0 for a start before 1970); "
+    "t = simulation time in ns since 'start', also on /edt/sim_time (s)"
 )
+#: channel of the simulation time t (s since the scenario start), one message per step
+SIM_TIME_TOPIC = "/edt/sim_time"
 
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
@@ -159,10 +166,14 @@ class McapRecorder(Observer):
 
     def on_start(self, meta: RunMeta) -> None:
         self.meta = meta
-        # channels: /clock, then every output of every component (topic map order)
-        plans = [_ChannelPlan(CLOCK_TOPIC, CLOCK_TYPE, None, None)]
+        # channels: /clock, the simulation time, then every output of every component (topic map order)
+        self.offset_ns = log_time_offset_ns(meta.scenario.epoch_unix) if meta.scenario is not None else 0
+        plans = [
+            _ChannelPlan(CLOCK_TOPIC, CLOCK_TYPE, None, None),
+            _ChannelPlan(SIM_TIME_TOPIC, TYPE_FLOAT64, None, None),
+        ]
         plans += [_ChannelPlan(s.topic, s.msg_type, s.key, s.signal.frame) for s in topic_map(meta.classes)]
-        missing = [p.key for p in plans[1:] if p.key not in meta.output_keys]
+        missing = [p.key for p in plans[2:] if p.key not in meta.output_keys]
         if missing:
             raise ValueError(f"recorder: outputs {missing} are not delivered by the orchestrator")
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -186,7 +197,7 @@ class McapRecorder(Observer):
             )
             plan.prefix = f"c{plan.channel_id}_"
         self._plans = plans
-        self._value_plans = plans[1:]
+        self._value_plans = plans[2:]
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
         self._fast = self.vectorised and mcap_fast.block_writes_supported(writer)
         if self.vectorised and not self._fast:
@@ -205,7 +216,9 @@ class McapRecorder(Observer):
         if meta.scenario is not None:
             sc = meta.scenario
             self.add_metadata("scenario", {"yaml": sc.to_yaml(), "json": sc.to_json(), "digest": sc.digest()})
-            self.add_attachment("scenario.yaml", "application/yaml", sc.to_yaml().encode(), log_time=meta.t0_ns)
+            self.add_attachment(
+                "scenario.yaml", "application/yaml", sc.to_yaml().encode(), log_time=self.offset_ns + meta.t0_ns
+            )
 
     def _layout(self, plans: list[_ChannelPlan]) -> None:
         """The byte image of one step: every message record (head + CDR payload) back to back."""
@@ -240,6 +253,7 @@ class McapRecorder(Observer):
             "software_version": self.software_version,
             "time_convention": TIME_CONVENTION,
             "t0_ns": str(meta.t0_ns),
+            "log_time_offset_ns": str(self.offset_ns),
             "dt_ns": str(meta.dt_ns),
             "n_steps": str(meta.n_steps),
             "master": meta.master,
@@ -277,7 +291,9 @@ class McapRecorder(Observer):
                 for name, data in self.end_metadata(status).items():
                     self.add_metadata(name, data)
                     if name == "summary" and data.get("json"):
-                        self.add_attachment("summary.json", "application/json", data["json"].encode(), status.t_end_ns)
+                        self.add_attachment(
+                            "summary.json", "application/json", data["json"].encode(), self.offset_ns + status.t_end_ns
+                        )
             self.add_metadata(bag.ROSBAG2_RECORD, bag.rosbag2_record(self._bag_info(status)))
             self._writer.finish()
         finally:
@@ -313,9 +329,9 @@ class McapRecorder(Observer):
         if n == 0:
             return
         self._rows = []
-        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n)
+        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(self.offset_ns)
         if ts.max() // cdr.NS_PER_S > cdr.INT32_MAX:
-            raise ValueError("recorder: simulation time beyond the int32 seconds of builtin_interfaces/Time")
+            raise ValueError("recorder: a time beyond 2038-01-19 (the int32 seconds of builtin_interfaces/Time)")
         if self._fast:
             self._add_block(rows, ts)
         else:
@@ -332,9 +348,12 @@ class McapRecorder(Observer):
     def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
         """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""
         messages = []
-        for k, t_ns, row in rows:
+        clock, sim_time = self._plans[0].channel_id, self._plans[1].channel_id
+        for k, t_sim, row in rows:
             seq = k & 0xFFFFFFFF
-            messages.append((self._plans[0].channel_id, t_ns, cdr.serialize_clock(t_ns), seq))
+            t_ns = self.offset_ns + t_sim
+            messages.append((clock, t_ns, cdr.serialize_clock(t_ns), seq))
+            messages.append((sim_time, t_ns, cdr.serialize_float64(t_sim / cdr.NS_PER_S), seq))
             for plan, value in zip(self._value_plans, row):
                 try:
                     payload = cdr.serialize(plan.msg_type, t_ns, value, plan.frame)
@@ -346,7 +365,7 @@ class McapRecorder(Observer):
             add(channel_id, t_ns, payload, t_ns, seq)
 
     def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The fast path: one NumPy structured array holds every message record of the chunk."""
+        """The fast path: one NumPy structured array holds every message record of the chunk (``ts``: log times)."""
         n = len(rows)
         ks = np.fromiter((r[0] for r in rows), dtype=np.int64, count=n)
         columns = list(zip(*(r[2] for r in rows))) if self._value_plans else []
@@ -361,6 +380,7 @@ class McapRecorder(Observer):
         clock = self._plans[0].prefix
         arr[clock + "sec"] = sec
         arr[clock + "nanosec"] = nanosec
+        arr[self._plans[1].prefix + "data"] = (ts - np.int64(self.offset_ns)) / cdr.NS_PER_S
         for plan, col in zip(self._value_plans, columns):
             p = plan.prefix
             if plan.msg_type == TYPE_FLOAT64:
@@ -389,6 +409,13 @@ class McapRecorder(Observer):
             pairs[:, 1] = step_offsets + np.uint64(plan.offset)
             indexes[plan.channel_id] = pairs
         mcap_fast.add_block(self._writer, arr.tobytes(), indexes)
+
+
+def log_time_offset_ns(epoch_unix: float) -> int:
+    """MCAP log time of the scenario start: ``epoch_unix`` in ns, or 0 before 1970 (log times are unsigned)."""
+    if epoch_unix < 0:
+        return 0
+    return int(Decimal(repr(float(epoch_unix))) * cdr.NS_PER_S)
 
 
 def read_metadata(path: str | Path) -> dict[str, dict[str, str]]:

@@ -105,7 +105,7 @@ class RecordedTopic:
 
 @dataclass(frozen=True)
 class Series:
-    """One channel as columns: ``t_ns`` (int64, log time) and ``values``.
+    """One channel as columns: ``t_ns`` (int64 simulation time, log time − :attr:`Recording.log_offset_ns`), ``values``.
 
     ``values`` is float64 for Float64, int32 for Int32, bool for Bool, int64 ns for Clock
     and an ``(n, 3)`` float64 array for Vector3Stamped.
@@ -210,11 +210,26 @@ class Recording:
         return int(self.edtsim.get("t0_ns", 0))
 
     @property
+    def log_offset_ns(self) -> int:
+        """Log time of simulation time 0: the UTC start in ns (recorder ``log_time_offset_ns``).
+
+        0 for recordings of a start before 1970, for recordings older than that key (log
+        time counted from the start) and for files not written by edtsim.
+        """
+        return int(self.edtsim.get("log_time_offset_ns", 0))
+
+    @property
+    def time_base(self) -> str:
+        """``"utc"`` (log time = UTC instant) or ``"simulation"`` (log time = t, older recordings)."""
+        return "utc" if "log_time_offset_ns" in self.edtsim and self.log_offset_ns else "simulation"
+
+    @property
     def software_version(self) -> str | None:
         return self.edtsim.get("software_version")
 
     @property
     def time_range_ns(self) -> tuple[int, int] | None:
+        """First and last log time (UTC ns for current recordings, see :attr:`log_offset_ns`)."""
         stats = self._summary.statistics if self._summary is not None else None
         if stats is None or not stats.message_count:
             return None
@@ -301,9 +316,13 @@ class Recording:
         if bad:
             raise RecordingError(f"{self.path}: cannot decode {bad} as columns (edtsim decodes {list(FIXED_TYPES)})")
         try:
-            return self._series_fast(names)
+            out = self._series_fast(names)
         except _FastPathUnavailable:
-            return self._series_slow(names)
+            out = self._series_slow(names)
+        offset = self.log_offset_ns
+        if offset:
+            out = {t: Series(s.topic, s.msg_type, s.t_ns - offset, s.values) for t, s in out.items()}
+        return out
 
     def signal(self, key: str) -> Series:
         """The series of signal ``"component.signal"`` (topic ``/edt/component/signal``)."""
@@ -372,7 +391,10 @@ class Recording:
         start_ns: int | None = None,
         end_ns: int | None = None,
     ) -> Iterator[tuple[str, int, bytes]]:
-        """``(topic, log_time_ns, cdr_bytes)`` in log-time order, ``start_ns ≤ t ≤ end_ns``."""
+        """``(topic, log_time_ns, cdr_bytes)`` in log-time order, ``start_ns ≤ log time ≤ end_ns``.
+
+        Log times, not simulation times: add :attr:`log_offset_ns` to a simulation-time window.
+        """
         names = list(self.topics) if topics is None else list(topics)
         want = {self.topics[t].channel_id: t for t in names}
         lo = -1 if start_ns is None else int(start_ns)
@@ -490,7 +512,7 @@ ACK_TIMEOUT_S = 2.0
 
 @dataclass
 class PlayStats:
-    """What :func:`play` did."""
+    """What :func:`play` did (``first_ns``, ``last_ns``: log times)."""
 
     messages: int = 0
     clock_ticks: int = 0
@@ -569,8 +591,9 @@ def play(
         raise RecordingError(f"--end {end_s} s is before --start {start_s} s")
     chosen = rec.select(topics)
     data_topics = [t for t in chosen if not (clock and t == CLOCK_TOPIC)]
-    start_ns = None if start_s is None else int(round(start_s * NS_PER_S))
-    end_ns = None if end_s is None else int(round(end_s * NS_PER_S))
+    # the window is in simulation time; the messages carry log times (UTC for current recordings)
+    start_ns = None if start_s is None else rec.log_offset_ns + int(round(start_s * NS_PER_S))
+    end_ns = None if end_s is None else rec.log_offset_ns + int(round(end_s * NS_PER_S))
     planned = _count_planned(rec, data_topics, start_ns, end_ns)
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

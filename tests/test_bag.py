@@ -9,7 +9,6 @@ the storage file), and the ``mcap`` reader with ``mcap-ros2-support``'s decoder.
 from __future__ import annotations
 
 import json
-import math
 import shutil
 from pathlib import Path
 
@@ -98,7 +97,7 @@ def test_type_hash_of_an_unknown_type_is_a_clear_error():
 def test_channels_carry_qos_and_type_hash_like_rosbag2(bag_run):
     with open(bag_run / "run.mcap", "rb") as f:
         summary = make_reader(f).get_summary()
-    expected_topics = {"/clock"} | {s.topic for s in topic_map()}
+    expected_topics = {"/clock", "/edt/sim_time"} | {s.topic for s in topic_map()}
     assert {c.topic for c in summary.channels.values()} == expected_topics
     for ch in summary.channels.values():
         schema = summary.schemas[ch.schema_id]
@@ -118,9 +117,9 @@ def test_rosbag2_metadata_record_is_the_bag_metadata(bag_run):
     assert meta["storage_identifier"] == "mcap" and meta["ros_distro"] == ROS_DISTRO
     assert meta["relative_file_paths"] == ["run.mcap"] and meta["files"][0]["path"] == "run.mcap"
     assert meta["compression_format"] == "" and meta["compression_mode"] == ""
-    n_topics = 1 + len(topic_map())
+    n_topics = 2 + len(topic_map())  # /clock, /edt/sim_time, the signals
     assert meta["message_count"] == 31 * n_topics
-    assert meta["starting_time"] == {"nanoseconds_since_epoch": 0}
+    assert meta["starting_time"] == {"nanoseconds_since_epoch": 324604800 * S}  # 1980-04-15T00:00:00Z, the start
     assert meta["duration"] == {"nanoseconds": 300 * S}
     assert len(meta["topics_with_message_count"]) == n_topics
     for t in meta["topics_with_message_count"]:
@@ -158,7 +157,8 @@ def test_the_recording_alone_holds_scenario_version_and_summary(bag_run):
 
 def test_mcap_ros2_and_rosbags_decode_every_message_with_the_same_values(bag_run):
     path = bag_run / "run.mcap"
-    ours = Recording(path).series()
+    rec = Recording(path)
+    ours, off = rec.series(), rec.log_offset_ns  # series: simulation time; the readers: log time (UTC)
     via_mcap: dict[str, list] = {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
@@ -172,7 +172,7 @@ def test_mcap_ros2_and_rosbags_decode_every_message_with_the_same_values(bag_run
     assert set(via_mcap) == set(via_rosbags) == set(ours)
     total = 0
     for topic, s in ours.items():
-        expected = [(int(s.t_ns[i]), series_value(s, i)) for i in range(len(s))]
+        expected = [(int(s.t_ns[i]) + off, series_value(s, i)) for i in range(len(s))]
         assert via_mcap[topic] == expected, topic
         assert via_rosbags[topic] == expected, topic
         total += len(expected)
@@ -185,7 +185,7 @@ def test_bag_directory_reads_with_rosbags(bag_run):
     # metadata.yaml describes the file exactly as the file's own rosbag2 record does
     assert meta == yaml.safe_load(Recording(bag_run / "run.mcap").metadata["rosbag2"]["serialized_metadata"])
     with Reader(bag_run) as reader:
-        assert reader.message_count == 31 * (1 + len(topic_map()))
+        assert reader.message_count == 31 * (2 + len(topic_map()))
         assert reader.duration == 300 * S + 1  # rosbags: end - start + 1 ns
         assert reader.ros_distro == ROS_DISTRO
         assert reader.storage.metadata.custom["edtsim.run_status"] == "completed"
@@ -195,14 +195,16 @@ def test_bag_directory_reads_with_rosbags(bag_run):
         assert qos.reliability.name == "BEST_EFFORT" and qos.depth == 1
         assert sum(1 for _ in reader.messages()) == reader.message_count
     # AnyReader on the directory (it matches metadata.yaml's topics to the storage's channels by QoS)
-    ours = Recording(bag_run / "run.mcap").series()
+    rec = Recording(bag_run / "run.mcap")
+    ours, off = rec.series(), rec.log_offset_ns
+    assert meta["starting_time"]["nanoseconds_since_epoch"] == off == rec.time_range_ns[0]
     seen: dict[str, list] = {}
     with AnyReader([bag_run], default_typestore=KILTED) as reader:
         for conn, t, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             seen.setdefault(conn.topic, []).append((t, decoded_value(conn.msgtype, msg)))
     for topic, s in ours.items():
-        assert seen[topic] == [(int(s.t_ns[i]), series_value(s, i)) for i in range(len(s))], topic
+        assert seen[topic] == [(int(s.t_ns[i]) + off, series_value(s, i)) for i in range(len(s))], topic
 
 
 def test_write_bag_metadata_for_any_finalised_recording(tmp_path, bag_run):
@@ -213,7 +215,7 @@ def test_write_bag_metadata_for_any_finalised_recording(tmp_path, bag_run):
     meta = yaml.safe_load(out.read_text())["rosbag2_bagfile_information"]
     assert meta["relative_file_paths"] == ["other.mcap"]
     info = info_from_mcap(tmp_path / "other.mcap")
-    assert info.message_count == meta["message_count"] and math.isclose(info.end_ns, 300 * S)
+    assert info.message_count == meta["message_count"] and info.end_ns - info.start_ns == 300 * S
     with Reader(tmp_path) as reader:
         assert reader.message_count == meta["message_count"]
 

@@ -105,7 +105,7 @@ def test_bag_metadata_written_after_the_interrupt(interrupted):
     assert meta["custom_data"]["edtsim.run_status"] == "interrupted"
     assert meta["duration"]["nanoseconds"] == at * S
     with Reader(out) as reader:
-        assert reader.message_count == meta["message_count"] == (int(at / DT_S) + 1) * (1 + len(topic_map()))
+        assert reader.message_count == meta["message_count"] == (int(at / DT_S) + 1) * (2 + len(topic_map()))
         assert sum(1 for _ in reader.messages()) == reader.message_count
 
 

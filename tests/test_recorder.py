@@ -25,7 +25,7 @@ from toys import Acc, Alg, Faulty, Signals, toy_classes
 from components.contract import NS_PER_S
 from edtsim import __version__
 from edtsim.orchestrator import Orchestrator
-from edtsim.recorder import TIME_CONVENTION, McapRecorder, read_metadata
+from edtsim.recorder import SIM_TIME_TOPIC, TIME_CONVENTION, McapRecorder, log_time_offset_ns, read_metadata
 from edtsim.runtypes import CollectingObserver, RunError
 from edtsim.scenario import scenario_from_dict
 from edtsim.transports.inprocess import InProcessHandle, make_handles
@@ -197,6 +197,7 @@ def expected_messages(col, classes):
     out = {}
     for _, t, values in col.samples:
         out[("/clock", t)] = t
+        out[(SIM_TIME_TOPIC, t)] = t / S
         for spec in topic_map(classes):
             out[(spec.topic, t)] = values[spec.key]
     return out
@@ -226,7 +227,7 @@ def test_round_trip_with_mcap_and_mcap_ros2(tmp_path, compression):
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
         for schema in summary.schemas.values():
             assert schema.data.decode() == full_definition(schema.name)
-        assert summary.statistics.message_count == len(expected) == 51 * 10
+        assert summary.statistics.message_count == len(expected) == 51 * 11
         assert summary.statistics.chunk_count > 5  # several chunks of whole steps
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             assert message.log_time == message.publish_time
@@ -337,6 +338,37 @@ def test_memory_is_bounded_by_one_chunk(tmp_path):
     assert rec.chunk_count == math.ceil(3001 / rec._steps_per_chunk)
 
 
+@pytest.mark.parametrize(
+    ("start", "offset_s"),
+    [("1980-04-15T00:00:00Z", 324604800), ("2025-06-01T12:30:00Z", 1748781000), ("1969-07-20T20:17:00Z", 0)],
+)
+def test_log_times_are_utc_from_the_scenario_start(tmp_path, start, offset_s):
+    """log time = header.stamp = /clock = start + t (UTC ns); before 1970 the offset is 0 (log time = t)."""
+    classes = toy_classes("sig", "acc", "alg")
+    sc = scenario_from_dict({"name": "utc", "start": start, "dt_s": 10, "duration_s": 30}, classes=classes)
+    assert log_time_offset_ns(sc.epoch_unix) == offset_s * S
+    path, col, _, orch = record(tmp_path, n=3, hs=make_handles(sc, classes=classes), scenario=sc)
+    orch.run()
+    assert read_metadata(path)["edtsim"]["log_time_offset_ns"] == str(offset_s * S)
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        assert reader.get_summary().statistics.message_start_time == offset_s * S
+        seen = 0
+        for schema, channel, message, msg in reader.iter_decoded_messages():
+            t = message.log_time - offset_s * S
+            assert t in (0, 10 * S, 20 * S, 30 * S) and message.publish_time == message.log_time
+            if schema.name == CLOCK_TYPE:
+                assert msg.clock.sec * S + msg.clock.nanosec == message.log_time
+            elif schema.name == TYPE_VECTOR3_STAMPED:
+                assert msg.header.stamp.sec * S + msg.header.stamp.nanosec == message.log_time
+            elif channel.topic == SIM_TIME_TOPIC:
+                assert msg.data == t / S
+            seen += 1
+    assert seen == 4 * (2 + len(topic_map(classes)))
+    with AnyReader([path], default_typestore=TS) as reader:  # rosbags reads the UTC file
+        assert reader.start_time == offset_s * S
+
+
 def test_negative_time_is_refused(tmp_path):
     hs = {"acc": InProcessHandle(Acc()), "alg": InProcessHandle(Alg())}
     rec = McapRecorder(tmp_path / "run.mcap")
@@ -415,4 +447,4 @@ def test_an_mcap_without_block_writes_records_message_by_message(tmp_path, monke
         rec = replay_into(tmp_path / "new" / "run.mcap", col, vectorised=True)
     assert not rec._fast  # noqa: SLF001
     assert (tmp_path / "new" / "run.mcap").read_bytes() == (tmp_path / "ref" / "run.mcap").read_bytes()
-    assert reference.message_count == rec.message_count == 13 * (1 + len(topic_map(orch.classes)))
+    assert reference.message_count == rec.message_count == 13 * (2 + len(topic_map(orch.classes)))

@@ -127,12 +127,14 @@ def library_columns(path: Path) -> dict[str, tuple[list[int], list]]:
 def test_vectorised_series_equal_mcap_ros2_on_every_message(which, toy, baseline):
     """The fast path (values gathered from the chunk bytes) against the library decoder, bit for bit."""
     path = toy[0] if which == "toy" else baseline[1] / "run.mcap"
-    series = Recording(path).series()
+    rec = Recording(path)
+    series = rec.series()
     reference = library_columns(path)
     assert set(series) == set(reference)
+    assert rec.log_offset_ns == (324604800 * S if which == "baseline" else 0)  # baseline: 1980-04-15
     for topic, s in series.items():
         ts, vs = reference[topic]
-        assert s.t_ns.tolist() == ts, topic
+        assert s.t_ns.tolist() == [t - rec.log_offset_ns for t in ts], topic  # simulation time
         values = np.asarray(vs, dtype=s.values.dtype).reshape(s.values.shape)
         assert values.tobytes() == s.values.tobytes(), topic  # bit for bit (NaN, −0.0 included)
 
@@ -153,7 +155,7 @@ def test_messages_are_the_recorded_bytes_in_log_time_order(toy):
         reference = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages(log_time_order=True)]
     ours = list(Recording(path).messages())
     assert ours == reference
-    assert len(ours) == 41 * (1 + len(topic_map(col.meta.classes)))
+    assert len(ours) == 41 * (2 + len(topic_map(col.meta.classes)))
     # within one log time: file order, /clock first
     assert [t for t, _, _ in ours[:1]] == ["/clock"] and ours[0][1] == 0
 
@@ -245,7 +247,7 @@ def test_replaying_the_environment_reproduces_the_run_bit_for_bit(baseline, tmp_
     )
     a = Recording(out / "run.mcap").series()
     b = Recording(tmp_path / "re" / "run.mcap").series()
-    assert set(a) == set(b) and len(a) == 1 + len(topic_map())
+    assert set(a) == set(b) and len(a) == 2 + len(topic_map())  # /clock, /edt/sim_time, the signals
     for topic in a:
         assert np.array_equal(a[topic].t_ns, b[topic].t_ns), topic
         assert np.array_equal(a[topic].values, b[topic].values), topic  # exact, every channel
@@ -440,7 +442,7 @@ def test_edtsim_replay_publishes_every_message_in_order_with_the_recorded_values
         import rclpy
 
         rclpy.shutdown(context=ctx)
-    assert "published 369 messages on 9 topics and 41 /clock ticks, t = 0 … 400 s" in stderr
+    assert "published 410 messages on 10 topics and 41 /clock ticks, t = 0 … 400 s" in stderr  # /edt/sim_time too
     for topic, s in expected.items():
         values = [_value(topics[topic], m) for m in got[topic]]
         assert values == [as_python(v) for v in s.values], topic  # every message, in order, exact values
@@ -500,3 +502,43 @@ def test_play_window_topics_and_loop(toy):
     ticks = [_value(CLOCK_TYPE, m) for m in got["/clock"]]
     assert stats.clock_ticks == 12  # one per recorded time of the window, per pass
     assert ticks and set(ticks) <= {k * 10 * S for k in range(10, 16)}  # best effort: some may be dropped
+
+
+# --- recordings of the previous time convention (log time = simulation time) ---------------------
+
+#: a 0.002-day baseline recorded before log times became UTC (log time from 0, no log_time_offset_ns)
+OLD_FORMAT = Path(__file__).resolve().parent / "data" / "recordings" / "baseline-old-format.mcap"
+
+
+def test_an_old_format_recording_is_recognised_and_read_in_simulation_time():
+    old = Recording(OLD_FORMAT)
+    assert "log_time_offset_ns" not in old.edtsim and old.time_base == "simulation" and old.log_offset_ns == 0
+    assert old.time_range_ns[0] == 0
+    s = old.signal("tether.current")
+    assert s.t_ns[0] == 0 and np.array_equal(np.diff(s.t_ns), np.full(len(s) - 1, 10 * S))
+
+
+def test_new_recordings_are_utc_and_read_in_simulation_time(baseline):
+    _, out, _ = baseline
+    rec = Recording(out / "run.mcap")
+    assert rec.time_base == "utc" and rec.edtsim["start"] == "1980-04-15T00:00:00Z"
+    assert rec.time_range_ns == (324604800 * S, 324604800 * S + 300 * S)
+    s = rec.signal("tether.current")
+    assert s.t_ns[0] == 0 and s.t_ns[-1] == 300 * S
+    sim_time = rec.series(["/edt/sim_time"])["/edt/sim_time"]
+    assert np.array_equal(sim_time.values, sim_time.t_ns / S)
+
+
+def test_an_old_format_recording_replays_into_a_utc_recording(tmp_path):
+    old = Recording(OLD_FORMAT)
+    sc = old.scenario()
+    result = run_scenario(
+        sc, tmp_path / "re", transport="replay", transport_options={"replay": OLD_FORMAT, "replace": ["environment"]}
+    )
+    assert result.summary["run"]["status"] == "completed"
+    new = Recording(tmp_path / "re" / "run.mcap")
+    assert new.time_base == "utc" and new.time_range_ns[0] == new.log_offset_ns == 324604800 * S
+    a, b = old.series(), new.series()
+    for topic in (t for t in a if t.startswith("/edt/environment/")):
+        assert np.array_equal(a[topic].t_ns, b[topic].t_ns), topic
+        assert np.array_equal(a[topic].values, b[topic].values), topic

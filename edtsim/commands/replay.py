@@ -102,7 +102,9 @@ def main(args) -> int:
     if not args.quiet:
         span = ""
         if stats.first_ns is not None:
-            span = f", t = {stats.first_ns / NS_PER_S:g} … {stats.last_ns / NS_PER_S:g} s"
+            first = (stats.first_ns - rec.log_offset_ns) / NS_PER_S
+            last = (stats.last_ns - rec.log_offset_ns) / NS_PER_S
+            span = f", t = {first:g} … {last:g} s"
         print(
             f"published {stats.messages} messages on {len(stats.topics)} topics and {stats.clock_ticks} /clock ticks"
             f"{span} in {stats.wall_s:.2f} s",
