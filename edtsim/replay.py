@@ -65,7 +65,7 @@ from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from components.contract import NS_PER_S, EdtsimError
-from edtsim import mcap_fast
+from edtsim import mcap_check, mcap_fast
 from edtsim.scenario import scenario_from_dict
 from edtwire import cdr
 from edtwire.msgdefs import message_class
@@ -88,6 +88,22 @@ FIXED_TYPES = (TYPE_FLOAT64, TYPE_INT32, TYPE_BOOL, TYPE_VECTOR3_STAMPED, CLOCK_
 
 class RecordingError(EdtsimError, ValueError):
     """The recording cannot be read, or lacks what was asked for (names file and item)."""
+
+
+class RecordingDamaged(RecordingError):
+    """The file is truncated or corrupt (:mod:`edtsim.mcap_check`): names each damage and what is usable."""
+
+
+def _offset_of(info: mcap_check.Integrity) -> int:
+    """``log_time_offset_ns`` of a damaged file, from its ``edtsim`` record if one still reads (else 0)."""
+    try:
+        with open(info.path, "rb") as f:
+            for rec in StreamReader(f, emit_chunks=True).records:
+                if isinstance(rec, Metadata) and rec.name == "edtsim":
+                    return int(rec.metadata.get("log_time_offset_ns", 0))
+    except Exception:  # noqa: BLE001, S110 — a damaged file: read up to the damage only
+        pass
+    return 0
 
 
 @dataclass(frozen=True)
@@ -131,14 +147,22 @@ class _FastPathUnavailable(Exception):
 class Recording:
     """A recorded run (``run.mcap``), opened read-only; see the module docstring."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, allow_partial: bool = False) -> None:
         self.path = Path(path)
         if not self.path.is_file():
             raise RecordingError(f"{self.path}: no such recording")
+        try:
+            self.integrity = mcap_check.check(self.path)
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: cannot read ({exc})") from None
+        self._source = self.path  # the file read: the recording, or its usable part rewritten (allow_partial)
+        self.partial = not self.integrity.ok
+        if self.partial:
+            self._open_usable_part(allow_partial)
         self._summary = None
         self.finalised = True
         try:
-            with open(self.path, "rb") as f:
+            with open(self._source, "rb") as f:
                 reader = make_reader(f)
                 self.header = reader.get_header()
                 try:
@@ -158,7 +182,7 @@ class Recording:
             self.metadata = {}
             names = []
             try:
-                with open(self.path, "rb") as f:
+                with open(self._source, "rb") as f:
                     for rec in StreamReader(f).records:
                         if isinstance(rec, Schema):
                             schemas[rec.id] = rec
@@ -189,6 +213,44 @@ class Recording:
                 type_hash=ch.metadata.get("topic_type_hash", ""),
                 message_count=counts.get(cid) if self._summary is not None else None,
             )
+
+    def _open_usable_part(self, allow_partial: bool) -> None:
+        """A damaged file: refuse it, naming the damage, or (``allow_partial``) read its usable part."""
+        info = self.integrity
+        if info.problems[0].kind == "not an MCAP file":
+            raise RecordingError(f"{self.path}: not a readable MCAP file (it does not start with the MCAP magic)")
+        offset = _offset_of(info)
+        if not allow_partial or info.usable_time_ns is None:
+            hint = (
+                "nothing in it can be used"
+                if info.usable_time_ns is None
+                else f"read the usable part with --allow-partial, or rewrite it: edtsim recover {self.path}"
+            )
+            raise RecordingDamaged(f"{info.describe(offset)}\n  {hint}")
+        import tempfile
+
+        fd, name = tempfile.mkstemp(prefix="edtsim-usable-", suffix=".mcap")
+        os.close(fd)
+        self._usable_copy = Path(name)
+        try:
+            mcap_check.recover(self.path, self._usable_copy, info)
+        except (OSError, ValueError) as exc:
+            self._usable_copy.unlink(missing_ok=True)
+            raise RecordingDamaged(
+                f"{info.describe(offset)}\n  and its usable part cannot be rewritten: {exc}"
+            ) from None
+        self._source = self._usable_copy
+
+    def __del__(self) -> None:
+        copy = getattr(self, "_usable_copy", None)
+        if copy is not None:
+            copy.unlink(missing_ok=True)
+
+    def damage_note(self) -> str:
+        """'' for an intact file; else the damage and what of it is read (for reports and CLI warnings)."""
+        if not self.partial:
+            return ""
+        return self.integrity.describe(self.log_offset_ns) + "\n  read: the usable part only (--allow-partial)"
 
     # --- metadata ---------------------------------------------------------------------------
 
@@ -265,7 +327,7 @@ class Recording:
 
     def attachment(self, name: str) -> bytes:
         """The data of the attachment ``name`` (``scenario.yaml``, ``summary.json``)."""
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for a in make_reader(f).iter_attachments():
                 if a.name == name:
                     return a.data
@@ -336,7 +398,7 @@ class Recording:
         chunk_indexes = self._chunk_indexes()
         want = {self.topics[t].channel_id: t for t in names}
         parts: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {cid: [] for cid in want}
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for n_chunk, ci in enumerate(chunk_indexes):
                 if not any(cid in ci.message_index_offsets for cid in want):
                     continue
@@ -407,7 +469,7 @@ class Recording:
         except _FastPathUnavailable:
             yield from self._messages_slow(want, lo, hi)
             return
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for ci in chunk_indexes:
                 if ci.message_end_time < lo or ci.message_start_time > hi:
                     continue
@@ -437,7 +499,7 @@ class Recording:
                     yield want[topic_id], t_ns, data[b:e]
 
     def _messages_slow(self, want: Mapping[int, str], lo: int, hi: int) -> Iterator[tuple[str, int, bytes]]:
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             if self.finalised:
                 it = make_reader(f).iter_messages(log_time_order=True)
                 for _, channel, message in it:

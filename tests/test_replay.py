@@ -145,7 +145,10 @@ def test_a_chunk_index_that_points_elsewhere_is_a_clear_error(toy, tmp_path):
     data[chunk.chunk_start_offset] = 0x7F  # no longer a chunk record
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(bytes(data))
-    with pytest.raises(RecordingError, match="not a chunk record"):
+    # found when the file is opened, before any chunk is read
+    with pytest.raises(
+        RecordingError, match=f"corrupt record at offset {chunk.chunk_start_offset}: unknown record opcode"
+    ):
         Recording(bad).series()
 
 
@@ -178,8 +181,12 @@ def test_a_truncated_recording_is_read_up_to_its_last_complete_record(toy, tmp_p
     middle = chunks[len(chunks) // 2]
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: middle.chunk_start_offset + 20])  # killed while writing that chunk
-    rec = Recording(cut)
-    assert not rec.finalised
+    with pytest.raises(RecordingError, match=f"truncated at {middle.chunk_start_offset}: a CHUNK record") as err:
+        Recording(cut)  # never read silently
+    assert "--allow-partial" in str(err.value) and "edtsim recover" in str(err.value)
+    rec = Recording(cut, allow_partial=True)
+    assert rec.partial and rec.integrity.usable_chunks == len(chunks) // 2
+    assert "truncated at" in rec.damage_note()
     full = Recording(toy[0]).series()
     part = rec.series()
     n = len(part["/edt/acc/x"])
