@@ -52,7 +52,7 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.stream_reader import get_chunk_data_stream
+from mcap.stream_reader import CRCValidationError, get_chunk_data_stream
 
 MAGIC = b"\x89MCAP0\r\n"
 _HEAD = struct.Struct("<BQ")
@@ -243,10 +243,18 @@ def _check_chunk(body: bytes, pos: int) -> Damage | tuple[Chunk, list[Schema], l
     """The chunk record at ``pos``: decompressed, CRC checked, inner records framed; or the damage."""
     try:
         chunk = _read(Chunk, body)
+    except Exception:  # noqa: BLE001 — a record head that does not parse
+        return Damage("corrupt chunk", pos, "its record head does not parse")
+    try:
         stream, n = get_chunk_data_stream(chunk, validate_crc=True)
         inner = stream.read(n)
-    except Exception as exc:  # noqa: BLE001 — any decompressor error (ZstdError, LZ4 RuntimeError, CRC, EOF)
-        return Damage("corrupt chunk", pos, f"{type(exc).__name__}: {exc}".rstrip(": "))
+    except CRCValidationError as exc:
+        return Damage("corrupt chunk", pos, f"its CRC does not match its data ({exc.expected:08x} ≠ {exc.actual:08x})")
+    except Exception as exc:  # noqa: BLE001 — any decompressor error (zstandard.ZstdError, lz4's RuntimeError, EOF)
+        reason = str(exc).replace("decompression error: ", "") or type(exc).__name__
+        return Damage(
+            "corrupt chunk", pos, f"its {chunk.compression or 'uncompressed'} data does not decode ({reason})"
+        )
     if len(inner) != chunk.uncompressed_size:
         return Damage("corrupt chunk", pos, f"{len(inner)} bytes decompressed, {chunk.uncompressed_size} declared")
     schemas, channels = [], []

@@ -94,7 +94,7 @@ class RecordingDamaged(RecordingError):
     """The file is truncated or corrupt (:mod:`edtsim.mcap_check`): names each damage and what is usable."""
 
 
-def _offset_of(info: mcap_check.Integrity) -> int:
+def offset_of(info: mcap_check.Integrity) -> int:
     """``log_time_offset_ns`` of a damaged file, from its ``edtsim`` record if one still reads (else 0)."""
     try:
         with open(info.path, "rb") as f:
@@ -219,7 +219,7 @@ class Recording:
         info = self.integrity
         if info.problems[0].kind == "not an MCAP file":
             raise RecordingError(f"{self.path}: not a readable MCAP file (it does not start with the MCAP magic)")
-        offset = _offset_of(info)
+        offset = offset_of(info)
         if not allow_partial or info.usable_time_ns is None:
             hint = (
                 "nothing in it can be used"

@@ -599,12 +599,16 @@ def render_html(
 # --------------------------------------------------------------------------------------
 
 
-def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi: int = 100) -> Report:
+def make_report(
+    mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi: int = 100, allow_partial: bool = False
+) -> Report:
     """Write the PNG figures, ``index.html`` and ``report.json`` for the recording at ``mcap_path``.
 
-    ``out_dir`` defaults to ``report/`` beside the MCAP file.
+    ``out_dir`` defaults to ``report/`` beside the MCAP file.  A damaged recording is refused
+    (:class:`edtsim.replay.RecordingDamaged`, naming the damage) unless ``allow_partial``: then
+    the usable part is reported, with the damage in a banner and in ``report.json``.
     """
-    rec = Recording(mcap_path)
+    rec = Recording(mcap_path, allow_partial=allow_partial)
     out = Path(out_dir) if out_dir is not None else rec.path.parent / "report"
     out.mkdir(parents=True, exist_ok=True)
     data = RunData(rec)
@@ -654,6 +658,11 @@ def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi
         banner = f"The run failed: {err if isinstance(err, str) else json.dumps(err)}"
         banner_class = "failed"
 
+    damage = rec.damage_note()
+    if damage:
+        banner = " ".join(x for x in (f"The recording is damaged; figures show its usable part. {damage}", banner) if x)
+        banner_class = "failed"
+
     sc = scenario or {}
     name = sc.get("name") or rec.edtsim.get("scenario") or rec.path.stem
     meta_rows = [
@@ -688,6 +697,7 @@ def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi
     manifest = {
         "recording": str(rec.path),
         "status": status,
+        "damage": damage or None,
         "category": category,
         "anode_model": anode,
         "summary_source": source,

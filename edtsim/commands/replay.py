@@ -46,6 +46,11 @@ def register(subparsers) -> None:
         help="before the delay, wait (up to 30 s) until N subscriptions in all are matched (/clock included)",
     )
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    p.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="publish the usable part of a damaged (truncated, corrupt) recording instead of refusing it",
+    )
     p.add_argument("--list", action="store_true", help="list the topics (type, QoS, count) and exit")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -63,7 +68,9 @@ def _list(rec) -> None:
 def main(args) -> int:
     from edtsim.replay import Recording, RecordingError, parse_rate, play  # lazy: CLI start-up (edtsim --help)
 
-    rec = Recording(args.mcap)
+    rec = Recording(args.mcap, allow_partial=args.allow_partial)
+    if rec.partial:
+        print(f"warning: {rec.damage_note()}", file=sys.stderr)
     if args.list:
         _list(rec)
         return EXIT_OK

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
 from edtsim.exitcodes import EXIT_OK
@@ -29,6 +30,11 @@ def register(subparsers) -> None:
     p.add_argument("mcap", metavar="RUN.mcap", help="recording written by edtsim run")
     p.add_argument("--out", metavar="DIR", help="output directory (default: report/ beside RUN.mcap)")
     p.add_argument("--dpi", type=int, default=100, metavar="N", help="resolution of the PNG files (default 100)")
+    p.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="report the usable part of a damaged (truncated, corrupt) recording instead of refusing it",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=main)
 
@@ -38,7 +44,10 @@ def main(args) -> int:
 
     if not 20 <= args.dpi <= 600:
         raise ReportError(f"--dpi {args.dpi}: must be in [20, 600]")
-    report = make_report(args.mcap, args.out, dpi=args.dpi)
+    report = make_report(args.mcap, args.out, dpi=args.dpi, allow_partial=args.allow_partial)
+    damage = json.loads(report.manifest.read_text(encoding="utf-8")).get("damage")
+    if damage:
+        print(f"warning: {damage}", file=sys.stderr)  # even with --quiet: never a silent report of a damaged file
     if not args.quiet:
         for f in report.figures:
             print(f"  {f.file:<16} {f.title}", file=sys.stderr)

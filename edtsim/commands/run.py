@@ -74,6 +74,11 @@ def register(subparsers) -> None:
         metavar="NAME",
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
+    p.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="replay the usable part of a damaged (truncated, corrupt) --replay recording instead of refusing it",
+    )
 
     add_run_arguments(p)
     p.set_defaults(func=main)
@@ -107,14 +112,14 @@ def main(args) -> int:
     if args.scenario is None and replay:
         from edtsim.replay import Recording  # lazy: CLI start-up (edtsim --help)
 
-        scenario = Recording(replay).scenario(overrides=scenario_overrides(args))  # the recorded scenario
+        recording = Recording(replay, allow_partial=getattr(args, "allow_partial", False))
+        scenario = recording.scenario(overrides=scenario_overrides(args))  # the recorded scenario
     else:
         scenario = load_scenario(find_scenario(args.scenario), overrides=scenario_overrides(args))
     out_dir = args.out or default_out_dir(scenario)
     record = False if args.no_record else None
     bag = getattr(args, "bag", False)
     if bag and (args.no_record or not scenario.record):
-
         raise ConfigurationError(
             "--bag describes the recording, but this run writes none (--no-record / record: false)"
         )
@@ -122,6 +127,7 @@ def main(args) -> int:
     transport, options = args.transport, run_transport_options(args)
     if replay:
         transport, options = "replay", {"replay": replay, "replace": replace, "base": args.transport}
+        options["allow_partial"] = getattr(args, "allow_partial", False)
         if not args.quiet:
             print(f"replaying {', '.join(replace)} from {replay}", file=sys.stderr)
     runner = run_design_point if has_target(scenario) else run_scenario  # target: solve the set point first

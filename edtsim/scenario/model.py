@@ -503,5 +503,3 @@ class _NoSignal:
 
 
 _NOSIG = _NoSignal()
-
-

@@ -137,8 +137,14 @@ def load_replay(
     replace: Iterable[str],
     scenario: Scenario,
     classes: Mapping[str, type[Component]] | None = None,
+    *,
+    allow_partial: bool = False,
 ) -> dict[str, ReplayHandle]:
-    """Replay handles for ``replace`` from the recording at ``path``; every check of the module docstring."""
+    """Replay handles for ``replace`` from the recording at ``path``; every check of the module docstring.
+
+    A damaged recording is refused (naming the damage) unless ``allow_partial``: then its
+    usable part is replayed (:mod:`edtsim.mcap_check`), and the time grid checks below apply to it.
+    """
     if classes is None:
         classes = component_classes()
     names = list(replace)
@@ -152,7 +158,7 @@ def load_replay(
     if unknown:
         problems.append(f"{unknown} not in the scenario's components {list(scenario.components)}")
     try:
-        rec = Recording(path)
+        rec = Recording(path, allow_partial=allow_partial)
     except RecordingError as exc:
         raise ReplayError(f"cannot replay from {path}: {exc}") from None
     if problems:
@@ -241,11 +247,13 @@ def make_handles(
     replay: str | Path | None = None,
     replace: Iterable[str] | str | None = None,
     base: str = "inprocess",
+    allow_partial: bool = False,
     **options: Any,
 ) -> dict[str, Any]:
     """Handles of ``scenario``: replay handles for ``replace`` (from ``replay``), ``base`` transport for the rest.
 
-    Returned in the scenario's (dependency) order.  ``options`` go to the base transport.
+    Returned in the scenario's (dependency) order.  ``options`` go to the base transport;
+    ``allow_partial`` replays the usable part of a damaged recording (:func:`load_replay`).
     """
     if replay is None:
         raise ReplayError(
@@ -254,7 +262,7 @@ def make_handles(
     if base == "replay":
         raise ReplayError("the base transport of a replay cannot be 'replay'")
     names = [replace] if isinstance(replace, str) else list(replace or ())
-    replayed = load_replay(replay, names, scenario, classes)
+    replayed = load_replay(replay, names, scenario, classes, allow_partial=allow_partial)
     rest = dataclasses.replace(scenario, params=tuple((n, p) for n, p in scenario.params if n not in replayed))
     others: dict[str, Any] = {}
     if rest.params:
