@@ -45,6 +45,7 @@ import numpy as np
 
 from components.contract import NS_PER_S, EdtsimError
 from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
+from edtsim.axes import axes_record, readable_limits
 from edtsim.replay import Recording, Series
 from edtwire.topics import topic_name
 
@@ -67,6 +68,9 @@ class AxesInfo:
     lines: int
     labels: list[str]
     bars: int = 0
+    xticks: list[str] = field(default_factory=list)
+    yticks: list[str] = field(default_factory=list)
+    offsets: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -220,18 +224,23 @@ def _new_figure(n_panels: int):
 
 def _margins(fig, height_in: float, *, top_in: float, bottom_in: float) -> None:
     """Fixed margins in inches (a constrained layout would double the drawing time)."""
-    fig.subplots_adjust(left=0.1, right=0.975, top=1.0 - top_in / height_in, bottom=bottom_in / height_in)
+    fig.subplots_adjust(left=0.115, right=0.975, top=1.0 - top_in / height_in, bottom=bottom_in / height_in)
 
 
 def _axes_info(ax) -> AxesInfo:
+    """What was drawn on one axes (after the figure was drawn: tick labels as shown)."""
     labels = [ln.get_label() for ln in ax.get_lines()]
+    rec = axes_record(ax)
     return AxesInfo(
-        title=ax.get_title(),
-        xlabel=ax.get_xlabel(),
-        ylabel=ax.get_ylabel(),
+        title=rec["title"],
+        xlabel=rec["xlabel"],
+        ylabel=rec["ylabel"],
         lines=len(ax.get_lines()),
         labels=labels,
         bars=len(ax.containers[0]) if ax.containers else 0,
+        xticks=rec["xticks"],
+        yticks=rec["yticks"],
+        offsets=rec["offsets"],
     )
 
 
@@ -272,7 +281,7 @@ def time_history_figure(
         ax.grid(True, lw=0.4, alpha=0.6)
         if len(panel.lines) + len(panel.hlines) > 1:
             ax.legend(fontsize=8, loc="best")
-        ax.ticklabel_format(axis="y", useOffset=False)
+        readable_limits(ax)  # no floating-point noise blown up into the ticks (a held set point)
     for ax in axes:
         ax.set_xlabel(data.xlabel)  # on every axes (manifest); shown under the bottom one only
     for ax in axes[:-1]:

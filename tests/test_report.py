@@ -166,3 +166,89 @@ def test_interrupted_run_is_reported_as_such(tmp_path):
     at = result.summary["run"]["interrupted_at_s"]
     assert at == 110.0
     assert f"interrupted (Ctrl-C) at simulated time t = {at:g} s" in page
+
+
+# --- every figure: a title, units and readable ticks (issue 11, item 4) -----------------------------
+
+#: a tick label of at most 6 significant digits (e.g. "20.005", "−0.001", "6674", "1e-05")
+READABLE_TICK = re.compile(r"^[−-]?(\d[\d,]*)?(\.\d+)?(e[−+-]?\d+)?$|^$")
+
+
+def significant_digits(label: str) -> int:
+    mantissa = re.split(r"e", label.replace("−", "-"))[0]
+    return len(mantissa.replace("-", "").replace(".", "").replace(",", "").lstrip("0"))
+
+
+def check_axes_labels(where: str, title: str, axes: list, *, categorical_x: bool = False) -> None:
+    """Title; x and y labels with a unit in brackets; tick labels short, numeric, no offset text."""
+    assert title.strip(), where
+    for ax in axes:
+        ylabel, xlabel = ax["ylabel"], ax["xlabel"]
+        assert UNIT.search(ylabel), (where, ylabel)
+        assert xlabel.strip() and (UNIT.search(xlabel) or categorical_x or ax.get("bars")), (where, xlabel)
+        assert ax["offsets"] == ["", ""], (where, ax["offsets"])  # no "+2e4" / "1e-12" above the axis
+        ticks = ax["yticks"] + ([] if categorical_x or ax.get("bars") else ax["xticks"])
+        for t in ticks:
+            assert READABLE_TICK.match(t), (where, ylabel, t)
+            assert significant_digits(t) <= 6, (where, ylabel, ticks)
+        assert len(ax["yticks"]) >= 2, (where, ylabel, ax["yticks"])
+
+
+@pytest.mark.parametrize(
+    ("scenario", "overrides", "category"),
+    [
+        ("baseline", ["duration_s=1200"], "generator"),
+        ("thesis/thruster-power-20kW.yaml", ["duration_s=9000"], "thruster"),  # constant supply power
+        ("thesis/mixed-20kW.yaml", ["duration_s=6000"], "mixed"),
+    ],
+)
+def test_every_report_figure_has_a_title_units_and_readable_ticks(tmp_path, scenario, overrides, category):
+    sc = load_scenario(find_scenario(scenario), overrides=overrides)
+    run_scenario(sc, tmp_path / "run")
+    make_report(tmp_path / "run" / "run.mcap", tmp_path / "rep")
+    manifest = json.loads((tmp_path / "rep" / MANIFEST_FILE).read_text())
+    assert manifest["category"] == category
+    for f in manifest["figures"]:
+        check_axes_labels(f"{scenario}/{f['file']}", f["title"], f["axes"])
+    if category == "thruster":  # the held 20 kW: a flat line in a ±0.05 % band, plain ticks
+        (supply,) = [a for f in manifest["figures"] if f["name"] == "thruster" for a in f["axes"][1:]]
+        assert "20.000" in supply["yticks"], supply["yticks"]
+
+
+def test_every_sweep_figure_has_a_title_units_and_readable_ticks(tmp_path):
+    from edtsim.sweep.tables import FIGURES_MANIFEST
+
+    out = tmp_path / "sweep"
+    sweep = find_scenario("thesis/sweeps/fig34-thruster-current.yaml")
+    code = cli_main(["sweep", str(sweep), "--serial", "--set", "duration_days=0.01", "--out", str(out), "--quiet"])
+    assert code == 0
+    manifest = json.loads((out / FIGURES_MANIFEST).read_text())
+    assert manifest
+    for file, fig in manifest.items():
+        check_png(out / file)
+        check_axes_labels(file, fig["title"], fig["axes"])
+        assert not any(a["ylabel"] == "supply_power.mean_W" for a in fig["axes"])  # names, not raw columns
+        assert "supply power: mean [W]" in [a["ylabel"] for a in fig["axes"]]
+
+
+def test_column_labels_name_the_quantity_and_its_unit():
+    from edtsim.axes import column_label
+
+    assert column_label("power.mean_load_W") == "power: mean load [W]"
+    assert column_label("specific_power_W_per_kg") == "specific power [W/kg]"
+    assert column_label("semimajor_axis_rate_km_per_day") == "semimajor axis rate [km/day]"
+    assert column_label("tether.diameter_mm") == "tether diameter [mm]"
+    assert column_label("controller.ion_current") == "controller ion current [A]"  # declared unit
+    assert column_label("operating_point.current") == "operating point: current [A]"  # a tether output
+    assert column_label("thruster_efficiency") == "thruster efficiency [–]"
+    assert column_label("label.month") == "month"
+
+
+def test_an_old_format_recording_is_reported(tmp_path):
+    """Recordings from before UTC log times (log time from 0) still report, in simulation time."""
+    old = Path(__file__).resolve().parent / "data" / "recordings" / "baseline-old-format.mcap"
+    report = make_report(old, tmp_path / "rep")
+    manifest = json.loads((tmp_path / "rep" / MANIFEST_FILE).read_text())
+    assert manifest["category"] == "generator" and manifest["damage"] is None
+    voltage = next(f for f in report.figures if f.name == "voltage").axes[0]
+    assert voltage.xlabel == "time since start [min]" and voltage.xticks[0] == "0.0"

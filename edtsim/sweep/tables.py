@@ -8,7 +8,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from edtsim.axes import axes_record, column_label, readable_limits
 from edtsim.sweep.spec import OK, FigureSpec, Item, Sweep, plain
+
+#: beside the sweep figures: title, axis labels and tick labels of each (``plot_figures``)
+FIGURES_MANIFEST = "figures.json"
 
 
 def flatten(summary: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -79,7 +83,12 @@ def _is_number(v: Any) -> bool:
 
 
 def plot_figures(table, figures: Iterable[FigureSpec], out_dir: str | Path, title: str = "") -> list[Path]:
-    """One PNG per figure (failed points and missing values skipped); the paths written."""
+    """One PNG per figure (failed points and missing values skipped); the paths written.
+
+    Axis labels name the column and its unit (:func:`edtsim.axes.column_label` unless the figure
+    gives ``xlabel``/``ylabel``); :data:`FIGURES_MANIFEST` lists each figure's title, labels and
+    tick labels as drawn.
+    """
     import matplotlib  # lazy: optional heavy dependency
 
     matplotlib.use("Agg")
@@ -87,6 +96,7 @@ def plot_figures(table, figures: Iterable[FigureSpec], out_dir: str | Path, titl
 
     out = Path(out_dir)
     paths = []
+    manifest: dict[str, Any] = {}
     ok = table[table["status"] == OK] if "status" in table else table
     for spec in figures:
         missing = [c for c in (spec.x, *spec.ys, *([spec.series] if spec.series else [])) if c not in table.columns]
@@ -110,19 +120,27 @@ def plot_figures(table, figures: Iterable[FigureSpec], out_dir: str | Path, titl
                         ax.plot(xs, ys, marker="o", label=label)
                 if spec.series and len(groups) > 1:
                     ax.legend(fontsize="small")
-            ax.set_ylabel(spec.ylabel if (spec.ylabel and len(spec.ys) == 1) else y)
+            ax.set_ylabel(spec.ylabel if (spec.ylabel and len(spec.ys) == 1) else column_label(y))
             ax.grid(True, alpha=0.3)
             if spec.logx:
                 ax.set_xscale("log")
             if spec.logy:
                 ax.set_yscale("log")
-        axes[-1, 0].set_xlabel(spec.xlabel or spec.x)
-        fig.suptitle(spec.title or f"{title} {spec.name}".strip(), fontsize="medium")
-        fig.tight_layout()
+            readable_limits(ax)
+        for ax in axes[:, 0]:
+            ax.set_xlabel(spec.xlabel or column_label(spec.x))  # on every axes (manifest); shown at the bottom
+        for ax in axes[:-1, 0]:
+            ax.xaxis.label.set_visible(False)
+        suptitle = spec.title or f"{title} {spec.name}".strip()
+        fig.suptitle(suptitle, fontsize="medium")
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.25 / fig.get_figheight()))  # room for the title
         path = out / f"{spec.name}.png"
         fig.savefig(path, dpi=110)
+        manifest[path.name] = {"title": suptitle, "axes": [axes_record(ax) for ax in axes[:, 0]]}
         plt.close(fig)
         paths.append(path)
+    if paths:
+        (out / FIGURES_MANIFEST).write_text(json.dumps(manifest, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
     return paths
 
 
