@@ -65,7 +65,7 @@ from mcap.writer import CompressionType, Writer
 from mcap.writer import __version__ as mcap_version
 
 from edtsim import __version__ as edtsim_version
-from edtsim import bag, mcap_fast
+from edtsim import bag, mcap_fast, scene
 from edtsim.runtypes import Observer, RunMeta, RunStatus
 from edtwire import cdr
 from edtwire.msgdefs import full_definition
@@ -198,6 +198,23 @@ class McapRecorder(Observer):
             plan.prefix = f"c{plan.channel_id}_"
         self._plans = plans
         self._value_plans = plans[2:]
+        self._scene = None
+        if all(k in meta.output_keys for k in scene.NEEDS):  # positions, frames and markers for viewers
+            self._scene = scene.SceneBuilder(meta.dt_ns)
+            self._scene_channels = {}
+            for topic, msg_type in scene.SCENE_TOPICS:
+                if msg_type not in schemas:
+                    schemas[msg_type] = writer.register_schema(
+                        msg_type, SCHEMA_ENCODING, full_definition(msg_type).encode()
+                    )
+                self._scene_channels[topic] = writer.register_channel(
+                    topic,
+                    MESSAGE_ENCODING,
+                    schemas[msg_type],
+                    {"offered_qos_profiles": qos_yaml(SIGNAL_QOS), "topic_type_hash": bag.type_hash(msg_type)},
+                )
+            keys = [p.key for p in self._value_plans]
+            self._scene_index = [keys.index(k) for k in scene.NEEDS]
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
         self._fast = self.vectorised and mcap_fast.block_writes_supported(writer)
         if self.vectorised and not self._fast:
@@ -208,6 +225,7 @@ class McapRecorder(Observer):
             )
         self._layout(plans)
         self._rows: list[tuple[int, int, tuple]] = []
+        self._scene_counts: dict[str, int] = {}
         self._first_time: int | None = None
         self._last_time = 0
         self._samples = 0
@@ -301,8 +319,12 @@ class McapRecorder(Observer):
             self._closed = True
 
     def _bag_info(self, status: RunStatus) -> bag.BagInfo:
-        """What rosbag2 would list for this file (every channel has one message per sample)."""
+        """What rosbag2 would list for this file (signal channels: one message per sample; scene: per scene sample)."""
         channels = [(p.topic, p.msg_type, [CLOCK_QOS if p.topic == CLOCK_TOPIC else SIGNAL_QOS]) for p in self._plans]
+        counts = {p.topic: self._samples for p in self._plans}
+        if self._scene is not None:
+            channels += [(topic, msg_type, [SIGNAL_QOS]) for topic, msg_type in scene.SCENE_TOPICS]
+            counts.update({topic: self._scene_counts.get(topic, 0) for topic, _ in scene.SCENE_TOPICS})
         sc = self.meta.scenario
         custom = bag.custom_data(
             self.software_version,
@@ -314,7 +336,7 @@ class McapRecorder(Observer):
         )
         return bag.BagInfo(
             file_name=self.path.name,
-            topics=bag.bag_topics(channels, {p.topic: self._samples for p in self._plans}),
+            topics=bag.bag_topics(channels, counts),
             start_ns=self._first_time or 0,
             end_ns=self._last_time,
             custom_data=custom,
@@ -336,6 +358,8 @@ class McapRecorder(Observer):
             self._add_block(rows, ts)
         else:
             self._add_messages(rows)
+        if self._scene is not None:
+            self._add_scene(rows, ts)
         self._writer.flush()  # the library compresses and writes the chunk and its message indexes
         t_first = int(ts.min())
         if self._first_time is None:
@@ -344,6 +368,18 @@ class McapRecorder(Observer):
         self._samples += n
         self.message_count += n * len(self._plans)
         self.chunk_count += 1
+
+    def _add_scene(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
+        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, after its signal messages."""
+        add = self._writer.add_message
+        for (k, _, row), t_ns in zip(rows, ts.tolist()):
+            if not self._scene.wanted(k):
+                continue
+            values = dict(zip(scene.NEEDS, (row[i] for i in self._scene_index)))
+            for topic, payload in self._scene.messages(t_ns, values):
+                add(self._scene_channels[topic], t_ns, payload, t_ns, k & 0xFFFFFFFF)
+                self.message_count += 1
+                self._scene_counts[topic] = self._scene_counts.get(topic, 0) + 1
 
     def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
         """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""

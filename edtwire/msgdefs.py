@@ -177,3 +177,92 @@ def message_class(msg_type: str):
         raise MessageTypeError(
             f"message type {msg_type} is not installed; install ros-{pkg.replace('_', '-')} (the 'ros' extra)"
         ) from None
+
+
+# --- scene messages of the recording (issue 11: Map and 3-D panels) ---------------------------------
+# Field definitions of ROS 2 Kilted (sensor_msgs, tf2_msgs, visualization_msgs, geometry_msgs,
+# std_msgs, builtin_interfaces), constants included and comments left out, so that the schemas of
+# run.mcap are complete although no wheel ships these packages.
+MSG_TEXT.update(
+    {
+        "builtin_interfaces/msg/Duration": ("int32 sec\nuint32 nanosec\n"),
+        "geometry_msgs/msg/Point": ("float64 x\nfloat64 y\nfloat64 z\n"),
+        "geometry_msgs/msg/Pose": ("geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"),
+        "geometry_msgs/msg/Quaternion": ("float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"),
+        "geometry_msgs/msg/Transform": ("geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"),
+        "geometry_msgs/msg/TransformStamped": (
+            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n"
+        ),
+        "sensor_msgs/msg/CompressedImage": ("std_msgs/Header header\nstring format\nuint8[] data\n"),
+        "sensor_msgs/msg/NavSatFix": (
+            "uint8 COVARIANCE_TYPE_UNKNOWN=0\n"
+            "uint8 COVARIANCE_TYPE_APPROXIMATED=1\n"
+            "uint8 COVARIANCE_TYPE_DIAGONAL_KNOWN=2\n"
+            "uint8 COVARIANCE_TYPE_KNOWN=3\n"
+            "std_msgs/Header header\n"
+            "sensor_msgs/NavSatStatus status\n"
+            "float64 latitude\n"
+            "float64 longitude\n"
+            "float64 altitude\n"
+            "float64[9] position_covariance\n"
+            "uint8 position_covariance_type\n"
+        ),
+        "sensor_msgs/msg/NavSatStatus": (
+            "int8 STATUS_UNKNOWN=-2\n"
+            "int8 STATUS_NO_FIX=-1\n"
+            "int8 STATUS_FIX=0\n"
+            "int8 STATUS_SBAS_FIX=1\n"
+            "int8 STATUS_GBAS_FIX=2\n"
+            "uint16 SERVICE_UNKNOWN=0\n"
+            "uint16 SERVICE_GPS=1\n"
+            "uint16 SERVICE_GLONASS=2\n"
+            "uint16 SERVICE_COMPASS=4\n"
+            "uint16 SERVICE_GALILEO=8\n"
+            "int8 status\n"
+            "uint16 service\n"
+        ),
+        "std_msgs/msg/ColorRGBA": ("float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n"),
+        "tf2_msgs/msg/TFMessage": ("geometry_msgs/TransformStamped[] transforms\n"),
+        "visualization_msgs/msg/Marker": (
+            "int32 ARROW=0\n"
+            "int32 CUBE=1\n"
+            "int32 SPHERE=2\n"
+            "int32 CYLINDER=3\n"
+            "int32 LINE_STRIP=4\n"
+            "int32 LINE_LIST=5\n"
+            "int32 CUBE_LIST=6\n"
+            "int32 SPHERE_LIST=7\n"
+            "int32 POINTS=8\n"
+            "int32 TEXT_VIEW_FACING=9\n"
+            "int32 MESH_RESOURCE=10\n"
+            "int32 TRIANGLE_LIST=11\n"
+            "int32 ARROW_STRIP=12\n"
+            "int32 ADD=0\n"
+            "int32 MODIFY=0\n"
+            "int32 DELETE=2\n"
+            "int32 DELETEALL=3\n"
+            "std_msgs/Header header\n"
+            "string ns\n"
+            "int32 id\n"
+            "int32 type\n"
+            "int32 action\n"
+            "geometry_msgs/Pose pose\n"
+            "geometry_msgs/Vector3 scale\n"
+            "std_msgs/ColorRGBA color\n"
+            "builtin_interfaces/Duration lifetime\n"
+            "bool frame_locked\n"
+            "geometry_msgs/Point[] points\n"
+            "std_msgs/ColorRGBA[] colors\n"
+            "string texture_resource\n"
+            "sensor_msgs/CompressedImage texture\n"
+            "visualization_msgs/UVCoordinate[] uv_coordinates\n"
+            "string text\n"
+            "string mesh_resource\n"
+            "visualization_msgs/MeshFile mesh_file\n"
+            "bool mesh_use_embedded_materials\n"
+        ),
+        "visualization_msgs/msg/MarkerArray": ("visualization_msgs/Marker[] markers\n"),
+        "visualization_msgs/msg/MeshFile": ("string filename\nuint8[] data\n"),
+        "visualization_msgs/msg/UVCoordinate": ("float32 u\nfloat32 v\n"),
+    }
+)

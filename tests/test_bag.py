@@ -35,6 +35,7 @@ from edtsim.bag import (
 from edtsim.cli import main as cli_main
 from edtsim.recorder import TIME_CONVENTION
 from edtsim.replay import Recording
+from edtsim.scene import SCENE_TOPICS
 from edtsim.scenario import find_scenario, load_scenario
 from edtwire.msgdefs import MSG_TEXT
 from edtwire.qos import CLOCK_QOS, SIGNAL_QOS
@@ -54,7 +55,14 @@ def bag_run(tmp_path_factory) -> Path:
     return out
 
 
+SCENE_TYPES = {msg_type for _, msg_type in SCENE_TOPICS}
+
+
 def decoded_value(msgtype: str, msg):
+    if msgtype in SCENE_TYPES:  # scene messages: their stamp (the values are checked in test_scene.py)
+        header = {"tf2_msgs/msg/TFMessage": lambda m: m.transforms[0].header}.get(msgtype)
+        header = header(msg) if header else (msg.markers[0].header if hasattr(msg, "markers") else msg.header)
+        return header.stamp.sec * S + header.stamp.nanosec
     if msgtype == CLOCK_TYPE:
         return msg.clock.sec * S + msg.clock.nanosec
     if msgtype == TYPE_VECTOR3_STAMPED:
@@ -97,7 +105,7 @@ def test_type_hash_of_an_unknown_type_is_a_clear_error():
 def test_channels_carry_qos_and_type_hash_like_rosbag2(bag_run):
     with open(bag_run / "run.mcap", "rb") as f:
         summary = make_reader(f).get_summary()
-    expected_topics = {"/clock", "/edt/sim_time"} | {s.topic for s in topic_map()}
+    expected_topics = {"/clock", "/edt/sim_time"} | {s.topic for s in topic_map()} | {t for t, _ in SCENE_TOPICS}
     assert {c.topic for c in summary.channels.values()} == expected_topics
     for ch in summary.channels.values():
         schema = summary.schemas[ch.schema_id]
@@ -118,12 +126,14 @@ def test_rosbag2_metadata_record_is_the_bag_metadata(bag_run):
     assert meta["relative_file_paths"] == ["run.mcap"] and meta["files"][0]["path"] == "run.mcap"
     assert meta["compression_format"] == "" and meta["compression_mode"] == ""
     n_topics = 2 + len(topic_map())  # /clock, /edt/sim_time, the signals
-    assert meta["message_count"] == 31 * n_topics
+    scene_samples = 6  # t = 0, 60, …, 300 s (edtsim.scene.SCENE_PERIOD_S)
+    assert meta["message_count"] == 31 * n_topics + scene_samples * len(SCENE_TOPICS)
     assert meta["starting_time"] == {"nanoseconds_since_epoch": 324604800 * S}  # 1980-04-15T00:00:00Z, the start
     assert meta["duration"] == {"nanoseconds": 300 * S}
-    assert len(meta["topics_with_message_count"]) == n_topics
+    assert len(meta["topics_with_message_count"]) == n_topics + len(SCENE_TOPICS)
+    scene = {t for t, _ in SCENE_TOPICS}
     for t in meta["topics_with_message_count"]:
-        assert t["message_count"] == 31
+        assert t["message_count"] == (scene_samples if t["topic_metadata"]["name"] in scene else 31)
         tm = t["topic_metadata"]
         assert tm["serialization_format"] == "cdr"
         assert tm["type_description_hash"] == KILTED.hash_rihs01(tm["type"])
@@ -169,7 +179,11 @@ def test_mcap_ros2_and_rosbags_decode_every_message_with_the_same_values(bag_run
         for conn, t, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             via_rosbags.setdefault(conn.topic, []).append((t, decoded_value(conn.msgtype, msg)))
-    assert set(via_mcap) == set(via_rosbags) == set(ours)
+    scene = {t for t, _ in SCENE_TOPICS}
+    assert set(via_mcap) == set(via_rosbags) == set(ours) | scene
+    for topic in scene:  # every scene message decodes, stamped with its log time
+        assert via_mcap[topic] == via_rosbags[topic] and len(via_mcap[topic]) == 6, topic
+        assert all(t == stamp for t, stamp in via_mcap[topic]), topic
     total = 0
     for topic, s in ours.items():
         expected = [(int(s.t_ns[i]) + off, series_value(s, i)) for i in range(len(s))]
@@ -185,7 +199,7 @@ def test_bag_directory_reads_with_rosbags(bag_run):
     # metadata.yaml describes the file exactly as the file's own rosbag2 record does
     assert meta == yaml.safe_load(Recording(bag_run / "run.mcap").metadata["rosbag2"]["serialized_metadata"])
     with Reader(bag_run) as reader:
-        assert reader.message_count == 31 * (2 + len(topic_map()))
+        assert reader.message_count == 31 * (2 + len(topic_map())) + 6 * len(SCENE_TOPICS)
         assert reader.duration == 300 * S + 1  # rosbags: end - start + 1 ns
         assert reader.ros_distro == ROS_DISTRO
         assert reader.storage.metadata.custom["edtsim.run_status"] == "completed"

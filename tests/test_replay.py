@@ -29,7 +29,7 @@ from components.contract import NS_PER_S
 from edtsim.cli import main as cli_main
 from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import McapRecorder
-from edtsim.replay import Recording, RecordingError, parse_rate
+from edtsim.replay import FIXED_TYPES, Recording, RecordingError, parse_rate
 from edtsim.runner import run_scenario
 from edtsim.runtypes import CollectingObserver
 from edtsim.scenario import find_scenario, load_scenario
@@ -116,7 +116,7 @@ def library_columns(path: Path) -> dict[str, tuple[list[int], list]]:
             elif schema.name == TYPE_VECTOR3_STAMPED:
                 value = (msg.vector.x, msg.vector.y, msg.vector.z)
             else:
-                value = msg.data
+                value = getattr(msg, "data", msg)  # the scene messages (edtsim.scene): the message itself
             ts, vs = out.setdefault(channel.topic, ([], []))
             ts.append(message.log_time)
             vs.append(value)
@@ -130,7 +130,9 @@ def test_vectorised_series_equal_mcap_ros2_on_every_message(which, toy, baseline
     rec = Recording(path)
     series = rec.series()
     reference = library_columns(path)
-    assert set(series) == set(reference)
+    scene = {t for t in reference if rec.topics[t].msg_type not in FIXED_TYPES}  # edtsim.scene, not columns
+    assert scene == (set() if which == "toy" else {"/edt/scene/navsat", "/tf", "/edt/scene/markers"})
+    assert set(series) == set(reference) - scene
     assert rec.log_offset_ns == (324604800 * S if which == "baseline" else 0)  # baseline: 1980-04-15
     for topic, s in series.items():
         ts, vs = reference[topic]

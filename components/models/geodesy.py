@@ -58,3 +58,67 @@ def geodetic_to_geocentric(latitude: float, height: float) -> tuple[float, float
     p = (n + height) * math.cos(latitude)
     z = (n * (1.0 - WGS84_E2) + height) * s
     return math.atan2(z, p), math.hypot(p, z)
+
+
+# --- positions and frames for displays (the recording's Map and 3-D panels) -------------------------
+
+
+def eci_to_geodetic(r_eci: tuple[float, float, float], earth_rotation_angle: float) -> tuple[float, float, float]:
+    """Geodetic latitude, east longitude (rad, in (−π, π]) and WGS-84 height (m) of an inertial position.
+
+    Earth-fixed longitude = atan2(Y, X) − Θ (docs/design.md, FLAG O1); geocentric latitude
+    asin(Z/|r|), then :func:`geocentric_to_geodetic`.
+    """
+    x, y, z = r_eci
+    r = math.sqrt(x * x + y * y + z * z)
+    lat, h = geocentric_to_geodetic(math.asin(z / r), r)
+    lon = math.remainder(math.atan2(y, x) - earth_rotation_angle, 2.0 * math.pi)
+    return lat, (math.pi if lon == -math.pi else lon), h
+
+
+def earth_rotation_quaternion(earth_rotation_angle: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the Earth-fixed frame in the inertial one: a rotation by Θ about Z."""
+    half = 0.5 * earth_rotation_angle
+    return 0.0, 0.0, math.sin(half), math.cos(half)
+
+
+def orbit_frame(
+    r_eci: tuple[float, float, float], v_eci: tuple[float, float, float]
+) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
+    """Unit axes (in the inertial frame) of the local orbit frame at the vehicle.
+
+    x = r̂ (local vertical, up: the tether's direction, FLAG K4), z = ĥ = (r × v)/|r × v| (orbit
+    normal), y = z × x (along-track, horizontal).
+    """
+    rn = math.sqrt(sum(c * c for c in r_eci))
+    x = tuple(c / rn for c in r_eci)
+    h = (
+        r_eci[1] * v_eci[2] - r_eci[2] * v_eci[1],
+        r_eci[2] * v_eci[0] - r_eci[0] * v_eci[2],
+        r_eci[0] * v_eci[1] - r_eci[1] * v_eci[0],
+    )
+    hn = math.sqrt(sum(c * c for c in h))
+    z = tuple(c / hn for c in h)
+    y = (z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0])
+    return x, y, z
+
+
+def rotation_quaternion(
+    x: tuple[float, float, float], y: tuple[float, float, float], z: tuple[float, float, float]
+) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the rotation whose matrix has the columns ``x``, ``y``, ``z`` (Shepperd's method)."""
+    m00, m10, m20 = x
+    m01, m11, m21 = y
+    m02, m12, m22 = z
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        return (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s, 0.25 * s
+    if m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        return 0.25 * s, (m01 + m10) / s, (m02 + m20) / s, (m21 - m12) / s
+    if m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        return (m01 + m10) / s, 0.25 * s, (m12 + m21) / s, (m02 - m20) / s
+    s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+    return (m02 + m20) / s, (m12 + m21) / s, 0.25 * s, (m10 - m01) / s
