@@ -333,6 +333,12 @@ class Recording:
                     return a.data
         raise RecordingError(f"{self.path}: no attachment {name!r} (have {list(self.attachment_names)})")
 
+    def schema(self, topic: str) -> tuple[str, str, bytes]:
+        """``(name, encoding, data)`` of the schema of ``topic``'s channel (empty if it has none)."""
+        info = self.topics[topic]
+        sc = self._schemas.get(self._channels[info.channel_id].schema_id)
+        return (sc.name, sc.encoding, sc.data) if sc is not None else ("", "", b"")
+
     # --- topic selection --------------------------------------------------------------------
 
     def select(self, patterns: Iterable[str] | None = None) -> list[str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from components.contract import NS_PER_S
 from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
@@ -52,6 +53,14 @@ def register(subparsers) -> None:
         help="publish the usable part of a damaged (truncated, corrupt) recording instead of refusing it",
     )
     p.add_argument("--list", action="store_true", help="list the topics (type, QoS, count) and exit")
+    p.add_argument(
+        "--live",
+        nargs="?",
+        type=int,
+        const=8765,
+        metavar="PORT",
+        help="serve the recording over the Foxglove WebSocket protocol on 127.0.0.1:PORT instead of ROS 2",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 
@@ -65,6 +74,29 @@ def _list(rec) -> None:
         print(f"{t:<{width}}  {info.msg_type:<34} {q:<24} {count}")
 
 
+def _serve_live(rec, args, rate) -> int:
+    from edtsim.live import LiveServer, serve_recording  # lazy: CLI start-up (edtsim --help)
+
+    server = LiveServer(args.live, rate)
+    if not args.quiet:
+        print(f"live: {server.url} (Foxglove: Open connection → Foxglove WebSocket)", file=sys.stderr)
+    try:
+        if args.delay:
+            time.sleep(args.delay)
+        while True:
+            sent = serve_recording(rec, server, args.topics, args.start, args.end)
+            if not args.loop:
+                break
+            server.restart_pacing()
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    finally:
+        server.stop()
+    if not args.quiet:
+        print(f"served {sent} messages", file=sys.stderr)
+    return EXIT_OK
+
+
 def main(args) -> int:
     from edtsim.replay import Recording, RecordingError, parse_rate, play  # lazy: CLI start-up (edtsim --help)
 
@@ -75,6 +107,8 @@ def main(args) -> int:
         _list(rec)
         return EXIT_OK
     rate = parse_rate(args.rate)
+    if args.live is not None:
+        return _serve_live(rec, args, rate)
     if args.wait_for_subscribers < 0:
         raise RecordingError(f"--wait-for-subscribers {args.wait_for_subscribers}: must be ≥ 0")
     bar = None

@@ -79,6 +79,15 @@ def register(subparsers) -> None:
         action="store_true",
         help="replay the usable part of a damaged (truncated, corrupt) --replay recording instead of refusing it",
     )
+    p.add_argument(
+        "--live",
+        nargs="?",
+        type=int,
+        const=8765,
+        metavar="PORT",
+        help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1:PORT (default 8765) while it steps",
+    )
+    p.add_argument("--rate", type=float, metavar="R", help="with --live: run at R x real time (default: full speed)")
 
     add_run_arguments(p)
     p.set_defaults(func=main)
@@ -131,6 +140,7 @@ def main(args) -> int:
         if not args.quiet:
             print(f"replaying {', '.join(replace)} from {replay}", file=sys.stderr)
     runner = run_design_point if has_target(scenario) else run_scenario  # target: solve the set point first
+    observers = _live_observers(args)
     try:
         result = runner(
             scenario,
@@ -139,6 +149,7 @@ def main(args) -> int:
             record=record,
             progress=not args.quiet,
             transport_options=options,
+            observers=observers,
         )
     finally:
         if bag:
@@ -153,6 +164,21 @@ def main(args) -> int:
         )
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _live_observers(args) -> list:
+    """``--live [PORT]`` (and ``--rate``): the Foxglove WebSocket server, started before the run."""
+    live, rate = getattr(args, "live", None), getattr(args, "rate", None)
+    if live is None:
+        if rate is not None:
+            raise ConfigurationError("--rate paces the live view: give --live [PORT] too")
+        return []
+    from edtsim.live import LiveObserver  # lazy: CLI start-up (edtsim --help)
+
+    observer = LiveObserver(live, rate)
+    if not args.quiet:
+        print(f"live: {observer.server.url} (Foxglove: Open connection → Foxglove WebSocket)", file=sys.stderr)
+    return [observer]
 
 
 def _write_bag(out_dir) -> None:
