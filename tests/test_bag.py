@@ -35,8 +35,8 @@ from edtsim.bag import (
 from edtsim.cli import main as cli_main
 from edtsim.recorder import TIME_CONVENTION
 from edtsim.replay import Recording
-from edtsim.scene import SCENE_TOPICS
 from edtsim.scenario import find_scenario, load_scenario
+from edtsim.scene import SCENE_TOPICS
 from edtwire.msgdefs import MSG_TEXT
 from edtwire.qos import CLOCK_QOS, SIGNAL_QOS
 from edtwire.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
