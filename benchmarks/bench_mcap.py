@@ -84,6 +84,10 @@ def synthetic_stream(n_steps: int, dt_s: float = 10.0):
                 values[s.key] = x > 0
             else:
                 values[s.key] = (x, 2.0 * x, -x)
+        phase = 2.0 * math.pi * k * dt_s / 5400.0  # a circular orbit: the scene channels (edtsim.scene) are drawn
+        values["orbit.r_eci"] = (6.7e6 * math.cos(phase), 6.7e6 * math.sin(phase), 1.0e5 * math.sin(phase))
+        values["orbit.v_eci"] = (-7.7e3 * math.sin(phase), 7.7e3 * math.cos(phase), 1.0e2 * math.cos(phase))
+        values["orbit.orbital_period"] = 5400.0
         steps.append((k, k * dt_ns, values))
     return meta, steps
 
@@ -150,6 +154,7 @@ def read_library_edtsim_decode(path: Path) -> float:
     import numpy as np
     from mcap.reader import make_reader
 
+    from edtsim.replay import FIXED_TYPES
     from edtwire.cdr import decode
 
     t0 = time.process_time()
@@ -157,6 +162,8 @@ def read_library_edtsim_decode(path: Path) -> float:
     with open(path, "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if schema.name not in FIXED_TYPES:  # the scene channels (edtsim.scene) are not columns
+                continue
             ts, vs = cols.setdefault(channel.topic, ([], []))
             ts.append(message.log_time)
             vs.append(decode(schema.name, message.data))

@@ -86,7 +86,10 @@ class SceneBuilder:
         return k % self.every == 0
 
     def messages(self, t_ns: int, v: Mapping[str, object]) -> list[tuple[str, bytes]]:
-        """``(topic, CDR payload)`` of the scene at log time ``t_ns`` from the outputs ``v`` (keys of :data:`NEEDS`)."""
+        """``(topic, CDR payload)`` of the scene at log time ``t_ns`` from the outputs ``v`` (keys of :data:`NEEDS`).
+
+        Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).
+        """
         T = self._store.types
         sec, nanosec = cdr.split_time(t_ns)
         stamp = T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
@@ -95,6 +98,8 @@ class SceneBuilder:
             return T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame)
 
         r, vel, theta = v["orbit.r_eci"], v["orbit.v_eci"], float(v["orbit.earth_rotation_angle"])
+        if not _drawable(r, vel):
+            return []  # no position or no orbit plane (r = 0, v ∥ r, NaN): nothing to show
         lat, lon, h = eci_to_geodetic(r, theta)
         navsat = T[TYPE_NAVSAT](
             header=header(FRAME_ORBIT),
@@ -185,6 +190,11 @@ class SceneBuilder:
             mesh_file=T["visualization_msgs/msg/MeshFile"](filename="", data=np.zeros(0, np.uint8)),
             mesh_use_embedded_materials=False,
         )
+
+
+def _drawable(r, v) -> bool:
+    h = (r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0])
+    return all(math.isfinite(float(c)) for c in (*r, *v)) and _norm(r) > 0.0 and _norm(h) > 0.0
 
 
 def _norm(v) -> float:

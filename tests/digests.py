@@ -96,6 +96,10 @@ def _fold(msg: Any) -> str:
         return msg.hex()
     if isinstance(msg, (int, bool, str)) or msg is None:
         return repr(msg)
+    if isinstance(msg, (bytes, bytearray)):  # uint8[] fields (the scene markers' empty texture)
+        return msg.hex()
+    if hasattr(msg, "tolist") and not hasattr(msg, "__slots__"):  # arrays: float64[9] covariance
+        return _fold(msg.tolist())
     if isinstance(msg, (list, tuple)):
         return "[" + ",".join(_fold(m) for m in msg) + "]"
     slots = getattr(msg, "__slots__", None) or sorted(vars(msg))

@@ -7,6 +7,7 @@ import sys
 import time
 
 from components.contract import NS_PER_S
+from edtsim.commands._recording_options import add_allow_partial, add_live
 from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
 
 DESCRIPTION = """Publish the messages of a recording onto the ROS 2 graph in simulation-time order,
@@ -47,20 +48,9 @@ def register(subparsers) -> None:
         help="before the delay, wait (up to 30 s) until N subscriptions in all are matched (/clock included)",
     )
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
-    p.add_argument(
-        "--allow-partial",
-        action="store_true",
-        help="publish the usable part of a damaged (truncated, corrupt) recording instead of refusing it",
-    )
+    add_allow_partial(p, "publish")
     p.add_argument("--list", action="store_true", help="list the topics (type, QoS, count) and exit")
-    p.add_argument(
-        "--live",
-        nargs="?",
-        type=int,
-        const=8765,
-        metavar="PORT",
-        help="serve the recording over the Foxglove WebSocket protocol on 127.0.0.1:PORT instead of ROS 2",
-    )
+    add_live(p, "the recording (instead of ROS 2)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 

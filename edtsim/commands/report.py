@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from edtsim.commands._recording_options import add_allow_partial
 from edtsim.exitcodes import EXIT_OK
 
 DESCRIPTION = """Write PNG plots (time histories like the thesis figures, the mass breakdown) and
@@ -30,11 +31,7 @@ def register(subparsers) -> None:
     p.add_argument("mcap", metavar="RUN.mcap", help="recording written by edtsim run")
     p.add_argument("--out", metavar="DIR", help="output directory (default: report/ beside RUN.mcap)")
     p.add_argument("--dpi", type=int, default=100, metavar="N", help="resolution of the PNG files (default 100)")
-    p.add_argument(
-        "--allow-partial",
-        action="store_true",
-        help="report the usable part of a damaged (truncated, corrupt) recording instead of refusing it",
-    )
+    add_allow_partial(p, "report")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=main)
 

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from edtsim.commands._recording_options import add_allow_partial, add_live
 from edtsim.commands.ros import add_run_arguments, run_transport_options
 from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
 from edtsim.runtypes import MASTERS, ConfigurationError
@@ -74,19 +75,8 @@ def register(subparsers) -> None:
         metavar="NAME",
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
-    p.add_argument(
-        "--allow-partial",
-        action="store_true",
-        help="replay the usable part of a damaged (truncated, corrupt) --replay recording instead of refusing it",
-    )
-    p.add_argument(
-        "--live",
-        nargs="?",
-        type=int,
-        const=8765,
-        metavar="PORT",
-        help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1:PORT (default 8765) while it steps",
-    )
+    add_allow_partial(p, "replay")
+    add_live(p, "the run while it steps")
     p.add_argument("--rate", type=float, metavar="R", help="with --live: run at R x real time (default: full speed)")
 
     add_run_arguments(p)
