@@ -131,10 +131,20 @@ def _read(cls, body: bytes):
     return cls.read(ReadDataStream(io.BytesIO(body)))
 
 
-def check(path: str | Path) -> Integrity:
-    """Walk the file; see the module docstring."""
+def check(path: str | Path, *, deep: bool = False) -> Integrity:
+    """Walk the file; see the module docstring.
+
+    A finalised file whose record framing, data-section CRC (it covers every chunk byte) and
+    summary check out is intact without decompressing its chunks (the common case: about
+    0.05 s per simulated day); any other file, or ``deep``, gets the chunk-by-chunk walk that
+    locates the damage and what is usable.
+    """
     path = Path(path)
     data = path.read_bytes()
+    if not deep:
+        quick = _quick(path, data)
+        if quick is not None:
+            return quick
     size = len(data)
     info = Integrity(path=path, size=size, problems=[], finalised=False)
     if data[: len(MAGIC)] != MAGIC:
@@ -215,6 +225,45 @@ def check(path: str | Path) -> Integrity:
             old = info.usable_time_ns
             info.usable_time_ns = (lo, hi) if old is None else (min(old[0], lo), max(old[1], hi))
     return info
+
+
+def _quick(path: Path, data: bytes) -> Integrity | None:
+    """Integrity of an intact finalised file from its record heads and CRCs, or None (walk it deeply)."""
+    size = len(data)
+    if data[: len(MAGIC)] != MAGIC:
+        return None
+    info = Integrity(path=path, size=size, problems=[], finalised=False)
+    pos = len(MAGIC)
+    times: list[tuple[int, int]] = []
+    chunk_messages = 0
+    head, known = _HEAD.unpack_from, _KNOWN
+    while pos + _HEAD.size <= size:
+        op, length = head(data, pos)
+        end = pos + _HEAD.size + length
+        if op not in known or end > size:
+            return None
+        if op == Opcode.CHUNK:
+            if chunk_messages:
+                info.usable_chunks += 1
+            chunk_messages = 0
+            times.append(struct.unpack_from("<QQ", data, pos + _HEAD.size))
+        elif op == Opcode.MESSAGE_INDEX:
+            n = (length - 6) // 16
+            chunk_messages += n
+            info.usable_messages += n
+        elif op == Opcode.DATA_END:
+            record = _read(DataEnd, data[pos + _HEAD.size : end])
+            if not record.data_section_crc:
+                return None  # no CRC to vouch for the chunks: decompress them
+            info.usable_chunks += 1 if chunk_messages else 0
+            _check_summary(data, (pos, record), end, info)
+            if info.problems or not info.finalised:
+                return None
+            if times and info.usable_messages:
+                info.usable_time_ns = (min(t[0] for t in times), max(t[1] for t in times))
+            return info
+        pos = end
+    return None
 
 
 def _check_message_index(body: bytes, inner: bytes) -> str:
@@ -316,7 +365,7 @@ def _summary_records(data: bytes, info: Integrity) -> None:
 
 def recover(path: str | Path, out: str | Path, integrity: Integrity | None = None) -> Integrity:
     """Write the usable records of ``path`` into ``out`` as a valid, indexed MCAP; returns ``check(path)``."""
-    info = integrity if integrity is not None else check(path)
+    info = integrity if integrity is not None else check(path, deep=True)
     if not info._records or info._records[0][2] != Opcode.HEADER:
         raise ValueError(f"{path}: nothing to recover ({info.problems[0] if info.problems else 'no header'})")
     data = Path(path).read_bytes()

@@ -68,7 +68,7 @@ from components.contract import NS_PER_S, EdtsimError
 from edtsim import mcap_check, mcap_fast
 from edtsim.scenario import scenario_from_dict
 from edtwire import cdr
-from edtwire.msgdefs import message_class
+from edtwire.msgdefs import MessageTypeError, message_class
 from edtwire.topics import (
     CLOCK_TOPIC,
     CLOCK_TYPE,
@@ -590,6 +590,8 @@ class PlayStats:
     wall_s: float = 0.0
     interrupted: bool = False
     topics: tuple[str, ...] = ()
+    #: topics not published because their message package is not installed ("topic (type)")
+    skipped: tuple[str, ...] = ()
 
 
 def _rate(rate: float | None) -> float | None:
@@ -678,12 +680,20 @@ def play(
 
         publishers = {}
         window: dict[str, int] = {}  # reliable keep-last topics: history depth
-        for t in data_topics:
+        for t in list(data_topics):
             info = rec.topics[t]
             qos = rclpy_qos(info.qos_profiles[0] if info.qos_profiles else DEFAULT_QOS)
-            publishers[t] = node.create_publisher(message_class(info.msg_type), t, qos)
+            try:
+                cls = message_class(info.msg_type)
+            except MessageTypeError:  # e.g. the scene's tf2_msgs / visualization_msgs without their packages
+                data_topics.remove(t)
+                stats.skipped += (f"{t} ({info.msg_type})",)
+                continue
+            publishers[t] = node.create_publisher(cls, t, qos)
             if qos.reliability == ReliabilityPolicy.RELIABLE and qos.history == HistoryPolicy.KEEP_LAST:
                 window[t] = qos.depth
+        stats.topics = tuple(data_topics)
+        planned = _count_planned(rec, data_topics, start_ns, end_ns)
         unacked = dict.fromkeys(window, 0)
         clock_pub = None
         if clock:

@@ -13,7 +13,8 @@ topic                      type                          content
                                                          Z) and ``eci`` → ``orbit`` (the vehicle:
                                                          x up, y along-track, z orbit normal)
 ``/edt/scene/markers``     ``visualization_msgs/         the Earth (sphere, ``earth_fixed``), the
-                           MarkerArray``                 orbit trail (last orbit, ``eci``), the tether
+                           MarkerArray``                 orbit trail (last orbit, a point every
+                                                         :data:`TRAIL_EVERY` samples, ``eci``), the tether
                                                          (a line up from the vehicle, length ×
                                                          :data:`TETHER_SCALE`), B and F_em as arrows
 =========================  ============================  ============================================
@@ -57,6 +58,8 @@ NEEDS = (
 )
 #: simulated time between two scene samples (s)
 SCENE_PERIOD_S = 60.0
+#: the orbit trail keeps every TRAIL_EVERY-th scene sample (5 min at 60 s) of the last orbit, and the current one
+TRAIL_EVERY = 5
 #: the tether is drawn this many times longer than it is
 TETHER_SCALE = 50.0
 #: length of the B and F_em arrows at their largest value so far (m)
@@ -78,6 +81,7 @@ class SceneBuilder:
         self.every_s = self.every * dt_ns / cdr.NS_PER_S  # simulated s between two scene samples
         self._store = _types()
         self._trail: deque[tuple[float, float, float]] = deque()
+        self._samples = 0
         self._b_max = 0.0
         self._f_max = 0.0
 
@@ -119,8 +123,11 @@ class SceneBuilder:
             ]
         )
         period = float(v["orbit.orbital_period"])
-        self._trail.append(tuple(float(c) for c in r))
-        while len(self._trail) > 1 and (len(self._trail) - 1) * self.every_s > period:
+        here = tuple(float(c) for c in r)
+        if self._samples % TRAIL_EVERY == 0:
+            self._trail.append(here)
+        self._samples += 1
+        while len(self._trail) > 1 and (len(self._trail) - 1) * TRAIL_EVERY * self.every_s > period:
             self._trail.popleft()
         b, f = v["environment.b_eci"], v["tether.f_em_eci"]
         self._b_max = max(self._b_max, _norm(b))
@@ -128,7 +135,9 @@ class SceneBuilder:
         length = float(v["tether.length_actual"]) * TETHER_SCALE
         markers = [
             self._marker(header(FRAME_EARTH), "earth", 2, (0.0, 0.0, 0.0), (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6)),
-            self._marker(header(FRAME_ECI), "orbit trail", 4, None, (2e4, 0, 0), (1.0, 1.0, 1.0, 0.8), self._trail),
+            self._marker(
+                header(FRAME_ECI), "orbit trail", 4, None, (2e4, 0, 0), (1.0, 1.0, 1.0, 0.8), [*self._trail, here]
+            ),
             self._marker(
                 header(FRAME_ORBIT), "tether", 4, None, (1e4, 0, 0), (1.0, 0.8, 0.2, 1.0), [(0, 0, 0), (length, 0, 0)]
             ),

@@ -17,9 +17,10 @@ from rosbags.typesys import Stores, get_typestore
 
 from components.contract import NS_PER_S
 from edtsim import __version__
-from edtsim.recorder import read_metadata
+from edtsim.recorder import SIM_TIME_TOPIC, read_metadata
 from edtsim.runner import run_scenario
 from edtsim.scenario import find_scenario, load_scenario
+from edtsim.scene import SCENE_TOPICS
 from edtwire.topics import topic_map
 
 S = NS_PER_S
@@ -43,8 +44,9 @@ def read_mcap(path: Path) -> dict[str, list[tuple[int, object]]]:
         for conn, t, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             value = msg.clock if conn.topic == "/clock" else getattr(msg, "data", None)
-            if value is None:
+            if value is None and hasattr(msg, "vector"):
                 value = (msg.vector.x, msg.vector.y, msg.vector.z)
+            value = msg if value is None else value  # the scene messages (tests/test_scene.py)
             out.setdefault(conn.topic, []).append((t, value))
     return out
 
@@ -74,13 +76,15 @@ def test_edtsim_run_baseline(tmp_path):
     assert load_scenario(out / "scenario.yaml") == expected
 
     series = read_mcap(out / "run.mcap")
-    topics = {"/clock"} | {s.topic for s in topic_map()}
+    scene_topics = {t for t, _ in SCENE_TOPICS}
+    topics = {"/clock", SIM_TIME_TOPIC} | {s.topic for s in topic_map()} | scene_topics
     assert set(series) == topics
-    assert all(len(v) == 174 for v in series.values())
+    assert all(len(v) == (29 if t in scene_topics else 174) for t, v in series.items())  # scene: every 60 s
     times = [t for t, _ in series["/edt/tether/load_power"]]
-    assert times == [k * 10 * S for k in range(174)]
+    start = 324604800 * S  # log times are UTC: 1980-04-15T00:00:00Z + t
+    assert times == [start + k * 10 * S for k in range(174)]
     # the recording and the summary describe the same run: <P_load> over the trapezoidal rule
-    t_s = np.array(times) / S
+    t_s = (np.array(times) - start) / S
     p = np.array([v for _, v in series["/edt/tether/load_power"]])
     assert trapezoid_mean(t_s, p) == pytest.approx(summary["power"]["mean_load_W"], rel=1e-12)
     assert p.min() > 1e3  # the baseline generates kilowatts throughout
@@ -108,8 +112,10 @@ def test_ctrl_c_finalises_the_recording_and_the_summary(tmp_path):
     assert summary["run"]["status"] == "interrupted" and 0 < at < 86400 and at % 10 == 0
     series = read_mcap(out / "run.mcap")
     n = int(at / 10) + 1
-    assert all(len(v) == n for v in series.values())
-    assert series["/clock"][-1][0] == at * S
+    scene_topics = {t for t, _ in SCENE_TOPICS}
+    assert all(len(v) == n for t, v in series.items() if t not in scene_topics)
+    assert all(len(series[t]) == (at // 60) + 1 for t in scene_topics)  # every 60 s
+    assert series["/clock"][-1][0] == 324604800 * S + at * S  # UTC log time
     assert read_metadata(out / "run.mcap")["run"]["status"] == "interrupted"
 
 

@@ -23,8 +23,10 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from components.contract import NS_PER_S
+from edtsim.recorder import SIM_TIME_TOPIC
 from edtsim.replay import Recording
 from edtsim.report import make_report
+from edtsim.scene import SCENE_TOPICS
 from edtwire.topics import topic_map
 
 S = NS_PER_S
@@ -92,9 +94,10 @@ def test_mcap_is_finalised_and_every_message_reads_back(interrupted):
             reader.deserialize(raw, conn.msgtype)
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             last = t
-    assert set(counts) == {"/clock"} | {s.topic for s in topic_map()}
-    assert set(counts.values()) == {n}
-    assert last == at * S
+    scene_topics = {t for t, _ in SCENE_TOPICS}
+    assert set(counts) == {"/clock", SIM_TIME_TOPIC} | {s.topic for s in topic_map()} | scene_topics
+    assert {counts[t] for t in counts if t not in scene_topics} == {n}
+    assert last == rec.log_offset_ns + at * S  # UTC log time
     assert np.array_equal(rec.series(["/clock"])["/clock"].values, np.arange(n) * DT_S * S)
 
 
@@ -105,7 +108,9 @@ def test_bag_metadata_written_after_the_interrupt(interrupted):
     assert meta["custom_data"]["edtsim.run_status"] == "interrupted"
     assert meta["duration"]["nanoseconds"] == at * S
     with Reader(out) as reader:
-        assert reader.message_count == meta["message_count"] == (int(at / DT_S) + 1) * (2 + len(topic_map()))
+        scene_samples = at // 60 + 1  # edtsim.scene: every 60 s
+        expected = (int(at / DT_S) + 1) * (2 + len(topic_map())) + scene_samples * len(SCENE_TOPICS)
+        assert reader.message_count == meta["message_count"] == expected
         assert sum(1 for _ in reader.messages()) == reader.message_count
 
 

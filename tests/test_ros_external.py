@@ -27,6 +27,7 @@ from edtsim.commands.ros import add_run_arguments, run_transport_options  # noqa
 from edtsim.replay import Recording  # noqa: E402
 from edtsim.runner import run_scenario  # noqa: E402
 from edtsim.scenario import find_scenario, load_scenario  # noqa: E402
+from edtsim.scene import SCENE_TOPICS  # noqa: E402
 from edtsim.transports.ros2 import Ros2TransportError  # noqa: E402
 from edtwire.topics import topic_map  # noqa: E402
 
@@ -88,7 +89,9 @@ def test_the_graph_runs_with_the_external_controller_example(tmp_path, example):
     finally:
         end_process(proc)
     rec = Recording(tmp_path / "run" / "run.mcap")
-    assert set(rec.topics) == {s.topic for s in topic_map()} | {"/clock"}
+    assert set(rec.topics) == {s.topic for s in topic_map()} | {"/clock", "/edt/sim_time"} | {
+        t for t, _ in SCENE_TOPICS
+    }
     s = rec.series()
     mode = s["/edt/controller/mode"].values
     ul = s["/edt/controller/power_upper_cmd"].values

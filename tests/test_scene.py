@@ -126,7 +126,7 @@ def test_markers_earth_trail_tether_and_arrows(baseline):
         by_ns = {m.ns: m for m in msg.markers}
         assert list(by_ns) == ["earth", "orbit trail", "tether", "B", "F_em"]
         assert by_ns["earth"].type == 2 and by_ns["earth"].scale.x == pytest.approx(2 * 6378.137e3)
-        assert len(by_ns["orbit trail"].points) == min(n + 1, 96)  # the last orbit (≈ 91 min) at 60 s
+        assert len(by_ns["orbit trail"].points) == n // scene.TRAIL_EVERY + 2  # every 5th sample, and the vehicle
         tether = by_ns["tether"]
         assert tether.header.frame_id == "orbit" and tether.type == 4
         i = int(np.searchsorted(length.t_ns, t - rec.log_offset_ns))

@@ -130,6 +130,8 @@ def main(args) -> int:
     finally:
         if bar is not None:
             bar.close()
+    if stats.skipped:
+        print(f"warning: not published (message package not installed): {', '.join(stats.skipped)}", file=sys.stderr)
     if not args.quiet:
         span = ""
         if stats.first_ns is not None:
