@@ -98,7 +98,8 @@ def test_mcap_is_finalised_and_every_message_reads_back(interrupted):
     assert set(counts) == {"/clock", SIM_TIME_TOPIC} | {s.topic for s in topic_map()} | scene_topics
     assert {counts[t] for t in counts if t not in scene_topics} == {n}
     assert last == rec.log_offset_ns + at * S  # UTC log time
-    assert np.array_equal(rec.series(["/clock"])["/clock"].values, np.arange(n) * DT_S * S)
+    clock = rec.series(["/clock"])["/clock"].values  # /clock holds the UTC instants
+    assert np.array_equal(clock, rec.log_offset_ns + np.arange(n) * DT_S * S)
 
 
 def test_bag_metadata_written_after_the_interrupt(interrupted):
