@@ -46,6 +46,13 @@ recorder this way (CPU, ``benchmarks/bench_mcap.py``).  The file is byte for byt
 ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``).  If the run
 stops (failure or Ctrl-C) the observer's ``on_end`` writes the samples received so far and
 a complete summary, so the file is valid up to the last complete step.
+
+**Scene channels.**  When the run has an orbit, the environment and a tether, every
+:data:`edtsim.scene.SCENE_PERIOD_S` of simulated time the recorder adds the position
+(``sensor_msgs/NavSatFix``), the frames (``/tf``) and the 3-D markers of :mod:`edtsim.scene`
+after the signal messages of that chunk (``Writer.add_message``, both paths alike).  They are
+serialised by rosbags (about 0.2 ms a sample): a simulated day costs 0.3–0.4 s more CPU
+than the signals alone (``benchmarks/bench_mcap.py``).
 """
 
 from __future__ import annotations
