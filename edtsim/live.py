@@ -1,6 +1,7 @@
 """Watching a run live: the recording's channels served over the Foxglove WebSocket protocol.
 
-``edtsim run … --live [PORT]`` adds a :class:`LiveObserver` to the run; ``edtsim replay
+``edtsim run … --live [PORT]`` adds a :class:`LiveObserver` to the run (closed when the
+command ends, after every run of a design point); ``edtsim replay
 RUN.mcap --live [PORT]`` calls :func:`serve_recording`.  Both serve, with ``foxglove-sdk``
 (:func:`foxglove.start_server`, its own :class:`foxglove.Context`), on ``127.0.0.1`` only, the
 channels of ``run.mcap``: ``/clock``, ``/edt/sim_time``, every signal, and the scene channels
@@ -66,6 +67,8 @@ class LiveServer:
     def channel(self, topic: str, schema_name: str, schema_data: bytes, encoding: str = "ros2msg") -> None:
         """Advertise ``topic`` (CDR messages of the ROS 2 type ``schema_name``)."""
         fg = self._foxglove
+        if topic in self._channels:  # a later run of the same session (a design point's iterations)
+            self._channels.pop(topic).close()
         schema = fg.Schema(name=schema_name, encoding=encoding, data=schema_data)
         self._channels[topic] = fg.Channel(topic, schema=schema, message_encoding="cdr", context=self._context)
 
@@ -129,6 +132,9 @@ class LiveObserver(Observer):
                 srv.send(topic, payload, t)
 
     def on_end(self, status: RunStatus) -> None:
+        """The server stays up for a following run (a design point runs several); :meth:`close` stops it."""
+
+    def close(self) -> None:
         self.server.stop()
 
 

@@ -103,6 +103,7 @@ def test_a_run_is_served_live_with_utc_stamps_and_the_recorded_values():
         live.on_step(k, t, values)
     thread.join(timeout=40)
     live.on_end(col.status)
+    live.close()
     channels, got = result["value"]
     assert {"/clock", "/edt/sim_time", "/edt/scene/navsat", "/tf", "/edt/scene/markers"} <= set(channels)
     assert channels["/edt/tether/current"]["encoding"] == "cdr"

@@ -142,6 +142,8 @@ def main(args) -> int:
             observers=observers,
         )
     finally:
+        for obs in observers:
+            obs.close()  # the --live server
         if bag:
             _write_bag(out_dir)
     if not args.quiet:
