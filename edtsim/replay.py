@@ -6,8 +6,10 @@
 
 The ``mcap`` library reads the file: header, summary (schemas, channels, statistics, chunk
 indexes), metadata and attachments (:func:`mcap.reader.make_reader`), each chunk record and
-its decompression (:func:`edtsim.mcap_fast.read_chunk`), and every message of a file
-without summary (:class:`mcap.stream_reader.StreamReader`).  Iterating a simulated day's
+its decompression (:func:`edtsim.mcap_fast.read_chunk`).  A file is checked first
+(:mod:`edtsim.mcap_check`): a damaged one (a writer killed before its summary, a flipped byte)
+is refused with the damage named, or with ``allow_partial`` its usable part is rewritten into
+a valid file (:func:`edtsim.mcap_check.recover`) and read.  Iterating a simulated day's
 ~10⁶ messages through the library costs 14 s (19 s decoded by ``mcap_ros2``;
 ``benchmarks/bench_mcap.py``), so the bulk of an indexed file is decoded from the chunk
 bytes the library hands over:
@@ -17,7 +19,7 @@ bytes the library hands over:
   the values straight out of each decompressed chunk at the offsets of the message index,
   vectorised, for the five message types edtsim records (``std_msgs/Float64``, ``Int32``,
   ``Bool``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``): a simulated day of
-  every signal decodes in 0.25 s.  Other files (no summary, no index, big-endian CDR)
+  every signal decodes in 0.25 s.  Other files (no chunk or message index, big-endian CDR)
   take the library's message-by-message path with the same result (``tests/test_replay.py``
   compares both, and the fast path with ``mcap_ros2``'s decoder).
 * :meth:`Recording.messages` yields the raw CDR payloads in log-time order (file order
@@ -61,7 +63,7 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.records import Metadata
 from mcap.stream_reader import StreamReader
 
 from components.contract import NS_PER_S, EdtsimError
@@ -160,7 +162,7 @@ class Recording:
         if self.partial:
             self._open_usable_part(allow_partial)
         self._summary = None
-        self.finalised = True
+        self.finalised = True  # the file read has its summary (a damaged one is refused or rewritten)
         try:
             with open(self._source, "rb") as f:
                 reader = make_reader(f)
@@ -174,33 +176,11 @@ class Recording:
                     self.attachment_names = tuple(a.name for a in reader.iter_attachments())
         except (McapError, OSError, struct.error, ValueError, EOFError) as exc:
             raise RecordingError(f"{self.path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
-        if self._summary is None:
-            # not finalised (the writer was killed): scan the data section once
-            self.finalised = False
-            schemas: dict[int, Any] = {}
-            channels: dict[int, Any] = {}
-            self.metadata = {}
-            names = []
-            try:
-                with open(self._source, "rb") as f:
-                    for rec in StreamReader(f).records:
-                        if isinstance(rec, Schema):
-                            schemas[rec.id] = rec
-                        elif isinstance(rec, Channel):
-                            channels[rec.id] = rec
-                        elif isinstance(rec, Metadata):
-                            self.metadata[rec.name] = dict(rec.metadata)
-                        elif isinstance(rec, Attachment):
-                            names.append(rec.name)
-            except (McapError, struct.error, ValueError, EOFError):
-                pass  # a truncated tail: keep what was complete
-            self.attachment_names = tuple(names)
-            self._schemas, self._channels = schemas, channels
-            counts: dict[int, int] = {}
-        else:
-            self._schemas, self._channels = self._summary.schemas, self._summary.channels
-            stats = self._summary.statistics
-            counts = dict(stats.channel_message_counts) if stats is not None else {}
+        if self._summary is None:  # mcap_check vouched for the summary: the library disagrees
+            raise RecordingError(f"{self.path}: the mcap reader finds no summary section; try edtsim recover")
+        self._schemas, self._channels = self._summary.schemas, self._summary.channels
+        stats = self._summary.statistics
+        counts = dict(stats.channel_message_counts) if stats is not None else {}
         self.topics: dict[str, RecordedTopic] = {}
         for cid, ch in sorted(self._channels.items()):
             schema = self._schemas.get(ch.schema_id)
@@ -211,7 +191,7 @@ class Recording:
                 message_encoding=ch.message_encoding,
                 qos_profiles=_parse_qos(ch.metadata.get("offered_qos_profiles", "")),
                 type_hash=ch.metadata.get("topic_type_hash", ""),
-                message_count=counts.get(cid) if self._summary is not None else None,
+                message_count=counts.get(cid),
             )
 
     def _open_usable_part(self, allow_partial: bool) -> None:
@@ -506,22 +486,9 @@ class Recording:
 
     def _messages_slow(self, want: Mapping[int, str], lo: int, hi: int) -> Iterator[tuple[str, int, bytes]]:
         with open(self._source, "rb") as f:
-            if self.finalised:
-                it = make_reader(f).iter_messages(log_time_order=True)
-                for _, channel, message in it:
-                    if channel.id in want and lo <= message.log_time <= hi:
-                        yield want[channel.id], message.log_time, message.data
-                return
-            rows = []
-            try:
-                for rec in StreamReader(f).records:
-                    if isinstance(rec, Message) and rec.channel_id in want and lo <= rec.log_time <= hi:
-                        rows.append((rec.log_time, len(rows), want[rec.channel_id], rec.data))
-            except (McapError, struct.error, ValueError, EOFError):
-                pass  # truncated: the complete records only
-            rows.sort(key=lambda r: (r[0], r[1]))
-            for t, _, topic, data in rows:
-                yield topic, t, data
+            for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                if channel.id in want and lo <= message.log_time <= hi:
+                    yield want[channel.id], message.log_time, message.data
 
 
 def _dtype(msg_type: str):
