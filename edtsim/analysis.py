@@ -262,7 +262,6 @@ _BASELINE = {
     "cathode_mass_flow_model": "thesis",
 }
 
-
 def _tether_declared_defaults() -> dict[str, Any]:
     """Declared default parameters of the tether component."""
     return {name: sig.start for name, sig in Tether.parameters().items()}

@@ -67,9 +67,9 @@ FUEL_CELL_KG_PER_KW = 10.0
 ELECTROLYZER_KG_PER_KW = 9.0
 TANKAGE_RATIO = 0.15
 
-
 class AnalysisError(EdtsimError, ValueError):
     """Bad input to the systems analysis (names the field and what is allowed)."""
+
 
 
 #: keys of the optional ``params["analysis"]`` block and their meaning

@@ -65,6 +65,7 @@ def suffixes_for_unit(unit: str) -> list[Suffix]:
     return [s for s in SUFFIXES if s.si_unit == unit]
 
 
+
 def did_you_mean(word: Any, candidates: Sequence[str]) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate to ``word`` (difflib, cutoff 0.6), or ``""``."""
     close = difflib.get_close_matches(str(word), list(candidates), n=1, cutoff=0.6)

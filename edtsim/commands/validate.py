@@ -32,6 +32,7 @@ def main(args) -> int:
         print(describe_page(), end="")
         return 0
     if args.scenario is None:
+
         print("edtsim validate: give a SCENARIO (or --describe)")
         return EXIT_BAD_INPUT
     path = find_scenario(args.scenario)

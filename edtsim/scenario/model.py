@@ -503,3 +503,5 @@ class _NoSignal:
 
 
 _NOSIG = _NoSignal()
+
+
