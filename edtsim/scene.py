@@ -21,18 +21,17 @@ topic                      type                          content
 
 Positions are in metres; the tether (20 km against an Earth of 6378 km) is drawn
 :data:`TETHER_SCALE` times longer, the arrows with a fixed length of :data:`ARROW_M` × |value| /
-its largest value so far.  The payloads are serialised by rosbags' CDR serialiser from the
-Kilted type store, whose definitions are those of :mod:`edtwire.msgdefs` (same RIHS01 hashes,
-``tests/test_bag.py``).
+its largest value so far.  The payloads are written by :func:`encode` (little-endian CDR of the
+Kilted definitions in :mod:`edtwire.msgdefs`; byte for byte rosbags' serialiser,
+``tests/test_scene.py``), about 0.1 ms a sample.
 """
 
 from __future__ import annotations
 
 import math
+import struct
 from collections import deque
-from collections.abc import Mapping, Sequence
-
-import numpy as np
+from collections.abc import Mapping
 
 from components.constants import R_EARTH
 from components.models.geodesy import earth_rotation_quaternion, eci_to_geodetic, orbit_frame, rotation_quaternion
@@ -65,12 +64,8 @@ TETHER_SCALE = 50.0
 #: length of the B and F_em arrows at their largest value so far (m)
 ARROW_M = 1.5e6
 FRAME_ECI, FRAME_EARTH, FRAME_ORBIT = "eci", "earth_fixed", "orbit"
-
-
-def _types():
-    from rosbags.typesys import Stores, get_typestore  # lazy: only runs with an orbit record scenes
-
-    return get_typestore(Stores.ROS2_KILTED)
+#: visualization_msgs/Marker types used
+ARROW, LINE_STRIP, SPHERE = 0, 4, 2
 
 
 class SceneBuilder:
@@ -79,7 +74,6 @@ class SceneBuilder:
     def __init__(self, dt_ns: int) -> None:
         self.every = max(1, round(SCENE_PERIOD_S * cdr.NS_PER_S / dt_ns))
         self.every_s = self.every * dt_ns / cdr.NS_PER_S  # simulated s between two scene samples
-        self._store = _types()
         self._trail: deque[tuple[float, float, float]] = deque()
         self._samples = 0
         self._b_max = 0.0
@@ -94,36 +88,23 @@ class SceneBuilder:
 
         Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).
         """
-        T = self._store.types
-        sec, nanosec = cdr.split_time(t_ns)
-        stamp = T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+        return [(topic, encode(msg_type, data)) for (topic, msg_type), data in zip(SCENE_TOPICS, self.sample(t_ns, v))]
 
-        def header(frame: str):
-            return T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame)
-
+    def sample(self, t_ns: int, v: Mapping[str, object]) -> list:
+        """The scene as plain data (:func:`encode` input): NavSatFix, TFMessage and MarkerArray fields."""
+        stamp = cdr.split_time(t_ns)
         r, vel, theta = v["orbit.r_eci"], v["orbit.v_eci"], float(v["orbit.earth_rotation_angle"])
         if not _drawable(r, vel):
             return []  # no position or no orbit plane (r = 0, v ∥ r, NaN): nothing to show
         lat, lon, h = eci_to_geodetic(r, theta)
-        navsat = T[TYPE_NAVSAT](
-            header=header(FRAME_ORBIT),
-            status=T["sensor_msgs/msg/NavSatStatus"](status=0, service=0),
-            latitude=math.degrees(lat),
-            longitude=math.degrees(lon),
-            altitude=h,
-            position_covariance=np.zeros(9),
-            position_covariance_type=0,
-        )
-        axes = orbit_frame(r, vel)
-        q_orbit = rotation_quaternion(*axes)
-        tf = T[TYPE_TF](
-            transforms=[
-                self._transform(header(FRAME_ECI), FRAME_EARTH, (0.0, 0.0, 0.0), earth_rotation_quaternion(theta)),
-                self._transform(header(FRAME_ECI), FRAME_ORBIT, r, q_orbit),
-            ]
-        )
-        period = float(v["orbit.orbital_period"])
+        navsat = (stamp, FRAME_ORBIT, math.degrees(lat), math.degrees(lon), h)
         here = tuple(float(c) for c in r)
+        q_orbit = rotation_quaternion(*orbit_frame(r, vel))
+        tf = [
+            (stamp, FRAME_ECI, FRAME_EARTH, (0.0, 0.0, 0.0), earth_rotation_quaternion(theta)),
+            (stamp, FRAME_ECI, FRAME_ORBIT, here, q_orbit),
+        ]
+        period = float(v["orbit.orbital_period"])
         if self._samples % TRAIL_EVERY == 0:
             self._trail.append(here)
         self._samples += 1
@@ -133,72 +114,106 @@ class SceneBuilder:
         self._b_max = max(self._b_max, _norm(b))
         self._f_max = max(self._f_max, _norm(f))
         length = float(v["tether.length_actual"]) * TETHER_SCALE
+        origin = (0.0, 0.0, 0.0)
         markers = [
-            self._marker(header(FRAME_EARTH), "earth", 2, (0.0, 0.0, 0.0), (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6)),
-            self._marker(
-                header(FRAME_ECI), "orbit trail", 4, None, (2e4, 0, 0), (1.0, 1.0, 1.0, 0.8), [*self._trail, here]
+            (stamp, FRAME_EARTH, "earth", SPHERE, origin, (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6), []),
+            (
+                stamp,
+                FRAME_ECI,
+                "orbit trail",
+                LINE_STRIP,
+                origin,
+                (2e4, 0.0, 0.0),
+                (1.0, 1.0, 1.0, 0.8),
+                [*self._trail, here],
             ),
-            self._marker(
-                header(FRAME_ORBIT), "tether", 4, None, (1e4, 0, 0), (1.0, 0.8, 0.2, 1.0), [(0, 0, 0), (length, 0, 0)]
+            (
+                stamp,
+                FRAME_ORBIT,
+                "tether",
+                LINE_STRIP,
+                origin,
+                (1e4, 0.0, 0.0),
+                (1.0, 0.8, 0.2, 1.0),
+                [origin, (length, 0.0, 0.0)],
             ),
-            self._arrow(header(FRAME_ECI), "B", r, b, self._b_max, (0.2, 0.9, 0.3, 1.0)),
-            self._arrow(header(FRAME_ECI), "F_em", r, f, self._f_max, (0.9, 0.2, 0.2, 1.0)),
+            _arrow(stamp, "B", here, b, self._b_max, (0.2, 0.9, 0.3, 1.0)),
+            _arrow(stamp, "F_em", here, f, self._f_max, (0.9, 0.2, 0.2, 1.0)),
         ]
-        serialize = self._store.serialize_cdr
-        return [
-            (NAVSAT_TOPIC, bytes(serialize(navsat, TYPE_NAVSAT))),
-            (TF_TOPIC, bytes(serialize(tf, TYPE_TF))),
-            (MARKERS_TOPIC, bytes(serialize(T[TYPE_MARKERS](markers=markers), TYPE_MARKERS))),
-        ]
+        return [navsat, tf, markers]
 
-    def _transform(self, header, child: str, translation, q):
-        T = self._store.types
-        return T["geometry_msgs/msg/TransformStamped"](
-            header=header,
-            child_frame_id=child,
-            transform=T["geometry_msgs/msg/Transform"](
-                translation=T["geometry_msgs/msg/Vector3"](
-                    x=float(translation[0]), y=float(translation[1]), z=float(translation[2])
-                ),
-                rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
-            ),
-        )
 
-    def _arrow(self, header, ns: str, origin, vector, largest: float, color):
-        n = _norm(vector)
-        scale = ARROW_M / largest if largest > 0 else 0.0
-        tip = tuple(float(o) + scale * float(c) for o, c in zip(origin, vector))
-        start = tuple(float(o) for o in origin)
-        alpha = color if n > 0 else (*color[:3], 0.0)
-        return self._marker(header, ns, 0, None, (3e4, 6e4, 1e5), alpha, [start, tip])
+def _arrow(stamp, ns: str, origin, vector, largest: float, color):
+    """An arrow marker from ``origin`` along ``vector``, :data:`ARROW_M` long at ``largest`` (transparent at 0)."""
+    scale = ARROW_M / largest if largest > 0 else 0.0
+    tip = tuple(o + scale * float(c) for o, c in zip(origin, vector))
+    alpha = color if _norm(vector) > 0 else (*color[:3], 0.0)
+    return (stamp, FRAME_ECI, ns, ARROW, (0.0, 0.0, 0.0), (3e4, 6e4, 1e5), alpha, [origin, tip])
 
-    def _marker(self, header, ns: str, kind: int, position, scale, color, points: Sequence = ()):
-        T = self._store.types
-        pos = position or (0.0, 0.0, 0.0)
-        return T["visualization_msgs/msg/Marker"](
-            header=header,
-            ns=ns,
-            id=0,
-            type=kind,
-            action=0,
-            pose=T["geometry_msgs/msg/Pose"](
-                position=T["geometry_msgs/msg/Point"](x=pos[0], y=pos[1], z=pos[2]),
-                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
-            ),
-            scale=T["geometry_msgs/msg/Vector3"](x=float(scale[0]), y=float(scale[1]), z=float(scale[2])),
-            color=T["std_msgs/msg/ColorRGBA"](r=color[0], g=color[1], b=color[2], a=color[3]),
-            lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
-            frame_locked=False,
-            points=[T["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points],
-            colors=[],
-            texture_resource="",
-            texture=T["sensor_msgs/msg/CompressedImage"](header=header, format="", data=np.zeros(0, np.uint8)),
-            uv_coordinates=[],
-            text="",
-            mesh_resource="",
-            mesh_file=T["visualization_msgs/msg/MeshFile"](filename="", data=np.zeros(0, np.uint8)),
-            mesh_use_embedded_materials=False,
-        )
+
+class _Writer:
+    """Little-endian CDR (XCDR1, as :mod:`edtwire.cdr`): every primitive aligned to its size from the payload start."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(cdr.ENCAPSULATION)
+
+    def put(self, fmt: str, size: int, *values) -> None:
+        self.buf += bytes((-(len(self.buf) - 4)) % size)
+        self.buf += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        raw = text.encode()
+        self.put("I", 4, len(raw) + 1)
+        self.buf += raw + b"\0"
+
+    def header(self, stamp: tuple[int, int], frame: str) -> None:
+        self.put("iI", 4, *stamp)
+        self.string(frame)
+
+
+def encode(msg_type: str, data) -> bytes:
+    """CDR payload of a scene message from :meth:`SceneBuilder.sample` data (``tests/test_scene.py``:
+    byte for byte rosbags' serialiser)."""
+    w = _Writer()
+    if msg_type == TYPE_NAVSAT:
+        stamp, frame, lat, lon, alt = data
+        w.header(stamp, frame)
+        w.put("b", 1, 0)  # status STATUS_FIX
+        w.put("H", 2, 0)  # service unknown
+        w.put("3d9d", 8, lat, lon, alt, *([0.0] * 9))
+        w.put("B", 1, 0)  # COVARIANCE_TYPE_UNKNOWN
+    elif msg_type == TYPE_TF:
+        w.put("I", 4, len(data))
+        for stamp, parent, child, t, q in data:
+            w.header(stamp, parent)
+            w.string(child)
+            w.put("7d", 8, *t, *q)
+    elif msg_type == TYPE_MARKERS:
+        w.put("I", 4, len(data))
+        for stamp, frame, ns, kind, position, scale, color, points in data:
+            w.header(stamp, frame)
+            w.string(ns)
+            w.put("iii", 4, 0, kind, 0)  # id, type, action ADD
+            w.put("10d", 8, *position, 0.0, 0.0, 0.0, 1.0, *scale)  # pose (identity orientation), scale
+            w.put("4f", 4, *color)
+            w.put("iI?", 4, 0, 0, False)  # lifetime 0 (forever), frame_locked
+            w.put("I", 4, len(points))
+            for p in points:
+                w.put("3d", 8, *p)
+            w.put("I", 4, 0)  # colors
+            w.string("")  # texture_resource
+            w.header(stamp, frame)  # texture (sensor_msgs/CompressedImage): empty
+            w.string("")
+            w.put("I", 4, 0)
+            w.put("I", 4, 0)  # uv_coordinates
+            w.string("")  # text
+            w.string("")  # mesh_resource
+            w.string("")  # mesh_file (visualization_msgs/MeshFile): empty
+            w.put("I", 4, 0)
+            w.put("?", 1, False)  # mesh_use_embedded_materials
+    else:
+        raise cdr.CdrError(f"no scene encoder for {msg_type!r}")
+    return bytes(w.buf)
 
 
 def _drawable(r, v) -> bool:

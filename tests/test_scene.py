@@ -173,3 +173,84 @@ def test_the_foxglove_layout_refers_to_recorded_topics_only(baseline):
     recorded = set(Recording(baseline).topics)
     assert topics - recorded == set(), f"layout topics not in a baseline recording: {topics - recorded}"
     assert {scene.NAVSAT_TOPIC, scene.MARKERS_TOPIC, scene.TF_TOPIC} <= topics
+
+
+def rosbags_scene(data) -> list[bytes]:
+    """The reference: the same scene serialised by rosbags from its Kilted message classes."""
+    ts = get_typestore(Stores.ROS2_KILTED)
+    T = ts.types
+
+    def header(stamp, frame):
+        return T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]), frame_id=frame
+        )
+
+    def vec(name, *xyz):
+        return T[name](**dict(zip("xyzw", xyz)))
+
+    navsat, tf, markers = data
+    stamp, frame, lat, lon, alt = navsat
+    fix = T[scene.TYPE_NAVSAT](
+        header=header(stamp, frame),
+        status=T["sensor_msgs/msg/NavSatStatus"](status=0, service=0),
+        latitude=lat,
+        longitude=lon,
+        altitude=alt,
+        position_covariance=np.zeros(9),
+        position_covariance_type=0,
+    )
+    transforms = [
+        T["geometry_msgs/msg/TransformStamped"](
+            header=header(st, parent),
+            child_frame_id=child,
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=vec("geometry_msgs/msg/Vector3", *t), rotation=vec("geometry_msgs/msg/Quaternion", *q)
+            ),
+        )
+        for st, parent, child, t, q in tf
+    ]
+    marks = [
+        T["visualization_msgs/msg/Marker"](
+            header=header(st, frame),
+            ns=ns,
+            id=0,
+            type=kind,
+            action=0,
+            pose=T["geometry_msgs/msg/Pose"](
+                position=vec("geometry_msgs/msg/Point", *pos),
+                orientation=vec("geometry_msgs/msg/Quaternion", 0, 0, 0, 1.0),
+            ),
+            scale=vec("geometry_msgs/msg/Vector3", *scale),
+            color=T["std_msgs/msg/ColorRGBA"](r=color[0], g=color[1], b=color[2], a=color[3]),
+            lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
+            frame_locked=False,
+            points=[vec("geometry_msgs/msg/Point", *p) for p in points],
+            colors=[],
+            texture_resource="",
+            texture=T["sensor_msgs/msg/CompressedImage"](
+                header=header(st, frame), format="", data=np.zeros(0, np.uint8)
+            ),
+            uv_coordinates=[],
+            text="",
+            mesh_resource="",
+            mesh_file=T["visualization_msgs/msg/MeshFile"](filename="", data=np.zeros(0, np.uint8)),
+            mesh_use_embedded_materials=False,
+        )
+        for st, frame, ns, kind, pos, scale, color, points in markers
+    ]
+    return [
+        bytes(ts.serialize_cdr(fix, scene.TYPE_NAVSAT)),
+        bytes(ts.serialize_cdr(T[scene.TYPE_TF](transforms=transforms), scene.TYPE_TF)),
+        bytes(ts.serialize_cdr(T[scene.TYPE_MARKERS](markers=marks), scene.TYPE_MARKERS)),
+    ]
+
+
+def test_scene_payloads_are_byte_for_byte_rosbags(baseline):
+    rec = Recording(baseline)
+    cols = {k: rec.signal(k).values for k in scene.NEEDS}
+    builder = scene.SceneBuilder(10 * S)
+    for i in range(0, len(cols["orbit.r_eci"]), 7):
+        values = {k: (tuple(v[i]) if np.ndim(v[i]) else float(v[i])) for k, v in cols.items()}
+        data = builder.sample(rec.log_offset_ns + i * 10 * S, values)
+        ours = [scene.encode(t, d) for (_, t), d in zip(scene.SCENE_TOPICS, data)]
+        assert ours == rosbags_scene(data), i
