@@ -6,8 +6,10 @@
 
 The ``mcap`` library reads the file: header, summary (schemas, channels, statistics, chunk
 indexes), metadata and attachments (:func:`mcap.reader.make_reader`), each chunk record and
-its decompression (:func:`edtsim.mcap_fast.read_chunk`), and every message of a file
-without summary (:class:`mcap.stream_reader.StreamReader`).  Iterating a simulated day's
+its decompression (:func:`edtsim.mcap_fast.read_chunk`).  A file is checked first
+(:mod:`edtsim.mcap_check`): a damaged one (a writer killed before its summary, a flipped byte)
+is refused with the damage named, or with ``allow_partial`` its usable part is rewritten into
+a valid file (:func:`edtsim.mcap_check.recover`) and read.  Iterating a simulated day's
 ~10⁶ messages through the library costs 14 s (19 s decoded by ``mcap_ros2``;
 ``benchmarks/bench_mcap.py``), so the bulk of an indexed file is decoded from the chunk
 bytes the library hands over:
@@ -17,7 +19,7 @@ bytes the library hands over:
   the values straight out of each decompressed chunk at the offsets of the message index,
   vectorised, for the five message types edtsim records (``std_msgs/Float64``, ``Int32``,
   ``Bool``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``): a simulated day of
-  every signal decodes in 0.25 s.  Other files (no summary, no index, big-endian CDR)
+  every signal decodes in 0.25 s.  Other files (no chunk or message index, big-endian CDR)
   take the library's message-by-message path with the same result (``tests/test_replay.py``
   compares both, and the fast path with ``mcap_ros2``'s decoder).
 * :meth:`Recording.messages` yields the raw CDR payloads in log-time order (file order
@@ -61,14 +63,14 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.records import Metadata
 from mcap.stream_reader import StreamReader
 
 from components.contract import NS_PER_S, EdtsimError
-from edtsim import mcap_fast
+from edtsim import mcap_check, mcap_fast
 from edtsim.scenario import scenario_from_dict
 from edtwire import cdr
-from edtwire.msgdefs import message_class
+from edtwire.msgdefs import MessageTypeError, message_class
 from edtwire.topics import (
     CLOCK_TOPIC,
     CLOCK_TYPE,
@@ -90,6 +92,22 @@ class RecordingError(EdtsimError, ValueError):
     """The recording cannot be read, or lacks what was asked for (names file and item)."""
 
 
+class RecordingDamaged(RecordingError):
+    """The file is truncated or corrupt (:mod:`edtsim.mcap_check`): names each damage and what is usable."""
+
+
+def offset_of(info: mcap_check.Integrity) -> int:
+    """``log_time_offset_ns`` of a damaged file, from its ``edtsim`` record if one still reads (else 0)."""
+    try:
+        with open(info.path, "rb") as f:
+            for rec in StreamReader(f, emit_chunks=True).records:
+                if isinstance(rec, Metadata) and rec.name == "edtsim":
+                    return int(rec.metadata.get("log_time_offset_ns", 0))
+    except Exception:  # noqa: BLE001, S110 — a damaged file: read up to the damage only
+        pass
+    return 0
+
+
 @dataclass(frozen=True)
 class RecordedTopic:
     """One channel of the recording."""
@@ -105,7 +123,7 @@ class RecordedTopic:
 
 @dataclass(frozen=True)
 class Series:
-    """One channel as columns: ``t_ns`` (int64, log time) and ``values``.
+    """One channel as columns: ``t_ns`` (int64 simulation time, log time − :attr:`Recording.log_offset_ns`), ``values``.
 
     ``values`` is float64 for Float64, int32 for Int32, bool for Bool, int64 ns for Clock
     and an ``(n, 3)`` float64 array for Vector3Stamped.
@@ -131,14 +149,22 @@ class _FastPathUnavailable(Exception):
 class Recording:
     """A recorded run (``run.mcap``), opened read-only; see the module docstring."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, allow_partial: bool = False) -> None:
         self.path = Path(path)
         if not self.path.is_file():
             raise RecordingError(f"{self.path}: no such recording")
-        self._summary = None
-        self.finalised = True
         try:
-            with open(self.path, "rb") as f:
+            self.integrity = mcap_check.check(self.path)
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: cannot read ({exc})") from None
+        self._source = self.path  # the file read: the recording, or its usable part rewritten (allow_partial)
+        self.partial = not self.integrity.ok
+        if self.partial:
+            self._open_usable_part(allow_partial)
+        self._summary = None
+        self.finalised = True  # the file read has its summary (a damaged one is refused or rewritten)
+        try:
+            with open(self._source, "rb") as f:
                 reader = make_reader(f)
                 self.header = reader.get_header()
                 try:
@@ -150,33 +176,11 @@ class Recording:
                     self.attachment_names = tuple(a.name for a in reader.iter_attachments())
         except (McapError, OSError, struct.error, ValueError, EOFError) as exc:
             raise RecordingError(f"{self.path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
-        if self._summary is None:
-            # not finalised (the writer was killed): scan the data section once
-            self.finalised = False
-            schemas: dict[int, Any] = {}
-            channels: dict[int, Any] = {}
-            self.metadata = {}
-            names = []
-            try:
-                with open(self.path, "rb") as f:
-                    for rec in StreamReader(f).records:
-                        if isinstance(rec, Schema):
-                            schemas[rec.id] = rec
-                        elif isinstance(rec, Channel):
-                            channels[rec.id] = rec
-                        elif isinstance(rec, Metadata):
-                            self.metadata[rec.name] = dict(rec.metadata)
-                        elif isinstance(rec, Attachment):
-                            names.append(rec.name)
-            except (McapError, struct.error, ValueError, EOFError):
-                pass  # a truncated tail: keep what was complete
-            self.attachment_names = tuple(names)
-            self._schemas, self._channels = schemas, channels
-            counts: dict[int, int] = {}
-        else:
-            self._schemas, self._channels = self._summary.schemas, self._summary.channels
-            stats = self._summary.statistics
-            counts = dict(stats.channel_message_counts) if stats is not None else {}
+        if self._summary is None:  # mcap_check vouched for the summary: the library disagrees
+            raise RecordingError(f"{self.path}: the mcap reader finds no summary section; try edtsim recover")
+        self._schemas, self._channels = self._summary.schemas, self._summary.channels
+        stats = self._summary.statistics
+        counts = dict(stats.channel_message_counts) if stats is not None else {}
         self.topics: dict[str, RecordedTopic] = {}
         for cid, ch in sorted(self._channels.items()):
             schema = self._schemas.get(ch.schema_id)
@@ -187,8 +191,46 @@ class Recording:
                 message_encoding=ch.message_encoding,
                 qos_profiles=_parse_qos(ch.metadata.get("offered_qos_profiles", "")),
                 type_hash=ch.metadata.get("topic_type_hash", ""),
-                message_count=counts.get(cid) if self._summary is not None else None,
+                message_count=counts.get(cid),
             )
+
+    def _open_usable_part(self, allow_partial: bool) -> None:
+        """A damaged file: refuse it, naming the damage, or (``allow_partial``) read its usable part."""
+        info = self.integrity
+        if info.problems[0].kind == "not an MCAP file":
+            raise RecordingError(f"{self.path}: not a readable MCAP file (it does not start with the MCAP magic)")
+        offset = offset_of(info)
+        if not allow_partial or info.usable_time_ns is None:
+            hint = (
+                "nothing in it can be used"
+                if info.usable_time_ns is None
+                else f"read the usable part with --allow-partial, or rewrite it: edtsim recover {self.path}"
+            )
+            raise RecordingDamaged(f"{info.describe(offset)}\n  {hint}")
+        import tempfile
+
+        fd, name = tempfile.mkstemp(prefix="edtsim-usable-", suffix=".mcap")
+        os.close(fd)
+        self._usable_copy = Path(name)
+        try:
+            mcap_check.recover(self.path, self._usable_copy, info)
+        except (OSError, ValueError) as exc:
+            self._usable_copy.unlink(missing_ok=True)
+            raise RecordingDamaged(
+                f"{info.describe(offset)}\n  and its usable part cannot be rewritten: {exc}"
+            ) from None
+        self._source = self._usable_copy
+
+    def __del__(self) -> None:
+        copy = getattr(self, "_usable_copy", None)
+        if copy is not None:
+            copy.unlink(missing_ok=True)
+
+    def damage_note(self) -> str:
+        """'' for an intact file; else the damage and what of it is read (for reports and CLI warnings)."""
+        if not self.partial:
+            return ""
+        return self.integrity.describe(self.log_offset_ns) + "\n  read: the usable part only (--allow-partial)"
 
     # --- metadata ---------------------------------------------------------------------------
 
@@ -210,11 +252,26 @@ class Recording:
         return int(self.edtsim.get("t0_ns", 0))
 
     @property
+    def log_offset_ns(self) -> int:
+        """Log time of simulation time 0: the UTC start in ns (recorder ``log_time_offset_ns``).
+
+        0 for recordings of a start before 1970, for recordings older than that key (log
+        time counted from the start) and for files not written by edtsim.
+        """
+        return int(self.edtsim.get("log_time_offset_ns", 0))
+
+    @property
+    def time_base(self) -> str:
+        """``"utc"`` (log time = UTC instant) or ``"simulation"`` (log time = t, older recordings)."""
+        return "utc" if "log_time_offset_ns" in self.edtsim and self.log_offset_ns else "simulation"
+
+    @property
     def software_version(self) -> str | None:
         return self.edtsim.get("software_version")
 
     @property
     def time_range_ns(self) -> tuple[int, int] | None:
+        """First and last log time (UTC ns for current recordings, see :attr:`log_offset_ns`)."""
         stats = self._summary.statistics if self._summary is not None else None
         if stats is None or not stats.message_count:
             return None
@@ -250,11 +307,17 @@ class Recording:
 
     def attachment(self, name: str) -> bytes:
         """The data of the attachment ``name`` (``scenario.yaml``, ``summary.json``)."""
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for a in make_reader(f).iter_attachments():
                 if a.name == name:
                     return a.data
         raise RecordingError(f"{self.path}: no attachment {name!r} (have {list(self.attachment_names)})")
+
+    def schema(self, topic: str) -> tuple[str, str, bytes]:
+        """``(name, encoding, data)`` of the schema of ``topic``'s channel (empty if it has none)."""
+        info = self.topics[topic]
+        sc = self._schemas.get(self._channels[info.channel_id].schema_id)
+        return (sc.name, sc.encoding, sc.data) if sc is not None else ("", "", b"")
 
     # --- topic selection --------------------------------------------------------------------
 
@@ -301,9 +364,13 @@ class Recording:
         if bad:
             raise RecordingError(f"{self.path}: cannot decode {bad} as columns (edtsim decodes {list(FIXED_TYPES)})")
         try:
-            return self._series_fast(names)
+            out = self._series_fast(names)
         except _FastPathUnavailable:
-            return self._series_slow(names)
+            out = self._series_slow(names)
+        offset = self.log_offset_ns
+        if offset:
+            out = {t: Series(s.topic, s.msg_type, s.t_ns - offset, s.values) for t, s in out.items()}
+        return out
 
     def signal(self, key: str) -> Series:
         """The series of signal ``"component.signal"`` (topic ``/edt/component/signal``)."""
@@ -317,7 +384,7 @@ class Recording:
         chunk_indexes = self._chunk_indexes()
         want = {self.topics[t].channel_id: t for t in names}
         parts: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {cid: [] for cid in want}
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for n_chunk, ci in enumerate(chunk_indexes):
                 if not any(cid in ci.message_index_offsets for cid in want):
                     continue
@@ -372,7 +439,10 @@ class Recording:
         start_ns: int | None = None,
         end_ns: int | None = None,
     ) -> Iterator[tuple[str, int, bytes]]:
-        """``(topic, log_time_ns, cdr_bytes)`` in log-time order, ``start_ns ≤ t ≤ end_ns``."""
+        """``(topic, log_time_ns, cdr_bytes)`` in log-time order, ``start_ns ≤ log time ≤ end_ns``.
+
+        Log times, not simulation times: add :attr:`log_offset_ns` to a simulation-time window.
+        """
         names = list(self.topics) if topics is None else list(topics)
         want = {self.topics[t].channel_id: t for t in names}
         lo = -1 if start_ns is None else int(start_ns)
@@ -385,7 +455,7 @@ class Recording:
         except _FastPathUnavailable:
             yield from self._messages_slow(want, lo, hi)
             return
-        with open(self.path, "rb") as f:
+        with open(self._source, "rb") as f:
             for ci in chunk_indexes:
                 if ci.message_end_time < lo or ci.message_start_time > hi:
                     continue
@@ -415,23 +485,10 @@ class Recording:
                     yield want[topic_id], t_ns, data[b:e]
 
     def _messages_slow(self, want: Mapping[int, str], lo: int, hi: int) -> Iterator[tuple[str, int, bytes]]:
-        with open(self.path, "rb") as f:
-            if self.finalised:
-                it = make_reader(f).iter_messages(log_time_order=True)
-                for _, channel, message in it:
-                    if channel.id in want and lo <= message.log_time <= hi:
-                        yield want[channel.id], message.log_time, message.data
-                return
-            rows = []
-            try:
-                for rec in StreamReader(f).records:
-                    if isinstance(rec, Message) and rec.channel_id in want and lo <= rec.log_time <= hi:
-                        rows.append((rec.log_time, len(rows), want[rec.channel_id], rec.data))
-            except (McapError, struct.error, ValueError, EOFError):
-                pass  # truncated: the complete records only
-            rows.sort(key=lambda r: (r[0], r[1]))
-            for t, _, topic, data in rows:
-                yield topic, t, data
+        with open(self._source, "rb") as f:
+            for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                if channel.id in want and lo <= message.log_time <= hi:
+                    yield want[channel.id], message.log_time, message.data
 
 
 def _dtype(msg_type: str):
@@ -490,7 +547,7 @@ ACK_TIMEOUT_S = 2.0
 
 @dataclass
 class PlayStats:
-    """What :func:`play` did."""
+    """What :func:`play` did (``first_ns``, ``last_ns``: log times)."""
 
     messages: int = 0
     clock_ticks: int = 0
@@ -500,6 +557,8 @@ class PlayStats:
     wall_s: float = 0.0
     interrupted: bool = False
     topics: tuple[str, ...] = ()
+    #: topics not published because their message package is not installed ("topic (type)")
+    skipped: tuple[str, ...] = ()
 
 
 def _rate(rate: float | None) -> float | None:
@@ -569,8 +628,9 @@ def play(
         raise RecordingError(f"--end {end_s} s is before --start {start_s} s")
     chosen = rec.select(topics)
     data_topics = [t for t in chosen if not (clock and t == CLOCK_TOPIC)]
-    start_ns = None if start_s is None else int(round(start_s * NS_PER_S))
-    end_ns = None if end_s is None else int(round(end_s * NS_PER_S))
+    # the window is in simulation time; the messages carry log times (UTC for current recordings)
+    start_ns = None if start_s is None else rec.log_offset_ns + int(round(start_s * NS_PER_S))
+    end_ns = None if end_s is None else rec.log_offset_ns + int(round(end_s * NS_PER_S))
     planned = _count_planned(rec, data_topics, start_ns, end_ns)
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -587,12 +647,20 @@ def play(
 
         publishers = {}
         window: dict[str, int] = {}  # reliable keep-last topics: history depth
-        for t in data_topics:
+        for t in list(data_topics):
             info = rec.topics[t]
             qos = rclpy_qos(info.qos_profiles[0] if info.qos_profiles else DEFAULT_QOS)
-            publishers[t] = node.create_publisher(message_class(info.msg_type), t, qos)
+            try:
+                cls = message_class(info.msg_type)
+            except MessageTypeError:  # e.g. the scene's tf2_msgs / visualization_msgs without their packages
+                data_topics.remove(t)
+                stats.skipped += (f"{t} ({info.msg_type})",)
+                continue
+            publishers[t] = node.create_publisher(cls, t, qos)
             if qos.reliability == ReliabilityPolicy.RELIABLE and qos.history == HistoryPolicy.KEEP_LAST:
                 window[t] = qos.depth
+        stats.topics = tuple(data_topics)
+        planned = _count_planned(rec, data_topics, start_ns, end_ns)
         unacked = dict.fromkeys(window, 0)
         clock_pub = None
         if clock:

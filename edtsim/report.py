@@ -45,6 +45,7 @@ import numpy as np
 
 from components.contract import NS_PER_S, EdtsimError
 from edtsim.analysis import STRATEGY_CATEGORY, SummaryAccumulator
+from edtsim.axes import axes_record, readable_limits
 from edtsim.replay import Recording, Series
 from edtwire.topics import topic_name
 
@@ -67,6 +68,9 @@ class AxesInfo:
     lines: int
     labels: list[str]
     bars: int = 0
+    xticks: list[str] = field(default_factory=list)
+    yticks: list[str] = field(default_factory=list)
+    offsets: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -220,18 +224,23 @@ def _new_figure(n_panels: int):
 
 def _margins(fig, height_in: float, *, top_in: float, bottom_in: float) -> None:
     """Fixed margins in inches (a constrained layout would double the drawing time)."""
-    fig.subplots_adjust(left=0.1, right=0.975, top=1.0 - top_in / height_in, bottom=bottom_in / height_in)
+    fig.subplots_adjust(left=0.115, right=0.975, top=1.0 - top_in / height_in, bottom=bottom_in / height_in)
 
 
 def _axes_info(ax) -> AxesInfo:
+    """What was drawn on one axes (after the figure was drawn: tick labels as shown)."""
     labels = [ln.get_label() for ln in ax.get_lines()]
+    rec = axes_record(ax)
     return AxesInfo(
-        title=ax.get_title(),
-        xlabel=ax.get_xlabel(),
-        ylabel=ax.get_ylabel(),
+        title=rec["title"],
+        xlabel=rec["xlabel"],
+        ylabel=rec["ylabel"],
         lines=len(ax.get_lines()),
         labels=labels,
         bars=len(ax.containers[0]) if ax.containers else 0,
+        xticks=rec["xticks"],
+        yticks=rec["yticks"],
+        offsets=rec["offsets"],
     )
 
 
@@ -272,7 +281,7 @@ def time_history_figure(
         ax.grid(True, lw=0.4, alpha=0.6)
         if len(panel.lines) + len(panel.hlines) > 1:
             ax.legend(fontsize=8, loc="best")
-        ax.ticklabel_format(axis="y", useOffset=False)
+        readable_limits(ax)  # no floating-point noise blown up into the ticks (a held set point)
     for ax in axes:
         ax.set_xlabel(data.xlabel)  # on every axes (manifest); shown under the bottom one only
     for ax in axes[:-1]:
@@ -602,12 +611,16 @@ def render_html(
 # --------------------------------------------------------------------------------------
 
 
-def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi: int = 100) -> Report:
+def make_report(
+    mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi: int = 100, allow_partial: bool = False
+) -> Report:
     """Write the PNG figures, ``index.html`` and ``report.json`` for the recording at ``mcap_path``.
 
-    ``out_dir`` defaults to ``report/`` beside the MCAP file.
+    ``out_dir`` defaults to ``report/`` beside the MCAP file.  A damaged recording is refused
+    (:class:`edtsim.replay.RecordingDamaged`, naming the damage) unless ``allow_partial``: then
+    the usable part is reported, with the damage in a banner and in ``report.json``.
     """
-    rec = Recording(mcap_path)
+    rec = Recording(mcap_path, allow_partial=allow_partial)
     out = Path(out_dir) if out_dir is not None else rec.path.parent / "report"
     out.mkdir(parents=True, exist_ok=True)
     data = RunData(rec)
@@ -663,6 +676,11 @@ def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi
         banner = f"The run failed: {err if isinstance(err, str) else json.dumps(err)}"
         banner_class = "failed"
 
+    damage = rec.damage_note()
+    if damage:
+        banner = " ".join(x for x in (f"The recording is damaged; figures show its usable part. {damage}", banner) if x)
+        banner_class = "failed"
+
     sc = scenario or {}
     name = sc.get("name") or rec.edtsim.get("scenario") or rec.path.stem
     meta_rows = [
@@ -697,6 +715,7 @@ def make_report(mcap_path: str | Path, out_dir: str | Path | None = None, *, dpi
     manifest = {
         "recording": str(rec.path),
         "status": status,
+        "damage": damage or None,
         "category": category,
         "anode_model": anode,
         "summary_source": source,

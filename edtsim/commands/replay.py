@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from components.contract import NS_PER_S
+from edtsim.commands._recording_options import add_allow_partial, add_live
 from edtsim.exitcodes import EXIT_INTERRUPTED, EXIT_OK
 
 DESCRIPTION = """Publish the messages of a recording onto the ROS 2 graph in simulation-time order,
@@ -46,7 +48,9 @@ def register(subparsers) -> None:
         help="before the delay, wait (up to 30 s) until N subscriptions in all are matched (/clock included)",
     )
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    add_allow_partial(p, "publish")
     p.add_argument("--list", action="store_true", help="list the topics (type, QoS, count) and exit")
+    add_live(p, "the recording (instead of ROS 2)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 
@@ -60,14 +64,41 @@ def _list(rec) -> None:
         print(f"{t:<{width}}  {info.msg_type:<34} {q:<24} {count}")
 
 
+def _serve_live(rec, args, rate) -> int:
+    from edtsim.live import LiveServer, serve_recording  # lazy: CLI start-up (edtsim --help)
+
+    server = LiveServer(args.live, rate)
+    if not args.quiet:
+        print(f"live: {server.url} (Foxglove: Open connection → Foxglove WebSocket)", file=sys.stderr)
+    try:
+        if args.delay:
+            time.sleep(args.delay)
+        while True:
+            sent = serve_recording(rec, server, args.topics, args.start, args.end)
+            if not args.loop:
+                break
+            server.restart_pacing()
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    finally:
+        server.stop()
+    if not args.quiet:
+        print(f"served {sent} messages", file=sys.stderr)
+    return EXIT_OK
+
+
 def main(args) -> int:
     from edtsim.replay import Recording, RecordingError, parse_rate, play  # lazy: CLI start-up (edtsim --help)
 
-    rec = Recording(args.mcap)
+    rec = Recording(args.mcap, allow_partial=args.allow_partial)
+    if rec.partial:
+        print(f"warning: {rec.damage_note()}", file=sys.stderr)
     if args.list:
         _list(rec)
         return EXIT_OK
     rate = parse_rate(args.rate)
+    if args.live is not None:
+        return _serve_live(rec, args, rate)
     if args.wait_for_subscribers < 0:
         raise RecordingError(f"--wait-for-subscribers {args.wait_for_subscribers}: must be ≥ 0")
     bar = None
@@ -99,10 +130,14 @@ def main(args) -> int:
     finally:
         if bar is not None:
             bar.close()
+    if stats.skipped:
+        print(f"warning: not published (message package not installed): {', '.join(stats.skipped)}", file=sys.stderr)
     if not args.quiet:
         span = ""
         if stats.first_ns is not None:
-            span = f", t = {stats.first_ns / NS_PER_S:g} … {stats.last_ns / NS_PER_S:g} s"
+            first = (stats.first_ns - rec.log_offset_ns) / NS_PER_S
+            last = (stats.last_ns - rec.log_offset_ns) / NS_PER_S
+            span = f", t = {first:g} … {last:g} s"
         print(
             f"published {stats.messages} messages on {len(stats.topics)} topics and {stats.clock_ticks} /clock ticks"
             f"{span} in {stats.wall_s:.2f} s",

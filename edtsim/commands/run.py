@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from edtsim.commands._recording_options import add_allow_partial, add_live
 from edtsim.commands.ros import add_run_arguments, run_transport_options
 from edtsim.exitcodes import EXIT_OK, exit_status_for_signal
 from edtsim.runtypes import MASTERS, STOP, ConfigurationError
@@ -86,6 +87,9 @@ def register(subparsers) -> None:
         metavar="NAME",
         help="components played back from the --replay recording instead of computed (e.g. environment)",
     )
+    add_allow_partial(p, "replay")
+    add_live(p, "the run while it steps")
+    p.add_argument("--rate", type=float, metavar="R", help="with --live: run at R x real time (default: full speed)")
 
     p.add_argument(
         "--fmu",
@@ -148,7 +152,8 @@ def _run(args) -> int:
     if args.scenario is None and replay:
         from edtsim.replay import Recording  # lazy: CLI start-up (edtsim --help)
 
-        scenario = Recording(replay).scenario(overrides=scenario_overrides(args))  # the recorded scenario
+        recording = Recording(replay, allow_partial=getattr(args, "allow_partial", False))
+        scenario = recording.scenario(overrides=scenario_overrides(args))  # the recorded scenario
     else:
         scenario = load_scenario(find_scenario(args.scenario), overrides=scenario_overrides(args))
     out_dir = args.out or default_out_dir(scenario)
@@ -164,12 +169,14 @@ def _run(args) -> int:
     transport, options = args.transport, run_transport_options(args)
     if replay:
         transport, options = "replay", {"replay": replay, "replace": replace, "base": args.transport}
+        options["allow_partial"] = getattr(args, "allow_partial", False)
         if not args.quiet:
             print(f"replaying {', '.join(replace)} from {replay}", file=sys.stderr)
     fmus = foreign_fmus(args.fmu)
     if fmus:
         options = {**options, "foreign_fmus": fmus}
     runner = run_design_point if has_target(scenario) else run_scenario  # target: solve the set point first
+    observers = _live_observers(args)
     try:
         result = runner(
             scenario,
@@ -179,8 +186,11 @@ def _run(args) -> int:
             progress=not args.quiet,
             transport_options=options,
             overwrite=overwrite,
+            observers=observers,
         )
     finally:
+        for obs in observers:
+            obs.close()  # the --live server
         if bag:
             _write_bag(out_dir)
     if not args.quiet:
@@ -203,6 +213,21 @@ def _run(args) -> int:
             file=sys.stderr,
         )
     return EXIT_OK
+
+
+def _live_observers(args) -> list:
+    """``--live [PORT]`` (and ``--rate``): the Foxglove WebSocket server, started before the run."""
+    live, rate = getattr(args, "live", None), getattr(args, "rate", None)
+    if live is None:
+        if rate is not None:
+            raise ConfigurationError("--rate paces the live view: give --live [PORT] too")
+        return []
+    from edtsim.live import LiveObserver  # lazy: CLI start-up (edtsim --help)
+
+    observer = LiveObserver(live, rate)
+    if not args.quiet:
+        print(f"live: {observer.server.url} (Foxglove: Open connection → Foxglove WebSocket)", file=sys.stderr)
+    return [observer]
 
 
 def _write_bag(out_dir) -> None:

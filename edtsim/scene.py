@@ -1,0 +1,225 @@
+"""What the Map and 3-D panels of Foxglove show: position, frames and scene markers of a run.
+
+Built from the recorded outputs (positions and frames computed in
+:mod:`components.models.geodesy`), every :data:`SCENE_PERIOD_S` of simulated time (every step
+if the step is longer), as ROS 2 messages of the recording's profile:
+
+=========================  ============================  ============================================
+topic                      type                          content
+=========================  ============================  ============================================
+``/edt/scene/navsat``      ``sensor_msgs/NavSatFix``     geodetic latitude, longitude (deg) and WGS-84
+                                                         height (m) of the vehicle (frame ``orbit``)
+``/tf``                    ``tf2_msgs/TFMessage``        ``eci`` → ``earth_fixed`` (rotation Θ about
+                                                         Z) and ``eci`` → ``orbit`` (the vehicle:
+                                                         x up, y along-track, z orbit normal)
+``/edt/scene/markers``     ``visualization_msgs/         the Earth (sphere, ``earth_fixed``), the
+                           MarkerArray``                 orbit trail (last orbit, a point every
+                                                         :data:`TRAIL_EVERY` samples, ``eci``), the tether
+                                                         (a line up from the vehicle, length ×
+                                                         :data:`TETHER_SCALE`), B and F_em as arrows
+=========================  ============================  ============================================
+
+Positions are in metres; the tether (20 km against an Earth of 6378 km) is drawn
+:data:`TETHER_SCALE` times longer, the arrows with a fixed length of :data:`ARROW_M` × |value| /
+its largest value so far.  The payloads are written by :func:`encode` (little-endian CDR of the
+Kilted definitions in :mod:`edtwire.msgdefs`; byte for byte rosbags' serialiser,
+``tests/test_scene.py``), about 0.1 ms a sample.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections import deque
+from collections.abc import Mapping
+
+from components.constants import R_EARTH
+from components.models.geodesy import earth_rotation_quaternion, eci_to_geodetic, orbit_frame, rotation_quaternion
+from edtwire import cdr
+
+NAVSAT_TOPIC = "/edt/scene/navsat"
+TF_TOPIC = "/tf"
+MARKERS_TOPIC = "/edt/scene/markers"
+TYPE_NAVSAT = "sensor_msgs/msg/NavSatFix"
+TYPE_TF = "tf2_msgs/msg/TFMessage"
+TYPE_MARKERS = "visualization_msgs/msg/MarkerArray"
+#: (topic, type) of the scene channels, in recording order
+SCENE_TOPICS = ((NAVSAT_TOPIC, TYPE_NAVSAT), (TF_TOPIC, TYPE_TF), (MARKERS_TOPIC, TYPE_MARKERS))
+#: the outputs the scene is computed from
+NEEDS = (
+    "orbit.r_eci",
+    "orbit.v_eci",
+    "orbit.earth_rotation_angle",
+    "orbit.orbital_period",
+    "environment.b_eci",
+    "tether.f_em_eci",
+    "tether.length_actual",
+)
+#: simulated time between two scene samples (s)
+SCENE_PERIOD_S = 60.0
+#: the orbit trail keeps every TRAIL_EVERY-th scene sample (5 min at 60 s) of the last orbit, and the current one
+TRAIL_EVERY = 5
+#: the tether is drawn this many times longer than it is
+TETHER_SCALE = 50.0
+#: length of the B and F_em arrows at their largest value so far (m)
+ARROW_M = 1.5e6
+FRAME_ECI, FRAME_EARTH, FRAME_ORBIT = "eci", "earth_fixed", "orbit"
+#: visualization_msgs/Marker types used
+ARROW, LINE_STRIP, SPHERE = 0, 4, 2
+
+
+class SceneBuilder:
+    """Scene messages of successive samples (keeps the orbit trail and the arrow scales)."""
+
+    def __init__(self, dt_ns: int) -> None:
+        self.every = max(1, round(SCENE_PERIOD_S * cdr.NS_PER_S / dt_ns))
+        self.every_s = self.every * dt_ns / cdr.NS_PER_S  # simulated s between two scene samples
+        self._trail: deque[tuple[float, float, float]] = deque()
+        self._samples = 0
+        self._b_max = 0.0
+        self._f_max = 0.0
+
+    def wanted(self, k: int) -> bool:
+        """Whether step ``k`` carries a scene sample."""
+        return k % self.every == 0
+
+    def messages(self, t_ns: int, v: Mapping[str, object]) -> list[tuple[str, bytes]]:
+        """``(topic, CDR payload)`` of the scene at log time ``t_ns`` from the outputs ``v`` (keys of :data:`NEEDS`).
+
+        Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).
+        """
+        return [(topic, encode(msg_type, data)) for (topic, msg_type), data in zip(SCENE_TOPICS, self.sample(t_ns, v))]
+
+    def sample(self, t_ns: int, v: Mapping[str, object]) -> list:
+        """The scene as plain data (:func:`encode` input): NavSatFix, TFMessage and MarkerArray fields."""
+        stamp = cdr.split_time(t_ns)
+        r, vel, theta = v["orbit.r_eci"], v["orbit.v_eci"], float(v["orbit.earth_rotation_angle"])
+        if not _drawable(r, vel):
+            return []  # no position or no orbit plane (r = 0, v ∥ r, NaN): nothing to show
+        lat, lon, h = eci_to_geodetic(r, theta)
+        navsat = (stamp, FRAME_ORBIT, math.degrees(lat), math.degrees(lon), h)
+        here = tuple(float(c) for c in r)
+        q_orbit = rotation_quaternion(*orbit_frame(r, vel))
+        tf = [
+            (stamp, FRAME_ECI, FRAME_EARTH, (0.0, 0.0, 0.0), earth_rotation_quaternion(theta)),
+            (stamp, FRAME_ECI, FRAME_ORBIT, here, q_orbit),
+        ]
+        period = float(v["orbit.orbital_period"])
+        if self._samples % TRAIL_EVERY == 0:
+            self._trail.append(here)
+        self._samples += 1
+        while len(self._trail) > 1 and (len(self._trail) - 1) * TRAIL_EVERY * self.every_s > period:
+            self._trail.popleft()
+        b, f = v["environment.b_eci"], v["tether.f_em_eci"]
+        self._b_max = max(self._b_max, _norm(b))
+        self._f_max = max(self._f_max, _norm(f))
+        length = float(v["tether.length_actual"]) * TETHER_SCALE
+        origin = (0.0, 0.0, 0.0)
+        markers = [
+            (stamp, FRAME_EARTH, "earth", SPHERE, origin, (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6), []),
+            (
+                stamp,
+                FRAME_ECI,
+                "orbit trail",
+                LINE_STRIP,
+                origin,
+                (2e4, 0.0, 0.0),
+                (1.0, 1.0, 1.0, 0.8),
+                [*self._trail, here],
+            ),
+            (
+                stamp,
+                FRAME_ORBIT,
+                "tether",
+                LINE_STRIP,
+                origin,
+                (1e4, 0.0, 0.0),
+                (1.0, 0.8, 0.2, 1.0),
+                [origin, (length, 0.0, 0.0)],
+            ),
+            _arrow(stamp, "B", here, b, self._b_max, (0.2, 0.9, 0.3, 1.0)),
+            _arrow(stamp, "F_em", here, f, self._f_max, (0.9, 0.2, 0.2, 1.0)),
+        ]
+        return [navsat, tf, markers]
+
+
+def _arrow(stamp, ns: str, origin, vector, largest: float, color):
+    """An arrow marker from ``origin`` along ``vector``, :data:`ARROW_M` long at ``largest`` (transparent at 0)."""
+    scale = ARROW_M / largest if largest > 0 else 0.0
+    tip = tuple(o + scale * float(c) for o, c in zip(origin, vector))
+    alpha = color if _norm(vector) > 0 else (*color[:3], 0.0)
+    return (stamp, FRAME_ECI, ns, ARROW, (0.0, 0.0, 0.0), (3e4, 6e4, 1e5), alpha, [origin, tip])
+
+
+class _Writer:
+    """Little-endian CDR (XCDR1, as :mod:`edtwire.cdr`): every primitive aligned to its size from the payload start."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(cdr.ENCAPSULATION)
+
+    def put(self, fmt: str, size: int, *values) -> None:
+        self.buf += bytes((-(len(self.buf) - 4)) % size)
+        self.buf += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        raw = text.encode()
+        self.put("I", 4, len(raw) + 1)
+        self.buf += raw + b"\0"
+
+    def header(self, stamp: tuple[int, int], frame: str) -> None:
+        self.put("iI", 4, *stamp)
+        self.string(frame)
+
+
+def encode(msg_type: str, data) -> bytes:
+    """CDR payload of a scene message from :meth:`SceneBuilder.sample` data (``tests/test_scene.py``:
+    byte for byte rosbags' serialiser)."""
+    w = _Writer()
+    if msg_type == TYPE_NAVSAT:
+        stamp, frame, lat, lon, alt = data
+        w.header(stamp, frame)
+        w.put("b", 1, 0)  # status STATUS_FIX
+        w.put("H", 2, 0)  # service unknown
+        w.put("3d9d", 8, lat, lon, alt, *([0.0] * 9))
+        w.put("B", 1, 0)  # COVARIANCE_TYPE_UNKNOWN
+    elif msg_type == TYPE_TF:
+        w.put("I", 4, len(data))
+        for stamp, parent, child, t, q in data:
+            w.header(stamp, parent)
+            w.string(child)
+            w.put("7d", 8, *t, *q)
+    elif msg_type == TYPE_MARKERS:
+        w.put("I", 4, len(data))
+        for stamp, frame, ns, kind, position, scale, color, points in data:
+            w.header(stamp, frame)
+            w.string(ns)
+            w.put("iii", 4, 0, kind, 0)  # id, type, action ADD
+            w.put("10d", 8, *position, 0.0, 0.0, 0.0, 1.0, *scale)  # pose (identity orientation), scale
+            w.put("4f", 4, *color)
+            w.put("iI?", 4, 0, 0, False)  # lifetime 0 (forever), frame_locked
+            w.put("I", 4, len(points))
+            for p in points:
+                w.put("3d", 8, *p)
+            w.put("I", 4, 0)  # colors
+            w.string("")  # texture_resource
+            w.header(stamp, frame)  # texture (sensor_msgs/CompressedImage): empty
+            w.string("")
+            w.put("I", 4, 0)
+            w.put("I", 4, 0)  # uv_coordinates
+            w.string("")  # text
+            w.string("")  # mesh_resource
+            w.string("")  # mesh_file (visualization_msgs/MeshFile): empty
+            w.put("I", 4, 0)
+            w.put("?", 1, False)  # mesh_use_embedded_materials
+    else:
+        raise cdr.CdrError(f"no scene encoder for {msg_type!r}")
+    return bytes(w.buf)
+
+
+def _drawable(r, v) -> bool:
+    h = (r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0])
+    return all(math.isfinite(float(c)) for c in (*r, *v)) and _norm(r) > 0.0 and _norm(h) > 0.0
+
+
+def _norm(v) -> float:
+    return math.sqrt(sum(float(c) * float(c) for c in v))
