@@ -181,8 +181,9 @@ def message_class(msg_type: str):
 
 # --- scene messages of the recording (issue 11: Map and 3-D panels) ---------------------------------
 # Field definitions of ROS 2 Kilted (sensor_msgs, tf2_msgs, visualization_msgs, geometry_msgs,
-# std_msgs, builtin_interfaces), constants included, so that the schemas of run.mcap are complete although no wheel ships these
-# packages; the types a wheel ships carry its exact text (comments included; tests/test_recorder.py).
+# std_msgs, builtin_interfaces), constants included, so that the schemas of run.mcap are complete
+# although no wheel ships these packages; the types a wheel ships carry its exact text (comments
+# included; tests/test_recorder.py compares them).
 MSG_TEXT.update(
     {
         "builtin_interfaces/msg/Duration": (
@@ -348,7 +349,8 @@ MSG_TEXT.update(
             "# Bits defining which Global Navigation Satellite System signals were\n"
             "# used by the receiver.\n"
             "\n"
-            "uint16 SERVICE_UNKNOWN = 0  # Remember service is a bitfield, so checking (service & SERVICE_UNKNOWN) will not work. Use == instead.\n"
+            "uint16 SERVICE_UNKNOWN = 0  # Remember service is a bitfield, so checking (service & SERVICE_UNKNOWN) "
+            "will not work. Use == instead.\n"
             "uint16 SERVICE_GPS =     1\n"
             "uint16 SERVICE_GLONASS = 2\n"
             "uint16 SERVICE_COMPASS = 4      # includes BeiDou.\n"
