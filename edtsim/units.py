@@ -73,14 +73,26 @@ def did_you_mean(word: Any, candidates: Sequence[str]) -> str:
 
 
 def parse_number(value: Any) -> float | None:
-    """A real number from YAML (also ``"1e5"``, which YAML 1.1 reads as a string)."""
+    """A real number from YAML (also ``"1e5"``, which YAML 1.1 reads as a string); an integer
+    beyond the float range is ±inf (reported by the range check, never an OverflowError)."""
     if isinstance(value, bool):
         return None
-    if isinstance(value, (int, float)):
-        return float(value)
+    if isinstance(value, int):
+        try:
+            return float(value)
+        except OverflowError:  # beyond ±1.8e308: out of every range
+            return math.copysign(math.inf, value)
+    if isinstance(value, float):
+        return value
     if isinstance(value, str):
         try:
             return float(value.strip())
         except ValueError:
             return None
     return None
+
+
+def finite_number(value: Any) -> float | None:
+    """:func:`parse_number`, but ``None`` also for NaN, ±inf and integers beyond the float range."""
+    x = parse_number(value)
+    return x if x is not None and math.isfinite(x) else None

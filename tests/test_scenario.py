@@ -65,8 +65,33 @@ def test_baseline_is_the_thesis_case():
 def test_find_scenario_by_name_and_default():
     assert find_scenario() == REPO / "scenarios" / "baseline.yaml"
     assert find_scenario("baseline") == REPO / "scenarios" / "baseline.yaml"
-    with pytest.raises(ScenarioError, match="known scenario names: .*baseline"):
+    with pytest.raises(ScenarioError, match="no library scenario of that name.*edtsim scenarios"):
         find_scenario("no-such-scenario")
+    with pytest.raises(ScenarioError, match="did you mean 'baseline'"):
+        find_scenario("baselin")
+
+
+def test_library_names_and_paths_from_any_folder(tmp_path, monkeypatch, capsys):
+    """Paths are relative to the current folder; library names work from anywhere (issue 15)."""
+    monkeypatch.chdir(tmp_path)
+    lib = REPO / "scenarios"
+    assert find_scenario("thesis/contactor-1A-max") == lib / "thesis" / "contactor-1A-max.yaml"
+    assert find_scenario("short") == lib / "examples" / "short.yaml"
+    assert find_scenario("examples/short") == lib / "examples" / "short.yaml"
+    # a path below another folder is not found by its file name any more
+    with pytest.raises(ScenarioError, match="no such file.*did you mean 'baseline'"):
+        find_scenario("scenarios/baseline.yaml")
+    # a file wins over the library entry of the same name, with a note
+    (tmp_path / "baseline").write_text("name: mine\n")
+    notes: list[str] = []
+    assert find_scenario("baseline", note=notes.append) == tmp_path.joinpath("baseline").relative_to(tmp_path)
+    assert notes and "instead of the library scenario 'baseline'" in notes[0]
+    (tmp_path / "thesis").mkdir()
+    mine = tmp_path / "thesis" / "contactor-1A-max.yaml"
+    mine.write_text("name: mine\n")
+    assert find_scenario("thesis/contactor-1A-max.yaml", note=notes.append).resolve() == mine
+    with pytest.raises(ScenarioError, match="not a usable path"):
+        find_scenario("x" * 300)
 
 
 # --- suffixes and conversions -------------------------------------------------------------

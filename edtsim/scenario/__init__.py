@@ -9,7 +9,14 @@ from __future__ import annotations
 
 from edtsim.runtypes import GAUSS_SEIDEL, JACOBI, MASTERS
 from edtsim.scenario.docs import DESCRIBE_HEADER, describe_markdown, describe_page
-from edtsim.scenario.loader import BASELINE, find_scenario, load_scenario, read_yaml, scenarios_dir
+from edtsim.scenario.loader import (
+    BASELINE,
+    find_scenario,
+    library_scenarios,
+    load_scenario,
+    read_yaml,
+    scenarios_dir,
+)
 from edtsim.scenario.model import (
     DERIVED_DEFAULTS,
     EPOCH_PARAMETER,
@@ -60,6 +67,7 @@ __all__ = [
     "epoch_of",
     "find_scenario",
     "format_start",
+    "library_scenarios",
     "load_scenario",
     "parse_override",
     "read_yaml",

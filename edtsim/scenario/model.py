@@ -60,9 +60,18 @@ from edtsim.scenario.schema import (
     parse_start,
     scenario_schema,
 )
+from edtsim.scenario.yamltext import parse_yaml_text
 from edtsim.schema import validate
 from edtsim.target import TARGET_SECTION, validate_target_section
-from edtsim.units import SUFFIXES, SUFFIXES_BY_LENGTH, Suffix, did_you_mean, parse_number, suffixes_for_unit
+from edtsim.units import (
+    SUFFIXES,
+    SUFFIXES_BY_LENGTH,
+    Suffix,
+    did_you_mean,
+    finite_number,
+    parse_number,
+    suffixes_for_unit,
+)
 
 EPOCH_PARAMETER = "epoch_unix"
 _UNIX_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
@@ -250,7 +259,7 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     if any(not p for p in path) or len(path) > 2:
         raise ScenarioError([FieldProblem("--set", text, "key must be 'field' or 'component.parameter'")])
     try:
-        parsed = yaml.safe_load(value) if value.strip() else ""
+        parsed = parse_yaml_text(value) if value.strip() else ""
     except yaml.YAMLError:
         parsed = value
     return path, parsed
@@ -308,6 +317,42 @@ def _apply_overrides(raw: dict, overrides: Sequence[str], classes: Mapping[str, 
         raise ScenarioError(problems)
 
 
+_SHADOWED = " (the file's value, replaced by the command line: fix or remove it)"
+
+
+def _shadowed_problems(raw: Mapping[str, Any], overrides: Sequence[str], classes) -> list[FieldProblem]:
+    """Problems of the file's values that an override replaces: a bad value in a file is
+    reported even when ``--set`` / ``--days`` hides it."""
+    top: dict[str, Any] = {}
+    problems: list[FieldProblem] = []
+    for text in overrides:
+        try:
+            path, _ = parse_override(text)
+        except ScenarioError:
+            continue  # reported by _apply_overrides
+        if len(path) == 1:
+            keys = DURATION_KEYS if path[0] in DURATION_KEYS else (path[0],)
+            top.update({k: raw[k] for k in keys if k in raw})
+            continue
+        comp, key = path
+        section, cls = raw.get(comp), classes.get(comp)
+        if not isinstance(section, Mapping) or cls is None:
+            continue
+        declared = cls.parameters()
+        resolved = _base_of(key, declared)
+        for other, value in section.items():
+            other_resolved = _base_of(str(other), declared)
+            if resolved is None or other_resolved is None or other_resolved[0] != resolved[0]:
+                continue
+            _, problem = _convert(declared[resolved[0]], value, other_resolved[1])
+            if problem:
+                problems.append(FieldProblem(f"{comp}.{other}", value, problem + _SHADOWED))
+    if top:
+        _, top_problems = validate(scenario_schema(tuple(classes)), {"name": "scenario", **top})
+        problems += [FieldProblem(p.field, p.value, p.allowed + _SHADOWED) for p in top_problems if p.field in top]
+    return problems
+
+
 def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
     for sfx in SUFFIXES_BY_LENGTH:
         if key.endswith(sfx.suffix):
@@ -340,19 +385,30 @@ def _convert(sig: Signal, value: Any, sfx: Suffix | None) -> tuple[Any, str | No
     if sig.is_vector:
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             return value, f"must be a list of three numbers [{sig.unit}]"
-        comps = [parse_number(v) for v in value]
+        comps = [finite_number(v) for v in value]
         if any(c is None for c in comps):
-            return value, f"must be a list of three numbers [{sig.unit}]"
+            return value, f"must be a list of three finite numbers [{sig.unit}]"
         return tuple(c * factor for c in comps), None
     number = parse_number(value)
     if number is None:
         return value, f"must be a number [{sig.unit}]" if sig.unit else "must be a number"
+    if not math.isfinite(number):  # NaN, ±inf, an integer beyond the float range
+        return value, f"must be a finite number{_range_text(sig)}"
     if sfx is None and not isinstance(value, str):
         return value, None  # leave ints as ints: the contract checks integer parameters
     converted = number * factor
     if sig.kind is Kind.INTEGER and math.isfinite(converted) and converted == int(converted):
         return int(converted), None
     return converted, None
+
+
+def _range_text(sig: Signal) -> str:
+    """`` in [min, max] unit`` of a declared parameter (empty when unbounded)."""
+    if sig.min is None and sig.max is None:
+        return f" [{sig.unit}]" if sig.unit else ""
+    lo = "-inf" if sig.min is None else f"{sig.min:g}"
+    hi = "inf" if sig.max is None else f"{sig.max:g}"
+    return f" in [{lo}, {hi}] {sig.unit}".rstrip()
 
 
 def scenario_from_dict(
@@ -367,14 +423,16 @@ def scenario_from_dict(
     if not isinstance(raw, Mapping):
         raise ScenarioError([FieldProblem("scenario", raw, "must be a mapping of field: value")], source)
     raw = copy.deepcopy(dict(raw))
+    shadowed = _shadowed_problems(raw, overrides, classes)
     try:
         _apply_overrides(raw, overrides, classes)
     except ScenarioError as exc:
-        raise ScenarioError(exc.problems, source) from None
+        raise ScenarioError([*shadowed, *exc.problems], source) from None
 
     # --- top level and analysis: the file's schema (generated with one section per component) ---
     default_name = Path(source).stem if source else "scenario"
     top, problems = validate(scenario_schema(tuple(classes)), {"name": default_name, **raw})
+    problems = [*shadowed, *problems]
     duration_s, _ = duration_of(raw)
     when = top.start if top is not None else None
     if when is None:

@@ -47,8 +47,9 @@ def parse_start(value: Any) -> tuple[_dt.datetime | None, str | None]:
     elif isinstance(value, str):
         try:
             when = _dt.datetime.fromisoformat(value.strip())
-        except ValueError:
-            return None, "must be an ISO 8601 UTC time such as 1980-04-15T00:00:00Z"
+        except ValueError as exc:
+            why = str(exc) if "out of range" in str(exc) or "must be in" in str(exc) else ""
+            return None, f"must be an ISO 8601 UTC time such as 1980-04-15T00:00:00Z{f' ({why})' if why else ''}"
     else:
         return None, "must be an ISO 8601 UTC time such as 1980-04-15T00:00:00Z"
     if when.tzinfo is None:
