@@ -190,6 +190,14 @@ class StepError(EdtsimError, RuntimeError):
         super().__init__(f"component '{component}' failed at t = {t_ns / NS_PER_S:.3f} s: {reason}")
 
 
+@dataclass(frozen=True)
+class RunContext:
+    """What the scenario-wide checks (:meth:`Component.scenario_problems`) know of the run."""
+
+    duration_s: float
+    dt_s: float
+
+
 # --------------------------------------------------------------------------------------
 # The component base class
 # --------------------------------------------------------------------------------------
@@ -286,6 +294,22 @@ class Component:
     @classmethod
     def output_signals(cls) -> dict[str, Signal]:
         return cls.signals(Causality.OUTPUT)
+
+    @classmethod
+    def scenario_problems(cls, params: Mapping[str, Mapping[str, Any]], run: RunContext) -> list[FieldProblem]:
+        """Problems of a whole scenario this component can see before the first step.
+
+        ``params`` holds the validated parameters (SI) of every component of the scenario by
+        component name (a component missing from a custom set is absent); each problem's field
+        is ``component.parameter``.  The rules live beside the models they protect: a scenario
+        that passes them runs to its end (or to a documented event such as re-entry).
+        """
+        return []
+
+    @classmethod
+    def scenario_notes(cls, params: Mapping[str, Mapping[str, Any]], run: RunContext) -> list[str]:
+        """What a valid scenario should expect (e.g. an estimated re-entry); none by default."""
+        return []
 
     # --- hooks for subclasses ---------------------------------------------------------
 

@@ -196,6 +196,26 @@ class Controller(Component):
 
     STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_full_active", "_low_active", "_latched_supply", "_latched_thrust")
 
+    @classmethod
+    def modes_of(cls, params: dict[str, Any]) -> frozenset[Mode]:
+        """Every mode the controller may command with these parameters (strategy, eq. 139's
+        two modes for ``mixed``, and the battery protection's substitutes)."""
+        strategy = params.get("strategy", "max_power")
+        modes = {Mode.GENERATOR_LIMITED, Mode.THRUSTER_POWER} if strategy == "mixed" else {_FIXED_MODE[strategy]}
+        if params.get("battery_protection"):
+            if modes & GENERATOR_MODES:
+                modes.add(Mode.GENERATOR_LIMITED)
+            if modes & THRUSTER_MODES:
+                modes.add(Mode.IDLE)
+                if Mode.THRUSTER_VOLTAGE in modes:
+                    modes.add(Mode.THRUSTER_POWER)
+        return frozenset(modes)
+
+    @classmethod
+    def strategies_for(cls, supported: frozenset[Mode]) -> list[str]:
+        """The strategies whose modes are all in ``supported`` (protection off)."""
+        return [s for s in STRATEGIES if cls.modes_of({"strategy": s}) <= supported]
+
     def _validate_parameters(self) -> list[FieldProblem]:
         p = self.params
         problems: list[FieldProblem] = []

@@ -49,11 +49,20 @@ from typing import Any
 from components.constants import DEFAULT_EPOCH_UNIX, R_EARTH
 from components.contract import Component, FieldProblem, Kind, choice, inp, out, par
 from components.models import sun
-from components.models.atmosphere import MSIS_VERSIONS, MSISAtmosphere, exospheric_temperature, thesis_density
+from components.models.atmosphere import (
+    MSIS_ALTITUDE_LIMITS,
+    MSIS_VERSIONS,
+    T_EX_MAX,
+    THESIS_ALTITUDE_LIMITS,
+    MSISAtmosphere,
+    exospheric_temperature,
+    thesis_density,
+)
 from components.models.daygrid import GridSpec
 from components.models.geodesy import geocentric_to_geodetic
 from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci
 from components.models.ionosphere import (
+    PYIRI_ALTITUDE_LIMITS,
     PyIRIIonosphere,
     electron_temperature_day_night,
     f107_from_sunspot_number,
@@ -319,6 +328,118 @@ class Environment(Component):
     )
 
     STATE_ATTRS = ()
+
+    @classmethod
+    def altitude_ranges(cls, params) -> list[tuple[str, tuple[float, float], bool]]:  # noqa: ANN001
+        """(model, (lowest, highest) altitude in m, geodetic height?) of every altitude-bounded model in use."""
+        geodetic = params["height_reference"] == "geodetic"
+        ranges = []
+        if params["ionosphere_model"] == "pyiri":
+            ranges.append(("ionosphere_model = pyiri (PyIRI)", PYIRI_ALTITUDE_LIMITS, geodetic))
+        if params["atmosphere_model"] == "msis":
+            ranges.append(("atmosphere_model = msis (NRLMSIS)", MSIS_ALTITUDE_LIMITS, geodetic))
+        else:
+            ranges.append(("atmosphere_model = thesis (eq. 103a)", THESIS_ALTITUDE_LIMITS, False))
+        return ranges
+
+    @classmethod
+    def floor_altitude(cls, params) -> float:  # noqa: ANN001
+        """The lowest altitude (m above the sphere) every model in use still covers (the re-entry floor)."""
+        return max([0.0, *(lo for _, (lo, _), _ in cls.altitude_ranges(params))])
+
+    @classmethod
+    def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
+        """The orbit must stay inside the altitude range of the models in use (perigee and apogee of
+        the initial orbit, with the zonal-harmonic margin of :meth:`Orbit.radial_margin` and, for
+        geodetic heights, the ellipsoid's offset at the highest latitude reached), and the run must
+        end inside the IGRF coefficients' time span.  Decay by drag below the floor is the
+        re-entry event (:meth:`scenario_notes`), not a refusal."""
+        env, orbit = params.get(cls.name), params.get("orbit")
+        if env is None or orbit is None:
+            return []
+        from components.orbit import Orbit  # the orbit declares its initial perigee and apogee
+
+        perigee, apogee = Orbit.altitude_span(orbit)
+        margin = Orbit.radial_margin(orbit)
+        inc = orbit["initial_inclination"]
+        lat_max = min(inc, math.pi - inc)
+        e = orbit["initial_eccentricity"]
+        shown = f"perigee {perigee / 1e3:.1f} km, apogee {apogee / 1e3:.1f} km"
+        problems = []
+        for model, (lo, hi), geodetic in cls.altitude_ranges(env):
+            top = apogee + margin
+            if geodetic:
+                top = geocentric_to_geodetic(lat_max, R_EARTH + top)[1]
+            if perigee - margin < lo:
+                problems.append(
+                    FieldProblem(
+                        "orbit.initial_altitude",
+                        orbit["initial_altitude"],
+                        f"the orbit ({shown}; ± {margin / 1e3:.1f} km of J2 oscillation) goes below "
+                        f"{lo / 1e3:g} km, the lower limit of environment.{model}",
+                    )
+                )
+            if top > hi:
+                problems.append(
+                    FieldProblem(
+                        "orbit.initial_eccentricity" if e > 0.0 and perigee - margin <= hi else "orbit.initial_altitude",
+                        e if e > 0.0 and perigee - margin <= hi else orbit["initial_altitude"],
+                        f"the orbit ({shown}) reaches {top / 1e3:.1f} km (J2 oscillation and height reference "
+                        f"included), above {hi / 1e3:g} km, the upper limit of environment.{model}",
+                    )
+                )
+        if env["igrf_epoch"] == 0.0:
+            t_max = load_coefficients().t_max
+            end = env["epoch_unix"] + run.duration_s + run.dt_s
+            if end > t_max:
+                problems.append(
+                    FieldProblem(
+                        "duration_s",
+                        run.duration_s,
+                        f"the run ends after {_dt.datetime.fromtimestamp(t_max, _dt.UTC):%Y-%m-%d}, the end of the "
+                        "IGRF-14 coefficients; start earlier, shorten the run or fix environment.igrf_epoch",
+                    )
+                )
+        return problems
+
+    @classmethod
+    def densest(cls, altitude: float) -> float:
+        """An upper estimate of the air density (kg/m³) at ``altitude``: eq. 103a at T_ex = :data:`T_EX_MAX`."""
+        return thesis_density(max(altitude, THESIS_ALTITUDE_LIMITS[0]), T_EX_MAX)
+
+    @classmethod
+    def reentry_time(cls, params, orbit) -> float:  # noqa: ANN001
+        """Estimated time (s) for drag to bring the perigee to :meth:`floor_altitude` (inf: never)."""
+        from components.orbit import Orbit
+
+        return Orbit.drag_decay_time(orbit, cls.densest, cls.floor_altitude(params))
+
+    @classmethod
+    def lowest_reach(cls, params, orbit, run) -> tuple[float, float]:  # noqa: ANN001
+        """(lowest altitude m, densest air kg/m³ there) the run can reach: the floor if re-entry is expected."""
+        from components.orbit import Orbit
+
+        if cls.reentry_time(params, orbit) < run.duration_s:
+            lowest = cls.floor_altitude(params)
+        else:
+            lowest = Orbit.altitude_span(orbit)[0] - Orbit.radial_margin(orbit)
+        return lowest, cls.densest(lowest)
+
+    @classmethod
+    def scenario_notes(cls, params, run) -> list[str]:  # noqa: ANN001 - see Component
+        """The estimated re-entry (:meth:`Orbit.drag_decay_time` with the thesis atmosphere at its
+        densest, T_ex = :data:`T_EX_MAX`) when it falls inside the run."""
+        env, orbit = params.get(cls.name), params.get("orbit")
+        if env is None or orbit is None:
+            return []
+        floor = cls.floor_altitude(env)
+        t = cls.reentry_time(env, orbit)
+        if t >= run.duration_s:
+            return []
+        return [
+            f"air drag should bring the perigee down to {floor / 1e3:g} km (the models' floor) after about "
+            f"{t / 86400.0:.3g} days (estimate): the run then ends with the re-entry"
+        ]
 
     # --- parameters -----------------------------------------------------------------------
 

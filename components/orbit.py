@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 
-from components.constants import DEFAULT_EPOCH_UNIX, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
+from components.constants import DEFAULT_EPOCH_UNIX, J2, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
 from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, inp, out, par
 from components.models import equinoctial as eq
 from components.models.forces import AerodynamicDrag, ConstantForce, ForceModel, ZonalGravity
@@ -240,6 +240,66 @@ class Orbit(Component):
     )
 
     STATE_ATTRS = ("_elements",)
+
+    @classmethod
+    def altitude_span(cls, params) -> tuple[float, float]:  # noqa: ANN001 - the orbit's parameters (SI)
+        """(perigee, apogee) altitude (m, above the R_E sphere) of the initial osculating orbit (eqs. 132, 134)."""
+        e, f0 = params["initial_eccentricity"], params["initial_true_anomaly"]
+        semi_latus = (R_EARTH + params["initial_altitude"]) * (1.0 + e * math.cos(f0))
+        a = semi_latus / (1.0 - e * e)
+        return a * (1.0 - e) - R_EARTH, a * (1.0 + e) - R_EARTH
+
+    @classmethod
+    def radial_margin(cls, params) -> float:  # noqa: ANN001
+        """Margin (m) on |r| for the short-period oscillation by the zonal harmonics, 1.5 J2 R_E²/a
+        (the J2 radial term is (3/4) J2 R_E²/a (1 − 3/2 sin² i) … ; twice its largest value)."""
+        if params["zonal_degree"] < 2:
+            return 0.0
+        perigee, apogee = cls.altitude_span(params)
+        return 1.5 * J2 * R_EARTH * R_EARTH / (R_EARTH + 0.5 * (perigee + apogee))
+
+    @classmethod
+    def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
+        """RK4 stability under drag: the RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the
+        rate of the drag's velocity relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the
+        run can reach (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
+        orbit, env = params.get(cls.name), params.get("environment")
+        if orbit is None or env is None or not orbit["enable_drag"]:
+            return []
+        from components.environment import Environment  # the environment owns the density models
+
+        lowest, rho = Environment.lowest_reach(env, orbit, run)
+        lam = rho * math.sqrt(MU_EARTH / (R_EARTH + lowest)) * orbit["drag_coefficient"] * orbit["drag_area"]
+        lam /= orbit["vehicle_mass"]
+        h = run.dt_s / orbit["substeps"]
+        if h * lam <= 1.0:
+            return []
+        need = math.ceil(run.dt_s * lam)
+        return [
+            FieldProblem(
+                "orbit.substeps",
+                orbit["substeps"],
+                f"the RK4 step dt/substeps = {h:.3g} s is unstable under the drag at {lowest / 1e3:.0f} km "
+                f"(relaxation time {1.0 / lam:.3g} s for this mass and area): use substeps ≥ {need} or a smaller dt_s"
+                + (" (beyond the 10000 allowed: raise orbit.vehicle_mass or lower dt_s)" if need > 10000 else ""),
+            )
+        ]
+
+    @classmethod
+    def drag_decay_time(cls, params, density, floor: float, steps: int = 200) -> float:  # noqa: ANN001
+        """Estimated time (s) for the air drag of eq. 128 to lower the perigee to ``floor`` (m):
+        ∫ dh / |dh/dt| with the circular decay rate dh/dt = −ρ(h) C_d A/M √(μ (R_E + h)) at the
+        perigee (conservative for an eccentric orbit); ``density(h)`` in kg/m³; inf without drag."""
+        ballistic = params["drag_coefficient"] * params["drag_area"] / params["vehicle_mass"]
+        start = cls.altitude_span(params)[0]
+        if not params["enable_drag"] or ballistic <= 0.0 or start <= floor:
+            return math.inf if start > floor else 0.0
+        dh = (start - floor) / steps
+        total = 0.0
+        for k in range(steps):
+            h = start - (k + 0.5) * dh
+            total += dh / (density(h) * ballistic * math.sqrt(MU_EARTH * (R_EARTH + h)))
+        return total
 
     # ----------------------------------------------------------------------------------
 

@@ -68,7 +68,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from components.constants import E_CHARGE, K_B, M_E, OMEGA_EARTH_SIDEREAL, R_EARTH
+from components.constants import E_CHARGE, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
 from components.contract import (
     NS_PER_S,
     Component,
@@ -102,6 +102,10 @@ SUPPORTED_MODES = {
     "bare": frozenset({Mode.IDLE, *GENERATOR_MODES, Mode.BARE_THRUSTER}),
     "bare_contactor": frozenset({Mode.IDLE, *GENERATOR_MODES}),
 }
+
+#: an upper bound of the geomagnetic field at the surface (IGRF's strongest, ≈ 6.7e-5 T near the
+#: south magnetic pole, rounded up), T; scaled by (R_E/r)³ for the largest field of an orbit
+B_SURFACE_MAX = 7.0e-5
 
 _R0 = R_EARTH + 300e3
 _V0 = math.sqrt(3.986004e14 / _R0)
@@ -537,6 +541,107 @@ class Tether(Component):
 
     #: hidden state: temperature and the ohmic heat (with the resistance it was computed at)
     STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_temperature", "_ohmic_heat", "_ohmic_resistance")
+
+    @classmethod
+    def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
+        """The operating-point solver's needs (:meth:`_check_inputs`), checked on the scenario:
+        every mode the controller may command is one this anode model runs (:data:`SUPPORTED_MODES`),
+        a contactor has an ion current to emit, and the ionosphere gives n_e > 0."""
+        tether, controller = params.get(cls.name), params.get("controller")
+        if tether is None or controller is None:
+            return []
+        from components.controller import Controller  # the controller declares its modes
+
+        am = tether["anode_model"]
+        modes = Controller.modes_of(controller)
+        problems = []
+        if not modes <= SUPPORTED_MODES[am]:
+            allowed = ", ".join(Controller.strategies_for(SUPPORTED_MODES[am]))
+            missing = ", ".join(m.name for m in sorted(modes - SUPPORTED_MODES[am]))
+            problems.append(
+                FieldProblem(
+                    "controller.strategy",
+                    controller["strategy"],
+                    f"needs mode {missing}, which tether.anode_model = {am} cannot run; with {am} use one of: {allowed}",
+                )
+            )
+        if modes == {Mode.IDLE}:
+            return problems
+        if am in ("contactor", "bare_contactor") and not controller["ion_current"] > 0.0:
+            problems.append(
+                FieldProblem("controller.ion_current", controller["ion_current"], f"must be > 0 A with anode_model = {am}")
+            )
+        env = params.get("environment") or {}
+        if env.get("ionosphere_model") == "constant" and not env.get("n_e_constant", 1.0) > 0.0:
+            problems.append(
+                FieldProblem(
+                    "environment.n_e_constant", env["n_e_constant"], "must be > 0 m-3 unless controller.strategy = idle"
+                )
+            )
+        if "orbit" in params and not tether["superconducting"]:
+            problems.extend(cls._heating_problems(tether, controller, params["orbit"], env, modes))
+        return problems
+
+    @classmethod
+    def _heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001
+        """The thermal operating range: the ohmic heat I² R_T the set points imply, per tether, must be
+        radiated (eq. 97c, ε σ π d L T⁴) below the tether's highest declared temperature
+        (``initial_temperature``'s maximum): else the temperature runs away (and the thermal
+        integration with it).  The heat is bounded from the set points and the largest EMF
+        V_max = v_p B_max L (perigee speed with the co-rotation, :data:`B_SURFACE_MAX` (R_E/r_p)³):
+        thruster_current (I²R exact), thruster_thrust (I ≥ F/(L B_max): a lower bound),
+        thruster_voltage (I R ≤ V_PS), thruster_power and mixed (I² R ≤ P), generators (V_max²/4R,
+        the maximum-power point), a bare thruster with a constant ionosphere (OML collection
+        e n_e d L_b √(2 e V_max/m_e), eq. 71 at the largest bias)."""
+        from components.orbit import Orbit  # the orbit declares its initial perigee
+
+        t_max = cls.parameters()["initial_temperature"].max
+        cond = conductor_of(tether)
+        n = tether["n_tethers"]
+        resistance = cond.resistance_single(t_max)
+        length = cond.length(t_max)
+        cooling = tether["emissivity"] * SIGMA_SB * math.pi * cond.diameter * length * t_max**4
+        perigee = R_EARTH + Orbit.altitude_span(orbit)[0]
+        e = orbit["initial_eccentricity"]
+        speed = math.sqrt(MU_EARTH * (1.0 + e) / perigee) + OMEGA_EARTH_SIDEREAL * perigee
+        b_max = B_SURFACE_MAX * (R_EARTH / perigee) ** 3
+        emf = speed * b_max * length
+        heat = {}  # strategy or mode → (heat per tether W, how)
+        setpoint = controller["setpoint"]
+        strategy = controller["strategy"]
+        if strategy == "thruster_current":
+            heat[strategy] = ((setpoint / n) ** 2 * resistance, f"a current of {setpoint:g} A")
+        elif strategy == "thruster_thrust":
+            current = setpoint / (length * b_max)
+            heat[strategy] = ((current / n) ** 2 * resistance, f"at least {current:.3g} A for {setpoint:g} N")
+        elif strategy == "thruster_voltage":
+            heat[strategy] = (setpoint**2 / resistance, f"up to {setpoint / resistance:.3g} A at {setpoint:g} V")
+        elif strategy in ("thruster_power", "mixed"):
+            power = setpoint if strategy == "thruster_power" else controller["mixed_thrust_power"]
+            heat[strategy] = (power / n, f"a supply power of {power:g} W")
+        elif strategy == "bare_thruster" and env.get("ionosphere_model") == "constant":
+            current = E_CHARGE * env["n_e_constant"] * cond.diameter * tether["bare_length"]
+            current *= math.sqrt(2.0 * E_CHARGE * emf / M_E)
+            heat[strategy] = (current**2 * resistance, f"an OML current of up to {current:.3g} A per tether")
+        if modes & GENERATOR_MODES:
+            heat["generator"] = (emf**2 / (4.0 * resistance), f"up to {emf / (2.0 * resistance):.3g} A from {emf:.3g} V")
+        problems = []
+        for what, (q, how) in heat.items():
+            if q > cooling:
+                field, value = ("controller.setpoint", setpoint) if what != "generator" else ("tether.diameter", tether["diameter"])
+                if strategy == "mixed" and what != "generator":
+                    field, value = "controller.mixed_thrust_power", controller["mixed_thrust_power"]
+                if strategy == "bare_thruster":
+                    field, value = "environment.n_e_constant", env["n_e_constant"]
+                problems.append(
+                    FieldProblem(
+                        field,
+                        value,
+                        f"{how} heats each tether by {q:.3g} W, more than the {cooling:.3g} W it radiates at "
+                        f"{t_max:g} K, the highest tether temperature: outside the tether's operating range",
+                    )
+                )
+        return problems
 
     # ------------------------------------------------------------------------------------
 

@@ -212,18 +212,43 @@ def integrate_temperature(
         q = const_ohm if const_ohm is not None else ohmic(t)
         return (q_ext + q - k_rad * t * t * t * t) / cap
 
+    def rk4(t: float, h: float) -> float:
+        k1 = rate(t)
+        k2 = rate(t + 0.5 * h * k1)
+        k3 = rate(t + 0.5 * h * k2)
+        k4 = rate(t + h * k3)
+        return t + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+
     h_max = min(max_substep, 0.5 * thermal_time_constant(temperature, props))
     n = max(1, math.ceil(dt / h_max - 1e-12))
     h = dt / n
     t = float(temperature)
     for _ in range(n):
-        k1 = rate(t)
-        k2 = rate(t + 0.5 * h * k1)
-        k3 = rate(t + 0.5 * h * k2)
-        k4 = rate(t + h * k3)
-        t += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
-        if not t > 0.0 or not math.isfinite(t):
-            raise ValueError(f"tether temperature became {t} K: thermal step unstable or inputs unphysical")
+        t_next = rk4(t, h)
+        if not (t_next > 0.0 and math.isfinite(t_next) and abs(t_next - t) <= _MAX_RELATIVE_CHANGE * t):
+            return _integrate_adaptive(float(temperature), dt, rate, props, max_substep, rk4)
+        t = t_next
+    return t
+
+
+#: largest relative temperature change of one fixed sub-step before the step is redone adaptively
+_MAX_RELATIVE_CHANGE = 0.5
+
+
+def _integrate_adaptive(temperature, dt, rate, props, max_substep, rk4) -> float:  # noqa: ANN001
+    """The same RK4 over ``dt`` with each sub-step re-chosen from the current temperature: at most
+    ``max_substep``, half the radiative time constant at T and a tenth of T/|dT/dt| (a fast heating
+    — a light tether with a large ohmic heat — no longer overshoots).  Used only when the fixed
+    sub-steps of :func:`integrate_temperature` go unstable."""
+    t, left = temperature, dt
+    while left > 1e-12 * dt:
+        h = min(left, max_substep, 0.5 * thermal_time_constant(t, props), 0.1 * t / max(abs(rate(t)), 1e-300))
+        if h < min(left, 1e-9 * dt):
+            raise ValueError(f"tether temperature {t} K: thermal step unstable or inputs unphysical")
+        t_next = rk4(t, h)
+        if not t_next > 0.0 or not math.isfinite(t_next):
+            raise ValueError(f"tether temperature became {t_next} K: thermal step unstable or inputs unphysical")
+        t, left = t_next, left - h
     return t
 
 

@@ -35,6 +35,9 @@ def register(subparsers) -> None:
     p.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file")
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/sweep-<name>/)")
     p.add_argument("--list", action="store_true", help="print the points and exit")
+    p.add_argument(
+        "--max-points", type=int, default=10_000, metavar="N", help="refuse a sweep of more points (default 10000)"
+    )
     add_dask_arguments(
         p, "points", "override applied to every point, after the sweep's own (e.g. duration_days=0.1); repeatable"
     )
@@ -46,7 +49,10 @@ def main(args) -> int:
 
     if bad_workers(args):
         return EXIT_BAD_INPUT
-    sweep = load_sweep(args.sweep, overrides=args.overrides)
+    if args.max_points < 1:
+        print(f"edtsim sweep: --max-points {args.max_points}: must be ≥ 1", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sweep = load_sweep(args.sweep, overrides=args.overrides, max_points=args.max_points)
     if args.list:
         import pandas as pd  # lazy: optional dependency (the sweep extra)
 

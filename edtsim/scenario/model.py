@@ -50,7 +50,16 @@ from typing import Any
 import yaml
 
 from components.constants import SECONDS_PER_DAY
-from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal
+from components.contract import (
+    NS_PER_S,
+    Component,
+    EdtsimError,
+    FieldProblem,
+    Kind,
+    ParameterError,
+    RunContext,
+    Signal,
+)
 from components.registry import component_classes
 from edtsim.scenario.schema import (
     ANALYSIS_SECTION,
@@ -62,7 +71,8 @@ from edtsim.scenario.schema import (
 )
 from edtsim.scenario.yamltext import parse_yaml_text
 from edtsim.schema import validate
-from edtsim.target import TARGET_SECTION, validate_target_section
+from edtsim.sizing import ANALYSIS_PARAMETERS
+from edtsim.target import TARGET_SECTION, TargetSection, validate_target_section
 from edtsim.units import (
     SUFFIXES,
     SUFFIXES_BY_LENGTH,
@@ -363,6 +373,40 @@ def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
     return did_you_mean(key, list(declared))
 
 
+def override_key_problem(key: str, classes: Mapping[str, type[Component]] | None = None) -> str | None:
+    """Why a dotted ``--set`` key names no field of a scenario of ``classes`` (None: it names one).
+
+    ``field`` is a top-level field; ``component.parameter`` a declared parameter (unit suffixes
+    accepted), ``analysis.figure`` or ``target.key``; the text has a "did you mean" hint.
+    """
+    classes = component_classes() if classes is None else classes
+    schema = scenario_schema(tuple(classes))
+    sections = {c: list(cls.parameters()) for c, cls in classes.items()}
+    sections[ANALYSIS_SECTION] = list(ANALYSIS_PARAMETERS)
+    sections[TARGET_SECTION] = TargetSection.keys()
+    top = [k for k in schema.keys() if k not in sections]
+    head, _, rest = key.partition(".")
+    if not rest:
+        if key in top:
+            return None
+        kind = "a section, not a field: give section.parameter" if key in sections else "unknown scenario field"
+        return kind + ("" if key in sections else did_you_mean(key, top))
+    if head not in sections:
+        return f"unknown section {head!r}" + did_you_mean(head, list(sections))
+    if head in classes:
+        declared = classes[head].parameters()
+        resolved = _base_of(rest, declared)
+        if resolved is None:
+            return f"unknown parameter of {head}" + _unknown_key_hint(rest, declared)
+        base, sfx = resolved
+        if sfx is not None and sfx.si_unit != declared[base].unit:
+            return f"suffix {sfx.suffix} does not fit {head}.{base} [{declared[base].unit or '—'}]"
+        return None
+    if rest not in sections[head]:
+        return f"unknown {head} key" + did_you_mean(rest, sections[head])
+    return None
+
+
 def format_start(when: _dt.datetime) -> str:
     """Canonical ISO 8601 UTC text (``Z`` suffix, microseconds only when non-zero)."""
     fmt = "%Y-%m-%dT%H:%M:%S.%f" if when.microsecond else "%Y-%m-%dT%H:%M:%S"
@@ -525,6 +569,10 @@ def scenario_from_dict(
             continue
         resolved_params.append((comp, tuple((k, instance.params[k]) for k in cls.parameters())))
 
+    # --- what the models can run: each component's scenario-wide rules (components/) ---
+    if not problems and top is not None:
+        problems.extend(_model_problems(classes, resolved_params, spelled, RunContext(float(duration_s), float(top.dt_s))))
+
     if problems:
         raise ScenarioError(problems, source)
     section = raw.get(ANALYSIS_SECTION) or {}
@@ -543,6 +591,26 @@ def scenario_from_dict(
         target=tuple(target.items()),
         source=source,
     )
+
+
+def _model_problems(classes, resolved_params, spelled, run: RunContext) -> list[FieldProblem]:
+    """:meth:`Component.scenario_problems` of every class, fields shown as written in the file."""
+    params = {comp: dict(items) for comp, items in resolved_params}
+    problems = []
+    for cls in classes.values():
+        for p in cls.scenario_problems(params, run):
+            comp, _, par = p.field.partition(".")
+            key, value = spelled.get(comp, {}).get(par, (p.field, p.value))
+            problems.append(FieldProblem(key, value, p.allowed))
+    return problems
+
+
+def model_notes(scenario: Scenario, classes: Mapping[str, type[Component]] | None = None) -> list[str]:
+    """:meth:`Component.scenario_notes` of a valid scenario (e.g. an expected re-entry)."""
+    classes = component_classes() if classes is None else classes
+    params = {comp: dict(items) for comp, items in scenario.params}
+    run = RunContext(scenario.duration_s, scenario.dt_s)
+    return [note for cls in classes.values() for note in cls.scenario_notes(params, run)]
 
 
 def _declared(classes: Mapping[str, type[Component]], ref: str) -> bool:

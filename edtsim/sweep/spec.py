@@ -18,9 +18,12 @@ from typing import Any, ClassVar
 from pydantic import field_validator
 
 from components.contract import EdtsimError, FieldProblem
+from edtsim.fixed_condition import CLASSES as FIXED_CLASSES
 from edtsim.fixed_condition import is_fixed_condition, load_fixed_condition
 from edtsim.scenario import ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
+from edtsim.scenario.model import override_key_problem
 from edtsim.schema import FileModel, check_flag, check_name, problem, validate
+from edtsim.units import did_you_mean
 
 DYNAMIC = "dynamic"
 FIXED = "fixed_condition"
@@ -34,6 +37,8 @@ RUNS_DIR = "runs"
 _FIGURE_KINDS = ("line", "scatter")
 #: table columns that describe the point rather than its result
 META_COLUMNS = ("point", "status", "error", "cached", "scenario_digest", "wall_time_s")
+#: most points of a sweep unless ``--max-points`` says otherwise
+DEFAULT_MAX_POINTS = 10_000
 
 
 class SweepError(EdtsimError, ValueError):
@@ -60,6 +65,22 @@ def plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): plain(v) for k, v in value.items()}
     return value
+
+
+def flatten(summary: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested summary → ``{"a.b": value}``; lists become JSON text; the scenario echo is dropped."""
+    out: dict[str, Any] = {}
+    for key, value in summary.items():
+        if not prefix and key == "scenario":
+            continue
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{name}."))
+        elif isinstance(value, (list, tuple)):
+            out[name] = json.dumps(plain(value))
+        else:
+            out[name] = value
+    return out
 
 
 def override_text(key: str, value: Any) -> str:
@@ -300,9 +321,15 @@ class SweepFile(FileModel):
 
 
 def sweep_from_dict(
-    raw: Mapping[str, Any], directory: str | Path = ".", overrides: Sequence[str] = (), source: str | None = None
+    raw: Mapping[str, Any],
+    directory: str | Path = ".",
+    overrides: Sequence[str] = (),
+    source: str | None = None,
+    max_points: int = DEFAULT_MAX_POINTS,
 ) -> Sweep:
-    """Validate a parsed sweep file; the base (with ``set`` and ``overrides``) is loaded once to check it."""
+    """Validate a parsed sweep file before any point runs: the schema, every key against the base
+    scenario's fields, the number of points against ``max_points`` (counted, not built), the base
+    (with ``set`` and ``overrides``) loaded once, every figure column against the table's columns."""
 
     if not isinstance(raw, Mapping):
         raise SweepError([FieldProblem("sweep", raw, "must be a mapping of field: value")], source)
@@ -324,6 +351,14 @@ def sweep_from_dict(
                 base_path = None
 
     if problems:
+        raise SweepError(problems, source)
+    problems = _key_problems(raw, FIXED_CLASSES if kind == FIXED else None)
+    count = point_count(raw)
+    if count > max_points:
+        sizes = [str(len(v)) for v in (raw.get("parameters") or {}).values()]
+        sizes += [str(len(raw["points"]))] if raw.get("points") is not None else []
+        allowed = f"the sweep has {count} points ({' × '.join(sizes)}), more than the limit of {max_points}"
+        problems.append(FieldProblem("parameters", f"{count} points", allowed + ": split it, or raise --max-points"))
         raise SweepError(problems, source)
 
     common = [override_text(str(key), value) for key, value in (raw.get("set") or {}).items()]
@@ -349,14 +384,95 @@ def sweep_from_dict(
         record=top.record,
         cli_overrides=tuple(overrides),
     )
-    _load_point_scenario(sweep, {})  # the base itself (with set/overrides) must be valid: ScenarioError
+    base = _load_point_scenario(sweep, {})  # the base itself (with set/overrides) must be valid: ScenarioError
+    problems += _column_problems(sweep, base)
+    if problems:
+        raise SweepError(problems, source)
     return sweep
 
 
-def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
-    """Load and validate a sweep file (see the module docstring)."""
+def point_count(raw: Mapping[str, Any]) -> int:
+    """The number of points of a (schema-valid) sweep mapping, computed without building them."""
+    count = 1
+    for values in (raw.get("parameters") or {}).values():
+        count *= len(values)
+    if raw.get("points") is not None:
+        count *= len(raw["points"])
+    return count
+
+
+def _key_problems(raw: Mapping[str, Any], classes) -> list[FieldProblem]:  # noqa: ANN001
+    """Every ``set``, axis and point key must name a field of the base scenario (did you mean …)."""
+    keys: list[tuple[str, str]] = [(f"set.{k}", k) for k in raw.get("set") or {}]
+    for axis, values in (raw.get("parameters") or {}).items():
+        if all(isinstance(v, Mapping) for v in values):
+            keys += [(f"parameters.{axis}[{i}]", k) for i, v in enumerate(values) for k in v]
+        else:
+            keys.append((f"parameters.{axis}", str(axis)))
+    keys += [(f"points[{i}]", k) for i, p in enumerate(raw.get("points") or []) for k in p]
+    problems, seen = [], set()
+    for where, key in keys:
+        if key.startswith(LABEL_PREFIX) or (where, key) in seen:
+            continue
+        seen.add((where, key))
+        why = override_key_problem(key, classes)
+        if why:
+            problems.append(FieldProblem(where, key, why))
+    return problems
+
+
+def summary_columns(scenario: Any, kind: str = DYNAMIC) -> list[str]:
+    """The table columns a point of ``scenario`` gives (its summary flattened), without running it.
+
+    Dynamic: the summary document of a run with no step yet (every field is present, None when
+    it does not apply); fixed condition: the result of :func:`evaluate` at the base (one
+    operating point, milliseconds).
+    """
+    if kind == FIXED:
+        from edtsim.fixed_condition import evaluate  # lazy: the fixed-condition solver
+
+        return list(flatten(evaluate(scenario)))
+    from components.registry import component_classes
+    from edtsim.analysis import SummaryAccumulator
+    from edtsim.runner import build_summary
+    from edtsim.runtypes import RunStatus
+
+    classes = component_classes()
+    signals = [f"{c}.{s}" for c, cls in classes.items() for s in cls.output_signals()]
+    analysis = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, signals=signals).summary()
+    status = RunStatus("completed", 0, 0, 0.0)
+    return list(flatten(build_summary(scenario, analysis, status, transport="inprocess", master=scenario.master, recorded=False)))
+
+
+def _column_problems(sweep: Sweep, base: Any) -> list[FieldProblem]:
+    """Every figure column and ``columns:`` entry must be a column of the table (did you mean …)."""
+    wanted = [(f"figures[{i}].x", f.x) for i, f in enumerate(sweep.figures)]
+    wanted += [(f"figures[{i}].y", y) for i, f in enumerate(sweep.figures) for y in f.ys]
+    wanted += [(f"figures[{i}].series", f.series) for i, f in enumerate(sweep.figures) if f.series]
+    wanted += [(f"columns[{i}]", c) for i, c in enumerate(sweep.columns)]
+    if not wanted:
+        return []
+    try:
+        known = [*META_COLUMNS, *sweep.keys, *summary_columns(base, sweep.kind)]
+    except EdtsimError:
+        return []  # the base point itself fails: reported when it runs
+    targeted = bool(base.target) or any(k.startswith("target.") for k in (*sweep.keys, *_set_keys(sweep)))
+    return [
+        FieldProblem(where, column, "not a column of the table (point keys, summary fields)" + did_you_mean(column, known))
+        for where, column in wanted
+        if column not in known and not (targeted and column.startswith("design_point."))
+    ]
+
+
+def _set_keys(sweep: Sweep) -> list[str]:
+    return [text.partition("=")[0] for text in sweep.overrides]
+
+
+def load_sweep(path: str | Path, overrides: Sequence[str] = (), max_points: int = DEFAULT_MAX_POINTS) -> Sweep:
+    """Load and validate a sweep file (see :func:`sweep_from_dict`)."""
     path = Path(path)
-    return sweep_from_dict(read_yaml(path), directory=path.parent, overrides=overrides, source=str(path))
+    raw = read_yaml(path)
+    return sweep_from_dict(raw, directory=path.parent, overrides=overrides, source=str(path), max_points=max_points)
 
 
 def _load_point_scenario(sweep: Sweep, point: Mapping[str, Any]):

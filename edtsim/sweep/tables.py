@@ -8,23 +8,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from edtsim.sweep.spec import OK, FigureSpec, Item, Sweep, plain
-
-
-def flatten(summary: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested summary → ``{"a.b": value}``; lists become JSON text; the scenario echo is dropped."""
-    out: dict[str, Any] = {}
-    for key, value in summary.items():
-        if not prefix and key == "scenario":
-            continue
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(flatten(value, f"{name}."))
-        elif isinstance(value, (list, tuple)):
-            out[name] = json.dumps(plain(value))
-        else:
-            out[name] = value
-    return out
+from edtsim.sweep.spec import OK, FigureSpec, Item, Sweep, flatten, plain
 
 
 def row(index: int, item: Item, result: Mapping[str, Any], cached: bool) -> dict[str, Any]:
