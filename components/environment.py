@@ -382,7 +382,9 @@ class Environment(Component):
             if top > hi:
                 problems.append(
                     FieldProblem(
-                        "orbit.initial_eccentricity" if e > 0.0 and perigee - margin <= hi else "orbit.initial_altitude",
+                        "orbit.initial_eccentricity"
+                        if e > 0.0 and perigee - margin <= hi
+                        else "orbit.initial_altitude",
                         e if e > 0.0 and perigee - margin <= hi else orbit["initial_altitude"],
                         f"the orbit ({shown}) reaches {top / 1e3:.1f} km (J2 oscillation and height reference "
                         f"included), above {hi / 1e3:g} km, the upper limit of environment.{model}",

@@ -546,7 +546,8 @@ class Tether(Component):
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
         """The operating-point solver's needs (:meth:`_check_inputs`), checked on the scenario:
         every mode the controller may command is one this anode model runs (:data:`SUPPORTED_MODES`),
-        a contactor has an ion current to emit, and the ionosphere gives n_e > 0."""
+        a contactor has an ion current to emit, the ionosphere gives n_e > 0; and the set points keep
+        the tether in its thermal operating range (:meth:`heating_problems`)."""
         tether, controller = params.get(cls.name), params.get("controller")
         if tether is None or controller is None:
             return []
@@ -562,14 +563,17 @@ class Tether(Component):
                 FieldProblem(
                     "controller.strategy",
                     controller["strategy"],
-                    f"needs mode {missing}, which tether.anode_model = {am} cannot run; with {am} use one of: {allowed}",
+                    f"needs mode {missing}, which tether.anode_model = {am} cannot run; "
+                    f"with {am} use one of: {allowed}",
                 )
             )
         if modes == {Mode.IDLE}:
             return problems
         if am in ("contactor", "bare_contactor") and not controller["ion_current"] > 0.0:
             problems.append(
-                FieldProblem("controller.ion_current", controller["ion_current"], f"must be > 0 A with anode_model = {am}")
+                FieldProblem(
+                    "controller.ion_current", controller["ion_current"], f"must be > 0 A with anode_model = {am}"
+                )
             )
         env = params.get("environment") or {}
         if env.get("ionosphere_model") == "constant" and not env.get("n_e_constant", 1.0) > 0.0:
@@ -579,11 +583,11 @@ class Tether(Component):
                 )
             )
         if "orbit" in params and not tether["superconducting"]:
-            problems.extend(cls._heating_problems(tether, controller, params["orbit"], env, modes))
+            problems.extend(cls.heating_problems(tether, controller, params["orbit"], env, modes))
         return problems
 
     @classmethod
-    def _heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001
+    def heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001
         """The thermal operating range: the ohmic heat I² R_T the set points imply, per tether, must be
         radiated (eq. 97c, ε σ π d L T⁴) below the tether's highest declared temperature
         (``initial_temperature``'s maximum): else the temperature runs away (and the thermal
@@ -624,11 +628,18 @@ class Tether(Component):
             current *= math.sqrt(2.0 * E_CHARGE * emf / M_E)
             heat[strategy] = (current**2 * resistance, f"an OML current of up to {current:.3g} A per tether")
         if modes & GENERATOR_MODES:
-            heat["generator"] = (emf**2 / (4.0 * resistance), f"up to {emf / (2.0 * resistance):.3g} A from {emf:.3g} V")
+            heat["generator"] = (
+                emf**2 / (4.0 * resistance),
+                f"up to {emf / (2.0 * resistance):.3g} A from {emf:.3g} V",
+            )
         problems = []
         for what, (q, how) in heat.items():
             if q > cooling:
-                field, value = ("controller.setpoint", setpoint) if what != "generator" else ("tether.diameter", tether["diameter"])
+                field, value = (
+                    ("controller.setpoint", setpoint)
+                    if what != "generator"
+                    else ("tether.diameter", tether["diameter"])
+                )
                 if strategy == "mixed" and what != "generator":
                     field, value = "controller.mixed_thrust_power", controller["mixed_thrust_power"]
                 if strategy == "bare_thruster":

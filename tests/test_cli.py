@@ -93,7 +93,7 @@ def test_bad_override_and_unknown_scenario(capsys):
     assert cli.main(["validate", "baseline", "--set", "tether.length"]) == cli.EXIT_BAD_INPUT
     assert "key=value" in capsys.readouterr().err
     assert cli.main(["run", "no-such-scenario", "--quiet"]) == cli.EXIT_BAD_INPUT
-    assert "known scenario names" in capsys.readouterr().err
+    assert "no library scenario of that name" in capsys.readouterr().err
 
 
 def test_validate_prints_what_would_run(capsys):

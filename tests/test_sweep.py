@@ -20,6 +20,7 @@ from edtsim.sweep import (
     execute,
     library_dir,
     load_sweep,
+    point_count,
     run_sweep,
     sweep_files,
     sweep_from_dict,
@@ -133,7 +134,7 @@ def test_two_point_sweep_on_a_local_dask_cluster_then_the_cache(tmp_path):
             "points": [
                 {"controller.ion_current": 1.0},
                 {"controller.ion_current": 2.0},
-                {"controller.strategy": "bare_thruster"},  # contactor tether: fails at run time
+                {"controller.strategy": "bare_thruster"},  # contactor tether: refused at load time
                 {"tether.bare_length_km": 50},  # > length: fails at load time, never runs
             ],
             "figures": [{"name": "power", "x": "controller.ion_current", "y": "power.mean_load_W"}],
@@ -144,8 +145,8 @@ def test_two_point_sweep_on_a_local_dask_cluster_then_the_cache(tmp_path):
     res = run_sweep(load_sweep(sweep_path), out, workers=2, progress=False)
     t = res.table
     assert list(t["status"]) == ["ok", "ok", "failed", "failed"]
-    assert res.report.ran == 3 and res.report.cached == 0 and res.report.failed == 2
-    assert "BARE_THRUSTER" in t.loc[2, "error"] and "not available" in t.loc[2, "error"]
+    assert res.report.ran == 2 and res.report.cached == 0 and res.report.failed == 2
+    assert "BARE_THRUSTER" in t.loc[2, "error"] and "cannot run" in t.loc[2, "error"]
     assert "tether.bare_length" in t.loc[3, "error"]
     # the table has the point keys and every flattened summary field
     for col in ("point", "controller.ion_current", "scenario_digest", "power.mean_load_W", "run.wall_time_s"):
@@ -156,7 +157,7 @@ def test_two_point_sweep_on_a_local_dask_cluster_then_the_cache(tmp_path):
     assert list(csv["status"]) == list(t["status"]) and (out / "power.png").stat().st_size > 0
     assert sorted(p.stem for p in (out / "cache").glob("*.json")) == sorted(t.loc[:1, "scenario_digest"])
 
-    # re-run: both finished points come from the cache; only the failed run is tried again
+    # re-run: both finished points come from the cache; nothing runs again
     calls = []
 
     def spy(kind, scenario, run_dir=None):
@@ -164,9 +165,23 @@ def test_two_point_sweep_on_a_local_dask_cluster_then_the_cache(tmp_path):
         return execute(kind, scenario, run_dir)
 
     again = run_sweep(load_sweep(sweep_path), out, serial=True, progress=False, executor=spy)
-    assert calls == [t.loc[2, "scenario_digest"]]
+    assert calls == []
     assert list(again.table["cached"]) == [True, True, False, False]
     assert list(again.table["power.mean_load_W"][:2]) == list(t["power.mean_load_W"][:2])
+
+    # a point whose run failed is not cached: the next run tries it again (and only it)
+    def fail_second(kind, scenario, run_dir=None):
+        calls.append(scenario.digest())
+        if scenario.digest() == t.loc[1, "scenario_digest"]:
+            return {"status": "failed", "summary": None, "error": "RunError: boom", "wall_time_s": 0.0}
+        return execute(kind, scenario, run_dir)
+
+    fresh = tmp_path / "fresh"
+    first = run_sweep(load_sweep(sweep_path), fresh, serial=True, progress=False, executor=fail_second)
+    assert list(first.table["status"]) == ["ok", "failed", "failed", "failed"]
+    calls.clear()
+    run_sweep(load_sweep(sweep_path), fresh, serial=True, progress=False, executor=spy)
+    assert calls == [t.loc[1, "scenario_digest"]]
 
 
 # --- sweep files ------------------------------------------------------------------------------
@@ -185,8 +200,36 @@ def test_sweep_file_problems_are_reported_at_once(tmp_path):
     text = str(info.value)
     for part in ("did you mean 'parameters'", "parameters.tether.length_km", "bad.key.path", "figures[0].y", "colour"):
         assert part in text
-    with pytest.raises(ScenarioError, match="tether.lenght_km"):  # the base with the common set must be valid
+    with pytest.raises(SweepError, match="set.tether.lenght_km.*did you mean 'length_km'"):  # checked before any point
         sweep_from_dict({"base": "base.yaml", "set": {"tether.lenght_km": 3}}, tmp_path)
+    with pytest.raises(ScenarioError, match="dt_s"):  # the base with the common set must be valid
+        sweep_from_dict({"base": "base.yaml", "set": {"dt_s": 0}}, tmp_path)
+
+
+def test_sweep_axes_columns_and_size_are_checked_before_any_point(tmp_path):
+    _write(tmp_path / "base.yaml", SHORT_BASE)
+    raw = {
+        "base": "base.yaml",
+        "parameters": {"teher.length_km": [1, 2], "orbit.substep": [1], "z": [{"label.a": 1, "durations": 5}]},
+    }
+    text = str(pytest.raises(SweepError, sweep_from_dict, raw, tmp_path).value)
+    for part in ("unknown section 'teher'; did you mean 'tether'", "did you mean 'substeps'", "parameters.z[0]"):
+        assert part in text
+    figures = [{"name": "f", "x": "tether.length_km", "y": ["power.mean_loadW", "mass.total_kg"], "series": "nope"}]
+    raw = {"base": "base.yaml", "parameters": {"tether.length_km": [5]}, "figures": figures, "columns": ["strategi"]}
+    text = str(pytest.raises(SweepError, sweep_from_dict, raw, tmp_path).value)
+    assert "figures[0].y = 'power.mean_loadW'" in text and "did you mean 'power.mean_load_W'" in text
+    assert "figures[0].series" in text and "columns[0]" in text and "did you mean 'strategy'" in text
+    assert "mass.total_kg" not in text.replace("figures[0].y = 'power", "")
+    axes = {f"label.a{i}": list(range(10)) for i in range(5)}
+    raw = {"base": "base.yaml", "parameters": axes, "points": [{"label.b": 1}, {"label.b": 2}]}
+    assert point_count(raw) == 200_000
+    with pytest.raises(SweepError, match=r"200000 points \(10 × 10 × 10 × 10 × 10 × 2\), more than the limit of 10000"):
+        sweep_from_dict(raw, tmp_path)
+    with pytest.raises(SweepError, match="more than the limit of 100"):
+        sweep_from_dict({"base": "base.yaml", "parameters": {"label.a": list(range(101))}}, tmp_path, max_points=100)
+    wide = {"base": "base.yaml", "parameters": {"label.a": list(range(101))}}
+    assert len(sweep_from_dict(wide, tmp_path).points) == 101
 
 
 def test_zipped_axes_labels_and_dates():

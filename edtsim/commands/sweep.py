@@ -36,7 +36,10 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="DIR", help="output directory (default: runs/sweep-<name>/)")
     p.add_argument("--list", action="store_true", help="print the points and exit")
     p.add_argument(
-        "--max-points", type=int, default=10_000, metavar="N", help="refuse a sweep of more points (default 10000)"
+        "--max-points",
+        type=int,
+        metavar="N",
+        help="refuse a sweep of more points (default 10000, counted before any runs)",
     )
     add_dask_arguments(
         p, "points", "override applied to every point, after the sweep's own (e.g. duration_days=0.1); repeatable"
@@ -45,10 +48,18 @@ def register(subparsers) -> None:
 
 
 def main(args) -> int:
-    from edtsim.sweep import format_table, load_sweep, print_columns, run_sweep  # lazy: CLI start-up (edtsim --help)
+    from edtsim.sweep import (
+        DEFAULT_MAX_POINTS,
+        format_table,
+        load_sweep,
+        print_columns,
+        run_sweep,
+    )  # lazy: CLI start-up
 
     if bad_workers(args):
         return EXIT_BAD_INPUT
+    if args.max_points is None:
+        args.max_points = DEFAULT_MAX_POINTS
     if args.max_points < 1:
         print(f"edtsim sweep: --max-points {args.max_points}: must be ≥ 1", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -27,12 +27,12 @@ def register(subparsers) -> None:
 
 def main(args) -> int:
     from edtsim.scenario import describe_page, find_scenario, load_scenario  # lazy: CLI start-up (edtsim --help)
+    from edtsim.scenario.model import model_notes  # lazy: CLI start-up (edtsim --help)
 
     if args.describe:
         print(describe_page(), end="")
         return 0
     if args.scenario is None:
-
         print("edtsim validate: give a SCENARIO (or --describe)")
         return EXIT_BAD_INPUT
     path = find_scenario(args.scenario)
@@ -47,4 +47,6 @@ def main(args) -> int:
     print(f"  master    {scenario.master}")
     print(f"  record    {scenario.record}")
     print(f"  digest    {scenario.digest()[:16]}")
+    for note in model_notes(scenario):
+        print(f"  note      {note}")
     return 0

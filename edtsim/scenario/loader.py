@@ -30,11 +30,8 @@ import yaml
 
 from components.contract import Component, FieldProblem
 from edtsim.scenario.model import Scenario, ScenarioError, scenario_from_dict
-from edtsim.scenario.yamltext import decode_utf8, parse_yaml_text
+from edtsim.scenario.yamltext import MAX_FILE_BYTES, decode_utf8, parse_yaml_text
 from edtsim.units import did_you_mean
-
-#: largest input file read (scenario and sweep files are a few kB)
-MAX_FILE_BYTES = 1 << 20
 
 
 def _file_problem(path: Path, allowed: str) -> ScenarioError:

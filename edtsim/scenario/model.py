@@ -452,7 +452,7 @@ def _range_text(sig: Signal) -> str:
         return f" [{sig.unit}]" if sig.unit else ""
     lo = "-inf" if sig.min is None else f"{sig.min:g}"
     hi = "inf" if sig.max is None else f"{sig.max:g}"
-    return f" in [{lo}, {hi}] {sig.unit}".rstrip()
+    return f" in [{lo}, {hi}] {sig.unit if sig.unit != '1' else ''}".rstrip()
 
 
 def scenario_from_dict(
@@ -571,7 +571,8 @@ def scenario_from_dict(
 
     # --- what the models can run: each component's scenario-wide rules (components/) ---
     if not problems and top is not None:
-        problems.extend(_model_problems(classes, resolved_params, spelled, RunContext(float(duration_s), float(top.dt_s))))
+        run = RunContext(float(duration_s), float(top.dt_s))
+        problems.extend(_model_problems(classes, resolved_params, spelled, run))
 
     if problems:
         raise ScenarioError(problems, source)

@@ -9,6 +9,8 @@ from typing import Any
 
 import yaml
 
+#: largest input file read (scenario and sweep files are a few kB)
+MAX_FILE_BYTES = 1 << 20
 #: deepest nesting of mappings and lists
 MAX_DEPTH = 32
 #: most aliases (``*name``) in one file
@@ -42,10 +44,14 @@ class LimitedLoader(yaml.SafeLoader):
         if self.check_event(yaml.AliasEvent):
             self._aliases += 1
             if self._aliases > MAX_ALIASES:
-                raise InputLimitError(problem=f"more than {MAX_ALIASES} aliases", problem_mark=self.peek_event().start_mark)
+                raise InputLimitError(
+                    problem=f"more than {MAX_ALIASES} aliases", problem_mark=self.peek_event().start_mark
+                )
         self._depth += 1
         if self._depth > MAX_DEPTH:
-            raise InputLimitError(problem=f"nested deeper than {MAX_DEPTH} levels", problem_mark=self.peek_event().start_mark)
+            raise InputLimitError(
+                problem=f"nested deeper than {MAX_DEPTH} levels", problem_mark=self.peek_event().start_mark
+            )
         try:
             return super().compose_node(parent, index)
         finally:
@@ -61,7 +67,9 @@ class LimitedLoader(yaml.SafeLoader):
         for key_node, _ in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 raise yaml.constructor.ConstructorError(
-                    None, None, "a mapping key must be a plain value (text or number), not a list or mapping",
+                    None,
+                    None,
+                    "a mapping key must be a plain value (text or number), not a list or mapping",
                     key_node.start_mark,
                 )
             key = self.construct_object(key_node, deep=deep)
@@ -104,7 +112,9 @@ def _check_expanded_size(root: yaml.Node | None) -> None:
         else:
             total = 1
         if total > MAX_NODES:
-            raise InputLimitError(problem=f"more than {MAX_NODES} values once aliases are expanded", problem_mark=node.start_mark)
+            raise InputLimitError(
+                problem=f"more than {MAX_NODES} values once aliases are expanded", problem_mark=node.start_mark
+            )
         sizes[id(node)] = total
         return total
 
@@ -134,5 +144,3 @@ def decode_utf8(data: bytes) -> tuple[str | None, str | None]:
         line = data[: exc.start].count(b"\n") + 1
         byte = data[exc.start : exc.start + 1].hex()
         return None, f"is not UTF-8 text: byte 0x{byte} at byte offset {exc.start} (line {line}); save it as UTF-8"
-
-

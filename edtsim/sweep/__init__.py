@@ -65,6 +65,7 @@ from edtsim.sweep.cache import cache_path, read_cache, write_cache
 from edtsim.sweep.execution import RunReport, default_workers, execute, local_cluster, run_items
 from edtsim.sweep.run import STUDY_COLUMNS, SweepResult, default_sweep_out, run_studies, run_sweep
 from edtsim.sweep.spec import (
+    DEFAULT_MAX_POINTS,
     DYNAMIC,
     FAILED,
     FIXED,
@@ -80,6 +81,8 @@ from edtsim.sweep.spec import (
     library_items,
     load_sweep,
     override_text,
+    point_count,
+    summary_columns,
     sweep_files,
     sweep_from_dict,
     sweep_items,
@@ -87,6 +90,7 @@ from edtsim.sweep.spec import (
 from edtsim.sweep.tables import flatten, format_table, plot_figures, print_columns, write_table
 
 __all__ = [
+    "DEFAULT_MAX_POINTS",
     "DYNAMIC",
     "FAILED",
     "FIXED",
@@ -113,6 +117,7 @@ __all__ = [
     "local_cluster",
     "override_text",
     "plot_figures",
+    "point_count",
     "print_columns",
     "read_cache",
     "run_items",
@@ -120,6 +125,7 @@ __all__ = [
     "run_sweep",
     "sweep_files",
     "sweep_from_dict",
+    "summary_columns",
     "sweep_items",
     "write_cache",
     "write_table",

@@ -359,6 +359,7 @@ def sweep_from_dict(
         sizes += [str(len(raw["points"]))] if raw.get("points") is not None else []
         allowed = f"the sweep has {count} points ({' × '.join(sizes)}), more than the limit of {max_points}"
         problems.append(FieldProblem("parameters", f"{count} points", allowed + ": split it, or raise --max-points"))
+    if problems:  # the points are not built, the base is not loaded with unknown keys
         raise SweepError(problems, source)
 
     common = [override_text(str(key), value) for key, value in (raw.get("set") or {}).items()]
@@ -385,7 +386,7 @@ def sweep_from_dict(
         cli_overrides=tuple(overrides),
     )
     base = _load_point_scenario(sweep, {})  # the base itself (with set/overrides) must be valid: ScenarioError
-    problems += _column_problems(sweep, base)
+    problems = _column_problems(sweep, base)
     if problems:
         raise SweepError(problems, source)
     return sweep
@@ -441,7 +442,11 @@ def summary_columns(scenario: Any, kind: str = DYNAMIC) -> list[str]:
     signals = [f"{c}.{s}" for c, cls in classes.items() for s in cls.output_signals()]
     analysis = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, signals=signals).summary()
     status = RunStatus("completed", 0, 0, 0.0)
-    return list(flatten(build_summary(scenario, analysis, status, transport="inprocess", master=scenario.master, recorded=False)))
+    return list(
+        flatten(
+            build_summary(scenario, analysis, status, transport="inprocess", master=scenario.master, recorded=False)
+        )
+    )
 
 
 def _column_problems(sweep: Sweep, base: Any) -> list[FieldProblem]:
@@ -458,7 +463,9 @@ def _column_problems(sweep: Sweep, base: Any) -> list[FieldProblem]:
         return []  # the base point itself fails: reported when it runs
     targeted = bool(base.target) or any(k.startswith("target.") for k in (*sweep.keys, *_set_keys(sweep)))
     return [
-        FieldProblem(where, column, "not a column of the table (point keys, summary fields)" + did_you_mean(column, known))
+        FieldProblem(
+            where, column, "not a column of the table (point keys, summary fields)" + did_you_mean(column, known)
+        )
         for where, column in wanted
         if column not in known and not (targeted and column.startswith("design_point."))
     ]

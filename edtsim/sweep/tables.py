@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from edtsim.sweep.spec import OK, FigureSpec, Item, Sweep, flatten, plain
+from edtsim.sweep.spec import OK, FigureSpec, Item, Sweep, flatten
 
 
 def row(index: int, item: Item, result: Mapping[str, Any], cached: bool) -> dict[str, Any]:
