@@ -335,6 +335,8 @@ def _sweep_cases() -> list[Case]:
         ),
         "no-base": ("name: sw\nparameters: {tether.length_km: [1]}\n", "base", "required"),
         "bad-base": ("name: sw\nbase: nowhere\n", "base"),
+        "long-base": ("name: sw\nbase: " + "b" * 300 + "\n", "base", "not a usable path"),
+        "list-base": ("name: sw\nbase: [1, 2]\n", "base"),
         "unknown-field": (_SWEEP + "paramters: {tether.length_km: [1]}\n", "paramters", "did you mean"),
         "axis-not-list": (_SWEEP + "parameters: {tether.length_km: 5}\n", "parameters.tether.length_km"),
         "axis-empty": (_SWEEP + "parameters: {tether.length_km: []}\n", "parameters.tether.length_km"),

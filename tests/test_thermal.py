@@ -110,3 +110,20 @@ def test_zero_dt_and_instability_guard():
     assert integrate_temperature(200.0, 0.0, PROPS, env()) == 200.0
     with pytest.raises(ValueError, match="temperature"):
         integrate_temperature(200.0, 60.0, PROPS, env(), ohmic=-1e9)
+
+
+def test_fast_heating_is_integrated_with_adaptive_sub_steps():
+    """A light tether with a large ohmic heat: the fixed sub-steps (half the radiative time constant
+    at the start temperature) would overshoot; the step is redone with sub-steps chosen from the
+    current temperature and relaxes to the radiative equilibrium instead of diverging."""
+    light = ThermalProperties(mass=COND.mass_single * 82.6 / 2700.0, diameter=2e-3, length=20e3)
+    e = env(sunlit=False)
+    q = 2.0e5
+    t_eq = equilibrium_temperature(light, e, q)
+    # one fixed RK4 sub-step from 200 K would jump past the equilibrium (the old result: 180 K after 10 s)
+    h = min(10.0, 0.5 * thermal_time_constant(200.0, light))
+    assert 200.0 + h * temperature_rate(200.0, light, e, q) > t_eq
+    ref = solve_ivp(lambda _, y: [temperature_rate(y[0], light, e, q)], (0.0, 10.0), [200.0], rtol=1e-10, atol=1e-8)
+    assert integrate_temperature(200.0, 10.0, light, e, ohmic=q) == pytest.approx(ref.y[0, -1], rel=1e-4)
+    t = integrate_temperature(200.0, 600.0, light, e, ohmic=q)
+    assert math.isfinite(t) and t == pytest.approx(t_eq, rel=1e-6)

@@ -212,8 +212,7 @@ def integrate_temperature(
         q = const_ohm if const_ohm is not None else ohmic(t)
         return (q_ext + q - k_rad * t * t * t * t) / cap
 
-    def rk4(t: float, h: float) -> float:
-        k1 = rate(t)
+    def rk4(t: float, h: float, k1: float) -> float:
         k2 = rate(t + 0.5 * h * k1)
         k3 = rate(t + 0.5 * h * k2)
         k4 = rate(t + h * k3)
@@ -224,15 +223,16 @@ def integrate_temperature(
     h = dt / n
     t = float(temperature)
     for _ in range(n):
-        t_next = rk4(t, h)
-        if not (t_next > 0.0 and math.isfinite(t_next) and abs(t_next - t) <= _MAX_RELATIVE_CHANGE * t):
+        k1 = rate(t)
+        t_next = rk4(t, h, k1) if abs(h * k1) <= _MAX_RELATIVE_CHANGE * t else math.nan
+        if not (t_next > 0.0 and math.isfinite(t_next)):
             return _integrate_adaptive(float(temperature), dt, rate, props, max_substep, rk4)
         t = t_next
     return t
 
 
-#: largest relative temperature change of one fixed sub-step before the step is redone adaptively
-_MAX_RELATIVE_CHANGE = 0.5
+#: largest relative temperature change h·dT/dt of one fixed sub-step before the step is redone adaptively
+_MAX_RELATIVE_CHANGE = 0.25
 
 
 def _integrate_adaptive(temperature, dt, rate, props, max_substep, rk4) -> float:  # noqa: ANN001
@@ -242,10 +242,11 @@ def _integrate_adaptive(temperature, dt, rate, props, max_substep, rk4) -> float
     sub-steps of :func:`integrate_temperature` go unstable."""
     t, left = temperature, dt
     while left > 1e-12 * dt:
-        h = min(left, max_substep, 0.5 * thermal_time_constant(t, props), 0.1 * t / max(abs(rate(t)), 1e-300))
+        k1 = rate(t)
+        h = min(left, max_substep, 0.5 * thermal_time_constant(t, props), 0.1 * t / max(abs(k1), 1e-300))
         if h < min(left, 1e-9 * dt):
             raise ValueError(f"tether temperature {t} K: thermal step unstable or inputs unphysical")
-        t_next = rk4(t, h)
+        t_next = rk4(t, h, k1)
         if not t_next > 0.0 or not math.isfinite(t_next):
             raise ValueError(f"tether temperature became {t_next} K: thermal step unstable or inputs unphysical")
         t, left = t_next, left - h

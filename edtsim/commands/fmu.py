@@ -26,7 +26,7 @@ SSP_DESCRIPTION = """Write an SSP 1.0 package: SystemStructure.ssd (the five FMU
 the scenario's parameter values as a parameter binding, units, default experiment) and the
 FMUs under resources/.  The inputs every component is initialised with at t0 are bound too
 (a second parameter set), so that an importer starts the system consistently.  SCENARIO
-is a path or a name in scenarios/ (default: baseline).  fmpy runs the package with
+is a path or a library name (default: baseline).  fmpy runs the package with
 edtsim.transports.fmu.simulate_ssp_with_fmpy (docs/fmu.md says why plain
 fmpy.ssp.simulation.simulate_ssp cannot start it)."""
 

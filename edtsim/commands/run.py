@@ -17,7 +17,7 @@ from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
 DESCRIPTION = """Run a scenario (default: the thesis baseline, scenarios/baseline.yaml) and write
 OUT/scenario.yaml (canonical), OUT/run.mcap (ROS 2 MCAP recording of every output at every
 step) and OUT/summary.json.  OUT defaults to runs/<scenario-name>-<UTC timestamp>/.
-SCENARIO is a path or a name in scenarios/ or scenarios/examples/.
+SCENARIO is a path (relative to the current folder) or a library name (`edtsim scenarios`).
 
 --bag also writes OUT/metadata.yaml (rosbag2 metadata version 9), so that OUT is a rosbag2
 bag that `ros2 bag info OUT` / `ros2 bag play OUT` accept.  --replay RUN.mcap --replace NAME

@@ -131,9 +131,13 @@ class Sweep:
 
 
 def _base_path(base: Any, directory: Path) -> Path:
-    candidate = (directory / str(base)).resolve()
-    if candidate.is_file():
-        return candidate
+    """The base: a path relative to the sweep file, else a path or library name (:func:`find_scenario`)."""
+    try:
+        candidate = (directory / str(base)).resolve()
+        if candidate.is_file():
+            return candidate
+    except (OSError, ValueError):
+        pass  # not a usable path here: find_scenario says why
     return find_scenario(str(base))
 
 
