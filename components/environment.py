@@ -52,7 +52,6 @@ from components.models import sun
 from components.models.atmosphere import (
     MSIS_ALTITUDE_LIMITS,
     MSIS_VERSIONS,
-    T_EX_MAX,
     THESIS_ALTITUDE_LIMITS,
     MSISAtmosphere,
     exospheric_temperature,
@@ -406,22 +405,28 @@ class Environment(Component):
 
     @classmethod
     def densest(cls, altitude: float) -> float:
-        """An upper estimate of the air density (kg/m³) at ``altitude``: eq. 103a at T_ex = :data:`T_EX_MAX`."""
-        return thesis_density(max(altitude, THESIS_ALTITUDE_LIMITS[0]), T_EX_MAX)
+        """The thesis air at its densest (kg/m³) at ``altitude``: eq. 103a at the largest T_ex of eq. 103b
+        (HRANG = 0); an estimate of the densest air the run meets (NRLMSIS at high solar activity can exceed it)."""
+        return thesis_density(max(altitude, THESIS_ALTITUDE_LIMITS[0]), exospheric_temperature(0.0))
 
     @classmethod
-    def reentry_time(cls, params, orbit) -> float:  # noqa: ANN001
-        """Estimated time (s) for drag to bring the perigee to :meth:`floor_altitude` (inf: never)."""
+    def reentry_time(cls, scenario) -> float:  # noqa: ANN001 - every component's parameters
+        """Earliest time (s) drag can bring the perigee to :meth:`floor_altitude` (inf: never): the
+        air at its densest (:meth:`densest`) and the tether's largest electrodynamic drag
+        (:meth:`Tether.em_drag_bound`)."""
         from components.orbit import Orbit
+        from components.tether import Tether
 
-        return Orbit.drag_decay_time(orbit, cls.densest, cls.floor_altitude(params))
+        em = Tether.em_drag_bound(scenario)
+        return Orbit.drag_decay_time(scenario["orbit"], cls.densest, cls.floor_altitude(scenario[cls.name]), em)
 
     @classmethod
-    def lowest_reach(cls, params, orbit, run) -> tuple[float, float]:  # noqa: ANN001
-        """(lowest altitude m, densest air kg/m³ there) the run can reach: the floor if re-entry is expected."""
+    def lowest_reach(cls, scenario, run) -> tuple[float, float]:  # noqa: ANN001
+        """(lowest altitude m, densest air kg/m³ there) the run can reach: the floor if re-entry is possible."""
         from components.orbit import Orbit
 
-        if cls.reentry_time(params, orbit) < run.duration_s:
+        params, orbit = scenario[cls.name], scenario["orbit"]
+        if cls.reentry_time(scenario) < run.duration_s:
             lowest = cls.floor_altitude(params)
         else:
             lowest = Orbit.altitude_span(orbit)[0] - Orbit.radial_margin(orbit)
@@ -429,18 +434,20 @@ class Environment(Component):
 
     @classmethod
     def scenario_notes(cls, params, run) -> list[str]:  # noqa: ANN001 - see Component
-        """The estimated re-entry (:meth:`Orbit.drag_decay_time` with the thesis atmosphere at its
-        densest, T_ex = :data:`T_EX_MAX`) when it falls inside the run."""
+        """The earliest possible re-entry (:meth:`reentry_time`: :meth:`Orbit.drag_decay_time` with the
+        thesis atmosphere at its densest (:meth:`densest`) and the tether's largest
+        electrodynamic drag) when it falls inside the run."""
         env, orbit = params.get(cls.name), params.get("orbit")
         if env is None or orbit is None:
             return []
         floor = cls.floor_altitude(env)
-        t = cls.reentry_time(env, orbit)
+        t = cls.reentry_time(params)
         if t >= run.duration_s:
             return []
         return [
-            f"air drag should bring the perigee down to {floor / 1e3:g} km (the models' floor) after about "
-            f"{t / 86400.0:.3g} days (estimate): the run then ends with the re-entry"
+            f"drag may bring the perigee down to {floor / 1e3:g} km (the models' floor) as early as "
+            f"{t / 86400.0:.3g} days (the thesis air at its densest, the largest electrodynamic drag): the run then "
+            "ends with the re-entry"
         ]
 
     # --- parameters -----------------------------------------------------------------------

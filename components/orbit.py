@@ -268,7 +268,7 @@ class Orbit(Component):
             return []
         from components.environment import Environment  # the environment owns the density models
 
-        lowest, rho = Environment.lowest_reach(env, orbit, run)
+        lowest, rho = Environment.lowest_reach(params, run)
         lam = rho * math.sqrt(MU_EARTH / (R_EARTH + lowest)) * orbit["drag_coefficient"] * orbit["drag_area"]
         lam /= orbit["vehicle_mass"]
         h = run.dt_s / orbit["substeps"]
@@ -286,19 +286,26 @@ class Orbit(Component):
         ]
 
     @classmethod
-    def drag_decay_time(cls, params, density, floor: float, steps: int = 200) -> float:  # noqa: ANN001
-        """Estimated time (s) for the air drag of eq. 128 to lower the perigee to ``floor`` (m):
-        ∫ dh / |dh/dt| with the circular decay rate dh/dt = −ρ(h) C_d A/M √(μ (R_E + h)) at the
-        perigee (conservative for an eccentric orbit); ``density(h)`` in kg/m³; inf without drag."""
-        ballistic = params["drag_coefficient"] * params["drag_area"] / params["vehicle_mass"]
+    def drag_decay_time(cls, params, density, floor: float, em_drag=None, steps: int = 200) -> float:  # noqa: ANN001
+        """Estimated time (s) for drag to lower the perigee to ``floor`` (m): ∫ dh / |dh/dt| with the
+        circular decay rate dh/dt = −2 √(a³/μ) (½ ρ(h) v² C_d A + F_em(h))/M at the perigee (faster
+        than an eccentric orbit decays); ``density(h)`` in kg/m³ (eq. 128), ``em_drag(h)`` an
+        electrodynamic drag in N (eq. 124) or None; inf without drag."""
+        ballistic = params["drag_coefficient"] * params["drag_area"] if params["enable_drag"] else 0.0
+        em = em_drag if em_drag is not None and params["enable_em_force"] else None
         start = cls.altitude_span(params)[0]
-        if not params["enable_drag"] or ballistic <= 0.0 or start <= floor:
-            return math.inf if start > floor else 0.0
+        if start <= floor:
+            return 0.0
+        if ballistic <= 0.0 and em is None:
+            return math.inf
         dh = (start - floor) / steps
         total = 0.0
         for k in range(steps):
             h = start - (k + 0.5) * dh
-            total += dh / (density(h) * ballistic * math.sqrt(MU_EARTH * (R_EARTH + h)))
+            a = R_EARTH + h
+            force = 0.5 * density(h) * (MU_EARTH / a) * ballistic + (em(h) if em is not None else 0.0)
+            rate = 2.0 * math.sqrt(a**3 / MU_EARTH) * force / params["vehicle_mass"]
+            total += dh / rate if rate > 0.0 else math.inf
         return total
 
     # ----------------------------------------------------------------------------------

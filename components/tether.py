@@ -31,7 +31,8 @@ Each macro step (docs/design.md, "Step semantics"):
 
    A mode the anode model cannot run (a contactor-thruster mode on a bare tether, a bare
    thruster on a contactor tether; the thesis rejects bare + contactor thrusting) is a
-   :class:`~components.contract.StepError`.  A physically valid absence of an operating point
+   :class:`~components.contract.StepError`; a scenario that would command one is refused before
+   its first step (:meth:`Tether.scenario_problems`).  A physically valid absence of an operating point
    (V_ind too low) is not an error: the current is 0 and ``has_operating_point`` is False.
 
 Sign conventions: ``current`` is the magnitude of the circuit current (load/cathode current,
@@ -585,6 +586,35 @@ class Tether(Component):
         if "orbit" in params and not tether["superconducting"]:
             problems.extend(cls.heating_problems(tether, controller, params["orbit"], env, modes))
         return problems
+
+    @classmethod
+    def em_drag_bound(cls, params):  # noqa: ANN001, ANN206 - every component's parameters; h → N or None
+        """The largest electrodynamic drag (N) of a generator at altitude h (m), for the re-entry
+        estimate: F = I L B with the EMF V = v B L (v the circular speed plus the co-rotation, B =
+        :data:`B_SURFACE_MAX` (R_E/r)³), I at most V/2R_T (the maximum-power point; V/R_T for a bare
+        anode) at the initial temperature, R_T of the N parallel tethers (eq. 85); None without a
+        generator mode or a resistance (superconducting: the drag is not bounded this way)."""
+        tether, controller = params.get(cls.name), params.get("controller")
+        if tether is None or controller is None or tether["superconducting"]:
+            return None
+        from components.controller import Controller
+
+        if not Controller.modes_of(controller) & GENERATOR_MODES:
+            return None
+        cond = conductor_of(tether)
+        t0 = tether["initial_temperature"]
+        resistance = cond.resistance(t0) * (2.0 if tether["anode_model"] == "contactor" else 1.0)
+        length = cond.length(t0)
+        if not resistance > 0.0:
+            return None
+
+        def drag(h: float) -> float:
+            r = R_EARTH + h
+            b = B_SURFACE_MAX * (R_EARTH / r) ** 3
+            speed = math.sqrt(MU_EARTH / r) + OMEGA_EARTH_SIDEREAL * r
+            return speed * b * length / resistance * length * b
+
+        return drag
 
     @classmethod
     def heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001

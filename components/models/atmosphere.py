@@ -33,8 +33,6 @@ from components.models.errors import ModelRangeError
 MSIS_ALTITUDE_LIMITS = (0.0, 1000e3)
 #: altitude range (m) of the thesis atmosphere, eq. 103a (its floor is 70 km; no ceiling)
 THESIS_ALTITUDE_LIMITS = (70e3, math.inf)
-#: largest exospheric temperature of eq. 103b, T_ex = 1100 (1 + 0.12) K (the densest thermosphere)
-T_EX_MAX = 1100.0 * 1.12
 MSIS_VERSIONS = ("2.1", "2.0", "0")
 
 
