@@ -507,8 +507,8 @@ def load_summary(path: str | Path) -> dict[str, Any]:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError as exc:
         raise an.AnalysisError(f"--summary {p}: no such file (give the summary.json of an 'edtsim run')") from exc
-    except (OSError, json.JSONDecodeError) as exc:
-        raise an.AnalysisError(f"--summary {p}: cannot read it as JSON: {exc}") from exc
+    except (OSError, ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError, too deep
+        raise an.AnalysisError(f"--summary {p}: cannot read it as UTF-8 JSON: {exc}") from exc
     if not isinstance(doc, dict):
         raise an.AnalysisError(f"--summary {p}: must be a JSON object (an 'edtsim run' summary.json)")
     return doc

@@ -311,7 +311,19 @@ def _flag_cases() -> list[Case]:
         "ssp-no-such": (["export-ssp", "no-such-scenario", "--out", "{dir}/out/x.ssp"], "no library scenario"),
         "ssp-bad-set": (["export-ssp", "short", "--set", "dt_s=0", "--out", "{dir}/out/x.ssp"], "dt_s"),
     }
-    return [Case(f"flag-{k}", argv, {}, tuple(expect)) for k, (argv, *expect) in flags.items()]
+    cases = [Case(f"flag-{k}", argv, {}, tuple(expect)) for k, (argv, *expect) in flags.items()]
+    summaries = {  # the summary.json that `analyze power-systems --summary` reads
+        "latin1": '{"power": {"delivered_W": 1, "note": "é"}}'.encode("latin-1"),
+        "utf16": b"\xff\xfe" + '{"power": {}}'.encode("utf-16-le"),
+        "not-json": b"power: 1\n",
+        "deep": b"[" * 100000 + b"]" * 100000,
+        "list": b"[1, 2]",
+        "empty": b"",
+    }
+    for k, data in summaries.items():
+        argv = ["analyze", "power-systems", "--summary", "{dir}/summary.json", "--out", "{dir}/out", "--no-plots"]
+        cases.append(Case(f"flag-analyze-summary-{k}", argv, {"summary.json": data}, ("--summary",)))
+    return cases
 
 
 # --- sweep files --------------------------------------------------------------------------------
