@@ -260,12 +260,15 @@ class Orbit(Component):
 
     @classmethod
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
-        """RK4 stability under drag: the RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the
+        """:meth:`_em_step_problems`, and RK4 stability under drag: the RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the
         rate of the drag's velocity relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the
         run can reach (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
         orbit, env = params.get(cls.name), params.get("environment")
-        if orbit is None or env is None or not orbit["enable_drag"]:
+        if orbit is None or env is None:
             return []
+        problems = cls._em_step_problems(params, run)
+        if not orbit["enable_drag"]:
+            return problems
         from components.environment import Environment  # the environment owns the density models
 
         lowest, rho = Environment.lowest_reach(params, run)
@@ -273,15 +276,47 @@ class Orbit(Component):
         lam /= orbit["vehicle_mass"]
         h = run.dt_s / orbit["substeps"]
         if h * lam <= 1.0:
-            return []
+            return problems
         need = math.ceil(run.dt_s * lam)
         return [
+            *problems,
             FieldProblem(
                 "orbit.substeps",
                 orbit["substeps"],
                 f"the RK4 step dt/substeps = {h:.3g} s is unstable under the drag at {lowest / 1e3:.0f} km "
                 f"(relaxation time {1.0 / lam:.3g} s for this mass and area): use substeps ≥ {need} or a smaller dt_s"
                 + (" (beyond the 10000 allowed: raise orbit.vehicle_mass or lower dt_s)" if need > 10000 else ""),
+            )
+        ]
+
+    #: largest speed change by the electrodynamic force over one macro step, as a fraction of the orbital speed
+    EM_STEP_FRACTION = 0.01
+
+    @classmethod
+    def _em_step_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001
+        """The electrodynamic force is held constant in eci over each macro step (zero-order hold):
+        the speed change it gives in one step, F dt/M with F the tether's largest force
+        (:meth:`Tether.em_force_bound`), must stay below :data:`EM_STEP_FRACTION` of the orbital speed."""
+        orbit = params[cls.name]
+        if not orbit["enable_em_force"]:
+            return []
+        from components.tether import Tether  # the tether bounds its force
+
+        force = Tether.em_force_bound(params)
+        if not force:
+            return []
+        speed = math.sqrt(MU_EARTH / (R_EARTH + cls.altitude_span(orbit)[0]))
+        dv = force * run.dt_s / orbit["vehicle_mass"]
+        if dv <= cls.EM_STEP_FRACTION * speed:
+            return []
+        mass = force * run.dt_s / (cls.EM_STEP_FRACTION * speed)
+        return [
+            FieldProblem(
+                "orbit.vehicle_mass",
+                orbit["vehicle_mass"],
+                f"the tether's electrodynamic force of up to {force:.3g} N, held over each {run.dt_s:g} s step, "
+                f"changes the speed by up to {dv:.3g} m/s per step, more than {cls.EM_STEP_FRACTION:.0%} of the "
+                f"orbital speed: raise vehicle_mass to ≥ {mass:.3g} kg or lower dt_s",
             )
         ]
 

@@ -617,6 +617,42 @@ class Tether(Component):
         return drag
 
     @classmethod
+    def em_force_bound(cls, params) -> float | None:  # noqa: ANN001 - every component's parameters
+        """The largest electrodynamic force |F| = I L B (N, eq. 124) at the initial perigee, for the
+        orbit's step rule: a generator's :meth:`em_drag_bound`; thruster_current I L B_max,
+        thruster_thrust F, thruster_voltage and thruster_power / mixed with I ≤ V_PS/R_T and
+        I ≤ √(P/R_T) (R_T of the parallel tethers at the initial temperature), a capped bare
+        thruster its cap; None when it is not bounded this way (superconducting, uncapped bare thruster)."""
+        tether, controller, orbit = params.get(cls.name), params.get("controller"), params.get("orbit")
+        if tether is None or controller is None or orbit is None:
+            return None
+        from components.orbit import Orbit
+
+        perigee = Orbit.altitude_span(orbit)[0]
+        cond = conductor_of(tether)
+        t0 = tether["initial_temperature"]
+        length, resistance = cond.length(t0), cond.resistance(t0)
+        b_max = B_SURFACE_MAX * (R_EARTH / (R_EARTH + perigee)) ** 3
+        strategy, setpoint = controller["strategy"], controller["setpoint"]
+        forces = []
+        drag = cls.em_drag_bound(params)
+        if drag is not None:
+            forces.append(drag(perigee))
+        if strategy == "thruster_current":
+            forces.append(setpoint * length * b_max)
+        elif strategy == "thruster_thrust":
+            forces.append(setpoint)
+        elif strategy == "bare_thruster" and controller["thrust_cap"] > 0.0:
+            forces.append(controller["thrust_cap"])
+        elif strategy in ("thruster_voltage", "thruster_power", "mixed") and resistance > 0.0:
+            power = controller["mixed_thrust_power"] if strategy == "mixed" else setpoint
+            current = setpoint / resistance if strategy == "thruster_voltage" else math.sqrt(power / resistance)
+            forces.append(current * length * b_max)
+        elif strategy not in ("max_power", "limited", "idle"):
+            return None
+        return max(forces, default=0.0)
+
+    @classmethod
     def heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001
         """The thermal operating range: the ohmic heat I² R_T the set points imply, per tether, must be
         radiated (eq. 97c, ε σ π d L T⁴) below the tether's highest declared temperature
