@@ -260,9 +260,10 @@ class Orbit(Component):
 
     @classmethod
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
-        """:meth:`_em_step_problems`, and RK4 stability under drag: the RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the
-        rate of the drag's velocity relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the
-        run can reach (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
+        """The electrodynamic step rule (:meth:`_em_step_problems`) and RK4 stability under drag: the
+        RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the rate of the drag's velocity
+        relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the run can reach
+        (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
         orbit, env = params.get(cls.name), params.get("environment")
         if orbit is None or env is None:
             return []
