@@ -260,14 +260,14 @@ class Orbit(Component):
 
     @classmethod
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
-        """The electrodynamic step rule (:meth:`_em_step_problems`) and RK4 stability under drag: the
+        """The electrodynamic step rule (:meth:`em_step_problems`) and RK4 stability under drag: the
         RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the rate of the drag's velocity
         relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the run can reach
         (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
         orbit, env = params.get(cls.name), params.get("environment")
         if orbit is None or env is None:
             return []
-        problems = cls._em_step_problems(params, run)
+        problems = cls.em_step_problems(params, run)
         if not orbit["enable_drag"]:
             return problems
         from components.environment import Environment  # the environment owns the density models
@@ -294,7 +294,7 @@ class Orbit(Component):
     EM_STEP_FRACTION = 0.01
 
     @classmethod
-    def _em_step_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001
+    def em_step_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001
         """The electrodynamic force is held constant in eci over each macro step (zero-order hold):
         the speed change it gives in one step, F dt/M with F the tether's largest force
         (:meth:`Tether.em_force_bound`), must stay below :data:`EM_STEP_FRACTION` of the orbital speed."""

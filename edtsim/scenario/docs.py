@@ -218,6 +218,7 @@ def describe_rules(classes: Mapping[str, type[Component]] | None = None) -> str:
     for comp, cls in classes.items():
         for hook, what in (
             ("scenario_problems", "refusals"),
+            ("em_step_problems", "refusals"),
             ("heating_problems", "refusals"),
             ("scenario_notes", "notes"),
         ):
