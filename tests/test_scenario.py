@@ -368,3 +368,19 @@ def test_example_scenarios_are_valid():
 def test_docs_scenarios_md_is_generated():
     doc = (REPO / "docs" / "scenarios.md").read_text()
     assert doc == describe_page(), "regenerate with: edtsim validate --describe > docs/scenarios.md"
+
+
+def test_scenarios_command_lists_the_library(tmp_path, monkeypatch, capsys):
+    from edtsim import cli
+
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["scenarios"]) == 0
+    rows = dict(line.split(None, 1) for line in capsys.readouterr().out.splitlines())
+    assert {"baseline", "examples/short", "thesis/contactor-1A-max"} <= set(rows)
+    assert not any(name.startswith(("thesis/sweeps/", "thesis/fixed/")) for name in rows)
+    assert rows["examples/short"].startswith("Baseline tether and orbit for 2.4 hours")
+    assert cli.main(["scenarios", "thesis/bare-thruster-*"]) == 0
+    names = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
+    assert names and all(n.startswith("thesis/bare-thruster-") for n in names)
+    assert cli.main(["validate", "thesis/contactor-1A-max"]) == 0  # by name, from another folder
+    assert "contactor-1A-max.yaml: valid" in capsys.readouterr().out
