@@ -350,8 +350,9 @@ class Environment(Component):
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
         """The orbit must stay inside the altitude range of the models in use (perigee and apogee of
         the initial orbit, with the zonal-harmonic margin of :meth:`Orbit.radial_margin` and, for
-        geodetic heights, the ellipsoid's offset at the highest latitude reached), and the run must
-        end inside the IGRF coefficients' time span.  Decay by drag below the floor is the
+        geodetic heights, the ellipsoid's offset at the highest latitude reached), a given F10.7 is
+        at least the solar minimum's (sunspot number 0), and the run must end inside the IGRF
+        coefficients' time span.  Decay by drag below the floor is the
         re-entry event (:meth:`scenario_notes`), not a refusal."""
         env, orbit = params.get(cls.name), params.get("orbit")
         if env is None or orbit is None:
@@ -389,6 +390,18 @@ class Environment(Component):
                         f"included), above {hi / 1e3:g} km, the upper limit of environment.{model}",
                     )
                 )
+        f107_min = f107_from_sunspot_number(0.0)
+        if 0.0 < env["f107_override"] < f107_min and (
+            env["ionosphere_model"] == "pyiri" or env["atmosphere_model"] == "msis"
+        ):
+            problems.append(
+                FieldProblem(
+                    "environment.f107_override",
+                    env["f107_override"],
+                    f"must be 0 (derive it from sunspot_number) or ≥ {f107_min:g} sfu, the F10.7 of sunspot number 0 "
+                    "(PyIRI's R12_2_F107; NRLMSIS gives non-finite densities near 0 sfu)",
+                )
+            )
         if env["igrf_epoch"] == 0.0:
             t_max = load_coefficients().t_max
             end = env["epoch_unix"] + run.duration_s + run.dt_s

@@ -195,6 +195,7 @@ def _field_cases() -> list[Case]:
             "perigee",
         ),
         "igrf-end": ("start: 2029-12-31T23:59:30Z\n", "IGRF"),
+        "f107-near-zero": ("environment: {atmosphere_model: msis, f107_override: 10}\n", "environment.f107_override"),
         "drag-rk4": ("orbit: {vehicle_mass_kg: 1, substeps: 1}\nduration_days: 1\n", "orbit.substeps", "substeps ≥"),
         "thrust-overheats": (
             "controller: {strategy: thruster_thrust, setpoint: 100000}\n",
