@@ -58,7 +58,9 @@ from components.models.atmosphere import (
     thesis_density,
 )
 from components.models.daygrid import GridSpec
+from components.models.equinoctial import apsis_altitudes
 from components.models.geodesy import geocentric_to_geodetic
+from components.models.gravity import zonal_radial_margin
 from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci
 from components.models.ionosphere import (
     PYIRI_ALTITUDE_LIMITS,
@@ -349,18 +351,16 @@ class Environment(Component):
     @classmethod
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
         """The orbit must stay inside the altitude range of the models in use (perigee and apogee of
-        the initial orbit, with the zonal-harmonic margin of :meth:`Orbit.radial_margin` and, for
+        the initial orbit, with the zonal-harmonic margin of :func:`zonal_radial_margin` and, for
         geodetic heights, the ellipsoid's offset at the highest latitude reached), a given F10.7 is
         at least the solar minimum's (sunspot number 0), and the run must end inside the IGRF
         coefficients' time span.  Decay by drag below the floor is the
-        re-entry event (:meth:`scenario_notes`), not a refusal."""
+        re-entry event (:meth:`Orbit.scenario_notes`), not a refusal."""
         env, orbit = params.get(cls.name), params.get("orbit")
         if env is None or orbit is None:
             return []
-        from components.orbit import Orbit  # the orbit declares its initial perigee and apogee
-
-        perigee, apogee = Orbit.altitude_span(orbit)
-        margin = Orbit.radial_margin(orbit)
+        perigee, apogee = apsis_altitudes(orbit)
+        margin = zonal_radial_margin(orbit["zonal_degree"], R_EARTH + 0.5 * (perigee + apogee))
         inc = orbit["initial_inclination"]
         lat_max = min(inc, math.pi - inc)
         e = orbit["initial_eccentricity"]
@@ -421,47 +421,6 @@ class Environment(Component):
         """The thesis air at its densest (kg/m³) at ``altitude``: eq. 103a at the largest T_ex of eq. 103b
         (HRANG = 0); an estimate of the densest air the run meets (NRLMSIS at high solar activity can exceed it)."""
         return thesis_density(max(altitude, THESIS_ALTITUDE_LIMITS[0]), exospheric_temperature(0.0))
-
-    @classmethod
-    def reentry_time(cls, scenario) -> float:  # noqa: ANN001 - every component's parameters
-        """Earliest time (s) drag can bring the perigee to :meth:`floor_altitude` (inf: never): the
-        air at its densest (:meth:`densest`) and the tether's largest electrodynamic drag
-        (:meth:`Tether.em_drag_bound`)."""
-        from components.orbit import Orbit
-        from components.tether import Tether
-
-        em = Tether.em_drag_bound(scenario)
-        return Orbit.drag_decay_time(scenario["orbit"], cls.densest, cls.floor_altitude(scenario[cls.name]), em)
-
-    @classmethod
-    def lowest_reach(cls, scenario, run) -> tuple[float, float]:  # noqa: ANN001
-        """(lowest altitude m, densest air kg/m³ there) the run can reach: the floor if re-entry is possible."""
-        from components.orbit import Orbit
-
-        params, orbit = scenario[cls.name], scenario["orbit"]
-        if cls.reentry_time(scenario) < run.duration_s:
-            lowest = cls.floor_altitude(params)
-        else:
-            lowest = Orbit.altitude_span(orbit)[0] - Orbit.radial_margin(orbit)
-        return lowest, cls.densest(lowest)
-
-    @classmethod
-    def scenario_notes(cls, params, run) -> list[str]:  # noqa: ANN001 - see Component
-        """The earliest possible re-entry (:meth:`reentry_time`: :meth:`Orbit.drag_decay_time` with the
-        thesis atmosphere at its densest (:meth:`densest`) and the tether's largest
-        electrodynamic drag) when it falls inside the run."""
-        env, orbit = params.get(cls.name), params.get("orbit")
-        if env is None or orbit is None:
-            return []
-        floor = cls.floor_altitude(env)
-        t = cls.reentry_time(params)
-        if t >= run.duration_s:
-            return []
-        return [
-            f"drag may bring the perigee down to {floor / 1e3:g} km (the models' floor) as early as "
-            f"{t / 86400.0:.3g} days (the thesis air at its densest, the largest electrodynamic drag): the run then "
-            "ends with the re-entry"
-        ]
 
     # --- parameters -----------------------------------------------------------------------
 

@@ -32,11 +32,13 @@ from __future__ import annotations
 
 import math
 
-from components.constants import DEFAULT_EPOCH_UNIX, J2, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
+from components.constants import DEFAULT_EPOCH_UNIX, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
 from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, inp, out, par
+from components.environment import Environment
 from components.models import equinoctial as eq
 from components.models.forces import AerodynamicDrag, ConstantForce, ForceModel, ZonalGravity
-from components.models.gravity import ZONAL_DEGREES
+from components.models.gravity import ZONAL_DEGREES, zonal_radial_margin
+from components.tether import Tether
 
 TWO_PI = 2.0 * math.pi
 _ANGLE = (-TWO_PI, TWO_PI)
@@ -243,36 +245,28 @@ class Orbit(Component):
 
     @classmethod
     def altitude_span(cls, params) -> tuple[float, float]:  # noqa: ANN001 - the orbit's parameters (SI)
-        """(perigee, apogee) altitude (m, above the R_E sphere) of the initial osculating orbit (eqs. 132, 134)."""
-        e, f0 = params["initial_eccentricity"], params["initial_true_anomaly"]
-        semi_latus = (R_EARTH + params["initial_altitude"]) * (1.0 + e * math.cos(f0))
-        a = semi_latus / (1.0 - e * e)
-        return a * (1.0 - e) - R_EARTH, a * (1.0 + e) - R_EARTH
+        """(perigee, apogee) altitude (m, above the R_E sphere) of the initial orbit (:func:`eq.apsis_altitudes`)."""
+        return eq.apsis_altitudes(params)
 
     @classmethod
     def radial_margin(cls, params) -> float:  # noqa: ANN001
-        """Margin (m) on |r| for the short-period oscillation by the zonal harmonics, 1.5 J2 R_E²/a
-        (the J2 radial term is (3/4) J2 R_E²/a (1 − 3/2 sin² i) … ; twice its largest value)."""
-        if params["zonal_degree"] < 2:
-            return 0.0
+        """Margin (m) on |r| for the zonal harmonics' short-period oscillation (:func:`zonal_radial_margin`)."""
         perigee, apogee = cls.altitude_span(params)
-        return 1.5 * J2 * R_EARTH * R_EARTH / (R_EARTH + 0.5 * (perigee + apogee))
+        return zonal_radial_margin(params["zonal_degree"], R_EARTH + 0.5 * (perigee + apogee))
 
     @classmethod
     def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
         """The electrodynamic step rule (:meth:`em_step_problems`) and RK4 stability under drag: the
         RK4 step dt/substeps must not exceed 1/λ, λ = ρ v C_d A/M the rate of the drag's velocity
         relaxation (RK4 is stable to h λ ≈ 2.8) at the densest air the run can reach
-        (:meth:`Environment.lowest_reach`: the initial perigee, or the re-entry floor)."""
+        (:meth:`lowest_reach`: the initial perigee, or the re-entry floor)."""
         orbit, env = params.get(cls.name), params.get("environment")
         if orbit is None or env is None:
             return []
         problems = cls.em_step_problems(params, run)
         if not orbit["enable_drag"]:
             return problems
-        from components.environment import Environment  # the environment owns the density models
-
-        lowest, rho = Environment.lowest_reach(params, run)
+        lowest, rho = cls.lowest_reach(params, run)
         lam = rho * math.sqrt(MU_EARTH / (R_EARTH + lowest)) * orbit["drag_coefficient"] * orbit["drag_area"]
         lam /= orbit["vehicle_mass"]
         h = run.dt_s / orbit["substeps"]
@@ -287,7 +281,7 @@ class Orbit(Component):
                 f"the RK4 step dt/substeps = {h:.3g} s is unstable under the drag at {lowest / 1e3:.0f} km "
                 f"(relaxation time {1.0 / lam:.3g} s for this mass and area): use substeps ≥ {need} or a smaller dt_s"
                 + (" (beyond the 10000 allowed: raise orbit.vehicle_mass or lower dt_s)" if need > 10000 else ""),
-            )
+            ),
         ]
 
     #: largest speed change by the electrodynamic force over one macro step, as a fraction of the orbital speed
@@ -301,8 +295,6 @@ class Orbit(Component):
         orbit = params[cls.name]
         if not orbit["enable_em_force"]:
             return []
-        from components.tether import Tether  # the tether bounds its force
-
         force = Tether.em_force_bound(params)
         if not force:
             return []
@@ -343,6 +335,44 @@ class Orbit(Component):
             rate = 2.0 * math.sqrt(a**3 / MU_EARTH) * force / params["vehicle_mass"]
             total += dh / rate if rate > 0.0 else math.inf
         return total
+
+    @classmethod
+    def reentry_time(cls, params) -> float:  # noqa: ANN001 - every component's parameters
+        """Earliest time (s) drag can bring the perigee to the environment's floor
+        (:meth:`Environment.floor_altitude`; inf: never): :meth:`drag_decay_time` with the air at its
+        densest (:meth:`Environment.densest`) and the tether's largest electrodynamic drag
+        (:meth:`Tether.em_drag_bound`)."""
+        floor = Environment.floor_altitude(params["environment"])
+        return cls.drag_decay_time(params[cls.name], Environment.densest, floor, Tether.em_drag_bound(params))
+
+    @classmethod
+    def lowest_reach(cls, params, run) -> tuple[float, float]:  # noqa: ANN001
+        """(lowest altitude m, densest air kg/m³ there) the run can reach: the floor if re-entry is possible."""
+        orbit = params[cls.name]
+        if cls.reentry_time(params) < run.duration_s:
+            lowest = Environment.floor_altitude(params["environment"])
+        else:
+            lowest = cls.altitude_span(orbit)[0] - cls.radial_margin(orbit)
+        return lowest, Environment.densest(lowest)
+
+    @classmethod
+    def scenario_notes(cls, params, run) -> list[str]:  # noqa: ANN001 - see Component
+        """The earliest possible re-entry, when it falls inside the run: the time drag needs to bring
+        the perigee to the environment's floor (the lowest altitude every model in use covers), with
+        the thesis air at its densest (eq. 103a at the largest T_ex of eq. 103b) and the tether's
+        largest electrodynamic drag (:meth:`Tether.em_drag_bound`), integrated with the circular decay
+        rate at the perigee (:meth:`drag_decay_time`)."""
+        if params.get(cls.name) is None or params.get("environment") is None:
+            return []
+        floor = Environment.floor_altitude(params["environment"])
+        t = cls.reentry_time(params)
+        if t >= run.duration_s:
+            return []
+        return [
+            f"drag may bring the perigee down to {floor / 1e3:g} km (the models' floor) as early as "
+            f"{t / 86400.0:.3g} days (the thesis air at its densest, the largest electrodynamic drag): the run then "
+            "ends with the re-entry"
+        ]
 
     # ----------------------------------------------------------------------------------
 

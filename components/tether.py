@@ -83,11 +83,13 @@ from components.contract import (
     par,
     vec,
 )
+from components.controller import Controller
 from components.models import bare
 from components.models import operating as op
 from components.models.cathode import CATHODE_MASS_FLOW_MODELS, CathodeModel, cathode_mass_flow
 from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
 from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
+from components.models.equinoctial import apsis_altitudes
 from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
 from components.models.thermal import ThermalEnvironment, ThermalProperties, integrate_temperature
 from components.modes import GENERATOR_MODES, Mode
@@ -552,8 +554,6 @@ class Tether(Component):
         tether, controller = params.get(cls.name), params.get("controller")
         if tether is None or controller is None:
             return []
-        from components.controller import Controller  # the controller declares its modes
-
         am = tether["anode_model"]
         modes = Controller.modes_of(controller)
         problems = []
@@ -597,8 +597,6 @@ class Tether(Component):
         tether, controller = params.get(cls.name), params.get("controller")
         if tether is None or controller is None or tether["superconducting"]:
             return None
-        from components.controller import Controller
-
         if not Controller.modes_of(controller) & GENERATOR_MODES:
             return None
         cond = conductor_of(tether)
@@ -626,9 +624,7 @@ class Tether(Component):
         tether, controller, orbit = params.get(cls.name), params.get("controller"), params.get("orbit")
         if tether is None or controller is None or orbit is None:
             return None
-        from components.orbit import Orbit
-
-        perigee = Orbit.altitude_span(orbit)[0]
+        perigee = apsis_altitudes(orbit)[0]
         cond = conductor_of(tether)
         t0 = tether["initial_temperature"]
         length, resistance = cond.length(t0), cond.resistance(t0)
@@ -663,15 +659,13 @@ class Tether(Component):
         thruster_voltage (I R ≤ V_PS), thruster_power and mixed (I² R ≤ P), generators (V_max²/4R,
         the maximum-power point), a bare thruster with a constant ionosphere (OML collection
         e n_e d L_b √(2 e V_max/m_e), eq. 71 at the largest bias)."""
-        from components.orbit import Orbit  # the orbit declares its initial perigee
-
         t_max = cls.parameters()["initial_temperature"].max
         cond = conductor_of(tether)
         n = tether["n_tethers"]
         resistance = cond.resistance_single(t_max)
         length = cond.length(t_max)
         cooling = tether["emissivity"] * SIGMA_SB * math.pi * cond.diameter * length * t_max**4
-        perigee = R_EARTH + Orbit.altitude_span(orbit)[0]
+        perigee = R_EARTH + apsis_altitudes(orbit)[0]
         e = orbit["initial_eccentricity"]
         speed = math.sqrt(MU_EARTH * (1.0 + e) / perigee) + OMEGA_EARTH_SIDEREAL * perigee
         b_max = B_SURFACE_MAX * (R_EARTH / perigee) ** 3

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 
 from components.constants import MU_EARTH
+from components.constants import R_EARTH as _R_EARTH
 
 TWO_PI = 2.0 * math.pi
 
@@ -422,3 +423,12 @@ def element_rates(
             + kq * adh
         ),  # 131f
     )
+
+
+def apsis_altitudes(params) -> tuple[float, float]:  # noqa: ANN001 - the orbit's parameters (SI)
+    """(perigee, apogee) altitude (m, above the R_E sphere) of the initial osculating orbit of an
+    orbit parameter set: p = r0 (1 + e cos f0) (eq. 132), a = p/(1 − e²) (eq. 134)."""
+    e, f0 = params["initial_eccentricity"], params["initial_true_anomaly"]
+    semi_latus = (_R_EARTH + params["initial_altitude"]) * (1.0 + e * math.cos(f0))
+    a = semi_latus / (1.0 - e * e)
+    return a * (1.0 - e) - _R_EARTH, a * (1.0 + e) - _R_EARTH

@@ -136,3 +136,9 @@ def zonal_potential(x: float, y: float, z: float, degree: int = 4, mu: float = M
     c = z / r
     jk = {2: J2, 3: J3, 4: J4}
     return -(mu / r) * sum(jk[k] * (r_e / r) ** k * legendre(k, c) for k in range(2, degree + 1))
+
+
+def zonal_radial_margin(degree: int, semimajor_axis: float) -> float:
+    """Margin (m) on |r| for the short-period oscillation by the zonal harmonics, 1.5 J2 R_E²/a
+    (twice the largest J2 radial term, (3/4) J2 R_E²/a); 0 for a point mass (degree < 2)."""
+    return 0.0 if degree < 2 else 1.5 * J2 * R_EARTH * R_EARTH / semimajor_axis

@@ -18,8 +18,12 @@ from typing import Any, ClassVar
 from pydantic import field_validator
 
 from components.contract import EdtsimError, FieldProblem
+from components.registry import component_classes
+from edtsim.analysis import SummaryAccumulator
 from edtsim.fixed_condition import CLASSES as FIXED_CLASSES
-from edtsim.fixed_condition import is_fixed_condition, load_fixed_condition
+from edtsim.fixed_condition import evaluate, is_fixed_condition, load_fixed_condition
+from edtsim.runner import build_summary
+from edtsim.runtypes import RunStatus
 from edtsim.scenario import ScenarioError, find_scenario, load_scenario, read_yaml, scenarios_dir
 from edtsim.scenario.model import override_key_problem
 from edtsim.schema import FileModel, check_flag, check_name, problem, validate
@@ -434,14 +438,7 @@ def summary_columns(scenario: Any, kind: str = DYNAMIC) -> list[str]:
     operating point, milliseconds).
     """
     if kind == FIXED:
-        from edtsim.fixed_condition import evaluate  # lazy: the fixed-condition solver
-
         return list(flatten(evaluate(scenario)))
-    from components.registry import component_classes
-    from edtsim.analysis import SummaryAccumulator
-    from edtsim.runner import build_summary
-    from edtsim.runtypes import RunStatus
-
     classes = component_classes()
     signals = [f"{c}.{s}" for c, cls in classes.items() for s in cls.output_signals()]
     analysis = SummaryAccumulator(scenario.analysis_params(), scenario.dt_s, signals=signals).summary()
