@@ -38,7 +38,8 @@ Each macro step (docs/design.md, "Step semantics"):
 
    A mode the anode model cannot run (a contactor-thruster mode on a bare tether, a bare
    thruster on a contactor tether; the thesis rejects bare + contactor thrusting) is a
-   :class:`~components.contract.StepError`.  A physically valid absence of an operating point
+   :class:`~components.contract.StepError`; a scenario that would command one is refused before
+   its first step (:meth:`Tether.scenario_problems`).  A physically valid absence of an operating point
    (V_ind too low) is not an error: the current is 0 and ``has_operating_point`` is False.
 
 Sign conventions: ``current`` is the magnitude of the circuit current (load/cathode current,
@@ -75,7 +76,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from components.constants import AMU, E_CHARGE, K_B, M_E, OMEGA_EARTH_SIDEREAL, R_EARTH
+from components.constants import AMU, E_CHARGE, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
 from components.contract import (
     NS_PER_S,
     Component,
@@ -89,6 +90,7 @@ from components.contract import (
     par,
     vec,
 )
+from components.controller import Controller
 from components.models import bare
 from components.models import operating as op
 from components.models.cathode import (
@@ -100,6 +102,7 @@ from components.models.cathode import (
 )
 from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
 from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
+from components.models.equinoctial import apsis_altitudes
 from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
 from components.models.thermal import ThermalEnvironment, ThermalProperties, integrate_temperature
 from components.modes import GENERATOR_MODES, Mode
@@ -115,6 +118,10 @@ SUPPORTED_MODES = {
     "bare": frozenset({Mode.IDLE, *GENERATOR_MODES, Mode.BARE_THRUSTER}),
     "bare_contactor": frozenset({Mode.IDLE, *GENERATOR_MODES}),
 }
+
+#: an upper bound of the geomagnetic field at the surface (IGRF's strongest, ≈ 6.7e-5 T near the
+#: south magnetic pole, rounded up), T; scaled by (R_E/r)³ for the largest field of an orbit
+B_SURFACE_MAX = 7.0e-5
 
 _R0 = R_EARTH + 300e3
 _V0 = math.sqrt(3.986004e14 / _R0)
@@ -613,6 +620,175 @@ class Tether(Component):
 
     #: hidden state: temperature and the ohmic heat (with the resistance it was computed at)
     STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_temperature", "_ohmic_heat", "_ohmic_resistance")
+
+    @classmethod
+    def scenario_problems(cls, params, run) -> list[FieldProblem]:  # noqa: ANN001 - see Component
+        """The operating-point solver's needs (:meth:`_check_inputs`), checked on the scenario:
+        every mode the controller may command is one this anode model runs (:data:`SUPPORTED_MODES`),
+        a contactor has an ion current to emit, the ionosphere gives n_e > 0; and the set points keep
+        the tether in its thermal operating range (:meth:`heating_problems`)."""
+        tether, controller = params.get(cls.name), params.get("controller")
+        if tether is None or controller is None:
+            return []
+        am = tether["anode_model"]
+        modes = Controller.modes_of(controller)
+        problems = []
+        if not modes <= SUPPORTED_MODES[am]:
+            allowed = ", ".join(Controller.strategies_for(SUPPORTED_MODES[am]))
+            missing = ", ".join(m.name for m in sorted(modes - SUPPORTED_MODES[am]))
+            problems.append(
+                FieldProblem(
+                    "controller.strategy",
+                    controller["strategy"],
+                    f"needs mode {missing}, which tether.anode_model = {am} cannot run; "
+                    f"with {am} use one of: {allowed}",
+                )
+            )
+        if modes == {Mode.IDLE}:
+            return problems
+        if am in ("contactor", "bare_contactor") and not controller["ion_current"] > 0.0:
+            problems.append(
+                FieldProblem(
+                    "controller.ion_current", controller["ion_current"], f"must be > 0 A with anode_model = {am}"
+                )
+            )
+        env = params.get("environment") or {}
+        if env.get("ionosphere_model") == "constant" and not env.get("n_e_constant", 1.0) > 0.0:
+            problems.append(
+                FieldProblem(
+                    "environment.n_e_constant", env["n_e_constant"], "must be > 0 m-3 unless controller.strategy = idle"
+                )
+            )
+        if "orbit" in params and not tether["superconducting"]:
+            problems.extend(cls.heating_problems(tether, controller, params["orbit"], env, modes))
+        return problems
+
+    @classmethod
+    def em_drag_bound(cls, params):  # noqa: ANN001, ANN206 - every component's parameters; h → N or None
+        """The largest electrodynamic drag (N) of a generator at altitude h (m), for the re-entry
+        estimate: F = I L B with the EMF V = v B L (v the circular speed plus the co-rotation, B =
+        :data:`B_SURFACE_MAX` (R_E/r)³), I at most V/2R_T (the maximum-power point; V/R_T for a bare
+        anode) at the initial temperature, R_T of the N parallel tethers (eq. 85); None without a
+        generator mode or a resistance (superconducting: the drag is not bounded this way)."""
+        tether, controller = params.get(cls.name), params.get("controller")
+        if tether is None or controller is None or tether["superconducting"]:
+            return None
+        if not Controller.modes_of(controller) & GENERATOR_MODES:
+            return None
+        cond = conductor_of(tether)
+        t0 = tether["initial_temperature"]
+        resistance = cond.resistance(t0) * (2.0 if tether["anode_model"] == "contactor" else 1.0)
+        length = cond.length(t0)
+        if not resistance > 0.0:
+            return None
+
+        def drag(h: float) -> float:
+            r = R_EARTH + h
+            b = B_SURFACE_MAX * (R_EARTH / r) ** 3
+            speed = math.sqrt(MU_EARTH / r) + OMEGA_EARTH_SIDEREAL * r
+            return speed * b * length / resistance * length * b
+
+        return drag
+
+    @classmethod
+    def em_force_bound(cls, params) -> float | None:  # noqa: ANN001 - every component's parameters
+        """The largest electrodynamic force |F| = I L B (N, eq. 124) at the initial perigee, for the
+        orbit's step rule: a generator's :meth:`em_drag_bound`; thruster_current I L B_max,
+        thruster_thrust F, thruster_voltage and thruster_power / mixed with I ≤ V_PS/R_T and
+        I ≤ √(P/R_T) (R_T of the parallel tethers at the initial temperature), a capped bare
+        thruster its cap; None when it is not bounded this way (superconducting, uncapped bare thruster)."""
+        tether, controller, orbit = params.get(cls.name), params.get("controller"), params.get("orbit")
+        if tether is None or controller is None or orbit is None:
+            return None
+        perigee = apsis_altitudes(orbit)[0]
+        cond = conductor_of(tether)
+        t0 = tether["initial_temperature"]
+        length, resistance = cond.length(t0), cond.resistance(t0)
+        b_max = B_SURFACE_MAX * (R_EARTH / (R_EARTH + perigee)) ** 3
+        strategy, setpoint = controller["strategy"], controller["setpoint"]
+        forces = []
+        drag = cls.em_drag_bound(params)
+        if drag is not None:
+            forces.append(drag(perigee))
+        if strategy == "thruster_current":
+            forces.append(setpoint * length * b_max)
+        elif strategy == "thruster_thrust":
+            forces.append(setpoint)
+        elif strategy == "bare_thruster" and controller["thrust_cap"] > 0.0:
+            forces.append(controller["thrust_cap"])
+        elif strategy in ("thruster_voltage", "thruster_power", "mixed") and resistance > 0.0:
+            power = controller["mixed_thrust_power"] if strategy == "mixed" else setpoint
+            current = setpoint / resistance if strategy == "thruster_voltage" else math.sqrt(power / resistance)
+            forces.append(current * length * b_max)
+        elif strategy not in ("max_power", "limited", "idle"):
+            return None
+        return max(forces, default=0.0)
+
+    @classmethod
+    def heating_problems(cls, tether, controller, orbit, env, modes) -> list[FieldProblem]:  # noqa: ANN001
+        """The thermal operating range: the ohmic heat I² R_T the set points imply, per tether, must be
+        radiated (eq. 97c, ε σ π d L T⁴) below the tether's highest declared temperature
+        (``initial_temperature``'s maximum): else the temperature runs away (and the thermal
+        integration with it).  The heat is bounded from the set points and the largest EMF
+        V_max = v_p B_max L (perigee speed with the co-rotation, :data:`B_SURFACE_MAX` (R_E/r_p)³):
+        thruster_current (I²R exact), thruster_thrust (I ≥ F/(L B_max): a lower bound),
+        thruster_voltage (I R ≤ V_PS), thruster_power and mixed (I² R ≤ P), generators (V_max²/4R,
+        the maximum-power point), a bare thruster with a constant ionosphere (OML collection
+        e n_e d L_b √(2 e V_max/m_e), eq. 71 at the largest bias)."""
+        t_max = cls.parameters()["initial_temperature"].max
+        cond = conductor_of(tether)
+        n = tether["n_tethers"]
+        resistance = cond.resistance_single(t_max)
+        length = cond.length(t_max)
+        cooling = tether["emissivity"] * SIGMA_SB * math.pi * cond.diameter * length * t_max**4
+        perigee = R_EARTH + apsis_altitudes(orbit)[0]
+        e = orbit["initial_eccentricity"]
+        speed = math.sqrt(MU_EARTH * (1.0 + e) / perigee) + OMEGA_EARTH_SIDEREAL * perigee
+        b_max = B_SURFACE_MAX * (R_EARTH / perigee) ** 3
+        emf = speed * b_max * length
+        heat = {}  # strategy or mode → (heat per tether W, how)
+        setpoint = controller["setpoint"]
+        strategy = controller["strategy"]
+        if strategy == "thruster_current":
+            heat[strategy] = ((setpoint / n) ** 2 * resistance, f"a current of {setpoint:g} A")
+        elif strategy == "thruster_thrust":
+            current = setpoint / (length * b_max)
+            heat[strategy] = ((current / n) ** 2 * resistance, f"at least {current:.3g} A for {setpoint:g} N")
+        elif strategy == "thruster_voltage":
+            heat[strategy] = (setpoint**2 / resistance, f"up to {setpoint / resistance:.3g} A at {setpoint:g} V")
+        elif strategy in ("thruster_power", "mixed"):
+            power = setpoint if strategy == "thruster_power" else controller["mixed_thrust_power"]
+            heat[strategy] = (power / n, f"a supply power of {power:g} W")
+        elif strategy == "bare_thruster" and env.get("ionosphere_model") == "constant":
+            current = E_CHARGE * env["n_e_constant"] * cond.diameter * tether["bare_length"]
+            current *= math.sqrt(2.0 * E_CHARGE * emf / M_E)
+            heat[strategy] = (current**2 * resistance, f"an OML current of up to {current:.3g} A per tether")
+        if modes & GENERATOR_MODES:
+            heat["generator"] = (
+                emf**2 / (4.0 * resistance),
+                f"up to {emf / (2.0 * resistance):.3g} A from {emf:.3g} V",
+            )
+        problems = []
+        for what, (q, how) in heat.items():
+            if q > cooling:
+                field, value = (
+                    ("controller.setpoint", setpoint)
+                    if what != "generator"
+                    else ("tether.diameter", tether["diameter"])
+                )
+                if strategy == "mixed" and what != "generator":
+                    field, value = "controller.mixed_thrust_power", controller["mixed_thrust_power"]
+                if strategy == "bare_thruster":
+                    field, value = "environment.n_e_constant", env["n_e_constant"]
+                problems.append(
+                    FieldProblem(
+                        field,
+                        value,
+                        f"{how} heats each tether by {q:.3g} W, more than the {cooling:.3g} W it radiates at "
+                        f"{t_max:g} K, the highest tether temperature: outside the tether's operating range",
+                    )
+                )
+        return problems
 
     # ------------------------------------------------------------------------------------
 

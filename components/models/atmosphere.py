@@ -31,6 +31,8 @@ from components.models.errors import ModelRangeError
 
 #: altitude range (m) of NRLMSIS (surface to the exobase)
 MSIS_ALTITUDE_LIMITS = (0.0, 1000e3)
+#: altitude range (m) of the thesis atmosphere, eq. 103a (its floor is 70 km; no ceiling)
+THESIS_ALTITUDE_LIMITS = (70e3, math.inf)
 MSIS_VERSIONS = ("2.1", "2.0", "0")
 
 

@@ -29,8 +29,9 @@ parameter bindings, units, default experiment, an annotation with the step and t
 algorithm, Jacobi) and the FMUs under resources/, built for this scenario: their start values
 are the bound values, so a master that applies no binding runs the same system, and they know
 the inputs of the first Jacobi step (every source's output at t0), so a master that starts its
-connectors at zero (fmpy's) computes the Jacobi result.  Results equal `edtsim run SCENARIO --transport fmu
---master jacobi` (docs/fmu.md).  SCENARIO is a path or a name in scenarios/ (default: baseline)."""
+connectors at zero (fmpy's) computes the Jacobi result.  Results equal `edtsim run SCENARIO
+--transport fmu --master jacobi` (docs/fmu.md).  SCENARIO is a path or a library name (default:
+baseline)."""
 
 SSP_EPILOG = """examples:
   edtsim export-ssp

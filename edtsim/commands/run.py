@@ -18,7 +18,7 @@ from edtsim.transports.registry import DEFAULT_TRANSPORT, available_transports
 DESCRIPTION = """Run a scenario (default: the thesis baseline, scenarios/baseline.yaml) and write
 OUT/scenario.yaml (canonical), OUT/run.mcap (ROS 2 MCAP recording of every output at every
 step) and OUT/summary.json.  OUT defaults to runs/<scenario-name>-<UTC timestamp>/.
-SCENARIO is a path or a name in scenarios/ or scenarios/examples/.
+SCENARIO is a path (relative to the current folder) or a library name (`edtsim scenarios`).
 
 OUT must not hold files (an earlier run) unless --overwrite: then that run's folder is
 replaced as a whole before the new run starts.  Files appear under their names only when

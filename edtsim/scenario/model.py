@@ -50,7 +50,16 @@ from typing import Any
 import yaml
 
 from components.constants import SECONDS_PER_DAY
-from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal
+from components.contract import (
+    NS_PER_S,
+    Component,
+    EdtsimError,
+    FieldProblem,
+    Kind,
+    ParameterError,
+    RunContext,
+    Signal,
+)
 from components.registry import component_classes
 from edtsim.scenario.schema import (
     ANALYSIS_SECTION,
@@ -60,9 +69,19 @@ from edtsim.scenario.schema import (
     parse_start,
     scenario_schema,
 )
+from edtsim.scenario.yamltext import parse_yaml_text
 from edtsim.schema import validate
-from edtsim.target import TARGET_SECTION, validate_target_section
-from edtsim.units import SUFFIXES, SUFFIXES_BY_LENGTH, Suffix, did_you_mean, parse_number, suffixes_for_unit
+from edtsim.sizing import ANALYSIS_PARAMETERS
+from edtsim.target import TARGET_SECTION, TargetSection, validate_target_section
+from edtsim.units import (
+    SUFFIXES,
+    SUFFIXES_BY_LENGTH,
+    Suffix,
+    did_you_mean,
+    finite_number,
+    parse_number,
+    suffixes_for_unit,
+)
 
 EPOCH_PARAMETER = "epoch_unix"
 _UNIX_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
@@ -256,7 +275,7 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     if any(not p for p in path) or len(path) > 2:
         raise ScenarioError([FieldProblem("--set", text, "key must be 'field' or 'component.parameter'")])
     try:
-        parsed = yaml.safe_load(value) if value.strip() else ""
+        parsed = parse_yaml_text(value) if value.strip() else ""
     except yaml.YAMLError:
         parsed = value
     return path, parsed
@@ -314,6 +333,42 @@ def _apply_overrides(raw: dict, overrides: Sequence[str], classes: Mapping[str, 
         raise ScenarioError(problems)
 
 
+_SHADOWED = " (the file's value, replaced by the command line: fix or remove it)"
+
+
+def _shadowed_problems(raw: Mapping[str, Any], overrides: Sequence[str], classes) -> list[FieldProblem]:
+    """Problems of the file's values that an override replaces: a bad value in a file is
+    reported even when ``--set`` / ``--days`` hides it."""
+    top: dict[str, Any] = {}
+    problems: list[FieldProblem] = []
+    for text in overrides:
+        try:
+            path, _ = parse_override(text)
+        except ScenarioError:
+            continue  # reported by _apply_overrides
+        if len(path) == 1:
+            keys = DURATION_KEYS if path[0] in DURATION_KEYS else (path[0],)
+            top.update({k: raw[k] for k in keys if k in raw})
+            continue
+        comp, key = path
+        section, cls = raw.get(comp), classes.get(comp)
+        if not isinstance(section, Mapping) or cls is None:
+            continue
+        declared = cls.parameters()
+        resolved = _base_of(key, declared)
+        for other, value in section.items():
+            other_resolved = _base_of(str(other), declared)
+            if resolved is None or other_resolved is None or other_resolved[0] != resolved[0]:
+                continue
+            _, problem = _convert(declared[resolved[0]], value, other_resolved[1])
+            if problem:
+                problems.append(FieldProblem(f"{comp}.{other}", value, problem + _SHADOWED))
+    if top:
+        _, top_problems = validate(scenario_schema(tuple(classes)), {"name": "scenario", **top})
+        problems += [FieldProblem(p.field, p.value, p.allowed + _SHADOWED) for p in top_problems if p.field in top]
+    return problems
+
+
 def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
     for sfx in SUFFIXES_BY_LENGTH:
         if key.endswith(sfx.suffix):
@@ -322,6 +377,40 @@ def _unknown_key_hint(key: str, declared: Mapping[str, Signal]) -> str:
             if close:
                 return f"; did you mean '{close[0]}{sfx.suffix}'?"
     return did_you_mean(key, list(declared))
+
+
+def override_key_problem(key: str, classes: Mapping[str, type[Component]] | None = None) -> str | None:
+    """Why a dotted ``--set`` key names no field of a scenario of ``classes`` (None: it names one).
+
+    ``field`` is a top-level field; ``component.parameter`` a declared parameter (unit suffixes
+    accepted), ``analysis.figure`` or ``target.key``; the text has a "did you mean" hint.
+    """
+    classes = component_classes() if classes is None else classes
+    schema = scenario_schema(tuple(classes))
+    sections = {c: list(cls.parameters()) for c, cls in classes.items()}
+    sections[ANALYSIS_SECTION] = list(ANALYSIS_PARAMETERS)
+    sections[TARGET_SECTION] = TargetSection.keys()
+    top = [k for k in schema.keys() if k not in sections]
+    head, _, rest = key.partition(".")
+    if not rest:
+        if key in top:
+            return None
+        kind = "a section, not a field: give section.parameter" if key in sections else "unknown scenario field"
+        return kind + ("" if key in sections else did_you_mean(key, top))
+    if head not in sections:
+        return f"unknown section {head!r}" + did_you_mean(head, list(sections))
+    if head in classes:
+        declared = classes[head].parameters()
+        resolved = _base_of(rest, declared)
+        if resolved is None:
+            return f"unknown parameter of {head}" + _unknown_key_hint(rest, declared)
+        base, sfx = resolved
+        if sfx is not None and sfx.si_unit != declared[base].unit:
+            return f"suffix {sfx.suffix} does not fit {head}.{base} [{declared[base].unit or '—'}]"
+        return None
+    if rest not in sections[head]:
+        return f"unknown {head} key" + did_you_mean(rest, sections[head])
+    return None
 
 
 def format_start(when: _dt.datetime) -> str:
@@ -346,19 +435,30 @@ def _convert(sig: Signal, value: Any, sfx: Suffix | None) -> tuple[Any, str | No
     if sig.is_vector:
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             return value, f"must be a list of three numbers [{sig.unit}]"
-        comps = [parse_number(v) for v in value]
+        comps = [finite_number(v) for v in value]
         if any(c is None for c in comps):
-            return value, f"must be a list of three numbers [{sig.unit}]"
+            return value, f"must be a list of three finite numbers [{sig.unit}]"
         return tuple(c * factor for c in comps), None
     number = parse_number(value)
     if number is None:
         return value, f"must be a number [{sig.unit}]" if sig.unit else "must be a number"
+    if not math.isfinite(number):  # NaN, ±inf, an integer beyond the float range
+        return value, f"must be a finite number{_range_text(sig)}"
     if sfx is None and not isinstance(value, str):
         return value, None  # leave ints as ints: the contract checks integer parameters
     converted = number * factor
     if sig.kind is Kind.INTEGER and math.isfinite(converted) and converted == int(converted):
         return int(converted), None
     return converted, None
+
+
+def _range_text(sig: Signal) -> str:
+    """`` in [min, max] unit`` of a declared parameter (empty when unbounded)."""
+    if sig.min is None and sig.max is None:
+        return f" [{sig.unit}]" if sig.unit else ""
+    lo = "-inf" if sig.min is None else f"{sig.min:g}"
+    hi = "inf" if sig.max is None else f"{sig.max:g}"
+    return f" in [{lo}, {hi}] {sig.unit if sig.unit != '1' else ''}".rstrip()
 
 
 def scenario_from_dict(
@@ -373,14 +473,16 @@ def scenario_from_dict(
     if not isinstance(raw, Mapping):
         raise ScenarioError([FieldProblem("scenario", raw, "must be a mapping of field: value")], source)
     raw = copy.deepcopy(dict(raw))
+    shadowed = _shadowed_problems(raw, overrides, classes)
     try:
         _apply_overrides(raw, overrides, classes)
     except ScenarioError as exc:
-        raise ScenarioError(exc.problems, source) from None
+        raise ScenarioError([*shadowed, *exc.problems], source) from None
 
     # --- top level and analysis: the file's schema (generated with one section per component) ---
     default_name = Path(source).stem if source else "scenario"
     top, problems = validate(scenario_schema(tuple(classes)), {"name": default_name, **raw})
+    problems = [*shadowed, *problems]
     duration_s, _ = duration_of(raw)
     when = top.start if top is not None else None
     if when is None:
@@ -473,6 +575,11 @@ def scenario_from_dict(
             continue
         resolved_params.append((comp, tuple((k, instance.params[k]) for k in cls.parameters())))
 
+    # --- what the models can run: each component's scenario-wide rules (components/) ---
+    if not problems and top is not None:
+        run = RunContext(float(duration_s), float(top.dt_s))
+        problems.extend(_model_problems(classes, resolved_params, spelled, run))
+
     if problems:
         raise ScenarioError(problems, source)
     section = raw.get(ANALYSIS_SECTION) or {}
@@ -491,6 +598,26 @@ def scenario_from_dict(
         target=tuple(target.items()),
         source=source,
     )
+
+
+def _model_problems(classes, resolved_params, spelled, run: RunContext) -> list[FieldProblem]:
+    """:meth:`Component.scenario_problems` of every class, fields shown as written in the file."""
+    params = {comp: dict(items) for comp, items in resolved_params}
+    problems = []
+    for cls in classes.values():
+        for p in cls.scenario_problems(params, run):
+            comp, _, par = p.field.partition(".")
+            key, value = spelled.get(comp, {}).get(par, (p.field, p.value))
+            problems.append(FieldProblem(key, value, p.allowed))
+    return problems
+
+
+def model_notes(scenario: Scenario, classes: Mapping[str, type[Component]] | None = None) -> list[str]:
+    """:meth:`Component.scenario_notes` of a valid scenario (e.g. an expected re-entry)."""
+    classes = component_classes() if classes is None else classes
+    params = {comp: dict(items) for comp, items in scenario.params}
+    run = RunContext(scenario.duration_s, scenario.dt_s)
+    return [note for cls in classes.values() for note in cls.scenario_notes(params, run)]
 
 
 def _declared(classes: Mapping[str, type[Component]], ref: str) -> bool:
