@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from components.models import daygrid
+
 #: layout of the files (part of every key)
 FORMAT = 1
 DEFAULT_MAX_MB = 512.0
@@ -180,7 +182,5 @@ def clear() -> int:
 
 def install() -> None:
     """Install the disk store in :mod:`components.models.daygrid` (once per process)."""
-    from components.models import daygrid
-
     if not isinstance(daygrid.grid_store(), DiskGridStore):
         daygrid.set_grid_store(DiskGridStore())

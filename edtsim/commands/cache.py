@@ -24,7 +24,7 @@ def register(subparsers) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from edtsim import gridcache
+    from edtsim import gridcache  # lazy: CLI start-up (edtsim --help)
 
     if args.action == "clear":
         n = gridcache.clear()

@@ -74,6 +74,14 @@ import yaml
 from components.contract import NS_PER_S, Component, EdtsimError, StepError
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
+from edtsim.transports.ros2_control import (
+    TO_ACTIVE,
+    TO_UNCONFIGURED,
+    OrchestratorControl,
+    call_service,
+    change_state,
+    lifecycle_state,
+)
 from edtwire import cdr
 from edtwire.msgdefs import message_class
 from edtwire.topics import CLOCK_TYPE
@@ -447,9 +455,6 @@ class Ros2Graph:
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
             from rclpy.executors import SingleThreadedExecutor
-
-            from edtsim.transports.ros2_control import OrchestratorControl
-
             self.node = rclpy.create_node("orchestrator", namespace=self.namespace, context=self.context)
             self.inbox = rclpy.create_node(
                 "_orchestrator_inbox", namespace=self.namespace, context=self.context, start_parameter_services=False
@@ -497,9 +502,6 @@ class Ros2Graph:
         """
         from rcl_interfaces.srv import GetParameters, ListParameters
         from rclpy.parameter import parameter_value_to_python
-
-        from edtsim.transports.ros2_control import call_service
-
         base = f"{self.namespace}/{ep.name}"
         listed = call_service(self.node, ListParameters, f"{base}/list_parameters", ListParameters.Request(), timeout_s)
         names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
@@ -514,8 +516,6 @@ class Ros2Graph:
 
     def _activate(self, ep: _Endpoint) -> None:
         """Bring a managed node to ``active`` through its lifecycle services (a fresh configuration)."""
-        from edtsim.transports.ros2_control import TO_ACTIVE, change_state, lifecycle_state
-
         fqn = f"{self.namespace}/{ep.name}"
         timeout = self.startup_timeout_s if ep.process is not None else 2.0
         state = lifecycle_state(self.node, fqn, timeout)
@@ -531,8 +531,6 @@ class Ros2Graph:
 
     def _release(self, ep: _Endpoint) -> None:
         """End of the run for a managed node: deactivate, clean up, and shut down the ones we started."""
-        from edtsim.transports.ros2_control import TO_UNCONFIGURED, change_state, lifecycle_state
-
         if not ep.managed or ep.fault is not None:
             return
         fqn = f"{self.namespace}/{ep.name}"
