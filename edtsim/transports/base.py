@@ -9,9 +9,14 @@ the declared signal name; see :mod:`components.contract`.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from components.contract import Declared
+from components.contract import Component, Declared
+from components.registry import component_classes
+from edtsim.runtypes import ConfigurationError
+
+if TYPE_CHECKING:
+    from edtsim.scenario import Scenario
 
 
 @runtime_checkable
@@ -46,3 +51,15 @@ class ComponentHandle(Protocol):
 
     def terminate(self) -> None:
         """Finish and release resources; must be safe to call more than once."""
+
+
+def scenario_classes(
+    scenario: Scenario, classes: Mapping[str, type[Component]] | None = None
+) -> dict[str, type[Component]]:
+    """``name → class`` of every component of ``scenario``, in its order, from ``classes``
+    (default: the five); a component without a class is a :class:`ConfigurationError`."""
+    classes = component_classes() if classes is None else classes
+    missing = [name for name in scenario.components if name not in classes]
+    if missing:
+        raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
+    return {name: classes[name] for name in scenario.components}

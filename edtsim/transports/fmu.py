@@ -58,6 +58,7 @@ from fmpy.logging import addLoggerProxy
 from components.contract import NS_PER_S, Causality, Component, Declared, Signal, StepError, declared
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
+from edtsim.transports.base import scenario_classes
 from edtwire.layout import Layout, layout
 from fmus.build import cached_fmus, model_identifier
 from fmus.slave import CALL_TYPE, enum_value, fmi_type, scalar_variables
@@ -486,13 +487,9 @@ def make_handles(
     cache_dir:
         Build cache (default :func:`fmus.build.default_cache_dir`).
     """
-    if classes is None:
-        classes = component_classes()
-    names = list(scenario.components)
-    missing = [name for name in names if name not in classes]
-    if missing:
-        raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
-    paths = fmu_paths({n: classes[n] for n in names}, fmu_dir=fmu_dir, cache_dir=cache_dir)
+    classes = scenario_classes(scenario, classes)
+    names = list(classes)
+    paths = fmu_paths(classes, fmu_dir=fmu_dir, cache_dir=cache_dir)
     handles: dict[str, FmuHandle] = {}
     try:
         for name in names:

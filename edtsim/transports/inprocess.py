@@ -10,8 +10,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from components.contract import Component
-from components.registry import component_classes
-from edtsim.runtypes import ConfigurationError
+from edtsim.transports.base import scenario_classes
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -51,9 +50,5 @@ def make_handles(
     ``classes`` maps component names to classes (default: ``component_classes()``); tests
     pass their own.
     """
-    if classes is None:
-        classes = component_classes()
-    missing = [name for name in scenario.components if name not in classes]
-    if missing:
-        raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
-    return {name: InProcessHandle(classes[name](**scenario.params_of(name))) for name in scenario.components}
+    classes = scenario_classes(scenario, classes)
+    return {name: InProcessHandle(cls(**scenario.params_of(name))) for name, cls in classes.items()}

@@ -73,7 +73,7 @@ import yaml
 
 from components.contract import NS_PER_S, Component, EdtsimError, StepError
 from components.registry import component_classes
-from edtsim.runtypes import ConfigurationError
+from edtsim.transports.base import scenario_classes
 from edtsim.transports.ros2_control import (
     TO_ACTIVE,
     TO_UNCONFIGURED,
@@ -912,12 +912,8 @@ def make_handles(
     ``options`` are those of :class:`Ros2Graph` (``domain_id``, ``step_timeout_s``,
     ``external_timeout_s``, ``log_dir``, …); ``classes`` replaces the five (tests).
     """
-    if classes is None:
-        classes = component_classes()
-    names = list(scenario.components)
-    missing = [n for n in names if n not in classes]
-    if missing:
-        raise ConfigurationError(f"no component class for {missing}; have {sorted(classes)}")
+    classes = scenario_classes(scenario, classes)
+    names = list(classes)
     unknown = sorted(set(options) - _GRAPH_OPTIONS)
     if unknown:
         raise Ros2TransportError(f"unknown ROS 2 transport option(s) {unknown}; known: {sorted(_GRAPH_OPTIONS)}")
