@@ -371,7 +371,9 @@ class Environment(Component):
         geodetic heights, the ellipsoid's offset at the highest latitude reached), a given F10.7 is
         at least the solar minimum's (sunspot number 0), and the run must end inside the IGRF
         coefficients' time span.  Decay by drag below the floor is the
-        re-entry event (:meth:`Orbit.scenario_notes`), not a refusal."""
+        re-entry event (:meth:`Orbit.scenario_notes`), not a refusal; so is a perigee below a model's
+        lower limit when the orbit's re-entry floor (``orbit.reentry_altitude``) is at or above that
+        limit: the run ends at the floor before the model is left."""
         env, orbit = params.get(cls.name), params.get("orbit")
         if env is None or orbit is None:
             return []
@@ -386,7 +388,7 @@ class Environment(Component):
             top = apogee + margin
             if geodetic:
                 top = geocentric_to_geodetic(lat_max, R_EARTH + top)[1]
-            if perigee - margin < lo:
+            if perigee - margin < lo and orbit.get("reentry_altitude", 0.0) < lo:
                 problems.append(
                     FieldProblem(
                         "orbit.initial_altitude",

@@ -14,6 +14,8 @@ def close(a, b) -> bool:
     """Equal within REL (tuples element-wise; integers and booleans exactly; NaN equals NaN)."""
     if isinstance(a, tuple) or isinstance(b, tuple):
         return len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
+    if isinstance(a, (str, bytes)) or isinstance(b, (str, bytes)) or a is None or b is None:
+        return a == b
     if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, int) and isinstance(b, int):
         return a == b
     a, b = float(a), float(b)

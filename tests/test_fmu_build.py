@@ -55,7 +55,7 @@ def scenario():
 def t0_inputs(scenario):
     from edtsim.commands.fmu import initial_inputs
 
-    return initial_inputs(scenario, CLASSES)
+    return initial_inputs(scenario, CLASSES)[0]  # the inputs each component is initialised with
 
 
 def test_build_writes_the_five_fmus(fmus):

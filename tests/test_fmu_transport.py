@@ -7,6 +7,8 @@ doubles, so they are in fact identical).  Failures inside an FMU stop the run cl
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 from pathlib import Path
 
@@ -42,8 +44,17 @@ REENTRY = [
     "orbit.initial_true_anomaly=3.141592653589793",
     "orbit.initial_eccentricity=0.0183",
 ]
-#: the same orbit without the re-entry floor: the atmosphere below its 70 km floor fails the run
-NO_FLOOR = [*REENTRY, "orbit.reentry_altitude=0"]
+
+
+def without_floor(scenario):
+    """The same orbit without the re-entry floor, so that the atmosphere below its 70 km floor
+    fails the run mid-way: a fault on purpose.  Validation refuses such a scenario (it cannot
+    run to its end), so the floor is removed from the validated scenario behind its back."""
+    params = tuple(
+        (name, tuple((k, 0.0 if (name, k) == ("orbit", "reentry_altitude") else v) for k, v in items))
+        for name, items in scenario.params
+    )
+    return dataclasses.replace(scenario, params=params)
 
 
 def _decoded(schema_name: str, msg):
@@ -51,7 +62,18 @@ def _decoded(schema_name: str, msg):
         return msg.clock.sec * NS_PER_S + msg.clock.nanosec
     if schema_name == TYPE_VECTOR3_STAMPED:
         return (msg.vector.x, msg.vector.y, msg.vector.z)
-    return msg.data
+    if hasattr(msg, "data"):
+        return msg.data
+    return _fold(msg)  # the scene messages (NavSatFix, TFMessage, MarkerArray): every field
+
+
+def _fold(msg):
+    """A decoded message as nested tuples of its fields (floats exact)."""
+    if isinstance(msg, (list, tuple)):
+        return tuple(_fold(m) for m in msg)
+    if isinstance(msg, (int, float, str, bool, bytes)) or msg is None:
+        return msg
+    return tuple((f, _fold(getattr(msg, f))) for f in sorted(vars(msg)) if not f.startswith("_"))
 
 
 def read_channels(path: Path) -> dict[tuple[str, int], object]:
@@ -79,9 +101,9 @@ def test_cli_fmu_run_matches_inprocess_on_every_channel_and_the_summary(tmp_path
     b = read_channels(tmp_path / "fmu" / "run.mcap")
     assert set(a) == set(b)
     topics = {topic for topic, _ in a}
-    n_outputs = sum(len(c.output_signals()) for c in CLASSES.values())
-    assert len(topics) == n_outputs + 1  # every output + /clock
-    assert len(a) == (n_outputs + 1) * 31  # t0 and 30 steps
+    outputs = {f"/edt/{name}/{s}" for name, c in CLASSES.items() for s in c.output_signals()}
+    assert outputs | {"/clock"} <= topics  # every output, /clock (and the scene channels)
+    assert all(sum(1 for topic, _ in a if topic == t) == 31 for t in outputs)  # t0 and 30 steps
     bad = [key for key in a if not close(a[key], b[key])]
     assert not bad, bad[:10]
     sa = json.loads((tmp_path / "inproc" / "summary.json").read_text())
@@ -109,7 +131,7 @@ def test_jacobi_fmu_run_matches_inprocess(fmu_dir):
 
 def test_failure_inside_an_fmu_stops_the_run_cleanly(tmp_path, fmu_dir):
     """Same component, time and message as in-process; the MCAP written so far is readable."""
-    scenario = load_scenario(find_scenario("baseline"), overrides=NO_FLOOR)
+    scenario = without_floor(load_scenario(find_scenario("baseline"), overrides=REENTRY))
     with pytest.raises(RunError) as want:
         run_scenario(scenario, tmp_path / "inproc")
     with pytest.raises(RunError) as got:
@@ -120,7 +142,8 @@ def test_failure_inside_an_fmu_stops_the_run_cleanly(tmp_path, fmu_dir):
     assert isinstance(e.__cause__, FmuError) and e.__cause__.function == "fmi2DoStep"
     channels = read_channels(tmp_path / "fmu" / "run.mcap")
     reference = read_channels(tmp_path / "inproc" / "run.mcap")
-    assert max(t for _, t in channels) == 2040 * NS_PER_S  # every sample up to the last completed step
+    times = [t for _, t in channels]  # UTC log times: start + t
+    assert max(times) - min(times) == 2040 * NS_PER_S  # every sample up to the last completed step
     assert set(channels) == set(reference)
     assert all(close(channels[k], reference[k]) for k in reference)
     summary = json.loads((tmp_path / "fmu" / "summary.json").read_text())
@@ -144,7 +167,7 @@ def test_bad_input_is_reported_with_component_and_time(fmu_dir):
     try:
         from edtsim.commands.fmu import initial_inputs
 
-        h.set_inputs(initial_inputs(scenario, CLASSES)["tether"])
+        h.set_inputs(initial_inputs(scenario, CLASSES)[0]["tether"])
         h.initialize(0)
         h.step(0, 10 * NS_PER_S)
         h.set_inputs({"rho_atm": float("nan")})  # buffered by the slave, given to the component at doStep
