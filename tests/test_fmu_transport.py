@@ -8,7 +8,6 @@ doubles, so they are in fact identical).  Failures inside an FMU stop the run cl
 from __future__ import annotations
 
 import dataclasses
-
 import json
 from pathlib import Path
 
