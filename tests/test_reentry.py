@@ -55,7 +55,8 @@ def test_the_cli_exits_0_and_the_recording_covers_the_run_up_to_reentry(tmp_path
     rec = Recording(out / "run.mcap")
     assert rec.finalised and rec.run_status()["status"] == "reentered"
     alt = rec.series(["/edt/orbit/altitude", "/clock"])
-    assert alt["/clock"].values[-1] == run["simulated_s"] * NS_PER_S
+    clock = alt["/clock"].values  # UTC instants (start + t)
+    assert clock[-1] - clock[0] == run["simulated_s"] * NS_PER_S
     heights = np.asarray(alt["/edt/orbit/altitude"].values, dtype=float)
     assert heights.min() >= 70e3 and heights[-1] < 80e3  # above the floor to the end, and close to it
 

@@ -219,7 +219,7 @@ def test_every_sweep_figure_has_a_title_units_and_readable_ticks(tmp_path):
     from edtsim.sweep.tables import FIGURES_MANIFEST
 
     out = tmp_path / "sweep"
-    sweep = find_scenario("thesis/sweeps/fig34-thruster-current.yaml")
+    sweep = Path(__file__).resolve().parent.parent / "scenarios" / "thesis" / "sweeps" / "fig34-thruster-current.yaml"
     code = cli_main(["sweep", str(sweep), "--serial", "--set", "duration_days=0.01", "--out", str(out), "--quiet"])
     assert code == 0
     manifest = json.loads((out / FIGURES_MANIFEST).read_text())

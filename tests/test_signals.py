@@ -154,13 +154,14 @@ def check_interrupted_run(out: Path, rc: int, stderr: str, sig: signal.Signals, 
     with open(out / "run.mcap", "rb") as f:
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics.message_count > 0
-    n = 0
+    n, times = 0, []
     with AnyReader([out / "run.mcap"], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
         for conn, t, raw in reader.messages():
             reader.deserialize(raw, conn.msgtype)
             n += 1
-            last = t
-    assert n == summary.statistics.message_count and last == at * NS_PER_S
+            times.append(t)
+    # log times are UTC instants (start + t): the last sample is `at` after the first
+    assert n == summary.statistics.message_count and max(times) - min(times) == at * NS_PER_S
     return run
 
 
