@@ -39,6 +39,7 @@ require_rclpy()
 
 from toys import toy_classes  # noqa: E402
 
+from components.models import daygrid  # noqa: E402
 from components.registry import component_classes  # noqa: E402
 from edtsim.orchestrator import Orchestrator  # noqa: E402
 from edtsim.replay import Recording  # noqa: E402
@@ -96,7 +97,7 @@ def test_gauss_seidel_graph_matches_inprocess_on_every_channel_and_the_summary(t
     assert result.status.ok and result.status.steps_completed == 300
     n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
     assert problems == []
-    n_topics = len(topic_map()) + 1  # every output and /clock
+    n_topics = len(topic_map()) + 2  # every output, /clock and /edt/sim_time
     assert n == n_topics * 301
     sa = json.loads((tmp_path / "inproc" / "summary.json").read_text())
     sb = json.loads((tmp_path / "ros2" / "summary.json").read_text())
@@ -448,28 +449,33 @@ def test_two_runs_started_together_on_one_domain_in_two_namespaces_both_equal_in
         assert proc.returncode == 0, f"{ns}: {out[-3000:]}"
     for ns in runs:
         n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / ns / "run.mcap")
-        assert problems == [] and n == (len(topic_map()) + 1) * 151, ns
+        assert problems == [] and n == (len(topic_map()) + 2) * 151, ns
         assert json.loads((tmp_path / ns / "summary.json").read_text())["run"]["status"] == "completed"
 
 
-def _equal_over_ros(tmp_path, overrides, steps):
+def _equal_over_ros(tmp_path, monkeypatch, overrides, steps):
+    # both runs build their grid nodes afresh: the node processes start with empty caches, and
+    # so must the in-process run (nodes built earlier in this session by other calls may differ
+    # in the last bits, which a 3-day orbit amplifies; see docs/performance.md)
+    monkeypatch.setenv("EDTSIM_GRID_CACHE", str(tmp_path / "grids"))
+    daygrid.clear_grid_cache()
     scenario = load_scenario(find_scenario("baseline"), overrides=overrides)
     assert scenario.n_steps == steps
     run_scenario(scenario, tmp_path / "inproc")
     result = run_scenario(scenario, tmp_path / "ros2", transport="ros2")
     assert result.status.ok and result.status.steps_completed == steps
     n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
-    assert problems == [] and n == (len(topic_map()) + 1) * (steps + 1)
+    assert problems == [] and n == (len(topic_map()) + 2) * (steps + 1)
 
 
-def test_a_run_across_utc_midnight_completes_and_equals_inprocess(tmp_path):
+def test_a_run_across_utc_midnight_completes_and_equals_inprocess(tmp_path, monkeypatch):
     """The environment's day grid of 16 April is built at INIT (prepare), not in the step crossing midnight."""
-    _equal_over_ros(tmp_path, ["start=1980-04-15T23:58:00Z", "duration_days=0.005"], 44)
+    _equal_over_ros(tmp_path, monkeypatch, ["start=1980-04-15T23:58:00Z", "duration_days=0.005"], 44)
 
 
 @pytest.mark.slow
-def test_a_three_day_run_from_23h_ut_completes_and_equals_inprocess(tmp_path):
-    _equal_over_ros(tmp_path, ["start=1980-04-15T23:00:00Z", "duration_days=3", "dt_s=60"], 4320)
+def test_a_three_day_run_from_23h_ut_completes_and_equals_inprocess(tmp_path, monkeypatch):
+    _equal_over_ros(tmp_path, monkeypatch, ["start=1980-04-15T23:00:00Z", "duration_days=3", "dt_s=60"], 4320)
 
 
 def test_nodes_are_lifecycle_nodes_and_one_process_serves_run_after_run(tmp_path):
