@@ -418,10 +418,12 @@ def test_a_taken_namespace_is_refused_at_once_naming_the_other_orchestrator():
     scenario = _toy_scenario("acc", "alg")
     first = ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="/taken")
     try:
+        before = set(our_node_pids())
         t0 = time.monotonic()
         with pytest.raises(ros2.Ros2TransportError) as err:
             ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="taken")
-        assert time.monotonic() - t0 < 5  # at once: no process was started for the second run
+        # at once: no process was started for the second run (the bound only catches a hang)
+        assert set(our_node_pids()) == before and time.monotonic() - t0 < 60
         msg = str(err.value)
         assert "namespace /taken is taken" in msg and "orchestrator /taken/orchestrator" in msg
         assert "--namespace" in msg
