@@ -20,10 +20,7 @@ A day of the baseline takes 5–8 s here, so the defaults take about three minut
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,6 +30,7 @@ import pandas as pd
 import yaml
 
 from edtsim.cli import main as cli_main
+from edtsim.sweep.execution import dask_processes
 
 REPO = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).with_name("dask")
@@ -60,38 +58,6 @@ def timed(argv: list[str]) -> float:
     return time.perf_counter() - t0
 
 
-def start_cluster(folder: Path, workers: int) -> tuple[str, list[subprocess.Popen]]:
-    info = folder / "scheduler.json"
-    procs = [subprocess.Popen(
-        [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-    )]  # fmt: skip
-    deadline = time.monotonic() + 120
-    while not info.is_file() or not info.read_text().strip():
-        if time.monotonic() > deadline or procs[0].poll() is not None:
-            stop(procs)
-            raise SystemExit("the dask scheduler did not start")
-        time.sleep(0.2)
-    for k in range(workers):
-        procs.append(subprocess.Popen(
-            [str(DASK), "worker", "--scheduler-file", str(info), "--host", "127.0.0.1", "--nthreads", "1",
-             "--nworkers", "1", "--no-dashboard", "--name", f"bench-{k}"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-        ))  # fmt: skip
-    return json.loads(info.read_text())["address"], procs
-
-
-def stop(procs: list[subprocess.Popen]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGTERM)
-    for p in procs:
-        try:
-            p.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-
-
 def table(out: Path) -> pd.DataFrame:
     t = pd.read_csv(out / "results.csv")
     return t.drop(columns=[c for c in t.columns if "wall_time" in c or "real_time" in c or "timings" in c])
@@ -109,11 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         common = ["sweep", str(sweep), "--quiet", "--force"]
         times = {"serial": timed([*common, "--serial", "--out", str(folder / "serial")])}
         times["local"] = timed([*common, "--workers", str(args.workers), "--out", str(folder / "local")])
-        address, procs = start_cluster(folder, args.workers)
-        try:
+        with dask_processes(folder, args.workers) as address:
             times["processes"] = timed([*common, "--scheduler", address, "--out", str(folder / "processes")])
-        finally:
-            stop(procs)
         ref = table(folder / "serial")
         same = {k: table(folder / k).equals(ref) for k in ("local", "processes")}
     print(f"sweep of {args.points} points × {args.days:g} day, {args.workers} workers, {os.cpu_count()} CPUs")

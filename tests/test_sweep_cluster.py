@@ -4,13 +4,7 @@ The results equal the serial run's exactly (edtsim/sweep/execution.py)."""
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -20,6 +14,7 @@ pd = pytest.importorskip("pandas")
 pytest.importorskip("distributed")
 
 from edtsim.cli import main as cli_main  # noqa: E402
+from edtsim.sweep.execution import dask_processes  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -27,53 +22,11 @@ DASK = Path(sys.executable).with_name("dask")
 REPO = Path(__file__).resolve().parent.parent
 
 
-def _start(argv: list[str], log: Path) -> subprocess.Popen:
-    return subprocess.Popen(argv, stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
-
-
-def _stop(procs: list[subprocess.Popen]) -> None:
-    """End the processes this test started, by their ids (process groups of their own)."""
-    for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGTERM)
-    for p in procs:
-        try:
-            p.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(timeout=30)
-
-
 @pytest.fixture
 def cluster(tmp_path):
-    assert DASK.is_file() and shutil.which(str(DASK)), f"dask's command line is missing beside {sys.executable}"
-    info = tmp_path / "scheduler.json"
-    procs = [
-        _start(
-            [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(info)],
-            tmp_path / "scheduler.log",
-        )
-    ]  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while not info.is_file() or not info.read_text().strip():
-            assert procs[0].poll() is None, (tmp_path / "scheduler.log").read_text()
-            assert time.monotonic() < deadline, "the scheduler did not start within 120 s"
-            time.sleep(0.2)
-        address = json.loads(info.read_text())["address"]
+    with dask_processes(tmp_path, workers=2) as address:
         assert address.startswith("tcp://127.0.0.1:")
-        for k in range(2):
-            procs.append(
-                _start(
-                    [str(DASK), "worker", "--scheduler-file", str(info), "--host", "127.0.0.1", "--nthreads", "1",
-                     "--nworkers", "1", "--no-dashboard", "--name", f"w{k}"],
-                    tmp_path / f"worker{k}.log",
-                )
-            )  # fmt: skip
         yield address
-    finally:
-        _stop(procs)
 
 
 def test_a_sweep_on_separate_dask_processes_equals_the_serial_run(cluster, tmp_path):

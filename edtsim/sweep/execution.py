@@ -3,13 +3,16 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import os
+import signal
+import subprocess
 import sys
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
-from contextlib import ExitStack
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -161,6 +164,48 @@ def local_cluster(workers: int):
         dashboard_address=None,
         silence_logs=logging.CRITICAL,  # worker heartbeats racing the close are benign
     )
+
+
+@contextmanager
+def dask_processes(folder: str | Path, workers: int, timeout_s: float = 120.0) -> Iterator[str]:
+    """``dask scheduler`` and ``workers`` one-thread ``dask worker`` processes on 127.0.0.1, as a
+    user starts them on machines of their own; yields the scheduler's address for ``--scheduler``.
+
+    Their logs go to ``folder``; on leaving, the processes started here are ended by their ids.
+    """
+    dask = Path(sys.executable).with_name("dask")
+    folder = Path(folder)
+    info = folder / "scheduler.json"
+    procs: list[subprocess.Popen] = []
+
+    def start(argv: list[str], log: str) -> None:
+        with open(folder / log, "w") as out:
+            procs.append(subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, start_new_session=True))
+
+    try:
+        start([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+               "--scheduler-file", str(info)], "scheduler.log")  # fmt: skip
+        deadline = time.monotonic() + timeout_s
+        while not info.is_file() or not info.read_text().strip():
+            if procs[0].poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(
+                    f"the dask scheduler did not start: {(folder / 'scheduler.log').read_text()[-2000:]}"
+                )
+            time.sleep(0.2)
+        for k in range(workers):
+            start([str(dask), "worker", "--scheduler-file", str(info), "--host", "127.0.0.1", "--nthreads", "1",
+                   "--nworkers", "1", "--no-dashboard", "--name", f"worker-{k}"], f"worker{k}.log")  # fmt: skip
+        yield json.loads(info.read_text())["address"]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=30)
 
 
 def default_workers(n_points: int) -> int:
