@@ -48,6 +48,7 @@ solvers evaluate the drop tens of times per macro step).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from scipy.optimize import brentq
@@ -326,6 +327,58 @@ class ContactorAnode:
         )[0]
 
     __call__ = drop
+
+    def drop_function(self) -> Callable[[float], float]:
+        """:meth:`drop` as a closure with every current-independent factor hoisted: the same
+        floating-point operations in the same order (bit-identical results, checked in the tests),
+        without the attribute look-ups and the tuple of :func:`_eq59a` (the operating-point
+        solvers' inner loop)."""
+        i0 = self.ion_current
+        if self.uses_eq24:
+            den = self.denominator
+
+            def drop24(current: float) -> float:
+                if current <= i0:
+                    return 0.0
+                u = (current - i0) / den
+                u2 = u * u
+                u4 = u2 * u2
+                return u4 * u4
+
+            return drop24
+        # the factors of _eq59a, grouped as Python evaluates its products (left to right)
+        k1_factor = 2.0 * self.beta52
+        phi_factor = 1.5 * self.alpha_bar
+        k2_factor = 0.75 * math.pi * self.beta52 * self.alpha
+        e_alpha = self.exp_neg_alpha_bar
+        psi_den = 2.0 * math.pi * self.j_e_sat
+        j = self.j_e_sat
+        u_den = 4.0 * E_CHARGE
+        sqrt = math.sqrt
+        log = math.log
+
+        def drop59a(current: float) -> float:
+            if current <= i0:
+                return 0.0
+            phi = (current - i0) / i0
+            k1 = k1_factor * (1.0 + phi_factor * phi)
+            k2 = k2_factor * phi
+            k = k2 / k1
+            psi = e_alpha * (current - i0) / psi_den
+            r = sqrt(psi)
+            k_sq = k * k
+            bracket = 0.25 * psi * psi + (2.0 / 3.0) * k * psi * r - 0.5 * k_sq * psi - k_sq * k * r
+            if k > 0.0:
+                arg = k1 * r - k2
+                if arg > 0.0 and r > k:
+                    bracket += (k_sq * psi - k_sq * k_sq) * log(arg)
+            if bracket <= 0.0:
+                return 0.0
+            u = j * bracket / (u_den * k1)
+            u2 = u * u
+            return u2 * u2
+
+        return drop59a
 
     def guard_active(self, current: float) -> bool:
         """True if the FLAG N5 guard of eq. 59a is active at I (never for eq. 24)."""

@@ -42,7 +42,7 @@ from scipy.optimize import brentq
 
 from components.constants import OMEGA_EARTH_SIDEREAL
 from components.models import bare
-from components.models.cathode import CathodeModel
+from components.models.cathode import CathodeModel, IdealCathode
 from components.models.contactor import ContactorAnode
 
 T = TypeVar("T")
@@ -259,6 +259,42 @@ def tether_geometry(
 # --------------------------------------------------------------------------------------
 
 
+def circuit_functions(
+    anode: ContactorAnode, cathode, r_total: float, induced_voltage: float
+) -> tuple[Callable[[float], float], Callable[[float], float]]:
+    """(V_loss(I), P(I)) as closures: V_loss = ΔV_A(I) + ΔV_C(I) + I (Z_I + R_T) and the generator
+    load power P = I (V_ind − V_loss(I)) (eqs 4a, 4d), V and W.
+
+    The same floating-point operations in the same order as ``anode.drop(I) + cathode.drop(I) +
+    I r_total`` (bit-identical, checked in the tests), with the anode drop from
+    :meth:`ContactorAnode.drop_function` and the cathode drop of eqs 82–83 written inline (an
+    ideal cathode is the eq. 82 guard that never opens, ΔV_C = 0.0); another cathode object is
+    called through its ``drop``.
+    """
+    anode_drop = anode.drop_function()
+    v = induced_voltage
+    if isinstance(cathode, (CathodeModel, IdealCathode)):
+        ref = cathode.reference_current if isinstance(cathode, CathodeModel) else math.inf
+        te = cathode.electron_temperature if isinstance(cathode, CathodeModel) else 0.0
+        log = math.log
+
+        def loss(current: float) -> float:
+            return anode_drop(current) + (0.0 if current <= ref else te * log(current / ref)) + current * r_total
+
+        def power(current: float) -> float:
+            return current * (
+                v - (anode_drop(current) + (0.0 if current <= ref else te * log(current / ref)) + current * r_total)
+            )
+
+        return loss, power
+    cathode_drop = cathode.drop
+
+    def loss_any(current: float) -> float:
+        return anode_drop(current) + cathode_drop(current) + current * r_total
+
+    return loss_any, lambda current: current * (v - loss_any(current))
+
+
 class ContactorCircuit:
     """Contactor tether circuit at fixed conditions (eqs 4a–4d).
 
@@ -278,7 +314,17 @@ class ContactorCircuit:
         Tether length L(T), m (for ∫ I dy = I L).
     """
 
-    __slots__ = ("induced_voltage", "resistance", "impedance", "anode", "cathode", "length", "_r_total")
+    __slots__ = (
+        "induced_voltage",
+        "resistance",
+        "impedance",
+        "anode",
+        "cathode",
+        "length",
+        "_r_total",
+        "loss_function",
+        "power_function",
+    )
 
     def __init__(
         self,
@@ -296,6 +342,10 @@ class ContactorCircuit:
         self.cathode = cathode
         self.length = float(length)
         self._r_total = self.resistance + self.impedance
+        #: :meth:`loss_voltage` and :meth:`load_power` as closures (the solvers' inner loop)
+        self.loss_function, self.power_function = circuit_functions(
+            anode, cathode, self._r_total, self.induced_voltage
+        )
 
     @property
     def ion_current(self) -> float:
@@ -303,15 +353,15 @@ class ContactorCircuit:
 
     def loss_voltage(self, current: float) -> float:
         """ΔV_A + ΔV_C + I (Z_I + R_T), V."""
-        return self.anode.drop(current) + self.cathode.drop(current) + current * self._r_total
+        return self.loss_function(current)
 
     def load_power(self, current: float) -> float:
         """Generator load power P(I) = I (V_ind − V_loss(I)), W (eq. 4a)."""
-        return current * (self.induced_voltage - self.loss_voltage(current))
+        return self.power_function(current)
 
     def supply_voltage(self, current: float) -> float:
         """Thruster supply voltage V_PS(I) = V_ind + V_loss(I), V (eq. 4d)."""
-        return self.induced_voltage + self.loss_voltage(current)
+        return self.induced_voltage + self.loss_function(current)
 
     def optimal_load_resistance(self, current: float, h: float = 1e-6) -> float:
         """R_L of eq. 141b = dV_loss/dI at I (central difference), Ω (FLAG C3 for the cathode term)."""
@@ -372,8 +422,9 @@ class ContactorCircuit:
         if self._r_total > 0.0:
             hi = min(hi, i0 + voltage / self._r_total)
         hi = max(hi, i0 * (1.0 + 1e-12) + 1e-12)
+        loss = self.loss_function
         for _ in range(400):
-            if self.loss_voltage(hi) >= voltage:
+            if loss(hi) >= voltage:
                 return hi
             hi = i0 + 2.0 * (hi - i0)
         raise ValueError(f"no current reaches the loss voltage {voltage} V")  # pragma: no cover
@@ -392,39 +443,45 @@ def maximize_scalar(
     """Maximum of a unimodal f on [a, b] by Brent's method; returns (x, f(x), converged).
 
     The end points are compared at the end, so a maximum on the boundary is found too.
+    (``abs`` is written as comparisons, the same values without the calls: the solvers' loop.)
     """
-    x = w = v = a + _GOLD * (b - a)
+    gold = _GOLD
+    x = w = v = a + gold * (b - a)
     fx = fw = fv = -f(x)
     d = e = 0.0
     converged = False
     for _ in range(maxiter):
         m = 0.5 * (a + b)
-        tol1 = rtol * abs(x) + xtol
+        tol1 = rtol * (x if x >= 0.0 else -x) + xtol
         tol2 = 2.0 * tol1
-        if abs(x - m) <= tol2 - 0.5 * (b - a):
+        dx = x - m
+        if (dx if dx >= 0.0 else -dx) <= tol2 - 0.5 * (b - a):
             converged = True
             break
-        golden = True
-        if abs(e) > tol1:
+        if e > tol1 or e < -tol1:
             r = (x - w) * (fx - fv)
             q = (x - v) * (fx - fw)
             p = (x - v) * q - (x - w) * r
             q = 2.0 * (q - r)
             if q > 0.0:
                 p = -p
-            q = abs(q)
+            elif q < 0.0:
+                q = -q
             etemp = e
             e = d
-            if not (abs(p) >= abs(0.5 * q * etemp) or p <= q * (a - x) or p >= q * (b - x)):
+            bound = 0.5 * q * etemp
+            if (p if p >= 0.0 else -p) >= (bound if bound >= 0.0 else -bound) or p <= q * (a - x) or p >= q * (b - x):
+                e = (a - x) if x >= m else (b - x)
+                d = gold * e
+            else:
                 d = p / q
                 u = x + d
                 if u - a < tol2 or b - u < tol2:
                     d = tol1 if m >= x else -tol1
-                golden = False
-        if golden:
+        else:
             e = (a - x) if x >= m else (b - x)
-            d = _GOLD * e
-        u = x + d if abs(d) >= tol1 else x + (tol1 if d > 0.0 else -tol1)
+            d = gold * e
+        u = x + d if (d >= tol1 or d <= -tol1) else x + (tol1 if d > 0.0 else -tol1)
         fu = -f(u)
         if fu <= fx:
             if u >= x:
@@ -460,13 +517,14 @@ def generator_max_power(circuit: ContactorCircuit) -> OperatingPoint:
     """
     i0 = circuit.ion_current
     v_ind = circuit.induced_voltage
-    if v_ind - circuit.loss_voltage(i0) <= 0.0:
+    if v_ind - circuit.loss_function(i0) <= 0.0:
         return no_operating_point(
             True, reason="V_ind below the losses at I = I_ia0", ion_current=i0, alpha_bar=circuit.anode.alpha_bar
         )
     hi = circuit.upper_current(v_ind)
-    i_opt, p_opt, ok = maximize_scalar(circuit.load_power, i0, hi, xtol=1e-9 * max(1.0, i0))
-    p0 = circuit.load_power(i0)
+    power = circuit.power_function
+    i_opt, p_opt, ok = maximize_scalar(power, i0, hi, xtol=1e-9 * max(1.0, i0))
+    p0 = power(i0)
     if p0 >= p_opt:
         i_opt, p_opt = i0, p0
     flags = 0 if ok else FLAG_SOLVER_FAILURE
