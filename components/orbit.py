@@ -479,6 +479,7 @@ class Orbit(Component):
         #: configuration, not state: they are not part of get_state/set_state.
         self.extra_forces: list[ForceModel] = []
         self._elements = self._initial_elements()
+        self._known: tuple = (None, None)
 
     # ----------------------------------------------------------------------------------
 
@@ -498,71 +499,78 @@ class Orbit(Component):
         forces.extend(self.extra_forces)
         return tuple(forces)
 
-    def _rates(self, forces, t, a, P1, P2, Q1, Q2, l):
-        """Eq. 131a–f for the element set (a, P1, P2, Q1, Q2, l) under ``forces``."""
+    def _rates_function(self, forces):
+        """Eq. 131a–f for the element set (a, P1, P2, Q1, Q2, l) under ``forces``, as a closure
+        ``rates(t, a, P1, P2, Q1, Q2, l, known=None)`` with the models' functions bound once.
+
+        ``known`` = ((sin L, cos L, r), equinoctial basis) of these very elements when already
+        computed (by :meth:`_set_outputs` for the state at the start of a step): the same values,
+        not computed twice.
+        """
         mu = self.mu
-        sL, cL, r = eq.true_longitude_terms(a, P1, P2, l)
-        if not forces:
-            return eq.element_rates(a, P1, P2, Q1, Q2, sL, cL, 0.0, 0.0, 0.0, mu)
-        fx, fy, fz, gx, gy, gz, wx, wy, wz = eq.equinoctial_basis(Q1, Q2)
-        # î_r = cos L f̂ + sin L ĝ, î_θ = −sin L f̂ + cos L ĝ, î_h = ŵ (= r/|r|, ĥ × î_r, r × v/|r × v|)
-        rx, ry, rz = cL * fx + sL * gx, cL * fy + sL * gy, cL * fz + sL * gz
-        tx, ty, tz = cL * gx - sL * fx, cL * gy - sL * fy, cL * gz - sL * fz
-        k = math.sqrt(mu / (a * (1.0 - P1 * P1 - P2 * P2)))
-        cr = -(P1 + sL) * k
-        cg = (P2 + cL) * k
-        rv = (r * rx, r * ry, r * rz)
-        vv = (cr * fx + cg * gx, cr * fy + cg * gy, cr * fz + cg * gz)
-        ax = ay = az = 0.0
-        for m in forces:
-            x, y, z = m.acceleration(t, rv, vv)
-            ax += x
-            ay += y
-            az += z
-        return eq.element_rates(
-            a,
-            P1,
-            P2,
-            Q1,
-            Q2,
-            sL,
-            cL,
-            ax * rx + ay * ry + az * rz,
-            ax * tx + ay * ty + az * tz,
-            ax * wx + ay * wy + az * wz,
-            mu,
-        )
+        longitude_terms = eq.true_longitude_terms
+        basis = eq.equinoctial_basis
+        element_rates = eq.element_rates
+        sqrt = math.sqrt
+        accelerations = tuple(m.acceleration for m in forces)
 
-    def _rk4(self, forces, t, h, y):
-        """One classical RK4 step of size h from (t, y)."""
-        f = self._rates
-        a, P1, P2, Q1, Q2, l = y
-        h2 = 0.5 * h
-
-        def stage(dt, k):  # the rates at (t + dt, y + dt k)
-            return f(
-                forces,
-                t + dt,
-                a + dt * k[0],
-                P1 + dt * k[1],
-                P2 + dt * k[2],
-                Q1 + dt * k[3],
-                Q2 + dt * k[4],
-                l + dt * k[5],
+        def rates(t, a, P1, P2, Q1, Q2, l, known=None):
+            sL, cL, r = longitude_terms(a, P1, P2, l) if known is None else known[0]
+            if not accelerations:
+                return element_rates(a, P1, P2, Q1, Q2, sL, cL, 0.0, 0.0, 0.0, mu)
+            fx, fy, fz, gx, gy, gz, wx, wy, wz = basis(Q1, Q2) if known is None else known[1]
+            # î_r = cos L f̂ + sin L ĝ, î_θ = −sin L f̂ + cos L ĝ, î_h = ŵ (= r/|r|, ĥ × î_r, r × v/|r × v|)
+            rx, ry, rz = cL * fx + sL * gx, cL * fy + sL * gy, cL * fz + sL * gz
+            tx, ty, tz = cL * gx - sL * fx, cL * gy - sL * fy, cL * gz - sL * fz
+            k = sqrt(mu / (a * (1.0 - P1 * P1 - P2 * P2)))
+            cr = -(P1 + sL) * k
+            cg = (P2 + cL) * k
+            rv = (r * rx, r * ry, r * rz)
+            vv = (cr * fx + cg * gx, cr * fy + cg * gy, cr * fz + cg * gz)
+            ax = ay = az = 0.0
+            for acceleration in accelerations:
+                x, y, z = acceleration(t, rv, vv)
+                ax += x
+                ay += y
+                az += z
+            return element_rates(
+                a,
+                P1,
+                P2,
+                Q1,
+                Q2,
+                sL,
+                cL,
+                ax * rx + ay * ry + az * rz,
+                ax * tx + ay * ty + az * tz,
+                ax * wx + ay * wy + az * wz,
+                mu,
             )
 
-        k1 = f(forces, t, a, P1, P2, Q1, Q2, l)
-        k2 = stage(h2, k1)
-        k3 = stage(h2, k2)
-        k4 = stage(h, k3)
+        return rates
+
+    @staticmethod
+    def _rk4(rates, t, h, y, known=None):
+        """One classical RK4 step of size h from (t, y); ``known`` as in :meth:`_rates_function`."""
+        a, P1, P2, Q1, Q2, l = y
+        h2 = 0.5 * h
+        # the rates at (t + dt, y + dt k) for the stages
+        a1, b1, c1, d1, e1, f1 = rates(t, a, P1, P2, Q1, Q2, l, known)
+        a2, b2, c2, d2, e2, f2 = rates(
+            t + h2, a + h2 * a1, P1 + h2 * b1, P2 + h2 * c1, Q1 + h2 * d1, Q2 + h2 * e1, l + h2 * f1
+        )
+        a3, b3, c3, d3, e3, f3 = rates(
+            t + h2, a + h2 * a2, P1 + h2 * b2, P2 + h2 * c2, Q1 + h2 * d2, Q2 + h2 * e2, l + h2 * f2
+        )
+        a4, b4, c4, d4, e4, f4 = rates(t + h, a + h * a3, P1 + h * b3, P2 + h * c3, Q1 + h * d3, Q2 + h * e3, l + h * f3)
         h6 = h / 6.0
         return (
-            a + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
-            P1 + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-            P2 + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
-            Q1 + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
-            Q2 + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
-            l + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+            a + h6 * (a1 + 2.0 * (a2 + a3) + a4),
+            P1 + h6 * (b1 + 2.0 * (b2 + b3) + b4),
+            P2 + h6 * (c1 + 2.0 * (c2 + c3) + c4),
+            Q1 + h6 * (d1 + 2.0 * (d2 + d3) + d4),
+            Q2 + h6 * (e1 + 2.0 * (e2 + e3) + e4),
+            l + h6 * (f1 + 2.0 * (f2 + f3) + f4),
         )
 
     # ----------------------------------------------------------------------------------
@@ -573,25 +581,35 @@ class Orbit(Component):
         self._set_outputs(t_ns)
 
     def _step(self, t_ns: int, dt_ns: int) -> None:
-        forces = self._active_forces()
+        rates = self._rates_function(self._active_forces())
         n = self.params["substeps"]
         t = t_ns / NS_PER_S
         h = dt_ns / NS_PER_S / n
         y = self._elements
-        for k in range(n):
-            y = self._rk4(forces, t + k * h, h, y)
+        key, known = self._known
+        y = self._rk4(rates, t, h, y, known if key is y else None)
+        for k in range(1, n):
+            y = self._rk4(rates, t + k * h, h, y)
         a, P1, P2, Q1, Q2, l = y
         t_end = t_ns + dt_ns
-        if not (a > 0.0 and P1 * P1 + P2 * P2 < 1.0) or not all(math.isfinite(c) for c in y):
+        finite = math.isfinite
+        if not (a > 0.0 and P1 * P1 + P2 * P2 < 1.0) or not (
+            finite(a) and finite(P1) and finite(P2) and finite(Q1) and finite(Q2) and finite(l)
+        ):
             raise StepError(self.name, t_ns, f"orbit no longer bound/finite: a = {a!r} m, P1 = {P1!r}, P2 = {P2!r}")
         self._elements = (a, P1, P2, Q1, Q2, eq.wrap_2pi(l))
         self._set_outputs(t_end)
 
     def _set_outputs(self, t_ns: int) -> None:
         mu = self.mu
-        a, P1, P2, Q1, Q2, l = self._elements
-        sL, cL, r = eq.true_longitude_terms(a, P1, P2, l)
-        fx, fy, fz, gx, gy, gz, _, _, _ = eq.equinoctial_basis(Q1, Q2)
+        elements = self._elements
+        a, P1, P2, Q1, Q2, l = elements
+        terms = eq.true_longitude_terms(a, P1, P2, l)
+        basis = eq.equinoctial_basis(Q1, Q2)
+        #: the terms of these elements, for the first rates of the next step (:meth:`_rates_function`)
+        self._known = (elements, (terms, basis))
+        sL, cL, r = terms
+        fx, fy, fz, gx, gy, gz, _, _, _ = basis
         e2 = P1 * P1 + P2 * P2
         k = math.sqrt(mu / (a * (1.0 - e2)))
         cr = -(P1 + sL) * k

@@ -174,6 +174,7 @@ class Power(Component):
         self._eta = float(p["regulator_efficiency"])
         self._capacity = float(p["battery_capacity"])
         self._eta_c = float(p["battery_efficiency"]) if p["battery_model"] == "eta_b" else 1.0
+        self._battery_mass = battery_mass(self._capacity, p["battery_specific_energy"])
         self._reset()
 
     def _reset(self) -> None:
@@ -308,4 +309,4 @@ class Power(Component):
         o["battery_loss_energy"] = self._batt_loss_energy
         o["energy_spilled"] = self._spilled
         o["energy_unserved"] = self._unserved
-        o["battery_mass"] = battery_mass(self._capacity, self.params["battery_specific_energy"])
+        o["battery_mass"] = self._battery_mass

@@ -828,6 +828,9 @@ class Tether(Component):
         self._fixed_temperature = p["thermal_model"] == "fixed"
         #: μ = √(m_e/m_i) of the bare generator's ion collection (0: neglected, the thesis)
         self._ion_mass_ratio = math.sqrt(M_E / (p["ion_mass_number"] * AMU)) if p["ion_collection"] else 0.0
+        fixed = p["fixed_resistance"]
+        #: the effective R_T(T) of :meth:`_resistance` as a closure (evaluated at every RK4 stage)
+        self._resistance_of = (lambda temperature: fixed) if fixed > 0.0 else self._conductor.resistance_function()
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -851,8 +854,7 @@ class Tether(Component):
 
     def _resistance(self, temperature: float) -> float:
         """Effective R_T: ``fixed_resistance`` if given, else R_T(T)/N of eq. 85."""
-        fixed = self.params["fixed_resistance"]
-        return fixed if fixed > 0.0 else self._conductor.resistance(temperature)
+        return self._resistance_of(temperature)
 
     def _conductivity(self, temperature: float) -> float:
         """σ of the bare-wire scales (eq. 65): from R_T = L/(σ A N) when R_T is fixed, else σ(T)."""
@@ -896,9 +898,11 @@ class Tether(Component):
         q_prev = self._ohmic_heat
         r_prev = self._ohmic_resistance
         if q_prev > 0.0 and r_prev > 0.0:
+            resistance = self._resistance_of
+
             # the current distribution is held over the step: Q_OHM ∝ R_T(T) (per tether)
             def ohmic(t: float) -> float:
-                return q_prev * self._resistance(t) / (r_prev * n)
+                return q_prev * resistance(t) / (r_prev * n)
 
         else:
             ohmic = 0.0

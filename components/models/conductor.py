@@ -19,6 +19,7 @@ every macro step and inside the thermal sub-steps.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 #: Density of the aluminium conductor, kg/m³ (§2.5.1).
@@ -116,6 +117,25 @@ class Conductor:
     def resistance(self, temperature: float) -> float:
         """Effective resistance of the N parallel tethers R_T/N, Ω (§2.5.3)."""
         return self.resistance_single(temperature) / self.n_tethers
+
+    def resistance_function(self) -> Callable[[float], float]:
+        """:meth:`resistance` as a closure of T (K) with the geometry hoisted: the same
+        floating-point operations (eqs 85a,b; bit-identical, checked in the tests) for the
+        temperature integration, which evaluates it at every RK4 stage."""
+        n = self.n_tethers
+        if self.superconducting:
+            return lambda temperature: 0.0 / n
+        area = self.area
+        length0 = self.length0
+        cte = self.cte
+
+        def resistance(temperature: float) -> float:
+            t = float(temperature)
+            rho = (_RHO_C0 + t * (_RHO_C1 + _RHO_C2 * t)) * 1e-8
+            rho = rho if rho > 0.0 else 0.0
+            return rho * (length0 * (1.0 + cte * (t - T_REF_LENGTH))) / area / n
+
+        return resistance
 
     @property
     def mass(self) -> float:
