@@ -562,7 +562,9 @@ class Orbit(Component):
         a3, b3, c3, d3, e3, f3 = rates(
             t + h2, a + h2 * a2, P1 + h2 * b2, P2 + h2 * c2, Q1 + h2 * d2, Q2 + h2 * e2, l + h2 * f2
         )
-        a4, b4, c4, d4, e4, f4 = rates(t + h, a + h * a3, P1 + h * b3, P2 + h * c3, Q1 + h * d3, Q2 + h * e3, l + h * f3)
+        a4, b4, c4, d4, e4, f4 = rates(
+            t + h, a + h * a3, P1 + h * b3, P2 + h * c3, Q1 + h * d3, Q2 + h * e3, l + h * f3
+        )
         h6 = h / 6.0
         return (
             a + h6 * (a1 + 2.0 * (a2 + a3) + a4),

@@ -44,3 +44,20 @@ def test_superconducting():
     assert sc.resistance(200.0) == 0.0
     assert math.isinf(sc.conductivity(200.0))
     assert sc.mass == Conductor().mass
+
+
+@pytest.mark.parametrize(
+    "cond",
+    [
+        Conductor(),
+        Conductor(length0=15e3, diameter=3e-3, hollow_inner_diameter=1e-3, n_tethers=3, cte=20e-6),
+        Conductor(superconducting=True, n_tethers=2),
+    ],
+    ids=["baseline", "hollow-3", "superconducting"],
+)
+def test_resistance_function_is_resistance_bit_for_bit(cond):
+    """The closure of the temperature integration's RK4 stages gives exactly :meth:`Conductor.resistance`
+    (eq. 85a,b), the clamp of the fit below 32.3 K included."""
+    fast = cond.resistance_function()
+    for t in (1.0, 20.0, 32.3, 100.0, 173.15, 200.0, 273.15, 299.999, 450.0, 900.0, 250, 0.0):
+        assert fast(t) == cond.resistance(t)

@@ -182,3 +182,33 @@ def test_anode_drop_monotone_in_current(i1, di, ion, f, b, j):
     lo = ion + i1
     assert a.drop(lo + di) >= a.drop(lo)
     assert a.cloud_radius(lo + di) > a.cloud_radius(lo)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    excess=st.one_of(st.floats(-1.0, 1e-6), st.floats(1e-12, 1e-3), st.floats(1e-3, 50.0)),
+    ion=st.floats(0.05, 5.0),
+    f=st.sampled_from([1.0, 1.0 - 1e-10, 0.99999, 0.9, 0.5, 0.1, 0.01]),
+    b=st.floats(1e-5, 6e-5),
+    j=st.floats(1e-4, 2e-2),
+)
+def test_drop_function_is_drop_bit_for_bit(excess, ion, f, b, j):
+    """The solvers' closure gives exactly :meth:`ContactorAnode.drop` (eq. 24 and eq. 59a, the
+    FLAG N5 guards included): the same floating-point operations in the same order."""
+    a = ContactorAnode(ion, b, j, MU, f)
+    fast = a.drop_function()
+    for i in (ion + excess, ion * (1.0 + excess), ion):
+        assert fast(i) == a.drop(i)
+        assert math.copysign(1.0, fast(i)) == math.copysign(1.0, a.drop(i))
+
+
+def test_drop_function_covers_the_guarded_branches():
+    """Each branch of eq. 59a agrees too: the log term, and the FLAG N5 guard (r1 ≤ k: the log
+    dropped, the bracket ≤ 0, φ0 = 0), at a strongly neutral-gas contactor (ᾱ ≈ 3)."""
+    a = ContactorAnode(1.0, B, 100.0, MU, 0.01)
+    fast = a.drop_function()
+    assert not a.guard_active(1.0001) and a.drop(1.0001) > 0.0
+    assert a.guard_active(2.0) and a.drop(2.0) == 0.0
+    assert not a.guard_active(30.0) and a.drop(30.0) > 0.0
+    for i in (1.0, 1.0001, 2.0, 30.0):
+        assert fast(i) == a.drop(i)

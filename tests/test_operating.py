@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 from components.constants import E_CHARGE, K_B, M_E, OMEGA_EARTH_SIDEREAL
 from components.models import bare
 from components.models import operating as op
-from components.models.cathode import CathodeModel
+from components.models.cathode import CathodeModel, IdealCathode
 from components.models.conductor import Conductor
 from components.models.contactor import ContactorAnode
 from components.models.impedance import radiation_impedance
@@ -432,3 +432,132 @@ def test_max_power_timing(f):
             op.generator_max_power(c)
         best = min(best, (time.perf_counter() - t0) / 200)
     assert best < 0.3e-3
+
+
+# --------------------------------------------------------------------------------------
+# The solvers' fast paths agree bit for bit with the plain formulas
+# --------------------------------------------------------------------------------------
+
+_GOLD = 0.3819660112501051
+
+
+def reference_maximize(f, a, b, xtol=1e-9, rtol=1e-10, maxiter=200):
+    """Brent's bounded maximization as first written (with ``abs``), the reference of
+    :func:`op.maximize_scalar`."""
+    x = w = v = a + _GOLD * (b - a)
+    fx = fw = fv = -f(x)
+    d = e = 0.0
+    converged = False
+    for _ in range(maxiter):
+        m = 0.5 * (a + b)
+        tol1 = rtol * abs(x) + xtol
+        tol2 = 2.0 * tol1
+        if abs(x - m) <= tol2 - 0.5 * (b - a):
+            converged = True
+            break
+        golden = True
+        if abs(e) > tol1:
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            etemp = e
+            e = d
+            if not (abs(p) >= abs(0.5 * q * etemp) or p <= q * (a - x) or p >= q * (b - x)):
+                d = p / q
+                u = x + d
+                if u - a < tol2 or b - u < tol2:
+                    d = tol1 if m >= x else -tol1
+                golden = False
+        if golden:
+            e = (a - x) if x >= m else (b - x)
+            d = _GOLD * e
+        u = x + d if abs(d) >= tol1 else x + (tol1 if d > 0.0 else -tol1)
+        fu = -f(u)
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v, w, x = w, x, u
+            fv, fw, fx = fw, fx, fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, w = w, u
+                fv, fw = fw, fu
+            elif fu <= fv or v == x or v == w:
+                v, fv = u, fu
+    return x, -fx, converged
+
+
+class _TabledCathode:
+    """A cathode that is neither model: the circuit calls its ``drop``."""
+
+    def drop(self, current):
+        return 3.0 * math.sqrt(current)
+
+
+@pytest.mark.parametrize(
+    "cathode",
+    [CATHODE, CathodeModel(N_E * 1e3, 5.0), IdealCathode(), _TabledCathode()],
+    ids=["eq82", "guard", "ideal", "other"],
+)
+@pytest.mark.parametrize("f", [1.0, 0.99999, 0.5, 0.1])
+def test_loss_and_power_functions_are_the_plain_formulas_bit_for_bit(cathode, f):
+    """``loss_function``/``power_function`` (one closure each, the solvers' inner loop) give exactly
+    ΔV_A(I) + ΔV_C(I) + I (Z_I + R_T) and I (V_ind − V_loss(I)) written with the model objects."""
+    anode = ContactorAnode(1.0, B, J, 40.0, f)
+    c = op.ContactorCircuit(V_IND, R_T, Z_I, anode, cathode, L)
+    for i in (0.5, 1.0, 1.0 + 1e-9, 1.5, 3.0, 7.7, 12.0, 40.0, CATHODE.reference_current):
+        loss = anode.drop(i) + cathode.drop(i) + i * (R_T + Z_I)
+        assert c.loss_voltage(i) == loss
+        assert c.load_power(i) == i * (V_IND - loss)
+        assert c.supply_voltage(i) == V_IND + loss
+
+
+@pytest.mark.parametrize("f", [1.0, 0.99999, 0.5])
+@pytest.mark.parametrize("v_ind", [600.0, 2500.0, V_IND, 9000.0])
+@pytest.mark.parametrize("ion", [0.1, 1.0, 3.0])
+def test_maximize_scalar_follows_the_reference_brent_exactly(f, v_ind, ion):
+    """The solver's Brent loop (``abs`` written as comparisons) visits the same points and returns
+    the same bits as the textbook loop, on the generator's P(I) and on plain test functions."""
+    c = circuit(ion, f, v_ind=v_ind)
+    if v_ind - c.loss_voltage(ion) <= 0.0:
+        pytest.skip("no operating point at this V_ind")
+    hi = c.upper_current(v_ind)
+    seen_fast, seen_ref = [], []
+
+    def tracer(seen):
+        def g(x):
+            seen.append(x)
+            return c.load_power(x)
+
+        return g
+
+    fast = op.maximize_scalar(tracer(seen_fast), ion, hi, xtol=1e-9 * max(1.0, ion))
+    ref = reference_maximize(tracer(seen_ref), ion, hi, xtol=1e-9 * max(1.0, ion))
+    assert fast == ref and seen_fast == seen_ref
+
+
+@pytest.mark.parametrize(
+    "fn, a, b",
+    [
+        (lambda x: -((x - 0.3) ** 2), -2.0, 2.0),
+        (lambda x: -abs(x + 1.25), -3.0, 0.5),
+        (lambda x: math.sin(x), 0.0, 3.0),
+        (lambda x: x, 0.0, 1.0),  # maximum on the boundary
+        (lambda x: -x, -1.0, 1.0),
+        (lambda x: 1.0, 0.0, 1.0),  # flat: q = 0 in the parabolic step
+        (lambda x: -((x - 1e-7) ** 4), -1.0, 1.0),
+    ],
+)
+def test_maximize_scalar_reference_on_plain_functions(fn, a, b):
+    assert op.maximize_scalar(fn, a, b) == reference_maximize(fn, a, b)
+    assert op.maximize_scalar(fn, a, b, xtol=0.0, rtol=1e-14) == reference_maximize(fn, a, b, xtol=0.0, rtol=1e-14)

@@ -514,3 +514,95 @@ def test_drag_atmosphere_is_chosen_on_its_own(atmosphere, omega):
     assert o.outputs["earth_rotation_angle"] == pytest.approx(math.pi)  # Θ is the frame's, not the drag's
     with pytest.raises(ParameterError, match="drag_coefficient"):
         Orbit(ballistic_coefficient=1136.0, drag_coefficient=0.0)
+
+
+# --------------------------------------------------------------------------------------
+# The rates closure against the plain composition of the models
+# --------------------------------------------------------------------------------------
+
+
+def reference_rates(forces, t, a, P1, P2, Q1, Q2, l, mu=MU_EARTH):
+    """Eq. 131 composed from the model functions (the orbit's right-hand side as first written)."""
+    sL, cL, r = eq.true_longitude_terms(a, P1, P2, l)
+    if not forces:
+        return eq.element_rates(a, P1, P2, Q1, Q2, sL, cL, 0.0, 0.0, 0.0, mu)
+    fx, fy, fz, gx, gy, gz, wx, wy, wz = eq.equinoctial_basis(Q1, Q2)
+    rx, ry, rz = cL * fx + sL * gx, cL * fy + sL * gy, cL * fz + sL * gz
+    tx, ty, tz = cL * gx - sL * fx, cL * gy - sL * fy, cL * gz - sL * fz
+    k = math.sqrt(mu / (a * (1.0 - P1 * P1 - P2 * P2)))
+    cr, cg = -(P1 + sL) * k, (P2 + cL) * k
+    rv = (r * rx, r * ry, r * rz)
+    vv = (cr * fx + cg * gx, cr * fy + cg * gy, cr * fz + cg * gz)
+    ax = ay = az = 0.0
+    for m in forces:
+        x, y, z = m.acceleration(t, rv, vv)
+        ax, ay, az = ax + x, ay + y, az + z
+    return eq.element_rates(
+        a,
+        P1,
+        P2,
+        Q1,
+        Q2,
+        sL,
+        cL,
+        ax * rx + ay * ry + az * rz,
+        ax * tx + ay * ty + az * tz,
+        ax * wx + ay * wy + az * wz,
+        mu,
+    )
+
+
+def reference_rk4(forces, t, h, y):
+    def f(tt, yy):
+        return reference_rates(forces, tt, *yy)
+
+    k1 = f(t, y)
+    k2 = f(t + 0.5 * h, tuple(c + 0.5 * h * k for c, k in zip(y, k1)))
+    k3 = f(t + 0.5 * h, tuple(c + 0.5 * h * k for c, k in zip(y, k2)))
+    k4 = f(t + h, tuple(c + h * k for c, k in zip(y, k3)))
+    return tuple(c + h / 6.0 * (p + 2.0 * (q + s) + u) for c, p, q, s, u in zip(y, k1, k2, k3, k4))
+
+
+@pytest.mark.parametrize("with_forces", [False, True])
+@pytest.mark.parametrize(
+    "elements",
+    [
+        (R_EARTH + 300e3, 0.0, 0.0, 0.0087, 0.0, 0.0),
+        (R_EARTH + 420e3, 1.2e-3, -4e-4, 0.1, -0.4, 3.9),
+        (R_EARTH + 2000e3, 0.5, 0.55, -0.3, 0.2, 123.4),  # e ≈ 0.74: the high-e Kepler start
+    ],
+)
+def test_rates_function_and_rk4_are_the_plain_composition_bit_for_bit(elements, with_forces):
+    o = Orbit()
+    o.set_inputs({"rho_atm": 2e-11, "f_em_eci": (0.5, -3.0, 0.1)})
+    o.initialize(0)
+    if with_forces:
+        o.extra_forces.append(LocalAcceleration(1e-7, -2e-7, 3e-8))
+    forces = o._active_forces() if with_forces else ()
+    assert len(forces) == (4 if with_forces else 0)
+    rates = o._rates_function(forces)
+    assert rates(5.0, *elements) == reference_rates(forces, 5.0, *elements)
+    expected = reference_rk4(forces, 5.0, 10.0, elements)
+    assert o._rk4(rates, 5.0, 10.0, elements) == expected
+    a, P1, P2, Q1, Q2, l = elements
+    known = (eq.true_longitude_terms(a, P1, P2, l), eq.equinoctial_basis(Q1, Q2))
+    assert o._rk4(rates, 5.0, 10.0, elements, known) == expected
+
+
+def test_steps_with_and_without_the_reused_start_terms_are_identical():
+    """The first rates of a step reuse the true-longitude terms of the outputs; a state restored by
+    set_state with a new elements tuple computes them afresh, with the same result."""
+    runs = []
+    for restore in (False, True):
+        o = Orbit(substeps=2)
+        o.set_inputs({"rho_atm": 2e-11, "f_em_eci": (0.5, -3.0, 0.1)})
+        o.initialize(0)
+        for k in range(30):
+            if restore:
+                state = o.get_state()
+                state["hidden"]["_elements"] = tuple(list(state["hidden"]["_elements"]))  # an equal, new tuple
+                o.set_state(state)
+                assert o._known[0] is not o._elements
+            o.step(k * 10 * NS, 10 * NS)
+        runs.append(o.get_state())
+    assert runs[0] == runs[1]

@@ -343,9 +343,7 @@ class ContactorCircuit:
         self.length = float(length)
         self._r_total = self.resistance + self.impedance
         #: :meth:`loss_voltage` and :meth:`load_power` as closures (the solvers' inner loop)
-        self.loss_function, self.power_function = circuit_functions(
-            anode, cathode, self._r_total, self.induced_voltage
-        )
+        self.loss_function, self.power_function = circuit_functions(anode, cathode, self._r_total, self.induced_voltage)
 
     @property
     def ion_current(self) -> float:
