@@ -212,3 +212,10 @@ def test_drop_function_covers_the_guarded_branches():
     assert not a.guard_active(30.0) and a.drop(30.0) > 0.0
     for i in (1.0, 1.0001, 2.0, 30.0):
         assert fast(i) == a.drop(i)
+
+
+@pytest.mark.parametrize("f", [1.0, 0.99999, 0.1, 0.01])
+def test_drop_and_guard_is_drop_and_guard_active(f):
+    a = ContactorAnode(1.0, B, 100.0 if f == 0.01 else J, MU, f)
+    for i in (0.5, 1.0, 1.0001, 2.0, 30.0):
+        assert a.drop_and_guard(i) == (a.drop(i), a.guard_active(i))

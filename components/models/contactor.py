@@ -388,6 +388,17 @@ class ContactorAnode:
             current, self.ion_current, self.alpha_bar, self.alpha, self.exp_neg_alpha_bar, self.beta52, self.j_e_sat
         )[6]
 
+    def drop_and_guard(self, current: float) -> tuple[float, bool]:
+        """(:meth:`drop`, :meth:`guard_active`) at I from one evaluation of eq. 59a."""
+        if current <= self.ion_current:
+            return 0.0, False
+        if self.uses_eq24:
+            return self.drop(current), False
+        terms = _eq59a(
+            current, self.ion_current, self.alpha_bar, self.alpha, self.exp_neg_alpha_bar, self.beta52, self.j_e_sat
+        )
+        return terms[0], terms[6]
+
     def cloud_radius(self, current: float) -> float:
         """Cloud radius r1 = sqrt(ψ), m (eq. 23, or 46a/59b with the e^(−ᾱ) factor)."""
         if current <= self.ion_current:

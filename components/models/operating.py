@@ -365,22 +365,19 @@ class ContactorCircuit:
         """R_L of eq. 141b = dV_loss/dI at I (central difference), Ω (FLAG C3 for the cathode term)."""
         return (self.loss_voltage(current + h) - self.loss_voltage(current - h)) / (2.0 * h)
 
-    def _flags_at(self, current: float) -> int:
-        f = 0
-        if current > 0.0 and self.cathode.guard_active(current):
-            f |= FLAG_CATHODE_GUARD
-        if self.anode.guard_active(current):
-            f |= FLAG_ANODE_GUARD
-        return f
-
     def _point(self, current: float, flags: int, generator: bool) -> OperatingPoint:
         """The drops and the mode-independent fields of the operating point at current I ≥ I_ia0."""
         i = float(current)
+        anode_drop, anode_guard = self.anode.drop_and_guard(i)
+        if i > 0.0 and self.cathode.guard_active(i):
+            flags |= FLAG_CATHODE_GUARD
+        if anode_guard:
+            flags |= FLAG_ANODE_GUARD
         return OperatingPoint(
             current=i,
             anode_current=i,
             ion_current=self.anode.ion_current,
-            anode_drop=self.anode.drop(i),
+            anode_drop=anode_drop,
             cathode_drop=self.cathode.drop(i),
             impedance_drop=i * self.impedance,
             resistive_drop=i * self.resistance,
@@ -390,7 +387,7 @@ class ContactorCircuit:
             effective_length=self.length,
             alpha_bar=self.anode.alpha_bar,
             generator=generator,
-            flags=flags | self._flags_at(i),
+            flags=flags,
         )
 
     def generator_point(self, current: float, flags: int = 0) -> OperatingPoint:

@@ -154,15 +154,8 @@ def _ohmic(ohmic: OhmicHeat, temperature: float) -> float:
     return ohmic(temperature) if callable(ohmic) else float(ohmic)
 
 
-def external_heat(props: ThermalProperties, env: ThermalEnvironment) -> float:
-    """Temperature-independent absorbed heat Q_SOLAR + Q_EARTH + Q_ALBEDO + Q_AERO, W (eqs 99–102)."""
-    return sum(heat_flows(0.0, props, env)[:4])
-
-
-def heat_flows(
-    temperature: float, props: ThermalProperties, env: ThermalEnvironment, ohmic: OhmicHeat = 0.0
-) -> HeatFlows:
-    """Every term of eq. 97 at temperature T (K); ``ohmic`` is Q_OHM in W or a function of T."""
+def _absorbed(props: ThermalProperties, env: ThermalEnvironment) -> tuple[float, float, float, float, float]:
+    """(Q_SOLAR, Q_EARTH, Q_ALBEDO, Q_AERO, A), W and m² (eqs 99–102, 97c)."""
     d_l = props.diameter * props.length
     area = math.pi * d_l
     cz = max(-1.0, min(1.0, env.cos_zenith))
@@ -172,6 +165,19 @@ def heat_flows(
     earth = props.emissivity * props.earth_ir * env.view_factor * area  # eq. 100b
     albedo = props.albedo * s_alpha * env.view_factor * area * cz if cz > 0.0 else 0.0  # eq. 101, FLAG T4
     aero = 0.5 * env.rho_atm * env.relative_speed**3 * d_l if props.aero_heating else 0.0  # eq. 102, FLAG T3
+    return solar, earth, albedo, aero, area
+
+
+def external_heat(props: ThermalProperties, env: ThermalEnvironment) -> float:
+    """Temperature-independent absorbed heat Q_SOLAR + Q_EARTH + Q_ALBEDO + Q_AERO, W (eqs 99–102)."""
+    return sum(_absorbed(props, env)[:4])
+
+
+def heat_flows(
+    temperature: float, props: ThermalProperties, env: ThermalEnvironment, ohmic: OhmicHeat = 0.0
+) -> HeatFlows:
+    """Every term of eq. 97 at temperature T (K); ``ohmic`` is Q_OHM in W or a function of T."""
+    solar, earth, albedo, aero, area = _absorbed(props, env)
     radiated = props.emissivity * SIGMA_SB * temperature**4 * area  # eq. 97c
     return HeatFlows(solar, earth, albedo, aero, _ohmic(ohmic, temperature), radiated)
 
