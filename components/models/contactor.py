@@ -251,6 +251,7 @@ class ContactorAnode:
         "alpha",
         "exp_neg_alpha_bar",
         "full_ionization_tolerance",
+        "_drop_function",
     )
 
     def __init__(
@@ -296,6 +297,7 @@ class ContactorAnode:
             self.alpha_bar = exit_radius / self.lambda_n0
         self.alpha = exit_radius * self.alpha_bar
         self.exp_neg_alpha_bar = math.exp(-self.alpha_bar)
+        self._drop_function: Callable[[float], float] | None = None
 
     def with_ion_current(self, ion_current: float) -> ContactorAnode:
         """The same contactor (gas, f, exit, B, J_e∞) emitting ``ion_current`` instead (the I_ia0 ramp, FLAG K1)."""
@@ -332,7 +334,12 @@ class ContactorAnode:
         """:meth:`drop` as a closure with every current-independent factor hoisted: the same
         floating-point operations in the same order (bit-identical results, checked in the tests),
         without the attribute look-ups and the tuple of :func:`_eq59a` (the operating-point
-        solvers' inner loop)."""
+        solvers' inner loop).  Made once per anode."""
+        if self._drop_function is None:
+            self._drop_function = self._make_drop_function()
+        return self._drop_function
+
+    def _make_drop_function(self) -> Callable[[float], float]:
         i0 = self.ion_current
         if self.uses_eq24:
             den = self.denominator
@@ -419,8 +426,10 @@ class ContactorAnode:
         if self.uses_eq24:
             return guess
 
+        drop = self.drop_function()
+
         def g(i: float) -> float:
-            return self.drop(i) ** 0.125 - root8
+            return drop(i) ** 0.125 - root8
 
         # secant iteration from the eq. 24 value (φ0^(1/8) is nearly linear in I), bracketed fallback
         i1, g1 = guess, g(guess)
