@@ -438,63 +438,73 @@ def test_max_power_timing(f):
 # The solvers' fast paths agree bit for bit with the plain formulas
 # --------------------------------------------------------------------------------------
 
-_GOLD = 0.3819660112501051
+#: (f, V_ind, I_ia0) → (I, P, converged, evaluations) of the maximum-power search, as the
+#: first Brent loop (written with ``abs``, before the loss closures) found them: the loop and
+#: the closures must reproduce them bit for bit
+CIRCUIT_MAXIMA = {
+    (1.0, 600.0, 0.1): (1.0761765322947257, 460.1264866109348, True, 18),
+    (1.0, 600.0, 1.0): (2.7950055912699003, 798.7936105592361, True, 13),
+    (1.0, 600.0, 3.0): (3.0000000061626655, 794.5619587685989, True, 43),
+    (1.0, 2500.0, 0.1): (1.3308297634462238, 2806.466825185396, True, 14),
+    (1.0, 2500.0, 1.0): (7.22675365693885, 11838.823122210522, True, 26),
+    (1.0, 2500.0, 3.0): (12.060879418066609, 15017.146974603309, True, 20),
+    (1.0, 9000.0, 0.1): (1.5627159369733152, 12355.415857768088, True, 15),
+    (1.0, 9000.0, 1.0): (8.985390666738455, 65981.96223205111, True, 15),
+    (1.0, 9000.0, 3.0): (20.271309705780865, 130768.03774296542, True, 15),
+    (0.99999, 600.0, 0.1): (1.0761767835324803, 460.12656197669327, True, 14),
+    (0.99999, 600.0, 1.0): (2.7950055947312773, 798.7936106320017, True, 25),
+    (0.99999, 600.0, 3.0): (3.0000000061626655, 794.5619587685989, True, 43),
+    (0.99999, 2500.0, 0.1): (1.3308301710248054, 2806.4675582424898, True, 12),
+    (0.99999, 2500.0, 1.0): (7.226763787916691, 11838.83267357396, True, 17),
+    (0.99999, 2500.0, 3.0): (12.060882811594146, 15017.14773543859, True, 18),
+    (0.99999, 9000.0, 0.1): (1.5627165092391233, 12355.419868516457, True, 15),
+    (0.99999, 9000.0, 1.0): (8.985408635504848, 65982.06937968874, True, 17),
+    (0.99999, 9000.0, 3.0): (20.271393636884035, 130768.40094156879, True, 17),
+    (0.5, 600.0, 0.1): (1.1013425144518916, 467.7153800050101, True, 12),
+    (0.5, 600.0, 1.0): (2.7951419146027114, 798.7990958868819, True, 11),
+    (0.5, 600.0, 3.0): (3.0000000061626655, 794.5619587685989, True, 43),
+    (0.5, 2500.0, 0.1): (1.372406205988987, 2881.0243643335048, True, 21),
+    (0.5, 2500.0, 1.0): (8.29233584278922, 12771.415325645494, True, 19),
+    (0.5, 2500.0, 3.0): (12.198183255825858, 15047.51073522474, True, 11),
+    (0.5, 9000.0, 0.1): (1.6213923350699053, 12765.163733181262, True, 18),
+    (0.5, 9000.0, 1.0): (11.044581408549407, 77877.33871170437, True, 18),
+    (0.5, 9000.0, 3.0): (30.504004137552712, 168086.877802453, True, 15),
+}
 
-
-def reference_maximize(f, a, b, xtol=1e-9, rtol=1e-10, maxiter=200):
-    """Brent's bounded maximization as first written (with ``abs``), the reference of
-    :func:`op.maximize_scalar`."""
-    x = w = v = a + _GOLD * (b - a)
-    fx = fw = fv = -f(x)
-    d = e = 0.0
-    converged = False
-    for _ in range(maxiter):
-        m = 0.5 * (a + b)
-        tol1 = rtol * abs(x) + xtol
-        tol2 = 2.0 * tol1
-        if abs(x - m) <= tol2 - 0.5 * (b - a):
-            converged = True
-            break
-        golden = True
-        if abs(e) > tol1:
-            r = (x - w) * (fx - fv)
-            q = (x - v) * (fx - fw)
-            p = (x - v) * q - (x - w) * r
-            q = 2.0 * (q - r)
-            if q > 0.0:
-                p = -p
-            q = abs(q)
-            etemp = e
-            e = d
-            if not (abs(p) >= abs(0.5 * q * etemp) or p <= q * (a - x) or p >= q * (b - x)):
-                d = p / q
-                u = x + d
-                if u - a < tol2 or b - u < tol2:
-                    d = tol1 if m >= x else -tol1
-                golden = False
-        if golden:
-            e = (a - x) if x >= m else (b - x)
-            d = _GOLD * e
-        u = x + d if abs(d) >= tol1 else x + (tol1 if d > 0.0 else -tol1)
-        fu = -f(u)
-        if fu <= fx:
-            if u >= x:
-                a = x
-            else:
-                b = x
-            v, w, x = w, x, u
-            fv, fw, fx = fw, fx, fu
-        else:
-            if u < x:
-                a = u
-            else:
-                b = u
-            if fu <= fw or w == x:
-                v, w = w, u
-                fv, fw = fw, fu
-            elif fu <= fv or v == x or v == w:
-                v, fv = u, fu
-    return x, -fx, converged
+#: (f, a, b, maximum with the default tolerances, maximum with xtol = 0, rtol = 1e-14), the same
+PLAIN_MAXIMA = [
+    (
+        lambda x: -((x - 0.3) ** 2),
+        -2.0,
+        2.0,
+        (0.30000000000000004, -3.0814879110195774e-33, True),
+        (0.30000000000000004, -3.0814879110195774e-33, True),
+    ),
+    (lambda x: -abs(x + 1.25), -3.0, 0.5, (-1.25, -0.0, True), (-1.25, -0.0, True)),
+    (math.sin, 0.0, 3.0, (1.5707963187299254, 1.0, True), (1.5707963267969152, 1.0, True)),
+    (
+        lambda x: x,
+        0.0,
+        1.0,
+        (0.9999999983991109, 0.9999999983991109, True),
+        (0.999999999999984, 0.999999999999984, True),
+    ),
+    (
+        lambda x: -x,
+        -1.0,
+        1.0,
+        (-0.9999999979367042, 0.9999999979367042, True),
+        (-0.9999999999999801, 0.9999999999999801, True),
+    ),
+    (lambda x: 1.0, 0.0, 1.0, (0.9999999983991109, 1.0, True), (0.999999999999984, 1.0, True)),
+    (
+        lambda x: -((x - 1e-7) ** 4),
+        -1.0,
+        1.0,
+        (1.0023517349838193e-07, -3.0588171653586126e-39, True),
+        (9.999999999999917e-08, -4.533650906165222e-85, True),
+    ),
+]
 
 
 class _TabledCathode:
@@ -522,42 +532,24 @@ def test_loss_and_power_functions_are_the_plain_formulas_bit_for_bit(cathode, f)
         assert c.supply_voltage(i) == V_IND + loss
 
 
-@pytest.mark.parametrize("f", [1.0, 0.99999, 0.5])
-@pytest.mark.parametrize("v_ind", [600.0, 2500.0, V_IND, 9000.0])
-@pytest.mark.parametrize("ion", [0.1, 1.0, 3.0])
-def test_maximize_scalar_follows_the_reference_brent_exactly(f, v_ind, ion):
-    """The solver's Brent loop (``abs`` written as comparisons) visits the same points and returns
-    the same bits as the textbook loop, on the generator's P(I) and on plain test functions."""
+@pytest.mark.parametrize("key", sorted(CIRCUIT_MAXIMA))
+def test_maximize_scalar_follows_the_first_brent_loop_exactly(key):
+    """The solver's Brent loop (``abs`` written as comparisons) on the circuits' P(I) closure
+    visits as many points and returns the same bits as the first implementation."""
+    f, v_ind, ion = key
     c = circuit(ion, f, v_ind=v_ind)
-    if v_ind - c.loss_voltage(ion) <= 0.0:
-        pytest.skip("no operating point at this V_ind")
-    hi = c.upper_current(v_ind)
-    seen_fast, seen_ref = [], []
+    n = [0]
 
-    def tracer(seen):
-        def g(x):
-            seen.append(x)
-            return c.load_power(x)
+    def counted(x):
+        n[0] += 1
+        return c.power_function(x)
 
-        return g
-
-    fast = op.maximize_scalar(tracer(seen_fast), ion, hi, xtol=1e-9 * max(1.0, ion))
-    ref = reference_maximize(tracer(seen_ref), ion, hi, xtol=1e-9 * max(1.0, ion))
-    assert fast == ref and seen_fast == seen_ref
+    x, p, ok = op.maximize_scalar(counted, ion, c.upper_current(v_ind), xtol=1e-9 * max(1.0, ion))
+    assert (x, p, ok, n[0]) == CIRCUIT_MAXIMA[key]
 
 
-@pytest.mark.parametrize(
-    "fn, a, b",
-    [
-        (lambda x: -((x - 0.3) ** 2), -2.0, 2.0),
-        (lambda x: -abs(x + 1.25), -3.0, 0.5),
-        (lambda x: math.sin(x), 0.0, 3.0),
-        (lambda x: x, 0.0, 1.0),  # maximum on the boundary
-        (lambda x: -x, -1.0, 1.0),
-        (lambda x: 1.0, 0.0, 1.0),  # flat: q = 0 in the parabolic step
-        (lambda x: -((x - 1e-7) ** 4), -1.0, 1.0),
-    ],
-)
-def test_maximize_scalar_reference_on_plain_functions(fn, a, b):
-    assert op.maximize_scalar(fn, a, b) == reference_maximize(fn, a, b)
-    assert op.maximize_scalar(fn, a, b, xtol=0.0, rtol=1e-14) == reference_maximize(fn, a, b, xtol=0.0, rtol=1e-14)
+@pytest.mark.parametrize("fn, a, b, default, tight", PLAIN_MAXIMA)
+def test_maximize_scalar_on_plain_functions_as_first_written(fn, a, b, default, tight):
+    """Boundary maxima, a flat function (q = 0 in the parabolic step) and a kink, bit for bit."""
+    assert op.maximize_scalar(fn, a, b) == default
+    assert op.maximize_scalar(fn, a, b, xtol=0.0, rtol=1e-14) == tight

@@ -521,58 +521,91 @@ def test_drag_atmosphere_is_chosen_on_its_own(atmosphere, omega):
 # --------------------------------------------------------------------------------------
 
 
-def reference_rates(forces, t, a, P1, P2, Q1, Q2, l, mu=MU_EARTH):
-    """Eq. 131 composed from the model functions (the orbit's right-hand side as first written)."""
-    sL, cL, r = eq.true_longitude_terms(a, P1, P2, l)
-    if not forces:
-        return eq.element_rates(a, P1, P2, Q1, Q2, sL, cL, 0.0, 0.0, 0.0, mu)
-    fx, fy, fz, gx, gy, gz, wx, wy, wz = eq.equinoctial_basis(Q1, Q2)
-    rx, ry, rz = cL * fx + sL * gx, cL * fy + sL * gy, cL * fz + sL * gz
-    tx, ty, tz = cL * gx - sL * fx, cL * gy - sL * fy, cL * gz - sL * fz
-    k = math.sqrt(mu / (a * (1.0 - P1 * P1 - P2 * P2)))
-    cr, cg = -(P1 + sL) * k, (P2 + cL) * k
-    rv = (r * rx, r * ry, r * rz)
-    vv = (cr * fx + cg * gx, cr * fy + cg * gy, cr * fz + cg * gz)
-    ax = ay = az = 0.0
-    for m in forces:
-        x, y, z = m.acceleration(t, rv, vv)
-        ax, ay, az = ax + x, ay + y, az + z
-    return eq.element_rates(
-        a,
-        P1,
-        P2,
-        Q1,
-        Q2,
-        sL,
-        cL,
-        ax * rx + ay * ry + az * rz,
-        ax * tx + ay * ty + az * tz,
-        ax * wx + ay * wy + az * wz,
-        mu,
-    )
-
-
-def reference_rk4(forces, t, h, y):
-    def f(tt, yy):
-        return reference_rates(forces, tt, *yy)
-
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * h, tuple(c + 0.5 * h * k for c, k in zip(y, k1)))
-    k3 = f(t + 0.5 * h, tuple(c + 0.5 * h * k for c, k in zip(y, k2)))
-    k4 = f(t + h, tuple(c + h * k for c, k in zip(y, k3)))
-    return tuple(c + h / 6.0 * (p + 2.0 * (q + s) + u) for c, p, q, s, u in zip(y, k1, k2, k3, k4))
+#: (case, with forces) → (rates at t = 5 s, one RK4 step of 10 s) as the first right-hand side
+#: (``Orbit._rates`` calling the model functions, before the closure) computed them
+RK4_STEPS = {
+    (0, False): (
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0011568735153215323),
+        (6678137.0, 0.0, 0.0, 0.0087, 0.0, 0.011568735153215323),
+    ),
+    (0, True): (
+        (
+            -0.053007175136858424,
+            1.7146486173468097e-06,
+            -7.937419543333481e-09,
+            0.0,
+            2.8076315542746245e-08,
+            0.0011603023240653093,
+        ),
+        (
+            6678136.4721601,
+            1.714587186837367e-05,
+            -1.7851438321845003e-07,
+            0.008700001623960764,
+            2.807502366216597e-07,
+            0.011603024382790886,
+        ),
+    ),
+    (1, False): (
+        (0.0, 0.0, -0.0, -0.0, -0.0, 0.001126377577133895),
+        (6798137.0, 0.0012, -0.0004, 0.1, -0.4, 3.9112637757713387),
+    ),
+    (1, True): (
+        (
+            -9.763512867894187,
+            1.0692049357444603e-06,
+            9.672415909063675e-07,
+            5.480657640543127e-07,
+            5.7583156290151e-07,
+            0.0011256860510391025,
+        ),
+        (
+            6798039.903590788,
+            0.0012107788286128463,
+            -0.00039052884567667665,
+            0.10000553219290943,
+            -0.39999425268077654,
+            3.9112567051671134,
+        ),
+    ),
+    (2, False): (
+        (0.0, 0.0, 0.0, -0.0, -0.0, 0.0008232802148643604),
+        (8378137.0, 0.5, 0.55, -0.3, 0.2, 123.40823280214865),
+    ),
+    (2, True): (
+        (
+            0.09204434268966445,
+            -4.914882834616562e-08,
+            1.560252976491502e-08,
+            -8.471933130709834e-08,
+            -8.760129725741895e-08,
+            0.0008231477527970999,
+        ),
+        (
+            8378137.92165302,
+            0.4999995074320646,
+            0.5500001558071833,
+            -0.30000084805507604,
+            0.1999991246883738,
+            123.40823147751686,
+        ),
+    ),
+}
 
 
 @pytest.mark.parametrize("with_forces", [False, True])
 @pytest.mark.parametrize(
-    "elements",
+    "case, elements",
     [
-        (R_EARTH + 300e3, 0.0, 0.0, 0.0087, 0.0, 0.0),
-        (R_EARTH + 420e3, 1.2e-3, -4e-4, 0.1, -0.4, 3.9),
-        (R_EARTH + 2000e3, 0.5, 0.55, -0.3, 0.2, 123.4),  # e ≈ 0.74: the high-e Kepler start
+        (0, (R_EARTH + 300e3, 0.0, 0.0, 0.0087, 0.0, 0.0)),
+        (1, (R_EARTH + 420e3, 1.2e-3, -4e-4, 0.1, -0.4, 3.9)),
+        (2, (R_EARTH + 2000e3, 0.5, 0.55, -0.3, 0.2, 123.4)),  # e ≈ 0.74: the high-e Kepler start
     ],
 )
-def test_rates_function_and_rk4_are_the_plain_composition_bit_for_bit(elements, with_forces):
+def test_rates_function_and_rk4_are_the_first_right_hand_side_bit_for_bit(case, elements, with_forces):
+    """The closure (force models bound once, stages unrolled) and the reuse of the start terms
+    give the rates and the step of the first implementation, with gravity, drag, the EM force
+    and an extra force model, or none."""
     o = Orbit()
     o.set_inputs({"rho_atm": 2e-11, "f_em_eci": (0.5, -3.0, 0.1)})
     o.initialize(0)
@@ -581,12 +614,12 @@ def test_rates_function_and_rk4_are_the_plain_composition_bit_for_bit(elements, 
     forces = o._active_forces() if with_forces else ()
     assert len(forces) == (4 if with_forces else 0)
     rates = o._rates_function(forces)
-    assert rates(5.0, *elements) == reference_rates(forces, 5.0, *elements)
-    expected = reference_rk4(forces, 5.0, 10.0, elements)
-    assert o._rk4(rates, 5.0, 10.0, elements) == expected
+    expected_rates, expected_step = RK4_STEPS[(case, with_forces)]
+    assert rates(5.0, *elements) == expected_rates
+    assert o._rk4(rates, 5.0, 10.0, elements) == expected_step
     a, P1, P2, Q1, Q2, l = elements
     known = (eq.true_longitude_terms(a, P1, P2, l), eq.equinoctial_basis(Q1, Q2))
-    assert o._rk4(rates, 5.0, 10.0, elements, known) == expected
+    assert o._rk4(rates, 5.0, 10.0, elements, known) == expected_step
 
 
 def test_steps_with_and_without_the_reused_start_terms_are_identical():
