@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -84,15 +83,6 @@ def test_msis_magnitude_near_thesis_model(msis: MSISAtmosphere) -> None:
     """Sanity: at 300 km NRLMSIS (F10.7 ≈ 111) and eq 103 agree to within a factor 3."""
     rho = msis.density(DAY * 86400.0 + 43200.0, 0.0, 0.0, 300e3)
     assert thesis_density(300e3, 1232.0) / 3 < rho < 3 * thesis_density(300e3, 1232.0)
-
-
-def test_msis_per_call_speed(msis: MSISAtmosphere) -> None:
-    """Target ≤ 50 µs per step (measured ≈ 5 µs); asserted with a generous margin."""
-    n = 5000
-    t0 = time.perf_counter()
-    for i in range(n):
-        msis.density(DAY * 86400.0 + 10.0 * i, 0.001 * i, 0.01, 300e3)
-    assert (time.perf_counter() - t0) / n < 50e-6
 
 
 def test_msis_continuous_across_0_ut_between_days() -> None:

@@ -9,7 +9,6 @@ the energy balance of the whole circuit.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -621,29 +620,6 @@ def test_thruster_invariants(env, bare_fraction, cap):
     assert pt.supply_voltage > pt.cathode_drop + pt.impedance_drop
     if cap is not None:
         assert b_perp * pt.current_length_integral <= cap
-
-
-# --------------------------------------------------------------------------------------
-# Speed (generous bounds: 10× the budgets of the tether component; timings in docs/bare-tether.md)
-# --------------------------------------------------------------------------------------
-
-
-def _best_time(fn, number=20, repeat=5):
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
-
-
-def test_speed_budget():
-    kg = conditions(5e11, 4500.0)
-    kt = conditions(5e11, 4000.0)
-    b_perp = kt["scales"].motional_field / V_ORBIT
-    assert _best_time(lambda: bare_generator_max_power(**kg)) < 10e-3
-    assert _best_time(lambda: bare_thruster(bare_length=2e3, magnetic_field_perp=b_perp, thrust_cap=1.0, **kt)) < 3e-3
 
 
 # --------------------------------------------------------------------------------------

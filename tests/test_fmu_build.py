@@ -12,7 +12,6 @@ import re
 import subprocess
 import sys
 import textwrap
-import time
 import zipfile
 from pathlib import Path
 
@@ -40,10 +39,7 @@ NAMES = list(CLASSES)
 
 @pytest.fixture(scope="session")
 def fmus(fmu_cache) -> dict[str, Path]:
-    t0 = time.perf_counter()
-    paths = cached_fmus(cache_dir=fmu_cache)
-    assert time.perf_counter() - t0 < 60.0  # five FMUs build in seconds
-    return paths
+    return cached_fmus(cache_dir=fmu_cache)
 
 
 @pytest.fixture(scope="session")

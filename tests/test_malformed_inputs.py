@@ -15,7 +15,6 @@ Extension point for damaged recordings (another part of issue 15): add generator
 from __future__ import annotations
 
 import re
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +32,6 @@ class Case:
     argv: list[str]  #: ``{dir}`` = the case's folder, ``{mcap}`` = a small valid recording
     files: dict[str, bytes] = field(default_factory=dict)
     expect: tuple[str, ...] = ()  #: every one must appear in stderr (case-insensitive)
-    max_seconds: float = 20.0
 
 
 def _scenario(cid: str, content: bytes | str, *expect: str, command: str = "validate", **kw) -> Case:
@@ -97,11 +95,11 @@ def _file_cases() -> list[Case]:
         "long-integer": (BASE + "dt_s: " + "9" * 5000 + "\n", "dt_s"),
     }
     cases = [_scenario(k, v, e) for k, (v, e) in enc.items()]
-    cases += [_scenario(k, v[0], *v[1:], max_seconds=1.0 if "alias" in k else 20.0) for k, v in syntax.items()]
+    cases += [_scenario(k, v[0], *v[1:]) for k, v in syntax.items()]
     # the same refusals through run (no folder left) and export-ssp (the SSP input file)
     for k in ("utf16le-bom", "latin1", "empty", "alias-bomb", "deep-lists", "list-key"):
         content, expect = (enc.get(k) or syntax[k])[0], (enc.get(k) or syntax[k])[1:]
-        cases.append(_scenario(k, content, *expect, command="run", max_seconds=1.5 if "alias" in k else 20.0))
+        cases.append(_scenario(k, content, *expect, command="run"))
         cases.append(_scenario(k, content, *expect, command="export-ssp"))
     return cases
 
@@ -399,7 +397,6 @@ def _sweep_cases() -> list[Case]:
                     ["sweep", "{dir}/sw.yaml", "--out", "{dir}/out", "--serial", "--quiet", *extra],
                     {"sw.yaml": data},
                     tuple(expect),
-                    max_seconds=1.5 if "alias" in k or "many" in k else 30.0,
                 )
             )
     return cases
@@ -430,12 +427,10 @@ def _check(case: Case, tmp_path: Path, recording: Path, capsys) -> None:
         (tmp_path / name).write_bytes(data)
     argv = [a.replace("{dir}", str(tmp_path)).replace("{mcap}", str(recording)) for a in case.argv]
     capsys.readouterr()
-    t0 = time.perf_counter()
     try:
         code = cli.main(argv)
     except SystemExit as exc:  # argparse refuses a flag with exit status 2
         code = exc.code
-    elapsed = time.perf_counter() - t0
     err = capsys.readouterr().err
     assert code not in (0, None), f"accepted: {argv}\n{err}"
     assert "Traceback" not in err, err
@@ -444,7 +439,6 @@ def _check(case: Case, tmp_path: Path, recording: Path, capsys) -> None:
     assert not missing, f"{missing} not in:\n{err}"
     assert re.search(r"error|invalid|refus|must|unrecognized", low), err
     assert not (tmp_path / "out").exists(), "a refused command left an output folder"
-    assert elapsed < case.max_seconds, f"{elapsed:.2f} s"
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])

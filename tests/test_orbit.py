@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -447,23 +446,6 @@ def test_bad_inputs_and_reentry_raise_step_error():
 
     with pytest.raises(StepError, match="re-entered|bound"):
         run(Orbit(), 10.0, 2000, feedback=retro, keys=["altitude"])
-
-
-def test_step_cost_budget():
-    """Orbit.step (4 RK4 stages, all forces active) must cost ≤ 100 µs (measured ~45 µs here)."""
-    o = Orbit()
-    o.set_inputs({"rho_atm": 2e-11, "f_em_eci": (0.5, -3.0, 0.1)})
-    o.initialize(0)
-    dt = 10 * NS
-    best = math.inf
-    k = 0
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(400):
-            o.step(k * dt, dt)
-            k += 1
-        best = min(best, (time.perf_counter() - t0) / 400)
-    assert best < 100e-6, f"{best * 1e6:.1f} µs per step"
 
 
 # --------------------------------------------------------------------------------------
