@@ -43,6 +43,7 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     t1 = time.perf_counter()
     status = Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, master=scenario.master).run()
     t2 = time.perf_counter()
+    run_s = status.timings_s["total"]  # initialisation and steps; the end (terminate, processes exit) follows
     n_components = len(handles)
     extra = {}
     if transport == "ros2":
@@ -55,7 +56,8 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
         "steps": status.steps_completed,
         "dt_s": scenario.dt_s,
         "setup_s": t1 - t0,
-        "run_s": t2 - t1,
+        "run_s": run_s,
+        "end_s": t2 - t1 - run_s,
         "messages_per_step": 2 * n_components + 1,
         "signal_topics": len(topic_map()),
         "per_component_s": {k: round(v, 4) for k, v in status.timings_s.items() if k != "total"},
@@ -129,13 +131,13 @@ def main(argv=None) -> int:
                 best = r
         results[transport] = best
     print(f"scenario {args.scenario}, {args.days:g} day(s), master {results['ros2']['master']}")
-    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
+    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("end s", 6), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
     print(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
     for name, r in results.items():
         sim = r["steps"] * r["dt_s"]
         rtf = sim / r["run_s"]
         print(
-            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['steps'] / r['run_s']:>9.1f} "
+            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['end_s']:>6.2f} {r['steps'] / r['run_s']:>9.1f} "
             f"{rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
         )
     ros, inp = results["ros2"], results["inprocess"]

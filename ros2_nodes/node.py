@@ -49,6 +49,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
+from edtsim import gridcache
 from edtwire.loader import load_component_class
 from edtwire.msgdefs import message_class
 from edtwire.topics import topics_for
@@ -61,8 +62,10 @@ from ros2_nodes.rclpy_compat import SubscriptionWaitSet, parameter_overrides, pu
 NAMESPACE = protocol.DEFAULT_NAMESPACE
 #: the executor is serviced at least this often while stepping (s)
 SERVICE_PERIOD_S = 0.2
-#: wait-set slice while idle (s)
+#: wait slice while idle (s)
 IDLE_SLICE_S = 0.05
+#: no trigger for this long (s): the node is idle and its executor waits on everything
+IDLE_AFTER_S = 0.1
 #: environment variable naming the orchestrator's pid (a node exits when it is gone)
 PARENT_ENV = "EDTSIM_ROS_PARENT_PID"
 
@@ -214,6 +217,8 @@ class ComponentNode:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._ws = SubscriptionWaitSet(1, self.context)
+        #: time.monotonic() of the last trigger (spin: stepping or idle)
+        self._last_trigger = 0.0
         self.finished = False
         #: lifecycle: triggers are served only while active (a node nobody manages is active from the start)
         self.active = False
@@ -357,6 +362,7 @@ class ComponentNode:
     def on_trigger(self, data: bytes, info=None) -> None:
         """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
         t_start = time.perf_counter()
+        self._last_trigger = time.monotonic()
         try:
             trig = protocol.decode_trigger(self.inputs, data)
         except protocol.ProtocolError as exc:
@@ -430,7 +436,12 @@ class ComponentNode:
         self.logger.info(f"prepared in {time.monotonic() - t:.1f} s")
 
     def spin(self) -> int:
-        """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death."""
+        """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death.
+
+        While stepping (a trigger less than IDLE_AFTER_S ago) the node waits on its trigger
+        subscription alone and services the executor at most every SERVICE_PERIOD_S; idle, the
+        executor waits on every entity, so lifecycle and parameter services answer at once.
+        """
         ws = self._ws
         step_sub = [self.step_sub]
         parent = os.environ.get(PARENT_ENV)
@@ -439,16 +450,22 @@ class ComponentNode:
         last_service = 0.0
         ctx = self.context
         while ctx.ok() and not self.finished:
-            got = take(self.step_sub, True) if ws.wait(step_sub, slice_ns) else None
-            if got is not None:
-                self.on_trigger(*got)
             now = time.monotonic()
-            if got is None or now - last_service >= SERVICE_PERIOD_S:
+            if now - self._last_trigger >= IDLE_AFTER_S:
+                self.executor.spin_once(timeout_sec=IDLE_SLICE_S)  # a trigger comes through _on_trigger_cb
+                got = None
+            else:
+                got = take(self.step_sub, True) if ws.wait(step_sub, slice_ns) else None
+                if got is not None:
+                    self.on_trigger(*got)
+                    continue
+                if now - last_service < SERVICE_PERIOD_S:
+                    continue
                 self.executor.spin_once(timeout_sec=0)
-                last_service = now
-                if parent_pid is not None and os.getppid() != parent_pid:
-                    self.logger.error(f"orchestrator (pid {parent_pid}) is gone; exiting")
-                    return EXIT_ERROR
+            last_service = now
+            if parent_pid is not None and os.getppid() != parent_pid:
+                self.logger.error(f"orchestrator (pid {parent_pid}) is gone; exiting")
+                return EXIT_ERROR
         return EXIT_OK
 
     def destroy(self) -> None:
@@ -571,6 +588,7 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
         ros_argv = [argv[0], "--ros-args", *ours_first, "--", *argv[1:]]
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    gridcache.install()  # the day grids persist between runs, as in-process (edtsim/gridcache.py)
     from rclpy.context import Context
 
     context = Context()

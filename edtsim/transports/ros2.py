@@ -77,10 +77,11 @@ from edtsim.transports.base import scenario_classes
 from edtsim.transports.ros2_control import (
     TO_ACTIVE,
     TO_UNCONFIGURED,
+    LifecycleClient,
     OrchestratorControl,
     call_service,
-    change_state,
-    lifecycle_state,
+    lifecycle_states,
+    transitions,
 )
 from edtwire import cdr
 from edtwire.msgdefs import message_class
@@ -261,6 +262,7 @@ class _Endpoint:
         self.declared: dict[str, Any] = {}
         #: the node is a lifecycle node, driven through its change_state service
         self.managed = False
+        self.lifecycle = LifecycleClient(node, f"{ns}/{name}")
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
@@ -487,7 +489,7 @@ class Ros2Graph:
             for ep in self.endpoints.values():
                 if ep.external:
                     ep.declared = self._read_parameters(ep)
-                self._activate(ep)
+            self._activate()
             self.control.set(run_state="running")
         except BaseException:
             self.close(clean=False)
@@ -514,32 +516,40 @@ class Ros2Graph:
             return {}
         return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
 
-    def _activate(self, ep: _Endpoint) -> None:
-        """Bring a managed node to ``active`` through its lifecycle services (a fresh configuration)."""
-        fqn = f"{self.namespace}/{ep.name}"
-        timeout = self.startup_timeout_s if ep.process is not None else 2.0
-        state = lifecycle_state(self.node, fqn, timeout)
-        ep.managed = state is not None
-        if state is None:
-            return  # not a lifecycle node (e.g. a plain external node): served from the first trigger
-        for label in TO_ACTIVE.get(state, ()):
-            if not change_state(self.node, fqn, label, self.startup_timeout_s):
-                where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
-                raise Ros2TransportError(
-                    f"node {fqn}: lifecycle transition {label!r} (from {state!r} towards active) failed{where}"
-                )
+    def _activate(self) -> None:
+        """Bring every managed node to ``active`` through its lifecycle services (a fresh configuration).
 
-    def _release(self, ep: _Endpoint) -> None:
-        """End of the run for a managed node: deactivate, clean up, and shut down the ones we started."""
-        if not ep.managed or ep.fault is not None:
-            return
-        fqn = f"{self.namespace}/{ep.name}"
+        One stage (get_state, configure, activate …) of all nodes at a time.
+        """
+        eps = self.endpoints
+        states = lifecycle_states(
+            {n: ep.lifecycle for n, ep in eps.items()},
+            {n: (self.startup_timeout_s if ep.process is not None else 2.0) for n, ep in eps.items()},
+        )
+        plans = {}
+        for name, ep in eps.items():
+            ep.managed = states[name] is not None  # else (a plain external node): served from the first trigger
+            if ep.managed:
+                plans[name] = TO_ACTIVE.get(states[name], ())
+        failed = transitions({n: eps[n].lifecycle for n in plans}, plans, self.startup_timeout_s)
+        for name, label in failed.items():
+            ep = eps[name]
+            where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
+            raise Ros2TransportError(
+                f"node {self.namespace}/{name}: lifecycle transition {label!r} (from {states[name]!r} towards "
+                f"active) failed{where}"
+            )
+
+    def _release(self, eps: list[_Endpoint]) -> None:
+        """End of the run for managed nodes: deactivate, clean up, and shut down the ones we started (all at once)."""
         timeout = self.terminate_timeout_s
-        state = lifecycle_state(self.node, fqn, timeout)
-        steps = TO_UNCONFIGURED.get(state or "", ()) + (("shutdown",) if ep.process is not None else ())
-        for label in steps if state is not None else ():
-            if not change_state(self.node, fqn, label, timeout):
-                return
+        states = lifecycle_states({ep.name: ep.lifecycle for ep in eps}, {ep.name: timeout for ep in eps})
+        plans = {
+            ep.name: TO_UNCONFIGURED.get(states[ep.name] or "", ()) + (("shutdown",) if ep.process is not None else ())
+            for ep in eps
+            if states[ep.name] is not None
+        }
+        transitions({n: self.endpoints[n].lifecycle for n in plans}, plans, timeout)
 
     def _refuse_taken_namespace(self, grace_s: float = DISCOVERY_GRACE_S) -> None:
         """Refuse a namespace another run's orchestrator holds: watched for ``grace_s`` before any
@@ -746,16 +756,17 @@ class Ros2Graph:
         if self._shutting_down or self.node is None:
             return
         self._shutting_down = True
+        managed = []
         for ep in self.endpoints.values():
             if ep.process is not None and ep.process.poll() is not None:
                 continue
+            if ep.managed and ep.fault is None:
+                managed.append(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
+                continue
             with contextlib.suppress(Exception):
-                if ep.managed and ep.fault is None:
-                    self._release(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
-                else:
-                    ep.step_pub.publish(
-                        protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0)
-                    )
+                ep.step_pub.publish(protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0))
+        with contextlib.suppress(Exception):
+            self._release(managed)
 
     def end_component(self, name: str) -> None:
         """Terminate one node: TERMINATE (to all at the first call), then end our process by PID."""

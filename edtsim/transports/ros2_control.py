@@ -208,6 +208,78 @@ def change_state(node, fqn: str, label: str, timeout_s: float) -> bool:
     return bool(got is not None and got.success)
 
 
+class LifecycleClient:
+    """The ``get_state`` / ``change_state`` clients of one lifecycle node, created once.
+
+    A new client is matched by discovery first (~0.1 s), so a run creates these with its
+    endpoints (they match while the node processes start) and drives every node's
+    transition of one stage at the same time (:func:`lifecycle_states`, :func:`transitions`).
+    """
+
+    def __init__(self, node, fqn: str) -> None:
+        from lifecycle_msgs.srv import ChangeState, GetState
+
+        self.node = node
+        self.fqn = fqn
+        self._get = node.create_client(GetState, f"{fqn}/get_state")
+        self._change = node.create_client(ChangeState, f"{fqn}/change_state")
+
+    def _call(self, client, request, deadline: float):
+        if not client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
+            return None
+        return client.call_async(request)
+
+    def request_state(self, deadline: float):
+        """A future of the ``get_state`` answer (None: no such service before ``deadline``)."""
+        from lifecycle_msgs.srv import GetState
+
+        return self._call(self._get, GetState.Request(), deadline)
+
+    def request_change(self, label: str, deadline: float):
+        """A future of the ``change_state`` answer to transition ``label`` (None: no service)."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        return self._call(self._change, ChangeState.Request(transition=Transition(label=label)), deadline)
+
+    def destroy(self) -> None:
+        for client in (self._get, self._change):
+            self.node.destroy_client(client)
+
+
+def _answers(futures: Mapping[str, Any], deadline: float) -> dict[str, Any]:
+    """``name → response`` (None: no service, or no answer before ``deadline``) of pending service futures."""
+    while any(f is not None and not f.done() for f in futures.values()) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    return {n: (f.result() if f is not None and f.done() else None) for n, f in futures.items()}
+
+
+def lifecycle_states(clients: Mapping[str, LifecycleClient], timeout_s: Mapping[str, float]) -> dict[str, str | None]:
+    """The lifecycle state of every node at once (``timeout_s`` per node; None: not a managed node)."""
+    now = time.monotonic()
+    futures = {n: c.request_state(now + timeout_s[n]) for n, c in clients.items()}
+    got = _answers(futures, now + max(timeout_s.values(), default=0.0))
+    return {n: (None if r is None else r.current_state.label) for n, r in got.items()}
+
+
+def transitions(clients: Mapping[str, LifecycleClient], plans: Mapping[str, tuple[str, ...]], timeout_s: float):
+    """Run each node's transitions in order, one stage of every node at the same time.
+
+    Returns ``name → label`` of the transition that failed (or went unanswered within
+    ``timeout_s``) for the nodes that did not complete their plan; later stages of such a node
+    are not attempted.
+    """
+    failed: dict[str, str] = {}
+    for stage in range(max((len(p) for p in plans.values()), default=0)):
+        labels = {n: p[stage] for n, p in plans.items() if len(p) > stage and n not in failed}
+        deadline = time.monotonic() + timeout_s
+        futures = {n: clients[n].request_change(label, deadline) for n, label in labels.items()}
+        for n, r in _answers(futures, deadline).items():
+            if r is None or not r.success:
+                failed[n] = labels[n]
+    return failed
+
+
 #: transitions from each state to ``active`` (a fresh configuration: an active node is reset)
 TO_ACTIVE = {
     "unconfigured": ("configure", "activate"),
