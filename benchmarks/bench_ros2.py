@@ -1,10 +1,13 @@
 """Benchmark: the ROS 2 transport on a fraction of the baseline day, next to in-process.
 
 Each transport runs in a fresh interpreter started from this one (the same process tree and
-cold start for both), through the orchestrator without recording.  Reported: set-up time
-(ROS 2: node processes, discovery, lifecycle), run time, steps/s, the real-time factor
-(simulated s / wall s), the wall time extrapolated to one simulated day, the ratio ROS 2 /
-in-process, and where the ROS 2 time goes per macro step: the components' physics (measured
+cold start for both), through the orchestrator without recording.  The ROS 2 graph is the
+default multi-process one: one process per component node, the orchestrator node in the
+benchmark's interpreter (printed as the mode).  Reported: set-up time (ROS 2: node processes,
+discovery, lifecycle), run time (initialisation and macro steps), end time (ROS 2: lifecycle
+release, the processes' exit), steps/s, the real-time factor (simulated s / run s), the run
+time extrapolated to one simulated day, the ratio ROS 2 / in-process, and where the ROS 2
+time goes per macro step: the components' physics (measured
 inside the nodes), the nodes' protocol work (decode, publish), the orchestrator's own work
 (triggers, states) and the rest — DDS delivery and the wake-ups of the processes (5 triggers,
 5 states, one /clock per macro step; no signal topic has a subscriber).  Target: ROS 2 ≥ 2000×
@@ -49,6 +52,7 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     if transport == "ros2":
         extra["orchestrator_s"] = dict(next(iter(handles.values())).graph.stats)
         extra["nodes_s"] = _node_stats(Path(log_dir))
+        extra["processes"] = len(next(iter(handles.values())).graph.pids())
     return {
         **extra,
         "transport": transport,
@@ -89,7 +93,7 @@ def _where(ros: dict, inp: dict) -> list[str]:
     init = sum(v["init_s"] for v in nodes.values())
     rest = ros["run_s"] - init - comp - proto - own
     rows = [
-        ("initialisation in the nodes (day grids built there, spread over the steps)", init),
+        ("initialisation in the nodes (day grids built or read from the disk cache), per step", init),
         ("components' physics, in the nodes", comp),
         ("nodes' protocol work (decode trigger, set inputs, get outputs, encode, publish)", proto),
         ("orchestrator: triggers (encode, publish) and states (take, decode)", own),
@@ -131,14 +135,16 @@ def main(argv=None) -> int:
                 best = r
         results[transport] = best
     print(f"scenario {args.scenario}, {args.days:g} day(s), master {results['ros2']['master']}")
+    n_proc = results["ros2"]["processes"]
+    print(f"ROS 2 mode: multi-process ({n_proc} node processes; the orchestrator node in a process of this benchmark)")
     cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("end s", 6), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
     print(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
     for name, r in results.items():
         sim = r["steps"] * r["dt_s"]
         rtf = sim / r["run_s"]
         print(
-            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['end_s']:>6.2f} {r['steps'] / r['run_s']:>9.1f} "
-            f"{rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
+            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['end_s']:>6.2f} "
+            f"{r['steps'] / r['run_s']:>9.1f} {rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
         )
     ros, inp = results["ros2"], results["inprocess"]
     overhead = (ros["run_s"] - inp["run_s"]) / ros["steps"]

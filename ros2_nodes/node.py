@@ -25,11 +25,15 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
 * **Runs** — started by ``edtsim run`` (``EDTSIM_ROS_PARENT_PID`` set) the node is shut down
   at the end (or exits after a ``terminate`` trigger); started by hand it serves one run
   after the other.
-* **Wake-ups** — the trigger subscription is waited on with an rcl wait set of its own (one
-  entity, ~10× cheaper per step than a full executor spin;
-  :mod:`ros2_nodes.rclpy_compat`); the node's single executor
-  services the rest (``/clock`` for ``use_sim_time``, parameter services) when idle and at
-  most every 200 ms.
+* **Wake-ups** — while stepping, the trigger subscription is waited on with an rcl wait set
+  of its own (one entity, ~10× cheaper per step than a full executor spin;
+  :mod:`ros2_nodes.rclpy_compat`) and the node's single executor services the rest
+  (``/clock`` for ``use_sim_time``, parameter and lifecycle services) at most every 200 ms;
+  after :data:`IDLE_AFTER_S` without a trigger the executor waits on everything, so services
+  answer at once between runs.
+* **Day grids** — the node keeps the environment's day grids in memory only; the application
+  starts it through :mod:`edtsim.transports.ros2_node` (and ``edtsim node``), which adds the
+  disk cache an in-process run has.
 
 Run it as ``edtsim node NAME``, ``python -m ros2_nodes.NAME`` or ``python -m ros2_nodes.node
 --component-class MODULE:CLASS`` (any :class:`~components.contract.Component`); ROS
@@ -49,7 +53,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from components.contract import NS_PER_S, Component, EdtsimError, FieldProblem, Kind, ParameterError, Signal, StepError
-from edtsim import gridcache
 from edtwire.loader import load_component_class
 from edtwire.msgdefs import message_class
 from edtwire.topics import topics_for
@@ -588,7 +591,6 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
         ros_argv = [argv[0], "--ros-args", *ours_first, "--", *argv[1:]]
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-    gridcache.install()  # the day grids persist between runs, as in-process (edtsim/gridcache.py)
     from rclpy.context import Context
 
     context = Context()

@@ -63,10 +63,12 @@ def main(args) -> int:
     if args.name is None:
         args._node_parser.print_help()
         return EXIT_OK if args.help else EXIT_BAD_INPUT
+    from edtsim import gridcache  # lazy: CLI start-up (edtsim --help)
     from edtwire.loader import load_component_class  # lazy: CLI start-up (edtsim --help)
     from ros2_nodes.node import main as node_main  # lazy: CLI start-up (edtsim --help)
 
     cls = load_component_class(args.name)  # EdtsimError → exit 2 with the list of names
+    gridcache.install()  # the day grids persist between runs, as in-process (edtsim/gridcache.py)
     rest = list(args.rest) + (["--help"] if args.help else [])
     # --scenario / --set may also follow NAME (before any --ros-args)
     cut = rest.index("--ros-args") if "--ros-args" in rest else len(rest)

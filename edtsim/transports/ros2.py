@@ -1,13 +1,15 @@
 """ROS 2 transport: each component is a ROS 2 node in its own process, stepped in lockstep.
 
 ``edtsim run SCENARIO --transport ros2`` starts one process per component
-(``python -m ros2_nodes.NAME --namespace NS --prepare-until T --ros-args --params-file …``
-with the scenario's parameters), creates the orchestrator node ``NS/orchestrator`` in this
-process, brings every lifecycle node to ``active`` through its ``change_state`` service and
-hands the master one :class:`Ros2Handle` per component, so the run goes through the same
-master algorithm (Gauss–Seidel by default, Jacobi selectable) as in-process and gives the
-same numbers bit for bit: parameters travel as shortest round-trip decimal text, inputs and
-outputs as IEEE doubles (:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
+(``python -m edtsim.transports.ros2_node --component-class NAME --namespace NS
+--prepare-until T --ros-args --params-file …`` with the scenario's parameters: the generated
+node of :mod:`ros2_nodes.node` with the day-grid disk cache of an in-process run), creates
+the orchestrator node ``NS/orchestrator`` in this process, brings every lifecycle node to
+``active`` through its ``change_state`` service (all nodes at once) and hands the master one
+:class:`Ros2Handle` per component, so the run goes through the same master algorithm
+(Gauss–Seidel by default, Jacobi selectable) as in-process and gives the same numbers bit for
+bit: parameters travel as shortest round-trip decimal text, inputs and outputs as IEEE doubles
+(:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
 
 One macro step k of one handle (every stamp is t_k+1, the time the step computes to)::
 
@@ -430,10 +432,8 @@ class Ros2Graph:
         return env
 
     def _command(self, name: str, cls: type[Component], params_path: Path) -> list[str]:
-        if _is_standard(cls):
-            cmd = [self.python, "-m", f"ros2_nodes.{name}"]
-        else:
-            cmd = [self.python, "-m", "ros2_nodes.node", "--component-class", f"{cls.__module__}:{cls.__qualname__}"]
+        what = name if _is_standard(cls) else f"{cls.__module__}:{cls.__qualname__}"
+        cmd = [self.python, "-m", "edtsim.transports.ros2_node", "--component-class", what]
         cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]
         return [*cmd, "--ros-args", "--params-file", str(params_path), "--log-level", self.node_log_level]
 
@@ -457,6 +457,7 @@ class Ros2Graph:
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
             from rclpy.executors import SingleThreadedExecutor
+
             self.node = rclpy.create_node("orchestrator", namespace=self.namespace, context=self.context)
             self.inbox = rclpy.create_node(
                 "_orchestrator_inbox", namespace=self.namespace, context=self.context, start_parameter_services=False
@@ -504,6 +505,7 @@ class Ros2Graph:
         """
         from rcl_interfaces.srv import GetParameters, ListParameters
         from rclpy.parameter import parameter_value_to_python
+
         base = f"{self.namespace}/{ep.name}"
         listed = call_service(self.node, ListParameters, f"{base}/list_parameters", ListParameters.Request(), timeout_s)
         names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
