@@ -33,7 +33,7 @@ from pathlib import Path
 DAY_S = 86400.0
 
 
-def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
+def one(transport: str, scenario_name: str, overrides: list[str], composed: bool = False) -> dict:
     from edtsim.orchestrator import Orchestrator
     from edtsim.scenario import find_scenario, load_scenario
     from edtsim.transports.registry import make_handles
@@ -42,7 +42,8 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     scenario = load_scenario(find_scenario(scenario_name), overrides=overrides)
     log_dir = tempfile.mkdtemp(prefix="bench-ros2-")
     t0 = time.perf_counter()
-    handles = make_handles(transport, scenario, **({"log_dir": log_dir} if transport == "ros2" else {}))
+    options = {"log_dir": log_dir, "composed": composed} if transport == "ros2" else {}
+    handles = make_handles(transport, scenario, **options)
     t1 = time.perf_counter()
     status = Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, master=scenario.master).run()
     t2 = time.perf_counter()
@@ -52,7 +53,8 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     if transport == "ros2":
         extra["orchestrator_s"] = dict(next(iter(handles.values())).graph.stats)
         extra["nodes_s"] = _node_stats(Path(log_dir))
-        extra["processes"] = len(next(iter(handles.values())).graph.pids())
+        extra["processes"] = len(set(next(iter(handles.values())).graph.pids().values()))
+        extra["composed"] = composed
     return {
         **extra,
         "transport": transport,
@@ -68,17 +70,18 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     }
 
 
-_STATS = re.compile(r"stats: (\d+) triggers, init ([0-9.]+) s, component ([0-9.]+) s, protocol ([0-9.]+) s")
+#: a node's stats line; rclpy names its logger [ns.C] (one log may hold several nodes: composed)
+_STATS = re.compile(
+    r"\[(?:[\w.]+\.)?(\w+)\]: .*stats: (\d+) triggers, init ([0-9.]+) s, component ([0-9.]+) s, protocol ([0-9.]+) s"
+)
 
 
 def _node_stats(log_dir: Path) -> dict:
     """``{component: {"init_s", "component_s", "protocol_s"}}`` from the nodes' last ``stats:`` log lines."""
     out = {}
     for log in sorted(log_dir.glob("*.log")):
-        found = _STATS.findall(log.read_text(errors="replace"))
-        if found:
-            _, init, comp, proto = found[-1]
-            out[log.stem] = {"init_s": float(init), "component_s": float(comp), "protocol_s": float(proto)}
+        for name, _, init, comp, proto in _STATS.findall(log.read_text(errors="replace")):
+            out[name] = {"init_s": float(init), "component_s": float(comp), "protocol_s": float(proto)}
     return out
 
 
@@ -93,7 +96,7 @@ def _where(ros: dict, inp: dict) -> list[str]:
     init = sum(v["init_s"] for v in nodes.values())
     rest = ros["run_s"] - init - comp - proto - own
     rows = [
-        ("initialisation in the nodes (day grids built or read from the disk cache), per step", init),
+        ("initialisation in the nodes (day grids: built, or read from the disk cache)", init),
         ("components' physics, in the nodes", comp),
         ("nodes' protocol work (decode trigger, set inputs, get outputs, encode, publish)", proto),
         ("orchestrator: triggers (encode, publish) and states (take, decode)", own),
@@ -110,6 +113,9 @@ def main(argv=None) -> int:
     ap.add_argument("--days", type=float, default=0.1, help="simulated days per run (default 0.1)")
     ap.add_argument("--repeat", type=int, default=1, help="runs per transport (the fastest is reported)")
     ap.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="master algorithm (default: scenario's)")
+    ap.add_argument(
+        "--composed", action="store_true", help="ROS 2: one process serves every node (default: one process per node)"
+    )
     ap.add_argument("--json", action="store_true", help="print the results as JSON too")
     ap.add_argument("--one", choices=["inprocess", "ros2"], help=argparse.SUPPRESS)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
@@ -118,7 +124,7 @@ def main(argv=None) -> int:
     if args.master:
         overrides.append(f"master={args.master}")
     if args.one:
-        print(json.dumps(one(args.one, args.scenario, overrides)))
+        print(json.dumps(one(args.one, args.scenario, overrides, args.composed)))
         return 0
     results = {}
     for transport in ("inprocess", "ros2"):
@@ -126,6 +132,7 @@ def main(argv=None) -> int:
         for _ in range(max(1, args.repeat)):
             cmd = [sys.executable, __file__, args.scenario, "--one", transport, "--days", repr(args.days)]
             cmd += [f"--set={o}" for o in args.overrides] + (["--master", args.master] if args.master else [])
+            cmd += ["--composed"] if args.composed else []
             proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
             if proc.returncode != 0:
                 print(proc.stderr, file=sys.stderr)
@@ -136,7 +143,8 @@ def main(argv=None) -> int:
         results[transport] = best
     print(f"scenario {args.scenario}, {args.days:g} day(s), master {results['ros2']['master']}")
     n_proc = results["ros2"]["processes"]
-    print(f"ROS 2 mode: multi-process ({n_proc} node processes; the orchestrator node in a process of this benchmark)")
+    mode = "composed (one process serves every node)" if args.composed else "multi-process (one process per node)"
+    print(f"ROS 2 mode: {mode}, {n_proc} node process(es); the orchestrator node in a process of this benchmark")
     cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("end s", 6), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
     print(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
     for name, r in results.items():

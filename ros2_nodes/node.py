@@ -37,7 +37,11 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
 
 Run it as ``edtsim node NAME``, ``python -m ros2_nodes.NAME`` or ``python -m ros2_nodes.node
 --component-class MODULE:CLASS`` (any :class:`~components.contract.Component`); ROS
-arguments (``--ros-args …``) are stripped before our own options are parsed.
+arguments (``--ros-args …``) are stripped before our own options are parsed.  Given
+``--component-class`` more than once, one process serves a node of each (*composed*, like a
+ROS 2 component container: one context, one executor, one wait set on every trigger;
+:func:`serve`); each node reads its own section of the params file(s) and is a lifecycle node
+as above.
 """
 
 from __future__ import annotations
@@ -170,6 +174,7 @@ class ComponentNode:
         match_timeout_s: float = 10.0,
         prepare_until_s: float = 0.0,
         standalone: bool | None = None,
+        executor=None,
     ) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
@@ -217,11 +222,12 @@ class ComponentNode:
         self.step_sub = self.node.create_subscription(
             message_class(protocol.TRIGGER_TYPE), protocol.step_topic(self.name, ns), self._on_trigger_cb, pq, raw=True
         )
-        self.executor = SingleThreadedExecutor(context=self.context)
+        #: the executor of this node (its own, or the one it shares with the nodes of its process)
+        self._own_executor = executor is None
+        self.executor = SingleThreadedExecutor(context=self.context) if executor is None else executor
         self.executor.add_node(self.node)
-        self._ws = SubscriptionWaitSet(1, self.context)
-        #: time.monotonic() of the last trigger (spin: stepping or idle)
-        self._last_trigger = 0.0
+        #: time.monotonic() of the last trigger (serve: stepping or idle)
+        self.last_trigger = 0.0
         self.finished = False
         #: lifecycle: triggers are served only while active (a node nobody manages is active from the start)
         self.active = False
@@ -365,7 +371,7 @@ class ComponentNode:
     def on_trigger(self, data: bytes, info=None) -> None:
         """Handle one ``N/C/step`` sample (raw CDR; ``info``: its rmw message info, for the publisher GID)."""
         t_start = time.perf_counter()
-        self._last_trigger = time.monotonic()
+        self.last_trigger = time.monotonic()
         try:
             trig = protocol.decode_trigger(self.inputs, data)
         except protocol.ProtocolError as exc:
@@ -439,47 +445,57 @@ class ComponentNode:
         self.logger.info(f"prepared in {time.monotonic() - t:.1f} s")
 
     def spin(self) -> int:
-        """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death.
-
-        While stepping (a trigger less than IDLE_AFTER_S ago) the node waits on its trigger
-        subscription alone and services the executor at most every SERVICE_PERIOD_S; idle, the
-        executor waits on every entity, so lifecycle and parameter services answer at once.
-        """
-        ws = self._ws
-        step_sub = [self.step_sub]
-        parent = os.environ.get(PARENT_ENV)
-        parent_pid = int(parent) if parent and parent.isdigit() else None
-        slice_ns = int(IDLE_SLICE_S * NS_PER_S)
-        last_service = 0.0
-        ctx = self.context
-        while ctx.ok() and not self.finished:
-            now = time.monotonic()
-            if now - self._last_trigger >= IDLE_AFTER_S:
-                self.executor.spin_once(timeout_sec=IDLE_SLICE_S)  # a trigger comes through _on_trigger_cb
-                got = None
-            else:
-                got = take(self.step_sub, True) if ws.wait(step_sub, slice_ns) else None
-                if got is not None:
-                    self.on_trigger(*got)
-                    continue
-                if now - last_service < SERVICE_PERIOD_S:
-                    continue
-                self.executor.spin_once(timeout_sec=0)
-            last_service = now
-            if parent_pid is not None and os.getppid() != parent_pid:
-                self.logger.error(f"orchestrator (pid {parent_pid}) is gone; exiting")
-                return EXIT_ERROR
-        return EXIT_OK
+        """Serve triggers until TERMINATE, shutdown (SIGINT/SIGTERM) or the orchestrator's death (:func:`serve`)."""
+        return serve([self], self.executor)
 
     def destroy(self) -> None:
         self._stop.set()
         self._beat.join(timeout=2.0)
         try:
             self.executor.remove_node(self.node)
-            self.executor.shutdown(timeout_sec=0)
+            if self._own_executor:
+                self.executor.shutdown(timeout_sec=0)
         except Exception:  # noqa: BLE001, S110 — best effort at exit
             pass
         self.node.destroy_node()
+
+
+def serve(nodes: Sequence[ComponentNode], executor) -> int:
+    """Serve the triggers of the nodes of one process until every one is finished.
+
+    One node (the default), or several sharing one context and ``executor`` (a composed
+    process, ``--component-class`` given more than once).  While stepping (a trigger less than
+    IDLE_AFTER_S ago) the process waits on the trigger subscriptions alone and services the
+    executor at most every SERVICE_PERIOD_S; idle, the executor waits on every entity, so
+    lifecycle and parameter services answer at once.  Ends (EXIT_ERROR) when the orchestrator
+    that started the process is gone.
+    """
+    ctx = nodes[0].context
+    ws = SubscriptionWaitSet(len(nodes), ctx)
+    subs = [n.step_sub for n in nodes]
+    node_of = {id(n.step_sub): n for n in nodes}
+    parent = os.environ.get(PARENT_ENV)
+    parent_pid = int(parent) if parent and parent.isdigit() else None
+    slice_ns = int(IDLE_SLICE_S * NS_PER_S)
+    last_service = 0.0
+    while ctx.ok() and not all(n.finished for n in nodes):
+        now = time.monotonic()
+        if now - max(n.last_trigger for n in nodes) >= IDLE_AFTER_S:
+            executor.spin_once(timeout_sec=IDLE_SLICE_S)  # a trigger comes through _on_trigger_cb
+        else:
+            ready = ws.ready(subs, slice_ns)
+            for sub in ready:
+                got = take(sub, True)
+                if got is not None:
+                    node_of[id(sub)].on_trigger(*got)
+            if ready or now - last_service < SERVICE_PERIOD_S:
+                continue
+            executor.spin_once(timeout_sec=0)
+        last_service = now
+        if parent_pid is not None and os.getppid() != parent_pid:
+            nodes[0].logger.error(f"orchestrator (pid {parent_pid}) is gone; exiting")
+            return EXIT_ERROR
+    return EXIT_OK
 
 
 # --------------------------------------------------------------------------------------
@@ -500,7 +516,14 @@ def build_parser(prog: str, generic: bool) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     if generic:
-        p.add_argument("--component-class", required=True, metavar="NAME|MODULE:CLASS", help="component to serve")
+        p.add_argument(
+            "--component-class",
+            required=True,
+            action="append",
+            metavar="NAME|MODULE:CLASS",
+            help="component to serve; given more than once, one process serves a node of each (composed: one "
+            "context, one executor, one wait set)",
+        )
     p.add_argument(
         "--params-file", action="append", default=[], metavar="FILE", help="ROS 2 parameters YAML file (repeatable)"
     )
@@ -567,13 +590,15 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
     opts = parser.parse_args(ours)
     try:
         if component is None:
-            cls = load_component_class(opts.component_class)
-        elif isinstance(component, str):
-            cls = load_component_class(component)
+            classes = [load_component_class(c) for c in opts.component_class]
         else:
-            cls = component
+            classes = [load_component_class(component) if isinstance(component, str) else component]
     except (EdtsimError, ImportError, AttributeError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    names = [c.name for c in classes]
+    if len(set(names)) < len(names):
+        print(f"{prog}: error: --component-class: a component named twice ({names})", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         namespace = protocol.check_namespace(opts.namespace)
@@ -581,7 +606,7 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
         print(f"{prog}: error: --namespace: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if opts.describe:
-        print(describe(cls, namespace))
+        print("\n\n".join(describe(cls, namespace) for cls in classes))
         return EXIT_OK
     ros_argv = list(argv)
     ours_first = [a for f in opts.params_file for a in ("--params-file", f)]
@@ -599,18 +624,26 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
     except Exception as exc:  # noqa: BLE001 — e.g. a malformed params file: report, no traceback
         print(f"{prog}: error: cannot initialise ROS 2: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    node = None
+    from rclpy.executors import SingleThreadedExecutor
+
+    nodes: list[ComponentNode] = []
+    cls = classes[0]
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # SIGTERM (also PR_SET_PDEATHSIG) ends cleanly
         signal.signal(signal.SIGTERM, _interrupt)
+    executor = SingleThreadedExecutor(context=context)
     try:
-        node = ComponentNode(
-            cls,
-            context=context,
-            namespace=namespace,
-            match_timeout_s=opts.match_timeout,
-            prepare_until_s=opts.prepare_until,
-        )
-        return node.spin()
+        for cls in classes:
+            nodes.append(
+                ComponentNode(
+                    cls,
+                    context=context,
+                    namespace=namespace,
+                    match_timeout_s=opts.match_timeout,
+                    prepare_until_s=opts.prepare_until,
+                    executor=executor,
+                )
+            )
+        return serve(nodes, executor)
     except ParameterError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -622,8 +655,9 @@ def main(args: Sequence[str] | None = None, component: str | type[Component] | N
             return EXIT_BAD_INPUT
         raise
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy()
+        executor.shutdown(timeout_sec=0)
         if context.ok():
             rclpy.shutdown(context=context)
 

@@ -8,7 +8,7 @@ subscription per message) does inside:
 
 * :class:`SubscriptionWaitSet` — ``rclpy.impl.implementation_singleton.rclpy_implementation
   .WaitSet`` (the rcl wait set binding: ``clear_entities``, ``add_subscription``, ``wait``,
-  ``get_ready_entities``);
+  ``get_ready_entities``, whose subscriptions are the ``handle.pointer`` of each);
 * :func:`take` — ``Subscription.handle.take_message(msg_type, raw)`` under the handle's
   context manager (returns ``(message, info)`` or ``None``);
 * :func:`publisher_gid` — the ``publisher_gid`` of the rmw message info ``take`` returns;
@@ -23,7 +23,7 @@ Importing this module does not import rclpy.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 
@@ -37,12 +37,20 @@ class SubscriptionWaitSet:
 
     def wait(self, subscriptions: Iterable[Any], timeout_ns: int) -> bool:
         """Wait at most ``timeout_ns`` until one of ``subscriptions`` has a sample; True if one has."""
+        return bool(self._wait(subscriptions, timeout_ns))
+
+    def ready(self, subscriptions: Sequence[Any], timeout_ns: int) -> list:
+        """Wait as :meth:`wait`; the subscriptions that have a sample (``[]`` after the timeout)."""
+        got = self._wait(subscriptions, timeout_ns)
+        return [sub for sub in subscriptions if sub.handle.pointer in got] if got else []
+
+    def _wait(self, subscriptions: Iterable[Any], timeout_ns: int) -> list:
         ws = self._ws
         ws.clear_entities()
         for sub in subscriptions:
             ws.add_subscription(sub.handle)
         ws.wait(int(timeout_ns))
-        return bool(ws.get_ready_entities("subscription"))
+        return ws.get_ready_entities("subscription")
 
 
 def take(sub, raw: bool = False):

@@ -46,8 +46,10 @@ def test_wait_take_gid_and_overrides_on_a_real_graph():
             time.sleep(0.01)
         assert take(sub) is None
         assert not ws.wait([sub], 1_000_000)
+        assert ws.ready([sub, raw], 1_000_000) == []
         pub.publish(Float64(data=2.5))
         assert ws.wait([sub, raw], 5_000_000_000)
+        assert ws.ready([sub, raw], 5_000_000_000) == [sub, raw]  # both hold the sample
         msg, info = take(sub)
         assert msg.data == 2.5
         data, _ = take(raw, True)

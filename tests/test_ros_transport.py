@@ -192,6 +192,49 @@ def test_a_node_killed_mid_run_stops_the_run_cleanly_and_the_mcap_stays_readable
     assert rec.run_status()["status"] == "failed"
 
 
+def test_a_composed_graph_matches_inprocess_and_a_kill_of_its_process_stops_the_run(tmp_path):
+    """composed=True: one process serves the five lifecycle nodes; the same numbers; killing it is a fault."""
+    scenario = load_scenario(find_scenario("short"), overrides=["duration_s=1000"])
+    run_scenario(scenario, tmp_path / "inproc")
+    result = run_scenario(scenario, tmp_path / "ros2", transport="ros2", transport_options={"composed": True})
+    assert result.status.ok and result.status.steps_completed == 100
+    n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
+    assert problems == [] and n == (len(topic_map()) + 2) * 101
+
+    handles = ros2.make_handles(scenario, composed=True)
+    graph = next(iter(handles.values())).graph
+    pids = set(graph.pids().values())
+    assert len(pids) == 1 and sorted(graph.pids()) == sorted(component_classes())
+    assert all(ep.managed for ep in graph.endpoints.values())  # each node of the process is a lifecycle node
+    (pid,) = pids
+    killer = _At(40, lambda: os.kill(pid, signal.SIGKILL))
+    with pytest.raises(RunError) as err:
+        Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, observers=[killer]).run()
+    e = err.value
+    assert e.component == "orbit" and e.step == 40  # the first node awaited after the kill
+    assert "node died during step 40" in str(e) and "SIGKILL" in str(e)
+    assert e.__cause__.detected_monotonic - killer.when < 0.5
+    assert wait_gone([pid]) == []
+
+
+def test_a_hung_composed_process_names_the_awaited_node_and_its_own_last_log_line():
+    classes = toy_classes("acc", "alg")
+    handles = ros2.make_handles(
+        _toy_scenario("acc", "alg"), classes, step_timeout_s=1.0, terminate_timeout_s=0.5, composed=True
+    )
+    pid = handles["alg"].pid
+    assert handles["acc"].pid == pid
+    stopper = _At(5, lambda: os.kill(pid, signal.SIGSTOP))
+    with pytest.raises(RunError) as err:
+        Orchestrator(handles, dt_ns=10**10, n_steps=20, observers=[stopper]).run()
+    assert err.value.component == "acc" and err.value.step == 5
+    assert "node hung during step 5" in str(err.value)
+    last = str(err.value.__cause__).split("the node's last log line: ", 1)[1].split("' [pid", 1)[0].strip("'")
+    assert "[edt.acc]" in last  # the shared log holds both nodes' lines; the message quotes acc's own
+    assert last in (next(iter(handles.values())).graph.log_dir / "nodes.log").read_text()
+    assert wait_gone([pid]) == []
+
+
 def _toy_scenario(*names, **sections):
     return scenario_from_dict({"name": "toy", "duration_s": 200, "dt_s": 10, **sections}, classes=toy_classes(*names))
 

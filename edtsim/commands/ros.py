@@ -136,6 +136,11 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         "--ros-external-timeout", type=float, metavar="S", help="wait at most S s for the external nodes (60)"
     )
     g.add_argument(
+        "--ros-composed",
+        action="store_true",
+        help="one process serves every node (like a component container) instead of one process per node",
+    )
+    g.add_argument(
         "--namespace",
         metavar="NS",
         help="ROS namespace of the run (default /edt): runs with different namespaces share a ROS_DOMAIN_ID; "
@@ -158,6 +163,8 @@ def run_transport_options(args) -> dict[str, Any]:
         opts["external_timeout_s"] = args.ros_external_timeout
     if getattr(args, "namespace", None) is not None:
         opts["namespace"] = args.namespace
+    if getattr(args, "ros_composed", False):
+        opts["composed"] = True
     if opts and getattr(args, "transport", "ros2") != "ros2":
         raise Ros2TransportError(f"{', '.join(sorted(opts))}: ROS 2 options need --transport ros2")
     return opts

@@ -178,18 +178,18 @@ class NodeProcess:
                 return f"killed by signal {-rc}"
         return f"exited with code {rc}"
 
-    def last_log_line(self) -> str:
-        """The last non-empty line of the node's log ("" if none)."""
-        tail = self.log_tail(1)
+    def last_log_line(self, tag: str | None = None) -> str:
+        """The last non-empty line of the log ("" if none); with ``tag``, the last line holding it."""
+        tail = self.log_tail(1, tag)
         return tail[len("    | ") :] if tail else ""
 
-    def log_tail(self, lines: int = 8) -> str:
+    def log_tail(self, lines: int = 8, tag: str | None = None) -> str:
         try:
             self._log.flush()
             text = self.log_path.read_text(errors="replace")
         except OSError:
             return ""
-        tail = [ln for ln in text.splitlines() if ln.strip()][-lines:]
+        tail = [ln for ln in text.splitlines() if ln.strip() and (tag is None or tag in ln)][-lines:]
         return "\n".join(f"    | {ln}" for ln in tail)
 
     def end(self, grace_s: float, voluntary: bool = True) -> None:
@@ -241,6 +241,8 @@ class _Endpoint:
         self.cls = cls
         self.external = external
         self.process: NodeProcess | None = None
+        #: what the node's own log lines hold, in a log the process shares with other nodes (composed)
+        self.log_tag: str | None = None
         self.inputs = protocol.InputLayout(cls)
         self.outputs = protocol.OutputLayout(cls)
         pq = protocol_qos()
@@ -323,6 +325,11 @@ class Ros2Graph:
     node_log_level:
         ``--log-level`` of the nodes (``info``: a few lines per run, and a line every 10 s of a
         long trigger; the last one is quoted when a node hangs).
+    composed:
+        Start one process serving every node (one context, one executor, one wait set: like a
+        ROS 2 component container; log ``nodes.log``) instead of one process per node.  The
+        same protocol and results; a crash or kill of that process stops every node (the fault
+        names the node being waited for), so the default is one process per node.
     namespace:
         ROS namespace of the run (default ``/edt``): its orchestrator ``NS/orchestrator``, its
         nodes ``NS/C``, its clock ``/clock`` (``NS/clock`` outside ``/edt``).  A namespace
@@ -354,6 +361,7 @@ class Ros2Graph:
         log_dir: str | Path | None = None,
         check_source_time: bool = True,
         node_log_level: str = "info",
+        composed: bool = False,
         discovery_range: str = "LOCALHOST",
         python: str | None = None,
         namespace: str = NAMESPACE,
@@ -383,6 +391,8 @@ class Ros2Graph:
             self.namespace = protocol.check_namespace(namespace)
         except protocol.ProtocolError as exc:
             problems.append(f"namespace: {exc}")
+        if not isinstance(composed, bool):
+            problems.append(f"composed = {composed!r}: must be true or false")
         if not (isinstance(prepare_until_s, (int, float)) and 0 <= float(prepare_until_s) < 1e12):
             problems.append(f"prepare_until_s = {prepare_until_s!r}: must be a simulation time in s ≥ 0")
         if problems:
@@ -395,6 +405,7 @@ class Ros2Graph:
         self.terminate_timeout_s = float(terminate_timeout_s)
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
+        self.composed = composed
         self.prepare_until_s = float(prepare_until_s)
         self.run_info = dict(run_info or {})
         #: wall seconds of the stepping thread: triggers (encode, publish), waiting, states (take, decode)
@@ -431,9 +442,10 @@ class Ros2Graph:
             env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys([*extra, *filter(None, [env.get("PYTHONPATH")])]))
         return env
 
-    def _command(self, name: str, cls: type[Component], params_path: Path) -> list[str]:
-        what = name if _is_standard(cls) else f"{cls.__module__}:{cls.__qualname__}"
-        cmd = [self.python, "-m", "edtsim.transports.ros2_node", "--component-class", what]
+    def _command(self, classes: list[type[Component]], params_path: Path) -> list[str]:
+        cmd = [self.python, "-m", "edtsim.transports.ros2_node"]
+        for cls in classes:
+            cmd += ["--component-class", cls.name if _is_standard(cls) else f"{cls.__module__}:{cls.__qualname__}"]
         cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]
         return [*cmd, "--ros-args", "--params-file", str(params_path), "--log-level", self.node_log_level]
 
@@ -479,13 +491,7 @@ class Ros2Graph:
             self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), clock, clock_qos())
             for name, cls in self.classes.items():
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
-            env = self._env()
-            for name, ep in self.endpoints.items():
-                if ep.external:
-                    continue
-                path = self.log_dir / f"{name}.params.yaml"
-                path.write_text(params_file_text(f"{self.namespace}/{name}", self.parameters.get(name, {})))
-                ep.process = NodeProcess(name, self._command(name, ep.cls, path), env, self.log_dir / f"{name}.log")
+            self._start_processes()
             self._wait_discovery()
             for ep in self.endpoints.values():
                 if ep.external:
@@ -496,6 +502,23 @@ class Ros2Graph:
             self.close(clean=False)
             raise
         return self
+
+    def _start_processes(self) -> None:
+        """One process per node we start (``NAME.log``), or one for all of them when composed (``nodes.log``)."""
+        env = self._env()
+        ours = [ep for ep in self.endpoints.values() if not ep.external]
+        groups = ([ours] if ours else []) if self.composed else [[ep] for ep in ours]
+        for group in groups:
+            label = "nodes" if self.composed else group[0].name
+            path = self.log_dir / f"{label}.params.yaml"
+            texts = [params_file_text(f"{self.namespace}/{ep.name}", self.parameters.get(ep.name, {})) for ep in group]
+            path.write_text("".join(texts))
+            cmd = self._command([ep.cls for ep in group], path)
+            process = NodeProcess(label, cmd, env, self.log_dir / f"{label}.log")
+            for ep in group:
+                ep.process = process
+                if self.composed:  # rclpy's logger name of node NS/C: [ns.C]
+                    ep.log_tag = f"[{self.namespace[1:].replace('/', '.')}.{ep.name}]"
 
     def _read_parameters(self, ep: _Endpoint, timeout_s: float = 5.0) -> dict[str, Any]:
         """The values an external node gives the component's declared parameters (its parameter services).
@@ -741,7 +764,7 @@ class Ros2Graph:
         )
         text = f"no state, no error and no heartbeat for {timeout:g} s ({beat})"
         if ep.process is not None:
-            last = ep.process.last_log_line()
+            last = ep.process.last_log_line(ep.log_tag)
             text += f"; the node's last log line: {last!r}" if last else "; the node logged nothing"
         return text
 
@@ -957,6 +980,7 @@ _GRAPH_OPTIONS = frozenset(
         "log_dir",
         "check_source_time",
         "node_log_level",
+        "composed",
         "discovery_range",
         "python",
         "namespace",
