@@ -32,7 +32,7 @@ parameters.  The physics is the component's own ``initialize`` / ``step``.
   after :data:`IDLE_AFTER_S` without a trigger the executor waits on everything, so services
   answer at once between runs.
 * **Day grids** — the node keeps the environment's day grids in memory only; the application
-  starts it through :mod:`edtsim.transports.ros2_node` (and ``edtsim node``), which adds the
+  starts it through :mod:`edtsim.transports._ros2_node` (and ``edtsim node``), which adds the
   disk cache an in-process run has.
 
 Run it as ``edtsim node NAME``, ``python -m ros2_nodes.NAME`` or ``python -m ros2_nodes.node

@@ -307,6 +307,7 @@ def test_transport_registry():
     with pytest.raises(TransportError, match="unknown transport 'carrier-pigeon'"):
         get_transport("carrier-pigeon")
     assert "base" not in names and "registry" not in names
+    assert "ros2_control" not in names and "_ros2_node" not in names  # parts of the ROS 2 transport
 
 
 def test_inprocess_handle_follows_the_protocol_and_terminates_once():

@@ -25,7 +25,8 @@ if TYPE_CHECKING:
     from edtsim.transports.base import ComponentHandle
 
 DEFAULT_TRANSPORT = "inprocess"
-_NOT_TRANSPORTS = frozenset({"base", "registry"})
+#: modules of the package that are parts of a transport, not transports (no make_handles)
+_NOT_TRANSPORTS = frozenset({"base", "registry", "ros2_control"})
 
 
 class TransportError(EdtsimError, ValueError):

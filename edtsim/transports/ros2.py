@@ -1,7 +1,7 @@
 """ROS 2 transport: each component is a ROS 2 node in its own process, stepped in lockstep.
 
 ``edtsim run SCENARIO --transport ros2`` starts one process per component
-(``python -m edtsim.transports.ros2_node --component-class NAME --namespace NS
+(``python -m edtsim.transports._ros2_node --component-class NAME --namespace NS
 --prepare-until T --ros-args --params-file …`` with the scenario's parameters: the generated
 node of :mod:`ros2_nodes.node` with the day-grid disk cache of an in-process run), creates
 the orchestrator node ``NS/orchestrator`` in this process, brings every lifecycle node to
@@ -443,7 +443,7 @@ class Ros2Graph:
         return env
 
     def _command(self, classes: list[type[Component]], params_path: Path) -> list[str]:
-        cmd = [self.python, "-m", "edtsim.transports.ros2_node"]
+        cmd = [self.python, "-m", "edtsim.transports._ros2_node"]
         for cls in classes:
             cmd += ["--component-class", cls.name if _is_standard(cls) else f"{cls.__module__}:{cls.__qualname__}"]
         cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]

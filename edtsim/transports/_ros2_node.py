@@ -1,6 +1,6 @@
 """One component node as the application starts it: :mod:`ros2_nodes.node` plus the day-grid disk cache.
 
-``python -m edtsim.transports.ros2_node --component-class NAME|MODULE:CLASS [node options]
+``python -m edtsim.transports._ros2_node --component-class NAME|MODULE:CLASS [node options]
 [--ros-args …]`` is what :class:`~edtsim.transports.ros2.Ros2Graph` starts for each
 component (``edtsim node NAME`` does the same): the generic node of :mod:`ros2_nodes.node`
 (same options, same protocol) whose process reads and writes the environment's day grids in
