@@ -178,6 +178,14 @@ class NodeProcess:
                 return f"killed by signal {-rc}"
         return f"exited with code {rc}"
 
+    def logged(self, text: str) -> bool:
+        """Whether the log holds ``text``."""
+        try:
+            self._log.flush()
+            return text in self.log_path.read_text(errors="replace")
+        except OSError:
+            return False
+
     def last_log_line(self, tag: str | None = None) -> str:
         """The last non-empty line of the log ("" if none); with ``tag``, the last line holding it."""
         tail = self.log_tail(1, tag)
@@ -243,6 +251,8 @@ class _Endpoint:
         self.process: NodeProcess | None = None
         #: what the node's own log lines hold, in a log the process shares with other nodes (composed)
         self.log_tag: str | None = None
+        #: our process logged that this node is up (its "ready: … as NS/C (pid N)" line)
+        self.up = False
         self.inputs = protocol.InputLayout(cls)
         self.outputs = protocol.OutputLayout(cls)
         pq = protocol_qos()
@@ -405,6 +415,8 @@ class Ros2Graph:
         self.terminate_timeout_s = float(terminate_timeout_s)
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
+        #: the nodes log their "ready" line (info): the start waits for it
+        self._logs_ready = str(node_log_level).lower() in ("debug", "info")
         self.composed = composed
         self.prepare_until_s = float(prepare_until_s)
         self.run_info = dict(run_info or {})
@@ -609,6 +621,12 @@ class Ros2Graph:
                         f"log {ep.process.log_path}:\n{ep.process.log_tail()}"
                     )
                 miss = ep.missing_endpoints()
+                if ep.process is not None and not ep.up and self._logs_ready:
+                    # matched endpoints may be another run's nodes: ours must be up too, and the
+                    # namespace check above goes on until then
+                    ep.up = ep.process.logged(f"as {self.namespace}/{name} (pid {ep.process.pid})")
+                    if not ep.up:
+                        miss.append("'ready' line in its log")
                 if miss:
                     waiting[name] = miss
             if not waiting:
