@@ -2,20 +2,22 @@
 
 Each transport runs in a fresh interpreter started from this one (the same process tree and
 cold start for both), through the orchestrator without recording.  The ROS 2 graph is the
-default multi-process one: one process per component node, the orchestrator node in the
-benchmark's interpreter (printed as the mode).  Reported: set-up time (ROS 2: node processes,
-discovery, lifecycle), run time (initialisation and macro steps), end time (ROS 2: lifecycle
-release, the processes' exit), steps/s, the real-time factor (simulated s / run s), the run
-time extrapolated to one simulated day, the ratio ROS 2 / in-process, and where the ROS 2
-time goes per macro step: the components' physics (measured
-inside the nodes), the nodes' protocol work (decode, publish), the orchestrator's own work
-(triggers, states) and the rest — DDS delivery and the wake-ups of the processes (5 triggers,
-5 states, one /clock per macro step; no signal topic has a subscriber).  Target: ROS 2 ≥ 2000×
-real time on a 2-core machine.  The machine's load is printed with the result: on a loaded
-machine the in-process run itself may be slower than the target, and the result says so.
+default multi-process one (one process per component node; ``--composed``: one process for
+all of them), the orchestrator node in the benchmark's child interpreter; the mode is
+printed.  Reported: set-up time (ROS 2: node processes, discovery, lifecycle), run time
+(initialisation and macro steps), end time (ROS 2: lifecycle release, the processes' exit),
+steps/s, the real-time factor (simulated s / run s), the run time extrapolated to one
+simulated day, the ratio ROS 2 / in-process, and where the ROS 2 time goes per macro step:
+the components' physics (measured inside the nodes), the nodes' protocol work (decode,
+publish), the orchestrator's own work (triggers, states) and the rest — DDS delivery and the
+wake-ups of the processes (5 triggers, 5 states, one /clock per macro step; no signal topic
+has a subscriber).  Target: ROS 2 ≥ 2000× real time on a 2-core machine.  The machine's load
+is printed with the result: on a loaded machine the in-process run itself may be slower than
+the target, and the result says so.
 
     .venv/bin/python benchmarks/bench_ros2.py                 # baseline, 0.1 day, dt 10 s
     .venv/bin/python benchmarks/bench_ros2.py --days 0.25 --repeat 3 --master jacobi
+    .venv/bin/python benchmarks/bench_ros2.py --composed      # one process serves every node
 """
 
 from __future__ import annotations
