@@ -127,17 +127,20 @@ def test_run_options_for_the_ros2_transport():
     add_run_arguments(parser)
     args = parser.parse_args(
         ["--transport", "ros2", "--external", "controller", "power", "--ros-domain-id", "7", "--ros-step-timeout", "2"]
-        + ["--namespace", "/hil"]
+        + ["--namespace", "/hil", "--ros-composed"]
     )
     assert run_transport_options(args) == {
         "external": ["controller", "power"],
         "domain_id": 7,
         "step_timeout_s": 2.0,
         "namespace": "/hil",
+        "composed": True,
     }
     assert run_transport_options(parser.parse_args(["--transport", "ros2"])) == {}
     with pytest.raises(Ros2TransportError, match="need --transport ros2"):
         run_transport_options(parser.parse_args(["--external", "controller"]))
+    with pytest.raises(Ros2TransportError, match="need --transport ros2"):
+        run_transport_options(parser.parse_args(["--ros-composed"]))
 
 
 def test_edtsim_run_with_the_ros2_transport(tmp_path):
