@@ -322,8 +322,11 @@ def test_invalid_parameters_stop_the_start_with_the_nodes_own_validation():
 
 def test_options_are_validated_before_anything_starts():
     with pytest.raises(ros2.Ros2TransportError) as err:
-        ros2.make_handles(_toy_scenario("acc", "alg"), toy_classes("acc", "alg"), external=["nope"], step_timeout_s=0)
+        ros2.make_handles(
+            _toy_scenario("acc", "alg"), toy_classes("acc", "alg"), external=["nope"], step_timeout_s=0, composed="yes"
+        )
     assert "--external 'nope'" in str(err.value) and "step_timeout_s = 0" in str(err.value)
+    assert "composed = 'yes': must be true or false" in str(err.value)
     with pytest.raises(ros2.Ros2TransportError, match="unknown ROS 2 transport option"):
         ros2.make_handles(_toy_scenario("acc", "alg"), toy_classes("acc", "alg"), step_timout_s=1.0)
 
