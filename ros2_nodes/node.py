@@ -365,7 +365,7 @@ class ComponentNode:
         )
 
     def _on_trigger_cb(self, data, info) -> None:
-        """A trigger the executor took while servicing the rest (the wait set takes all others)."""
+        """A trigger the executor took (the first one after an idle spell, or one met while servicing the rest)."""
         self.on_trigger(data, info)
 
     def on_trigger(self, data: bytes, info=None) -> None:
