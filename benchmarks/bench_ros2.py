@@ -1,18 +1,23 @@
 """Benchmark: the ROS 2 transport on a fraction of the baseline day, next to in-process.
 
 Each transport runs in a fresh interpreter started from this one (the same process tree and
-cold start for both), through the orchestrator without recording.  Reported: set-up time
-(ROS 2: node processes, discovery, lifecycle), run time, steps/s, the real-time factor
-(simulated s / wall s), the wall time extrapolated to one simulated day, the ratio ROS 2 /
-in-process, and where the ROS 2 time goes per macro step: the components' physics (measured
-inside the nodes), the nodes' protocol work (decode, publish), the orchestrator's own work
-(triggers, states) and the rest — DDS delivery and the wake-ups of the processes (5 triggers,
-5 states, one /clock per macro step; no signal topic has a subscriber).  Target: ROS 2 ≥ 2000×
-real time on a 2-core machine.  The machine's load is printed with the result: on a loaded
-machine the in-process run itself may be slower than the target, and the result says so.
+cold start for both), through the orchestrator without recording.  The ROS 2 graph is the
+default multi-process one (one process per component node; ``--composed``: one process for
+all of them), the orchestrator node in the benchmark's child interpreter; the mode is
+printed.  Reported: set-up time (ROS 2: node processes, discovery, lifecycle), run time
+(initialisation and macro steps), end time (ROS 2: lifecycle release, the processes' exit),
+steps/s, the real-time factor (simulated s / run s), the run time extrapolated to one
+simulated day, the ratio ROS 2 / in-process, and where the ROS 2 time goes per macro step:
+the components' physics (measured inside the nodes), the nodes' protocol work (decode,
+publish), the orchestrator's own work (triggers, states) and the rest — DDS delivery and the
+wake-ups of the processes (5 triggers, 5 states, one /clock per macro step; no signal topic
+has a subscriber).  Target: ROS 2 ≥ 2000× real time on a 2-core machine.  The machine's load
+is printed with the result: on a loaded machine the in-process run itself may be slower than
+the target, and the result says so.
 
     .venv/bin/python benchmarks/bench_ros2.py                 # baseline, 0.1 day, dt 10 s
     .venv/bin/python benchmarks/bench_ros2.py --days 0.25 --repeat 3 --master jacobi
+    .venv/bin/python benchmarks/bench_ros2.py --composed      # one process serves every node
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from pathlib import Path
 DAY_S = 86400.0
 
 
-def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
+def one(transport: str, scenario_name: str, overrides: list[str], composed: bool = False) -> dict:
     from edtsim.orchestrator import Orchestrator
     from edtsim.scenario import find_scenario, load_scenario
     from edtsim.transports.registry import make_handles
@@ -39,15 +44,19 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     scenario = load_scenario(find_scenario(scenario_name), overrides=overrides)
     log_dir = tempfile.mkdtemp(prefix="bench-ros2-")
     t0 = time.perf_counter()
-    handles = make_handles(transport, scenario, **({"log_dir": log_dir} if transport == "ros2" else {}))
+    options = {"log_dir": log_dir, "composed": composed} if transport == "ros2" else {}
+    handles = make_handles(transport, scenario, **options)
     t1 = time.perf_counter()
     status = Orchestrator(handles, dt_ns=scenario.dt_ns, n_steps=scenario.n_steps, master=scenario.master).run()
     t2 = time.perf_counter()
+    run_s = status.timings_s["total"]  # initialisation and steps; the end (terminate, processes exit) follows
     n_components = len(handles)
     extra = {}
     if transport == "ros2":
         extra["orchestrator_s"] = dict(next(iter(handles.values())).graph.stats)
         extra["nodes_s"] = _node_stats(Path(log_dir))
+        extra["processes"] = len(set(next(iter(handles.values())).graph.pids().values()))
+        extra["composed"] = composed
     return {
         **extra,
         "transport": transport,
@@ -55,24 +64,26 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
         "steps": status.steps_completed,
         "dt_s": scenario.dt_s,
         "setup_s": t1 - t0,
-        "run_s": t2 - t1,
+        "run_s": run_s,
+        "end_s": t2 - t1 - run_s,
         "messages_per_step": 2 * n_components + 1,
         "signal_topics": len(topic_map()),
         "per_component_s": {k: round(v, 4) for k, v in status.timings_s.items() if k != "total"},
     }
 
 
-_STATS = re.compile(r"stats: (\d+) triggers, init ([0-9.]+) s, component ([0-9.]+) s, protocol ([0-9.]+) s")
+#: a node's stats line; rclpy names its logger [ns.C] (one log may hold several nodes: composed)
+_STATS = re.compile(
+    r"\[(?:[\w.]+\.)?(\w+)\]: .*stats: (\d+) triggers, init ([0-9.]+) s, component ([0-9.]+) s, protocol ([0-9.]+) s"
+)
 
 
 def _node_stats(log_dir: Path) -> dict:
     """``{component: {"init_s", "component_s", "protocol_s"}}`` from the nodes' last ``stats:`` log lines."""
     out = {}
     for log in sorted(log_dir.glob("*.log")):
-        found = _STATS.findall(log.read_text(errors="replace"))
-        if found:
-            _, init, comp, proto = found[-1]
-            out[log.stem] = {"init_s": float(init), "component_s": float(comp), "protocol_s": float(proto)}
+        for name, _, init, comp, proto in _STATS.findall(log.read_text(errors="replace")):
+            out[name] = {"init_s": float(init), "component_s": float(comp), "protocol_s": float(proto)}
     return out
 
 
@@ -87,7 +98,7 @@ def _where(ros: dict, inp: dict) -> list[str]:
     init = sum(v["init_s"] for v in nodes.values())
     rest = ros["run_s"] - init - comp - proto - own
     rows = [
-        ("initialisation in the nodes (day grids built there, spread over the steps)", init),
+        ("initialisation in the nodes (day grids: built, or read from the disk cache)", init),
         ("components' physics, in the nodes", comp),
         ("nodes' protocol work (decode trigger, set inputs, get outputs, encode, publish)", proto),
         ("orchestrator: triggers (encode, publish) and states (take, decode)", own),
@@ -104,6 +115,9 @@ def main(argv=None) -> int:
     ap.add_argument("--days", type=float, default=0.1, help="simulated days per run (default 0.1)")
     ap.add_argument("--repeat", type=int, default=1, help="runs per transport (the fastest is reported)")
     ap.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="master algorithm (default: scenario's)")
+    ap.add_argument(
+        "--composed", action="store_true", help="ROS 2: one process serves every node (default: one process per node)"
+    )
     ap.add_argument("--json", action="store_true", help="print the results as JSON too")
     ap.add_argument("--one", choices=["inprocess", "ros2"], help=argparse.SUPPRESS)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
@@ -112,7 +126,7 @@ def main(argv=None) -> int:
     if args.master:
         overrides.append(f"master={args.master}")
     if args.one:
-        print(json.dumps(one(args.one, args.scenario, overrides)))
+        print(json.dumps(one(args.one, args.scenario, overrides, args.composed)))
         return 0
     results = {}
     for transport in ("inprocess", "ros2"):
@@ -120,6 +134,7 @@ def main(argv=None) -> int:
         for _ in range(max(1, args.repeat)):
             cmd = [sys.executable, __file__, args.scenario, "--one", transport, "--days", repr(args.days)]
             cmd += [f"--set={o}" for o in args.overrides] + (["--master", args.master] if args.master else [])
+            cmd += ["--composed"] if args.composed else []
             proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
             if proc.returncode != 0:
                 print(proc.stderr, file=sys.stderr)
@@ -129,14 +144,17 @@ def main(argv=None) -> int:
                 best = r
         results[transport] = best
     print(f"scenario {args.scenario}, {args.days:g} day(s), master {results['ros2']['master']}")
-    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
+    n_proc = results["ros2"]["processes"]
+    mode = "composed (one process serves every node)" if args.composed else "multi-process (one process per node)"
+    print(f"ROS 2 mode: {mode}, {n_proc} node process(es); the orchestrator node in a process of this benchmark")
+    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("end s", 6), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
     print(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
     for name, r in results.items():
         sim = r["steps"] * r["dt_s"]
         rtf = sim / r["run_s"]
         print(
-            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['steps'] / r['run_s']:>9.1f} "
-            f"{rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
+            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['end_s']:>6.2f} "
+            f"{r['steps'] / r['run_s']:>9.1f} {rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
         )
     ros, inp = results["ros2"], results["inprocess"]
     overhead = (ros["run_s"] - inp["run_s"]) / ros["steps"]

@@ -63,10 +63,12 @@ def main(args) -> int:
     if args.name is None:
         args._node_parser.print_help()
         return EXIT_OK if args.help else EXIT_BAD_INPUT
+    from edtsim import gridcache  # lazy: CLI start-up (edtsim --help)
     from edtwire.loader import load_component_class  # lazy: CLI start-up (edtsim --help)
     from ros2_nodes.node import main as node_main  # lazy: CLI start-up (edtsim --help)
 
     cls = load_component_class(args.name)  # EdtsimError → exit 2 with the list of names
+    gridcache.install()  # the day grids persist between runs, as in-process (edtsim/gridcache.py)
     rest = list(args.rest) + (["--help"] if args.help else [])
     # --scenario / --set may also follow NAME (before any --ros-args)
     cut = rest.index("--ros-args") if "--ros-args" in rest else len(rest)
@@ -134,6 +136,11 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         "--ros-external-timeout", type=float, metavar="S", help="wait at most S s for the external nodes (60)"
     )
     g.add_argument(
+        "--ros-composed",
+        action="store_true",
+        help="one process serves every node (like a component container) instead of one process per node",
+    )
+    g.add_argument(
         "--namespace",
         metavar="NS",
         help="ROS namespace of the run (default /edt): runs with different namespaces share a ROS_DOMAIN_ID; "
@@ -156,6 +163,8 @@ def run_transport_options(args) -> dict[str, Any]:
         opts["external_timeout_s"] = args.ros_external_timeout
     if getattr(args, "namespace", None) is not None:
         opts["namespace"] = args.namespace
+    if getattr(args, "ros_composed", False):
+        opts["composed"] = True
     if opts and getattr(args, "transport", "ros2") != "ros2":
         raise Ros2TransportError(f"{', '.join(sorted(opts))}: ROS 2 options need --transport ros2")
     return opts

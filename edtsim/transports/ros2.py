@@ -1,13 +1,15 @@
 """ROS 2 transport: each component is a ROS 2 node in its own process, stepped in lockstep.
 
 ``edtsim run SCENARIO --transport ros2`` starts one process per component
-(``python -m ros2_nodes.NAME --namespace NS --prepare-until T --ros-args --params-file …``
-with the scenario's parameters), creates the orchestrator node ``NS/orchestrator`` in this
-process, brings every lifecycle node to ``active`` through its ``change_state`` service and
-hands the master one :class:`Ros2Handle` per component, so the run goes through the same
-master algorithm (Gauss–Seidel by default, Jacobi selectable) as in-process and gives the
-same numbers bit for bit: parameters travel as shortest round-trip decimal text, inputs and
-outputs as IEEE doubles (:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
+(``python -m edtsim.transports._ros2_node --component-class NAME --namespace NS
+--prepare-until T --ros-args --params-file …`` with the scenario's parameters: the generated
+node of :mod:`ros2_nodes.node` with the day-grid disk cache of an in-process run), creates
+the orchestrator node ``NS/orchestrator`` in this process, brings every lifecycle node to
+``active`` through its ``change_state`` service (all nodes at once) and hands the master one
+:class:`Ros2Handle` per component, so the run goes through the same master algorithm
+(Gauss–Seidel by default, Jacobi selectable) as in-process and gives the same numbers bit for
+bit: parameters travel as shortest round-trip decimal text, inputs and outputs as IEEE doubles
+(:mod:`ros2_nodes.protocol`, docs/ros2-protocol.md).
 
 One macro step k of one handle (every stamp is t_k+1, the time the step computes to)::
 
@@ -77,10 +79,11 @@ from edtsim.transports.base import scenario_classes
 from edtsim.transports.ros2_control import (
     TO_ACTIVE,
     TO_UNCONFIGURED,
+    LifecycleClient,
     OrchestratorControl,
     call_service,
-    change_state,
-    lifecycle_state,
+    lifecycle_states,
+    transitions,
 )
 from edtwire import cdr
 from edtwire.msgdefs import message_class
@@ -175,18 +178,26 @@ class NodeProcess:
                 return f"killed by signal {-rc}"
         return f"exited with code {rc}"
 
-    def last_log_line(self) -> str:
-        """The last non-empty line of the node's log ("" if none)."""
-        tail = self.log_tail(1)
+    def logged(self, text: str) -> bool:
+        """Whether the log holds ``text``."""
+        try:
+            self._log.flush()
+            return text in self.log_path.read_text(errors="replace")
+        except OSError:
+            return False
+
+    def last_log_line(self, tag: str | None = None) -> str:
+        """The last non-empty line of the log ("" if none); with ``tag``, the last line holding it."""
+        tail = self.log_tail(1, tag)
         return tail[len("    | ") :] if tail else ""
 
-    def log_tail(self, lines: int = 8) -> str:
+    def log_tail(self, lines: int = 8, tag: str | None = None) -> str:
         try:
             self._log.flush()
             text = self.log_path.read_text(errors="replace")
         except OSError:
             return ""
-        tail = [ln for ln in text.splitlines() if ln.strip()][-lines:]
+        tail = [ln for ln in text.splitlines() if ln.strip() and (tag is None or tag in ln)][-lines:]
         return "\n".join(f"    | {ln}" for ln in tail)
 
     def end(self, grace_s: float, voluntary: bool = True) -> None:
@@ -238,6 +249,10 @@ class _Endpoint:
         self.cls = cls
         self.external = external
         self.process: NodeProcess | None = None
+        #: what the node's own log lines hold, in a log the process shares with other nodes (composed)
+        self.log_tag: str | None = None
+        #: our process logged that this node is up (its "ready: … as NS/C (pid N)" line)
+        self.up = False
         self.inputs = protocol.InputLayout(cls)
         self.outputs = protocol.OutputLayout(cls)
         pq = protocol_qos()
@@ -261,6 +276,7 @@ class _Endpoint:
         self.declared: dict[str, Any] = {}
         #: the node is a lifecycle node, driven through its change_state service
         self.managed = False
+        self.lifecycle = LifecycleClient(node, f"{ns}/{name}")
 
     def missing_endpoints(self) -> list[str]:
         """What discovery has not matched yet (empty when the node is ready)."""
@@ -319,6 +335,11 @@ class Ros2Graph:
     node_log_level:
         ``--log-level`` of the nodes (``info``: a few lines per run, and a line every 10 s of a
         long trigger; the last one is quoted when a node hangs).
+    composed:
+        Start one process serving every node (one context, one executor, one wait set: like a
+        ROS 2 component container; log ``nodes.log``) instead of one process per node.  The
+        same protocol and results; a crash or kill of that process stops every node (the fault
+        names the node being waited for), so the default is one process per node.
     namespace:
         ROS namespace of the run (default ``/edt``): its orchestrator ``NS/orchestrator``, its
         nodes ``NS/C``, its clock ``/clock`` (``NS/clock`` outside ``/edt``).  A namespace
@@ -350,6 +371,7 @@ class Ros2Graph:
         log_dir: str | Path | None = None,
         check_source_time: bool = True,
         node_log_level: str = "info",
+        composed: bool = False,
         discovery_range: str = "LOCALHOST",
         python: str | None = None,
         namespace: str = NAMESPACE,
@@ -379,6 +401,8 @@ class Ros2Graph:
             self.namespace = protocol.check_namespace(namespace)
         except protocol.ProtocolError as exc:
             problems.append(f"namespace: {exc}")
+        if not isinstance(composed, bool):
+            problems.append(f"composed = {composed!r}: must be true or false")
         if not (isinstance(prepare_until_s, (int, float)) and 0 <= float(prepare_until_s) < 1e12):
             problems.append(f"prepare_until_s = {prepare_until_s!r}: must be a simulation time in s ≥ 0")
         if problems:
@@ -391,6 +415,9 @@ class Ros2Graph:
         self.terminate_timeout_s = float(terminate_timeout_s)
         self.check_source_time = bool(check_source_time)
         self.node_log_level = node_log_level
+        #: the nodes log their "ready" line (info): the start waits for it
+        self._logs_ready = str(node_log_level).lower() in ("debug", "info")
+        self.composed = composed
         self.prepare_until_s = float(prepare_until_s)
         self.run_info = dict(run_info or {})
         #: wall seconds of the stepping thread: triggers (encode, publish), waiting, states (take, decode)
@@ -427,11 +454,10 @@ class Ros2Graph:
             env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys([*extra, *filter(None, [env.get("PYTHONPATH")])]))
         return env
 
-    def _command(self, name: str, cls: type[Component], params_path: Path) -> list[str]:
-        if _is_standard(cls):
-            cmd = [self.python, "-m", f"ros2_nodes.{name}"]
-        else:
-            cmd = [self.python, "-m", "ros2_nodes.node", "--component-class", f"{cls.__module__}:{cls.__qualname__}"]
+    def _command(self, classes: list[type[Component]], params_path: Path) -> list[str]:
+        cmd = [self.python, "-m", "edtsim.transports._ros2_node"]
+        for cls in classes:
+            cmd += ["--component-class", cls.name if _is_standard(cls) else f"{cls.__module__}:{cls.__qualname__}"]
         cmd += ["--namespace", self.namespace, "--prepare-until", repr(self.prepare_until_s)]
         return [*cmd, "--ros-args", "--params-file", str(params_path), "--log-level", self.node_log_level]
 
@@ -455,6 +481,7 @@ class Ros2Graph:
                 args=[], context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO
             )
             from rclpy.executors import SingleThreadedExecutor
+
             self.node = rclpy.create_node("orchestrator", namespace=self.namespace, context=self.context)
             self.inbox = rclpy.create_node(
                 "_orchestrator_inbox", namespace=self.namespace, context=self.context, start_parameter_services=False
@@ -476,23 +503,34 @@ class Ros2Graph:
             self.clock_pub = self.node.create_publisher(message_class(CLOCK_TYPE), clock, clock_qos())
             for name, cls in self.classes.items():
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
-            env = self._env()
-            for name, ep in self.endpoints.items():
-                if ep.external:
-                    continue
-                path = self.log_dir / f"{name}.params.yaml"
-                path.write_text(params_file_text(f"{self.namespace}/{name}", self.parameters.get(name, {})))
-                ep.process = NodeProcess(name, self._command(name, ep.cls, path), env, self.log_dir / f"{name}.log")
+            self._start_processes()
             self._wait_discovery()
             for ep in self.endpoints.values():
                 if ep.external:
                     ep.declared = self._read_parameters(ep)
-                self._activate(ep)
+            self._activate()
             self.control.set(run_state="running")
         except BaseException:
             self.close(clean=False)
             raise
         return self
+
+    def _start_processes(self) -> None:
+        """One process per node we start (``NAME.log``), or one for all of them when composed (``nodes.log``)."""
+        env = self._env()
+        ours = [ep for ep in self.endpoints.values() if not ep.external]
+        groups = ([ours] if ours else []) if self.composed else [[ep] for ep in ours]
+        for group in groups:
+            label = "nodes" if self.composed else group[0].name
+            path = self.log_dir / f"{label}.params.yaml"
+            texts = [params_file_text(f"{self.namespace}/{ep.name}", self.parameters.get(ep.name, {})) for ep in group]
+            path.write_text("".join(texts))
+            cmd = self._command([ep.cls for ep in group], path)
+            process = NodeProcess(label, cmd, env, self.log_dir / f"{label}.log")
+            for ep in group:
+                ep.process = process
+                if self.composed:  # rclpy's logger name of node NS/C: [ns.C]
+                    ep.log_tag = f"[{self.namespace[1:].replace('/', '.')}.{ep.name}]"
 
     def _read_parameters(self, ep: _Endpoint, timeout_s: float = 5.0) -> dict[str, Any]:
         """The values an external node gives the component's declared parameters (its parameter services).
@@ -502,6 +540,7 @@ class Ros2Graph:
         """
         from rcl_interfaces.srv import GetParameters, ListParameters
         from rclpy.parameter import parameter_value_to_python
+
         base = f"{self.namespace}/{ep.name}"
         listed = call_service(self.node, ListParameters, f"{base}/list_parameters", ListParameters.Request(), timeout_s)
         names = [n for n in ep.cls.parameters() if listed is not None and n in listed.result.names]
@@ -514,32 +553,40 @@ class Ros2Graph:
             return {}
         return {n: parameter_value_to_python(v) for n, v in zip(names, got.values)}
 
-    def _activate(self, ep: _Endpoint) -> None:
-        """Bring a managed node to ``active`` through its lifecycle services (a fresh configuration)."""
-        fqn = f"{self.namespace}/{ep.name}"
-        timeout = self.startup_timeout_s if ep.process is not None else 2.0
-        state = lifecycle_state(self.node, fqn, timeout)
-        ep.managed = state is not None
-        if state is None:
-            return  # not a lifecycle node (e.g. a plain external node): served from the first trigger
-        for label in TO_ACTIVE.get(state, ()):
-            if not change_state(self.node, fqn, label, self.startup_timeout_s):
-                where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
-                raise Ros2TransportError(
-                    f"node {fqn}: lifecycle transition {label!r} (from {state!r} towards active) failed{where}"
-                )
+    def _activate(self) -> None:
+        """Bring every managed node to ``active`` through its lifecycle services (a fresh configuration).
 
-    def _release(self, ep: _Endpoint) -> None:
-        """End of the run for a managed node: deactivate, clean up, and shut down the ones we started."""
-        if not ep.managed or ep.fault is not None:
-            return
-        fqn = f"{self.namespace}/{ep.name}"
+        One stage (get_state, configure, activate …) of all nodes at a time.
+        """
+        eps = self.endpoints
+        states = lifecycle_states(
+            {n: ep.lifecycle for n, ep in eps.items()},
+            {n: (self.startup_timeout_s if ep.process is not None else 2.0) for n, ep in eps.items()},
+        )
+        plans = {}
+        for name, ep in eps.items():
+            ep.managed = states[name] is not None  # else (a plain external node): served from the first trigger
+            if ep.managed:
+                plans[name] = TO_ACTIVE.get(states[name], ())
+        failed = transitions({n: eps[n].lifecycle for n in plans}, plans, self.startup_timeout_s)
+        for name, label in failed.items():
+            ep = eps[name]
+            where = f"; log {ep.process.log_path}:\n{ep.process.log_tail()}" if ep.process is not None else ""
+            raise Ros2TransportError(
+                f"node {self.namespace}/{name}: lifecycle transition {label!r} (from {states[name]!r} towards "
+                f"active) failed{where}"
+            )
+
+    def _release(self, eps: list[_Endpoint]) -> None:
+        """End of the run for managed nodes: deactivate, clean up, and shut down the ones we started (all at once)."""
         timeout = self.terminate_timeout_s
-        state = lifecycle_state(self.node, fqn, timeout)
-        steps = TO_UNCONFIGURED.get(state or "", ()) + (("shutdown",) if ep.process is not None else ())
-        for label in steps if state is not None else ():
-            if not change_state(self.node, fqn, label, timeout):
-                return
+        states = lifecycle_states({ep.name: ep.lifecycle for ep in eps}, {ep.name: timeout for ep in eps})
+        plans = {
+            ep.name: TO_UNCONFIGURED.get(states[ep.name] or "", ()) + (("shutdown",) if ep.process is not None else ())
+            for ep in eps
+            if states[ep.name] is not None
+        }
+        transitions({n: self.endpoints[n].lifecycle for n in plans}, plans, timeout)
 
     def _refuse_taken_namespace(self, grace_s: float = DISCOVERY_GRACE_S) -> None:
         """Refuse a namespace another run's orchestrator holds: watched for ``grace_s`` before any
@@ -574,6 +621,12 @@ class Ros2Graph:
                         f"log {ep.process.log_path}:\n{ep.process.log_tail()}"
                     )
                 miss = ep.missing_endpoints()
+                if ep.process is not None and not ep.up and self._logs_ready:
+                    # matched endpoints may be another run's nodes: ours must be up too, and the
+                    # namespace check above goes on until then
+                    ep.up = ep.process.logged(f"as {self.namespace}/{name} (pid {ep.process.pid})")
+                    if not ep.up:
+                        miss.append("'ready' line in its log")
                 if miss:
                     waiting[name] = miss
             if not waiting:
@@ -729,7 +782,7 @@ class Ros2Graph:
         )
         text = f"no state, no error and no heartbeat for {timeout:g} s ({beat})"
         if ep.process is not None:
-            last = ep.process.last_log_line()
+            last = ep.process.last_log_line(ep.log_tag)
             text += f"; the node's last log line: {last!r}" if last else "; the node logged nothing"
         return text
 
@@ -746,16 +799,17 @@ class Ros2Graph:
         if self._shutting_down or self.node is None:
             return
         self._shutting_down = True
+        managed = []
         for ep in self.endpoints.values():
             if ep.process is not None and ep.process.poll() is not None:
                 continue
+            if ep.managed and ep.fault is None:
+                managed.append(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
+                continue
             with contextlib.suppress(Exception):
-                if ep.managed and ep.fault is None:
-                    self._release(ep)  # lifecycle: deactivate, cleanup (and shutdown: our processes exit)
-                else:
-                    ep.step_pub.publish(
-                        protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0)
-                    )
+                ep.step_pub.publish(protocol.encode_trigger(ep.inputs, protocol.PHASE_TERMINATE, self._clock_t or 0))
+        with contextlib.suppress(Exception):
+            self._release(managed)
 
     def end_component(self, name: str) -> None:
         """Terminate one node: TERMINATE (to all at the first call), then end our process by PID."""
@@ -944,6 +998,7 @@ _GRAPH_OPTIONS = frozenset(
         "log_dir",
         "check_source_time",
         "node_log_level",
+        "composed",
         "discovery_range",
         "python",
         "namespace",
