@@ -35,14 +35,40 @@ def test_agrees_with_ppigrf(year: float) -> None:
     rng = np.random.default_rng(int(year * 100))
     t = ig.decimal_year_to_unix(year)
     model = ig.IGRF(t)
-    r, colat, lon = _random_points(rng, 60)
+    r, colat, lon = _random_points(rng, 200)
     br, bt, bp = ppigrf.igrf_gc(r / 1e3, np.degrees(colat), np.degrees(lon), _datetime(t))
     ref = np.stack([br[0], bt[0], bp[0]], axis=1) * 1e-9
     scalar = np.array([model.field_rtp(a, b, c) for a, b, c in zip(r, colat, lon)])
+    loop = np.array([model.field_rtp_loop(a, b, c) for a, b, c in zip(r, colat, lon)])
     vector = np.stack(ig.field_rtp_array(r, colat, lon, t), axis=1)
     mag = np.linalg.norm(ref, axis=1)
-    assert np.max(np.abs(scalar - ref).max(axis=1) / mag) < 1e-10
-    assert np.max(np.abs(vector - ref).max(axis=1) / mag) < 1e-10
+    for ours in (scalar, loop, vector):
+        assert np.max(np.abs(ours - ref).max(axis=1) / mag) < 1e-10
+
+
+@pytest.mark.parametrize("nmax", [1, 2, 3, 7, 10, 13])
+def test_unrolled_recursion_equals_the_loop_bit_for_bit(nmax: int) -> None:
+    """field_rtp (generated straight-line code) == field_rtp_loop (the reference) exactly, at random
+    points from the surface to 40 000 km, colatitudes beyond [0, π], on and near the poles."""
+    rng = np.random.default_rng(nmax)
+    model = ig.IGRF(ig.decimal_year_to_unix(1965.0 + 4.7 * nmax), nmax=nmax)
+    r = rng.uniform(6371.2e3, 4e7, 2000)
+    colat = np.concatenate([rng.uniform(-0.5, math.pi + 0.5, 1990), [0.0, math.pi, 1e-10, -1e-10, 0.5 * math.pi]])
+    colat = np.concatenate([colat, [math.pi - 1e-12, 1e-9, 2e-9, 1.0, 2.0]])
+    lon = rng.uniform(-10.0, 10.0, 2000)
+    lon[:3] = (0.0, math.pi, -0.0)
+    for a, b, c in zip(r.tolist(), colat.tolist(), lon.tolist()):
+        assert model.field_rtp(a, b, c) == model.field_rtp_loop(a, b, c), (a, b, c)
+    model.set_time(ig.decimal_year_to_unix(2029.9))  # a new epoch: new coefficients, same code
+    assert model.field_rtp(7e6, 1.0, 2.0) == model.field_rtp_loop(7e6, 1.0, 2.0)
+
+
+def test_unrolled_source_is_one_function_per_degree() -> None:
+    assert ig.unrolled_field(13) is ig.unrolled_field(13)
+    src = ig.unrolled_source(13)
+    # straight-line code: one K_nm product per term beyond the first two of each order
+    assert src.startswith("def _field(") and "for " not in src
+    assert src.count("ka = ") == 12 + sum(max(0, 12 - m) for m in range(1, 14))
 
 
 def test_time_interpolation_matches_ppigrf_between_knots() -> None:

@@ -399,18 +399,30 @@ class DayGrid:
                 return None
             self._last = (key, corners)
         d = self._data
-        # blend altitude, then latitude, then longitude, then UT
-        acc_u = 0.0
-        for c, cu in ((0, 1.0 - wu), (4, wu)):
-            acc_l = 0.0
-            for cl_i, cl in ((c, 1.0 - wl), (c + 2, wl)):
-                b0 = corners[cl_i] + ih
-                b1 = corners[cl_i + 1] + ih
-                x0 = d[b0] + wh * (d[b0 + 1] - d[b0])
-                x1 = d[b1] + wh * (d[b1 + 1] - d[b1])
-                acc_l += cl * (x0 + wa * (x1 - x0))
-            acc_u += cu * acc_l
-        return math.exp(acc_u) if self.log else acc_u
+        # blend altitude (x), then latitude (y), then longitude (z), then UT, corners in the
+        # order of cell_corners (UT-major, then lon, then lat), written out
+        o0, o1, o2, o3, o4, o5, o6, o7 = corners
+        x0 = d[o0 + ih]
+        x0 += wh * (d[o0 + ih + 1] - x0)
+        x1 = d[o1 + ih]
+        x1 += wh * (d[o1 + ih + 1] - x1)
+        x2 = d[o2 + ih]
+        x2 += wh * (d[o2 + ih + 1] - x2)
+        x3 = d[o3 + ih]
+        x3 += wh * (d[o3 + ih + 1] - x3)
+        x4 = d[o4 + ih]
+        x4 += wh * (d[o4 + ih + 1] - x4)
+        x5 = d[o5 + ih]
+        x5 += wh * (d[o5 + ih + 1] - x5)
+        x6 = d[o6 + ih]
+        x6 += wh * (d[o6 + ih + 1] - x6)
+        x7 = d[o7 + ih]
+        x7 += wh * (d[o7 + ih + 1] - x7)
+        wl0 = 1.0 - wl
+        z0 = wl0 * (x0 + wa * (x1 - x0)) + wl * (x2 + wa * (x3 - x2))
+        z1 = wl0 * (x4 + wa * (x5 - x4)) + wl * (x6 + wa * (x7 - x6))
+        value = (1.0 - wu) * z0 + wu * z1
+        return math.exp(value) if self.log else value
 
     def __call__(self, ut: float, lon: float, lat: float, alt: float) -> float:
         """As :meth:`evaluate`; ModelRangeError if a corner node is not stored."""

@@ -22,8 +22,10 @@ Time: the Gauss coefficients are interpolated linearly in time between the 5-yea
 extrapolation of IGRF-2025.  Outside [1900.0, 2030.0] a :class:`ModelRangeError` is raised.
 
 Speed: :meth:`IGRF.field_rtp` evaluates one point in plain Python floats (the Legendre
-recursion over the 104 (n, m) terms is faster in scalar Python than numpy for one point;
-measured ≈ 31 µs here); :meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once
+recursion over the 104 (n, m) terms is faster in scalar Python than numpy for one point),
+written out term by term (:func:`unrolled_source`, generated once per degree: ≈ 0.7× the
+time of the loop :meth:`IGRF.field_rtp_loop`, which stays as the bit-identical reference);
+:meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once
 per epoch, not per point.  :func:`field_rtp_array` is the vectorised version for arrays.
 
 Frames: :func:`ned_to_ecef` and :func:`ned_to_eci` rotate the local north/east/down vector
@@ -40,7 +42,9 @@ import importlib.util
 import math
 import os
 from dataclasses import dataclass
+from collections.abc import Callable
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -232,6 +236,110 @@ def legendre_schmidt(nmax: int, colatitude: float) -> dict[tuple[int, int], tupl
 
 
 # --------------------------------------------------------------------------------------
+# The unrolled recursion (the fast path of IGRF.field_rtp)
+# --------------------------------------------------------------------------------------
+
+
+def unrolled_source(nmax: int) -> str:
+    """Python source of ``_field(ar, ct, st, c1, s1, G, H) -> (B_r, B_θ, sinθ B_φ)``: the recursion of
+    :meth:`IGRF.field_rtp_loop` written out term by term for degree ``nmax``.
+
+    Same floating-point operations in the same order as the loop (so bit-identical results,
+    tested), without the interpreter's loop, tuple-unpacking and variable-shuffling work: each
+    u_n^m, ∂u_n^m/∂θ gets its own local name and K_nm is a literal. Two exact shortcuts only:
+    a product or sum with an exact 0.0 or 1.0 (the first term of each order, K_{m+1,m} = 0,
+    cos 0φ = 1, sin 0φ = 0) is left out. ``G`` holds g_n^m (Schmidt factor and nT folded in)
+    in the packed order, ``H`` h_n^m for m > 0 only.
+    """
+    terms = [(n, m) for m in range(nmax + 1) for n in range(max(m, 1), nmax + 1)]
+    lines = [
+        "def _field(ar, ct, st, c1, s1, G, H):",
+        "    (" + ", ".join(f"g{n}_{m}" for n, m in terms) + ",) = G",
+        "    (" + ", ".join(f"h{n}_{m}" for n, m in terms if m) + ",) = H",
+        "    ar2 = ar * ar",
+        "    act = ar * ct",
+        "    ast = ar * st",
+    ]
+    add = lines.append
+    for m in range(nmax + 1):
+        f = float(m + 1)
+        if m == 0:  # u_0^0 = (a/r)^2, its derivative 0
+            u1, du1 = "ar2", "0.0"
+        else:
+            if m == 1:  # from u_0^0 = ar2, du = 0, (cos, sin) 0φ = (1, 0)
+                add("    dumm = act * ar2")
+                add("    umm = ast * ar2")
+                add("    cm = c1")
+                add("    sm = s1")
+            else:
+                add("    dumm = ast * dumm + act * umm")
+                add("    umm = ast * umm")
+                add("    cm, sm = cm * c1 - sm * s1, sm * c1 + cm * s1")
+            add(f"    qg = umm * g{m}_{m}")
+            add(f"    qh = umm * h{m}_{m}")
+            add(f"    rc = {f!r} * qg")
+            add(f"    rs = {f!r} * qh")
+            add("    pc = qg")
+            add("    ps = qh")
+            add(f"    tc = dumm * g{m}_{m}")
+            add(f"    ts = dumm * h{m}_{m}")
+            u1, du1 = "umm", "dumm"
+        u2 = du2 = None
+        for n in range(max(m + 1, 1), nmax + 1):
+            kk = ((n - 1) ** 2 - m**2) / ((2.0 * n - 1.0) * (2.0 * n - 3.0)) if n >= 2 else 0.0
+            u, du = f"u{n}", f"du{n}"
+            if u2 is None:  # first term of the order: K = 0 and u_{n-2} = 0
+                add(f"    {u} = act * {u1}")
+                add(f"    {du} = act * {du1} - ast * {u1}")
+            else:
+                add(f"    ka = {kk!r} * ar2")
+                add(f"    {u} = act * {u1} - ka * {u2}")
+                add(f"    {du} = act * {du1} - ast * {u1} - ka * {du2}")
+            f += 1.0
+            op = "=" if m == 0 and n == 1 else "+="
+            add(f"    qg = {u} * g{n}_{m}")
+            add(f"    rc {op} {f!r} * qg")
+            add(f"    pc {op} qg")
+            add(f"    tc {op} {du} * g{n}_{m}")
+            if m:
+                add(f"    qh = {u} * h{n}_{m}")
+                add(f"    rs += {f!r} * qh")
+                add("    ps += qh")
+                add(f"    ts += {du} * h{n}_{m}")
+            u2, du2, u1, du1 = u1, du1, u, du
+        if m == 0:
+            add("    br = rc")
+            add("    bt = -tc")
+        else:
+            add("    br += cm * rc + sm * rs")
+            add("    bt -= cm * tc + sm * ts")
+            add("    bp = sm * pc - cm * ps" if m == 1 else f"    bp += {m} * (sm * pc - cm * ps)")
+    add("    return br, bt, bp")
+    return "\n".join(lines) + "\n"
+
+
+@lru_cache(maxsize=None)
+def unrolled_field(nmax: int) -> Callable[..., tuple[float, float, float]]:
+    """The compiled :func:`unrolled_source` of degree ``nmax`` (≈ 1 ms to compile, once per degree)."""
+    namespace: dict[str, Any] = {}
+    exec(compile(unrolled_source(nmax), f"<igrf unrolled, degree {nmax}>", "exec"), namespace)  # noqa: S102
+    return namespace["_field"]
+
+
+def _cos_sin_off_axis(r: float, colatitude: float) -> tuple[float, float]:
+    """(cos θ, sin θ), θ moved 1e-9 rad off the polar axis if on it; ModelRangeError if r ≤ 0."""
+    if not r > 0.0:
+        raise ModelRangeError(f"IGRF: radius r = {r} m must be > 0")
+    ct = math.cos(colatitude)
+    st = math.sin(colatitude)
+    if abs(st) < 1e-9:  # on the polar axis: take the limit along the meridian
+        colatitude = 1e-9 if ct > 0.0 else math.pi - 1e-9
+        ct = math.cos(colatitude)
+        st = math.sin(colatitude)
+    return ct, st
+
+
+# --------------------------------------------------------------------------------------
 # The evaluator
 # --------------------------------------------------------------------------------------
 
@@ -270,6 +378,7 @@ class IGRF:
             ns = tuple(n for n in range(max(m, 1), self.nmax + 1))
             self._m_blocks.append((m, k, ns))
             k += len(ns)
+        self._field = unrolled_field(self.nmax)
         self._K = [(((n - 1) ** 2 - m**2) / ((2.0 * n - 1.0) * (2.0 * n - 3.0)) if n >= 2 else 0.0) for n, m in nm]
         self.epoch_unix = float("nan")
         self.set_time(epoch_unix)
@@ -292,6 +401,8 @@ class IGRF:
             else:
                 blocks.append((0, 0.0, 0.0, trip))
         self._blocks = tuple(blocks)
+        self._Gt = tuple(self._G)
+        self._Ht = tuple(x for (_n, m), x in zip(self.nm, self._H) if m)
         self.epoch_unix = float(epoch_unix)
 
     def set_decimal_year(self, year: float) -> None:
@@ -316,19 +427,24 @@ class IGRF:
         polar axis (|sin θ| < 1e-9) the point is moved 1e-9 rad off it along the meridian,
         which gives the limit of the (θ, φ) components along that meridian.
 
+        The recursion of :meth:`field_rtp_loop` (the reference), unrolled term by term
+        (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time.
+        """
+        ct, st = _cos_sin_off_axis(r, colatitude)
+        br, bt, bp = self._field(
+            IGRF_REFERENCE_RADIUS / r, ct, st, math.cos(longitude), math.sin(longitude), self._Gt, self._Ht
+        )
+        return br, bt, bp / st
+
+    def field_rtp_loop(self, r: float, colatitude: float, longitude: float) -> tuple[float, float, float]:
+        """:meth:`field_rtp` as a loop over the (n, m) terms: the reference of the unrolled code.
+
         The recursion runs on u_n^m = (a/r)^(n+2) P^{n,m} (Gauss-normalised, the Schmidt
         factors of eq 121 being folded into g, h by :meth:`set_time`), for each order m
         upward in degree n: u_m^m = (a/r) sinθ u_{m−1}^{m−1},
         u_n^m = (a/r) cosθ u_{n−1}^m − (a/r)² K_nm u_{n−2}^m (and the same for ∂/∂θ).
         """
-        if not r > 0.0:
-            raise ModelRangeError(f"IGRF: radius r = {r} m must be > 0")
-        ct = math.cos(colatitude)
-        st = math.sin(colatitude)
-        if abs(st) < 1e-9:  # on the polar axis: take the limit along the meridian
-            colatitude = 1e-9 if ct > 0.0 else math.pi - 1e-9
-            ct = math.cos(colatitude)
-            st = math.sin(colatitude)
+        ct, st = _cos_sin_off_axis(r, colatitude)
         ar = IGRF_REFERENCE_RADIUS / r
         ar2 = ar * ar
         act = ar * ct
