@@ -274,31 +274,64 @@ def test_concurrent_writers_leave_a_valid_file(folder) -> None:
 # --- the real models -------------------------------------------------------------------------
 
 
-def test_pyiri_and_msis_nodes_do_not_depend_on_the_other_nodes_of_the_call() -> None:
-    """The premise of building nodes on demand: a subset call gives the same bits (CCIR maps, pymsis)."""
+def _night_points(ut_s: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n lattice points (5° × 4°) around local midnight at UT ``ut_s``: solar zenith > 120° for all."""
+    lon0 = (-15.0 * ut_s / 3600.0) % 360.0
+    lon = np.radians((np.round(lon0 / 5.0) * 5.0 + 5.0 * np.arange(n)) % 360.0)
+    return lon, np.radians(4.0 * (np.arange(n) % 5) - 8.0)
+
+
+@pytest.mark.parametrize("model_name", ["pyiri-ccir", "pyiri-ursi", "msis"])
+def test_a_node_value_does_not_depend_on_the_call_that_builds_it(model_name: str) -> None:
+    """The premise of nodes on demand, the process-wide cache and the disk cache: the same node,
+    built by calls of different shapes (1 … 600 points, 1 … 8 UTs, night side only or with the
+    sunlit hemisphere, memo cold or warm), has the same bits.
+
+    PyIRI's F1 layer used to be normalised by a maximum over the whole call (45 % at 200 km for a
+    call of night-side nodes) and its URSI maps went through BLAS (≤ 4e-14 with the shape)."""
     from components.models.atmosphere import MSISAtmosphere
     from components.models.ionosphere import PyIRIIonosphere, clear_pyiri_memo
 
-    rng = np.random.default_rng(11)
+    model = MSISAtmosphere(110.634) if model_name == "msis" else PyIRIIonosphere(110.634, "main", model_name[6:])
     lon = np.radians(np.arange(72) * 5.0)
-    lat = np.radians(np.arange(-10, 11) * 2.0)
+    lat = np.radians(np.arange(-10, 11) * 4.0)
     lon_p, lat_p = (a.ravel() for a in np.meshgrid(lon, lat, indexing="ij"))
-    alt = np.arange(25, 36) * 10e3
-    ut = np.arange(12) * 900.0
-    for model in (PyIRIIonosphere(110.634), MSISAtmosphere(110.634)):
-        subsets = []
-        for _ in range(4):
-            iu = np.sort(rng.choice(ut.size, rng.integers(1, 4), replace=False))
-            ip = rng.choice(lon_p.size, rng.integers(1, 60), replace=False)
-            clear_pyiri_memo()  # each subset from scratch (PyIRI's per-point memo empty)
-            subsets.append((iu, ip, model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt)))
-        clear_pyiri_memo()
-        full = model._build(DAY, ut, lon_p, lat_p, alt)
-        for iu, ip, values in subsets:
-            np.testing.assert_array_equal(values, full[iu][:, ip])
-        # and with the memo warm (the whole lattice seen): the same bits again
-        iu, ip, values = subsets[0]
-        np.testing.assert_array_equal(model._build(DAY, ut[iu], lon_p[ip], lat_p[ip], alt), values)
+    alt = np.array([150e3, 200e3, 250e3, 300e3, 400e3])
+    ut = np.arange(8) * 3.0 * 3600.0
+
+    def index(lon_s, lat_s):
+        return np.round(np.degrees(lon_s) / 5.0).astype(int) % 72 * 21 + np.round(np.degrees(lat_s) / 4.0).astype(int) + 10
+
+    clear_pyiri_memo()
+    full = model._build(DAY, ut, lon_p, lat_p, alt)
+    rng = np.random.default_rng(12)
+    calls = [([iu], *_night_points(ut[iu], n)) for iu, n in ((0, 1), (3, 2), (5, 3), (7, 9))]
+    calls.append(([1, 2, 6], *_night_points(ut[2], 4)))  # several UTs, night side at one of them
+    for n_ut, n_pt in ((1, 1), (2, 5), (8, 1), (3, 600)):
+        ip = rng.choice(lon_p.size, n_pt, replace=False)
+        calls.append((sorted(rng.choice(ut.size, n_ut, replace=False)), lon_p[ip], lat_p[ip]))
+    for warm in (False, True):
+        for iu, lon_s, lat_s in calls:
+            if not warm:
+                clear_pyiri_memo()  # from scratch: PyIRI's per-point memos empty
+            values = model._build(DAY, ut[iu], lon_s, lat_s, alt)
+            np.testing.assert_array_equal(values, full[iu][:, index(lon_s, lat_s)])
+
+
+def test_shared_pyiri_nodes_are_the_same_whichever_model_built_them() -> None:
+    """A day grid filled cell by cell (a track that always misses: one small call per cell entered)
+    and one filled whole (no track: the band in one call per UT group) hold the same bits."""
+    from components.models.ionosphere import PyIRIIonosphere
+
+    spec = GridSpec(ut_step=3600.0, lon_step=math.radians(10.0), lat_step=math.radians(5.0), alt_step=50e3)
+    inc = 20.0 * DEG
+    cells, whole = (PyIRIIonosphere(110.634, spec=spec, lat_half_width=inc, alt_margin=50e3).grid for _ in range(2))
+    cells.track = lambda ta, tb: (np.array([ta]), np.array([math.pi]), np.array([0.0]), np.array([400e3]))
+    assert _fly(cells, inc, hours=3.0, use_track=False)[::10] == _fly(whole, inc, hours=3.0, use_track=False)[::10]
+    assert cells.builder_calls > 10 * whole.builder_calls
+    p_c, p_w = cells._grids[DAY].payload(), whole._grids[DAY].payload()
+    position = {int(k): i for i, k in enumerate(p_w["keys"])}
+    np.testing.assert_array_equal(p_c["values"], p_w["values"][[position[int(k)] for k in p_c["keys"]]])
 
 
 def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folder) -> None:

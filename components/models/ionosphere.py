@@ -61,6 +61,10 @@ N_E_FLOOR = 1.0e6
 #: point and UT with 21 altitudes, once the coefficient files are memoised, see
 #: :func:`_memoise_coefficients`; 300–1200 measured within 10 % of each other at 97.8°)
 PYIRI_CALL_OVERHEAD = 600.0
+#: version of the node values (part of the grid key, so nodes stored by an older edtsim are not
+#: reused): 2 = F1 layer and coefficient products independent of the call (:func:`_noon_point_f1`,
+#: :func:`_sequential_gamma`, :func:`_unit_peak_f1`)
+PYIRI_NODE_VERSION = 2
 
 
 def saturation_current_density(n_e: float, t_e: float) -> float:
@@ -178,6 +182,90 @@ def _memoise_coefficients(ml) -> None:
     ml.set_global_functions = set_global_functions
 
 
+def _noon_point_f1(ml) -> None:
+    """Make PyIRI's F1 layer (main engine) a function of the node alone, not of the other points of the call.
+
+    ``main_library.Probability_F1`` normalises its F1 step function −10 + 30 cos χ (capped at 10)
+    by its maximum over *every* UT and point of the call (``multiplier_F1 / np.max(...)``). On
+    PyIRI's global grid that maximum is the cap, 10; on a call whose points all have χ > 48°
+    (a few night-side or high-latitude nodes) it is smaller, and foF1 — hence n_e, through the
+    F1 Epstein layer, at every altitude — changed by up to 45 % at 200 km (and ~1e-9 at 300 km)
+    with the call's other nodes. The wrapper adds to each call one point on the equator at
+    local noon of the call's first UT (χ ≤ 28° on day 15 of any month, so the cap is reached)
+    and drops it from the result: every node then has PyIRI's global-grid value, whichever call
+    builds it (``tests/test_grid_store.py``).
+    """
+    if getattr(ml.Probability_F1, "edtsim_patched", False):
+        return
+    original = ml.Probability_F1
+
+    def probability_f1(year, mth, utime, alon, alat, mag_dip_lat, aIG, foE):
+        noon = (180.0 - 15.0 * float(np.ravel(utime)[0])) % 360.0
+        a_p, a_fo_f1 = original(
+            year, mth, utime, np.append(alon, noon), np.append(alat, 0.0), np.append(mag_dip_lat, 0.0), aIG,
+            np.concatenate([foE, foE[:, -1:]], axis=1),
+        )  # fmt: skip
+        return a_p[:, :-1], a_fo_f1[:, :-1]
+
+    probability_f1.edtsim_patched = True
+    ml.Probability_F1 = probability_f1
+
+
+def _unit_peak_f1(sh) -> None:
+    """The same for the ``sh`` engine: ``sh_library.derive_dependent_F1_parameters`` normalises the
+    F1 thickness by the largest F1 probability P of the call (max over every UT and point of
+    P − 0.1). The wrapper adds one column with P = 1 (the subsolar point's value, the maximum on
+    the globe) and drops it from the result, so the normalisation is 0.9 in every call.
+    """
+    if getattr(sh.derive_dependent_F1_parameters, "edtsim_patched", False):
+        return
+    original = sh.derive_dependent_F1_parameters
+
+    def derive_dependent_f1_parameters(P, *fields, **options):
+        extended = [np.concatenate([a, a[..., -1:]], axis=-1) for a in (np.asarray(P, dtype=float), *fields)]
+        extended[0][..., -1] = 1.0
+        return tuple(np.asarray(a)[..., :-1] for a in original(*extended, **options))
+
+    derive_dependent_f1_parameters.edtsim_patched = True
+    sh.derive_dependent_F1_parameters = derive_dependent_f1_parameters
+
+
+def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b in float64 with every sum taken term by term in index order, a₀b₀ + a₁b₁ + …
+
+    The order numpy's matmul uses on object arrays (PyIRI's CCIR and M3000 maps are object
+    arrays), so the result is bit-identical to it — in ≈ 1/10 of its time — and, unlike a BLAS
+    product (PyIRI's URSI maps are float64: ≤ 4e-14 relative with the matrices' shapes), each
+    element depends only on its own row and column.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = a[:, :1] * b[:1, :]
+    term = np.empty_like(out)
+    for k in range(1, a.shape[1]):
+        np.multiply(a[:, k : k + 1], b[k : k + 1, :], out=term)
+        out += term
+    return out
+
+
+def _sequential_gamma(ml) -> None:
+    """Replace ``main_library.gamma`` (the products D F G of the diurnal functions, the coefficient
+    maps and the geographic functions) by the same products through :func:`sequential_matmul`:
+    bit-identical for the CCIR and M3000 maps, call-shape independent for the URSI and Es maps."""
+    if getattr(ml.gamma, "edtsim_patched", False):
+        return
+
+    def gamma(D_f0f2, D_M3000, D_Es_median, G_fof2, G_M3000, G_Es_median, F_fof2_coeff, F_M3000_coeff, F_Es_median):
+        maps = ((D_f0f2, F_fof2_coeff, G_fof2), (D_M3000, F_M3000_coeff, G_M3000), (D_Es_median, F_Es_median, G_Es_median))
+        return tuple(
+            np.stack([sequential_matmul(sequential_matmul(d, f[:, :, isol]), g) for isol in range(2)], axis=2)
+            for d, f, g in maps
+        )
+
+    gamma.edtsim_patched = True
+    ml.gamma = gamma
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -206,6 +294,8 @@ def pyiri_profiles(
             import PyIRI.main_library as ml
 
             _memoise_coefficients(ml)
+            _noon_point_f1(ml)
+            _sequential_gamma(ml)
             ccir_or_ursi = {"ccir": 0, "ursi": 1}[fof2_coefficients]
             out = ml.IRI_density_1day(
                 date.year, date.month, date.day, ut_hours, lon_deg, lat_deg, alt_km, f107, PyIRI.coeff_dir, ccir_or_ursi
@@ -213,6 +303,7 @@ def pyiri_profiles(
         elif library == "sh":
             import PyIRI.sh_library as sh
 
+            _unit_peak_f1(sh)
             out = sh.IRI_density_1day(
                 date.year,
                 date.month,
@@ -276,7 +367,9 @@ class PyIRIIonosphere:
             alt_margin,
             PYIRI_ALTITUDE_LIMITS,
             log=True,
-            cache_key=("pyiri", self.f107, library, fof2_coefficients, N_E_FLOOR) if share_grids else None,
+            cache_key=("pyiri", self.f107, library, fof2_coefficients, N_E_FLOOR, PYIRI_NODE_VERSION)
+            if share_grids
+            else None,
             call_overhead=PYIRI_CALL_OVERHEAD,
         )
 
