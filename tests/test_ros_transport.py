@@ -456,14 +456,15 @@ def test_two_runs_started_together_on_one_domain_in_two_namespaces_both_equal_in
 
 
 def _equal_over_ros(tmp_path, monkeypatch, overrides, steps):
-    # both runs build their grid nodes afresh: the node processes start with empty caches, and
-    # so must the in-process run (nodes built earlier in this session by other calls may differ
-    # in the last bits, which a 3-day orbit amplifies; see docs/performance.md)
-    monkeypatch.setenv("EDTSIM_GRID_CACHE", str(tmp_path / "grids"))
-    daygrid.clear_grid_cache()
+    # the in-process run reuses the grid nodes that earlier runs of this session left in the
+    # process-wide and disk caches; the ROS 2 node processes build every node afresh (new
+    # processes, an empty disk cache): bit-identical, a node's value does not depend on the call
+    # that built it (docs/environment.md, "Nodes on demand")
     scenario = load_scenario(find_scenario("baseline"), overrides=overrides)
     assert scenario.n_steps == steps
     run_scenario(scenario, tmp_path / "inproc")
+    assert daygrid.grid_cache_sizes()  # the in-process grids went through the shared cache
+    monkeypatch.setenv("EDTSIM_GRID_CACHE", str(tmp_path / "grids"))
     result = run_scenario(scenario, tmp_path / "ros2", transport="ros2")
     assert result.status.ok and result.status.steps_completed == steps
     n, problems = compare_recordings(tmp_path / "inproc" / "run.mcap", tmp_path / "ros2" / "run.mcap")
