@@ -707,10 +707,20 @@ class DailyGridModel:
         for uts, pts in groups:
             self._call(grid, day, np.asarray(uts, dtype=np.int64), pts)
 
+    def _lon_lat(self, i_lon: np.ndarray, i_lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Longitude and latitude (rad) of lattice points (lon index, lat index within the current band)."""
+        s = self.spec
+        return i_lon * s.lon_step, np.clip((i_lat - self._lat_k) * s.lat_step, -0.5 * math.pi, 0.5 * math.pi)
+
+    def band_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lon, lat) in rad of every lattice point of the current band, exactly as the builder gets
+        them (for a builder that prepares per-point work ahead, e.g. PyIRI's per-point memos)."""
+        i_lon, i_lat = np.divmod(np.arange(self.n_lon * (2 * self._lat_k + 1), dtype=np.int64), 2 * self._lat_k + 1)
+        return self._lon_lat(i_lon, i_lat)
+
     def _call(self, grid: DayGrid, day: int, uts: np.ndarray, points: np.ndarray) -> None:
         """Builder calls for UT nodes ``uts`` × lattice points ``points``, chunked to :data:`MAX_BATCH_VALUES`."""
-        s = self.spec
-        k = self._lat_k  # the band of ``grid`` (widening drops every grid of the old band)
+        s = self.spec  # the band of ``grid`` is the current one (widening drops every grid of the old band)
         j0, j1 = self._alt_j  # type: ignore[misc]
         alt = np.arange(j0, j1 + 1) * s.alt_step
         per_point = uts.size * alt.size
@@ -722,8 +732,7 @@ class DailyGridModel:
         for start in range(0, points.size, chunk):
             pts = points[start : start + chunk]
             i_lon, i_lat = np.divmod(pts, grid.n_lat)
-            lon = i_lon * s.lon_step
-            lat = np.clip((i_lat - k) * s.lat_step, -0.5 * math.pi, 0.5 * math.pi)
+            lon, lat = self._lon_lat(i_lon, i_lat)
             values = np.asarray(self.builder(d, ut, lon, lat, alt), dtype=float)
             expected = (ut.size, pts.size, alt.size)
             if values.shape != expected:

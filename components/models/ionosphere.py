@@ -106,15 +106,20 @@ _POINT_MEMO: dict[tuple, dict[tuple, object]] = {}
 POINT_MEMO_LIMIT = 60_000
 
 
+#: (month pair, lattice points) whose per-point memo :meth:`PyIRIIonosphere._build` filled ahead
+_PREFETCHED: set[tuple] = set()
+
+
 def clear_pyiri_memo() -> None:
     """Empty the per-point memo of PyIRI's inclination and geographic functions (tests)."""
     _POINT_MEMO.clear()
+    _PREFETCHED.clear()
 
 
 def _per_point(context: tuple, points: list[tuple], compute) -> list:
     """Values at ``points`` from the memo of ``context``; ``compute(indices)`` evaluates the new ones."""
     if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
-        _POINT_MEMO.clear()
+        clear_pyiri_memo()
     table = _POINT_MEMO.setdefault(context, {})
     new = [i for i, p in enumerate(points) if p not in table]
     if new:
@@ -255,11 +260,19 @@ def _sequential_gamma(ml) -> None:
     if getattr(ml.gamma, "edtsim_patched", False):
         return
 
+    def product(d: np.ndarray, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """(D F[:, :, s]) G for both solar levels s at once (rows stacked: the same sums, half the calls)."""
+        nj, nk, n_sol = f.shape
+        n_ut = np.shape(d)[0]
+        df = sequential_matmul(d, np.asarray(f, dtype=float).reshape(nj, nk * n_sol)).reshape(n_ut, nk, n_sol)
+        dfg = sequential_matmul(df.transpose(2, 0, 1).reshape(n_sol * n_ut, nk), g)
+        return dfg.reshape(n_sol, n_ut, -1).transpose(1, 2, 0)
+
     def gamma(D_f0f2, D_M3000, D_Es_median, G_fof2, G_M3000, G_Es_median, F_fof2_coeff, F_M3000_coeff, F_Es_median):
-        maps = ((D_f0f2, F_fof2_coeff, G_fof2), (D_M3000, F_M3000_coeff, G_M3000), (D_Es_median, F_Es_median, G_Es_median))
-        return tuple(
-            np.stack([sequential_matmul(sequential_matmul(d, f[:, :, isol]), g) for isol in range(2)], axis=2)
-            for d, f, g in maps
+        return (
+            product(D_f0f2, F_fof2_coeff, G_fof2),
+            product(D_M3000, F_M3000_coeff, G_M3000),
+            product(D_Es_median, F_Es_median, G_Es_median),
         )
 
     gamma.edtsim_patched = True
@@ -375,6 +388,8 @@ class PyIRIIonosphere:
 
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
         """n_e (m^-3) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt)."""
+        if self.library == "main":
+            self._prefetch_point_memo(day, ut, alt)
         edp = pyiri_profiles(
             date_of_day(day),
             ut / 3600.0,
@@ -386,6 +401,29 @@ class PyIRIIonosphere:
             self.fof2_coefficients,
         )
         return np.maximum(edp.transpose(0, 2, 1), N_E_FLOOR)
+
+    def _prefetch_point_memo(self, day: int, ut: np.ndarray, alt: np.ndarray) -> None:
+        """Fill PyIRI's per-point memos (:func:`_memoise_coefficients`) for every lattice point of the
+        band at once, the first time a day of a new pair of months is built over this band.
+
+        Their cost is mostly per call (≈ 25 ms for the magnetic inclination, which re-reads the
+        IGRF file, and the geographic functions of three maps and two months), paid by every
+        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. One call of
+        PyIRI over the whole band (one UT, one altitude, result discarded) pays it once. The memo
+        is keyed by the exact inputs, so this changes which call computes a value, never the value.
+        """
+        import PyIRI.main_library as ml
+
+        date = date_of_day(day)
+        before, after, _, _ = ml.day_of_the_month_corr(date.year, date.month, date.day)
+        lon, lat = self.grid.band_points()
+        key = (before.year, before.month, after.year, after.month, lon.size, float(lat[0]), float(lat[-1]))
+        if key in _PREFETCHED:
+            return
+        pyiri_profiles(
+            date, ut[:1] / 3600.0, np.degrees(lon), np.degrees(lat), alt[:1] / 1e3, self.f107, "main", self.fof2_coefficients
+        )
+        _PREFETCHED.add(key)
 
     def electron_density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:
         """n_e (m^-3) at Unix time, east longitude and geographic latitude (rad), height (m)."""
