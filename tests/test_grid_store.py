@@ -370,3 +370,21 @@ def test_environment_outputs_bit_identical_with_and_without_the_disk_cache(folde
     warm, env = run()
     assert all(g.builder_calls == 0 and g.store_loads == 1 for g in env.grid_models().values())
     assert bare == cold == warm
+
+
+def test_pyiri_per_point_memos_are_filled_for_the_whole_band_at_once() -> None:
+    """The first build over a band computes the inclination and geographic functions of every lattice
+    point of the band in one PyIRI call; later calls over the band meet no new point."""
+    from components.models import ionosphere
+    from components.models.ionosphere import PyIRIIonosphere, clear_pyiri_memo
+
+    clear_pyiri_memo()
+    model = PyIRIIonosphere(110.634, spec=SPEC, lat_half_width=20 * DEG)
+    lon, lat = model.grid.band_points()
+    assert lon.size == 72 * 23 and np.isclose(np.degrees(lat).max(), 22.0)
+    model._build(DAY, np.array([0.0]), lon[:1], lat[:1], np.array([300e3]))
+    counts = {context: len(table) for context, table in ionosphere._POINT_MEMO.items()}
+    inclination = [n for context, n in counts.items() if context[0] == "inclination"]
+    assert inclination == [lon.size] * len(inclination) and inclination  # each month's epoch: every band point
+    model._build(DAY, np.array([3600.0]), lon[5::7], lat[5::7], np.array([300e3]))
+    assert {context: len(table) for context, table in ionosphere._POINT_MEMO.items()} == counts
