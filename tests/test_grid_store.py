@@ -300,7 +300,9 @@ def test_a_node_value_does_not_depend_on_the_call_that_builds_it(model_name: str
     ut = np.arange(8) * 3.0 * 3600.0
 
     def index(lon_s, lat_s):
-        return np.round(np.degrees(lon_s) / 5.0).astype(int) % 72 * 21 + np.round(np.degrees(lat_s) / 4.0).astype(int) + 10
+        return (
+            np.round(np.degrees(lon_s) / 5.0).astype(int) % 72 * 21 + np.round(np.degrees(lat_s) / 4.0).astype(int) + 10
+        )
 
     clear_pyiri_memo()
     full = model._build(DAY, ut, lon_p, lat_p, alt)

@@ -1,7 +1,7 @@
 """Daily 4-D lookup grids for the empirical environment models (PyIRI, NRLMSIS).
 
-PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 11 ms of fixed
-cost per call, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
+PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 2–3 ms of fixed
+cost per call against ≈ 7 µs per UT × point, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
 nodes of a regular (UT, longitude, latitude, altitude) lattice, a UT day per grid, and
 interpolates per step in plain Python floats (quadrilinear; on log values for densities,
 i.e. exponential in altitude between nodes).
@@ -401,23 +401,7 @@ class DayGrid:
         d = self._data
         # blend altitude (x), then latitude (y), then longitude (z), then UT, corners in the
         # order of cell_corners (UT-major, then lon, then lat), written out
-        o0, o1, o2, o3, o4, o5, o6, o7 = corners
-        x0 = d[o0 + ih]
-        x0 += wh * (d[o0 + ih + 1] - x0)
-        x1 = d[o1 + ih]
-        x1 += wh * (d[o1 + ih + 1] - x1)
-        x2 = d[o2 + ih]
-        x2 += wh * (d[o2 + ih + 1] - x2)
-        x3 = d[o3 + ih]
-        x3 += wh * (d[o3 + ih + 1] - x3)
-        x4 = d[o4 + ih]
-        x4 += wh * (d[o4 + ih + 1] - x4)
-        x5 = d[o5 + ih]
-        x5 += wh * (d[o5 + ih + 1] - x5)
-        x6 = d[o6 + ih]
-        x6 += wh * (d[o6 + ih + 1] - x6)
-        x7 = d[o7 + ih]
-        x7 += wh * (d[o7 + ih + 1] - x7)
+        x0, x1, x2, x3, x4, x5, x6, x7 = [d[o + ih] + wh * (d[o + ih + 1] - d[o + ih]) for o in corners]
         wl0 = 1.0 - wl
         z0 = wl0 * (x0 + wa * (x1 - x0)) + wl * (x2 + wa * (x3 - x2))
         z1 = wl0 * (x4 + wa * (x5 - x4)) + wl * (x6 + wa * (x7 - x6))

@@ -41,9 +41,9 @@ import datetime as _dt
 import importlib.util
 import math
 import os
-from dataclasses import dataclass
 from collections.abc import Callable
-from functools import lru_cache
+from dataclasses import dataclass
+from functools import cache, lru_cache
 from typing import Any
 
 import numpy as np
@@ -318,7 +318,7 @@ def unrolled_source(nmax: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-@lru_cache(maxsize=None)
+@cache
 def unrolled_field(nmax: int) -> Callable[..., tuple[float, float, float]]:
     """The compiled :func:`unrolled_source` of degree ``nmax`` (≈ 1 ms to compile, once per degree)."""
     namespace: dict[str, Any] = {}

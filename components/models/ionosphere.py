@@ -9,7 +9,8 @@ Electron density (FLAG F3)
 
     * ``library = "main"`` (default): ``PyIRI.main_library.IRI_density_1day`` — the CCIR
       (default, the foF2/M3000 maps IRI-86 itself used) or URSI coefficient maps.
-      ≈ 1.2 s per day grid of 504 geographic points × 96 UT.
+      ≈ 2–3 ms per call plus ≈ 7 µs per (UT, point) with 21 altitudes, once the per-point
+      memos below are filled (≈ 0.3 s of calls for the equatorial day, ≈ 0.75 s at 97.8°).
     * ``library = "sh"``: ``PyIRI.sh_library.IRI_density_1day`` — the spherical-harmonic
       update (Servan-Schreiber et al. 2026); ≈ 10× slower; differs from "main" by up to a
       factor of a few locally.
@@ -57,9 +58,10 @@ from components.models.errors import ModelRangeError
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
-#: fixed cost of one PyIRI call in (UT × point) evaluations (≈ 12–20 ms against ≈ 25–45 µs per
-#: point and UT with 21 altitudes, once the coefficient files are memoised, see
-#: :func:`_memoise_coefficients`; 300–1200 measured within 10 % of each other at 97.8°)
+#: fixed cost of one PyIRI call in (UT × point) evaluations, for grouping UT nodes into calls
+#: (≈ 2–3 ms against ≈ 7 µs per point and UT with 21 altitudes once the coefficient files and
+#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.96 / 0.77 / 0.94 s with 300 /
+#: 600 / 1200: 49 / 33 / 17 calls)
 PYIRI_CALL_OVERHEAD = 600.0
 #: version of the node values (part of the grid key, so nodes stored by an older edtsim are not
 #: reused): 2 = F1 layer and coefficient products independent of the call (:func:`_noon_point_f1`,
@@ -421,7 +423,14 @@ class PyIRIIonosphere:
         if key in _PREFETCHED:
             return
         pyiri_profiles(
-            date, ut[:1] / 3600.0, np.degrees(lon), np.degrees(lat), alt[:1] / 1e3, self.f107, "main", self.fof2_coefficients
+            date,
+            ut[:1] / 3600.0,
+            np.degrees(lon),
+            np.degrees(lat),
+            alt[:1] / 1e3,
+            self.f107,
+            "main",
+            self.fof2_coefficients,
         )
         _PREFETCHED.add(key)
 
