@@ -281,18 +281,23 @@ def _night_points(ut_s: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     return lon, np.radians(4.0 * (np.arange(n) % 5) - 8.0)
 
 
-@pytest.mark.parametrize("model_name", ["pyiri-ccir", "pyiri-ursi", "msis"])
+@pytest.mark.parametrize("model_name", ["pyiri-ccir", "pyiri-ursi", "msis", "pyiri-sh"])
 def test_a_node_value_does_not_depend_on_the_call_that_builds_it(model_name: str) -> None:
     """The premise of nodes on demand, the process-wide cache and the disk cache: the same node,
     built by calls of different shapes (1 … 600 points, 1 … 8 UTs, night side only or with the
     sunlit hemisphere, memo cold or warm), has the same bits.
 
     PyIRI's F1 layer used to be normalised by a maximum over the whole call (45 % at 200 km for a
-    call of night-side nodes) and its URSI maps went through BLAS (≤ 4e-14 with the shape)."""
+    call of night-side nodes) and its URSI maps went through BLAS (≤ 4e-14 with the shape). The
+    ``sh`` engine (its F1 normalisation fixed the same way) still contracts with opt_einsum:
+    equal within 1e-12 relative, not bit for bit."""
     from components.models.atmosphere import MSISAtmosphere
     from components.models.ionosphere import PyIRIIonosphere, clear_pyiri_memo
 
-    model = MSISAtmosphere(110.634) if model_name == "msis" else PyIRIIonosphere(110.634, "main", model_name[6:])
+    if model_name == "msis":
+        model = MSISAtmosphere(110.634)
+    else:
+        model = PyIRIIonosphere(110.634, *(("sh", "ccir") if model_name == "pyiri-sh" else ("main", model_name[6:])))
     lon = np.radians(np.arange(72) * 5.0)
     lat = np.radians(np.arange(-10, 11) * 4.0)
     lon_p, lat_p = (a.ravel() for a in np.meshgrid(lon, lat, indexing="ij"))
@@ -317,7 +322,10 @@ def test_a_node_value_does_not_depend_on_the_call_that_builds_it(model_name: str
             if not warm:
                 clear_pyiri_memo()  # from scratch: PyIRI's per-point memos empty
             values = model._build(DAY, ut[iu], lon_s, lat_s, alt)
-            np.testing.assert_array_equal(values, full[iu][:, index(lon_s, lat_s)])
+            if model_name == "pyiri-sh":
+                np.testing.assert_allclose(values, full[iu][:, index(lon_s, lat_s)], rtol=1e-12, atol=0.0)
+            else:
+                np.testing.assert_array_equal(values, full[iu][:, index(lon_s, lat_s)])
 
 
 def test_shared_pyiri_nodes_are_the_same_whichever_model_built_them() -> None:
