@@ -45,7 +45,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import importlib.util
 import math
+import os
+import sys
+import types
 import warnings
 
 import numpy as np
@@ -281,6 +285,54 @@ def _sequential_gamma(ml) -> None:
     ml.gamma = gamma
 
 
+class _LoadedOnFirstUse(types.ModuleType):
+    """A module registered in ``sys.modules`` whose code runs at the first access to one of its names."""
+
+    def __getattr__(self, name: str) -> object:
+        spec = self.__spec__
+        real = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = real
+        spec.loader.exec_module(real)
+        self.__dict__.update(real.__dict__)
+        return getattr(real, name)
+
+
+def _defer_pyiri_plotting() -> None:
+    """Let ``import PyIRI`` skip its plotting module until one of its names is used.
+
+    ``PyIRI/__init__`` imports ``PyIRI.plotting``, which imports matplotlib.pyplot: ≈ 0.28 s of
+    CPU of the ≈ 0.32 s PyIRI takes to import after numpy and scipy, in every process that builds
+    grid nodes, for plots no edtsim model draws. A :class:`_LoadedOnFirstUse` placeholder with the
+    module's spec stands in ``sys.modules`` before PyIRI is imported; ``PyIRI.plotting.…`` still
+    works (it loads the module then). Nothing else of PyIRI changes.
+    """
+    name = "PyIRI.plotting"
+    if "PyIRI" in sys.modules or name in sys.modules:
+        return
+    package = importlib.util.find_spec("PyIRI")  # a top-level spec: PyIRI itself does not run
+    if package is None or not package.submodule_search_locations:
+        return
+    path = os.path.join(list(package.submodule_search_locations)[0], "plotting.py")
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        return
+    module = _LoadedOnFirstUse(name)
+    module.__spec__, module.__file__, module.__loader__ = spec, path, spec.loader
+    sys.modules[name] = module
+
+
+def pyiri_main_library():  # noqa: ANN201 - a module
+    """``PyIRI.main_library``, imported without its plotting module and with edtsim's wrappers applied
+    (:func:`_memoise_coefficients`, :func:`_noon_point_f1`, :func:`_sequential_gamma`)."""
+    _defer_pyiri_plotting()
+    import PyIRI.main_library as ml
+
+    _memoise_coefficients(ml)
+    _noon_point_f1(ml)
+    _sequential_gamma(ml)
+    return ml
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -305,17 +357,22 @@ def pyiri_profiles(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=RuntimeWarning)
         if library == "main":
-            import PyIRI
-            import PyIRI.main_library as ml
-
-            _memoise_coefficients(ml)
-            _noon_point_f1(ml)
-            _sequential_gamma(ml)
+            ml = pyiri_main_library()
             ccir_or_ursi = {"ccir": 0, "ursi": 1}[fof2_coefficients]
             out = ml.IRI_density_1day(
-                date.year, date.month, date.day, ut_hours, lon_deg, lat_deg, alt_km, f107, PyIRI.coeff_dir, ccir_or_ursi
+                date.year,
+                date.month,
+                date.day,
+                ut_hours,
+                lon_deg,
+                lat_deg,
+                alt_km,
+                f107,
+                ml.PyIRI.coeff_dir,
+                ccir_or_ursi,
             )
         elif library == "sh":
+            _defer_pyiri_plotting()
             import PyIRI.sh_library as sh
 
             _unit_peak_f1(sh)
@@ -414,10 +471,8 @@ class PyIRIIonosphere:
         PyIRI over the whole band (one UT, one altitude, result discarded) pays it once. The memo
         is keyed by the exact inputs, so this changes which call computes a value, never the value.
         """
-        import PyIRI.main_library as ml
-
         date = date_of_day(day)
-        before, after, _, _ = ml.day_of_the_month_corr(date.year, date.month, date.day)
+        before, after, _, _ = pyiri_main_library().day_of_the_month_corr(date.year, date.month, date.day)
         lon, lat = self.grid.band_points()
         key = (before.year, before.month, after.year, after.month, lon.size, float(lat[0]), float(lat[-1]))
         if key in _PREFETCHED:
