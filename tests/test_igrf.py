@@ -199,7 +199,7 @@ def test_pole_is_finite_and_continuous() -> None:
 
 
 def test_speed_per_point() -> None:
-    """Target ≤ 60 µs per point (measured ≈ 31 µs here); asserted with a 3× margin for slow CI."""
+    """Target ≤ 60 µs per point (measured ≈ 21 µs here, unrolled); asserted with a 3× margin for slow CI."""
     model = ig.IGRF(ig.decimal_year_to_unix(1990.3))
     n = 3000
     t0 = time.perf_counter()

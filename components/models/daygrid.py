@@ -26,9 +26,10 @@ i.e. exponential in altitude between nodes).
 * Nodes on demand. A grid holds only the nodes that were asked for (:class:`DayGrid` is an
   append-only store of altitude profiles, one per (UT node, lon node, lat node)). A node value
   is the model at that node's date, UT, longitude, latitude and altitudes — it does not depend
-  on which other nodes were evaluated in the same builder call (PyIRI evaluates every UT and
-  point independently; NRLMSIS every point; checked bit for bit in the tests), so the order
-  and grouping of the builds never changes a result. When a step needs a node that is not
+  on which other nodes were evaluated in the same builder call (PyIRI, as
+  :mod:`components.models.ionosphere` calls it, evaluates every UT and point independently;
+  NRLMSIS every point; checked bit for bit with calls of every shape in the tests), so the
+  order and grouping of the builds never changes a result — the premise of the caches below. When a step needs a node that is not
   there, the model builds, in as few builder calls as pays off (:attr:`DailyGridModel.call_overhead`),
   the nodes along the vehicle's predicted track for the next :data:`TRACK_HORIZON` (the
   ``track`` hook, given by the environment: a two-body propagation of the current state) plus
