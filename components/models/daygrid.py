@@ -29,13 +29,14 @@ i.e. exponential in altitude between nodes).
   on which other nodes were evaluated in the same builder call (PyIRI, as
   :mod:`components.models.ionosphere` calls it, evaluates every UT and point independently;
   NRLMSIS every point; checked bit for bit with calls of every shape in the tests), so the
-  order and grouping of the builds never changes a result — the premise of the caches below. When a step needs a node that is not
-  there, the model builds, in as few builder calls as pays off (:attr:`DailyGridModel.call_overhead`),
-  the nodes along the vehicle's predicted track for the next :data:`TRACK_HORIZON` (the
-  ``track`` hook, given by the environment: a two-body propagation of the current state) plus
-  the current cell's corners (a miss inside the last prediction's window shortens the next
-  horizon); without a track it builds the whole band of the day (memory
-  bounded by :data:`MAX_BATCH_VALUES` per call). Cost and memory then scale with the length of
+  order and grouping of the builds never changes a result — the premise of the caches below.
+  When a step needs a node that is not there, the model builds, in as few builder calls as
+  pays off (:attr:`DailyGridModel.call_overhead`), the nodes along the vehicle's predicted
+  track for the next :data:`TRACK_HORIZON` (the ``track`` hook, given by the environment: a
+  two-body propagation of the current state) plus the current cell's corners (a miss inside
+  the last prediction's window shortens the next horizon); without a track it builds the
+  whole band of the day (memory bounded by :data:`MAX_BATCH_VALUES` per call). Cost and
+  memory then scale with the length of
   the ground track, not with the latitude band.
 * Sharing. A :class:`DailyGridModel` given a ``cache_key`` (the model kind and every model
   input that is not the lattice, e.g. ("pyiri", F10.7, engine, foF2 map)) shares its day grids
