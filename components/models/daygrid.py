@@ -1,7 +1,7 @@
 """Daily 4-D lookup grids for the empirical environment models (PyIRI, NRLMSIS).
 
-PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 11 ms of fixed
-cost per call, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
+PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 2–3 ms of fixed
+cost per call against ≈ 7 µs per UT × point, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
 nodes of a regular (UT, longitude, latitude, altitude) lattice, a UT day per grid, and
 interpolates per step in plain Python floats (quadrilinear; on log values for densities,
 i.e. exponential in altitude between nodes).
@@ -26,15 +26,17 @@ i.e. exponential in altitude between nodes).
 * Nodes on demand. A grid holds only the nodes that were asked for (:class:`DayGrid` is an
   append-only store of altitude profiles, one per (UT node, lon node, lat node)). A node value
   is the model at that node's date, UT, longitude, latitude and altitudes — it does not depend
-  on which other nodes were evaluated in the same builder call (PyIRI evaluates every UT and
-  point independently; NRLMSIS every point; checked bit for bit in the tests), so the order
-  and grouping of the builds never changes a result. When a step needs a node that is not
-  there, the model builds, in as few builder calls as pays off (:attr:`DailyGridModel.call_overhead`),
-  the nodes along the vehicle's predicted track for the next :data:`TRACK_HORIZON` (the
-  ``track`` hook, given by the environment: a two-body propagation of the current state) plus
-  the current cell's corners (a miss inside the last prediction's window shortens the next
-  horizon); without a track it builds the whole band of the day (memory
-  bounded by :data:`MAX_BATCH_VALUES` per call). Cost and memory then scale with the length of
+  on which other nodes were evaluated in the same builder call (PyIRI, as
+  :mod:`components.models.ionosphere` calls it, evaluates every UT and point independently;
+  NRLMSIS every point; checked bit for bit with calls of every shape in the tests), so the
+  order and grouping of the builds never changes a result — the premise of the caches below.
+  When a step needs a node that is not there, the model builds, in as few builder calls as
+  pays off (:attr:`DailyGridModel.call_overhead`), the nodes along the vehicle's predicted
+  track for the next :data:`TRACK_HORIZON` (the ``track`` hook, given by the environment: a
+  two-body propagation of the current state) plus the current cell's corners (a miss inside
+  the last prediction's window shortens the next horizon); without a track it builds the
+  whole band of the day (memory bounded by :data:`MAX_BATCH_VALUES` per call). Cost and
+  memory then scale with the length of
   the ground track, not with the latitude band.
 * Sharing. A :class:`DailyGridModel` given a ``cache_key`` (the model kind and every model
   input that is not the lattice, e.g. ("pyiri", F10.7, engine, foF2 map)) shares its day grids
@@ -399,18 +401,14 @@ class DayGrid:
                 return None
             self._last = (key, corners)
         d = self._data
-        # blend altitude, then latitude, then longitude, then UT
-        acc_u = 0.0
-        for c, cu in ((0, 1.0 - wu), (4, wu)):
-            acc_l = 0.0
-            for cl_i, cl in ((c, 1.0 - wl), (c + 2, wl)):
-                b0 = corners[cl_i] + ih
-                b1 = corners[cl_i + 1] + ih
-                x0 = d[b0] + wh * (d[b0 + 1] - d[b0])
-                x1 = d[b1] + wh * (d[b1 + 1] - d[b1])
-                acc_l += cl * (x0 + wa * (x1 - x0))
-            acc_u += cu * acc_l
-        return math.exp(acc_u) if self.log else acc_u
+        # blend altitude (x), then latitude (y), then longitude (z), then UT, corners in the
+        # order of cell_corners (UT-major, then lon, then lat), written out
+        x0, x1, x2, x3, x4, x5, x6, x7 = [d[o + ih] + wh * (d[o + ih + 1] - d[o + ih]) for o in corners]
+        wl0 = 1.0 - wl
+        z0 = wl0 * (x0 + wa * (x1 - x0)) + wl * (x2 + wa * (x3 - x2))
+        z1 = wl0 * (x4 + wa * (x5 - x4)) + wl * (x6 + wa * (x7 - x6))
+        value = (1.0 - wu) * z0 + wu * z1
+        return math.exp(value) if self.log else value
 
     def __call__(self, ut: float, lon: float, lat: float, alt: float) -> float:
         """As :meth:`evaluate`; ModelRangeError if a corner node is not stored."""
@@ -695,10 +693,20 @@ class DailyGridModel:
         for uts, pts in groups:
             self._call(grid, day, np.asarray(uts, dtype=np.int64), pts)
 
+    def _lon_lat(self, i_lon: np.ndarray, i_lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Longitude and latitude (rad) of lattice points (lon index, lat index within the current band)."""
+        s = self.spec
+        return i_lon * s.lon_step, np.clip((i_lat - self._lat_k) * s.lat_step, -0.5 * math.pi, 0.5 * math.pi)
+
+    def band_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lon, lat) in rad of every lattice point of the current band, exactly as the builder gets
+        them (for a builder that prepares per-point work ahead, e.g. PyIRI's per-point memos)."""
+        i_lon, i_lat = np.divmod(np.arange(self.n_lon * (2 * self._lat_k + 1), dtype=np.int64), 2 * self._lat_k + 1)
+        return self._lon_lat(i_lon, i_lat)
+
     def _call(self, grid: DayGrid, day: int, uts: np.ndarray, points: np.ndarray) -> None:
         """Builder calls for UT nodes ``uts`` × lattice points ``points``, chunked to :data:`MAX_BATCH_VALUES`."""
-        s = self.spec
-        k = self._lat_k  # the band of ``grid`` (widening drops every grid of the old band)
+        s = self.spec  # the band of ``grid`` is the current one (widening drops every grid of the old band)
         j0, j1 = self._alt_j  # type: ignore[misc]
         alt = np.arange(j0, j1 + 1) * s.alt_step
         per_point = uts.size * alt.size
@@ -710,8 +718,7 @@ class DailyGridModel:
         for start in range(0, points.size, chunk):
             pts = points[start : start + chunk]
             i_lon, i_lat = np.divmod(pts, grid.n_lat)
-            lon = i_lon * s.lon_step
-            lat = np.clip((i_lat - k) * s.lat_step, -0.5 * math.pi, 0.5 * math.pi)
+            lon, lat = self._lon_lat(i_lon, i_lat)
             values = np.asarray(self.builder(d, ut, lon, lat, alt), dtype=float)
             expected = (ut.size, pts.size, alt.size)
             if values.shape != expected:

@@ -9,7 +9,8 @@ Electron density (FLAG F3)
 
     * ``library = "main"`` (default): ``PyIRI.main_library.IRI_density_1day`` — the CCIR
       (default, the foF2/M3000 maps IRI-86 itself used) or URSI coefficient maps.
-      ≈ 1.2 s per day grid of 504 geographic points × 96 UT.
+      ≈ 2–3 ms per call plus ≈ 7 µs per (UT, point) with 21 altitudes, once the per-point
+      memos below are filled (≈ 0.3 s of calls for the equatorial day, ≈ 0.75 s at 97.8°).
     * ``library = "sh"``: ``PyIRI.sh_library.IRI_density_1day`` — the spherical-harmonic
       update (Servan-Schreiber et al. 2026); ≈ 10× slower; differs from "main" by up to a
       factor of a few locally.
@@ -44,7 +45,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import importlib.util
 import math
+import os
+import sys
+import types
 import warnings
 
 import numpy as np
@@ -57,10 +62,15 @@ from components.models.errors import ModelRangeError
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
-#: fixed cost of one PyIRI call in (UT × point) evaluations (≈ 12–20 ms against ≈ 25–45 µs per
-#: point and UT with 21 altitudes, once the coefficient files are memoised, see
-#: :func:`_memoise_coefficients`; 300–1200 measured within 10 % of each other at 97.8°)
+#: fixed cost of one PyIRI call in (UT × point) evaluations, for grouping UT nodes into calls
+#: (≈ 2–3 ms against ≈ 7 µs per point and UT with 21 altitudes once the coefficient files and
+#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.96 / 0.77 / 0.94 s with 300 /
+#: 600 / 1200: 49 / 33 / 17 calls)
 PYIRI_CALL_OVERHEAD = 600.0
+#: version of the node values (part of the grid key, so nodes stored by an older edtsim are not
+#: reused): 2 = F1 layer and coefficient products independent of the call (:func:`_noon_point_f1`,
+#: :func:`_sequential_gamma`, :func:`_unit_peak_f1`)
+PYIRI_NODE_VERSION = 2
 
 
 def saturation_current_density(n_e: float, t_e: float) -> float:
@@ -102,15 +112,20 @@ _POINT_MEMO: dict[tuple, dict[tuple, object]] = {}
 POINT_MEMO_LIMIT = 60_000
 
 
+#: (month pair, lattice points) whose per-point memo :meth:`PyIRIIonosphere._build` filled ahead
+_PREFETCHED: set[tuple] = set()
+
+
 def clear_pyiri_memo() -> None:
     """Empty the per-point memo of PyIRI's inclination and geographic functions (tests)."""
     _POINT_MEMO.clear()
+    _PREFETCHED.clear()
 
 
 def _per_point(context: tuple, points: list[tuple], compute) -> list:
     """Values at ``points`` from the memo of ``context``; ``compute(indices)`` evaluates the new ones."""
     if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
-        _POINT_MEMO.clear()
+        clear_pyiri_memo()
     table = _POINT_MEMO.setdefault(context, {})
     new = [i for i, p in enumerate(points) if p not in table]
     if new:
@@ -178,6 +193,146 @@ def _memoise_coefficients(ml) -> None:
     ml.set_global_functions = set_global_functions
 
 
+def _noon_point_f1(ml) -> None:
+    """Make PyIRI's F1 layer (main engine) a function of the node alone, not of the other points of the call.
+
+    ``main_library.Probability_F1`` normalises its F1 step function −10 + 30 cos χ (capped at 10)
+    by its maximum over *every* UT and point of the call (``multiplier_F1 / np.max(...)``). On
+    PyIRI's global grid that maximum is the cap, 10; on a call whose points all have χ > 48°
+    (a few night-side or high-latitude nodes) it is smaller, and foF1 — hence n_e, through the
+    F1 Epstein layer, at every altitude — changed by up to 45 % at 200 km (and ~1e-9 at 300 km)
+    with the call's other nodes. The wrapper adds to each call one point on the equator at
+    local noon of the call's first UT (χ ≤ 28° on day 15 of any month, so the cap is reached)
+    and drops it from the result: every node then has PyIRI's global-grid value, whichever call
+    builds it (``tests/test_grid_store.py``).
+    """
+    if getattr(ml.Probability_F1, "edtsim_patched", False):
+        return
+    original = ml.Probability_F1
+
+    def probability_f1(year, mth, utime, alon, alat, mag_dip_lat, aIG, foE):
+        noon = (180.0 - 15.0 * float(np.ravel(utime)[0])) % 360.0
+        a_p, a_fo_f1 = original(
+            year, mth, utime, np.append(alon, noon), np.append(alat, 0.0), np.append(mag_dip_lat, 0.0), aIG,
+            np.concatenate([foE, foE[:, -1:]], axis=1),
+        )  # fmt: skip
+        return a_p[:, :-1], a_fo_f1[:, :-1]
+
+    probability_f1.edtsim_patched = True
+    ml.Probability_F1 = probability_f1
+
+
+def _unit_peak_f1(sh) -> None:
+    """The same for the ``sh`` engine: ``sh_library.derive_dependent_F1_parameters`` normalises the
+    F1 thickness by the largest F1 probability P of the call (max over every UT and point of
+    P − 0.1). The wrapper adds one column with P = 1 (the subsolar point's value, the maximum on
+    the globe) and drops it from the result, so the normalisation is 0.9 in every call.
+    """
+    if getattr(sh.derive_dependent_F1_parameters, "edtsim_patched", False):
+        return
+    original = sh.derive_dependent_F1_parameters
+
+    def derive_dependent_f1_parameters(P, *fields, **options):
+        extended = [np.concatenate([a, a[..., -1:]], axis=-1) for a in (np.asarray(P, dtype=float), *fields)]
+        extended[0][..., -1] = 1.0
+        return tuple(np.asarray(a)[..., :-1] for a in original(*extended, **options))
+
+    derive_dependent_f1_parameters.edtsim_patched = True
+    sh.derive_dependent_F1_parameters = derive_dependent_f1_parameters
+
+
+def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b in float64 with every sum taken term by term in index order, a₀b₀ + a₁b₁ + …
+
+    The order numpy's matmul uses on object arrays (PyIRI's CCIR and M3000 maps are object
+    arrays), so the result is bit-identical to it — in ≈ 1/10 of its time — and, unlike a BLAS
+    product (PyIRI's URSI maps are float64: ≤ 4e-14 relative with the matrices' shapes), each
+    element depends only on its own row and column.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = a[:, :1] * b[:1, :]
+    term = np.empty_like(out)
+    for k in range(1, a.shape[1]):
+        np.multiply(a[:, k : k + 1], b[k : k + 1, :], out=term)
+        out += term
+    return out
+
+
+def _sequential_gamma(ml) -> None:
+    """Replace ``main_library.gamma`` (the products D F G of the diurnal functions, the coefficient
+    maps and the geographic functions) by the same products through :func:`sequential_matmul`:
+    bit-identical for the CCIR and M3000 maps, call-shape independent for the URSI and Es maps."""
+    if getattr(ml.gamma, "edtsim_patched", False):
+        return
+
+    def product(d: np.ndarray, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """(D F[:, :, s]) G for both solar levels s at once (rows stacked: the same sums, half the calls)."""
+        nj, nk, n_sol = f.shape
+        n_ut = np.shape(d)[0]
+        df = sequential_matmul(d, np.asarray(f, dtype=float).reshape(nj, nk * n_sol)).reshape(n_ut, nk, n_sol)
+        dfg = sequential_matmul(df.transpose(2, 0, 1).reshape(n_sol * n_ut, nk), g)
+        return dfg.reshape(n_sol, n_ut, -1).transpose(1, 2, 0)
+
+    def gamma(D_f0f2, D_M3000, D_Es_median, G_fof2, G_M3000, G_Es_median, F_fof2_coeff, F_M3000_coeff, F_Es_median):
+        return (
+            product(D_f0f2, F_fof2_coeff, G_fof2),
+            product(D_M3000, F_M3000_coeff, G_M3000),
+            product(D_Es_median, F_Es_median, G_Es_median),
+        )
+
+    gamma.edtsim_patched = True
+    ml.gamma = gamma
+
+
+class _LoadedOnFirstUse(types.ModuleType):
+    """A module registered in ``sys.modules`` whose code runs at the first access to one of its names."""
+
+    def __getattr__(self, name: str) -> object:
+        spec = self.__spec__
+        real = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = real
+        spec.loader.exec_module(real)
+        self.__dict__.update(real.__dict__)
+        return getattr(real, name)
+
+
+def _defer_pyiri_plotting() -> None:
+    """Let ``import PyIRI`` skip its plotting module until one of its names is used.
+
+    ``PyIRI/__init__`` imports ``PyIRI.plotting``, which imports matplotlib.pyplot: ≈ 0.28 s of
+    CPU of the ≈ 0.32 s PyIRI takes to import after numpy and scipy, in every process that builds
+    grid nodes, for plots no edtsim model draws. A :class:`_LoadedOnFirstUse` placeholder with the
+    module's spec stands in ``sys.modules`` before PyIRI is imported; ``PyIRI.plotting.…`` still
+    works (it loads the module then). Nothing else of PyIRI changes.
+    """
+    name = "PyIRI.plotting"
+    if "PyIRI" in sys.modules or name in sys.modules:
+        return
+    package = importlib.util.find_spec("PyIRI")  # a top-level spec: PyIRI itself does not run
+    if package is None or not package.submodule_search_locations:
+        return
+    path = os.path.join(list(package.submodule_search_locations)[0], "plotting.py")
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        return
+    module = _LoadedOnFirstUse(name)
+    module.__spec__, module.__file__, module.__loader__ = spec, path, spec.loader
+    sys.modules[name] = module
+
+
+def pyiri_main_library():  # noqa: ANN201 - a module
+    """``PyIRI.main_library``, imported without its plotting module and with edtsim's wrappers applied
+    (:func:`_memoise_coefficients`, :func:`_noon_point_f1`, :func:`_sequential_gamma`)."""
+    _defer_pyiri_plotting()
+    import PyIRI.main_library as ml
+
+    _memoise_coefficients(ml)
+    _noon_point_f1(ml)
+    _sequential_gamma(ml)
+    return ml
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -202,17 +357,25 @@ def pyiri_profiles(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=RuntimeWarning)
         if library == "main":
-            import PyIRI
-            import PyIRI.main_library as ml
-
-            _memoise_coefficients(ml)
+            ml = pyiri_main_library()
             ccir_or_ursi = {"ccir": 0, "ursi": 1}[fof2_coefficients]
             out = ml.IRI_density_1day(
-                date.year, date.month, date.day, ut_hours, lon_deg, lat_deg, alt_km, f107, PyIRI.coeff_dir, ccir_or_ursi
+                date.year,
+                date.month,
+                date.day,
+                ut_hours,
+                lon_deg,
+                lat_deg,
+                alt_km,
+                f107,
+                ml.PyIRI.coeff_dir,
+                ccir_or_ursi,
             )
         elif library == "sh":
+            _defer_pyiri_plotting()
             import PyIRI.sh_library as sh
 
+            _unit_peak_f1(sh)
             out = sh.IRI_density_1day(
                 date.year,
                 date.month,
@@ -276,12 +439,16 @@ class PyIRIIonosphere:
             alt_margin,
             PYIRI_ALTITUDE_LIMITS,
             log=True,
-            cache_key=("pyiri", self.f107, library, fof2_coefficients, N_E_FLOOR) if share_grids else None,
+            cache_key=("pyiri", self.f107, library, fof2_coefficients, N_E_FLOOR, PYIRI_NODE_VERSION)
+            if share_grids
+            else None,
             call_overhead=PYIRI_CALL_OVERHEAD,
         )
 
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
         """n_e (m^-3) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt)."""
+        if self.library == "main":
+            self._prefetch_point_memo(day, ut, alt)
         edp = pyiri_profiles(
             date_of_day(day),
             ut / 3600.0,
@@ -293,6 +460,34 @@ class PyIRIIonosphere:
             self.fof2_coefficients,
         )
         return np.maximum(edp.transpose(0, 2, 1), N_E_FLOOR)
+
+    def _prefetch_point_memo(self, day: int, ut: np.ndarray, alt: np.ndarray) -> None:
+        """Fill PyIRI's per-point memos (:func:`_memoise_coefficients`) for every lattice point of the
+        band at once, the first time a day of a new pair of months is built over this band.
+
+        Their cost is mostly per call (≈ 25 ms for the magnetic inclination, which re-reads the
+        IGRF file, and the geographic functions of three maps and two months), paid by every
+        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. One call of
+        PyIRI over the whole band (one UT, one altitude, result discarded) pays it once. The memo
+        is keyed by the exact inputs, so this changes which call computes a value, never the value.
+        """
+        date = date_of_day(day)
+        before, after, _, _ = pyiri_main_library().day_of_the_month_corr(date.year, date.month, date.day)
+        lon, lat = self.grid.band_points()
+        key = (before.year, before.month, after.year, after.month, lon.size, float(lat[0]), float(lat[-1]))
+        if key in _PREFETCHED:
+            return
+        pyiri_profiles(
+            date,
+            ut[:1] / 3600.0,
+            np.degrees(lon),
+            np.degrees(lat),
+            alt[:1] / 1e3,
+            self.f107,
+            "main",
+            self.fof2_coefficients,
+        )
+        _PREFETCHED.add(key)
 
     def electron_density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:
         """n_e (m^-3) at Unix time, east longitude and geographic latitude (rad), height (m)."""
