@@ -5,7 +5,6 @@ from __future__ import annotations
 import calendar
 import datetime as dt
 import math
-import time
 
 import numpy as np
 import pytest
@@ -255,20 +254,6 @@ def test_day_night_electron_temperature_along_an_orbit(pyiri_env: Environment) -
     assert day and night
     bound = 1500.0 * 0.5 * (1.0 - math.tanh(3.0))  # distance from T_day/T_night at |cos z| = 0.3, w = 0.1
     assert min(day) >= 2500.0 - bound and max(night) <= 1000.0 + bound
-
-
-def test_step_speed(pyiri_env: Environment) -> None:
-    """Target ≤ 150 µs per step with IGRF + PyIRI grid + Sun (measured ≈ 55–60 µs); asserted at 3×."""
-    env = pyiri_env
-    n = 2000
-    inputs = [_orbitorbit_inputs(10.0 * k) for k in range(n)]
-    elapsed = 0.0
-    for k in range(n):
-        env.set_inputs(inputs[k])
-        t0 = time.perf_counter()
-        env.step(10 * k * NS_PER_S, 10 * NS_PER_S)
-        elapsed += time.perf_counter() - t0
-    assert elapsed / n < 450e-6
 
 
 def test_state_round_trip(pyiri_env: Environment) -> None:

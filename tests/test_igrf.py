@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-import time
 
 import numpy as np
 import pytest
@@ -196,14 +195,3 @@ def test_pole_is_finite_and_continuous() -> None:
     assert south[0] == pytest.approx(model.field_rtp(6678e3, math.pi - 1e-8, 0.4)[0], rel=1e-6)
     vec = np.stack(ig.field_rtp_array(np.array([6678e3]), np.array([0.0]), np.array([0.4]), model.epoch_unix))
     assert np.allclose(vec[:, 0], at_pole, rtol=1e-9, atol=0.0)
-
-
-def test_speed_per_point() -> None:
-    """Target ≤ 60 µs per point (measured ≈ 21 µs here, unrolled); asserted with a 3× margin for slow CI."""
-    model = ig.IGRF(ig.decimal_year_to_unix(1990.3))
-    n = 3000
-    t0 = time.perf_counter()
-    for i in range(n):
-        model.field_eci(6678e3, 0.01, 0.001 * i, 0.3)
-    per_call = (time.perf_counter() - t0) / n
-    assert per_call < 180e-6

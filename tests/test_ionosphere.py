@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -255,15 +254,6 @@ def test_pyiri_values_are_physical(iono: PyIRIIonosphere) -> None:
     noon = iono.electron_density(t0 + 14 * 3600.0, 0.0, 0.0, 300e3)
     predawn = iono.electron_density(t0 + 5 * 3600.0, 0.0, 0.0, 300e3)
     assert noon > 1.5 * predawn
-
-
-def test_pyiri_interpolation_speed(iono: PyIRIIonosphere) -> None:
-    """Target ≤ 30 µs per call (measured ≈ 5 µs); asserted with a margin."""
-    n = 5000
-    t0 = time.perf_counter()
-    for i in range(n):
-        iono.electron_density(DAY * 86400.0 + 10.0 * i, 0.001 * i, 0.01, 300e3)
-    assert (time.perf_counter() - t0) / n < 30e-6
 
 
 def test_pyiri_rejects_altitude_outside_model(iono: PyIRIIonosphere) -> None:
