@@ -37,10 +37,9 @@ from __future__ import annotations
 
 import math
 
-from components.constants import DEFAULT_EPOCH_UNIX, J2, J3, J4, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
+from components.constants import DEFAULT_EPOCH_UNIX, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
 from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, choice, inp, out, par
 from components.environment import Environment
-from components.models import compiled
 from components.models import equinoctial as eq
 from components.models.forces import AerodynamicDrag, ConstantForce, ForceModel, ZonalGravity
 from components.models.gravity import ZONAL_DEGREES, zonal_radial_margin
@@ -583,46 +582,17 @@ class Orbit(Component):
         self._active_forces()  # latch the inputs for the drag output
         self._set_outputs(t_ns)
 
-    def _kernel_forces(self, forces) -> tuple | None:  # noqa: ANN001 - the tuple of _active_forces
-        """``forces`` as the parameters of :func:`components.models.compiled.orbit_rk4`, or None
-        (numba off, or a force model the kernel does not have: the pure path)."""
-        if not compiled.ENABLED:
-            return None
-        gravity = self.gravity
-        drag = self.drag
-        em = self.em
-        degree, mu_g, r_e, drag_k, force, mass = 0, 0.0, 0.0, 0.0, (0.0, 0.0, 0.0), 0.0
-        for model in forces:
-            if model is gravity:
-                degree, mu_g, r_e = gravity.degree, gravity.mu, gravity.r_e
-            elif model is drag:
-                drag_k = -drag._k
-            elif model is em:
-                force, mass = (float(em.force[0]), float(em.force[1]), float(em.force[2])), em.mass
-            else:
-                return None
-        return (self.mu, int(degree), mu_g, r_e, J2, J3, J4, drag_k, float(drag.density), drag.omega, *force, mass)
-
     def _step(self, t_ns: int, dt_ns: int) -> None:
-        forces = self._active_forces()
-        kernel_forces = self._kernel_forces(forces)
+        rates = self._rates_function(self._active_forces())
         n = self.params["substeps"]
         t = t_ns / NS_PER_S
         h = dt_ns / NS_PER_S / n
         y = self._elements
         key, known = self._known
-        y_end = None
-        if kernel_forces is not None:
-            first = known[0] if key is y else (0.0, 0.0, 0.0)
-            *y_end, ok = compiled.orbit_rk4(h, n, *y, first, kernel_forces)
-            if not ok:  # a Kepler solve did not converge: the pure path raises its error
-                y_end = None
-        if y_end is None:
-            rates = self._rates_function(forces)
-            y_end = self._rk4(rates, t, h, y, known if key is y else None)
-            for k in range(1, n):
-                y_end = self._rk4(rates, t + k * h, h, y_end)
-        a, P1, P2, Q1, Q2, l = y_end
+        y = self._rk4(rates, t, h, y, known if key is y else None)
+        for k in range(1, n):
+            y = self._rk4(rates, t + k * h, h, y)
+        a, P1, P2, Q1, Q2, l = y
         t_end = t_ns + dt_ns
         finite = math.isfinite
         if not (a > 0.0 and P1 * P1 + P2 * P2 < 1.0) or not (

@@ -339,28 +339,10 @@ class ContactorAnode:
             self._drop_function = self._make_drop_function()
         return self._drop_function
 
-    def drop_factors(self) -> tuple[bool, float, float, float, float, float, float, float, float]:
-        """The current-independent factors of :meth:`drop`: (uses eq. 24, D, then for eq. 59a
-        2β52, 1.5ᾱ, 0.75π β52 α, e^(−ᾱ), 2π J_e∞, J_e∞, 4e), grouped as Python evaluates the
-        products of :func:`_eq59a` (left to right); the eq. 59a factors are 0 for eq. 24."""
-        if self.uses_eq24:
-            return True, self.denominator, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-        return (
-            False,
-            self.denominator,
-            2.0 * self.beta52,
-            1.5 * self.alpha_bar,
-            0.75 * math.pi * self.beta52 * self.alpha,
-            self.exp_neg_alpha_bar,
-            2.0 * math.pi * self.j_e_sat,
-            self.j_e_sat,
-            4.0 * E_CHARGE,
-        )
-
     def _make_drop_function(self) -> Callable[[float], float]:
         i0 = self.ion_current
-        eq24, den, k1_factor, phi_factor, k2_factor, e_alpha, psi_den, j, u_den = self.drop_factors()
-        if eq24:
+        if self.uses_eq24:
+            den = self.denominator
 
             def drop24(current: float) -> float:
                 if current <= i0:
@@ -371,6 +353,14 @@ class ContactorAnode:
                 return u4 * u4
 
             return drop24
+        # the factors of _eq59a, grouped as Python evaluates its products (left to right)
+        k1_factor = 2.0 * self.beta52
+        phi_factor = 1.5 * self.alpha_bar
+        k2_factor = 0.75 * math.pi * self.beta52 * self.alpha
+        e_alpha = self.exp_neg_alpha_bar
+        psi_den = 2.0 * math.pi * self.j_e_sat
+        j = self.j_e_sat
+        u_den = 4.0 * E_CHARGE
         sqrt = math.sqrt
         log = math.log
 

@@ -41,7 +41,7 @@ from typing import TypeVar
 from scipy.optimize import brentq
 
 from components.constants import OMEGA_EARTH_SIDEREAL
-from components.models import bare, compiled
+from components.models import bare
 from components.models.cathode import CathodeModel, IdealCathode
 from components.models.contactor import ContactorAnode
 
@@ -273,9 +273,9 @@ def circuit_functions(
     """
     anode_drop = anode.drop_function()
     v = induced_voltage
-    terms = cathode_terms(cathode)
-    if terms is not None:
-        ref, te = terms
+    if isinstance(cathode, (CathodeModel, IdealCathode)):
+        ref = cathode.reference_current if isinstance(cathode, CathodeModel) else math.inf
+        te = cathode.electron_temperature if isinstance(cathode, CathodeModel) else 0.0
         log = math.log
 
         def loss(current: float) -> float:
@@ -293,16 +293,6 @@ def circuit_functions(
         return anode_drop(current) + cathode_drop(current) + current * r_total
 
     return loss_any, lambda current: current * (v - loss_any(current))
-
-
-def cathode_terms(cathode) -> tuple[float, float] | None:  # noqa: ANN001 - any cathode object
-    """(α, kT_e/e) of eqs 82–83 (ΔV_C = 0 for I ≤ α, else kT_e/e ln(I/α)) for the two cathode
-    models (ideal: α = ∞), None for another cathode object."""
-    if isinstance(cathode, CathodeModel):
-        return cathode.reference_current, cathode.electron_temperature
-    if isinstance(cathode, IdealCathode):
-        return math.inf, 0.0
-    return None
 
 
 class ContactorCircuit:
@@ -334,7 +324,6 @@ class ContactorCircuit:
         "_r_total",
         "loss_function",
         "power_function",
-        "kernel_args",
     )
 
     def __init__(
@@ -355,14 +344,6 @@ class ContactorCircuit:
         self._r_total = self.resistance + self.impedance
         #: :meth:`loss_voltage` and :meth:`load_power` as closures (the solvers' inner loop)
         self.loss_function, self.power_function = circuit_functions(anode, cathode, self._r_total, self.induced_voltage)
-        #: P(I)'s parameters for :func:`components.models.compiled.contactor_max_power` (None: the
-        #: pure path, numba off or a cathode object of another kind)
-        terms = cathode_terms(cathode) if compiled.ENABLED else None
-        self.kernel_args = (
-            None
-            if terms is None
-            else (self.induced_voltage, self._r_total, *terms, anode.ion_current, *anode.drop_factors())
-        )
 
     @property
     def ion_current(self) -> float:
@@ -537,11 +518,7 @@ def generator_max_power(circuit: ContactorCircuit) -> OperatingPoint:
         )
     hi = circuit.upper_current(v_ind)
     power = circuit.power_function
-    xtol = 1e-9 * max(1.0, i0)
-    if circuit.kernel_args is None:
-        i_opt, p_opt, ok = maximize_scalar(power, i0, hi, xtol=xtol)
-    else:
-        i_opt, p_opt, ok = compiled.contactor_max_power(i0, hi, xtol, 1e-10, 200, *circuit.kernel_args)
+    i_opt, p_opt, ok = maximize_scalar(power, i0, hi, xtol=1e-9 * max(1.0, i0))
     p0 = power(i0)
     if p0 >= p_opt:
         i_opt, p_opt = i0, p0
