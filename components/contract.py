@@ -33,9 +33,10 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from operator import itemgetter
 from typing import Any, ClassVar
 
 NS_PER_S = 1_000_000_000
@@ -244,6 +245,30 @@ def _check_value(sig: Signal, value: Any) -> tuple[Any, str | None]:
     return value, None
 
 
+def _signal_table(cls: type[Declared], causality: Causality | None) -> dict[str, Signal]:
+    """``name → signal`` of ``cls`` (one causality or all), built once per class and ``SIGNALS``
+    tuple; shared, never handed out (:meth:`Declared.signals` returns a copy)."""
+    cache = cls.__dict__.get("_signal_tables")
+    if cache is None or cache[0] is not cls.SIGNALS:
+        cache = (cls.SIGNALS, {})
+        type.__setattr__(cls, "_signal_tables", cache)
+    table = cache[1].get(causality)
+    if table is None:
+        table = cache[1][causality] = {s.name: s for s in cls.SIGNALS if causality is None or s.causality is causality}
+    return table
+
+
+def tuple_getter(names: Sequence[str]) -> Callable[[Mapping[str, Any]], tuple]:
+    """``mapping → tuple of mapping[name] for name in names`` (a tuple also for one name or none)."""
+    names = tuple(names)
+    if len(names) > 1:
+        return itemgetter(*names)
+    if names:
+        (only,) = names
+        return lambda mapping: (mapping[only],)
+    return lambda mapping: ()
+
+
 class Declared:
     """What a co-simulation unit declares of itself: its name and its signals.
 
@@ -257,7 +282,7 @@ class Declared:
 
     @classmethod
     def signals(cls, causality: Causality | None = None) -> dict[str, Signal]:
-        return {s.name: s for s in cls.SIGNALS if causality is None or s.causality is causality}
+        return dict(_signal_table(cls, causality))
 
     @classmethod
     def parameters(cls) -> dict[str, Signal]:
@@ -347,8 +372,13 @@ class Component(Declared):
     # --- the contract -----------------------------------------------------------------
 
     def set_inputs(self, values: Mapping[str, Any]) -> None:
-        """Set some or all inputs. Unknown names and non-finite values are errors."""
-        declared = self.input_signals()
+        """Set some or all inputs. Unknown names and non-finite values are errors.
+
+        The boundary of the component (scenario values, FMU and ROS 2 adapters, users): every
+        value is checked against its declaration.  The in-process master, whose values are other
+        components' outputs already found finite after their step, uses :meth:`input_setter`.
+        """
+        declared = _signal_table(type(self), Causality.INPUT)
         problems = []
         for key, value in values.items():
             sig = declared.get(key)
@@ -363,8 +393,49 @@ class Component(Declared):
         if problems:
             raise StepError(self.name, self.time_ns, "bad input: " + "; ".join(map(str, problems)))
 
+    def input_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        """A setter of the inputs ``names`` from a sequence of values in that order (in-process master).
+
+        The values are trusted to have their declared type and to be finite: they are outputs of
+        other components, which :meth:`step` found finite (:meth:`_guard`).  Only the inputs that
+        declare a range or choices are checked at every call, with :meth:`set_inputs`' error.
+        Unknown names are refused here, once.
+        """
+        declared = _signal_table(type(self), Causality.INPUT)
+        names = tuple(names)
+        unknown = [FieldProblem(n, None, f"not an input of {self.name}") for n in names if n not in declared]
+        if unknown:
+            raise StepError(self.name, self.time_ns, "bad input: " + "; ".join(map(str, unknown)))
+        sigs = [declared[n] for n in names]
+        bounds = tuple(
+            (i, -math.inf if s.min is None else s.min, math.inf if s.max is None else s.max)
+            for i, s in enumerate(sigs)
+            if s.min is not None or s.max is not None
+        )
+        choices = tuple((i, s.choices) for i, s in enumerate(sigs) if s.choices is not None)
+        checked = tuple(sorted({i for i, _, _ in bounds} | {i for i, _ in choices}))
+
+        def refuse(values: Sequence[Any]) -> None:
+            self.set_inputs({names[i]: values[i] for i in checked})  # raises, naming each bad value
+
+        def set_values(values: Sequence[Any]) -> None:
+            for i, lo, hi in bounds:
+                if not lo <= values[i] <= hi:
+                    refuse(values)
+            for i, allowed in choices:
+                if values[i] not in allowed:
+                    refuse(values)
+            self.inputs.update(zip(names, values))
+
+        return set_values
+
     def get_outputs(self) -> dict[str, Any]:
         return dict(self.outputs)
+
+    def output_getter(self) -> Callable[[], tuple]:
+        """``() → every declared output, in declared order, as a tuple`` (no copy of the dict)."""
+        get = tuple_getter(_signal_table(type(self), Causality.OUTPUT))
+        return lambda: get(self.outputs)
 
     def initialize(self, t0_ns: int) -> None:
         """Compute the outputs at the start time from the inputs set so far."""
@@ -394,9 +465,10 @@ class Component(Declared):
             raise
         except (ArithmeticError, ValueError, FloatingPointError, RuntimeError) as exc:
             raise StepError(self.name, args[0], f"{type(exc).__name__}: {exc}") from exc
-        bad = [k for k, v in self.outputs.items() if _non_finite(v)]
-        if bad:
-            raise StepError(self.name, args[0], f"non-finite outputs: {', '.join(bad)}")
+        if not _finite_check(type(self))(self.outputs):  # one sum per step; names the signals only when it fires
+            bad = [k for k, v in self.outputs.items() if _non_finite(v)]
+            if bad:
+                raise StepError(self.name, args[0], f"non-finite outputs: {', '.join(bad)}")
 
     def get_state(self) -> dict[str, Any]:
         """Snapshot of everything needed to resume: inputs, outputs, time and hidden state."""
@@ -419,6 +491,33 @@ class Component(Declared):
 
     def terminate(self) -> None:
         """Release resources (nothing to release for the pure-Python components)."""
+
+
+def _finite_check(cls: type[Component]) -> Callable[[Mapping[str, Any]], bool]:
+    """``outputs → True`` when every declared output of ``cls`` is surely finite (built once per class).
+
+    One sum over every scalar and every vector component: a sum of floats is finite iff every
+    term is, except when huge finite terms overflow, or a value is not a number, not declared or
+    of the wrong shape; then it answers False and the caller checks each output exactly
+    (:func:`_non_finite`).
+    """
+    _signal_table(cls, None)
+    tables = cls.__dict__["_signal_tables"][1]
+    check = tables.get("finite")
+    if check is None:
+        outs = _signal_table(cls, Causality.OUTPUT).values()
+        scalars = tuple_getter([s.name for s in outs if not s.is_vector])
+        vectors = tuple_getter([s.name for s in outs if s.is_vector])
+        isfinite = math.isfinite
+
+        def check(outputs: Mapping[str, Any]) -> bool:
+            try:
+                return isfinite(sum(scalars(outputs)) + sum(map(sum, vectors(outputs))))
+            except (TypeError, ValueError, OverflowError, KeyError):
+                return False
+
+        tables["finite"] = check
+    return check
 
 
 def _non_finite(v: Any) -> bool:

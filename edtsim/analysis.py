@@ -28,6 +28,7 @@ import math
 from array import array
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -78,6 +79,23 @@ _ALL = frozenset({"generator", "thruster", "mixed", "idle"})
 _OPERATING = frozenset({"generator", "thruster", "mixed"})
 _GEN_LIKE = frozenset({"generator", "mixed"})
 _THR_LIKE = frozenset({"thruster", "mixed"})
+
+#: the signals a sample is read for, in the order :meth:`SummaryAccumulator._add` unpacks them
+_READ = (
+    "controller.mode", "environment.in_eclipse",
+    "tether.load_power", "tether.current", "tether.efficiency", "tether.thrust", "tether.supply_power",
+    "orbit.speed", "orbit.along_track_force", "tether.force_along_track", "tether.induced_voltage",
+    "environment.b_magnitude", "environment.n_e", "tether.ion_current", "orbit.orbital_period",
+    "orbit.semimajor_axis", "power.state_of_charge", "orbit.eccentricity", "orbit.inclination", "orbit.raan",
+    "orbit.arg_perigee", "power.energy_unserved", "power.energy_spilled", "power.external_energy",
+)  # fmt: skip
+#: the time-weighted statistics of a sample, in the order :meth:`SummaryAccumulator._add` lists their values
+_STATS = (
+    "current", "current_abs", "vind", "bmag", "n_e", "ion", "at_all", "em_at", "period", "a", "speed", "soc",
+    "thrust_all", "supply_all", "gen_time", "thr_time", "thrusting_time", "load_gen", "eff_gen", "at_night",
+    "thrust_thr", "supply_thr", "at_day", "thrust_thrusting", "supply_thrusting", "eff_thrusting",
+    "eff_thrusting_mech", "eff_all_op",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -317,9 +335,11 @@ class SummaryAccumulator:
         otherwise, naming the field and the signal).
 
     Call :meth:`add` once per recorded step (t0 included) with the outputs keyed
-    ``"component.signal"``.  ``None`` in the summary means "does not apply" (the category,
-    the anode, a run too short), as listed in ``docs/analysis.md``.  Memory:
-    three per-step arrays (time, load power, phase) for eq. 137, everything else streamed.
+    ``"component.signal"``, or :meth:`add_row` with the values in the order of ``signals`` (the
+    orchestrator's rows: the signals read are picked by position, no dict per sample).
+    ``None`` in the summary means "does not apply" (the category, the anode, a run too short),
+    as listed in ``docs/analysis.md``.  Memory: three per-step arrays (time, load power, phase)
+    for eq. 137, everything else streamed.
     """
 
     def __init__(
@@ -340,6 +360,7 @@ class SummaryAccumulator:
         if self.strategy not in STRATEGY_CATEGORY:
             raise AnalysisError(f"controller.strategy = {self.strategy!r}: must be one of {list(STRATEGY_CATEGORY)}")
         self.category = STRATEGY_CATEGORY[self.strategy]
+        signals = tuple(signals)
         missing = missing_signals(self.category, signals, self.params.get("analysis", {}))
         if missing:
             raise AnalysisError(
@@ -367,6 +388,10 @@ class SummaryAccumulator:
             "soc gen_time thr_time thrusting_time eff_thrusting_mech bmag n_e"
         ).split()
         self._s = {n: _Stat() for n in names}
+        self._st = tuple(self._s[n] for n in _STATS)
+        index = {key: i for i, key in enumerate(signals)}
+        pick = itemgetter(*(index.get(key, -1) for key in _READ))  # -1: the None appended to the row
+        self._pick = pick if all(key in index for key in _READ) else (lambda row: pick((*row, None)))
         self._fit_a = _LinearFit()
         self._ecc = _Stat()
         self._inc = _Unwrap()
@@ -374,12 +399,11 @@ class SummaryAccumulator:
         self._aop = _Unwrap()
         self._fit_aop = _LinearFit()
         self._last: dict[str, Any] = {}
-        self._has: set[str] = set()
+        self._has_load_power = False  # tether.load_power was recorded (a number) at some sample
 
     # ----------------------------------------------------------------------------------
 
-    def _phase_of(self, outputs: Mapping[str, Any]) -> int:
-        mode = outputs.get("controller.mode")
+    def _phase_of(self, mode: Any, in_eclipse: Any) -> int:
         if mode is not None:
             m = int(mode)
             if m in GENERATOR_MODES:
@@ -394,114 +418,111 @@ class SummaryAccumulator:
         if self.category == "thruster":
             return _PHASE_THR
         if self.category == "mixed":
-            return _PHASE_GEN if outputs.get("environment.in_eclipse") else _PHASE_THR
+            return _PHASE_GEN if in_eclipse else _PHASE_THR
         return _PHASE_IDLE
 
     def add(self, t_s: float, outputs: Mapping[str, Any]) -> None:
         """Add the outputs recorded at time ``t_s`` (s); times must increase strictly."""
+        self._add(t_s, [outputs.get(key) for key in _READ])
+
+    def add_row(self, t_s: float, row: tuple) -> None:
+        """:meth:`add` for the values of one sample in the order of the constructor's ``signals``."""
+        self._add(t_s, self._pick(row))
+
+    def _add(self, t_s: float, raw: list[Any]) -> None:
+        """:meth:`add` of the values of :data:`_READ`, in that order (None: not recorded)."""
         t = float(t_s)
         if not math.isfinite(t):
             raise AnalysisError(f"t_s = {t_s!r}: must be finite")
         if self._t_prev is not None and not t > self._t_prev:
             raise AnalysisError(f"t_s = {t}: must be > the previous sample's time {self._t_prev} s")
-        phase = self._phase_of(outputs)
-        s = self._s
-        c: list[tuple[_Stat, float]] = []
-
-        def get(key: str) -> float | None:
-            v = outputs.get(key)
-            if v is None or isinstance(v, tuple):
-                return None
-            self._has.add(key)
-            return float(v)
-
-        def put(name: str, v: float | None) -> None:
-            if v is not None and math.isfinite(v):
-                c.append((s[name], v))
-
-        p = get("tether.load_power")
-        cur = get("tether.current")
-        eff = get("tether.efficiency")
-        thrust = get("tether.thrust")
-        supply = get("tether.supply_power")
-        speed = get("orbit.speed")
-        at = get("orbit.along_track_force")
-        em_at = get("tether.force_along_track")
+        phase = self._phase_of(raw[0], raw[1])
+        numbers = [None if v is None or isinstance(v, tuple) else float(v) for v in raw[2:]]
+        p, cur, eff, thrust, supply, speed, at, em_at, vind, bmag, n_e, ion = numbers[:12]
+        period, a, soc, e, inc, raan, aop, unserved, spilled, external = numbers[12:]
+        if p is not None:
+            self._has_load_power = True
+        st = self._st
         thrusting = phase == _PHASE_THR and thrust is not None and thrust > 0.0
         operating = cur is not None and cur != 0.0
-
-        put("current", cur)
-        put("current_abs", None if cur is None else abs(cur))
-        put("vind", get("tether.induced_voltage"))
-        put("bmag", get("environment.b_magnitude"))
-        put("n_e", get("environment.n_e"))
-        put("ion", get("tether.ion_current"))
-        put("at_all", at)
-        put("em_at", em_at)
-        put("period", get("orbit.orbital_period"))
-        put("a", get("orbit.semimajor_axis"))
-        put("speed", speed)
-        put("soc", get("power.state_of_charge"))
-        put("thrust_all", thrust)
-        put("supply_all", supply)
-        put("gen_time", 1.0 if phase == _PHASE_GEN else 0.0)
-        put("thr_time", 1.0 if phase == _PHASE_THR else 0.0)
-        put("thrusting_time", 1.0 if thrusting else 0.0)
-        if phase == _PHASE_GEN:
-            put("load_gen", p)
-            put("eff_gen", eff)
-            if at is not None and speed is not None:
-                put("at_night", at * speed)
-        if phase == _PHASE_THR:
-            put("thrust_thr", thrust)
-            put("supply_thr", supply)
-            if at is not None and speed is not None:
-                put("at_day", at * speed)
-        if thrusting:
-            put("thrust_thrusting", thrust)
-            put("supply_thrusting", supply)
-            put("eff_thrusting", eff)
-            if em_at is not None and speed is not None:
-                put("eff_thrusting_mech", em_at * speed)
-        if operating and (phase == _PHASE_GEN or thrusting):
-            put("eff_all_op", eff)
-
+        gen, thr = phase == _PHASE_GEN, phase == _PHASE_THR
+        # (statistic, value) of this sample, None where it does not apply (the order of _STATS)
+        c = [
+            cur,
+            None if cur is None else abs(cur),
+            vind,
+            bmag,
+            n_e,
+            ion,
+            at,
+            em_at,
+            period,
+            a,
+            speed,
+            soc,
+            thrust,
+            supply,
+            1.0 if gen else 0.0,
+            1.0 if thr else 0.0,
+            1.0 if thrusting else 0.0,
+            p if gen else None,
+            eff if gen else None,
+            at * speed if gen and at is not None and speed is not None else None,
+            thrust if thr else None,
+            supply if thr else None,
+            at * speed if thr and at is not None and speed is not None else None,
+            thrust if thrusting else None,
+            supply if thrusting else None,
+            eff if thrusting else None,
+            em_at * speed if thrusting and em_at is not None and speed is not None else None,
+            eff if operating and (gen or thrusting) else None,
+        ]
+        isfinite = math.isfinite
+        c = [(s, v) for s, v in zip(st, c) if v is not None and isfinite(v)]
         if self._prev is not None:
             h = 0.5 * (t - self._t_prev)
-            for st, v in self._prev:
-                st.wsum += h * v
-                st.w += h
-            for st, v in c:
-                st.wsum += h * v
-                st.w += h
-        for st, v in c:
-            st.observe(v)
+            for s, v in self._prev:
+                s.wsum += h * v
+                s.w += h
+            for s, v in c:
+                s.wsum += h * v
+                s.w += h
+        for s, v in c:
+            s.n += 1
+            s.total += v
+            if v < s.lo:
+                s.lo = v
+            if v > s.hi:
+                s.hi = v
+            if s.first is None:
+                s.first = v
+            s.last = v
         self._prev = c
         self._t_prev = t
 
-        a = get("orbit.semimajor_axis")
         if a is not None:
             self._fit_a.add(t, a)
-        e = get("orbit.eccentricity")
         if e is not None:
             self._ecc.observe(e)
-        for key, unwrap in (
-            ("orbit.inclination", self._inc),
-            ("orbit.raan", self._raan),
-            ("orbit.arg_perigee", self._aop),
-        ):
-            v = get(key)
-            if v is not None:
-                unwrap.add(v)
-        if self._aop.first is not None and get("orbit.arg_perigee") is not None:
+        if inc is not None:
+            self._inc.add(inc)
+        if raan is not None:
+            self._raan.add(raan)
+        if aop is not None:
+            self._aop.add(aop)
             self._fit_aop.add(t, self._aop.first + self._aop.change)
-        for key in ("power.energy_unserved", "power.energy_spilled", "power.external_energy", "power.state_of_charge"):
-            v = get(key)
-            if v is not None:
-                self._last[key] = v
+        last = self._last
+        if unserved is not None:
+            last["power.energy_unserved"] = unserved
+        if spilled is not None:
+            last["power.energy_spilled"] = spilled
+        if external is not None:
+            last["power.external_energy"] = external
+        if soc is not None:
+            last["power.state_of_charge"] = soc
 
         self._t.append(t)
-        self._p.append(p if p is not None and math.isfinite(p) else 0.0)
+        self._p.append(p if p is not None and isfinite(p) else 0.0)
         self._phase.append(phase)
 
     # ----------------------------------------------------------------------------------
@@ -577,7 +598,7 @@ class SummaryAccumulator:
         gen_mask = phase == _PHASE_GEN
         p_all = np.frombuffer(self._p, dtype=float) if n else np.zeros(0)
         p_d = e_ex = e_def = None
-        if gen_like and "tether.load_power" in self._has and gen_mask.any():
+        if gen_like and self._has_load_power and gen_mask.any():
             p_d, e_ex, e_def = leveled_power(p_all[gen_mask], w[gen_mask], self.eta_reg, self.battery_model, self.eta_b)
         capacity_j = e_def / orbits if (e_def is not None and orbits) else None
         battery_kg = capacity_j / self.battery_specific_energy if capacity_j is not None else None

@@ -28,7 +28,22 @@ Observers
     ``on_start(meta)``, ``on_step(k, t_ns, values)`` for every sample, ``t0`` included,
     with ``values`` = every output of every component keyed ``"component.signal"``, and
     ``on_end(status)``, called exactly once for every observer whose ``on_start`` ran —
-    also when the run fails or is interrupted, so that recordings are finalised.
+    also when the run fails or is interrupted, so that recordings are finalised.  An observer
+    that has ``on_row(k, t_ns, row)`` gets that instead of ``on_step`` (unless a subclass
+    overrides ``on_step``): ``row`` is the tuple of
+    the same values in the order of ``meta.output_keys`` (the recorder and the summary), so
+    that no dict is built for it; the dict is built once per sample only when some observer
+    lacks ``on_row``.
+
+Wiring
+    Prepared once per run (:meth:`Orchestrator._wiring`): every component's outputs are kept as a
+    tuple in declared order, every input is read from its producer's tuple by position, and a
+    component's inputs are handed over as one sequence in declared order.  A handle that
+    offers ``input_setter`` / ``output_getter`` (the in-process transport) takes the values as they
+    are, trusted: they are outputs of other components, which the contract found finite after
+    their step (an integer output feeding a real input is converted to float, as ``set_inputs``
+    does); any other handle gets ``set_inputs(dict)`` and returns ``get_outputs()``, checked at
+    its own boundary (FMU, ROS 2).
 
 Failures
     A :class:`~components.contract.StepError` or any other exception from a handle (or an
@@ -57,10 +72,12 @@ from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from itertools import chain
 from typing import TYPE_CHECKING, Any
 
-from components.contract import Component, StepError
+from components.contract import Component, Kind, StepError, tuple_getter
 from edtsim.runtypes import (
     COMPLETED,
     FAILED,
@@ -251,18 +268,33 @@ class Orchestrator:
             scenario=self.scenario,
         )
 
-    # --- helpers ----------------------------------------------------------------------
+    # --- wiring (prepared once per run) ------------------------------------------------------
 
-    def _inputs(self, name: str, latest: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
-        return {inp: latest[src][out] for inp, src, out in self._routes[name]}
-
-    def _values(self, latest: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
-        values: dict[str, Any] = {}
+    def _wiring(self) -> list[_Wire]:
+        """One :class:`_Wire` per component, in :attr:`order` (see the module docstring)."""
+        position = {name: i for i, name in enumerate(self.order)}
+        slot = {name: {s: j for j, (s, _) in enumerate(self._out_keys[name])} for name in self.order}
+        wires = []
         for name in self.order:
-            outs = latest[name]
-            for sig, key in self._out_keys[name]:
-                values[key] = outs[sig]
-        return values
+            h = self.handles[name]
+            routes = self._routes[name]
+            names = tuple(inp for inp, _, _ in routes)
+            out_names = tuple(s for s, _ in self._out_keys[name])
+            fast = callable(getattr(h, "input_setter", None)) and callable(getattr(h, "output_getter", None))
+            setter = None
+            if routes:
+                setter = h.input_setter(names) if fast else _dict_setter(h.set_inputs, names)
+            pairs = tuple((position[src], slot[src][out]) for _, src, out in routes)
+            ins = self.classes[name].input_signals()
+            to_float = tuple(
+                p
+                for p, (inp, src, out) in enumerate(routes)
+                if fast and ins[inp].kind is Kind.REAL and self.classes[src].output_signals()[out].kind is Kind.INTEGER
+            )
+            read = h.output_getter() if fast else _dict_reader(h.get_outputs, tuple_getter(out_names))
+            flags = tuple((f, out_names.index(f)) for f in self._end_flags.get(name, ()))
+            wires.append(_Wire(name, h, out_names, setter, pairs, to_float, read, flags))
+        return wires
 
     # --- the run ----------------------------------------------------------------------
 
@@ -283,10 +315,7 @@ class Orchestrator:
         t_now = self.t0_ns
         k_now = 0
         perf = time.perf_counter
-        handles = self.handles
-        order = self.order
-        routes = self._routes
-        ends = self._end_flags
+        spent = [0.0] * len(self.order)  # per component, in order (added to timings at the end)
         event: str | None = None
         forced = False
         guard = contextlib.ExitStack()
@@ -301,78 +330,87 @@ class Orchestrator:
                     started.append((obs, oname))
 
                 # ---- initialisation at t0 in dependency order ----
-                latest: dict[str, dict[str, Any]] = {
-                    name: {s: sig.start for s, sig in cls.output_signals().items()}
-                    for name, cls in self.classes.items()
-                }
-                for name in order:
-                    current = name
+                wires = self._wiring()
+                latest: list[tuple] = [
+                    tuple(sig.start for sig in self.classes[w.name].output_signals().values()) for w in wires
+                ]
+                for i, w in enumerate(wires):
+                    current = w.name
                     t = perf()
-                    h = handles[name]
-                    if routes[name]:
-                        h.set_inputs(self._inputs(name, latest))
-                    h.initialize(self.t0_ns)
-                    outs = h.get_outputs()
-                    timings[name] += perf() - t
-                    missing = [s for s, _ in self._out_keys[name] if s not in outs]
+                    if w.setter is not None:
+                        w.setter(w.gather(latest))
+                    w.handle.initialize(self.t0_ns)
+                    outs = w.handle.get_outputs()
+                    spent[i] += perf() - t
+                    missing = [s for s in w.out_names if s not in outs]
                     if missing:
-                        raise RunError(name, self.t0_ns, f"get_outputs() lacks declared outputs {missing}", 0)
-                    latest[name] = outs
-                values = self._values(latest)
+                        raise RunError(w.name, self.t0_ns, f"get_outputs() lacks declared outputs {missing}", 0)
+                    latest[i] = tuple(outs[s] for s in w.out_names)
+                ends = [(i, w.name, w.flags) for name in self._end_flags for i, w in enumerate(wires) if w.name == name]
+                deliveries = []  # (hook, name, takes a row): in the observers' order
                 for obs, oname in started:
+                    on_row = _row_hook(obs)
+                    deliveries.append((on_row, oname, True) if on_row is not None else (obs.on_step, oname, False))
+                by_dict = not all(rows for _, _, rows in deliveries)
+                keys = self.output_keys
+                row = tuple(chain.from_iterable(latest))
+                values = dict(zip(keys, row)) if by_dict else None
+                for fn, oname, rows in deliveries:
                     current = oname
                     t = perf()
-                    obs.on_step(0, self.t0_ns, values)
+                    fn(0, self.t0_ns, row if rows else values)
                     timings[oname] += perf() - t
 
                 # ---- macro steps ----
                 dt = self.dt_ns
                 jacobi = self.master == JACOBI
+                plan = [(i, w.name, w.handle.step, w.setter, w.gather, w.read, w.flags) for i, w in enumerate(wires)]
                 for k in range(0 if stop.requested else self.n_steps):
                     k_now = k
                     t_now = self.t0_ns + k * dt
                     if jacobi:
-                        inputs = {name: self._inputs(name, latest) for name in order}
-                        new: dict[str, dict[str, Any]] = {}
+                        inputs = [
+                            gather(latest) if setter is not None else None for _, _, _, setter, gather, _, _ in plan
+                        ]
                         # every handle steps first, then all outputs are collected: a remote
                         # transport (ROS 2) then runs the components of one Jacobi step in parallel
-                        for name in order:
+                        for i, name, step, setter, _, _, _ in plan:
                             current = name
                             t = perf()
-                            h = handles[name]
-                            if inputs[name]:
-                                h.set_inputs(inputs[name])
-                            h.step(t_now, dt)
-                            timings[name] += perf() - t
-                        for name in order:
+                            if setter is not None:
+                                setter(inputs[i])
+                            step(t_now, dt)
+                            spent[i] += perf() - t
+                        new = list(latest)
+                        for i, name, _, _, _, read, _ in plan:
                             current = name
                             t = perf()
-                            new[name] = handles[name].get_outputs()
-                            timings[name] += perf() - t
-                        event = next((e for name in ends if (e := _raised(name, ends[name], new[name]))), None)
-                        latest = new
+                            new[i] = read()
+                            spent[i] += perf() - t
+                        event = next((e for i, name, flags in ends if (e := _raised(name, flags, new[i]))), None)
+                        latest[:] = new
                     else:
-                        for name in order:
+                        for i, name, step, setter, gather, read, flags in plan:
                             current = name
                             t = perf()
-                            h = handles[name]
-                            r = routes[name]
-                            if r:
-                                h.set_inputs({inp: latest[src][out] for inp, src, out in r})
-                            h.step(t_now, dt)
-                            latest[name] = outs = h.get_outputs()
-                            timings[name] += perf() - t
-                            if name in ends and (event := _raised(name, ends[name], outs)):
+                            if setter is not None:
+                                setter(gather(latest))
+                            step(t_now, dt)
+                            latest[i] = outs = read()
+                            spent[i] += perf() - t
+                            if flags and (event := _raised(name, flags, outs)):
                                 break  # the others must not read outputs beyond the component's end
                     t_next = self.t0_ns + (k + 1) * dt
                     if event:
                         status = event.partition(".")[2]
                         break
-                    values = self._values(latest)
-                    for obs, oname in started:
+                    row = tuple(chain.from_iterable(latest))
+                    if by_dict:
+                        values = dict(zip(keys, row))
+                    for fn, oname, rows in deliveries:
                         current = oname
                         t = perf()
-                        obs.on_step(k + 1, t_next, values)
+                        fn(k + 1, t_next, row if rows else values)
                         timings[oname] += perf() - t
                     k_done = k + 1
                     t_done = t_next
@@ -396,6 +434,8 @@ class Orchestrator:
             error = RunError(current, t_now, f"{type(exc).__name__}: {exc}", k_now)
 
         wall = perf() - wall0
+        for name, secs in zip(self.order, spent):
+            timings[name] += secs
         timings["total"] = wall
         run_status = RunStatus(
             status,
@@ -457,12 +497,64 @@ def end_flags(classes: Mapping[str, type[Component]]) -> dict[str, tuple[str, ..
     return flags
 
 
-def _raised(name: str, flags: tuple[str, ...], outputs: Mapping[str, Any]) -> str | None:
-    """``"name.flag"`` of the first end flag that is set in ``outputs``, else None."""
-    for f in flags:
-        if outputs[f]:
+def _raised(name: str, flags: tuple[tuple[str, int], ...], outputs: Sequence[Any]) -> str | None:
+    """``"name.flag"`` of the first end flag that is set in ``outputs`` (flag, position in the tuple), else None."""
+    for f, j in flags:
+        if outputs[j]:
             return f"{name}.{f}"
     return None
+
+
+@dataclass(frozen=True)
+class _Wire:
+    """How the master reaches one component in a run (:meth:`Orchestrator._wiring`).
+
+    ``out_names`` are the declared outputs in order; ``setter(values)`` takes the inputs in
+    declared order (None: no inputs); ``pairs`` say where each is read — (producer position,
+    output position) in the list of output tuples; ``to_float`` lists the inputs converted to
+    float; ``read()`` returns the outputs as a tuple in declared order; ``flags`` are the end
+    flags with their positions in that tuple.
+    """
+
+    name: str
+    handle: ComponentHandle
+    out_names: tuple[str, ...]
+    setter: Callable[[Sequence[Any]], None] | None
+    pairs: tuple[tuple[int, int], ...]
+    to_float: tuple[int, ...]
+    read: Callable[[], tuple]
+    flags: tuple[tuple[str, int], ...]
+
+    def gather(self, latest: Sequence[tuple]) -> list[Any]:
+        """The input values of this component from the output tuples ``latest``."""
+        values = [latest[i][j] for i, j in self.pairs]
+        for p in self.to_float:
+            values[p] = float(values[p])
+        return values
+
+
+def _row_hook(observer: Any) -> Callable[[int, int, tuple], None] | None:
+    """The observer's ``on_row``, unless ``on_step`` is defined below it (a subclass that overrides
+    ``on_step`` of a recorder, say, gets ``on_step``), or the observer has none."""
+    on_row = getattr(observer, "on_row", None)
+    if not callable(on_row) or "on_step" in getattr(observer, "__dict__", {}):
+        return None
+    for klass in type(observer).__mro__:
+        if "on_row" in klass.__dict__:
+            return on_row
+        if "on_step" in klass.__dict__:
+            return None
+    return on_row
+
+
+def _dict_setter(set_inputs: Callable[[Mapping[str, Any]], None], names: tuple[str, ...]):
+    """``values → set_inputs({name: value})``: a handle without the in-process fast path."""
+    return lambda values: set_inputs(dict(zip(names, values)))
+
+
+def _dict_reader(get_outputs: Callable[[], Mapping[str, Any]], getter: Callable[[Mapping[str, Any]], tuple]):
+    """``() → the declared outputs of get_outputs() as a tuple``: a handle without the fast path."""
+    return lambda: getter(get_outputs())
 
 
 def step_times(t0_ns: int, dt_ns: int, n_steps: int) -> list[int]:

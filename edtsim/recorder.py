@@ -71,6 +71,7 @@ from mcap.opcode import Opcode
 from mcap.writer import CompressionType, Writer
 from mcap.writer import __version__ as mcap_version
 
+from components.contract import tuple_getter
 from edtsim import __version__ as edtsim_version
 from edtsim import bag, mcap_fast, scene
 from edtsim.runtypes import Observer, RunMeta, RunStatus
@@ -223,6 +224,9 @@ class McapRecorder(Observer):
             keys = [p.key for p in self._value_plans]
             self._scene_index = [keys.index(k) for k in scene.NEEDS]
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
+        position = {key: i for i, key in enumerate(meta.output_keys)}
+        picks = [position[p.key] for p in self._value_plans]
+        self._row_pick = None if picks == list(range(len(meta.output_keys))) else tuple_getter(picks)
         self._fast = self.vectorised and mcap_fast.block_writes_supported(writer)
         if self.vectorised and not self._fast:
             warnings.warn(
@@ -296,6 +300,14 @@ class McapRecorder(Observer):
         if len(self._value_plans) == 1:
             row = (row,)
         self._rows.append((k, t_ns, row))  # one append: a Ctrl-C never leaves half a step
+        if len(self._rows) >= self._steps_per_chunk:
+            self._flush_chunk()
+
+    def on_row(self, k: int, t_ns: int, row: tuple) -> None:
+        """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
+        if t_ns < 0:
+            raise ValueError(f"recorder: MCAP log times are unsigned; got t = {t_ns} ns")
+        self._rows.append((k, t_ns, row if self._row_pick is None else self._row_pick(row)))
         if len(self._rows) >= self._steps_per_chunk:
             self._flush_chunk()
 

@@ -76,9 +76,16 @@ class SummaryObserver(Observer):
         params = self.scenario.analysis_params()
         self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S, signals=meta.output_keys)
         self._add = self.accumulator.add
+        add_row = getattr(self.accumulator, "add_row", None)  # a replacement accumulator may have only add
+        keys = meta.output_keys
+        self._add_row = add_row if callable(add_row) else (lambda t_s, row: self._add(t_s, dict(zip(keys, row))))
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
         self._add(t_ns / NS_PER_S, values)
+
+    def on_row(self, k: int, t_ns: int, row: tuple) -> None:
+        """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
+        self._add_row(t_ns / NS_PER_S, row)
 
     def on_end(self, status: RunStatus) -> None:
         self.status = status
@@ -104,6 +111,9 @@ class ProgressObserver(Observer):
         self._meta = meta
         self._last = 0
         self.bar = tqdm(total=meta.n_steps, unit="step", file=self.file or sys.stderr, dynamic_ncols=True, leave=True)
+
+    def on_row(self, k: int, t_ns: int, row: tuple) -> None:
+        self.on_step(k, t_ns, row)  # the values are not shown: no dict needed
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
         if k - self._last >= self.every or k == self._meta.n_steps:

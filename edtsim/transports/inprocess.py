@@ -1,7 +1,10 @@
 """In-process transport: each handle forwards to a plain Python component object.
 
 The handle binds the component's own methods, so the master pays no extra call per
-``set_inputs`` / ``step`` / ``get_outputs``.
+``set_inputs`` / ``step`` / ``get_outputs``.  It also offers the component's fast paths
+(:meth:`~components.contract.Component.input_setter`, ``output_getter``): the master then
+hands inputs over as tuples in declared order, trusted (the values are other components'
+outputs, found finite after each step), and reads the outputs as tuples without a dict copy.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ class InProcessHandle:
         self.initialize = component.initialize
         self.step = component.step
         self.get_outputs = component.get_outputs
+        self.input_setter = component.input_setter
+        self.output_getter = component.output_getter
         self.get_state = component.get_state
         self.set_state = component.set_state
         self._terminated = False
