@@ -37,6 +37,7 @@ from typing import Any
 import yaml
 
 from components.contract import EdtsimError
+from edtsim import yamldump
 from edtwire.msgdefs import MSG_TEXT
 
 #: rosbag2 metadata version written (Jazzy and later)
@@ -152,7 +153,8 @@ def bag_metadata(info: BagInfo) -> dict[str, Any]:
 
 
 def dump_yaml(node: Mapping[str, Any]) -> str:
-    return yaml.safe_dump(dict(node), sort_keys=False, default_flow_style=False, width=1000)
+    """rosbag2's YAML text of ``node`` (key order kept; libyaml where it writes the same, :mod:`edtsim.yamldump`)."""
+    return yamldump.safe_dump(dict(node), sort_keys=False, default_flow_style=False, width=1000)
 
 
 def rosbag2_record(info: BagInfo) -> dict[str, str]:

@@ -244,10 +244,10 @@ class McapRecorder(Observer):
         self.add_metadata("edtsim", self._run_metadata(meta))
         if meta.scenario is not None:
             sc = meta.scenario
-            self.add_metadata("scenario", {"yaml": sc.to_yaml(), "json": sc.to_json(), "digest": sc.digest()})
-            self.add_attachment(
-                "scenario.yaml", "application/yaml", sc.to_yaml().encode(), log_time=self.offset_ns + meta.t0_ns
-            )
+            text = sc.to_yaml()
+            self.add_metadata("scenario", {"yaml": text, "json": sc.to_json(), "digest": sc.digest()})
+            t0 = self.offset_ns + meta.t0_ns
+            self.add_attachment("scenario.yaml", "application/yaml", text.encode(), log_time=t0)
 
     def _layout(self, plans: list[_ChannelPlan]) -> None:
         """The byte image of one step: every message record (head + CDR payload) back to back."""

@@ -45,5 +45,15 @@ PROTOCOL_QOS = qos_profile("reliable", 10)
 
 
 def qos_yaml(profile: Mapping[str, Any]) -> str:
-    """``offered_qos_profiles`` channel metadata text (a YAML list with one profile)."""
-    return yaml.safe_dump([dict(profile)], sort_keys=False, default_flow_style=False).rstrip("\n")
+    """``offered_qos_profiles`` channel metadata text (a YAML list with one profile).
+
+    Emitted once per distinct profile (a recording has a hundred channels and two profiles).
+    """
+    key = repr(list(profile.items()))
+    text = _QOS_TEXT.get(key)
+    if text is None:
+        text = _QOS_TEXT[key] = yaml.safe_dump([dict(profile)], sort_keys=False, default_flow_style=False).rstrip("\n")
+    return text
+
+
+_QOS_TEXT: dict[str, str] = {}
