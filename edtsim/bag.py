@@ -28,6 +28,7 @@ rosbag2 requires.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -38,7 +39,7 @@ import yaml
 
 from components.contract import EdtsimError
 from edtsim import yamldump
-from edtwire.msgdefs import MSG_TEXT
+from edtwire.msgdefs import MSG_TEXT, full_definition
 
 #: rosbag2 metadata version written (Jazzy and later)
 BAG_VERSION = 9
@@ -72,12 +73,124 @@ def type_hash(msg_type: str) -> str:
     """RIHS01 type-description hash (REP-2011) of ``msg_type`` (``pkg/msg/Type``).
 
     Computed from the ``.msg`` text embedded in :mod:`edtwire.msgdefs`; raises
-    :class:`BagError` for a type edtsim does not record.
+    :class:`BagError` for a type edtsim does not record.  The hashes of the embedded texts are
+    known (:data:`KNOWN_TYPE_HASHES`, checked against rosbags by ``tests/test_bag.py``): a run
+    then needs neither rosbags nor its type store (0.1 s); a text that changed is hashed anew.
     """
+    known = KNOWN_TYPE_HASHES.get(msg_type)
+    if known is not None and msg_type in MSG_TEXT and known[0] == _definition_digest(msg_type):
+        return known[1]
+    return computed_type_hash(msg_type)
+
+
+def _definition_digest(msg_type: str) -> str:
+    return hashlib.sha256(full_definition(msg_type).encode()).hexdigest()[:16]
+
+
+def computed_type_hash(msg_type: str) -> str:
+    """:func:`type_hash` computed with rosbags' REP-2011 implementation from the embedded text."""
     store = _typestore()
     if msg_type not in store.fielddefs:
         raise BagError(f"no message definition for {msg_type!r}; known: {sorted(store.fielddefs)}")
     return store.hash_rihs01(msg_type)
+
+
+#: ``type → (first 16 hex digits of the SHA-256 of its full definition, RIHS01 hash)`` of the
+#: embedded message texts (:func:`type_hash`)
+KNOWN_TYPE_HASHES: dict[str, tuple[str, str]] = {
+    "builtin_interfaces/msg/Duration": (
+        "6166c56092158cd9",
+        "RIHS01_e8d009f659816f758b75334ee1a9ca5b5c0b859843261f14c7f937349599d93b",
+    ),
+    "builtin_interfaces/msg/Time": (
+        "9420448e5944eea8",
+        "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",
+    ),
+    "geometry_msgs/msg/Point": (
+        "eb4c07e591cf0269",
+        "RIHS01_6963084842a9b04494d6b2941d11444708d892da2f4b09843b9c43f42a7f6881",
+    ),
+    "geometry_msgs/msg/Pose": (
+        "c7ef6182cacaf9a3",
+        "RIHS01_d501954e9476cea2996984e812054b68026ae0bfae789d9a10b23daf35cc90fa",
+    ),
+    "geometry_msgs/msg/Quaternion": (
+        "298495eb67a13964",
+        "RIHS01_8a765f66778c8ff7c8ab94afcc590a2ed5325a1d9a076ffff38fbce36f458684",
+    ),
+    "geometry_msgs/msg/Transform": (
+        "928482aded45951a",
+        "RIHS01_beb83fbe698636351461f6f35d1abb20010c43d55374d81bd041f1ba2581fddc",
+    ),
+    "geometry_msgs/msg/TransformStamped": (
+        "a19bcfb923fd4b5d",
+        "RIHS01_0a241f87d04668d94099cbb5ba11691d5ad32c2f29682e4eb5653424bd275206",
+    ),
+    "geometry_msgs/msg/Vector3": (
+        "d8b9ea9aad1f424f",
+        "RIHS01_cc12fe83e4c02719f1ce8070bfd14aecd40f75a96696a67a2a1f37f7dbb0765d",
+    ),
+    "geometry_msgs/msg/Vector3Stamped": (
+        "5d2c00830070e59b",
+        "RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a",
+    ),
+    "rosgraph_msgs/msg/Clock": (
+        "39098dc16102124c",
+        "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
+    ),
+    "sensor_msgs/msg/CompressedImage": (
+        "0bf82d95466c67d5",
+        "RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a",
+    ),
+    "sensor_msgs/msg/NavSatFix": (
+        "725ae7298e4e8841",
+        "RIHS01_62223ab3fe210a15976021da7afddc9e200dc9ec75231c1b6a557fc598a65404",
+    ),
+    "sensor_msgs/msg/NavSatStatus": (
+        "f41663c70f192cfb",
+        "RIHS01_d1ed3befa628e09571bd273b888ba1c1fd187c9a5e0006b385d7e5e9095a3204",
+    ),
+    "std_msgs/msg/Bool": (
+        "d989b95f2ba14d15",
+        "RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9",
+    ),
+    "std_msgs/msg/ColorRGBA": (
+        "6a2ce596d968f23d",
+        "RIHS01_77a7a5b9ae477306097665106e0413ba74440245b1f3d0c6d6405fe5c7813fe8",
+    ),
+    "std_msgs/msg/Float64": (
+        "b319b310779a5bc2",
+        "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a",
+    ),
+    "std_msgs/msg/Header": (
+        "5d7a9e9acbfa53ed",
+        "RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01",
+    ),
+    "std_msgs/msg/Int32": (
+        "4614a6d0154436fb",
+        "RIHS01_b6578ded3c58c626cfe8d1a6fb6e04f706f97e9f03d2727c9ff4e74b1cef0deb",
+    ),
+    "tf2_msgs/msg/TFMessage": (
+        "f105b0dadf8a9328",
+        "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
+    ),
+    "visualization_msgs/msg/Marker": (
+        "1352c4028794dd12",
+        "RIHS01_45b13ccf791f225962bf74e746f9644518855d783a6f42ba0cc14fde2b4f3ce0",
+    ),
+    "visualization_msgs/msg/MarkerArray": (
+        "a03b6ad26a7f4722",
+        "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
+    ),
+    "visualization_msgs/msg/MeshFile": (
+        "459cb84034f8aa88",
+        "RIHS01_7710ece15a148fb7c9b546364cfb215bb06098087bd6394fe5b73a493508f8c4",
+    ),
+    "visualization_msgs/msg/UVCoordinate": (
+        "6b526a4734d6f43e",
+        "RIHS01_f27f7ed21fe360c6066944f856b801a0c0d1e94e815b6886444b42d90b196a26",
+    ),
+}
 
 
 @dataclass(frozen=True)

@@ -21,13 +21,16 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
+import edtsim.bag as bag_module
 from components.contract import NS_PER_S
 from edtsim import __version__
 from edtsim.bag import (
     BAG_VERSION,
+    KNOWN_TYPE_HASHES,
     METADATA_FILE,
     ROS_DISTRO,
     BagError,
+    computed_type_hash,
     info_from_mcap,
     type_hash,
     write_bag_metadata,
@@ -37,7 +40,7 @@ from edtsim.recorder import TIME_CONVENTION
 from edtsim.replay import Recording
 from edtsim.scenario import find_scenario, load_scenario
 from edtsim.scene import SCENE_TOPICS
-from edtwire.msgdefs import MSG_TEXT
+from edtwire.msgdefs import MSG_TEXT, full_definition
 from edtwire.qos import CLOCK_QOS, SIGNAL_QOS
 from edtwire.topics import CLOCK_TYPE, TYPE_VECTOR3_STAMPED, topic_map
 
@@ -92,6 +95,25 @@ def test_type_hash_equals_the_installed_ros2_packages(msg_type):
 @pytest.mark.parametrize("msg_type", sorted(MSG_TEXT))
 def test_type_hash_equals_rosbags_kilted_store(msg_type):
     assert type_hash(msg_type) == KILTED.hash_rihs01(msg_type)
+
+
+@pytest.mark.parametrize("msg_type", sorted(MSG_TEXT))
+def test_the_known_type_hashes_are_the_computed_ones_and_cover_every_embedded_type(msg_type):
+    assert KNOWN_TYPE_HASHES[msg_type][1] == computed_type_hash(msg_type) == KILTED.hash_rihs01(msg_type)
+
+
+def test_a_changed_message_text_is_hashed_anew(monkeypatch):
+    changed = dict(MSG_TEXT)
+    changed["std_msgs/msg/Float64"] = MSG_TEXT["std_msgs/msg/Float64"].replace("float64 data", "float64 value")
+    monkeypatch.setattr(bag_module, "MSG_TEXT", changed)
+    monkeypatch.setattr(bag_module, "full_definition", lambda t: full_definition(t, changed))
+    monkeypatch.setattr(bag_module, "_typestore", bag_module._typestore.__wrapped__)
+    type_hash.cache_clear()
+    try:
+        fresh = bag_module.type_hash("std_msgs/msg/Float64")
+    finally:
+        type_hash.cache_clear()
+    assert fresh.startswith("RIHS01_") and fresh != KNOWN_TYPE_HASHES["std_msgs/msg/Float64"][1]
 
 
 def test_type_hash_of_an_unknown_type_is_a_clear_error():
