@@ -31,7 +31,8 @@ from __future__ import annotations
 import math
 import struct
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from itertools import chain
 
 from components.constants import R_EARTH
 from components.models.geodesy import earth_rotation_quaternion, eci_to_geodetic, orbit_frame, rotation_quaternion
@@ -158,8 +159,14 @@ class _Writer:
         self.buf = bytearray(cdr.ENCAPSULATION)
 
     def put(self, fmt: str, size: int, *values) -> None:
-        self.buf += bytes((-(len(self.buf) - 4)) % size)
-        self.buf += struct.pack("<" + fmt, *values)
+        buf = self.buf
+        pad = (4 - len(buf)) % size
+        if pad:
+            buf += _ZEROS[pad]
+        packer = _PACKERS.get(fmt)
+        if packer is None:
+            packer = _PACKERS[fmt] = struct.Struct("<" + fmt).pack
+        buf += packer(*values)
 
     def string(self, text: str) -> None:
         raw = text.encode()
@@ -169,6 +176,11 @@ class _Writer:
     def header(self, stamp: tuple[int, int], frame: str) -> None:
         self.put("iI", 4, *stamp)
         self.string(frame)
+
+
+_ZEROS = tuple(bytes(n) for n in range(8))
+#: ``struct`` packers by format (little-endian), made once
+_PACKERS: dict[str, Callable[..., bytes]] = {}
 
 
 def encode(msg_type: str, data) -> bytes:
@@ -198,8 +210,8 @@ def encode(msg_type: str, data) -> bytes:
             w.put("4f", 4, *color)
             w.put("iI?", 4, 0, 0, False)  # lifetime 0 (forever), frame_locked
             w.put("I", 4, len(points))
-            for p in points:
-                w.put("3d", 8, *p)
+            if points:  # back to back, each 8-aligned like the first: one pack
+                w.put(f"{3 * len(points)}d", 8, *chain.from_iterable(points))
             w.put("I", 4, 0)  # colors
             w.string("")  # texture_resource
             w.header(stamp, frame)  # texture (sensor_msgs/CompressedImage): empty
