@@ -56,8 +56,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from scipy.optimize import brentq
-
 from components.contract import EdtsimError, Kind
 from components.registry import component_classes
 from edtsim.fixed_condition import CLASSES as FIXED
@@ -285,6 +283,8 @@ def find_root(
                 fa = cache[a]
         lo, hi = (a, b) if a < b else (b, a)
         found = (lo, hi)
+        from scipy.optimize import brentq  # lazy: scipy.optimize is 0.4 s of start-up of every `edtsim run`
+
         x = brentq(f, lo, hi, xtol=1e-300, rtol=max(xtol_relative, 4.5e-16), maxiter=max_evals, full_output=False)
         f(x)  # residual at the solution (cached, or one more run)
         return result(float(x), abs(cache[float(x)]) <= tolerance, found)

@@ -16,7 +16,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from components.constants import G0, SECONDS_PER_DAY, SOLAR_CONSTANT
 from components.contract import EdtsimError
@@ -244,6 +243,8 @@ def leveled_power(
         if wt <= 0.0 or hi <= lo or f(lo) <= 0.0:
             x = lo if wt > 0.0 else float(p.mean())
         else:
+            from scipy.optimize import brentq  # lazy: scipy.optimize is 0.4 s of start-up, needed only here
+
             x = brentq(f, lo, hi, xtol=1e-12 * max(abs(hi), 1.0), rtol=4 * np.finfo(float).eps)
     else:
         raise AnalysisError(f"battery_model = {battery_model!r}: must be one of ['literal', 'eta_b'] (FLAG E1)")
