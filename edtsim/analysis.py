@@ -479,15 +479,15 @@ class SummaryAccumulator:
         ]
         isfinite = math.isfinite
         c = [(s, v) for s, v in zip(st, c) if v is not None and isfinite(v)]
-        if self._prev is not None:
-            h = 0.5 * (t - self._t_prev)
-            for s, v in self._prev:
-                s.wsum += h * v
-                s.w += h
-            for s, v in c:
-                s.wsum += h * v
-                s.w += h
+        # trapezoid over the interval before this sample: the previous sample's half first, then
+        # this one's (at the first sample h = 0 and these sums are exact no-ops: v is finite)
+        h = 0.0 if self._prev is None else 0.5 * (t - self._t_prev)
+        for s, v in self._prev or ():
+            s.wsum += h * v
+            s.w += h
         for s, v in c:
+            s.wsum += h * v
+            s.w += h
             s.n += 1
             s.total += v
             if v < s.lo:
