@@ -1,0 +1,166 @@
+"""The contract's in-process fast paths (components/contract.py) and the master's wiring over them.
+
+Values are validated at the component's boundary (``set_inputs``) and trusted between
+in-process components, except the inputs that declare a range or choices; a non-finite output
+is still found after every step and named.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from toys import Acc, Alg
+
+from components.contract import NS_PER_S, Component, Kind, StepError, inp, out
+from edtsim.orchestrator import Orchestrator
+from edtsim.runtypes import CollectingObserver, Observer, RunError
+from edtsim.transports.inprocess import InProcessHandle
+
+S = NS_PER_S
+
+
+class Source(Component):
+    """Outputs what its parameters-free schedule says: ``values[k]`` after step k."""
+
+    name = "src"
+    SIGNALS = (
+        out("density", "m-3", "a density", start=1.0),
+        out("mode", "", "an integer", start=1, kind=Kind.INTEGER),
+        out("v_eci", "m/s", "a vector", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+    )
+    schedule: list[dict] = []
+
+    def _setup(self) -> None:
+        self.k = 0
+
+    def _initialize(self, t_ns: int) -> None:
+        pass
+
+    def _step(self, t_ns: int, dt_ns: int) -> None:
+        if self.k < len(self.schedule):
+            self.outputs.update(self.schedule[self.k])
+        self.k += 1
+
+
+class Sink(Component):
+    """Copies its inputs; ``n_e`` declares a range, ``mode`` choices, ``level`` is a real fed by an integer."""
+
+    name = "sink"
+    SIGNALS = (
+        inp("n_e", "m-3", "a density", source="src.density", start=1.0, min=0.0),
+        inp("mode", "", "a mode", source="src.mode", start=1, kind=Kind.INTEGER, choices=(0, 1, 2)),
+        inp("level", "1", "a real input fed by an integer output", source="src.mode", start=0.0),
+        inp("v", "m/s", "a vector", source="src.v_eci", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+        out("seen", "m-3", "n_e as received", start=0.0),
+    )
+
+    def _initialize(self, t_ns: int) -> None:
+        self.outputs["seen"] = self.inputs["n_e"]
+
+    def _step(self, t_ns: int, dt_ns: int) -> None:
+        self.outputs["seen"] = self.inputs["n_e"]
+
+
+def _run(schedule, n=3, observers=()):
+    Source.schedule = schedule
+    src, sink = Source(), Sink()
+    hs = {"src": InProcessHandle(src), "sink": InProcessHandle(sink)}
+    col = CollectingObserver()
+    status = Orchestrator(hs, dt_ns=S, n_steps=n, observers=[col, *observers]).run()
+    return col, status, sink
+
+
+def test_the_setter_hands_values_over_as_they_are_and_refuses_unknown_names():
+    sink = Sink()
+    setter = sink.input_setter(("n_e", "v"))
+    vec = (1.0, 2.0, 3.0)
+    setter([5.0, vec])
+    assert sink.inputs["n_e"] == 5.0 and sink.inputs["v"] is vec
+    with pytest.raises(StepError, match="bad input: nope = None: not an input of sink"):
+        sink.input_setter(("n_e", "nope"))
+
+
+@pytest.mark.parametrize(("names", "values"), [(("n_e",), [-1.0]), (("mode", "n_e"), [7, -2.0]), (("mode",), [5])])
+def test_a_declared_range_or_choice_is_still_checked_with_set_inputs_error(names, values):
+    with pytest.raises(StepError) as expected:
+        Sink().set_inputs(dict(zip(names, values)))
+    with pytest.raises(StepError) as got:
+        Sink().input_setter(names)(values)
+    assert str(got.value) == str(expected.value) and "bad input" in str(got.value)
+
+
+def test_an_out_of_range_value_between_components_stops_the_run_naming_the_consumer():
+    with pytest.raises(RunError) as info:
+        _run([{"density": 2.0}, {"density": -3.0}])
+    err = info.value
+    assert err.component == "sink" and err.step == 1
+    assert "bad input: n_e = -3.0: must be in [0.0, inf] m-3" in err.message
+
+
+@pytest.mark.parametrize(
+    ("bad", "named"),
+    [
+        ({"density": math.inf}, "density"),
+        ({"v_eci": (0.0, math.nan, 1.0)}, "v_eci"),
+        ({"density": math.nan, "v_eci": (math.inf, -math.inf, 0.0)}, "density, v_eci"),
+    ],
+)
+def test_a_non_finite_output_is_named_after_the_step(bad, named):
+    with pytest.raises(RunError) as info:
+        _run([{}, bad])
+    assert info.value.component == "src" and info.value.step == 1
+    assert info.value.message == f"non-finite outputs: {named}"
+
+
+def test_huge_finite_outputs_whose_sum_overflows_are_not_a_failure():
+    col, status, _ = _run([{"density": 1.7e308, "v_eci": (1.7e308, 1.7e308, -1.0)}], n=2)
+    assert status.ok and col.series("src.density")[-1] == 1.7e308
+
+
+def test_an_integer_output_feeding_a_real_input_arrives_as_a_float():
+    _, status, sink = _run([{"mode": 2}], n=1)
+    assert status.ok and sink.inputs["level"] == 2.0 and type(sink.inputs["level"]) is float
+    assert type(sink.inputs["mode"]) is int
+
+
+def test_the_output_getter_follows_the_declared_order_and_a_restored_state():
+    acc = Acc()
+    get = acc.output_getter()
+    state = acc.get_state()
+    acc.set_inputs({"u": 2.0})
+    acc.initialize(0)
+    acc.step(0, S)
+    assert get() == (3.0, 2.0, 0.0) == tuple(acc.get_outputs()[k] for k in Acc.output_signals())
+    acc.set_state(state)
+    assert get() == (0.0, 0.0, -1.0)
+
+
+def test_rows_and_dicts_carry_the_same_samples():
+    class Rows(Observer):
+        name = "rows"
+
+        def on_start(self, meta):
+            self.keys, self.samples = meta.output_keys, []
+
+        def on_row(self, k, t_ns, row):
+            self.samples.append((k, t_ns, dict(zip(self.keys, row))))
+
+    class StepOverride(Rows):  # a subclass that overrides on_step gets on_step, not the inherited on_row
+        name = "override"
+
+        def on_step(self, k, t_ns, values):
+            self.samples.append((k, t_ns, values))
+
+    rows, override = Rows(), StepOverride()
+    col = CollectingObserver()
+    Orchestrator(
+        {"acc": InProcessHandle(Acc()), "alg": InProcessHandle(Alg())},
+        dt_ns=S,
+        n_steps=4,
+        master="jacobi",
+        observers=[rows, col, override],
+    ).run()
+    assert rows.samples == col.samples == override.samples
+    assert len(col.samples) == 5 and all(isinstance(v, dict) for _, _, v in col.samples)
+    assert col.samples[1][2] is not col.samples[2][2]  # a fresh dict per sample
