@@ -330,6 +330,7 @@ class Orchestrator:
                     started.append((obs, oname))
 
                 # ---- initialisation at t0 in dependency order ----
+                current = "orchestrator"
                 wires = self._wiring()
                 latest: list[tuple] = [
                     tuple(sig.start for sig in self.classes[w.name].output_signals().values()) for w in wires
