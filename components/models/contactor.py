@@ -51,9 +51,8 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from components.constants import E_CHARGE, EPS0, M_E, M_P, SECONDS_PER_YEAR
+from components.models.lazy_scipy import brentq
 
 #: β of eq. 16b with the corrected m_e^(−1/2) (FLAG G2), SI.
 BETA16 = (2.0**1.75 / 0.01) * (4.0 * math.pi) ** 1.5 * math.sqrt(EPS0) * E_CHARGE**1.25 * M_P**-0.75 / math.sqrt(M_E)

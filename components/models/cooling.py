@@ -55,11 +55,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from components.constants import R_EARTH, SECONDS_PER_DAY, SIGMA_SB
 from components.contract import FieldProblem, ParameterError
 from components.models.checks import finite_number
+from components.models.lazy_scipy import brentq
 from components.models.thermal import (
     ABSORPTIVITY,
     EMISSIVITY,

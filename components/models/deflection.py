@@ -79,11 +79,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import quad
 
 from components.constants import MU_EARTH, R_EARTH
 from components.contract import FieldProblem, ParameterError
 from components.models.checks import finite_number
+from components.models.lazy_scipy import quad
 
 #: Name used in :class:`ParameterError` messages.
 COMPONENT = "deflection"

@@ -38,12 +38,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TypeVar
 
-from scipy.optimize import brentq
-
 from components.constants import OMEGA_EARTH_SIDEREAL
 from components.models import bare
 from components.models.cathode import CathodeModel, IdealCathode
 from components.models.contactor import ContactorAnode
+from components.models.lazy_scipy import brentq
 
 T = TypeVar("T")
 

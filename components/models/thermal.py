@@ -31,9 +31,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from scipy.optimize import brentq
-
 from components.constants import ALBEDO, EARTH_IR, R_EARTH, SIGMA_SB, SOLAR_CONSTANT
+from components.models.lazy_scipy import brentq
 
 #: Specific heat of aluminium, J/(kg·K) (FLAG T1).
 SPECIFIC_HEAT_AL = 900.0
