@@ -58,11 +58,6 @@ def main(argv: list[str] | None = None) -> int:
 
     status = result.status
     sim_s = status.t_end_s
-    timings = dict(status.timings_s)
-    total = timings.pop("total")
-    parts = {k: v for k, v in timings.items()}
-    master = total - sum(parts.values())
-
     print(
         f"edtsim baseline benchmark: {args.days:g} simulated day(s), dt = {args.dt:g} s, {args.master}, "
         f"recording {'off' if args.no_record else 'on'}"
@@ -80,17 +75,30 @@ def main(argv: list[str] | None = None) -> int:
         n_msgs = (status.steps_completed + 1) * (1 + sum(1 for _ in _topics()))
         print(f"  run.mcap             {mcap_mb:.1f} MB, {n_msgs:,} messages")
     print()
-    print(f"  {'part':<24}{'wall s':>9}{'share':>8}{'µs/step':>10}")
-    n = max(status.steps_completed, 1)
+    print("\n".join(breakdown(status.timings_s, status.steps_completed)))
+    return 0
+
+
+def breakdown(timings_s: dict[str, float], steps: int) -> list[str]:
+    """Lines of the run's wall time per part: each component, each observer, the master's rest.
+
+    ``timings_s`` is :attr:`edtsim.runtypes.RunStatus.timings_s` (also ``run.timings_s`` in
+    ``summary.json``): seconds per component and per ``observer:NAME``, and ``total``.
+    """
+    parts = dict(timings_s)
+    total = parts.pop("total")
+    master = total - sum(parts.values())
+    n = max(steps, 1)
+    lines = [f"  {'part':<24}{'wall s':>9}{'share':>8}{'µs/step':>10}"]
     for name, secs in sorted(parts.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:<24}{secs:9.3f}{secs / total:8.1%}{secs / n * 1e6:10.1f}")
-    print(f"  {'master (routing, dicts)':<24}{master:9.3f}{master / total:8.1%}{master / n * 1e6:10.1f}")
-    print(f"  {'total':<24}{total:9.3f}{1:8.1%}{total / n * 1e6:10.1f}")
+        lines.append(f"  {name:<24}{secs:9.3f}{secs / total:8.1%}{secs / n * 1e6:10.1f}")
+    lines.append(f"  {'master (routing, dicts)':<24}{master:9.3f}{master / total:8.1%}{master / n * 1e6:10.1f}")
+    lines.append(f"  {'total':<24}{total:9.3f}{1:8.1%}{total / n * 1e6:10.1f}")
     comps = sum(v for k, v in parts.items() if not k.startswith("observer:"))
     rec = parts.get("observer:recorder", 0.0)
     if rec:
-        print(f"\n  components : recorder = {comps / rec:.1f} : 1")
-    return 0
+        lines.append(f"\n  components : recorder = {comps / rec:.1f} : 1")
+    return lines
 
 
 def _topics():

@@ -31,6 +31,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,34 +54,56 @@ def _rss_mb() -> float:
     return float("nan")
 
 
-def child(overrides: list[str], days: float) -> dict:
-    """Run the baseline with ``overrides`` for ``days`` in this process; figures as a dict."""
-    from edtsim.runner import run_scenario
+def child(overrides: list[str], days: float, record: bool = False, trace: bool = False) -> dict:
+    """Run the baseline with ``overrides`` for ``days`` in this process; figures as a dict.
+
+    At the end of every simulated day: wall and CPU time since the start, RSS and, with
+    ``record``, the size the recording has reached (the streamed ``.partial/run.mcap``).
+    With ``trace``, :mod:`tracemalloc` compares the Python allocations alive at the end of
+    day 2 with those at the end of the run (``memory_growth``: the source lines that
+    gained the most; the run is 2–3× slower then).
+    """
+    from edtsim.runner import PARTIAL_DIR, run_scenario
     from edtsim.runtypes import Observer
     from edtsim.scenario import find_scenario, load_scenario
 
     class DailyMeter(Observer):
         name = "daily-meter"
 
-        def __init__(self) -> None:
+        def __init__(self, mcap: Path) -> None:
             self.days: list[dict] = []
             self._next = 1
+            self._mcap = mcap
+
+            self.day2 = None
 
         def on_start(self, meta) -> None:
             self._t0_ns = meta.t0_ns
-            self._wall0 = time.perf_counter()
+            self._wall0, self._cpu0 = time.perf_counter(), time.process_time()
 
         def on_step(self, k, t_ns, values) -> None:
             if (t_ns - self._t0_ns) >= self._next * 86400 * 1_000_000_000:
-                self.days.append({"day": self._next, "wall_s": time.perf_counter() - self._wall0, "rss_mb": _rss_mb()})
+                mcap_mb = self._mcap.stat().st_size / 1e6 if self._mcap.exists() else 0.0
+                wall_s, cpu_s = time.perf_counter() - self._wall0, time.process_time() - self._cpu0
+                self.days.append(
+                    {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": _rss_mb(), "mcap_mb": mcap_mb}
+                )
+                if trace and self._next == 2:
+                    self.day2 = tracemalloc.take_snapshot()
                 self._next += 1
 
     scenario = load_scenario(find_scenario("baseline"), overrides=[f"duration_days={days!r}", *overrides])
-    meter = DailyMeter()
     with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        meter = DailyMeter(out / PARTIAL_DIR / "run.mcap")
+        if trace:
+            tracemalloc.start(8)
         t0 = time.perf_counter()
-        result = run_scenario(scenario, Path(tmp) / "run", record=False, observers=[meter])
+        result = run_scenario(scenario, out, record=record, observers=[meter])
         run_s = time.perf_counter() - t0
+        growth = _growth(meter.day2, tracemalloc.take_snapshot()) if trace and meter.day2 else []
+        mcap = out / "run.mcap"
+        final_mcap_mb = mcap.stat().st_size / 1e6 if mcap.exists() else 0.0
     timings = result.summary.get("run", {}).get("timings_s", {}) if isinstance(result.summary, dict) else {}
     usage = resource.getrusage(resource.RUSAGE_SELF)
     return {
@@ -89,12 +112,26 @@ def child(overrides: list[str], days: float) -> dict:
         "environment_s": timings.get("environment", float("nan")),
         "peak_rss_mb": usage.ru_maxrss / 1e3,
         "days": meter.days,
+        "mcap_mb": final_mcap_mb,
+        **({"memory_growth": growth} if trace else {}),
     }
+
+
+def _growth(before: tracemalloc.Snapshot, after: tracemalloc.Snapshot, top: int = 15) -> list[str]:
+    """The ``top`` allocation sites (by source line, and by traceback for the first three) that grew most."""
+    skip = (tracemalloc.Filter(False, tracemalloc.__file__), tracemalloc.Filter(False, "<frozen importlib._bootstrap*"))
+    before, after = before.filter_traces(skip), after.filter_traces(skip)
+    lines = [str(d) for d in after.compare_to(before, "lineno")[:top]]
+    for d in after.compare_to(before, "traceback")[:3]:
+        lines.append(f"{d.size_diff / 1e6:+.2f} MB in {d.count_diff:+d} blocks, allocated at:")
+        lines += [f"    {frame}" for frame in d.traceback.format()]
+    return lines
 
 
 def run_case(name: str, days: float, env: dict[str, str]) -> dict:
     """One case in a fresh process: wall time of the process and the child's figures."""
-    cmd = [sys.executable, __file__, "--child", json.dumps({"overrides": CASES[name], "days": days})]
+    spec = {"overrides": CASES[name], "days": days, "record": name == "long"}
+    cmd = [sys.executable, __file__, "--child", json.dumps(spec)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
     wall = time.perf_counter() - t0
@@ -103,6 +140,96 @@ def run_case(name: str, days: float, env: dict[str, str]) -> dict:
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     out["process_s"] = wall
     return out
+
+
+def measure(cases: list[str], days: float = 1.0, long_days: int = 5, repeat: int = 1) -> dict[str, dict]:
+    """Run ``cases`` (names of :data:`CASES`), each in a fresh process: ``{case: figures}``.
+
+    The orbit cases run ``repeat`` times interleaved, the run with the least CPU kept; every
+    case but ``cold``/``warm`` has the grid cache off; ``long`` runs ``long_days`` with recording on.
+    """
+    unknown = sorted(set(cases) - set(CASES))
+    if unknown:
+        raise ValueError(f"cases: unknown {unknown}; allowed: {', '.join(CASES)}")
+    base_env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    results: dict[str, dict] = {}
+    orbit_cases = [c for c in cases if c in ("equator", "iss", "sso")]
+    for _ in range(max(1, repeat)):
+        for name in orbit_cases:
+            r = run_case(name, days, {**base_env, "EDTSIM_GRID_CACHE": "off"})
+            print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
+            if name not in results or r["cpu_s"] < results[name]["cpu_s"]:
+                results[name] = r
+    with tempfile.TemporaryDirectory() as cache:
+        for name in [c for c in cases if c not in orbit_cases]:
+            grid_cache = cache if name in ("cold", "warm") else "off"
+            env = {**base_env, "EDTSIM_GRID_CACHE": grid_cache}
+            results[name] = run_case(name, long_days if name == "long" else days, env)
+            r = results[name]
+            print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
+    return results
+
+
+def report_cases(results: dict[str, dict], days: float, repeat: int = 1) -> list[str]:
+    """The table of the one-day cases (every case but ``long``), ratios to ``equator``."""
+    ref = results.get("equator")
+    lines = [
+        f"environment grids, {days:g} simulated day(s) per case, each in a fresh process"
+        f" (orbit cases: least CPU of {max(1, repeat)})",
+        f"{'case':<9}{'process s':>10}{'CPU s':>8}{'run s':>8}{'env s':>8}{'peak RSS MB':>13}"
+        f"{'time ×eq':>10}{'CPU ×eq':>9}{'RSS ×eq':>9}",
+    ]
+    for name, r in results.items():
+        if name == "long":
+            continue
+        ratios = [r[k] / ref[k] if ref else float("nan") for k in ("process_s", "cpu_s", "peak_rss_mb")]
+        lines.append(
+            f"{name:<9}{r['process_s']:>10.2f}{r['cpu_s']:>8.2f}{r['run_s']:>8.2f}{r['environment_s']:>8.2f}"
+            f"{r['peak_rss_mb']:>13.0f}{ratios[0]:>10.2f}{ratios[1]:>9.2f}{ratios[2]:>9.2f}"
+        )
+    if "cold" in results and "warm" in results:
+        c, w = results["cold"], results["warm"]
+        lines.append(
+            f"cached re-run: process {w['process_s'] / c['process_s']:.2f}× the cold run, "
+            f"environment {w['environment_s']:.2f} s against {c['environment_s']:.2f} s"
+        )
+    return lines
+
+
+def long_figures(long: dict) -> dict:
+    """Per-day time, RSS growth from day 2 and MCAP size per day of the ``long`` case."""
+    days = long["days"]
+    per_day = [days[0]["wall_s"], *(b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:]))] if days else []
+    mcap = [d["mcap_mb"] for d in days]
+    return {
+        "days": len(days),
+        "s_per_day": per_day,
+        "first_day_s": per_day[0] if per_day else float("nan"),
+        "worst_later_day_s": max(per_day[1:]) if len(per_day) > 1 else float("nan"),
+        "median_later_day_s": sorted(per_day[1:])[len(per_day[1:]) // 2] if len(per_day) > 1 else float("nan"),
+        "rss_growth": days[-1]["rss_mb"] / days[1]["rss_mb"] - 1.0 if len(days) >= 3 else float("nan"),
+        "mcap_mb_per_day": [b - a for a, b in zip([0.0, *mcap], mcap)],
+        "mcap_mb": long["mcap_mb"],
+    }
+
+
+def report_long(long: dict) -> list[str]:
+    """The per-day table of the ``long`` case and its two targets."""
+    days, f = long["days"], long_figures(long)
+    lines = [
+        f"long run at 400 km, recording on: {len(days)} simulated day(s), run {long['run_s']:.1f} s",
+        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'RSS MB':>9}{'MCAP MB':>9}{'MCAP MB/day':>12}",
+    ]
+    for d, secs, mb in zip(days, f["s_per_day"], f["mcap_mb_per_day"]):
+        lines.append(f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{d['rss_mb']:>9.1f}{d['mcap_mb']:>9.1f}{mb:>12.1f}")
+    lines.append(f"finalised run.mcap: {long['mcap_mb']:.1f} MB")
+    if len(days) >= 3:
+        lines.append(
+            f"RSS growth day 2 → day {days[-1]['day']}: {100 * f['rss_growth']:+.1f} % (target ≤ +5 %); "
+            f"time per day: first {f['first_day_s']:.2f} s, later median {f['median_later_day_s']:.2f} s, "
+            f"worst {f['worst_later_day_s']:.2f} s"
+        )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,68 +244,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.child:
         spec = json.loads(args.child)
-        print(json.dumps(child(spec["overrides"], spec["days"])))
+        print(json.dumps(child(spec["overrides"], spec["days"], spec.get("record", False), spec.get("trace", False))))
         return 0
-
-    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-    unknown = sorted(set(cases) - set(CASES))
-    if unknown:
-        parser.error(f"--cases: unknown {unknown}; allowed: {', '.join(CASES)}")
-    base_env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    results: dict[str, dict] = {}
-    orbit_cases = [c for c in cases if c in ("equator", "iss", "sso")]
-    for _ in range(max(1, args.repeat)):
-        for name in orbit_cases:
-            r = run_case(name, args.days, {**base_env, "EDTSIM_GRID_CACHE": "off"})
-            print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
-            if name not in results or r["cpu_s"] < results[name]["cpu_s"]:
-                results[name] = r
-    with tempfile.TemporaryDirectory() as cache:
-        for name in [c for c in cases if c not in orbit_cases]:
-            grid_cache = cache if name in ("cold", "warm") else "off"
-            days = args.long_days if name == "long" else args.days
-            results[name] = run_case(name, days, {**base_env, "EDTSIM_GRID_CACHE": grid_cache})
-            r = results[name]
-            print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
-
-    ref = results.get("equator")
-    print(
-        f"\nenvironment grids, {args.days:g} simulated day(s) per case, each in a fresh process"
-        f" (orbit cases: least CPU of {max(1, args.repeat)})"
-    )
-    print(
-        f"{'case':<9}{'process s':>10}{'CPU s':>8}{'run s':>8}{'env s':>8}{'peak RSS MB':>13}"
-        f"{'time ×eq':>10}{'CPU ×eq':>9}{'RSS ×eq':>9}"
-    )
-    for name, r in results.items():
-        if name == "long":
-            continue
-        ratios = [r[k] / ref[k] if ref else float("nan") for k in ("process_s", "cpu_s", "peak_rss_mb")]
-        print(
-            f"{name:<9}{r['process_s']:>10.2f}{r['cpu_s']:>8.2f}{r['run_s']:>8.2f}{r['environment_s']:>8.2f}"
-            f"{r['peak_rss_mb']:>13.0f}{ratios[0]:>10.2f}{ratios[1]:>9.2f}{ratios[2]:>9.2f}"
-        )
-    if "cold" in results and "warm" in results:
-        c, w = results["cold"], results["warm"]
-        print(
-            f"cached re-run: process {w['process_s'] / c['process_s']:.2f}× the cold run, "
-            f"environment {w['environment_s']:.2f} s against {c['environment_s']:.2f} s"
-        )
+    try:
+        cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+        results = measure(cases, args.days, args.long_days, args.repeat)
+    except ValueError as exc:
+        parser.error(f"--{exc}")
+    print()
+    print("\n".join(report_cases(results, args.days, args.repeat)))
     if "long" in results:
-        days = results["long"]["days"]
-        print(f"\nlong run at 400 km: {len(days)} simulated day(s), run {results['long']['run_s']:.1f} s")
-        print(f"{'day':>4}{'wall s':>9}{'s/day':>8}{'RSS MB':>9}")
-        prev = 0.0
-        for d in days:
-            print(f"{d['day']:>4}{d['wall_s']:>9.1f}{d['wall_s'] - prev:>8.2f}{d['rss_mb']:>9.1f}")
-            prev = d["wall_s"]
-        if len(days) >= 3:
-            growth = days[-1]["rss_mb"] / days[1]["rss_mb"] - 1.0
-            per_day = [b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:])]
-            print(
-                f"RSS growth day 2 → day {days[-1]['day']}: {100 * growth:+.1f} % (target ≤ +5 %); "
-                f"time per day: first {days[0]['wall_s']:.2f} s, worst later {max(per_day):.2f} s"
-            )
+        print()
+        print("\n".join(report_long(results["long"])))
     return 0
 
 

@@ -38,6 +38,55 @@ def one(transport: str, scenario_name: str, overrides: list[str]) -> dict:
     }
 
 
+def measure(scenario_name: str = "baseline", days: float = 1.0, repeat: int = 1, overrides: list[str] = ()) -> dict:
+    """Both transports, each in a fresh interpreter, ``repeat`` times interleaved: the fastest run of each.
+
+    Returns ``{"inprocess": {...}, "fmu": {...}, "ratio_run": fmu/inprocess run time,
+    "ratio_total": the same with the set-up, "fmu_cache_s": time to have the FMUs built}``.
+    """
+    from fmus.build import cached_fmus
+
+    t = time.perf_counter()
+    cached_fmus()
+    cache_s = time.perf_counter() - t
+    best: dict[str, dict] = {}
+    for _ in range(max(1, repeat)):
+        for transport in ("inprocess", "fmu"):
+            cmd = [sys.executable, __file__, scenario_name, "--days", repr(days), "--one", transport]
+            for o in overrides:
+                cmd += ["--set", o]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            r = json.loads(out.strip().splitlines()[-1])
+            if transport not in best or r["run_s"] < best[transport]["run_s"]:
+                best[transport] = r
+    a, b = best["inprocess"], best["fmu"]
+    return {
+        **best,
+        "scenario": scenario_name,
+        "days": days,
+        "repeat": max(1, repeat),
+        "fmu_cache_s": cache_s,
+        "ratio_run": b["run_s"] / a["run_s"],
+        "ratio_total": (b["setup_s"] + b["run_s"]) / (a["setup_s"] + a["run_s"]),
+    }
+
+
+def report(m: dict) -> list[str]:
+    """The lines printed for the figures of :func:`measure`."""
+    a, b = m["inprocess"], m["fmu"]
+    lines = [
+        f"FMU cache ready in {m['fmu_cache_s']:.1f} s (not timed below)",
+        f"scenario {m['scenario']}, {m['days']:g} day(s), {a['steps']} steps, best of {m['repeat']}",
+        f"{'':12} {'setup s':>9} {'run s':>9} {'ms/step':>9}",
+    ]
+    for r in (a, b):
+        lines.append(f"{r['transport']:12} {r['setup_s']:9.3f} {r['run_s']:9.3f} {1e3 * r['run_s'] / r['steps']:9.3f}")
+    lines.append(f"ratio fmu/inprocess: run {m['ratio_run']:.3f}, setup+run {m['ratio_total']:.3f} (target ≤ 1.5)")
+    per = {k: (round(a["per_component_s"][k], 3), round(v, 3)) for k, v in b["per_component_s"].items()}
+    lines.append(f"per component (s, in-process / fmu): {per}")
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="?", default="baseline")
@@ -50,35 +99,7 @@ def main(argv=None) -> int:
     if args.one:
         print(json.dumps(one(args.one, args.scenario, overrides)))
         return 0
-
-    from fmus.build import cached_fmus
-
-    t = time.perf_counter()
-    cached_fmus()
-    print(f"FMU cache ready in {time.perf_counter() - t:.1f} s (not timed below)")
-    best: dict[str, dict] = {}
-    for _ in range(args.repeat):
-        for transport in ("inprocess", "fmu"):
-            cmd = [sys.executable, __file__, args.scenario, "--days", repr(args.days), "--one", transport]
-            for o in args.overrides:
-                cmd += ["--set", o]
-            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-            r = json.loads(out.strip().splitlines()[-1])
-            if transport not in best or r["run_s"] < best[transport]["run_s"]:
-                best[transport] = r
-    a, b = best["inprocess"], best["fmu"]
-    print(f"scenario {args.scenario}, {args.days:g} day(s), {a['steps']} steps, best of {args.repeat}")
-    print(f"{'':12} {'setup s':>9} {'run s':>9} {'ms/step':>9}")
-    for r in (a, b):
-        print(f"{r['transport']:12} {r['setup_s']:9.3f} {r['run_s']:9.3f} {1e3 * r['run_s'] / r['steps']:9.3f}")
-    print(
-        f"ratio fmu/inprocess: run {b['run_s'] / a['run_s']:.3f}, "
-        f"setup+run {(b['setup_s'] + b['run_s']) / (a['setup_s'] + a['run_s']):.3f}"
-    )
-    print(
-        "per component (s):",
-        {k: (round(a["per_component_s"][k], 3), round(v, 3)) for k, v in b["per_component_s"].items()},
-    )
+    print("\n".join(report(measure(args.scenario, args.days, args.repeat, args.overrides))))
     return 0
 
 

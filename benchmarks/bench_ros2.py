@@ -98,6 +98,74 @@ def _where(ros: dict, inp: dict) -> list[str]:
     return lines
 
 
+def measure(
+    scenario_name: str = "baseline",
+    days: float = 0.1,
+    repeat: int = 1,
+    master: str | None = None,
+    overrides: list[str] = (),
+) -> dict:
+    """Both transports, each in fresh interpreters: ``{"inprocess": {...}, "ros2": {...}}`` (fastest of ``repeat``).
+
+    Also ``"ratio"`` (ROS 2 / in-process run time) and ``"rtf"`` (the ROS 2 run's simulated s
+    per wall s).  Raises :class:`RuntimeError` with the child's error output if a run fails.
+    """
+    results: dict = {}
+    for transport in ("inprocess", "ros2"):
+        best = None
+        for _ in range(max(1, repeat)):
+            cmd = [sys.executable, __file__, scenario_name, "--one", transport, "--days", repr(days)]
+            cmd += [f"--set={o}" for o in overrides] + (["--master", master] if master else [])
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            if proc.returncode != 0:
+                raise RuntimeError(f"the {transport} run failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
+            r = json.loads(proc.stdout.strip().splitlines()[-1])
+            if best is None or r["run_s"] < best["run_s"]:
+                best = r
+        results[transport] = best
+    ros, inp = results["ros2"], results["inprocess"]
+    results.update(
+        scenario=scenario_name,
+        days=days,
+        ratio=ros["run_s"] / inp["run_s"],
+        rtf=ros["steps"] * ros["dt_s"] / ros["run_s"],
+        rtf_inprocess=inp["steps"] * inp["dt_s"] / inp["run_s"],
+    )
+    return results
+
+
+def report(results: dict) -> list[str]:
+    """The lines printed for the figures of :func:`measure`."""
+    ros, inp = results["ros2"], results["inprocess"]
+    lines = [f"scenario {results['scenario']}, {results['days']:g} day(s), master {ros['master']}"]
+    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
+    lines.append(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
+    for name in ("inprocess", "ros2"):
+        r = results[name]
+        rtf = r["steps"] * r["dt_s"] / r["run_s"]
+        lines.append(
+            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['steps'] / r['run_s']:>9.1f} "
+            f"{rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
+        )
+    overhead = (ros["run_s"] - inp["run_s"]) / ros["steps"]
+    lines.append(f"ROS 2 / in-process wall time: {results['ratio']:.2f}")
+    lines.append(
+        f"ROS 2 overhead {1e3 * overhead:.2f} ms per macro step, "
+        f"{1e6 * overhead / ros['messages_per_step']:.1f} µs per protocol message ({ros['messages_per_step']} per step)"
+    )
+    lines += _where(ros, inp)
+    rtf, rtf_inp = results["rtf"], results["rtf_inprocess"]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    lines.append(f"machine: {os.cpu_count()} cores, load average {load:.2f} (1 min)")
+    lines.append(f"target ≥ 2000× real time: {'met' if rtf >= 2000 else 'NOT met'} ({rtf:,.0f}×)")
+    if rtf < 2000 and rtf_inp < 2000:
+        lines.append(
+            f"  the in-process run itself reached only {rtf_inp:,.0f}× here: the machine is too loaded "
+            "(or too slow) to show the target; compare the ratio to in-process instead"
+        )
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="?", default="baseline")
@@ -108,56 +176,18 @@ def main(argv=None) -> int:
     ap.add_argument("--one", choices=["inprocess", "ros2"], help=argparse.SUPPRESS)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args(argv)
-    overrides = [*args.overrides, f"duration_days={args.days!r}"]
-    if args.master:
-        overrides.append(f"master={args.master}")
     if args.one:
+        overrides = [*args.overrides, f"duration_days={args.days!r}"]
+        if args.master:
+            overrides.append(f"master={args.master}")
         print(json.dumps(one(args.one, args.scenario, overrides)))
         return 0
-    results = {}
-    for transport in ("inprocess", "ros2"):
-        best = None
-        for _ in range(max(1, args.repeat)):
-            cmd = [sys.executable, __file__, args.scenario, "--one", transport, "--days", repr(args.days)]
-            cmd += [f"--set={o}" for o in args.overrides] + (["--master", args.master] if args.master else [])
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                print(proc.stderr, file=sys.stderr)
-                return proc.returncode
-            r = json.loads(proc.stdout.strip().splitlines()[-1])
-            if best is None or r["run_s"] < best["run_s"]:
-                best = r
-        results[transport] = best
-    print(f"scenario {args.scenario}, {args.days:g} day(s), master {results['ros2']['master']}")
-    cols = ("steps", 6), ("setup s", 8), ("run s", 8), ("steps/s", 9), ("× real time", 12), ("1 day s", 9)
-    print(f"{'transport':<10} " + " ".join(f"{c:>{w}}" for c, w in cols))
-    for name, r in results.items():
-        sim = r["steps"] * r["dt_s"]
-        rtf = sim / r["run_s"]
-        print(
-            f"{name:<10} {r['steps']:>6} {r['setup_s']:>8.2f} {r['run_s']:>8.2f} {r['steps'] / r['run_s']:>9.1f} "
-            f"{rtf:>12,.0f} {DAY_S / rtf:>9.1f}"
-        )
-    ros, inp = results["ros2"], results["inprocess"]
-    overhead = (ros["run_s"] - inp["run_s"]) / ros["steps"]
-    print(f"ROS 2 / in-process wall time: {ros['run_s'] / inp['run_s']:.2f}")
-    print(
-        f"ROS 2 overhead {1e3 * overhead:.2f} ms per macro step, "
-        f"{1e6 * overhead / ros['messages_per_step']:.1f} µs per protocol message ({ros['messages_per_step']} per step)"
-    )
-    for line in _where(ros, inp):
-        print(line)
-    rtf = ros["steps"] * ros["dt_s"] / ros["run_s"]
-    rtf_inp = inp["steps"] * inp["dt_s"] / inp["run_s"]
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"machine: {os.cpu_count()} cores, load average {load:.2f} (1 min)")
-    verdict = "met" if rtf >= 2000 else "NOT met"
-    print(f"target ≥ 2000× real time: {verdict} ({rtf:,.0f}×)")
-    if rtf < 2000 and rtf_inp < 2000:
-        print(
-            f"  the in-process run itself reached only {rtf_inp:,.0f}× here: the machine is too loaded "
-            "(or too slow) to show the target; compare the ratio to in-process instead"
-        )
+    try:
+        results = measure(args.scenario, args.days, args.repeat, args.master, args.overrides)
+    except RuntimeError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    print("\n".join(report(results)))
     if args.json:
         print(json.dumps(results, indent=2))
     return 0

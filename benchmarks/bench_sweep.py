@@ -63,29 +63,55 @@ def table(out: Path) -> pd.DataFrame:
     return t.drop(columns=[c for c in t.columns if "wall_time" in c or "real_time" in c or "timings" in c])
 
 
+def measure(points: int = 16, days: float = 1.0, workers: int = 2) -> dict:
+    """The sweep serial, on a local cluster and on separate Dask processes: wall times and identity.
+
+    Returns ``{"points", "days", "workers", "times": {run: s}, "same": {run: bool},
+    "speedup_local": serial / local}``.
+    """
+    with tempfile.TemporaryDirectory(prefix="edtsim-bench-sweep-") as tmp:
+        folder = Path(tmp)
+        sweep = write_sweep(folder, points, days)
+        common = ["sweep", str(sweep), "--quiet", "--force"]
+        times = {"serial": timed([*common, "--serial", "--out", str(folder / "serial")])}
+        times["local"] = timed([*common, "--workers", str(workers), "--out", str(folder / "local")])
+        with dask_processes(folder, workers) as address:
+            times["processes"] = timed([*common, "--scheduler", address, "--out", str(folder / "processes")])
+        ref = table(folder / "serial")
+        same = {k: table(folder / k).equals(ref) for k in ("local", "processes")}
+    return {
+        "points": points,
+        "days": days,
+        "workers": workers,
+        "times": times,
+        "same": same,
+        "speedup_local": times["serial"] / times["local"],
+    }
+
+
+def report(m: dict) -> list[str]:
+    """The lines printed for the figures of :func:`measure`."""
+    times, same = m["times"], m["same"]
+    lines = [
+        f"sweep of {m['points']} points × {m['days']:g} day, {m['workers']} workers, {os.cpu_count()} CPUs",
+        f"{'run':<12}{'wall s':>10}{'speed-up':>10}  results",
+    ]
+    for k, t in times.items():
+        verdict = "reference" if k == "serial" else "identical" if same[k] else "DIFFERENT"
+        lines.append(f"{k:<12}{t:>10.1f}{times['serial'] / t:>9.2f}×  {verdict}")
+    lines.append(f"target: local speed-up ≥ 1.8× with 2 workers; measured {m['speedup_local']:.2f}×")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=16)
     ap.add_argument("--days", type=float, default=1.0)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="edtsim-bench-sweep-") as tmp:
-        folder = Path(tmp)
-        sweep = write_sweep(folder, args.points, args.days)
-        common = ["sweep", str(sweep), "--quiet", "--force"]
-        times = {"serial": timed([*common, "--serial", "--out", str(folder / "serial")])}
-        times["local"] = timed([*common, "--workers", str(args.workers), "--out", str(folder / "local")])
-        with dask_processes(folder, args.workers) as address:
-            times["processes"] = timed([*common, "--scheduler", address, "--out", str(folder / "processes")])
-        ref = table(folder / "serial")
-        same = {k: table(folder / k).equals(ref) for k in ("local", "processes")}
-    print(f"sweep of {args.points} points × {args.days:g} day, {args.workers} workers, {os.cpu_count()} CPUs")
-    print(f"{'run':<12}{'wall s':>10}{'speed-up':>10}  results")
-    for k, t in times.items():
-        verdict = "reference" if k == "serial" else "identical" if same[k] else "DIFFERENT"
-        print(f"{k:<12}{t:>10.1f}{times['serial'] / t:>9.2f}×  {verdict}")
-    print(f"target: local speed-up ≥ 1.8× with 2 workers; measured {times['serial'] / times['local']:.2f}×")
-    return 0 if all(same.values()) else 1
+    m = measure(args.points, args.days, args.workers)
+    print("\n".join(report(m)))
+    return 0 if all(m["same"].values()) else 1
 
 
 if __name__ == "__main__":
