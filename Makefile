@@ -22,10 +22,11 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/lint-imports
 
+# The benchmark suite of docs/performance.md: `make bench TEMPEST=/path/to/tempest` also times
+# TEMPEST's day next to edtsim's (benchmarks/suite.py says how to build it); BENCH_ARGS=--quick
+# shortens every section but the day.
 bench: $(STAMP)
-	$(PY) benchmarks/bench_baseline.py
-	$(PY) benchmarks/bench_environment.py
-	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/suite.py $(if $(TEMPEST),--tempest $(TEMPEST)) $(BENCH_ARGS)
 
 studies: $(STAMP)
 	$(VENV)/bin/edtsim studies --sweeps --out runs/studies

@@ -97,7 +97,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
         out = Path(tmp) / "run"
         meter = DailyMeter(out / PARTIAL_DIR / "run.mcap")
         if trace:
-            tracemalloc.start(8)
+            tracemalloc.start(1)
         t0 = time.perf_counter()
         result = run_scenario(scenario, out, record=record, observers=[meter])
         run_s = time.perf_counter() - t0
