@@ -1,9 +1,9 @@
 """Benchmark: the environment's day grids on any orbit, the grid cache and a long run, side by side.
 
-Each case runs the baseline scenario (PyIRI ionosphere, dt = 10 s, recording off) in a fresh
-Python process, so its peak RSS is its own; times are the whole process (interpreter start,
-imports, run: wall and CPU — the CPU time is the steadier figure on a shared machine) and
-the run alone, with the environment component's share:
+Each case runs the baseline scenario (PyIRI ionosphere, dt = 10 s, recording off but in the
+long case) in a fresh Python process, so its peak RSS (``VmHWM``) is its own; times are the
+whole process (interpreter start, imports, run: wall and CPU — the CPU time is the steadier
+figure on a shared machine) and the run alone, with the environment component's share:
 
 * ``equator``   — the baseline (1° inclination, 300 km), one day, grid cache off;
 * ``iss``       — the same at 51.6° (ISS), cache off;
@@ -11,19 +11,24 @@ the run alone, with the environment component's share:
 * ``cold`` / ``warm`` — the equatorial day twice on an empty grid cache folder: the second
   run reads the PyIRI nodes from the cache (``edtsim/gridcache.py``);
 * ``long``      — ``--long-days`` days (default 5; the issue asks for 30: ``--long-days 30``,
-  about 30× the day) at 400 km, printing time and RSS at the end of every simulated day and
-  the growth of RSS from day 2 to the last day.
+  about 30× the day) at 400 km, recording on, printing at the end of every simulated day the
+  wall and CPU time, RSS, the glibc heap's used/free bytes and the size of the recording,
+  then the growth of RSS from day 2 to the last day.  ``--long-trace`` (with a longer
+  ``--long-dt``, tracemalloc slows the run 4–8×) lists the Python allocations that grew
+  from day 2 to the last day.
 
 Targets (issue 12): iss and sso ≤ 1.3× the equatorial day in time, peak RSS ≤ 400 MB; the
 warm re-run faster than the cold one; long: time per day no worse than the first day's,
 RSS growth ≤ 5 % from day 2 to the last day.
 
     .venv/bin/python benchmarks/bench_environment.py [--days 1] [--long-days 5] [--cases equator,iss,...]
+    .venv/bin/python benchmarks/bench_environment.py --cases long --long-days 6 --long-dt 60 --long-trace
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import resource
@@ -45,13 +50,45 @@ CASES = {
 }
 
 
-def _rss_mb() -> float:
-    """Current resident set size (MB) of this process."""
-    with open("/proc/self/status", encoding="ascii") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1e3
+def status_mb(field: str = "VmRSS", pid: int | str = "self") -> float:
+    """``field`` of ``/proc/PID/status`` in MB: ``VmRSS`` (resident now) or ``VmHWM`` (its peak).
+
+    ``VmHWM`` is the peak of this program only: ``ru_maxrss`` is not, for a process started
+    by ``subprocess`` (Linux carries the parent's peak over the ``exec``).  NaN if unreadable.
+    """
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) / 1e3
+    except OSError:
+        pass
     return float("nan")
+
+
+class _MallInfo2(ctypes.Structure):
+    """glibc's ``struct mallinfo2`` (every field a ``size_t``)."""
+
+    _fields_ = [
+        (n, ctypes.c_size_t)
+        for n in "arena ordblks smblks hblks hblkhd usmblks fsmblks uordblks fordblks keepcost".split()
+    ]
+
+
+def _heap() -> dict:
+    """Where the process's memory is: Python's live blocks, and glibc's heap (used, free, mmapped), MB.
+
+    RSS growing while the used figures stay flat means freed memory the allocator keeps
+    (fragmentation), not live data.  Empty where glibc's ``mallinfo2`` is missing.
+    """
+    out = {"py_blocks": sys.getallocatedblocks()}
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallinfo2.restype = _MallInfo2
+    except (OSError, AttributeError):
+        return out
+    m = libc.mallinfo2()
+    return {**out, "heap_used_mb": m.uordblks / 1e6, "heap_free_mb": m.fordblks / 1e6, "mmap_mb": m.hblkhd / 1e6}
 
 
 def child(overrides: list[str], days: float, record: bool = False, trace: bool = False) -> dict:
@@ -60,8 +97,8 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
     At the end of every simulated day: wall and CPU time since the start, RSS and, with
     ``record``, the size the recording has reached (the streamed ``.partial/run.mcap``).
     With ``trace``, :mod:`tracemalloc` compares the Python allocations alive at the end of
-    day 2 with those at the end of the run (``memory_growth``: the source lines that
-    gained the most; the run is 2–3× slower then).
+    day 2 with those at the end of the last whole day (``memory_growth``: the source lines
+    that gained the most; the run is 4–8× slower then: use a longer ``dt_s``).
     """
     from edtsim.runner import PARTIAL_DIR, run_scenario
     from edtsim.runtypes import Observer
@@ -75,7 +112,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
             self._next = 1
             self._mcap = mcap
 
-            self.day2 = None
+            self.snapshots: list[tracemalloc.Snapshot] = []
 
         def on_start(self, meta) -> None:
             self._t0_ns = meta.t0_ns
@@ -86,10 +123,11 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
                 mcap_mb = self._mcap.stat().st_size / 1e6 if self._mcap.exists() else 0.0
                 wall_s, cpu_s = time.perf_counter() - self._wall0, time.process_time() - self._cpu0
                 self.days.append(
-                    {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": _rss_mb(), "mcap_mb": mcap_mb}
+                    {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": status_mb(), "mcap_mb": mcap_mb}
+                    | _heap()
                 )
-                if trace and self._next == 2:
-                    self.day2 = tracemalloc.take_snapshot()
+                if trace and self._next in (2, int(days)):  # the last one in the run, the recorder alive
+                    self.snapshots.append(tracemalloc.take_snapshot())
                 self._next += 1
 
     scenario = load_scenario(find_scenario("baseline"), overrides=[f"duration_days={days!r}", *overrides])
@@ -101,7 +139,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
         t0 = time.perf_counter()
         result = run_scenario(scenario, out, record=record, observers=[meter])
         run_s = time.perf_counter() - t0
-        growth = _growth(meter.day2, tracemalloc.take_snapshot()) if trace and meter.day2 else []
+        growth = _growth(*meter.snapshots) if len(meter.snapshots) == 2 else []
         mcap = out / "run.mcap"
         final_mcap_mb = mcap.stat().st_size / 1e6 if mcap.exists() else 0.0
     timings = result.summary.get("run", {}).get("timings_s", {}) if isinstance(result.summary, dict) else {}
@@ -110,7 +148,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
         "cpu_s": usage.ru_utime + usage.ru_stime,
         "run_s": run_s,
         "environment_s": timings.get("environment", float("nan")),
-        "peak_rss_mb": usage.ru_maxrss / 1e3,
+        "peak_rss_mb": status_mb("VmHWM"),
         "days": meter.days,
         "mcap_mb": final_mcap_mb,
         **({"memory_growth": growth} if trace else {}),
@@ -128,9 +166,9 @@ def _growth(before: tracemalloc.Snapshot, after: tracemalloc.Snapshot, top: int 
     return lines
 
 
-def run_case(name: str, days: float, env: dict[str, str]) -> dict:
-    """One case in a fresh process: wall time of the process and the child's figures."""
-    spec = {"overrides": CASES[name], "days": days, "record": name == "long"}
+def run_case(name: str, days: float, env: dict[str, str], extra: list[str] = (), trace: bool = False) -> dict:
+    """One case in a fresh process, ``extra`` overrides added: wall time of the process and the child's figures."""
+    spec = {"overrides": [*CASES[name], *extra], "days": days, "record": name == "long", "trace": trace}
     cmd = [sys.executable, __file__, "--child", json.dumps(spec)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
@@ -142,11 +180,19 @@ def run_case(name: str, days: float, env: dict[str, str]) -> dict:
     return out
 
 
-def measure(cases: list[str], days: float = 1.0, long_days: int = 5, repeat: int = 1) -> dict[str, dict]:
+def measure(
+    cases: list[str],
+    days: float = 1.0,
+    long_days: int = 5,
+    repeat: int = 1,
+    long_dt: float = 10.0,
+    long_trace: bool = False,
+) -> dict[str, dict]:
     """Run ``cases`` (names of :data:`CASES`), each in a fresh process: ``{case: figures}``.
 
     The orbit cases run ``repeat`` times interleaved, the run with the least CPU kept; every
-    case but ``cold``/``warm`` has the grid cache off; ``long`` runs ``long_days`` with recording on.
+    case but ``cold``/``warm`` has the grid cache off; ``long`` runs ``long_days`` at
+    ``long_dt`` with recording on (and ``long_trace``: the tracemalloc comparison of :func:`child`).
     """
     unknown = sorted(set(cases) - set(CASES))
     if unknown:
@@ -164,7 +210,10 @@ def measure(cases: list[str], days: float = 1.0, long_days: int = 5, repeat: int
         for name in [c for c in cases if c not in orbit_cases]:
             grid_cache = cache if name in ("cold", "warm") else "off"
             env = {**base_env, "EDTSIM_GRID_CACHE": grid_cache}
-            results[name] = run_case(name, long_days if name == "long" else days, env)
+            if name == "long":
+                results[name] = run_case(name, long_days, env, [f"dt_s={long_dt!r}"], long_trace)
+            else:
+                results[name] = run_case(name, days, env)
             r = results[name]
             print(f"  {name}: {r['process_s']:.2f} s, {r['peak_rss_mb']:.0f} MB", file=sys.stderr, flush=True)
     return results
@@ -197,13 +246,15 @@ def report_cases(results: dict[str, dict], days: float, repeat: int = 1) -> list
 
 
 def long_figures(long: dict) -> dict:
-    """Per-day time, RSS growth from day 2 and MCAP size per day of the ``long`` case."""
+    """Per-day wall and CPU time, RSS growth from day 2 and MCAP size per day of the ``long`` case."""
     days = long["days"]
     per_day = [days[0]["wall_s"], *(b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:]))] if days else []
     mcap = [d["mcap_mb"] for d in days]
+    cpu = [d["cpu_s"] for d in days]
     return {
         "days": len(days),
         "s_per_day": per_day,
+        "cpu_per_day": [b - a for a, b in zip([0.0, *cpu], cpu)],
         "first_day_s": per_day[0] if per_day else float("nan"),
         "worst_later_day_s": max(per_day[1:]) if len(per_day) > 1 else float("nan"),
         "median_later_day_s": sorted(per_day[1:])[len(per_day[1:]) // 2] if len(per_day) > 1 else float("nan"),
@@ -218,10 +269,15 @@ def report_long(long: dict) -> list[str]:
     days, f = long["days"], long_figures(long)
     lines = [
         f"long run at 400 km, recording on: {len(days)} simulated day(s), run {long['run_s']:.1f} s",
-        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'RSS MB':>9}{'MCAP MB':>9}{'MCAP MB/day':>12}",
+        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB':>9}{'heap used/free MB':>19}"
+        f"{'MCAP MB':>9}{'MCAP MB/day':>12}",
     ]
-    for d, secs, mb in zip(days, f["s_per_day"], f["mcap_mb_per_day"]):
-        lines.append(f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{d['rss_mb']:>9.1f}{d['mcap_mb']:>9.1f}{mb:>12.1f}")
+    for d, secs, cpu, mb in zip(days, f["s_per_day"], f["cpu_per_day"], f["mcap_mb_per_day"]):
+        heap = f"{d['heap_used_mb']:.1f} / {d['heap_free_mb']:.1f}" if "heap_used_mb" in d else "—"
+        lines.append(
+            f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>9.1f}{heap:>19}"
+            f"{d['mcap_mb']:>9.1f}{mb:>12.1f}"
+        )
     lines.append(f"finalised run.mcap: {long['mcap_mb']:.1f} MB")
     if len(days) >= 3:
         lines.append(
@@ -236,6 +292,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--days", type=float, default=1.0, help="simulated days of the orbit cases (default 1)")
     parser.add_argument("--long-days", type=int, default=5, help="simulated days of the long case (default 5)")
+    parser.add_argument("--long-dt", type=float, default=10.0, help="macro step of the long case, s (default 10)")
+    parser.add_argument(
+        "--long-trace", action="store_true", help="long case: what grew between day 2 and the last day (tracemalloc)"
+    )
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
     parser.add_argument(
         "--repeat", type=int, default=1, help="runs of the orbit cases, interleaved; the least CPU is kept (default 1)"
@@ -248,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         cases = [c.strip() for c in args.cases.split(",") if c.strip()]
-        results = measure(cases, args.days, args.long_days, args.repeat)
+        results = measure(cases, args.days, args.long_days, args.repeat, args.long_dt, args.long_trace)
     except ValueError as exc:
         parser.error(f"--{exc}")
     print()
@@ -256,6 +316,9 @@ def main(argv: list[str] | None = None) -> int:
     if "long" in results:
         print()
         print("\n".join(report_long(results["long"])))
+        if args.long_trace:
+            print("Python allocations that grew from day 2 to the last day (tracemalloc):")
+            print("\n".join(results["long"].get("memory_growth") or ["  (fewer than 3 days: nothing compared)"]))
     return 0
 
 

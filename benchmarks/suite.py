@@ -91,20 +91,29 @@ SIZES = {
 
 
 def timed_process(cmd: list[str], env: dict[str, str], cwd: Path, log: Path) -> dict:
-    """Run ``cmd`` to its end; its wall time, CPU time (user + system) and peak RSS, own to this child.
+    """Run ``cmd`` to its end; its wall time, CPU time (user + system) and peak RSS, its own.
 
-    Its output goes to ``log``; a non-zero exit raises :class:`RuntimeError` with the log's tail.
+    The peak RSS is the child's ``VmHWM``, read every 10 ms while it runs (``ru_maxrss`` of a
+    child would include this process's peak).  Its output goes to ``log``; a non-zero exit
+    raises :class:`RuntimeError` with the log's tail.
     """
+    peak = float("nan")
     with open(log, "wb") as out:
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=out, stderr=subprocess.STDOUT)
-        _, status, usage = os.wait4(proc.pid, 0)
+        while True:
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            hwm = bench_environment.status_mb("VmHWM", proc.pid)
+            peak = hwm if hwm == hwm else peak
+            time.sleep(0.01)
         wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         tail = log.read_text(errors="replace")[-3000:]
         raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}:\n{tail}")
-    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_rss_mb": usage.ru_maxrss / 1e3}
+    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_rss_mb": peak}
 
 
 def tempest_day(binary: Path, data: Path, work: Path, params: Path = TEMPEST_PARAMS) -> dict:
@@ -241,8 +250,7 @@ def targets(res: dict, quick: bool) -> list[tuple[str, str, str]]:
         row("peak RSS ≤ 400 MB (1°, 51.6°, 97.8°)", peak, ".0f", peak <= 400, " MB")
     if "long" in res:
         f = bench_environment.long_figures(res["long"])
-        cpu = [d["cpu_s"] for d in res["long"]["days"]]
-        cpu_day = [b - a for a, b in zip([0.0, *cpu], cpu)]
+        cpu_day = f["cpu_per_day"]
         if len(cpu_day) > 1:
             worst = max(cpu_day[1:]) / cpu_day[0]
             row(f"{f['days']} days: CPU per day ≤ first day's", worst, ".2f", worst <= 1.0, "× (worst later day)")
@@ -270,7 +278,7 @@ def targets(res: dict, quick: bool) -> list[tuple[str, str, str]]:
         same = all(s["same"].values())
         rows.append(
             (
-                f"sweep on dask processes = local results ({size})",
+                f"sweep: local and dask-process results = serial ({size})",
                 "identical" if same else "DIFFERENT",
                 "met" if same else "NOT met",
             )

@@ -79,6 +79,7 @@ def _long(cpu: list[float], rss: list[float]) -> dict:
 def test_long_figures() -> None:
     f = bench_environment.long_figures(_long([4.0, 7.5, 11.0], [140.0, 150.0, 153.0]))
     assert f["s_per_day"] == [4.0, 4.0, 4.0]
+    assert f["cpu_per_day"] == [4.0, 3.5, 3.5]
     assert f["rss_growth"] == pytest.approx(0.02)
     assert f["mcap_mb_per_day"] == [25.0, 25.0, 25.0]
 
@@ -114,7 +115,7 @@ def test_targets_give_every_verdict() -> None:
     assert verdicts["3 days: wall per day ≤ first day's"] == "met"
     assert verdicts["3 days: RSS growth day 2 → last ≤ 5 %"] == "NOT met"
     assert verdicts["sweep ≥ 1.8× serial on 2 workers (16×1 d)"] == "met"
-    assert verdicts["sweep on dask processes = local results (16×1 d)"] == "NOT met"
+    assert verdicts["sweep: local and dask-process results = serial (16×1 d)"] == "NOT met"
 
 
 def test_targets_without_tempest_are_not_measured() -> None:
