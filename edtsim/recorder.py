@@ -36,9 +36,13 @@ needed to reproduce and to report the run.
 **Writing.**  The file is written by the ``mcap`` library (:class:`mcap.writer.Writer`:
 chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer).  The
 recorder keeps the samples of the current chunk and, after whole steps (``chunk_size``
-bytes), hands them to the writer and lets it close the chunk (``Writer.flush``), so every
-chunk holds whole steps and memory stays bounded by one chunk.  The messages of a chunk go
-to the writer as one block: a NumPy structured array whose packed layout is the byte image
+bytes, 4 MiB by default), hands them to the writer and lets it close the chunk
+(``Writer.flush``), so every chunk holds whole steps and the samples held stay bounded by
+one chunk.  What does grow with the run is the writer's chunk index (≈ 8 kB per chunk: one
+message-index offset per channel, needed by the summary written at the end): at 4 MiB a
+simulated day at dt = 10 s makes ≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks
+made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``).  The messages of a
+chunk go to the writer as one block: a NumPy structured array whose packed layout is the byte image
 of all message records of a step (record head + CDR payload, see :mod:`edtwire.cdr`), with
 its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
 message costs 4.3–5.5 s per simulated day (924 587 messages) against 0.45 s for the whole
@@ -139,7 +143,7 @@ class McapRecorder(Observer):
         self,
         path: str | Path,
         *,
-        chunk_size: int = 1 << 20,
+        chunk_size: int = 4 << 20,
         compression: str = "zstd",
         software_version: str | None = None,
         end_metadata: Callable[[RunStatus], Mapping[str, Mapping[str, str]]] | None = None,
