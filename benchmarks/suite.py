@@ -207,21 +207,10 @@ def targets(res: dict, quick: bool) -> list[tuple[str, str, str]]:
     day = res.get("day")
     if day:
         t, c, w = day.get("tempest"), day["cold"], day["cached"]
-        row(
-            "day, whole process ≤ 0.5× TEMPEST",
-            t and c["wall_s"] / t["wall_s"],
-            ".2f",
-            t and c["wall_s"] <= 0.5 * t["wall_s"],
-            "×",
-        )
+        for label, r, bound in (("day, whole process", c, 0.5), ("cached re-run", w, 0.3)):
+            ratio = r["wall_s"] / t["wall_s"] if t else None
+            row(f"{label} ≤ {bound}× TEMPEST", ratio, ".2f", None if ratio is None else ratio <= bound, "×")
         row("day, stepping ≤ 1.5 s", c["stepping_s"], ".2f", c["stepping_s"] <= 1.5, " s")
-        row(
-            "cached re-run ≤ 0.3× TEMPEST",
-            t and w["wall_s"] / t["wall_s"],
-            ".2f",
-            t and w["wall_s"] <= 0.3 * t["wall_s"],
-            "×",
-        )
         row("day, whole process (s)", c["wall_s"], ".2f", None, f" s (TEMPEST {t['wall_s']:.2f} s)" if t else " s")
     if "fmu" in res:
         f = res["fmu"]

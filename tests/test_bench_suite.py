@@ -102,20 +102,23 @@ def test_targets_give_every_verdict() -> None:
         "long": _long([4.0, 7.5, 12.0], [140.0, 150.0, 160.0]),  # CPU per day 4.0, 3.5, 4.5 s
         "sweep": {"points": 16, "days": 1.0, "speedup_local": 1.85, "same": {"local": True, "processes": False}},
     }
+    expected = {
+        "day, whole process ≤ 0.5× TEMPEST": "met",
+        "day, stepping ≤ 1.5 s": "NOT met",
+        "cached re-run ≤ 0.3× TEMPEST": "met",
+        "FMU ≤ 1.5× in-process (1 day)": "met",
+        "ROS 2 ≥ 2000× real time (its own issue)": "NOT met",
+        "day at 51.6° ≤ 1.3× equatorial (CPU)": "met",
+        "day at 97.8° ≤ 1.3× equatorial (CPU)": "NOT met",
+        "peak RSS ≤ 400 MB (1°, 51.6°, 97.8°)": "met",
+        "3 days: CPU per day ≤ first day's": "NOT met",
+        "3 days: wall per day ≤ first day's": "met",
+        "3 days: RSS growth day 2 → last ≤ 5 %": "NOT met",
+        "sweep ≥ 1.8× serial on 2 workers (16×1 d)": "met",
+        "sweep: local and dask-process results = serial (16×1 d)": "NOT met",
+    }
     verdicts = {t: ok for t, _, ok in suite.targets(res, quick=False)}
-    assert verdicts["day, whole process ≤ 0.5× TEMPEST"] == "met"
-    assert verdicts["day, stepping ≤ 1.5 s"] == "NOT met"
-    assert verdicts["cached re-run ≤ 0.3× TEMPEST"] == "met"
-    assert verdicts["FMU ≤ 1.5× in-process (1 day)"] == "met"
-    assert verdicts["ROS 2 ≥ 2000× real time (its own issue)"] == "NOT met"
-    assert verdicts["day at 51.6° ≤ 1.3× equatorial (CPU)"] == "met"
-    assert verdicts["day at 97.8° ≤ 1.3× equatorial (CPU)"] == "NOT met"
-    assert verdicts["peak RSS ≤ 400 MB (1°, 51.6°, 97.8°)"] == "met"
-    assert verdicts["3 days: CPU per day ≤ first day's"] == "NOT met"
-    assert verdicts["3 days: wall per day ≤ first day's"] == "met"
-    assert verdicts["3 days: RSS growth day 2 → last ≤ 5 %"] == "NOT met"
-    assert verdicts["sweep ≥ 1.8× serial on 2 workers (16×1 d)"] == "met"
-    assert verdicts["sweep: local and dask-process results = serial (16×1 d)"] == "NOT met"
+    assert {t: verdicts.get(t) for t in expected} == expected
 
 
 def test_targets_without_tempest_are_not_measured() -> None:
