@@ -113,22 +113,27 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
             self._mcap = mcap
 
             self.snapshots: list[tracemalloc.Snapshot] = []
+            self._rss_max = 0.0
 
         def on_start(self, meta) -> None:
             self._t0_ns = meta.t0_ns
             self._wall0, self._cpu0 = time.perf_counter(), time.process_time()
 
         def on_step(self, k, t_ns, values) -> None:
+            if k % 360 == 0:  # the day's highest RSS, sampled every 360 steps (an hour at dt = 10 s)
+                self._rss_max = max(self._rss_max, status_mb())
             if (t_ns - self._t0_ns) >= self._next * 86400 * 1_000_000_000:
                 mcap_mb = self._mcap.stat().st_size / 1e6 if self._mcap.exists() else 0.0
                 wall_s, cpu_s = time.perf_counter() - self._wall0, time.process_time() - self._cpu0
                 self.days.append(
                     {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": status_mb(), "mcap_mb": mcap_mb}
+                    | {"rss_max_mb": max(self._rss_max, status_mb())}
                     | _heap()
                 )
                 if trace and self._next in (2, int(days)):  # the last one in the run, the recorder alive
                     self.snapshots.append(tracemalloc.take_snapshot())
                 self._next += 1
+                self._rss_max = 0.0
 
     scenario = load_scenario(find_scenario("baseline"), overrides=[f"duration_days={days!r}", *overrides])
     with tempfile.TemporaryDirectory() as tmp:
@@ -246,8 +251,13 @@ def report_cases(results: dict[str, dict], days: float, repeat: int = 1) -> list
 
 
 def long_figures(long: dict) -> dict:
-    """Per-day wall and CPU time, RSS growth from day 2 and MCAP size per day of the ``long`` case."""
+    """Per-day wall and CPU time, RSS growth from day 2 and MCAP size per day of the ``long`` case.
+
+    The growth compares the days' highest RSS (sampled every hour at dt = 10 s, and at the
+    day's end) when the run has it, else the RSS at the day's end.
+    """
     days = long["days"]
+    rss = [d.get("rss_max_mb", d["rss_mb"]) for d in days]
     per_day = [days[0]["wall_s"], *(b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:]))] if days else []
     mcap = [d["mcap_mb"] for d in days]
     cpu = [d["cpu_s"] for d in days]
@@ -258,7 +268,8 @@ def long_figures(long: dict) -> dict:
         "first_day_s": per_day[0] if per_day else float("nan"),
         "worst_later_day_s": max(per_day[1:]) if len(per_day) > 1 else float("nan"),
         "median_later_day_s": sorted(per_day[1:])[len(per_day[1:]) // 2] if len(per_day) > 1 else float("nan"),
-        "rss_growth": days[-1]["rss_mb"] / days[1]["rss_mb"] - 1.0 if len(days) >= 3 else float("nan"),
+        "rss_mb": rss,
+        "rss_growth": rss[-1] / rss[1] - 1.0 if len(days) >= 3 else float("nan"),
         "mcap_mb_per_day": [b - a for a, b in zip([0.0, *mcap], mcap)],
         "mcap_mb": long["mcap_mb"],
     }
@@ -269,19 +280,21 @@ def report_long(long: dict) -> list[str]:
     days, f = long["days"], long_figures(long)
     lines = [
         f"long run at 400 km, recording on: {len(days)} simulated day(s), run {long['run_s']:.1f} s",
-        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB':>9}{'heap used/free MB':>19}"
+        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB end':>11}{'max':>7}{'heap used/free MB':>19}"
         f"{'MCAP MB':>9}{'MCAP MB/day':>12}",
     ]
     for d, secs, cpu, mb in zip(days, f["s_per_day"], f["cpu_per_day"], f["mcap_mb_per_day"]):
         heap = f"{d['heap_used_mb']:.1f} / {d['heap_free_mb']:.1f}" if "heap_used_mb" in d else "—"
+        top = f"{d['rss_max_mb']:.1f}" if "rss_max_mb" in d else "—"
         lines.append(
-            f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>9.1f}{heap:>19}"
+            f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>11.1f}{top:>7}{heap:>19}"
             f"{d['mcap_mb']:>9.1f}{mb:>12.1f}"
         )
     lines.append(f"finalised run.mcap: {long['mcap_mb']:.1f} MB")
     if len(days) >= 3:
         lines.append(
-            f"RSS growth day 2 → day {days[-1]['day']}: {100 * f['rss_growth']:+.1f} % (target ≤ +5 %); "
+            f"RSS growth day 2 → day {days[-1]['day']} (the days' highest): {100 * f['rss_growth']:+.1f} % "
+            "(target ≤ +5 %); "
             f"time per day: first {f['first_day_s']:.2f} s, later median {f['median_later_day_s']:.2f} s, "
             f"worst {f['worst_later_day_s']:.2f} s"
         )

@@ -40,6 +40,7 @@ from typing import Any
 from components.contract import NS_PER_S, EdtsimError
 from edtsim import __version__, gridcache
 from edtsim.analysis import SummaryAccumulator
+from edtsim.memory import trim_heap
 from edtsim.orchestrator import Orchestrator
 from edtsim.recorder import TIME_CONVENTION, McapRecorder, summary_metadata
 from edtsim.runtypes import INTERRUPTED, STOP, Observer, RunError, RunMeta, RunStatus
@@ -58,10 +59,15 @@ INCOMPLETE_MCAP = "run.mcap.incomplete"
 #: the files of a run folder (``metadata.yaml``: ``edtsim run --bag``)
 RUN_FILES = (SCENARIO_FILE, MCAP_FILE, SUMMARY_FILE, "metadata.yaml", INCOMPLETE_MCAP, PARTIAL_DIR)
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
+_DAY_NS = 86_400 * NS_PER_S
 
 
 class SummaryObserver(Observer):
-    """Feeds every sample to :class:`edtsim.analysis.SummaryAccumulator`."""
+    """Feeds every sample to :class:`edtsim.analysis.SummaryAccumulator`.
+
+    Once per simulated day it also hands the memory freed during that day back to the system
+    (:func:`edtsim.memory.trim_heap`), so that a long run's RSS stays flat.
+    """
 
     name = "summary"
 
@@ -76,9 +82,13 @@ class SummaryObserver(Observer):
         params = self.scenario.analysis_params()
         self.accumulator = factory(params, meta.dt_ns / NS_PER_S, meta.t0_ns / NS_PER_S, signals=meta.output_keys)
         self._add = self.accumulator.add
+        self._next_trim_ns = meta.t0_ns + _DAY_NS
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
         self._add(t_ns / NS_PER_S, values)
+        if t_ns >= self._next_trim_ns:
+            self._next_trim_ns += _DAY_NS
+            trim_heap()
 
     def on_end(self, status: RunStatus) -> None:
         self.status = status
