@@ -291,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tempest", type=Path, help="TEMPEST binary (see the docstring to build it)")
     ap.add_argument("--tempest-data", type=Path, help="TEMPEST's data folder (default: ../../data from the binary)")
     ap.add_argument("--quick", action="store_true", help="shorten sections 2–6 (the day stays whole)")
-    ap.add_argument("--repeat", type=int, default=1, help="runs of the day section, interleaved; fastest kept")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of the day and FMU sections, interleaved; fastest kept")
     ap.add_argument("--skip", default="", help=f"comma-separated sections to leave out: {','.join(SECTIONS)}")
     ap.add_argument("--json", type=Path, help="also write every figure to this file")
     args = ap.parse_args(argv)
@@ -320,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
         _section("one simulated day (baseline, dt 10 s, recording on), whole processes", report_day(res["day"]))
     if "fmu" not in skip:
         _progress(f"FMU transport, {size['fmu_days']:g} day")
-        res["fmu"] = bench_fmu.measure("baseline", size["fmu_days"])
+        res["fmu"] = bench_fmu.measure("baseline", size["fmu_days"], args.repeat)
         _section("FMU transport against in-process", bench_fmu.report(res["fmu"]))
     if "ros2" not in skip:
         _progress(f"ROS 2 transport, {size['ros2_days']:g} day")
