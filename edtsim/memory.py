@@ -4,10 +4,12 @@ A run frees and allocates megabytes every simulated day — the environment's da
 built along the track and evicted from their bounded cache, the recorder's chunks come and
 go — and glibc's allocator keeps most of what is freed inside its heap, in pieces between
 live blocks, instead of returning it: over 30 simulated days the process's RSS grew by
-≈ 40 MB of which ≈ 20 MB were free heap (``docs/performance.md``, *Thirty days at 400 km*).
+≈ 43 MB, ≈ 22 MB of it free heap (``docs/performance.md``, *Thirty days at 400 km*).
 ``malloc_trim(0)`` releases every whole free page of the heap (``madvise``) and costs
 milliseconds; :class:`edtsim.runner.SummaryObserver` calls :func:`trim_heap` once per
-simulated day.  It changes no value.  Elsewhere than glibc it does nothing.
+simulated day (RSS at the day's end then grew +15 % instead of +27 % over 30 days; the
+fragments between live blocks stay).  It changes no value.  Elsewhere than glibc it does
+nothing.
 """
 
 from __future__ import annotations
