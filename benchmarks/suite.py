@@ -167,6 +167,7 @@ def measure_day(args: argparse.Namespace, env: dict[str, str]) -> dict:
 
 
 def report_day(day: dict) -> list[str]:
+    """The lines printed for :func:`measure_day`: the three runs side by side, the cold day's breakdown."""
     lines = [f"{'run':<34}{'wall s':>8}{'CPU s':>8}{'stepping s':>12}{'peak RSS MB':>13}{'× TEMPEST':>11}"]
     tempest = day.get("tempest")
     labels = {
