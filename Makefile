@@ -27,6 +27,7 @@ lint: $(STAMP)
 # shortens every section but the day.
 bench: $(STAMP)
 	$(PY) benchmarks/suite.py $(if $(TEMPEST),--tempest $(TEMPEST)) $(BENCH_ARGS)
+	$(PY) benchmarks/bench_models.py
 
 studies: $(STAMP)
 	$(VENV)/bin/edtsim studies --sweeps --out runs/studies
