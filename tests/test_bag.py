@@ -81,12 +81,15 @@ def series_value(series, i):
 # --- type hashes ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("msg_type", sorted(MSG_TEXT))
+#: message packages with no wheel on PyPI (their hashes are checked against rosbags' only)
+NOT_ON_PYPI = {"tf2_msgs"}
+
+
+@pytest.mark.parametrize("msg_type", sorted(t for t in MSG_TEXT if t.split("/")[0] not in NOT_ON_PYPI))
 def test_type_hash_equals_the_installed_ros2_packages(msg_type):
     pkg, _, name = msg_type.split("/")
     path = SHARE / pkg / "msg" / f"{name}.json"
-    if not path.is_file():
-        pytest.skip(f"{pkg} is not installed (ros extra)")
+    assert path.is_file(), f"{pkg} is not installed: it is a dependency (pyproject.toml, ros-{pkg.replace('_', '-')})"
     shipped = {h["type_name"]: h["hash_string"] for h in json.loads(path.read_text())["type_hashes"]}
     assert type_hash(msg_type) == shipped[msg_type]
     assert type_hash(msg_type).startswith("RIHS01_") and len(type_hash(msg_type)) == 7 + 64

@@ -460,7 +460,26 @@ def _run_catching(orch):
     return None
 
 
+def test_the_namespace_lock_is_one_run_per_domain_and_namespace(tmp_path):
+    a = ros2.NamespaceLock("/edt", 7, folder=tmp_path)
+    a.acquire()
+    taken = rf"namespace /edt is taken on ROS_DOMAIN_ID 7.*pid {os.getpid()}"
+    with pytest.raises(ros2.Ros2TransportError, match=taken):
+        ros2.NamespaceLock("/edt", 7, folder=tmp_path).acquire()
+    others = [ros2.NamespaceLock("/edt", 8, folder=tmp_path), ros2.NamespaceLock("/edt2", 7, folder=tmp_path)]
+    for lock in others:  # another domain, another namespace
+        lock.acquire()
+        lock.release()
+    a.release()
+    b = ros2.NamespaceLock("/edt", 7, folder=tmp_path)
+    b.acquire()  # free again once the holder released it
+    b.release()
+
+
 def test_a_taken_namespace_is_refused_at_once_naming_the_other_orchestrator():
+    """Refused by the machine's namespace lock before any node or process is made, however slow
+    DDS discovery is (on a loaded machine it outlasted the grace, the second run started nodes and
+    its TERMINATE reached the first run's nodes, which share the topics)."""
     scenario = _toy_scenario("acc", "alg")
     first = ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="/taken")
     try:
@@ -468,10 +487,11 @@ def test_a_taken_namespace_is_refused_at_once_naming_the_other_orchestrator():
         t0 = time.monotonic()
         with pytest.raises(ros2.Ros2TransportError) as err:
             ros2.make_handles(scenario, toy_classes("acc", "alg"), namespace="taken")
-        # at once: no process was started for the second run (the bound only catches a hang)
+        # at once: no process was started for the second run, the first run's all live on (the
+        # bound only catches a hang)
         assert set(our_node_pids()) == before and time.monotonic() - t0 < 60
         msg = str(err.value)
-        assert "namespace /taken is taken" in msg and "orchestrator /taken/orchestrator" in msg
+        assert "namespace /taken is taken" in msg and f"orchestrator /taken/orchestrator (pid {os.getpid()})" in msg
         assert "--namespace" in msg
         # the first run is untouched
         Orchestrator(first, dt_ns=10**10, n_steps=20).run()

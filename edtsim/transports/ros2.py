@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import fcntl
 import os
 import shutil
 import signal
@@ -110,6 +111,52 @@ RMW_DEFAULT = "rmw_fastrtps_cpp"
 
 class Ros2TransportError(EdtsimError, RuntimeError):
     """The graph cannot be started or used (nodes missing, discovery timeout, bad option)."""
+
+
+def _taken_message(namespace: str, domain_id: int, holder: str) -> str:
+    return (
+        f"namespace {namespace} is taken on ROS_DOMAIN_ID {domain_id}: another run's orchestrator "
+        f"{namespace}/orchestrator{holder} is on the graph; give this run its own --namespace "
+        "(e.g. --namespace /edt2) or wait for the other run to end"
+    )
+
+
+class NamespaceLock:
+    """This machine's claim on ``(ROS_DOMAIN_ID, namespace)`` for the life of a run.
+
+    An exclusive ``flock`` on a file of the user's temporary folder, taken before any node or
+    process is made: a second run of the same user on the same domain and namespace is refused
+    at once, naming the holder's PID, however slow DDS discovery is on a loaded machine (the
+    DDS check of :meth:`Ros2Graph._refuse_taken_namespace` stays, for runs of other users or
+    machines).  The kernel drops the lock when the holder exits, even by SIGKILL.
+    """
+
+    def __init__(self, namespace: str, domain_id: int, folder: Path | None = None) -> None:
+        self.namespace, self.domain_id = namespace, int(domain_id)
+        folder = folder or Path(tempfile.gettempdir()) / f"edtsim-ros2-{os.getuid()}"
+        folder.mkdir(mode=0o700, exist_ok=True)
+        self.path = folder / f"domain{self.domain_id}{namespace.replace('/', '%')}.lock"
+        self._fd: int | None = None
+
+    def acquire(self) -> None:
+        """Take the claim, or raise :class:`Ros2TransportError` naming the run that holds it."""
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o600)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip()
+            os.close(fd)
+            raise Ros2TransportError(
+                _taken_message(self.namespace, self.domain_id, f" (pid {holder})" if holder.isdigit() else "")
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
 
 
 class NodeFault(StepError):
@@ -437,6 +484,11 @@ class Ros2Graph:
         self._clock_t: int | None = None
         self._shutting_down = False
         self._closed = False
+        #: the namespace check passed for good (every node of ours is up): only then may the end of
+        #: the run publish TERMINATE or call lifecycle services — on a namespace another run holds,
+        #: those topics and services are that run's
+        self._namespace_ours = False
+        self._lock = NamespaceLock(self.namespace, self.domain_id)
         self.faulted = False
         _LIVE.add(self)
 
@@ -474,6 +526,7 @@ class Ros2Graph:
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.discovery_range
         os.environ.setdefault("RMW_IMPLEMENTATION", RMW_DEFAULT)
         try:
+            self._lock.acquire()
             from rclpy.context import Context
 
             self.context = Context()
@@ -505,6 +558,7 @@ class Ros2Graph:
                 self.endpoints[name] = _Endpoint(self, name, cls, name in self.external)
             self._start_processes()
             self._wait_discovery()
+            self._namespace_ours = True
             for ep in self.endpoints.values():
                 if ep.external:
                     ep.declared = self._read_parameters(ep)
@@ -588,22 +642,18 @@ class Ros2Graph:
         }
         transitions({n: self.endpoints[n].lifecycle for n in plans}, plans, timeout)
 
-    def _refuse_taken_namespace(self, grace_s: float = DISCOVERY_GRACE_S) -> None:
+    def _refuse_taken_namespace(self, grace_s: float | None = None) -> None:
         """Refuse a namespace another run's orchestrator holds: watched for ``grace_s`` before any
         process starts, and again all through the discovery of the nodes.
 
         Nodes already in the namespace are no reason: stand-alone nodes wait there for a run
         (``--external``); a second node of a component this run starts is refused later.
         """
-        deadline = time.monotonic() + grace_s
+        deadline = time.monotonic() + (DISCOVERY_GRACE_S if grace_s is None else grace_s)
         me = ("orchestrator", self.namespace)
         while True:
             if self.node.get_node_names_and_namespaces().count(me) > 1:  # ours is listed too
-                raise Ros2TransportError(
-                    f"namespace {self.namespace} is taken on ROS_DOMAIN_ID {self.domain_id}: another run's "
-                    f"orchestrator {self.namespace}/orchestrator is on the graph; give this run its own "
-                    "--namespace (e.g. --namespace /edt2) or wait for the other run to end"
-                )
+                raise Ros2TransportError(_taken_message(self.namespace, self.domain_id, ""))
             if time.monotonic() >= deadline:
                 return
             time.sleep(0.05)
@@ -799,6 +849,8 @@ class Ros2Graph:
         if self._shutting_down or self.node is None:
             return
         self._shutting_down = True
+        if not self._namespace_ours:
+            return  # start-up did not get past discovery: our processes are ended by PID (close)
         managed = []
         for ep in self.endpoints.values():
             if ep.process is not None and ep.process.poll() is not None:
@@ -818,10 +870,15 @@ class Ros2Graph:
             return
         self._begin_shutdown()
         ep.terminated = True
-        if ep.process is not None:
-            ep.process.end(self.terminate_timeout_s, voluntary=ep.fault != "hung")
+        self._end_process(ep)
         if all(e.terminated for e in self.endpoints.values()):
             self.close()
+
+    def _end_process(self, ep: _Endpoint) -> None:
+        """End the process of ``ep`` if we started it: a voluntary exit is awaited only if it was told to."""
+        if ep.process is not None:
+            told = self._namespace_ours and ep.fault != "hung"  # else it was sent no TERMINATE
+            ep.process.end(self.terminate_timeout_s, voluntary=told)
 
     def close(self, clean: bool | None = None) -> None:
         """End every process we started, destroy the orchestrator node, shut the context down."""
@@ -833,8 +890,7 @@ class Ros2Graph:
         finally:
             for ep in self.endpoints.values():
                 ep.terminated = True
-                if ep.process is not None:
-                    ep.process.end(self.terminate_timeout_s, voluntary=ep.fault != "hung")
+                self._end_process(ep)
             if self.control is not None:
                 with contextlib.suppress(Exception):
                     self.control.set(run_state="failed" if self.faulted else "finished")
@@ -850,6 +906,7 @@ class Ros2Graph:
                 with contextlib.suppress(Exception):
                     rclpy.shutdown(context=self.context)
             _LIVE.discard(self)
+            self._lock.release()
             ok = (not self.faulted) if clean is None else clean
             if self._own_log_dir and ok:
                 shutil.rmtree(self.log_dir, ignore_errors=True)
