@@ -90,12 +90,19 @@ class SummaryObserver(Observer):
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
         self._add(t_ns / NS_PER_S, values)
         if t_ns >= self._next_trim_ns:
-            self._next_trim_ns += _DAY_NS
-            trim_heap()
+            self._trim(t_ns)
 
     def on_row(self, k: int, t_ns: int, row: tuple) -> None:
         """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
         self._add_row(t_ns / NS_PER_S, row)
+        if t_ns >= self._next_trim_ns:
+            self._trim(t_ns)
+
+    def _trim(self, t_ns: int) -> None:
+        """The daily :func:`~edtsim.memory.trim_heap` (both paths: ``on_row`` is the one the orchestrator takes)."""
+        while self._next_trim_ns <= t_ns:
+            self._next_trim_ns += _DAY_NS
+        trim_heap()
 
     def on_end(self, status: RunStatus) -> None:
         self.status = status
