@@ -126,18 +126,21 @@ def test_shared_grids_are_append_only() -> None:
     _run(env)
     cached = [g for grids in daygrid._CACHE.values() for g in grids.values()]
     assert len(cached) >= 6
-    before = [(bytes(g._data), dict(g._offsets)) for g in cached]
+    before = [g.payload() for g in cached]
+
+    def unchanged(g, old) -> bool:  # the nodes of ``old`` first, in the same order, the same values
+        now, n = g.payload(), len(old["keys"])
+        return (now["keys"][:n] == old["keys"]).all() and (now["values"][:n] == old["values"]).all()
+
     _run(_env(grid_altitude_margin=30e3))  # the same bands, other steps: reuses and may extend the grids
-    for g, (data, offsets) in zip(cached, before):
-        assert bytes(g._data)[: len(data)] == data
-        assert {k: g._offsets[k] for k in offsets} == offsets
+    assert all(unchanged(g, old) for g, old in zip(cached, before))
     grid = cached[0]
     keys = grid.payload()["keys"][:3]
     assert grid.add(keys, np.full((3, grid.n_alt), 7.0)) == 0
-    assert bytes(grid._data)[: len(before[0][0])] == before[0][0]
+    assert unchanged(grid, before[0])
     # still picklable / deep-copyable (process pools), values unchanged
     clone = pickle.loads(pickle.dumps(grid))
-    assert bytes(clone._data) == bytes(grid._data) and clone._offsets == grid._offsets
+    assert len(clone) == len(grid) and unchanged(clone, grid.payload())
     ut, lon, lat, alt = 43800.0, 0.3 - OMEGA * 600.0, 0.02, 300e3  # the first point of TRAJECTORY
     values = [g.evaluate(ut, lon, lat, alt) for g in (clone, grid)]
     assert values[0] == values[1] and (values[0] is not None or len(cached) > 1)

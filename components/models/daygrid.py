@@ -53,8 +53,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import mmap
 import threading
-from array import array
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
@@ -230,8 +230,7 @@ class DayGrid:
         self.n_alt = int(n_alt)
         self.alt_max = self.alt0 + (self.n_alt - 1) * self.alt_step
         self.n_alt_cells = self.n_alt - 1
-        self._offsets: dict[int, int] = {}  # node key → offset of its profile in _data
-        self._data = array("d")
+        self._allocate()
         self._last: tuple[int, tuple[int, ...]] = (-1, ())  # (cell key, its 8 corner offsets)
         self._lock = threading.Lock()
         self.dirty = False  # nodes added since the last payload() taken by a store
@@ -277,8 +276,7 @@ class DayGrid:
     def missing(self, keys: np.ndarray) -> np.ndarray:
         """The keys (unique, sorted) that are not stored yet."""
         keys = np.unique(np.asarray(keys, dtype=np.int64))
-        have = self._offsets
-        return keys[[int(k) not in have for k in keys]] if keys.size else keys
+        return keys[self._index_np[keys] == 0] if keys.size else keys
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> int:
         """Store the profiles ``values`` (n, n_alt) of nodes ``keys`` (n,); nodes already stored are
@@ -293,39 +291,79 @@ class DayGrid:
             if np.any(v <= 0.0):
                 raise ModelRangeError("daily grid: the model returned values <= 0 where a positive density is needed")
             v = np.log(v)
-        return self._append(keys, np.ascontiguousarray(v))
+        return self._append(keys, v)
+
+    # Storage. Every buffer is an anonymous memory map taken straight from the system, not
+    # through malloc: its pages become resident when first written, and they go back to the
+    # system as a whole when the grid is freed. (A dict of Python ints and a grown array, as
+    # before, left ≈ 100 000 small blocks and a grown buffer in the allocator's heap and arenas
+    # for every evicted grid; glibc kept the pieces, and a 30-day run's RSS grew by a fifth:
+    # docs/performance.md, "Thirty days at 400 km".)
+    #
+    # * ``_index`` (n_ut n_lon n_lat,): node key → offset of its profile in ``_data``, 0 if
+    #   the node is not stored (the maps are zero-filled; the profiles start at offset 1).
+    # * ``_data``: the profiles in the order they were added, after one unused leading value;
+    #   its capacity doubles as nodes arrive (a new map, the values copied), up to every node.
+
+    def _allocate(self) -> None:
+        self.n_nodes = n_nodes = self.n_ut * self.n_lon * self.n_lat
+        self._full = 1 + n_nodes * self.n_alt  # values held when every node is stored
+        wide = self._full >= 2**31
+        buf = _anonymous(n_nodes * (8 if wide else 4))
+        self._index = memoryview(buf).cast("q" if wide else "i")  # fast item access (Python ints)
+        self._index_np = np.frombuffer(buf, dtype=np.int64 if wide else np.int32)
+        self._n = 0  # nodes stored
+        self._data = memoryview(b"").cast("d")
+        self._values = np.zeros(0)  # the same memory as _data, as an array
+        self._reserve(min(self._full, 1 << 17))  # 1 MiB to start with
+
+    def _reserve(self, size: int) -> None:
+        """Make ``_data`` hold at least ``size`` values."""
+        if size <= len(self._values):
+            return
+        size = min(max(size, 2 * len(self._values)), self._full)
+        buf = _anonymous(8 * size)
+        values = np.frombuffer(buf, dtype=float)
+        used = 1 + self._n * self.n_alt
+        values[:used] = self._values[:used] if self._n else 0.0
+        self._values, self._data = values, memoryview(buf).cast("d")
 
     def _append(self, keys: np.ndarray, stored: np.ndarray) -> int:
+        if keys.size and (keys.min() < 0 or keys.max() >= self.n_nodes):
+            raise ValueError(f"daily grid: node keys outside the lattice [0, {self.n_nodes})")
         with self._lock:
-            have = self._offsets
-            new = np.array([int(k) not in have for k in keys], dtype=bool)
-            if not new.any():
+            new = np.flatnonzero(self._index_np[keys] == 0)
+            if not new.size:
                 return 0
-            base = len(self._data)
-            self._data.frombytes(np.ascontiguousarray(stored[new]).tobytes())
-            for i, k in enumerate(keys[new].tolist()):
-                have[k] = base + i * self.n_alt
+            unique, first = np.unique(keys[new], return_index=True)
+            if unique.size < new.size:  # a node given twice: its first profile
+                new = new[np.sort(first)]
+            n, n_alt = new.size, self.n_alt
+            base = 1 + self._n * n_alt
+            self._reserve(base + n * n_alt)
+            self._values[base : base + n * n_alt] = stored[new].ravel()
+            self._index_np[keys[new]] = base + n_alt * np.arange(n)
+            self._n += n
             self.dirty = True
-            return int(new.sum())
+            return n
 
     def __len__(self) -> int:
-        return len(self._offsets)
+        return self._n
 
     def payload(self) -> dict[str, np.ndarray]:
         """The stored nodes: ``keys`` (n,) int64 and ``values`` (n, n_alt) float64 as stored (log if log)."""
         with self._lock:
-            keys = np.fromiter(self._offsets.keys(), dtype=np.int64, count=len(self._offsets))
-            offs = np.fromiter(self._offsets.values(), dtype=np.int64, count=len(self._offsets))
-            data = np.frombuffer(self._data, dtype=float).copy() if self._data else np.zeros(0)
+            keys = np.flatnonzero(self._index_np)
+            keys = keys[np.argsort(self._index_np[keys], kind="stable")].astype(np.int64)  # the order they came in
+            values = self._values[1 : 1 + self._n * self.n_alt].reshape(-1, self.n_alt).copy()
             self.dirty = False
-        values = data[offs[:, None] + np.arange(self.n_alt)] if keys.size else np.zeros((0, self.n_alt))
         return {"keys": keys, "values": values}
 
     def load(self, payload: dict[str, np.ndarray]) -> int:
         """Add the nodes of a :meth:`payload` (values as stored); ValueError if it does not fit this grid."""
         keys = np.asarray(payload["keys"])
         values = np.asarray(payload["values"])
-        n_nodes = self.n_ut * self.n_lon * self.n_lat
+        n_nodes = self.n_nodes
         if keys.dtype.kind not in "iu" or keys.ndim != 1 or values.shape != (keys.size, self.n_alt):
             raise ValueError("grid payload: keys/values of the wrong type or shape")
         if keys.size and (keys.min() < 0 or keys.max() >= n_nodes) or not np.all(np.isfinite(values)):
@@ -335,16 +373,18 @@ class DayGrid:
         return added
 
     def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        state["_data"] = self._data.tobytes()  # arrays pickle, locks do not
-        del state["_lock"]
+        state = {k: v for k, v in self.__dict__.items() if k not in _BUFFERS}  # maps and locks do not pickle
+        state["_nodes"] = self.payload()
+        state["dirty"] = self.dirty
         return state
 
     def __setstate__(self, state: dict) -> None:
+        nodes = state.pop("_nodes")
         self.__dict__.update(state)
-        self._data = array("d")
-        self._data.frombytes(state["_data"])
         self._lock = threading.Lock()
+        self._allocate()
+        self._append(nodes["keys"], nodes["values"])  # the same order: the same offsets
+        self.dirty = state["dirty"]
 
     # --- interpolation ------------------------------------------------------------------
 
@@ -394,10 +434,9 @@ class DayGrid:
         key = self.node_key(iu, il, ia)
         last_key, corners = self._last
         if key != last_key:
-            offsets = self._offsets
-            try:
-                corners = tuple(offsets[k] for k in self.cell_corners(iu, il, ia))
-            except KeyError:
+            index = self._index
+            corners = tuple([index[k] for k in self.cell_corners(iu, il, ia)])
+            if 0 in corners:  # a corner not stored
                 return None
             self._last = (key, corners)
         d = self._data
@@ -416,6 +455,15 @@ class DayGrid:
         if value is None:
             raise ModelRangeError(f"daily grid: no node values around UT {ut!r} s, lon {lon!r}, lat {lat!r} rad")
         return value
+
+
+#: DayGrid attributes that are (views of) its memory maps, or its lock: rebuilt when unpickled
+_BUFFERS = frozenset({"_index", "_index_np", "_data", "_values", "_n", "_lock"})
+
+
+def _anonymous(nbytes: int) -> mmap.mmap:
+    """``nbytes`` of zero-filled memory mapped from the system (not from malloc's heap)."""
+    return mmap.mmap(-1, max(int(nbytes), mmap.PAGESIZE))
 
 
 def _flush_grid(grid: DayGrid) -> None:
