@@ -212,3 +212,23 @@ def test_no_cache_key_means_no_sharing() -> None:
         DailyGridModel("bad", builder, SPEC, 0.0, 50e3, (60e3, 2000e3), cache_key=())
     with pytest.raises(TypeError):
         DailyGridModel("bad", builder, SPEC, 0.0, 50e3, (60e3, 2000e3), cache_key=("k", [1.0]))
+
+
+def test_grid_storage_grows_keeps_first_profiles_and_rejects_foreign_keys() -> None:
+    """The memory-mapped storage: capacity doubling keeps every value, a node given twice keeps
+    its first profile, a key outside the lattice is an error (not a silent wrap-around)."""
+    grid = daygrid.DayGrid(900.0, 97, math.radians(5.0), 72, -0.1, math.radians(2.0), 5, 2e5, 1e4, 200, log=False)
+    rng = np.random.default_rng(3)
+    keys = rng.permutation(grid.n_nodes)[:2000]
+    values = rng.normal(size=(keys.size, grid.n_alt))
+    for part in np.array_split(np.arange(keys.size), 7):  # 2000 × 200 values: the map doubles twice
+        assert grid.add(keys[part], values[part]) == part.size
+    payload = grid.payload()
+    np.testing.assert_array_equal(payload["keys"], keys)
+    np.testing.assert_array_equal(payload["values"], values)
+    fresh = int(np.setdiff1d(np.arange(grid.n_nodes), keys)[0])
+    assert grid.add(np.array([fresh, fresh]), np.array([np.full(grid.n_alt, 1.0), np.full(grid.n_alt, 2.0)])) == 1
+    assert len(grid) == keys.size + 1 and (grid.payload()["values"][-1] == 1.0).all()
+    for bad in (-1, grid.n_nodes):
+        with pytest.raises(ValueError, match="outside the lattice"):
+            grid.add(np.array([bad]), np.ones((1, grid.n_alt)))
