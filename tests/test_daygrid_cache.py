@@ -126,18 +126,21 @@ def test_shared_grids_are_append_only() -> None:
     _run(env)
     cached = [g for grids in daygrid._CACHE.values() for g in grids.values()]
     assert len(cached) >= 6
-    before = [(bytes(g._data), dict(g._offsets)) for g in cached]
+    before = [g.payload() for g in cached]
+
+    def unchanged(g, old) -> bool:  # the nodes of ``old`` first, in the same order, the same values
+        now, n = g.payload(), len(old["keys"])
+        return (now["keys"][:n] == old["keys"]).all() and (now["values"][:n] == old["values"]).all()
+
     _run(_env(grid_altitude_margin=30e3))  # the same bands, other steps: reuses and may extend the grids
-    for g, (data, offsets) in zip(cached, before):
-        assert bytes(g._data)[: len(data)] == data
-        assert {k: g._offsets[k] for k in offsets} == offsets
+    assert all(unchanged(g, old) for g, old in zip(cached, before))
     grid = cached[0]
     keys = grid.payload()["keys"][:3]
     assert grid.add(keys, np.full((3, grid.n_alt), 7.0)) == 0
-    assert bytes(grid._data)[: len(before[0][0])] == before[0][0]
+    assert unchanged(grid, before[0])
     # still picklable / deep-copyable (process pools), values unchanged
     clone = pickle.loads(pickle.dumps(grid))
-    assert bytes(clone._data) == bytes(grid._data) and clone._offsets == grid._offsets
+    assert len(clone) == len(grid) and unchanged(clone, grid.payload())
     ut, lon, lat, alt = 43800.0, 0.3 - OMEGA * 600.0, 0.02, 300e3  # the first point of TRAJECTORY
     values = [g.evaluate(ut, lon, lat, alt) for g in (clone, grid)]
     assert values[0] == values[1] and (values[0] is not None or len(cached) > 1)
@@ -209,3 +212,23 @@ def test_no_cache_key_means_no_sharing() -> None:
         DailyGridModel("bad", builder, SPEC, 0.0, 50e3, (60e3, 2000e3), cache_key=())
     with pytest.raises(TypeError):
         DailyGridModel("bad", builder, SPEC, 0.0, 50e3, (60e3, 2000e3), cache_key=("k", [1.0]))
+
+
+def test_grid_storage_grows_keeps_first_profiles_and_rejects_foreign_keys() -> None:
+    """The memory-mapped storage: capacity doubling keeps every value, a node given twice keeps
+    its first profile, a key outside the lattice is an error (not a silent wrap-around)."""
+    grid = daygrid.DayGrid(900.0, 97, math.radians(5.0), 72, -0.1, math.radians(2.0), 5, 2e5, 1e4, 200, log=False)
+    rng = np.random.default_rng(3)
+    keys = rng.permutation(grid.n_nodes)[:2000]
+    values = rng.normal(size=(keys.size, grid.n_alt))
+    for part in np.array_split(np.arange(keys.size), 7):  # 2000 × 200 values: the map doubles twice
+        assert grid.add(keys[part], values[part]) == part.size
+    payload = grid.payload()
+    np.testing.assert_array_equal(payload["keys"], keys)
+    np.testing.assert_array_equal(payload["values"], values)
+    fresh = int(np.setdiff1d(np.arange(grid.n_nodes), keys)[0])
+    assert grid.add(np.array([fresh, fresh]), np.array([np.full(grid.n_alt, 1.0), np.full(grid.n_alt, 2.0)])) == 1
+    assert len(grid) == keys.size + 1 and (grid.payload()["values"][-1] == 1.0).all()
+    for bad in (-1, grid.n_nodes):
+        with pytest.raises(ValueError, match="outside the lattice"):
+            grid.add(np.array([bad]), np.ones((1, grid.n_alt)))
