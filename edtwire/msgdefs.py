@@ -182,8 +182,9 @@ def message_class(msg_type: str):
 # --- scene messages of the recording (issue 11: Map and 3-D panels) ---------------------------------
 # Field definitions of ROS 2 Kilted (sensor_msgs, tf2_msgs, visualization_msgs, geometry_msgs,
 # std_msgs, builtin_interfaces), constants included, so that the schemas of run.mcap are complete
-# although no wheel ships these packages; the types a wheel ships carry its exact text (comments
-# included; tests/test_recorder.py compares them).
+# whether or not a wheel ships these packages (tf2_msgs has none on PyPI: its text is the field
+# list); the types a wheel ships carry its exact text (comments included; tests/test_recorder.py
+# compares them).
 MSG_TEXT.update(
     {
         "builtin_interfaces/msg/Duration": (
@@ -361,6 +362,12 @@ MSG_TEXT.update(
         "std_msgs/msg/ColorRGBA": ("float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n"),
         "tf2_msgs/msg/TFMessage": ("geometry_msgs/TransformStamped[] transforms\n"),
         "visualization_msgs/msg/Marker": (
+            "# See:\n"
+            "#  - http://www.ros.org/wiki/rviz/DisplayTypes/Marker\n"
+            "#  - http://www.ros.org/wiki/rviz/Tutorials/Markers%3A%20Basic%20Shapes\n"
+            "#\n"
+            "# for more information on using this message with rviz.\n"
+            "\n"
             "int32 ARROW=0\n"
             "int32 CUBE=1\n"
             "int32 SPHERE=2\n"
@@ -374,32 +381,85 @@ MSG_TEXT.update(
             "int32 MESH_RESOURCE=10\n"
             "int32 TRIANGLE_LIST=11\n"
             "int32 ARROW_STRIP=12\n"
+            "\n"
             "int32 ADD=0\n"
             "int32 MODIFY=0\n"
             "int32 DELETE=2\n"
             "int32 DELETEALL=3\n"
+            "\n"
+            "# Header for timestamp and frame id.\n"
             "std_msgs/Header header\n"
+            "# Namespace in which to place the object.\n"
+            "# Used in conjunction with id to create a unique name for the object.\n"
             "string ns\n"
+            "# Object ID used in conjunction with the namespace for manipulating and deleting the object later.\n"
             "int32 id\n"
+            "# Type of object.\n"
             "int32 type\n"
+            "# Action to take; one of:\n"
+            "#  - 0 add/modify an object\n"
+            "#  - 1 (deprecated)\n"
+            "#  - 2 deletes an object (with the given ns and id)\n"
+            "#  - 3 deletes all objects (or those with the given ns if any)\n"
             "int32 action\n"
+            "# Pose of the object with respect the frame_id specified in the header.\n"
             "geometry_msgs/Pose pose\n"
+            "# Scale of the object; 1,1,1 means default (usually 1 meter square).\n"
             "geometry_msgs/Vector3 scale\n"
+            "# Color of the object; in the range: [0.0-1.0]\n"
             "std_msgs/ColorRGBA color\n"
+            "# How long the object should last before being automatically deleted.\n"
+            "# 0 indicates forever.\n"
             "builtin_interfaces/Duration lifetime\n"
+            "# If this marker should be frame-locked, i.e. retransformed into its frame every timestep.\n"
             "bool frame_locked\n"
+            "\n"
+            "# Only used if the type specified has some use for them (eg. POINTS, LINE_STRIP, ARROW_STRIP, etc.)\n"
             "geometry_msgs/Point[] points\n"
+            "# Only used if the type specified has some use for them (eg. POINTS, LINE_STRIP, etc.)\n"
+            "# The number of colors provided must either be 0 or equal to the number of points provided.\n"
+            "# NOTE: alpha is not yet used\n"
             "std_msgs/ColorRGBA[] colors\n"
+            "\n"
+            "# Texture resource is a special URI that can either reference a texture file in\n"
+            "# a format acceptable to (resource retriever)[https://docs.ros.org/en/rolling/p/resource_retriever/]\n"
+            "# or an embedded texture via a string matching the format:\n"
+            '#   "embedded://texture_name"\n'
             "string texture_resource\n"
+            "# An image to be loaded into the rendering engine as the texture for this marker.\n"
+            "# This will be used iff texture_resource is set to embedded.\n"
             "sensor_msgs/CompressedImage texture\n"
-            "visualization_msgs/UVCoordinate[] uv_coordinates\n"
+            "# Location of each vertex within the texture; in the range: [0.0-1.0]\n"
+            "UVCoordinate[] uv_coordinates\n"
+            "\n"
+            "# Only used for text markers\n"
             "string text\n"
+            "\n"
+            "# Only used for MESH_RESOURCE markers.\n"
+            "# Similar to texture_resource, mesh_resource uses resource retriever to load a mesh.\n"
+            "# Optionally, a mesh file can be sent in-message via the mesh_file field. If doing so,\n"
+            "# use the following format for mesh_resource:\n"
+            '#   "embedded://mesh_name"\n'
             "string mesh_resource\n"
-            "visualization_msgs/MeshFile mesh_file\n"
+            "MeshFile mesh_file\n"
             "bool mesh_use_embedded_materials\n"
         ),
-        "visualization_msgs/msg/MarkerArray": ("visualization_msgs/Marker[] markers\n"),
-        "visualization_msgs/msg/MeshFile": ("string filename\nuint8[] data\n"),
-        "visualization_msgs/msg/UVCoordinate": ("float32 u\nfloat32 v\n"),
+        "visualization_msgs/msg/MarkerArray": ("Marker[] markers\n"),
+        "visualization_msgs/msg/MeshFile": (
+            "# Used to send raw mesh files.\n"
+            "\n"
+            "# The filename is used for both debug purposes and to provide a file extension\n"
+            "# for whatever parser is used.\n"
+            "string filename\n"
+            "\n"
+            "# This stores the raw text of the mesh file.\n"
+            "uint8[] data\n"
+        ),
+        "visualization_msgs/msg/UVCoordinate": (
+            "# Location of the pixel as a ratio of the width of a 2D texture.\n"
+            "# Values should be in range: [0.0-1.0].\n"
+            "float32 u\n"
+            "float32 v\n"
+        ),
     }
 )
