@@ -11,11 +11,12 @@ Copied into every FMU with the slave: it imports only the standard library and `
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import Any, NamedTuple
 
-from components.contract import Signal
+from components.contract import Signal, tuple_getter
 
 AXES = ("x", "y", "z")
 
@@ -93,3 +94,62 @@ class Layout:
 def layout(signals: Iterable[Signal]) -> Layout:
     """The slot layout of ``signals`` (in the order given)."""
     return Layout(signals)
+
+
+# --------------------------------------------------------------------------------------
+# Precomputed (un)flattening for the per-step paths: a few C-level item gets per call, no
+# Python loop over the values (the FMU importer and slave, edtsim.transports.fmu / fmus.slave)
+# --------------------------------------------------------------------------------------
+
+
+def _reorder(canonical: Sequence[Any], wanted: Sequence[Any]) -> Callable[[tuple], tuple] | None:
+    """``canonical-order tuple → wanted-order tuple`` (None when the orders agree)."""
+    if list(canonical) == list(wanted):
+        return None
+    where = {key: i for i, key in enumerate(canonical)}
+    return tuple_getter([where[key] for key in wanted])
+
+
+def flattener(entries: Sequence[tuple[int, int | None]]) -> Callable[[Sequence[Any]], tuple]:
+    """``values → tuple of the slots entries name``: ``(position, None)`` is the scalar at
+    ``values[position]``, ``(position, axis)`` one axis of the 3-vector there.
+
+    Fastest when ``entries`` list the scalars first, then whole vectors axis by axis (no
+    reordering pass); any order is served.
+    """
+    entries = [tuple(e) for e in entries]
+    scalars = [p for p, axis in entries if axis is None]
+    vectors = list(dict.fromkeys(p for p, axis in entries if axis is not None))
+    canonical = [(p, None) for p in scalars] + [(p, axis) for p in vectors for axis in range(3)]
+    pick_s, pick_v = tuple_getter(scalars), tuple_getter(vectors)
+    reorder = _reorder(canonical, entries)
+    from_iterable = chain.from_iterable
+    if not vectors and reorder is None:
+        return pick_s
+    if reorder is None:
+        return lambda values: pick_s(values) + tuple(from_iterable(pick_v(values)))
+    return lambda values: reorder(pick_s(values) + tuple(from_iterable(pick_v(values))))
+
+
+def unflattener(entries: Sequence[tuple[int, int]]) -> Callable[[Sequence[Any]], tuple]:
+    """``flat slots → tuple of values``: ``(offset, 1)`` is the scalar ``flat[offset]``,
+    ``(offset, 3)`` the vector ``(flat[offset], flat[offset + 1], flat[offset + 2])``, in the
+    order of ``entries``."""
+    entries = [tuple(e) for e in entries]
+    bad = [e for e in entries if e[1] not in (1, 3)]
+    if bad:
+        raise ValueError(f"slot entries must have size 1 or 3: {bad}")
+    scalars = [o for o, n in entries if n == 1]
+    vectors = [o for o, n in entries if n == 3]
+    pick_s = tuple_getter(scalars)
+    pick_v = tuple_getter([o + axis for o in vectors for axis in range(3)])
+    reorder = _reorder([(o, 1) for o in scalars] + [(o, 3) for o in vectors], entries)
+    if not vectors and reorder is None:
+        return pick_s
+
+    def unflatten(flat: Sequence[Any]) -> tuple:
+        it = iter(pick_v(flat))
+        items = pick_s(flat) + tuple(zip(it, it, it))
+        return items if reorder is None else reorder(items)
+
+    return unflatten

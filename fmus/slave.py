@@ -46,14 +46,14 @@ import math
 import pickle
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
 from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError
-from edtwire.layout import AXES, Slot, layout
+from edtwire.layout import AXES, Slot, flattener, layout, unflattener
 from edtwire.loader import ComponentLoadError, load_component_class
 
 #: FMI element type of each contract kind (a string parameter with choices is an Enumeration: fmi_type)
@@ -250,6 +250,21 @@ def _pythonfmu_variable(v: ScalarVar, getter, setter) -> ScalarVariable:
 # --------------------------------------------------------------------------------------
 
 
+class _SetPlan(NamedTuple):
+    """What one fmi2Set* value-reference list writes (built once per list, see EdtSlave._set)."""
+
+    #: names of the parameters among them (not settable in step mode)
+    params: tuple[str, ...]
+    #: contiguous runs ``(first vr, end vr, first value, end value)``: slice assignments
+    runs: tuple[tuple[int, int, int, int], ...]
+    #: pending-mask bit of the inputs among them (0: none)
+    bit: int
+    #: values need converting (an Enumeration's number to its choice, a String)
+    coerce: bool
+    #: Real values (checked for finiteness by one sum)
+    real: bool
+
+
 class EdtSlave(Fmi2Slave):
     """pythonfmu co-simulation slave of one component (set ``COMPONENT`` in a subclass)."""
 
@@ -301,9 +316,17 @@ class EdtSlave(Fmi2Slave):
         fields = self._layout.fields
         self._param_fields = [f for f in fields if f.signal.causality is Causality.PARAMETER]
         self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
-        self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, list]] = {}
-        self._set_plans: dict[tuple[str, tuple[int, ...]], tuple[list[int], list[int], frozenset[str]]] = {}
-        self._pending: set[str] = set()  # inputs set since they were last given to the component
+        outputs = [f.name for f in fields if f.signal.causality is Causality.OUTPUT]
+        self._outputs_pos = {name: i for i, name in enumerate(outputs)}  # position in output_getter()
+        self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, Any]] = {}
+        self._set_plans: dict[tuple[str, tuple[int, ...]], _SetPlan] = {}
+        # inputs set in step mode since they were last given to the component: a bit mask over
+        # groups of input names (one group per set plan), applied together at the next doStep
+        self._pending = 0
+        self._pending_checked = False  # a Real value set since then was not surely finite
+        self._group_names: list[frozenset[str]] = []  # bit i -> input names
+        self._appliers: dict[int, Any] = {}  # mask -> applier (of the current component)
+        self._read_outputs = None  # the current component's output_getter
         self._mode = self._INSTANTIATED
         self._component: Component | None = None
         self._built_params: dict[str, Any] | None = None
@@ -330,23 +353,27 @@ class EdtSlave(Fmi2Slave):
     def _params(self) -> dict[str, Any]:
         return self._layout.unflatten(self._values, self._param_fields)
 
-    def _input_values(self, names: set[str] | None = None) -> dict[str, Any]:
-        fields = self._input_fields if names is None else [f for f in self._input_fields if f.name in names]
-        return self._layout.unflatten(self._values, fields)
+    def _input_values(self) -> dict[str, Any]:
+        return self._layout.unflatten(self._values, self._input_fields)
 
     def _build(self) -> None:
         params = self._params()
         if self._component is None or params != self._built_params:
-            self._component = self._cls(**params)
-            self._built_params = params
+            self._use_component(self._cls(**params), params)
             self._needs_init = True
+
+    def _use_component(self, component: Component | None, params: dict[str, Any] | None) -> None:
+        """Serve ``component`` from now on (its fast input setters and output getter are its own)."""
+        self._component, self._built_params = component, params
+        self._appliers.clear()
+        self._read_outputs = None if component is None else component.output_getter()
 
     def _initialize_now(self) -> None:
         self._build()
         self._component.set_inputs(self._input_values())
         self._component.initialize(self._t0_ns)
         self._t_ns = self._t0_ns
-        self._pending.clear()
+        self._pending, self._pending_checked = 0, False
         self._needs_init = False
         self._first_step = True
 
@@ -386,10 +413,9 @@ class EdtSlave(Fmi2Slave):
         try:
             if self._first_step and self.FIRST_STEP_INPUTS:
                 comp.set_inputs(self.FIRST_STEP_INPUTS)
-                self._pending.clear()
+                self._pending, self._pending_checked = 0, False
             elif self._pending:
-                comp.set_inputs(self._input_values(self._pending))
-                self._pending.clear()
+                self._apply_pending()
             comp.step(t_ns, dt_ns)
         except Exception as exc:
             raise SlaveError(describe_exception(exc)) from exc
@@ -403,94 +429,115 @@ class EdtSlave(Fmi2Slave):
         self._mode = self._TERMINATED
 
     # --- get / set (bulk, by value reference) -----------------------------------------------
+    # pythonfmu's C layer calls get_real(vrs) / set_real(vrs, values) etc. once per fmi2Get* /
+    # fmi2Set* call, with Python lists of the value references and of the values (float, int,
+    # bool, str by FMI type).  Each distinct value-reference list gets a plan once (types
+    # checked, outputs refused, the slots to read or write); a call then does a few C-level
+    # item gets and slice assignments.  In step mode the values set are checked when the next
+    # doStep gives them to the component: ranges and choices through the component's
+    # ``input_setter``, finiteness by one sum per Real call (a sum that is not finite sends the
+    # values through ``Component.set_inputs``, which names each bad one).
 
     def _check(self, vrs: Sequence[int], fmi_type: str) -> None:
         if not self._by_type[fmi_type].issuperset(vrs):
             bad = [vr for vr in vrs if vr not in self._by_type[fmi_type]]
             raise SlaveError(f"value references {bad} are not {fmi_type} variables of {self.modelName}")
 
-    def _get_plan(self, vrs: Sequence[int], fmi_type: str) -> tuple[bool, list]:
-        """Read plan of a value-reference list: runs of scalar outputs, whole vectors, stored values."""
+    def _get_plan(self, vrs: Sequence[int], fmi_type: str) -> tuple[bool, Any]:
+        """``(reads outputs, reader)``: reader(outputs tuple) → the values, for a list of outputs only."""
         self._check(vrs, fmi_type)
-        ops: list[tuple[int, Any]] = []
-        i, n = 0, len(vrs)
-        while i < n:
-            vr = vrs[i]
-            v = self._vars[vr]
-            if vr not in self._outputs_vr:
-                ops.append((4 if vr in self._enums else 3, vr))
-                i += 1
-            elif v.index is None:
-                if ops and ops[-1][0] == 0:
-                    ops[-1][1].append(v.signal.name)
-                else:
-                    ops.append((0, [v.signal.name]))
-                i += 1
-            elif v.index == 0 and tuple(vrs[i : i + 3]) == (vr, vr + 1, vr + 2):
-                ops.append((1, v.signal.name))
-                i += 3
-            else:
-                ops.append((2, (v.signal.name, v.index)))
-                i += 1
-        return (not self._outputs_vr.isdisjoint(vrs), ops)
+        outputs = [vr in self._outputs_vr for vr in vrs]
+        if not any(outputs):
+            return False, None
+        entries = [(self._outputs_pos[self._vars[vr].signal.name], self._vars[vr].index) for vr in vrs]
+        if all(outputs):
+            return True, flattener(entries)
+        stored = self._fmi_value  # a mix of outputs and stored values (a master that reads everything)
+        return True, lambda outs: [
+            stored(vr) if not out else outs[p] if axis is None else outs[p][axis]
+            for vr, out, (p, axis) in zip(vrs, outputs, entries)
+        ]
 
     def _get(self, vrs: Sequence[int], fmi_type: str) -> list[Any]:
         key = (fmi_type, tuple(vrs))
         plan = self._get_plans.get(key)
         if plan is None:
             plan = self._get_plans[key] = self._get_plan(key[1], fmi_type)
-        has_outputs, ops = plan
+        has_outputs, reader = plan
         if has_outputs and self._mode == self._INIT and self._needs_init:
             self._guard("initialization", self._initialize_now)
-        vals = self._values
-        comp = self._component
-        if comp is None or not has_outputs:
+        if self._component is None or not has_outputs:
             return [self._fmi_value(vr) for vr in vrs]
-        outs = comp.get_outputs()
-        res: list[Any] = []
-        for op, arg in ops:
-            if op == 0:
-                res.extend([outs[name] for name in arg])
-            elif op == 1:
-                res.extend(outs[arg])
-            elif op == 2:
-                res.append(outs[arg[0]][arg[1]])
-            elif op == 3:
-                res.append(vals[arg])
-            else:
-                res.append(self._fmi_value(arg))
-        return res
+        return list(reader(self._read_outputs()))
 
-    def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str = "") -> None:
+    def _set_plan(self, vrs: tuple[int, ...], fmi_type: str) -> _SetPlan:
+        self._check(vrs, fmi_type)
+        bad = [self._vars[vr].name for vr in vrs if vr in self._outputs_vr]
+        if bad:
+            raise SlaveError(f"outputs {bad} cannot be set")
+        params = [self._vars[vr].name for vr in vrs if vr in self._params_vr]
+        names = frozenset(self._vars[vr].signal.name for vr in vrs if vr in self._inputs_vr)
+        runs: list[tuple[int, int, int, int]] = []  # (first vr, end vr, first value, end value)
+        for i, vr in enumerate(vrs):
+            if runs and runs[-1][1] == vr and runs[-1][3] == i:
+                runs[-1] = (runs[-1][0], vr + 1, runs[-1][2], i + 1)
+            else:
+                runs.append((vr, vr + 1, i, i + 1))
+        coerce = not self._enums.isdisjoint(vrs) or fmi_type == "String"
+        return _SetPlan(tuple(params), tuple(runs), self._group_bit(names) if names else 0, coerce, fmi_type == "Real")
+
+    def _group_bit(self, names: frozenset[str]) -> int:
+        """The pending-mask bit of a group of input names (one per distinct group)."""
+        if names not in self._group_names:
+            self._group_names.append(names)
+        return 1 << self._group_names.index(names)
+
+    def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> None:
         if self._mode == self._TERMINATED:
             raise SlaveError("cannot set variables after terminate")
         key = (fmi_type, tuple(vrs))
         plan = self._set_plans.get(key)
         if plan is None:
-            bad = [self._vars[vr].name for vr in vrs if vr in self._outputs_vr]
-            if bad:
-                raise SlaveError(f"outputs {bad} cannot be set")
-            inputs = [vr for vr in vrs if vr in self._inputs_vr]
-            params = [vr for vr in vrs if vr in self._params_vr]
-            plan = self._set_plans[key] = (inputs, params, frozenset(self._vars[vr].signal.name for vr in inputs))
-        inputs, params, names = plan
+            plan = self._set_plans[key] = self._set_plan(key[1], fmi_type)
         vals = self._values
-        if params:
-            if self._mode == self._STEP:
-                fixed = [self._vars[vr].name for vr in params]
-                raise SlaveError(f"parameters {fixed} are fixed: set them before exitInitializationMode")
-            for vr, x in zip(vrs, values):
-                vals[vr] = self._from_fmi(vr, x)
-            self._needs_init = True
+        if self._mode == self._STEP and not plan.params:
+            if plan.coerce:
+                for vr, x in zip(vrs, values):
+                    vals[vr] = self._from_fmi(vr, x)
+            else:
+                for first, end, i, j in plan.runs:
+                    vals[first:end] = values[i:j]
+                if plan.real and not math.isfinite(sum(values)):
+                    self._pending_checked = True
+            self._pending |= plan.bit
             return
-        if self._mode == self._STEP:
-            for vr, x in zip(vrs, values):
-                vals[vr] = x
-            self._pending |= names
-        else:
-            for vr, x in zip(vrs, values):
-                vals[vr] = self._from_fmi(vr, x)
-            self._needs_init = True
+        if plan.params and self._mode == self._STEP:
+            raise SlaveError(f"parameters {list(plan.params)} are fixed: set them before exitInitializationMode")
+        for vr, x in zip(vrs, values):
+            vals[vr] = self._from_fmi(vr, x)
+        self._needs_init = True
+
+    def _pending_names(self) -> set[str]:
+        mask = self._pending
+        return set().union(*(names for i, names in enumerate(self._group_names) if mask >> i & 1))
+
+    def _apply_pending(self) -> None:
+        """Give the inputs set since the last doStep to the component (checked, see above)."""
+        mask = self._pending
+        apply = self._appliers.get(mask)
+        if apply is None:
+            names = self._pending_names()
+            fields = [f for f in self._input_fields if f.name in names]
+            keys = tuple(f.name for f in fields)
+            set_inputs = self._component.set_inputs
+            apply = self._appliers[mask] = (
+                self._component.input_setter(keys),
+                lambda values: set_inputs(dict(zip(keys, values))),
+                unflattener([(f.offset, f.size) for f in fields]),
+            )
+        trusted, checked, read = apply
+        (checked if self._pending_checked else trusted)(read(self._values))
+        self._pending, self._pending_checked = 0, False
 
     def get_real(self, vrs):
         return self._get(vrs, "Real")
@@ -505,19 +552,15 @@ class EdtSlave(Fmi2Slave):
         return self._get(vrs, "String")
 
     def set_real(self, vrs, values):
-        self._check(vrs, "Real")
         self._set(vrs, values, "Real")
 
     def set_integer(self, vrs, values):
-        self._check(vrs, "Integer")
         self._set(vrs, values, "Integer")
 
     def set_boolean(self, vrs, values):
-        self._check(vrs, "Boolean")
         self._set(vrs, values, "Boolean")
 
     def set_string(self, vrs, values):
-        self._check(vrs, "String")
         self._set(vrs, values, "String")
 
     # --- FMU state: the component's full state, hidden state included ----------------------
@@ -532,7 +575,7 @@ class EdtSlave(Fmi2Slave):
             "t0_ns": self._t0_ns,
             "t_ns": self._t_ns,
             "needs_init": self._needs_init,
-            "pending": sorted(self._pending),
+            "pending": sorted(self._pending_names()),
             "first_step": self._first_step,
             "values": list(self._values),
             "built_params": dict(self._built_params) if self._built_params is not None else None,
@@ -550,15 +593,17 @@ class EdtSlave(Fmi2Slave):
         self._mode = state["mode"]
         cs = state["component_state"]
         if cs is None:
-            self._component, self._built_params = None, None
+            self._use_component(None, None)
         else:
             params = state["built_params"]
             if self._component is None or params != self._built_params:
-                self._component = self._guard("setFMUstate", lambda: self._cls(**params))
-                self._built_params = dict(params)
+                self._use_component(self._guard("setFMUstate", lambda: self._cls(**params)), dict(params))
             self._guard("setFMUstate", self._component.set_state, cs)
         self._needs_init = bool(state["needs_init"])
-        self._pending = set(state.get("pending", ()))
+        pending = frozenset(state.get("pending", ()))
+        # restored values are checked one by one when the next doStep gives them to the component
+        self._pending = self._group_bit(pending) if pending else 0
+        self._pending_checked = bool(pending)
         self._first_step = bool(state.get("first_step", False))
 
     @staticmethod

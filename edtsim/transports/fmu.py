@@ -34,10 +34,10 @@ import shutil
 import sys
 import tempfile
 import weakref
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
@@ -59,9 +59,9 @@ from components.contract import NS_PER_S, Causality, Component, Declared, Signal
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
 from edtsim.transports.base import scenario_classes
-from edtwire.layout import Layout, layout
+from edtwire.layout import flattener, unflattener
 from fmus.build import cached_fmus, model_identifier
-from fmus.slave import CALL_TYPE, enum_value, fmi_type, scalar_variables
+from fmus.slave import CALL_TYPE, SlaveError, enum_item, enum_value, fmi_type, scalar_variables
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
@@ -69,6 +69,35 @@ if TYPE_CHECKING:
 #: FMI element types in the order of the per-type get/set calls, and their ctypes
 _TYPE_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 2, "Boolean": 3, "String": 4}
 _CTYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean, "String": fmi2String}
+#: ``(signals, values) → values`` into / out of FMI for the types that do not cross as they are
+_TO_FMI = {
+    "Enumeration": lambda sigs, part: list(map(enum_value, sigs, part)),
+    "String": lambda sigs, part: [str(x).encode("utf-8") for x in part],
+}
+_FROM_FMI = {
+    "Boolean": lambda sigs, buf: list(map(bool, buf)),
+    "Enumeration": lambda sigs, buf: list(map(enum_item, sigs, buf)),
+    "String": lambda sigs, buf: [(x or b"").decode("utf-8", "replace") for x in buf],
+}
+
+
+class _Call(NamedTuple):
+    """One planned fmi2Get*/fmi2Set* call of a handle (see FmuHandle._typed_calls)."""
+
+    fmi_type: str
+    #: the bound fmpy function (fmi2GetReal, fmi2SetBoolean, …)
+    fn: Any
+    #: value references and their number
+    vr: Any
+    n: int
+    #: the value buffer (fmi2Real * n, …), reused by every call
+    buffer: Any
+    #: ``(position, axis or None)`` of each value among the signals planned
+    entries: list[tuple[int, int | None]]
+    #: the signal of each value
+    signals: tuple[Signal, ...]
+    #: index among the calls of one plan (a setter's key of what it sent)
+    key: int
 
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
@@ -191,7 +220,9 @@ class FmuHandle:
         self._terminated = False
         self._initialized = False
         self._fmu: FMU2Slave | None = None
-        self._set_plans: dict[tuple[Causality, tuple[str, ...]], Any] = {}
+        self._setters: dict[tuple[Causality, tuple[str, ...]], Callable[[Sequence[Any]], None]] = {}
+        self._sent: dict[int, tuple] = {}  # call key -> the values it sent last (see _setter)
+        self._writer: Any = None  # the setter that wrote last
         self._own_work_dir = work_dir is None
         self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if work_dir is None else Path(work_dir)
         _LIVE_HANDLES.add(self)
@@ -248,33 +279,67 @@ class FmuHandle:
         self._call("fmi2EnterInitializationMode", self._c)
         self._plan_outputs()
 
-    def _typed_plan(self, signals: list[Signal], causality: Causality, get: bool) -> tuple[Layout, list]:
-        """The slot layout of ``signals`` ordered by FMI type, and one fmi2Get/fmi2Set call per type.
+    def _typed_calls(self, signals: Sequence[Signal], causality: Causality, get: bool) -> list[_Call]:
+        """One fmi2Get*/fmi2Set* call per FMI type of ``signals``, in :data:`_TYPE_ORDER`.
 
-        Each call is ``(fmi type, bound fmpy function, value references, n, ctypes array (type),
-        first slot, signals)``; an Enumeration crosses as fmi2Get/SetInteger of its choices' numbers.
+        Within a type the scalars come first, then the vectors axis by axis, so that a set call
+        takes its values with one :func:`~edtwire.layout.flattener` and the values read come
+        back with one :func:`~edtwire.layout.unflattener`.  Every call has its value references
+        and its value buffer made here, once; an Enumeration crosses as fmi2Get/SetInteger of its
+        choices' numbers, a String as UTF-8.
         """
-        ordered = layout(sorted(signals, key=lambda s: _TYPE_ORDER[fmi_type(s)]))
-        by_type: dict[str, list] = {}
-        for slot in ordered.slots:
-            vr = self._vr[(causality, slot.signal.name, slot.index)]
-            by_type.setdefault(fmi_type(slot.signal), []).append((vr, slot.signal))
-        calls, first = [], 0
-        for t, entries in by_type.items():
-            n = len(entries)
-            arr = (fmi2ValueReference * n)(*(vr for vr, _ in entries))
+        by_type: dict[str, list[int]] = {}
+        for pos in sorted(range(len(signals)), key=lambda p: (_TYPE_ORDER[fmi_type(signals[p])], signals[p].is_vector)):
+            by_type.setdefault(fmi_type(signals[pos]), []).append(pos)
+        calls = []
+        for t, positions in by_type.items():
+            entries = [(p, axis) for p in positions for axis in ((0, 1, 2) if signals[p].is_vector else (None,))]
+            vrs = [self._vr[(causality, signals[p].name, axis)] for p, axis in entries]
             family = CALL_TYPE[t]
-            ctype = _CTYPE[family] * n
             fn = getattr(self._fmu, f"fmi2{'Get' if get else 'Set'}{family}")
-            calls.append((t, fn, arr, n, ctype() if get else ctype, first, tuple(sig for _, sig in entries)))
-            first += n
-        return ordered, calls
+            n = len(vrs)
+            sigs = tuple(signals[p] for p, _ in entries)
+            calls.append(
+                _Call(t, fn, (fmi2ValueReference * n)(*vrs), n, (_CTYPE[family] * n)(), entries, sigs, len(calls))
+            )
+        return calls
 
     def _plan_outputs(self) -> None:
-        """Fixed read plan: one fmi2Get call per type into a preallocated buffer."""
-        self._out_layout, self._get_calls = self._typed_plan(
-            list(self._declared[Causality.OUTPUT].values()), Causality.OUTPUT, get=True
-        )
+        """Fixed read plan of every declared output: :meth:`output_getter`."""
+        outs = list(self._declared[Causality.OUTPUT].values())
+        self._out_names = tuple(s.name for s in outs)
+        calls = self._typed_calls(outs, Causality.OUTPUT, get=True)
+        offset, fields = 0, {}
+        for call in calls:
+            for p, axis in call.entries:
+                if axis in (None, 0):
+                    fields[p] = (offset, outs[p].size)
+                offset += 1
+        unflatten = unflattener([fields[p] for p in range(len(outs))])
+        reads = [(call, _FROM_FMI.get(call.fmi_type)) for call in calls]
+        c = self._c
+
+        def read_outputs() -> tuple:
+            if self._dead or self._terminated:
+                self._alive("get_outputs")
+            flat: list[Any] = []
+            for call, convert in reads:
+                buf = call.buffer
+                try:
+                    call.fn(c, call.vr, call.n, buf)
+                except FMICallException as exc:
+                    self._raise(f"fmi2Get{CALL_TYPE[call.fmi_type]}", exc.status)
+                if convert is None:
+                    flat += buf[:]
+                    continue
+                try:
+                    flat += convert(call.signals, buf)
+                except SlaveError as exc:  # an Enumeration value that is none of the choices
+                    function = f"fmi2Get{CALL_TYPE[call.fmi_type]}"
+                    raise FmuError(self.name, self._t_ns, function, FMI2_ERROR, str(exc)) from None
+            return unflatten(flat)
+
+        self._read_outputs = read_outputs
 
     # --- FMI plumbing -------------------------------------------------------------------
 
@@ -303,45 +368,62 @@ class FmuHandle:
         except FMICallException as exc:
             self._raise(function, exc.status)
 
-    def _set_plan(self, keys: tuple[str, ...], causality: Causality):
-        plan = self._set_plans.get((causality, keys))
-        if plan is not None:
-            return plan
+    def _setter(self, keys: tuple[str, ...], causality: Causality) -> Callable[[Sequence[Any]], None]:
+        """``values in the order of keys → fmi2Set*`` (one call per FMI type), made once per key tuple.
+
+        Integer, Boolean, Enumeration and String values that equal what this setter sent last are
+        not sent again (FMI 2.0 §4.2.4: a set input keeps its value until it is set again; Reals
+        are always sent, so that a −0.0 after a 0.0 crosses as it is).  What was sent is forgotten
+        when another setter writes or a state is restored.
+        """
+        setter = self._setters.get((causality, keys))
+        if setter is not None:
+            return setter
         declared = self._declared[causality]
         unknown = [k for k in keys if k not in declared]
         if unknown:
             raise StepError(self.name, self._t_ns, f"{unknown}: not {causality.value}s of {self.cls.__name__}")
-        plan = self._set_plans[(causality, keys)] = self._typed_plan([declared[k] for k in keys], causality, get=False)
-        return plan
+        calls = [
+            (call, flattener(call.entries), _TO_FMI.get(call.fmi_type), call.fmi_type != "Real")
+            for call in self._typed_calls([declared[k] for k in keys], causality, get=False)
+        ]
+        c, sent, what = self._c, self._sent, causality.value
+
+        def set_values(values: Sequence[Any]) -> None:
+            if self._writer is not set_values:
+                sent.clear()
+                self._writer = set_values
+            for call, flatten, convert, held in calls:
+                try:
+                    part = flatten(values)
+                except (TypeError, IndexError) as exc:
+                    raise StepError(self.name, self._t_ns, f"bad {what} value: {exc}") from exc
+                if held and sent.get(call.key) == part:
+                    continue
+                try:
+                    data = part if convert is None else convert(call.signals, part)
+                except ValueError:  # an Enumeration item that is none of the choices
+                    bad = {sig.name: x for sig, x in zip(call.signals, part) if x not in sig.choices}
+                    raise StepError(self.name, self._t_ns, f"bad {what} value: {bad}") from None
+                buf = call.buffer
+                try:
+                    buf[:] = data
+                except (TypeError, ValueError) as exc:
+                    problem = f"bad {what} value for {call.fmi_type} variables: {exc}"
+                    raise StepError(self.name, self._t_ns, problem) from exc
+                try:
+                    call.fn(c, call.vr, call.n, buf)
+                except FMICallException as exc:
+                    sent.clear()
+                    self._raise(f"fmi2Set{CALL_TYPE[call.fmi_type]}", exc.status)
+                if held:
+                    sent[call.key] = part
+
+        self._setters[(causality, keys)] = set_values
+        return set_values
 
     def _set_values(self, values: Mapping[str, Any], causality: Causality) -> None:
-        plan = self._set_plans.get((causality, tuple(values)))
-        if plan is None:
-            plan = self._set_plan(tuple(values), causality)
-        ordered, calls = plan
-        c = self._c
-        try:
-            flat = ordered.flatten(values)
-        except (TypeError, IndexError) as exc:
-            raise StepError(self.name, self._t_ns, f"bad {causality.value} value: {exc}") from exc
-        for t, f, vr, n, arrtype, first, sigs in calls:
-            part = flat[first : first + n]
-            if t == "String":
-                part = [str(x).encode("utf-8") for x in part]
-            elif t == "Enumeration":
-                try:
-                    part = [enum_value(sig, x) for sig, x in zip(sigs, part)]
-                except ValueError:
-                    bad = {sig.name: x for sig, x in zip(sigs, part) if x not in sig.choices}
-                    raise StepError(self.name, self._t_ns, f"bad {causality.value} value: {bad}") from None
-            try:
-                data = arrtype(*part)
-            except (TypeError, ValueError) as exc:
-                raise StepError(self.name, self._t_ns, f"bad {causality.value} value for {t} variables: {exc}") from exc
-            try:
-                f(c, vr, n, data)
-            except FMICallException as exc:
-                self._raise(f"fmi2Set{CALL_TYPE[t]}", exc.status)
+        self._setter(tuple(values), causality)(list(values.values()))
 
     # --- the handle protocol --------------------------------------------------------------
 
@@ -350,6 +432,19 @@ class FmuHandle:
             self._alive("set_inputs")
         if values:
             self._set_values(values, Causality.INPUT)
+
+    def input_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        """A setter of the inputs ``names`` from a sequence of values in that order (the master's
+        fast path, as :meth:`components.contract.Component.input_setter`): the values cross FMI
+        and the slave checks them (:mod:`fmus.slave`), as :meth:`set_inputs`' do."""
+        set_values = self._setter(tuple(names), Causality.INPUT)
+
+        def set_inputs(values: Sequence[Any]) -> None:
+            if self._dead or self._terminated:
+                self._alive("set_inputs")
+            set_values(values)
+
+        return set_inputs
 
     def initialize(self, t0_ns: int) -> None:
         self._alive("initialize")
@@ -377,17 +472,11 @@ class FmuHandle:
         self._t_ns = int(t_ns) + int(dt_ns)
 
     def get_outputs(self) -> dict[str, Any]:
-        if self._dead or self._terminated:
-            self._alive("get_outputs")
-        c = self._c
-        flat: list[Any] = []
-        for t, f, vr, n, buf, _, _ in self._get_calls:
-            try:
-                f(c, vr, n, buf)
-            except FMICallException as exc:
-                self._raise(f"fmi2Get{CALL_TYPE[t]}", exc.status)
-            flat.extend(map(bool, buf) if t == "Boolean" else buf[:])
-        return self._out_layout.unflatten(flat)
+        return dict(zip(self._out_names, self._read_outputs()))
+
+    def output_getter(self) -> Callable[[], tuple]:
+        """``() → every declared output, in declared order, as a tuple`` (one fmi2Get* per FMI type)."""
+        return self._read_outputs
 
     def get_state(self) -> FmuState:
         self._alive("get_state")
@@ -412,6 +501,7 @@ class FmuHandle:
         st = ctypes.c_void_p()
         buf = ctypes.create_string_buffer(state.data, len(state.data))
         self._call("fmi2DeSerializeFMUstate", self._c, buf, len(state.data), ctypes.byref(st))
+        self._sent.clear()  # the inputs are the state's now
         try:
             self._call("fmi2SetFMUstate", self._c, st)
         finally:
