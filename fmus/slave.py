@@ -316,8 +316,6 @@ class EdtSlave(Fmi2Slave):
         fields = self._layout.fields
         self._param_fields = [f for f in fields if f.signal.causality is Causality.PARAMETER]
         self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
-        outputs = [f.name for f in fields if f.signal.causality is Causality.OUTPUT]
-        self._outputs_pos = {name: i for i, name in enumerate(outputs)}  # position in output_getter()
         self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, Any]] = {}
         self._set_plans: dict[tuple[str, tuple[int, ...]], _SetPlan] = {}
         # inputs set in step mode since they were last given to the component: a bit mask over
@@ -326,7 +324,6 @@ class EdtSlave(Fmi2Slave):
         self._pending_checked = False  # a Real value set since then was not surely finite
         self._group_names: list[frozenset[str]] = []  # bit i -> input names
         self._appliers: dict[int, Any] = {}  # mask -> applier (of the current component)
-        self._read_outputs = None  # the current component's output_getter
         self._mode = self._INSTANTIATED
         self._component: Component | None = None
         self._built_params: dict[str, Any] | None = None
@@ -363,10 +360,9 @@ class EdtSlave(Fmi2Slave):
             self._needs_init = True
 
     def _use_component(self, component: Component | None, params: dict[str, Any] | None) -> None:
-        """Serve ``component`` from now on (its fast input setters and output getter are its own)."""
+        """Serve ``component`` from now on (the input setters made for the previous one are dropped)."""
         self._component, self._built_params = component, params
         self._appliers.clear()
-        self._read_outputs = None if component is None else component.output_getter()
 
     def _initialize_now(self) -> None:
         self._build()
@@ -444,31 +440,30 @@ class EdtSlave(Fmi2Slave):
             raise SlaveError(f"value references {bad} are not {fmi_type} variables of {self.modelName}")
 
     def _get_plan(self, vrs: Sequence[int], fmi_type: str) -> tuple[bool, Any]:
-        """``(reads outputs, reader)``: reader(outputs tuple) → the values, for a list of outputs only."""
+        """``(reads outputs, reader)``: reader(the component's outputs) → the values of ``vrs``."""
         self._check(vrs, fmi_type)
         outputs = [vr in self._outputs_vr for vr in vrs]
         if not any(outputs):
             return False, None
-        entries = [(self._outputs_pos[self._vars[vr].signal.name], self._vars[vr].index) for vr in vrs]
+        entries = [(self._vars[vr].signal.name, self._vars[vr].index) for vr in vrs]
         if all(outputs):
             return True, flattener(entries)
         stored = self._fmi_value  # a mix of outputs and stored values (a master that reads everything)
         return True, lambda outs: [
-            stored(vr) if not out else outs[p] if axis is None else outs[p][axis]
-            for vr, out, (p, axis) in zip(vrs, outputs, entries)
+            stored(vr) if not out else outs[name] if axis is None else outs[name][axis]
+            for vr, out, (name, axis) in zip(vrs, outputs, entries)
         ]
 
     def _get(self, vrs: Sequence[int], fmi_type: str) -> list[Any]:
-        key = (fmi_type, tuple(vrs))
-        plan = self._get_plans.get(key)
+        plan = self._get_plans.get((fmi_type, tuple(vrs)))
         if plan is None:
-            plan = self._get_plans[key] = self._get_plan(key[1], fmi_type)
+            plan = self._get_plans[(fmi_type, tuple(vrs))] = self._get_plan(tuple(vrs), fmi_type)
         has_outputs, reader = plan
         if has_outputs and self._mode == self._INIT and self._needs_init:
             self._guard("initialization", self._initialize_now)
         if self._component is None or not has_outputs:
             return [self._fmi_value(vr) for vr in vrs]
-        return list(reader(self._read_outputs()))
+        return list(reader(self._component.outputs))
 
     def _set_plan(self, vrs: tuple[int, ...], fmi_type: str) -> _SetPlan:
         self._check(vrs, fmi_type)

@@ -96,8 +96,6 @@ class _Call(NamedTuple):
     entries: list[tuple[int, int | None]]
     #: the signal of each value
     signals: tuple[Signal, ...]
-    #: index among the calls of one plan (a setter's key of what it sent)
-    key: int
 
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
@@ -221,7 +219,7 @@ class FmuHandle:
         self._initialized = False
         self._fmu: FMU2Slave | None = None
         self._setters: dict[tuple[Causality, tuple[str, ...]], Callable[[Sequence[Any]], None]] = {}
-        self._sent: dict[int, tuple] = {}  # call key -> the values it sent last (see _setter)
+        self._sent: dict[int, tuple] = {}  # index of a call of the last writer -> what it sent (see _setter)
         self._writer: Any = None  # the setter that wrote last
         self._own_work_dir = work_dir is None
         self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if work_dir is None else Path(work_dir)
@@ -272,7 +270,7 @@ class FmuHandle:
             self._dead = self._fatal = True
             raise FmuError(self.name, self._t_ns, "fmi2Instantiate", FMI2_FATAL, self._last_message(str(exc))) from None
         self._c = self._fmu.component
-        self._do_step = self._fmu.fmi2DoStep
+        self._do_step = self._hot("fmi2DoStep")
         self._call("fmi2SetupExperiment", self._c, 0, 0.0, self._t_ns / NS_PER_S, 0, 0.0)
         if params:
             self._set_values(dict(params), Causality.PARAMETER)
@@ -296,12 +294,10 @@ class FmuHandle:
             entries = [(p, axis) for p in positions for axis in ((0, 1, 2) if signals[p].is_vector else (None,))]
             vrs = [self._vr[(causality, signals[p].name, axis)] for p, axis in entries]
             family = CALL_TYPE[t]
-            fn = getattr(self._fmu, f"fmi2{'Get' if get else 'Set'}{family}")
+            fn = self._hot(f"fmi2{'Get' if get else 'Set'}{family}")
             n = len(vrs)
             sigs = tuple(signals[p] for p, _ in entries)
-            calls.append(
-                _Call(t, fn, (fmi2ValueReference * n)(*vrs), n, (_CTYPE[family] * n)(), entries, sigs, len(calls))
-            )
+            calls.append(_Call(t, fn, (fmi2ValueReference * n)(*vrs), n, (_CTYPE[family] * n)(), entries, sigs))
         return calls
 
     def _plan_outputs(self) -> None:
@@ -316,27 +312,27 @@ class FmuHandle:
                     fields[p] = (offset, outs[p].size)
                 offset += 1
         unflatten = unflattener([fields[p] for p in range(len(outs))])
-        reads = [(call, _FROM_FMI.get(call.fmi_type)) for call in calls]
+        reads = [
+            (call.fn, call.vr, call.n, call.buffer, _FROM_FMI.get(call.fmi_type), call.signals, call.fmi_type)
+            for call in calls
+        ]
         c = self._c
 
         def read_outputs() -> tuple:
             if self._dead or self._terminated:
                 self._alive("get_outputs")
             flat: list[Any] = []
-            for call, convert in reads:
-                buf = call.buffer
-                try:
-                    call.fn(c, call.vr, call.n, buf)
-                except FMICallException as exc:
-                    self._raise(f"fmi2Get{CALL_TYPE[call.fmi_type]}", exc.status)
+            for fn, vr, n, buf, convert, sigs, t in reads:
+                status = fn(c, vr, n, buf)
+                if status > FMI2_WARNING:
+                    self._raise(f"fmi2Get{CALL_TYPE[t]}", status)
                 if convert is None:
                     flat += buf[:]
                     continue
                 try:
-                    flat += convert(call.signals, buf)
+                    flat += convert(sigs, buf)
                 except SlaveError as exc:  # an Enumeration value that is none of the choices
-                    function = f"fmi2Get{CALL_TYPE[call.fmi_type]}"
-                    raise FmuError(self.name, self._t_ns, function, FMI2_ERROR, str(exc)) from None
+                    raise FmuError(self.name, self._t_ns, f"fmi2Get{CALL_TYPE[t]}", FMI2_ERROR, str(exc)) from None
             return unflatten(flat)
 
         self._read_outputs = read_outputs
@@ -361,6 +357,13 @@ class FmuHandle:
             state = "failed" if self._dead else "terminated"
             raise FmuError(self.name, self._t_ns, what, FMI2_ERROR, f"the FMU instance has {state}")
 
+    def _hot(self, function: str):
+        """The per-step FMI function as fmpy loaded it: the library's function, with the argument
+        and result types fmpy gave it; it returns the status (the caller checks it), without the
+        Python layers of fmpy's method of the same name (0.2–0.3 µs per call; fmpy's call logger,
+        which this handle never turns on, is what they add)."""
+        return getattr(self._fmu.dll, function)
+
     def _call(self, function: str, *args) -> None:
         """Call an FMI function through fmpy's public ``FMU2Slave`` method; a failure raises :class:`FmuError`."""
         try:
@@ -383,41 +386,40 @@ class FmuHandle:
         unknown = [k for k in keys if k not in declared]
         if unknown:
             raise StepError(self.name, self._t_ns, f"{unknown}: not {causality.value}s of {self.cls.__name__}")
-        calls = [
-            (call, flattener(call.entries), _TO_FMI.get(call.fmi_type), call.fmi_type != "Real")
-            for call in self._typed_calls([declared[k] for k in keys], causality, get=False)
-        ]
+        calls = []
+        for call in self._typed_calls([declared[k] for k in keys], causality, get=False):
+            t = call.fmi_type
+            convert, held = _TO_FMI.get(t), t != "Real"
+            flatten = flattener(call.entries)
+            calls.append((call.fn, call.vr, call.n, call.buffer, flatten, convert, held, call.signals, t))
         c, sent, what = self._c, self._sent, causality.value
 
         def set_values(values: Sequence[Any]) -> None:
             if self._writer is not set_values:
                 sent.clear()
                 self._writer = set_values
-            for call, flatten, convert, held in calls:
+            for key, (fn, vr, n, buf, flatten, convert, held, sigs, t) in enumerate(calls):
                 try:
                     part = flatten(values)
                 except (TypeError, IndexError) as exc:
                     raise StepError(self.name, self._t_ns, f"bad {what} value: {exc}") from exc
-                if held and sent.get(call.key) == part:
+                if held and sent.get(key) == part:
                     continue
                 try:
-                    data = part if convert is None else convert(call.signals, part)
+                    data = part if convert is None else convert(sigs, part)
                 except ValueError:  # an Enumeration item that is none of the choices
-                    bad = {sig.name: x for sig, x in zip(call.signals, part) if x not in sig.choices}
+                    bad = {sig.name: x for sig, x in zip(sigs, part) if x not in sig.choices}
                     raise StepError(self.name, self._t_ns, f"bad {what} value: {bad}") from None
-                buf = call.buffer
                 try:
                     buf[:] = data
                 except (TypeError, ValueError) as exc:
-                    problem = f"bad {what} value for {call.fmi_type} variables: {exc}"
-                    raise StepError(self.name, self._t_ns, problem) from exc
-                try:
-                    call.fn(c, call.vr, call.n, buf)
-                except FMICallException as exc:
+                    raise StepError(self.name, self._t_ns, f"bad {what} value for {t} variables: {exc}") from exc
+                status = fn(c, vr, n, buf)
+                if status > FMI2_WARNING:
                     sent.clear()
-                    self._raise(f"fmi2Set{CALL_TYPE[call.fmi_type]}", exc.status)
+                    self._raise(f"fmi2Set{CALL_TYPE[t]}", status)
                 if held:
-                    sent[call.key] = part
+                    sent[key] = part
 
         self._setters[(causality, keys)] = set_values
         return set_values
@@ -465,10 +467,9 @@ class FmuHandle:
         if self._dead or self._terminated:
             self._alive("step")
         self._t_ns = int(t_ns)
-        try:
-            self._do_step(self._c, t_ns / NS_PER_S, dt_ns / NS_PER_S, 1)
-        except FMICallException as exc:
-            self._raise("fmi2DoStep", exc.status)
+        status = self._do_step(self._c, t_ns / NS_PER_S, dt_ns / NS_PER_S, 1)
+        if status > FMI2_WARNING:
+            self._raise("fmi2DoStep", status)
         self._t_ns = int(t_ns) + int(dt_ns)
 
     def get_outputs(self) -> dict[str, Any]:
