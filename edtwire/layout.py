@@ -110,9 +110,9 @@ def _reorder(canonical: Sequence[Any], wanted: Sequence[Any]) -> Callable[[tuple
     return tuple_getter([where[key] for key in wanted])
 
 
-def flattener(entries: Sequence[tuple[int, int | None]]) -> Callable[[Sequence[Any]], tuple]:
-    """``values → tuple of the slots entries name``: ``(position, None)`` is the scalar at
-    ``values[position]``, ``(position, axis)`` one axis of the 3-vector there.
+def flattener(entries: Sequence[tuple[Any, int | None]]) -> Callable[[Any], list]:
+    """``values → list of the slots entries name``: ``(key, None)`` is the scalar ``values[key]``,
+    ``(key, axis)`` one axis of the 3-vector there (``values`` a sequence or a mapping).
 
     Fastest when ``entries`` list the scalars first, then whole vectors axis by axis (no
     reordering pass); any order is served.
@@ -124,11 +124,9 @@ def flattener(entries: Sequence[tuple[int, int | None]]) -> Callable[[Sequence[A
     pick_s, pick_v = tuple_getter(scalars), tuple_getter(vectors)
     reorder = _reorder(canonical, entries)
     from_iterable = chain.from_iterable
-    if not vectors and reorder is None:
-        return pick_s
     if reorder is None:
-        return lambda values: pick_s(values) + tuple(from_iterable(pick_v(values)))
-    return lambda values: reorder(pick_s(values) + tuple(from_iterable(pick_v(values))))
+        return lambda values: [*pick_s(values), *from_iterable(pick_v(values))]
+    return lambda values: list(reorder((*pick_s(values), *from_iterable(pick_v(values)))))
 
 
 def unflattener(entries: Sequence[tuple[int, int]]) -> Callable[[Sequence[Any]], tuple]:

@@ -463,7 +463,7 @@ class EdtSlave(Fmi2Slave):
             self._guard("initialization", self._initialize_now)
         if self._component is None or not has_outputs:
             return [self._fmi_value(vr) for vr in vrs]
-        return list(reader(self._component.outputs))
+        return reader(self._component.outputs)
 
     def _set_plan(self, vrs: tuple[int, ...], fmi_type: str) -> _SetPlan:
         self._check(vrs, fmi_type)
@@ -522,7 +522,8 @@ class EdtSlave(Fmi2Slave):
         apply = self._appliers.get(mask)
         if apply is None:
             names = self._pending_names()
-            fields = [f for f in self._input_fields if f.name in names]
+            # scalars first, then vectors: the order unflattener reads without reordering
+            fields = sorted((f for f in self._input_fields if f.name in names), key=lambda f: f.size)
             keys = tuple(f.name for f in fields)
             set_inputs = self._component.set_inputs
             apply = self._appliers[mask] = (
