@@ -129,3 +129,25 @@ def test_the_modules_copied_into_fmus_import_only_the_standard_library_and_compo
     names += [n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module]
     roots = {name.split(".")[0] for name in names} - {"__future__", "components"}
     assert roots <= set(sys.stdlib_module_names), roots
+
+
+def test_flattener_and_unflattener_agree_with_the_layout():
+    """The per-step (un)flattening of edtwire.layout gives Layout.flatten / unflatten's values
+    for any order of the slots, from a sequence or a mapping."""
+    from components.registry import component_classes
+    from edtwire.layout import flattener, layout, unflattener
+
+    for cls in component_classes().values():
+        lay = layout(cls.SIGNALS)
+        values = {s.name: tuple(float(i + 0.5 * k) for k in range(3)) if s.is_vector else float(i)
+                  for i, s in enumerate(cls.SIGNALS)}  # fmt: skip
+        flat = lay.flatten(values)
+        entries = [(slot.signal.name, slot.index) for slot in lay.slots]
+        assert flattener(entries)(values) == flat
+        assert flattener(entries[::-1])(values) == flat[::-1]
+        by_position = [values[s.name] for s in cls.SIGNALS]
+        position = {s.name: i for i, s in enumerate(cls.SIGNALS)}
+        assert flattener([(position[n], axis) for n, axis in entries])(by_position) == flat
+        fields = [(f.offset, f.size) for f in lay.fields]
+        assert unflattener(fields)(flat) == tuple(values[f.name] for f in lay.fields)
+        assert unflattener(fields[::-1])(flat) == tuple(values[f.name] for f in lay.fields[::-1])

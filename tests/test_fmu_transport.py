@@ -188,3 +188,60 @@ def test_stale_fmu_is_rejected_before_running(tmp_path, fmu_dir):
     scenario = load_scenario(find_scenario("baseline"))
     with pytest.raises(FmuError, match="does not match Tether's declarations"):
         FmuHandle("tether", CLASSES["tether"], fmu_dir / "Power.fmu", scenario.params_of("tether"))
+
+
+def _tether_handle(fmu_dir):
+    from edtsim.commands.fmu import initial_inputs
+
+    scenario = load_scenario(find_scenario("baseline"))
+    h = FmuHandle("tether", CLASSES["tether"], fmu_dir / "Tether.fmu", scenario.params_of("tether"))
+    inputs = initial_inputs(scenario, CLASSES)[0]["tether"]
+    return h, inputs
+
+
+def test_fast_setter_checks_ranges_and_choices_in_the_slave(fmu_dir):
+    """The master's setter (input_setter) crosses FMI like set_inputs: a value outside its range,
+    an Integer outside its choices, or an infinite component of a vector input that declares no
+    range (found by the slave's one sum) is refused at doStep with the contract's error."""
+    inf_vector = (1.0, float("inf"), 0.0)
+    for name, bad, words in (
+        ("cos_zenith", 1.5, "[-1.0, 1.0]"),
+        ("mode", 42, "one of"),
+        ("b_eci", inf_vector, "must be finite"),
+    ):
+        h, inputs = _tether_handle(fmu_dir)
+        try:
+            names = tuple(inputs)
+            setter = h.input_setter(names)
+            setter(list(inputs.values()))
+            h.initialize(0)
+            h.step(0, 10 * NS_PER_S)
+            setter([bad if n == name else inputs[n] for n in names])
+            with pytest.raises(StepError) as info:
+                h.step(10 * NS_PER_S, 10 * NS_PER_S)
+            assert "bad input" in info.value.reason and name in info.value.reason and words in info.value.reason
+        finally:
+            h.terminate()
+
+
+def test_held_integer_is_sent_again_after_another_writer(fmu_dir):
+    """An unchanged Integer/Boolean input is not sent again by the same setter, but a value set
+    meanwhile through set_inputs (another writer) is overwritten by the setter's next call."""
+    h, inputs = _tether_handle(fmu_dir)
+    try:
+        names = tuple(inputs)
+        setter = h.input_setter(names)
+        setter(list(inputs.values()))
+        h.initialize(0)
+        vr = h._vr[(CLASSES["tether"].input_signals()["mode"].causality, "mode", None)]
+        assert h._fmu.getInteger([vr]) == [inputs["mode"]]
+        other = 1 if inputs["mode"] != 1 else 2
+        h.set_inputs({"mode": other})
+        assert h._fmu.getInteger([vr]) == [other]
+        setter(list(inputs.values()))
+        assert h._fmu.getInteger([vr]) == [inputs["mode"]]
+        h.step(0, 10 * NS_PER_S)
+        outs = h.get_outputs()
+        assert dict(zip(h._out_names, h.output_getter()())) == outs
+    finally:
+        h.terminate()
