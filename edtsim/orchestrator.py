@@ -39,11 +39,11 @@ Wiring
     Prepared once per run (:meth:`Orchestrator._wiring`): every component's outputs are kept as a
     tuple in declared order, every input is read from its producer's tuple by position, and a
     component's inputs are handed over as one sequence in declared order.  A handle that
-    offers ``input_setter`` / ``output_getter`` (the in-process transport) takes the values as they
-    are, trusted: they are outputs of other components, which the contract found finite after
-    their step (an integer output feeding a real input is converted to float, as ``set_inputs``
-    does); any other handle gets ``set_inputs(dict)`` and returns ``get_outputs()``, checked at
-    its own boundary (FMU, ROS 2).
+    offers ``input_setter`` / ``output_getter`` (the in-process and FMU transports) takes the values
+    as they are, trusted: they are outputs of other components, which the contract found finite
+    after their step (an integer output feeding a real input is converted to float, as
+    ``set_inputs`` does; an FMU's slave checks what crosses FMI all the same); any other handle
+    gets ``set_inputs(dict)`` and returns ``get_outputs()``, checked at its own boundary (ROS 2).
 
 Failures
     A :class:`~components.contract.StepError` or any other exception from a handle (or an

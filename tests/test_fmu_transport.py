@@ -191,12 +191,17 @@ def test_stale_fmu_is_rejected_before_running(tmp_path, fmu_dir):
 
 
 def _tether_handle(fmu_dir):
+    """A tether FMU handle initialised through the master's setter: (handle, inputs, names, setter)."""
     from edtsim.commands.fmu import initial_inputs
 
     scenario = load_scenario(find_scenario("baseline"))
     h = FmuHandle("tether", CLASSES["tether"], fmu_dir / "Tether.fmu", scenario.params_of("tether"))
     inputs = initial_inputs(scenario, CLASSES)[0]["tether"]
-    return h, inputs
+    names = tuple(inputs)
+    setter = h.input_setter(names)
+    setter(list(inputs.values()))
+    h.initialize(0)
+    return h, inputs, names, setter
 
 
 def test_fast_setter_checks_ranges_and_choices_in_the_slave(fmu_dir):
@@ -209,12 +214,8 @@ def test_fast_setter_checks_ranges_and_choices_in_the_slave(fmu_dir):
         ("mode", 42, "one of"),
         ("b_eci", inf_vector, "must be finite"),
     ):
-        h, inputs = _tether_handle(fmu_dir)
+        h, inputs, names, setter = _tether_handle(fmu_dir)
         try:
-            names = tuple(inputs)
-            setter = h.input_setter(names)
-            setter(list(inputs.values()))
-            h.initialize(0)
             h.step(0, 10 * NS_PER_S)
             setter([bad if n == name else inputs[n] for n in names])
             with pytest.raises(StepError) as info:
@@ -227,12 +228,8 @@ def test_fast_setter_checks_ranges_and_choices_in_the_slave(fmu_dir):
 def test_held_integer_is_sent_again_after_another_writer(fmu_dir):
     """An unchanged Integer/Boolean input is not sent again by the same setter, but a value set
     meanwhile through set_inputs (another writer) is overwritten by the setter's next call."""
-    h, inputs = _tether_handle(fmu_dir)
+    h, inputs, _, setter = _tether_handle(fmu_dir)
     try:
-        names = tuple(inputs)
-        setter = h.input_setter(names)
-        setter(list(inputs.values()))
-        h.initialize(0)
         vr = h._vr[(CLASSES["tether"].input_signals()["mode"].causality, "mode", None)]
         assert h._fmu.getInteger([vr]) == [inputs["mode"]]
         other = 1 if inputs["mode"] != 1 else 2
