@@ -97,6 +97,7 @@ class _Call(NamedTuple):
     #: the signal of each value
     signals: tuple[Signal, ...]
 
+
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
 _PY_PREFIX = "Fatal py exception encountered: "
@@ -358,11 +359,19 @@ class FmuHandle:
             raise FmuError(self.name, self._t_ns, what, FMI2_ERROR, f"the FMU instance has {state}")
 
     def _hot(self, function: str):
-        """The per-step FMI function as fmpy loaded it: the library's function, with the argument
-        and result types fmpy gave it; it returns the status (the caller checks it), without the
-        Python layers of fmpy's method of the same name (0.2–0.3 µs per call; fmpy's call logger,
-        which this handle never turns on, is what they add)."""
-        return getattr(self._fmu.dll, function)
+        """A per-step FMI function through fmpy's public ``FMU2Slave`` method of that name, returning
+        the status for the caller to check (fmpy raises :class:`FMICallException` above a warning;
+        the status is taken from it).  Going around fmpy to its loaded library would save 0.2–0.3 µs
+        a call (≈ 0.04 s per simulated day of five FMUs): not worth depending on its internals."""
+        method = getattr(self._fmu, function)
+
+        def call(*args) -> int:
+            try:
+                return method(*args)
+            except FMICallException as exc:
+                return exc.status
+
+        return call
 
     def _call(self, function: str, *args) -> None:
         """Call an FMI function through fmpy's public ``FMU2Slave`` method; a failure raises :class:`FmuError`."""
