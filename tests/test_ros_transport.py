@@ -632,7 +632,9 @@ def test_a_plain_rclpy_reader_written_from_the_doc_decodes_every_trigger_state_a
     reader = subprocess.Popen([sys.executable, str(script), "/edt", "300"], stdout=out, stderr=subprocess.STDOUT)
     try:
         time.sleep(2.0)  # the reader is up and watching the graph before the nodes appear
-        scenario = load_scenario(find_scenario("short"), overrides=["duration_s=3000"])
+        # 3000 steps: at ~3000× real time the run lasts seconds, long enough for the reader (it looks
+        # for new topics every 0.2 s) to subscribe to every signal topic while the run steps
+        scenario = load_scenario(find_scenario("short"), overrides=["duration_s=30000"])
         run_scenario(scenario, tmp_path / "run", transport="ros2")
         time.sleep(1.0)
     finally:
