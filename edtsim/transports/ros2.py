@@ -59,7 +59,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import fcntl
 import os
 import shutil
 import signal
@@ -71,6 +70,11 @@ import weakref
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+try:
+    import fcntl
+except ImportError:  # Windows: no flock; the DDS check alone guards the namespace there
+    fcntl = None
 
 import yaml
 
@@ -133,13 +137,16 @@ class NamespaceLock:
 
     def __init__(self, namespace: str, domain_id: int, folder: Path | None = None) -> None:
         self.namespace, self.domain_id = namespace, int(domain_id)
-        folder = folder or Path(tempfile.gettempdir()) / f"edtsim-ros2-{os.getuid()}"
+        user = os.getuid() if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
+        folder = folder or Path(tempfile.gettempdir()) / f"edtsim-ros2-{user}"
         folder.mkdir(mode=0o700, exist_ok=True)
         self.path = folder / f"domain{self.domain_id}{namespace.replace('/', '%')}.lock"
         self._fd: int | None = None
 
     def acquire(self) -> None:
         """Take the claim, or raise :class:`Ros2TransportError` naming the run that holds it."""
+        if fcntl is None:
+            return
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o600)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
