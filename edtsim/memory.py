@@ -5,7 +5,7 @@ model calls make and drop temporary arrays — and glibc's allocator keeps part 
 inside its heap instead of returning it. (The environment's day grids, the largest part, are
 anonymous memory maps that go back to the system when a grid is evicted:
 :mod:`components.models.daygrid`.) ``malloc_trim(0)`` releases every whole free page of the
-heap (``madvise``) and costs milliseconds; :class:`edtsim.runner.SummaryObserver` calls
+heap (``madvise``) and costs milliseconds; :class:`edtsim.runner.HeapTrimObserver` calls
 :func:`trim_heap` once per simulated day (``docs/performance.md``, *Thirty days at 400 km*).
 It changes no value.  Elsewhere than glibc it does
 nothing.

@@ -63,11 +63,7 @@ _DAY_NS = 86_400 * NS_PER_S
 
 
 class SummaryObserver(Observer):
-    """Feeds every sample to :class:`edtsim.analysis.SummaryAccumulator`.
-
-    Once per simulated day it also hands the memory freed during that day back to the system
-    (:func:`edtsim.memory.trim_heap`), so that a long run's RSS stays flat.
-    """
+    """Feeds every sample to :class:`edtsim.analysis.SummaryAccumulator`."""
 
     name = "summary"
 
@@ -85,30 +81,35 @@ class SummaryObserver(Observer):
         add_row = getattr(self.accumulator, "add_row", None)  # a replacement accumulator may have only add
         keys = meta.output_keys
         self._add_row = add_row if callable(add_row) else (lambda t_s, row: self._add(t_s, dict(zip(keys, row))))
-        self._next_trim_ns = meta.t0_ns + _DAY_NS
 
     def on_step(self, k: int, t_ns: int, values: Mapping[str, Any]) -> None:
         self._add(t_ns / NS_PER_S, values)
-        if t_ns >= self._next_trim_ns:
-            self._trim(t_ns)
 
     def on_row(self, k: int, t_ns: int, row: tuple) -> None:
         """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
         self._add_row(t_ns / NS_PER_S, row)
-        if t_ns >= self._next_trim_ns:
-            self._trim(t_ns)
-
-    def _trim(self, t_ns: int) -> None:
-        """The daily :func:`~edtsim.memory.trim_heap` (both paths: ``on_row`` is the one the orchestrator takes)."""
-        while self._next_trim_ns <= t_ns:
-            self._next_trim_ns += _DAY_NS
-        trim_heap()
 
     def on_end(self, status: RunStatus) -> None:
         self.status = status
 
     def summary(self) -> dict[str, Any]:
         return dict(self.accumulator.summary()) if self.accumulator is not None else {}
+
+
+class HeapTrimObserver(Observer):
+    """Once per simulated day, hands the memory freed during that day back to the system
+    (:func:`edtsim.memory.trim_heap`), so that a long run's RSS stays flat; it reads no value."""
+
+    name = "heap-trim"
+
+    def on_start(self, meta: RunMeta) -> None:
+        self._next_trim_ns = meta.t0_ns + _DAY_NS
+
+    def on_row(self, k: int, t_ns: int, row: tuple) -> None:
+        if t_ns >= self._next_trim_ns:
+            while self._next_trim_ns <= t_ns:
+                self._next_trim_ns += _DAY_NS
+            trim_heap()
 
 
 class ProgressObserver(Observer):
@@ -520,7 +521,7 @@ def run_scenario(
             )
         return final
 
-    chain: list[Any] = [summary_obs]
+    chain: list[Any] = [summary_obs, HeapTrimObserver()]
     if recorded:
         chain.append(McapRecorder(folder.partial_mcap, end_metadata=lambda st: summary_metadata(finalise(st))))
     chain.extend(observers)
