@@ -11,7 +11,7 @@ def test_trim_heap_runs_anywhere() -> None:
     assert trim_heap() in (True, False)  # False where the C library has no malloc_trim
 
 
-def test_the_summary_observer_trims_once_per_simulated_day(monkeypatch) -> None:
+def test_a_run_trims_the_heap_once_per_simulated_day(monkeypatch) -> None:
     calls: list[int] = []
     monkeypatch.setattr(runner, "trim_heap", lambda: calls.append(1) or trim_heap())
     scenario = load_scenario(find_scenario("baseline"), overrides=["duration_days=2.1", "dt_s=600"])
