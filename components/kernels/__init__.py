@@ -1,0 +1,61 @@
+"""Compiled kernels (Cython) of the hottest loops, behind the pure-Python functions.
+
+Each ``components/kernels/<name>.pyx`` is compiled at install time (``setup.py``) into the
+extension module ``components.kernels.<name>``.  A kernel performs the same floating-point
+operations, in the same order and with the same C library calls (``sqrt``, ``log``, ``sin``,
+``pow`` …), as the pure-Python function it stands behind, so its results are bit-identical;
+``tests/test_kernels.py`` checks that on many random inputs against the pure function, which
+stays the reference.
+
+The pure path runs when
+
+* ``EDTSIM_KERNELS=0`` is set in the environment (read once, at import), or
+* the kernel was not built: no C compiler at install time (the build is optional), a Python
+  the extension was not built for, or a copy of ``components`` without it.
+
+:func:`status` tells which kernels are in use; the benchmarks print it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from types import ModuleType
+
+__all__ = ["ENABLED", "NAMES", "load", "status"]
+
+#: the kernels are wanted (``EDTSIM_KERNELS`` is not "0")
+ENABLED = os.environ.get("EDTSIM_KERNELS", "1") != "0"
+
+#: every kernel of the package (one ``.pyx`` each)
+NAMES = ("igrf", "orbit", "tether")
+
+_loaded: dict[str, ModuleType | None] = {}
+_why: dict[str, str] = {}
+
+
+def load(name: str) -> ModuleType | None:
+    """The compiled kernel module ``name``, or None when the pure path must run."""
+    if name not in NAMES:
+        raise ValueError(f"kernel name: {name!r} is not one of {', '.join(NAMES)}")
+    if name in _loaded:
+        return _loaded[name]
+    module = None
+    if not ENABLED:
+        _why[name] = "pure path (EDTSIM_KERNELS=0)"
+    else:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ImportError as exc:
+            _why[name] = f"pure path (not built: {exc})"
+        else:
+            _why[name] = f"compiled ({os.path.basename(module.__file__ or '?')})"
+    _loaded[name] = module
+    return module
+
+
+def status() -> dict[str, str]:
+    """Kernel name → "compiled (file)" or "pure path (why)"."""
+    for name in NAMES:
+        load(name)
+    return dict(_why)

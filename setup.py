@@ -1,0 +1,61 @@
+"""Build of edtsim's compiled kernels (Cython); everything else is in ``pyproject.toml``.
+
+Each ``components/kernels/*.pyx`` becomes the extension module ``components.kernels.<name>``:
+the same floating-point operations, in the same order, as a pure-Python reference function
+of ``components`` (docs/performance.md, "Compiled kernels").  The kernels are optional: a
+machine without a C compiler still installs edtsim (``optional=True``: the build failure is
+a warning) and runs the pure path, with the same results.
+
+Flags that keep the kernels bit-identical to the reference: ``-ffp-contract=off`` (no fused
+multiply-add, which GCC would otherwise emit where the target has it, e.g. aarch64), no
+``-ffast-math``; Cython's ``cdivision=False`` keeps Python's ZeroDivisionError.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from setuptools import Extension, setup
+
+HERE = Path(__file__).resolve().parent
+KERNEL_DIR = Path("components") / "kernels"
+
+
+def kernel_extensions() -> list[Extension]:
+    if os.environ.get("EDTSIM_BUILD_KERNELS", "1") == "0":
+        return []
+    try:
+        from Cython.Build import cythonize
+    except ImportError:  # Cython is a build requirement; a build without it installs the pure path
+        print("edtsim: Cython not found, the compiled kernels are not built (pure path)", file=sys.stderr)
+        return []
+    flags = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math"]
+    extensions = [
+        Extension(
+            f"components.kernels.{pyx.stem}",
+            [str(pyx)],
+            extra_compile_args=flags,
+            optional=True,
+        )
+        for pyx in sorted((HERE / KERNEL_DIR).glob("*.pyx"))
+    ]
+    for ext in extensions:  # relative paths: setuptools wants them so
+        ext.sources = [str(Path(s).relative_to(HERE)) for s in ext.sources]
+    return cythonize(
+        extensions,
+        build_dir=str(Path("build") / "cython"),
+        compiler_directives={
+            "language_level": 3,
+            "cdivision": False,
+            "boundscheck": False,
+            "wraparound": False,
+            "initializedcheck": False,
+            "embedsignature": True,
+        },
+        quiet=True,
+    )
+
+
+setup(ext_modules=kernel_extensions())
