@@ -1,10 +1,10 @@
-"""Benchmark: how a sweep scales — serial, a local Dask cluster, separate Dask processes.
+"""Benchmark: how a sweep scales — serial, local worker processes, separate Dask processes.
 
 The same sweep (``--points`` baseline points of ``--days`` each, the tether length varied) is
 run three ways in one invocation, each with a cold result cache:
 
 * ``serial``: every point in this process, one after the other;
-* ``local``: ``edtsim sweep --workers N`` (a LocalCluster of N one-thread worker processes);
+* ``local``: ``edtsim sweep --workers N`` (N local worker processes, forked from a server);
 * ``processes``: ``dask scheduler`` + N ``dask worker`` processes started here on 127.0.0.1,
   then ``edtsim sweep --scheduler ADDRESS`` — the way a user spreads a sweep over machines.
 
@@ -64,7 +64,7 @@ def table(out: Path) -> pd.DataFrame:
 
 
 def measure(points: int = 16, days: float = 1.0, workers: int = 2) -> dict:
-    """The sweep serial, on a local cluster and on separate Dask processes: wall times and identity.
+    """The sweep serial, on local workers and on separate Dask processes: wall times and identity.
 
     Returns ``{"points", "days", "workers", "times": {run: s}, "same": {run: bool},
     "speedup_local": serial / local}``.

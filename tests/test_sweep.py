@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -26,6 +28,7 @@ from edtsim.sweep import (
     sweep_from_dict,
     sweep_items,
 )
+from edtsim.sweep.execution import WORKER_DIED
 
 REPO = Path(__file__).resolve().parent.parent
 SWEEPS = REPO / "scenarios" / "thesis" / "sweeps"
@@ -185,6 +188,32 @@ def test_two_point_sweep_on_a_local_dask_cluster_then_the_cache(tmp_path):
 
 
 # --- sweep files ------------------------------------------------------------------------------
+
+
+def _die_for(digest, kind, scenario, run_dir=None):
+    """A sweep executor whose worker process dies on the point ``digest`` (as if killed)."""
+    if scenario.digest() == digest:
+        os._exit(3)
+    return execute(kind, scenario, run_dir)
+
+
+def test_a_point_that_kills_its_worker_fails_alone_and_the_others_go_on(tmp_path):
+    """Local workers: the point whose worker dies is failed (after a run of its own); the points
+    in flight beside it and after it finish, with the results of a serial run."""
+    raw = {
+        "name": "dying-worker",
+        "base": str(_write(tmp_path / "fig21.yaml", FIG21)),
+        "parameters": {"controller.ion_current": [1.0, 1.5, 2.0, 2.5, 3.0]},
+    }
+    sweep = sweep_from_dict(raw, tmp_path)
+    killer = next(i.digest for i in sweep_items(sweep) if i.columns["controller.ion_current"] == 2.0)
+    res = run_sweep(sweep, tmp_path / "pool", workers=2, progress=False, executor=functools.partial(_die_for, killer))
+    t = res.table
+    assert list(t["status"]) == ["ok", "ok", "failed", "ok", "ok"]
+    assert t.loc[2, "error"] == WORKER_DIED
+    ref = run_sweep(sweep, tmp_path / "serial", serial=True, progress=False).table
+    for col in ("load_power_kW", "scenario_digest"):
+        assert [t.loc[i, col] for i in (0, 1, 3, 4)] == [ref.loc[i, col] for i in (0, 1, 3, 4)]
 
 
 def test_sweep_file_problems_are_reported_at_once(tmp_path):

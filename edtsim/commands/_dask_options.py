@@ -16,7 +16,7 @@ def add_dask_arguments(p: argparse.ArgumentParser, what: str, set_help: str) -> 
     where the ``--set`` overrides apply.
     """
     p.add_argument("--scheduler", metavar="ADDRESS", help="address of an existing Dask scheduler (default: local)")
-    p.add_argument("--workers", type=int, metavar="N", help=f"local cluster workers (default: min({what}, CPUs))")
+    p.add_argument("--workers", type=int, metavar="N", help=f"local worker processes (default: min({what}, CPUs))")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     p.add_argument("--serial", action="store_true", help=f"run the {what} in this process, without Dask")
     p.add_argument("--force", action="store_true", help=f"ignore the cache: run all {what} again")

@@ -9,8 +9,8 @@ from edtsim.commands._dask_options import add_dask_arguments, bad_workers, print
 from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED
 
 DESCRIPTION = """Run the points of a sweep file (cartesian product of parameter values, or a list, over a base
-scenario or a base fixed-condition file) on Dask: a local cluster of --workers processes by
-default, or the existing cluster at --scheduler.  Writes OUT/results.csv, OUT/results.parquet
+scenario or a base fixed-condition file) on --workers local processes by default, or on the
+existing Dask cluster at --scheduler.  Writes OUT/results.csv, OUT/results.parquet
 (one row per point: the point's keys, status, error and every summary field), one PNG per
 figure of the sweep file, and caches every finished point in OUT/cache/<scenario digest>.json:
 re-running the same sweep skips them.  Prints the table of the point keys and the figure

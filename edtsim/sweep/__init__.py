@@ -30,11 +30,13 @@ Point keys are top-level scenario fields (``start``, ``duration_days``), ``compo
 with the scenario's unit suffixes, or ``label.<name>`` (a table column only, not applied).
 A point with a ``target:`` (design point) is solved on its worker.
 
-**Execution** (:func:`~edtsim.sweep.execution.run_items`): every point not in the cache is submitted to Dask
-``dask.distributed`` — a ``LocalCluster`` (worker processes, one thread each, bound to
-127.0.0.1, no dashboard) with ``--workers N`` workers by default, or the existing cluster at
-``--scheduler ADDRESS`` (its workers need edtsim installed) — and collected with
-``as_completed`` under a tqdm progress bar.  ``serial=True`` runs them in this process.
+**Execution** (:func:`~edtsim.sweep.execution.run_items`): every point not in the cache runs
+on ``--workers N`` local worker processes by default (``concurrent.futures``, forked from a
+server process that has imported the simulator once, at most N points in flight; a point whose
+worker dies is run again alone and recorded as failed only if it ends its worker on its own),
+or on the existing Dask cluster at ``--scheduler ADDRESS`` (``dask.distributed``; its workers
+need edtsim installed; collected with ``as_completed``), under a tqdm progress bar.
+``serial=True`` runs them in this process.
 
 **Cache**: every successful point is stored as ``OUT/cache/<scenario digest>.json``
 (:meth:`edtsim.scenario.Scenario.digest`: SHA-256 of the canonical scenario, every parameter in
@@ -62,7 +64,7 @@ Modules: :mod:`~edtsim.sweep.spec` (the file, its points, the library's files),
 from __future__ import annotations
 
 from edtsim.sweep.cache import cache_path, read_cache, write_cache
-from edtsim.sweep.execution import RunReport, default_workers, execute, local_cluster, run_items
+from edtsim.sweep.execution import RunReport, default_workers, execute, run_items
 from edtsim.sweep.run import STUDY_COLUMNS, SweepResult, default_sweep_out, run_studies, run_sweep
 from edtsim.sweep.spec import (
     DEFAULT_MAX_POINTS,
@@ -114,7 +116,6 @@ __all__ = [
     "library_files",
     "library_items",
     "load_sweep",
-    "local_cluster",
     "override_text",
     "plot_figures",
     "point_count",

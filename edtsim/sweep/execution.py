@@ -1,10 +1,9 @@
-"""Running the points of a sweep: one point on a worker (:func:`execute`), all of them on Dask
-(or serially) with the cache (:func:`run_items`)."""
+"""Running the points of a sweep: one point on a worker (:func:`execute`), all of them on local
+worker processes, on a Dask cluster or serially, with the cache (:func:`run_items`)."""
 
 from __future__ import annotations
 
 import json
-import logging
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import ExitStack, contextmanager
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -98,7 +97,8 @@ def run_items(
     progress: bool = True,
     executor: Callable[..., Mapping[str, Any]] = execute,
 ) -> RunReport:
-    """Run the items not in the cache (Dask, or serially), write the cache; the table in input order."""
+    """Run the items not in the cache (local worker processes, the Dask cluster at ``scheduler``, or
+    serially), write the cache; the table in input order."""
     import pandas as pd  # lazy: optional dependency (the sweep extra)
 
     out = Path(out_dir)
@@ -127,8 +127,10 @@ def run_items(
     if todo:
         if serial:
             _run_serial(items, todo, done, progress, executor)
+        elif scheduler:
+            _run_dask(items, todo, done, progress, executor, scheduler=scheduler)
         else:
-            _run_dask(items, todo, done, progress, executor, scheduler=scheduler, workers=workers)
+            _run_local(items, todo, done, progress, executor, workers or default_workers(len(todo)))
 
     rows = [row(i, items[i], *results[i]) for i in range(len(items))]
     table = pd.DataFrame(rows)
@@ -151,19 +153,79 @@ def _run_serial(items, todo, done, progress, executor) -> None:
             bar.update(1)
 
 
-def local_cluster(workers: int):
-    """A LocalCluster of ``workers`` processes, one thread each, on 127.0.0.1, no dashboard."""
-    from distributed import LocalCluster  # lazy: optional dependency (the sweep extra)
+#: a point runs alone after it was in flight when a worker process ended abruptly: the error
+#: of a point that ends its worker even then
+WORKER_DIED = "the worker process running this point ended abruptly (killed, out of memory or crashed)"
 
-    return LocalCluster(
-        n_workers=max(1, int(workers)),
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        scheduler_port=0,
-        dashboard_address=None,
-        silence_logs=logging.CRITICAL,  # worker heartbeats racing the close are benign
-    )
+
+def _pool(workers: int):
+    """``workers`` local worker processes (``concurrent.futures``), forked from a server that has
+    imported this module (and with it the simulator) once: a worker starts in milliseconds, not
+    after its own interpreter start-up and imports.  Where there is no ``forkserver`` (Windows),
+    ``spawn``."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload([__name__])
+    else:  # pragma: no cover - Windows
+        ctx = mp.get_context("spawn")
+    return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=ctx)
+
+
+def _run_local(items, todo, done, progress, executor, workers: int) -> None:
+    """The points on ``workers`` local processes, at most ``workers`` in flight.
+
+    A worker that ends abruptly breaks the pool: the points then in flight run again one at a
+    time on a fresh one-process pool, so that only a point that ends its worker on its own is
+    recorded as failed (:data:`WORKER_DIED`); the others go on on a fresh pool.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    pending = list(todo)
+
+    def submit(pool, digest):
+        item = items[todo[digest][0]]
+        return pool.submit(executor, item.kind, item.scenario, item.run_dir)
+
+    def alone(digest) -> Mapping[str, Any]:
+        with _pool(1) as pool:
+            try:
+                return submit(pool, digest).result()
+            except BrokenProcessPool:
+                return {"status": FAILED, "summary": None, "error": WORKER_DIED, "wall_time_s": None}
+
+    with _bar(len(pending), progress, "points") as bar:
+        while pending:
+            pool = _pool(min(workers, len(pending)))
+            in_flight: dict[Any, str] = {}
+            broken: list[str] = []
+            try:
+                while pending or in_flight:
+                    while pending and len(in_flight) < workers:
+                        digest = pending.pop(0)
+                        in_flight[submit(pool, digest)] = digest
+                    finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        digest = in_flight.pop(fut)
+                        try:
+                            result = fut.result()
+                        except BrokenProcessPool:
+                            broken.append(digest)
+                            continue
+                        done(digest, result)
+                        bar.update(1)
+                    if broken:
+                        broken.extend(in_flight.values())
+                        in_flight.clear()
+                        break
+            finally:
+                pool.shutdown(wait=not broken, cancel_futures=True)
+            for digest in broken:
+                done(digest, alone(digest))
+                bar.update(1)
 
 
 @contextmanager
@@ -212,15 +274,11 @@ def default_workers(n_points: int) -> int:
     return max(1, min(n_points, os.cpu_count() or 1))
 
 
-def _run_dask(items, todo, done, progress, executor, *, scheduler: str | None, workers: int | None) -> None:
+def _run_dask(items, todo, done, progress, executor, *, scheduler: str) -> None:
+    """The points on the Dask cluster at ``scheduler``."""
     from distributed import Client, as_completed  # lazy: optional dependency (the sweep extra)
 
-    with ExitStack() as stack:
-        if scheduler:
-            client = stack.enter_context(Client(scheduler))
-        else:
-            cluster = stack.enter_context(local_cluster(workers or default_workers(len(todo))))
-            client = stack.enter_context(Client(cluster))
+    with Client(scheduler) as client:
         futures = {}
         for digest, idx in todo.items():
             item = items[idx[0]]
