@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import json
 import operator
+import threading
 import time
 import warnings
 from collections.abc import Callable, Mapping
@@ -136,6 +137,11 @@ class McapRecorder(Observer):
         True (default): the messages of a chunk go to the writer as one NumPy-built block
         (:func:`edtsim.mcap_fast.add_block`).  False: one ``Writer.add_message`` per message
         with :func:`edtwire.cdr.serialize` payloads — the same file, about ten times slower.
+    background:
+        True (default): the library's compression and writing of a chunk (``Writer.flush``:
+        zstd, CRCs, the write — C code that releases the GIL) runs on a thread of its own while
+        the run steps on; the next use of the writer waits for it, and an error it raised is
+        raised there.  The file is the same byte for byte.  False: in the calling thread.
     """
 
     name = "recorder"
@@ -149,6 +155,7 @@ class McapRecorder(Observer):
         software_version: str | None = None,
         end_metadata: Callable[[RunStatus], Mapping[str, Mapping[str, str]]] | None = None,
         vectorised: bool = True,
+        background: bool = True,
     ) -> None:
         if compression not in _COMPRESSION:
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
@@ -158,6 +165,9 @@ class McapRecorder(Observer):
         self.software_version = edtsim_version if software_version is None else software_version
         self.end_metadata = end_metadata
         self.vectorised = bool(vectorised)
+        self.background = bool(background)
+        self._flushing: threading.Thread | None = None
+        self._flush_error: BaseException | None = None
         self._file = None
         self._writer: Writer | None = None
         self._closed = False
@@ -166,10 +176,12 @@ class McapRecorder(Observer):
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write an MCAP metadata record now (data section, indexed in the summary)."""
+        self._wait()
         self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
         """Write an MCAP attachment now (data section, indexed in the summary)."""
+        self._wait()
         self._writer.add_attachment(
             create_time=time.time_ns(), log_time=int(log_time), name=name, media_type=media_type, data=bytes(data)
         )
@@ -338,6 +350,7 @@ class McapRecorder(Observer):
             self.add_metadata(bag.ROSBAG2_RECORD, bag.rosbag2_record(self._bag_info(status)))
             self._writer.finish()
         finally:
+            self._wait(raise_error=False)  # never close the file under a chunk being written
             self._file.close()
             self._closed = True
 
@@ -367,12 +380,28 @@ class McapRecorder(Observer):
 
     # --- chunks ---------------------------------------------------------------------------
 
+    def _wait(self, raise_error: bool = True) -> None:
+        """Wait for the chunk being written on the flush thread; raise what it raised."""
+        thread, self._flushing = self._flushing, None
+        if thread is not None:
+            thread.join()
+        error, self._flush_error = self._flush_error, None
+        if error is not None and raise_error:
+            raise error
+
+    def _write_chunk(self) -> None:
+        try:
+            self._writer.flush()  # the library compresses and writes the chunk and its message indexes
+        except BaseException as exc:  # noqa: BLE001 — handed to the recording thread by _wait
+            self._flush_error = exc
+
     def _flush_chunk(self) -> None:
         """Give the writer the samples of one chunk (whole steps) and let it write the chunk."""
         rows = self._rows
         n = len(rows)
         if n == 0:
             return
+        self._wait()
         self._rows = []
         ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(self.offset_ns)
         if ts.max() // cdr.NS_PER_S > cdr.INT32_MAX:
@@ -383,7 +412,12 @@ class McapRecorder(Observer):
             self._add_messages(rows)
         if self._scene is not None:
             self._add_scene(rows, ts)
-        self._writer.flush()  # the library compresses and writes the chunk and its message indexes
+        if self.background:
+            self._flushing = threading.Thread(target=self._write_chunk, name="edtsim-recorder-flush", daemon=True)
+            self._flushing.start()
+        else:
+            self._write_chunk()
+            self._wait()
         t_first = int(ts.min())
         if self._first_time is None:
             self._first_time = t_first

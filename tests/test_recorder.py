@@ -8,6 +8,7 @@ Independent references: ``rosbags`` (typestore of its own ROS 2 Kilted message t
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -379,9 +380,11 @@ def test_negative_time_is_refused(tmp_path):
 # --- the block fast path against the library's add_message ---------------------------------------
 
 
-def replay_into(path, col, *, vectorised, compression="zstd", chunk_size=1500):
+def replay_into(path, col, *, vectorised, compression="zstd", chunk_size=1500, background=True):
     """Feed a recorder what the orchestrator gave ``col`` (same status: byte-comparable files)."""
-    rec = McapRecorder(path, chunk_size=chunk_size, compression=compression, vectorised=vectorised)
+    rec = McapRecorder(
+        path, chunk_size=chunk_size, compression=compression, vectorised=vectorised, background=background
+    )
     rec.on_start(col.meta)
     for k, t, values in col.samples:
         rec.on_step(k, t, values)
@@ -419,6 +422,39 @@ def test_block_fast_path_writes_the_file_add_message_writes(tmp_path, compressio
     assert seen == expected
     with open(fast_path, "rb") as f:  # data section CRC and every chunk CRC
         assert sum(1 for _ in NonSeekingReader(f, validate_crcs=True).iter_messages()) == len(expected)
+
+
+def test_chunks_written_on_the_flush_thread_make_the_same_file(tmp_path):
+    _, col, _, orch = record(tmp_path, n=60)
+    orch.run()
+    threaded, inline = tmp_path / "threaded" / "run.mcap", tmp_path / "inline" / "run.mcap"
+    a = replay_into(threaded, col, vectorised=True, background=True)
+    b = replay_into(inline, col, vectorised=True, background=False)
+    assert a.chunk_count == b.chunk_count > 5
+    assert threaded.read_bytes() == inline.read_bytes()
+
+
+def test_an_error_of_the_flush_thread_stops_the_run_and_names_it(tmp_path, monkeypatch):
+    """A chunk that cannot be written (here: a full disk) fails the run at the recorder's next
+    use of the writer, with the writer's error; the file is closed, no thread is left behind."""
+    from mcap.writer import Writer
+
+    calls = []
+    real_flush = Writer.flush
+
+    def flush(self):
+        calls.append(threading.current_thread().name)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        return real_flush(self)
+
+    monkeypatch.setattr(Writer, "flush", flush)
+    path, _, rec, orch = record(tmp_path, n=60)
+    with pytest.raises(RunError, match="recorder.*No space left on device"):
+        orch.run()
+    assert calls[1] == "edtsim-recorder-flush"
+    assert rec._file.closed and rec._flushing is None  # noqa: SLF001
+    assert not [t for t in threading.enumerate() if t.name == "edtsim-recorder-flush"]
 
 
 def test_out_of_range_values_are_refused_by_both_paths(tmp_path):
