@@ -7,7 +7,8 @@ STAMP := $(VENV)/.edtsim-installed
 
 .PHONY: run test lint bench studies clean-venv
 
-$(STAMP): pyproject.toml
+# the compiled kernels (setup.py, components/kernels/*.pyx) are built by the install: a change rebuilds them
+$(STAMP): pyproject.toml setup.py $(wildcard components/kernels/*.pyx)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip wheel
 	$(PY) -m pip install --quiet -e '.[all]'

@@ -61,6 +61,20 @@ def command_modules() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(_commands.__path__) if not m.name.startswith("_"))
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the version and, per compiled kernel, whether it is in use (``components.kernels``)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):  # noqa: A002
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from components import kernels
+
+        lines = [f"edtsim {__version__}"] + [f"  kernel {n}: {why}" for n, why in kernels.status().items()]
+        print("\n".join(lines))
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="edtsim",
@@ -68,7 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=f"edtsim {__version__}")
+    parser.add_argument(
+        "--version", action=_VersionAction, help="show the version and the compiled kernels in use, and exit"
+    )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in command_modules():
         try:

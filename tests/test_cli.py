@@ -30,7 +30,12 @@ def test_version(capsys):
     with pytest.raises(SystemExit) as info:
         cli.main(["--version"])
     assert info.value.code == 0
-    assert capsys.readouterr().out.strip() == f"edtsim {__version__}"
+    from components import kernels
+
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"edtsim {__version__}"
+    assert lines[1:] == [f"  kernel {n}: {why}" for n, why in kernels.status().items()]
+    assert len(lines) == 1 + len(kernels.NAMES)
 
 
 def test_subcommands_are_discovered():
