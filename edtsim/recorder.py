@@ -55,8 +55,8 @@ a complete summary, so the file is valid up to the last complete step.
 :data:`edtsim.scene.SCENE_PERIOD_S` of simulated time the recorder adds the position
 (``sensor_msgs/NavSatFix``), the frames (``/tf``) and the 3-D markers of :mod:`edtsim.scene`
 after the signal messages of that chunk (``Writer.add_message``, both paths alike).  They are
-written by :func:`edtsim.scene.encode` (about 0.1 ms a sample): a simulated day costs about
-0.3 s more CPU than the signals alone (``benchmarks/bench_mcap.py``).
+written by :func:`edtsim.scene.encode_fast` (the three messages of a sample in about 10 µs,
+the sample's geometry in about 12 µs; ``benchmarks/bench_mcap.py`` measures the whole).
 """
 
 from __future__ import annotations

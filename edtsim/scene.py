@@ -23,12 +23,15 @@ Positions are in metres; the tether (20 km against an Earth of 6378 km) is drawn
 :data:`TETHER_SCALE` times longer, the arrows with a fixed length of :data:`ARROW_M` × |value| /
 its largest value so far.  The payloads are written by :func:`encode` (little-endian CDR of the
 Kilted definitions in :mod:`edtwire.msgdefs`; byte for byte rosbags' serialiser,
-``tests/test_scene.py``), about 0.1 ms a sample.
+``tests/test_scene.py``) — in a run by :func:`encode_fast`, the same bytes with one ``struct``
+pack per message, its layout worked out once per message shape: about 10 µs a sample for the
+three messages, against 45–50 µs field by field.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 import struct
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -89,7 +92,9 @@ class SceneBuilder:
 
         Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).
         """
-        return [(topic, encode(msg_type, data)) for (topic, msg_type), data in zip(SCENE_TOPICS, self.sample(t_ns, v))]
+        return [
+            (topic, encode_fast(msg_type, data)) for (topic, msg_type), data in zip(SCENE_TOPICS, self.sample(t_ns, v))
+        ]
 
     def sample(self, t_ns: int, v: Mapping[str, object]) -> list:
         """The scene as plain data (:func:`encode` input): NavSatFix, TFMessage and MarkerArray fields."""
@@ -153,39 +158,84 @@ def _arrow(stamp, ns: str, origin, vector, largest: float, color):
 
 
 class _Writer:
-    """Little-endian CDR (XCDR1, as :mod:`edtwire.cdr`): every primitive aligned to its size from the payload start."""
+    """Little-endian CDR (XCDR1, as :mod:`edtwire.cdr`): every primitive aligned to its size from the
+    payload start.  It collects the ``struct`` format and the values of the whole payload and packs
+    them once at the end (:meth:`payload`); the values may be stand-ins (:class:`_Slot`), then
+    :meth:`plan` says where each goes (:func:`encode_fast`)."""
+
+    __slots__ = ("fmt", "args", "size")
 
     def __init__(self) -> None:
-        self.buf = bytearray(cdr.ENCAPSULATION)
+        self.fmt = ["<4s"]
+        self.args: list = [cdr.ENCAPSULATION]
+        self.size = len(cdr.ENCAPSULATION)
 
     def put(self, fmt: str, size: int, *values) -> None:
-        buf = self.buf
-        pad = (4 - len(buf)) % size
+        pad = (4 - self.size) % size
         if pad:
-            buf += _ZEROS[pad]
-        packer = _PACKERS.get(fmt)
-        if packer is None:
-            packer = _PACKERS[fmt] = struct.Struct("<" + fmt).pack
-        buf += packer(*values)
+            self.fmt.append(f"{pad}x")
+            self.size += pad
+        self.fmt.append(fmt)
+        self.args.extend(values)
+        n = _SIZES.get(fmt)
+        if n is None:
+            n = _SIZES[fmt] = struct.calcsize("<" + fmt)
+        self.size += n
 
     def string(self, text: str) -> None:
-        raw = text.encode()
-        self.put("I", 4, len(raw) + 1)
-        self.buf += raw + b"\0"
+        raw = text.encode() + b"\0"
+        self.put("I", 4, len(raw))
+        self.fmt.append(f"{len(raw)}s")
+        self.args.append(raw)
+        self.size += len(raw)
 
     def header(self, stamp: tuple[int, int], frame: str) -> None:
         self.put("iI", 4, *stamp)
         self.string(frame)
 
+    def _struct(self) -> struct.Struct:
+        fmt = "".join(self.fmt)
+        packer = _STRUCTS.get(fmt)
+        if packer is None:
+            packer = _STRUCTS[fmt] = struct.Struct(fmt)
+        return packer
 
-_ZEROS = tuple(bytes(n) for n in range(8))
-#: ``struct`` packers by format (little-endian), made once
-_PACKERS: dict[str, Callable[..., bytes]] = {}
+    def payload(self) -> bytes:
+        return self._struct().pack(*self.args)
+
+    def plan(self) -> tuple[struct.Struct, tuple, Callable[[list], tuple]]:
+        """``(packer, constants, pick)``: ``packer.pack(*pick(leaves + constants))`` is the payload
+        of a message of this shape whose numbers, in :func:`_leaves` order, are ``leaves``."""
+        slots = [a.index for a in self.args if isinstance(a, _Slot)]
+        n = max(slots, default=-1) + 1
+        constants = tuple(a for a in self.args if not isinstance(a, _Slot))
+        order, c = [], n
+        for a in self.args:
+            if isinstance(a, _Slot):
+                order.append(a.index)
+            else:
+                order.append(c)
+                c += 1
+        pick = operator.itemgetter(*order) if len(order) > 1 else (lambda xs: (xs[order[0]],))
+        return self._struct(), constants, pick
 
 
-def encode(msg_type: str, data) -> bytes:
-    """CDR payload of a scene message from :meth:`SceneBuilder.sample` data (``tests/test_scene.py``:
-    byte for byte rosbags' serialiser)."""
+class _Slot:
+    """The stand-in for the ``index``-th number of a message (:func:`encode_fast`)."""
+
+    __slots__ = ("index",)
+
+    def __init__(self, index: int) -> None:
+        self.index = index
+
+
+#: ``struct`` sizes and packers by format (little-endian), made once
+_SIZES: dict[str, int] = {}
+_STRUCTS: dict[str, struct.Struct] = {}
+
+
+def _walk(msg_type: str, data) -> _Writer:
+    """The message written field by field into a :class:`_Writer`."""
     w = _Writer()
     if msg_type == TYPE_NAVSAT:
         stamp, frame, lat, lon, alt = data
@@ -225,7 +275,81 @@ def encode(msg_type: str, data) -> bytes:
             w.put("?", 1, False)  # mesh_use_embedded_materials
     else:
         raise cdr.CdrError(f"no scene encoder for {msg_type!r}")
-    return bytes(w.buf)
+    return w
+
+
+def encode(msg_type: str, data) -> bytes:
+    """CDR payload of a scene message from :meth:`SceneBuilder.sample` data (``tests/test_scene.py``:
+    byte for byte rosbags' serialiser).  The reference of :func:`encode_fast`."""
+    return _walk(msg_type, data).payload()
+
+
+def _leaves(msg_type: str, data) -> list:
+    """The numbers of ``data``, depth first, in the order the message holds them (strings and
+    lengths are the shape, :func:`_shape`)."""
+    out: list = []
+    if msg_type == TYPE_NAVSAT:
+        stamp, _, lat, lon, alt = data
+        out += (*stamp, lat, lon, alt)
+    elif msg_type == TYPE_TF:
+        for stamp, _, _, t, q in data:
+            out += (*stamp, *t, *q)
+    else:
+        for stamp, _, _, kind, position, scale, color, points in data:
+            out += (*stamp, kind, *position, *scale, *color)
+            for p in points:
+                out += p
+    return out
+
+
+def _shape(msg_type: str, data) -> tuple:
+    """What fixes a message's layout: its strings and the lengths of its sequences."""
+    if msg_type == TYPE_NAVSAT:
+        return (msg_type, data[1])
+    if msg_type == TYPE_TF:
+        return (msg_type, *((parent, child) for _, parent, child, _, _ in data))
+    return (msg_type, *((frame, ns, len(points)) for _, frame, ns, _, _, _, _, points in data))
+
+
+def _with_slots(msg_type: str, data):
+    """``data`` with every number replaced by its :class:`_Slot` (in :func:`_leaves` order)."""
+    slots = iter(_Slot(i) for i in range(len(_leaves(msg_type, data))))
+
+    def take(values) -> tuple:
+        return tuple(next(slots) for _ in values)
+
+    if msg_type == TYPE_NAVSAT:
+        stamp, frame, *_ = data
+        return (take(stamp), frame, *take(range(3)))
+    if msg_type == TYPE_TF:
+        return [(take(stamp), parent, child, take(t), take(q)) for stamp, parent, child, t, q in data]
+    out = []
+    for stamp, frame, ns, _, position, scale, color, points in data:
+        head = (take(stamp), frame, ns, next(slots), take(position), take(scale), take(color))
+        out.append((*head, [take(p) for p in points]))
+    return out
+
+
+_PLANS: dict[tuple, tuple[struct.Struct, tuple, Callable[[list], tuple]]] = {}
+
+
+def encode_fast(msg_type: str, data) -> bytes:
+    """:func:`encode`, byte for byte, with one ``struct`` pack per message: the layout of each
+    message shape (:func:`_shape`) is worked out once by walking :func:`encode`'s code with
+    stand-ins for the numbers."""
+    if msg_type not in _LEAF_TYPES:
+        raise cdr.CdrError(f"no scene encoder for {msg_type!r}")
+    key = _shape(msg_type, data)
+    plan = _PLANS.get(key)
+    if plan is None:
+        plan = _PLANS[key] = _walk(msg_type, _with_slots(msg_type, data)).plan()
+    packer, constants, pick = plan
+    leaves = _leaves(msg_type, data)
+    leaves += constants
+    return packer.pack(*pick(leaves))
+
+
+_LEAF_TYPES = frozenset((TYPE_NAVSAT, TYPE_TF, TYPE_MARKERS))
 
 
 def _drawable(r, v) -> bool:

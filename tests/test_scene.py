@@ -25,6 +25,7 @@ from edtsim import scene
 from edtsim.replay import Recording
 from edtsim.runner import run_scenario
 from edtsim.scenario import find_scenario, load_scenario
+from edtwire import cdr
 
 S = NS_PER_S
 LAYOUT = Path(__file__).resolve().parent.parent / "docs" / "foxglove" / "edtsim-layout.json"
@@ -254,3 +255,35 @@ def test_scene_payloads_are_byte_for_byte_rosbags(baseline):
         data = builder.sample(rec.log_offset_ns + i * 10 * S, values)
         ours = [scene.encode(t, d) for (_, t), d in zip(scene.SCENE_TOPICS, data)]
         assert ours == rosbags_scene(data), i
+
+
+def test_the_one_pack_encoder_writes_the_reference_bytes(baseline):
+    """encode_fast (one struct pack per message shape) against encode (field by field), on the
+    baseline's scene samples and on random ones of other shapes: trail lengths, frames, names."""
+    rec = Recording(baseline)
+    cols = {k: rec.signal(k).values for k in scene.NEEDS}
+    builder = scene.SceneBuilder(10 * S)
+    for i in range(0, len(cols["orbit.r_eci"]), 3):
+        values = {k: (tuple(v[i]) if np.ndim(v[i]) else float(v[i])) for k, v in cols.items()}
+        data = builder.sample(rec.log_offset_ns + i * 10 * S, values)
+        for (_, t), d in zip(scene.SCENE_TOPICS, data):
+            assert scene.encode_fast(t, d) == scene.encode(t, d), (i, t)
+    rng = np.random.default_rng(7)
+
+    def vec(n):
+        return tuple(float(x) for x in rng.normal(size=n) * 10.0 ** rng.integers(-6, 7))
+
+    for _ in range(200):
+        stamp = (int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9)))
+        name = "x" * int(rng.integers(0, 9))
+        navsat = (stamp, name, *vec(3))
+        tf = [(stamp, name, "c" * int(rng.integers(0, 5)), vec(3), vec(4)) for _ in range(int(rng.integers(0, 4)))]
+        markers = [
+            (stamp, name, "n" * int(rng.integers(0, 6)), int(rng.integers(0, 12)), vec(3), vec(3), vec(4),
+             [vec(3) for _ in range(int(rng.integers(0, 30)))])
+            for _ in range(int(rng.integers(0, 6)))
+        ]  # fmt: skip
+        for t, d in ((scene.TYPE_NAVSAT, navsat), (scene.TYPE_TF, tf), (scene.TYPE_MARKERS, markers)):
+            assert scene.encode_fast(t, d) == scene.encode(t, d)
+    with pytest.raises(cdr.CdrError, match="no scene encoder"):
+        scene.encode_fast("std_msgs/msg/String", "x")
