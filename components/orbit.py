@@ -37,7 +37,8 @@ from __future__ import annotations
 
 import math
 
-from components.constants import DEFAULT_EPOCH_UNIX, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
+from components import kernels
+from components.constants import DEFAULT_EPOCH_UNIX, J2, J3, J4, MU_EARTH, OMEGA_EARTH_THESIS, R_EARTH
 from components.contract import NS_PER_S, Component, FieldProblem, Kind, StepError, choice, inp, out, par
 from components.environment import Environment
 from components.models import equinoctial as eq
@@ -52,6 +53,8 @@ _ANGLE = (-TWO_PI, TWO_PI)
 _A0 = R_EARTH + 300.0e3
 _V0 = math.sqrt(MU_EARTH / _A0)
 _I0 = math.radians(1.0)
+#: the compiled step (components/kernels/orbit.pyx), or None: the pure path
+_K = kernels.load("orbit")
 
 
 def earth_rotation_angle_at_epoch(epoch_unix: float) -> float:
@@ -480,6 +483,25 @@ class Orbit(Component):
         self.extra_forces: list[ForceModel] = []
         self._elements = self._initial_elements()
         self._known: tuple = (None, None)
+        #: the compiled step bound to these force models (None: the pure path), see :meth:`_step`
+        self._kernel = None
+        if _K is not None:
+            self._kernel = _K.Propagator(
+                self.gravity,
+                self.drag,
+                self.em,
+                self.mu,
+                J2,
+                J3,
+                J4,
+                self.theta0,
+                self.omega_e,
+                R_EARTH,
+                eq.SINGULAR_TOLERANCE,
+                p["reentry_altitude"],
+                p["enable_drag"],
+                p["enable_em_force"],
+            )
 
     # ----------------------------------------------------------------------------------
 
@@ -583,10 +605,23 @@ class Orbit(Component):
         self._set_outputs(t_ns)
 
     def _step(self, t_ns: int, dt_ns: int) -> None:
-        rates = self._rates_function(self._active_forces())
+        """``substeps`` RK4 steps, then the outputs at t + dt.  With the compiled kernel
+        (:class:`components.kernels.orbit.Propagator`) one call does both, bit-identical to the
+        Python code below; it declines (None) a force model it does not have (``extra_forces``)
+        and every case where this code raises (Kepler's equation not converged, an unbound or
+        non-finite orbit, a re-entry below the sphere, a division by zero): the Python code then
+        runs and raises its own error."""
+        forces = self._active_forces()
         n = self.params["substeps"]
-        t = t_ns / NS_PER_S
         h = dt_ns / NS_PER_S / n
+        if self._kernel is not None:
+            y = self._kernel.step(self.outputs, self._elements, forces, h, n, (t_ns + dt_ns) / NS_PER_S)
+            if y is not None:
+                self._elements = y
+                self._known = (None, None)  # the kernel computes the start terms itself
+                return
+        rates = self._rates_function(forces)
+        t = t_ns / NS_PER_S
         y = self._elements
         key, known = self._known
         y = self._rk4(rates, t, h, y, known if key is y else None)
