@@ -68,7 +68,7 @@ from components.models.daygrid import GridSpec
 from components.models.equinoctial import apsis_altitudes
 from components.models.geodesy import geocentric_to_geodetic
 from components.models.gravity import zonal_radial_margin
-from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci
+from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients
 from components.models.ionosphere import (
     PYIRI_ALTITUDE_LIMITS,
     PyIRIIonosphere,
@@ -547,8 +547,7 @@ class Environment(Component):
                 self._igrf_day = day
             elif not self._igrf.coefficients.t_min <= t_unix <= self._igrf.coefficients.t_max:
                 self._igrf.set_time(t_unix)  # raises the range error
-        b_ned = self._igrf.field_ned(r, lat, lon)
-        b = ned_to_eci(b_ned, lat, lon, theta)
+        b_ned, b = self._igrf.field_ned_eci(r, lat, lon, theta)
 
         # Sun geometry (eqs 98, 100b; FLAGs T2, O1)
         if self._inertial:  # the Sun's annual motion: right ascension α_s and declination now

@@ -48,7 +48,11 @@ from typing import Any
 
 import numpy as np
 
+from components import kernels
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
+_K = kernels.load("igrf")
 
 #: IGRF geomagnetic reference radius a (m) — the radius of the coefficient definition.
 IGRF_REFERENCE_RADIUS = 6371.2e3
@@ -355,10 +359,17 @@ class IGRF:
         Truncation degree (1 … 13).
     coefficients:
         A loaded coefficient set (default: ppigrf's IGRF14.shc).
+    kernel:
+        Evaluate with the compiled kernel when it is built (bit-identical results); False: the
+        pure-Python methods, the reference.
     """
 
     def __init__(
-        self, epoch_unix: float, nmax: int | None = None, coefficients: IGRFCoefficients | None = None
+        self,
+        epoch_unix: float,
+        nmax: int | None = None,
+        coefficients: IGRFCoefficients | None = None,
+        kernel: bool = True,
     ) -> None:
         self.coefficients = coefficients or load_coefficients()
         self.nmax = self.coefficients.nmax if nmax is None else int(nmax)
@@ -380,6 +391,8 @@ class IGRF:
             k += len(ns)
         self._field = unrolled_field(self.nmax)
         self._K = [(((n - 1) ** 2 - m**2) / ((2.0 * n - 1.0) * (2.0 * n - 3.0)) if n >= 2 else 0.0) for n, m in nm]
+        #: the compiled evaluator (components/kernels/igrf.pyx), or None (pure path)
+        self.kernel = _K.Field(self.nmax, self._K) if kernel and _K is not None else None
         self.epoch_unix = float("nan")
         self.set_time(epoch_unix)
 
@@ -403,6 +416,8 @@ class IGRF:
         self._blocks = tuple(blocks)
         self._Gt = tuple(self._G)
         self._Ht = tuple(x for (_n, m), x in zip(self.nm, self._H) if m)
+        if self.kernel is not None:
+            self.kernel.set_coefficients(self._G, self._H)
         self.epoch_unix = float(epoch_unix)
 
     def set_decimal_year(self, year: float) -> None:
@@ -428,8 +443,13 @@ class IGRF:
         which gives the limit of the (θ, φ) components along that meridian.
 
         The recursion of :meth:`field_rtp_loop` (the reference), unrolled term by term
-        (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time.
+        (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time;
+        the compiled kernel when built (the same operations again, ≈ 1 µs).
         """
+        if self.kernel is not None:
+            b = self.kernel.field_rtp(r, colatitude, longitude)
+            if b is not None:
+                return b
         ct, st = _cos_sin_off_axis(r, colatitude)
         br, bt, bp = self._field(
             IGRF_REFERENCE_RADIUS / r, ct, st, math.cos(longitude), math.sin(longitude), self._Gt, self._Ht
@@ -505,8 +525,23 @@ class IGRF:
 
     def field_ned(self, r: float, latitude: float, longitude: float) -> tuple[float, float, float]:
         """(B_north, B_east, B_down) in T at geocentric ``latitude`` and east ``longitude`` (rad)."""
+        if self.kernel is not None:
+            b = self.kernel.field_ned(r, latitude, longitude)
+            if b is not None:
+                return b
         br, bt, bp = self.field_rtp(r, 0.5 * math.pi - latitude, longitude)
         return -bt, bp, -br
+
+    def field_ned_eci(
+        self, r: float, latitude: float, longitude: float, earth_rotation_angle: float
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(:meth:`field_ned`, :meth:`field_eci`) at one point: B north/east/down and B in the inertial frame (T)."""
+        if self.kernel is not None:
+            b = self.kernel.field_ned_eci(r, latitude, longitude, earth_rotation_angle)
+            if b is not None:
+                return b
+        b_ned = self.field_ned(r, latitude, longitude)
+        return b_ned, ned_to_eci(b_ned, latitude, longitude, earth_rotation_angle)
 
     def field_ecef(self, r: float, latitude: float, longitude: float) -> tuple[float, float, float]:
         """B in the Earth-fixed frame (T) at geocentric ``latitude``, ``longitude`` (rad)."""
