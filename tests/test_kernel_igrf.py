@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import os
+import pickle
 import struct
 
 import numpy as np
 import pytest
 
 from components import kernels
+from components.models import daygrid, geodesy
 from components.models import igrf as ig
 from components.models.errors import ModelRangeError
 
@@ -126,3 +129,122 @@ def test_kernel_rejects_mismatched_arrays() -> None:
 def test_pure_model_has_no_kernel() -> None:
     """kernel=False gives the pure reference whether or not the kernel is built."""
     assert ig.IGRF(ig.decimal_year_to_unix(1980.0), kernel=False).kernel is None
+
+
+# --- geocentric → geodetic ------------------------------------------------------------------------
+
+
+def _outcome(fn, *args):  # noqa: ANN001, ANN202 - a function and its arguments
+    """The bit patterns of fn(*args), or the type and text of the exception it raises."""
+    try:
+        return _bits(fn(*args))
+    except (ArithmeticError, ValueError, TypeError) as exc:  # TypeError: a complex from a negative ** (1/3)
+        return type(exc), str(exc)
+
+
+@needs_kernel
+def test_kernel_wgs84_constants_are_geodesys() -> None:
+    assert KERNEL.wgs84_constants() == (
+        geodesy.WGS84_A,
+        geodesy.WGS84_F,
+        geodesy.WGS84_E2,
+        geodesy.WGS84_B,
+        geodesy._A2,
+        geodesy._B2,
+        geodesy._EP2,
+        geodesy._E4,
+    )
+
+
+@needs_kernel
+def test_geodetic_kernel_equals_pure_bit_for_bit() -> None:
+    """geocentric_to_geodetic (kernel) == geocentric_to_geodetic_pure exactly: 6000 random points at
+    100–2000 km (a third near or on a pole), and from the centre to the Moon, where the pure path
+    meets a zero divisor or a negative square root (the same error) or gives NaN."""
+    rng = np.random.default_rng(11)
+    points = [(lat, r) for r, lat, _, _ in _points(rng, 6000)]
+    points += zip(rng.uniform(-2.0, 2.0, 3000).tolist(), (10.0 ** rng.uniform(-3.0, 8.6, 3000)).tolist())
+    points += [(0.0, 0.0), (0.3, 0.0), (0.0, 42697.67), (0.2, -7e6), (math.nan, 7e6), (0.1, math.nan)]
+    points += [(math.inf, 7e6), (0.1, math.inf), (-0.0, 6.7e6), (0.5 * math.pi, 6.7e6), (1e-12, 1e-12)]
+    kinds = set()
+    for lat, r in points:
+        got = _outcome(geodesy.geocentric_to_geodetic, lat, r)
+        assert got == _outcome(geodesy.geocentric_to_geodetic_pure, lat, r), (lat, r)
+        kinds.add(got[0] if isinstance(got[0], type) else "value")
+    assert kinds >= {"value", ValueError}  # the error branch was reached
+
+
+# --- day-grid interpolation -----------------------------------------------------------------------
+
+
+def _grid_outcome(fn, *args):  # noqa: ANN001, ANN202
+    """fn(*args) as bits (None stays None), or the exception type and text."""
+    try:
+        value = fn(*args)
+    except (ArithmeticError, ValueError) as exc:
+        return type(exc), str(exc)
+    return None if value is None else _bits(value)
+
+
+def _grid_points(rng: np.random.Generator, grid: daygrid.DayGrid, n: int) -> list[tuple[float, float, float, float]]:
+    """UT over the day and a little beyond (the range error), longitudes over several turns, latitudes
+    and altitudes inside the band and beyond it (clamped cells), and a few NaN/inf."""
+    ut = rng.uniform(-0.01 * grid.ut_max, 1.01 * grid.ut_max, n)
+    ut[:4] = (0.0, grid.ut_max, -1e-12, grid.ut_max * (1.0 + 1e-12))
+    lon = rng.uniform(-20.0, 20.0, n)
+    lon[4:8] = (0.0, -0.0, 2.0 * math.pi, -1e-300)
+    lat = rng.uniform(grid.lat0 - 0.1, grid.lat_max + 0.1, n)
+    alt = rng.uniform(grid.alt0 - 20e3, grid.alt_max + 20e3, n)
+    odd = [(1e3, math.nan, 0.0, 300e3), (1e3, math.inf, 0.0, 300e3), (math.nan, 0.1, 0.0, 300e3)]
+    odd += [(1e3, 0.1, math.nan, 300e3), (1e3, 0.1, math.inf, 300e3), (1e3, 0.1, 0.0, -math.inf)]
+    odd += [(1e3, 0.1, 1e300, 1e300), (1e3, 0.1, -1e300, -1e300)]
+    return list(zip(ut.tolist(), lon.tolist(), lat.tolist(), alt.tolist())) + odd
+
+
+@needs_kernel
+@pytest.mark.parametrize("log", [True, False])
+def test_grid_kernel_equals_pure_bit_for_bit(log: bool) -> None:
+    """DayGrid.evaluate (kernel) == evaluate_pure exactly (value, None for a missing corner, or the
+    same error) on a half-filled grid growing in steps (the buffers reallocated), and after a pickle."""
+    rng = np.random.default_rng(5 if log else 6)
+    n_ut, n_lon, n_lat, n_alt = 97, 72, 11, 21
+    grid = daygrid.DayGrid(900.0, n_ut, math.radians(5.0), n_lon, -0.17, math.radians(2.0), n_lat, 2e5, 1e4, n_alt, log)
+    keys = rng.permutation(n_ut * n_lon * n_lat)[: n_ut * n_lon * n_lat // 2]
+    values = rng.uniform(1e9, 1e12, (keys.size, n_alt)) if log else rng.normal(0.0, 1e3, (keys.size, n_alt))
+    kinds = set()
+    for part in range(4):
+        chunk = slice(part * keys.size // 4, (part + 1) * keys.size // 4)
+        grid.add(keys[chunk], values[chunk])
+        for point in _grid_points(rng, grid, 1500):
+            got = _grid_outcome(grid.evaluate, *point)
+            assert got == _grid_outcome(grid.evaluate_pure, *point), point
+            kinds.add("none" if got is None else got[0] if isinstance(got[0], type) else "value")
+    assert kinds >= {"none", "value", ModelRangeError, ValueError, OverflowError}  # every branch met
+    copy = pickle.loads(pickle.dumps(grid))
+    for point in _grid_points(rng, copy, 500):
+        assert _grid_outcome(copy.evaluate, *point) == _grid_outcome(grid.evaluate_pure, *point), point
+
+
+@needs_kernel
+def test_grid_kernel_overflow_gives_the_pure_error() -> None:
+    """A log grid whose blend exceeds exp's range: math.exp's OverflowError, as in the pure path."""
+    grid = daygrid.DayGrid.from_values(np.full((2, 4, 2, 2), 1e300), 900.0, 0.5 * math.pi, 0.0, 0.1, 0.0, 1e3)
+    grid._values[1:] = 800.0  # stored as log: e^800
+    with pytest.raises(OverflowError):
+        grid.evaluate(100.0, 0.3, 0.05, 500.0)
+    assert grid._kernel.evaluate(100.0, 0.3, 0.05, 500.0) is None
+
+
+@needs_kernel
+def test_kernel_pickles_and_deep_copies() -> None:
+    """The kernel pickles, and an IGRF with it deep-copies (an Environment is deep-copied whole),
+    with the coefficients of its current epoch."""
+    model = ig.IGRF(ig.decimal_year_to_unix(1950.0), nmax=9)
+    model.set_decimal_year(1999.5)
+    clone = copy.deepcopy(model)
+    kernel = pickle.loads(pickle.dumps(model.kernel))
+    assert clone.kernel is not model.kernel and kernel is not model.kernel
+    for r, lat, lon, theta in _points(np.random.default_rng(3), 100):
+        want = model.field_ned_eci(r, lat, lon, theta)
+        assert _bits(clone.field_ned_eci(r, lat, lon, theta)) == _bits(want)
+        assert _bits(kernel.field_ned_eci(r, lat, lon, theta)) == _bits(want)

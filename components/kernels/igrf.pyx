@@ -1,5 +1,8 @@
 # cython: language_level=3
-"""Compiled kernel of the IGRF field evaluation (components/models/igrf.py, eqs 120–123).
+"""Compiled kernel of the environment's per-step work: the IGRF field evaluation
+(components/models/igrf.py, eqs 120–123), the geocentric → geodetic conversion
+(components/models/geodesy.py) and the quadrilinear interpolation of the PyIRI/MSIS day
+grids (components/models/daygrid.py, ``DayGrid.evaluate``).
 
 :class:`Field` holds the Gauss coefficients of one epoch (the Schmidt factors and nT → T
 folded in, as :meth:`components.models.igrf.IGRF.set_time` prepares them) in C arrays and
@@ -11,12 +14,20 @@ u_0^0 = (a/r)², ∂u_0^0/∂θ = 0 and (cos φ, sin φ)).  The pure-Python meth
 reference (``IGRF(..., kernel=False)``); ``tests/test_kernel_igrf.py`` compares them bit
 for bit.
 
-Every method returns None where the pure path raises (a radius r ≤ 0 or NaN): the caller
-then runs the pure path, which raises the same error.
+:func:`geocentric_to_geodetic` is :func:`components.models.geodesy.geocentric_to_geodetic_pure`
+(Heikkinen's closed form) with the same operations, same order and libm calls (``x ** y`` →
+``pow``).
+
+:class:`GridCell` is ``DayGrid.evaluate_pure`` (cell search, Python's float ``%`` and
+``int``, the blend of the 8 corner profiles, ``exp``) on the grid's own buffers.
+
+Every function returns None where the pure path raises (a radius r ≤ 0 or NaN; a zero
+divisor, the square root of a negative number, a non-finite result of the conversion): the
+caller then runs the pure path, which raises the same error or returns the same values.
 """
 
 cimport cython
-from libc.math cimport cos, sin, fabs, M_PI
+from libc.math cimport atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, M_PI
 from libc.stdlib cimport malloc, free
 
 #: IGRF reference radius a (m); the same constant as components.models.igrf
@@ -69,6 +80,15 @@ cdef class Field:
         for i in range(self.n_terms):
             self.g[i] = g[i]
             self.h[i] = h[i]
+
+    def __reduce__(self):  # pickle and deepcopy (an Environment is deep-copied with its IGRF)
+        cdef int i
+        return _field_from, (
+            self.nmax,
+            [self.k[i] for i in range(self.n_terms)],
+            [self.g[i] for i in range(self.n_terms)],
+            [self.h[i] for i in range(self.n_terms)],
+        )
 
     cdef void _field(self, double ar, double ct, double st, double c1, double s1, double *out) noexcept nogil:
         """(B_r, B_θ, sinθ B_φ) into ``out``: unrolled_source's operations, in its order."""
@@ -221,3 +241,196 @@ cdef class Field:
             -sl * so * bn + co * be - cl * so * bd,
             cl * bn - sl * bd,
         )
+
+
+def _field_from(nmax, k_factors, g, h):
+    """A :class:`Field` with these K factors and coefficients (unpickling)."""
+    field = Field(nmax, k_factors)
+    field.set_coefficients(g, h)
+    return field
+
+
+# --- geocentric → geodetic (WGS-84), components/models/geodesy.py -------------------------------
+# The constants with the same operations as geodesy.py (each one correctly rounded in both);
+# ``wgs84_constants`` gives them to the tests, which compare them with geodesy's.
+cdef double WGS84_A = 6378137.0
+cdef double WGS84_F = 1.0 / 298.257223563
+cdef double WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
+cdef double WGS84_B = WGS84_A * (1.0 - WGS84_F)
+cdef double _A2 = WGS84_A * WGS84_A
+cdef double _B2 = WGS84_B * WGS84_B
+cdef double _EP2 = (_A2 - _B2) / _B2
+cdef double _E4 = WGS84_E2 * WGS84_E2
+
+
+def wgs84_constants():
+    """(A, F, E2, B, A², B², e'², E2²) as the kernel uses them."""
+    return WGS84_A, WGS84_F, WGS84_E2, WGS84_B, _A2, _B2, _EP2, _E4
+
+
+@cython.cdivision(True)  # the divisors that could be 0 are checked (None), the others are ≥ 1 or NaN
+def geocentric_to_geodetic(double latitude, double r):
+    """geodesy.geocentric_to_geodetic_pure: (geodetic latitude, ellipsoidal height), or None where
+    the pure path raises or gives a non-finite value (the caller then runs it)."""
+    cdef double p = r * cos(latitude)
+    cdef double z = r * sin(latitude)
+    cdef double z2, p2, f, g, g3, c, s, k, pp, q, a, r0, t, u, v, z0, h, lat
+    if p < 1e-9:  # on the polar axis
+        return copysign(0.5 * M_PI, z), fabs(z) - WGS84_B
+    z2 = z * z
+    p2 = p * p
+    f = 54.0 * _B2 * z2
+    g = p2 + (1.0 - WGS84_E2) * z2 - WGS84_E2 * (_A2 - _B2)
+    g3 = g * g * g
+    if g3 == 0.0:
+        return None
+    c = _E4 * f * p2 / g3
+    s = pow(1.0 + c + sqrt(c * c + 2.0 * c), 1.0 / 3.0)
+    if s == 0.0:
+        return None
+    k = s + 1.0 + 1.0 / s
+    pp = f / (3.0 * k * k * g * g)
+    q = sqrt(1.0 + 2.0 * _E4 * pp)
+    a = 0.5 * _A2 * (1.0 + 1.0 / q) - pp * (1.0 - WGS84_E2) * z2 / (q * (1.0 + q)) - 0.5 * pp * p2
+    if 0.0 > a:  # Python's max(a, 0.0): a unless 0.0 is larger (NaN stays)
+        a = 0.0
+    r0 = -pp * WGS84_E2 * p / (1.0 + q) + sqrt(a)
+    t = p - WGS84_E2 * r0
+    u = sqrt(t * t + z2)
+    v = sqrt(t * t + (1.0 - WGS84_E2) * z2)
+    z0 = _B2 * z / (WGS84_A * v)
+    h = u * (1.0 - _B2 / (WGS84_A * v))
+    lat = atan2(z + _EP2 * z0, p)
+    if not (isfinite(lat) and isfinite(h)):
+        return None
+    return lat, h
+
+
+# --- day-grid interpolation, components/models/daygrid.py ----------------------------------------
+
+cdef double _TWO_PI = 2.0 * M_PI
+
+
+cdef inline double _py_mod(double x, double y) noexcept nogil:
+    """Python's float ``x % y`` for y > 0 (fmod, then the divisor added when the signs differ)."""
+    cdef double mod = fmod(x, y)
+    if mod:
+        if (y < 0.0) != (mod < 0.0):
+            mod += y
+    else:
+        mod = copysign(0.0, y)
+    return mod
+
+
+cdef class GridCell:
+    """``DayGrid.evaluate_pure`` of one grid, on its buffers (:meth:`set_buffers` after each
+    reallocation): the lattice constants are read once from the grid.  Its own memo of the last
+    cell's 8 corner offsets (append-only nodes: an offset never changes)."""
+
+    cdef double ut_step, fu_max, lon_step, lat0, lat_step, alt0, alt_step
+    cdef long long n_ut_cells, n_lon, n_lat, n_lat_cells, n_alt_cells
+    cdef bint log, wide
+    cdef const double[::1] data
+    cdef const int[::1] index32
+    cdef const long long[::1] index64
+    cdef long long last_key
+    cdef Py_ssize_t corners[8]
+
+    def __init__(self, grid):
+        self.ut_step = grid.ut_step
+        self.fu_max = grid._fu_max
+        self.n_ut_cells = grid.n_ut_cells
+        self.n_lon = grid.n_lon
+        self.lon_step = grid.lon_step
+        self.lat0 = grid.lat0
+        self.lat_step = grid.lat_step
+        self.n_lat = grid.n_lat
+        self.n_lat_cells = grid.n_lat_cells
+        self.alt0 = grid.alt0
+        self.alt_step = grid.alt_step
+        self.n_alt_cells = grid.n_alt_cells
+        self.log = grid.log
+        self.last_key = -1
+        if not (self.ut_step > 0.0 and self.lon_step > 0.0 and self.lat_step > 0.0 and self.alt_step > 0.0):
+            raise ValueError("grid kernel: the lattice steps must be > 0")
+
+    def set_buffers(self, index, data):
+        """The grid's node index (memoryview of C int or long long) and value buffer (of double)."""
+        self.wide = index.format == "q"
+        if self.wide:
+            self.index64 = index
+        else:
+            self.index32 = index
+        self.data = data
+
+    cdef inline Py_ssize_t _offset(self, long long key) noexcept nogil:
+        return self.index64[key] if self.wide else self.index32[key]
+
+    def evaluate(self, double ut, double lon, double lat, double alt):
+        """DayGrid.evaluate_pure's value, or None where it returns None (a corner not stored) or raises."""
+        cdef double fu, fl, fa, fh, wu, wl, wa, wh, wl0, z0, z1, value, out
+        cdef double x[8]
+        cdef long long iu, il, ia, ih, il1, key, u, lo, la
+        cdef Py_ssize_t o
+        cdef int j
+        fu = ut / self.ut_step
+        if not (-1e-9 <= fu <= self.fu_max):
+            return None
+        iu = <long long> fu if fu > 0.0 else 0
+        if iu >= self.n_ut_cells:
+            iu = self.n_ut_cells - 1
+        fl = _py_mod(lon, _TWO_PI) / self.lon_step
+        if not isfinite(fl):  # int() of NaN raises
+            return None
+        if fl >= self.n_lon:
+            il = self.n_lon - 1
+        else:
+            il = <long long> fl
+        fa = (lat - self.lat0) / self.lat_step
+        if fa > 0.0:
+            if isinf(fa):  # int() of inf raises
+                return None
+            ia = self.n_lat_cells - 1 if fa >= self.n_lat_cells else <long long> fa
+        else:
+            ia = 0
+        if ia >= self.n_lat_cells:
+            ia = self.n_lat_cells - 1
+        fh = (alt - self.alt0) / self.alt_step
+        if fh > 0.0:
+            if isinf(fh):
+                return None
+            ih = self.n_alt_cells - 1 if fh >= self.n_alt_cells else <long long> fh
+        else:
+            ih = 0
+        if ih >= self.n_alt_cells:
+            ih = self.n_alt_cells - 1
+        wu = fu - iu
+        wl = fl - il
+        wa = fa - ia
+        wh = fh - ih
+        key = (iu * self.n_lon + il) * self.n_lat + ia
+        if key != self.last_key:
+            il1 = il + 1 if il + 1 < self.n_lon else 0  # periodic in longitude
+            for j in range(8):  # the order of DayGrid.cell_corners: UT-major, then lon, then lat
+                u = iu + (j >> 2)
+                lo = il1 if j & 2 else il
+                la = ia + (j & 1)
+                o = self._offset((u * self.n_lon + lo) * self.n_lat + la)
+                if o == 0:  # a corner not stored
+                    return None
+                self.corners[j] = o
+            self.last_key = key
+        cdef const double[::1] d = self.data
+        for j in range(8):
+            o = self.corners[j] + ih
+            x[j] = d[o] + wh * (d[o + 1] - d[o])
+        wl0 = 1.0 - wl
+        z0 = wl0 * (x[0] + wa * (x[1] - x[0])) + wl * (x[2] + wa * (x[3] - x[2]))
+        z1 = wl0 * (x[4] + wa * (x[5] - x[4])) + wl * (x[6] + wa * (x[7] - x[6]))
+        value = (1.0 - wu) * z0 + wu * z1
+        if not self.log:
+            return value
+        out = exp(value)
+        if isinf(out) and isfinite(value):  # math.exp raises OverflowError
+            return None
+        return out

@@ -62,7 +62,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from components import kernels
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/igrf.pyx, the environment's), or None: the pure path
+_K = kernels.load("igrf")
 
 _TWO_PI = 2.0 * math.pi
 SECONDS_PER_DAY = 86400.0
@@ -315,6 +319,7 @@ class DayGrid:
         self._n = 0  # nodes stored
         self._data = memoryview(b"").cast("d")
         self._values = np.zeros(0)  # the same memory as _data, as an array
+        self._kernel = _K.GridCell(self) if _K is not None else None  # evaluate() on these buffers
         self._reserve(min(self._full, 1 << 17))  # 1 MiB to start with
 
     def _reserve(self, size: int) -> None:
@@ -327,6 +332,8 @@ class DayGrid:
         used = 1 + self._n * self.n_alt
         values[:used] = self._values[:used] if self._n else 0.0
         self._values, self._data = values, memoryview(buf).cast("d")
+        if self._kernel is not None:
+            self._kernel.set_buffers(self._index, self._data)
 
     def _append(self, keys: np.ndarray, stored: np.ndarray) -> int:
         if keys.size and (keys.min() < 0 or keys.max() >= self.n_nodes):
@@ -429,7 +436,19 @@ class DayGrid:
 
         (lat, alt) must be covered (:meth:`covers`); longitude wraps; UT does not (a day grid
         is closed at both ends, 0 h and 24 h).
+
+        The compiled kernel when built (bit-identical), else :meth:`evaluate_pure`, which also
+        runs where the kernel declines (a missing corner, the errors).
         """
+        kernel = self._kernel
+        if kernel is not None:
+            value = kernel.evaluate(ut, lon, lat, alt)
+            if value is not None:
+                return value
+        return self.evaluate_pure(ut, lon, lat, alt)
+
+    def evaluate_pure(self, ut: float, lon: float, lat: float, alt: float) -> float | None:
+        """:meth:`evaluate` in Python: the reference of the kernel."""
         iu, wu, il, wl, ia, wa, ih, wh = self.cell(ut, lon, lat, alt)
         key = self.node_key(iu, il, ia)
         last_key, corners = self._last
@@ -458,7 +477,7 @@ class DayGrid:
 
 
 #: DayGrid attributes that are (views of) its memory maps, or its lock: rebuilt when unpickled
-_BUFFERS = frozenset({"_index", "_index_np", "_data", "_values", "_n", "_lock"})
+_BUFFERS = frozenset({"_index", "_index_np", "_data", "_values", "_n", "_lock", "_kernel"})
 
 
 def _anonymous(nbytes: int) -> mmap.mmap:

@@ -7,12 +7,19 @@ thesis's 1° inclination), so the environment converts by default (parameter
 ``height_reference``).
 
 :func:`geocentric_to_geodetic` uses Heikkinen's exact closed form (Zhu 1994,
-IEEE Trans. AES 30(3)); :func:`geodetic_to_geocentric` is the exact forward relation.
+IEEE Trans. AES 30(3)): compiled (``components/kernels/igrf.pyx``, the environment's kernel)
+when built, else :func:`geocentric_to_geodetic_pure`, the reference, with bit-identical
+results; :func:`geodetic_to_geocentric` is the exact forward relation.
 """
 
 from __future__ import annotations
 
 import math
+
+from components import kernels
+
+#: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
+_K = kernels.load("igrf")
 
 WGS84_A = 6378137.0  # m, semi-major axis
 WGS84_F = 1.0 / 298.257223563
@@ -26,7 +33,20 @@ _E4 = WGS84_E2 * WGS84_E2
 
 
 def geocentric_to_geodetic(latitude: float, r: float) -> tuple[float, float]:
-    """Geocentric latitude (rad) and radius (m) → geodetic latitude (rad) and ellipsoidal height (m)."""
+    """Geocentric latitude (rad) and radius (m) → geodetic latitude (rad) and ellipsoidal height (m).
+
+    The compiled kernel when built (≈ 0.1 µs), bit-identical to :func:`geocentric_to_geodetic_pure`,
+    which runs where the kernel declines (its errors, non-finite values).
+    """
+    if _K is not None:
+        out = _K.geocentric_to_geodetic(latitude, r)
+        if out is not None:
+            return out
+    return geocentric_to_geodetic_pure(latitude, r)
+
+
+def geocentric_to_geodetic_pure(latitude: float, r: float) -> tuple[float, float]:
+    """:func:`geocentric_to_geodetic` in Python: the reference of the kernel."""
     p = r * math.cos(latitude)
     z = r * math.sin(latitude)
     if p < 1e-9:  # on the polar axis
