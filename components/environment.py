@@ -472,6 +472,7 @@ class Environment(Component):
         self._igrf_fixed = p["igrf_epoch"] > 0.0
         t_igrf = decimal_year_to_unix(p["igrf_epoch"]) if self._igrf_fixed else self._igrf_time(self.epoch_unix)
         self._igrf = IGRF(t_igrf, nmax=p["igrf_degree"], coefficients=coeffs)
+        self._igrf_t_min, self._igrf_t_max = coeffs.t_min, coeffs.t_max
         self._igrf_day = math.floor(self.epoch_unix / 86400.0)
         # Sun (FLAGs T2, T5); the inertial frame moves it at every evaluation
         self._inertial = p["frame"] == "inertial"
@@ -545,7 +546,7 @@ class Environment(Component):
             if day != self._igrf_day:
                 self._igrf.set_time(self._igrf_time(t_unix))
                 self._igrf_day = day
-            elif not self._igrf.coefficients.t_min <= t_unix <= self._igrf.coefficients.t_max:
+            elif not self._igrf_t_min <= t_unix <= self._igrf_t_max:
                 self._igrf.set_time(t_unix)  # raises the range error
         b_ned, b = self._igrf.field_ned_eci(r, lat, lon, theta)
 
@@ -557,9 +558,7 @@ class Environment(Component):
             hrang = math.atan2(math.sin(d), math.cos(d))
         else:
             hrang = math.atan2(y, x)
-        cz = sun.cos_zenith(lat, self.declination, hrang)
-        eclipse = sun.in_cylindrical_shadow(r_eci, self.sun_eci)
-        view = sun.earth_view_factor(r)
+        cz, eclipse, view, lst = sun.geometry(r_eci, r, lat, self.declination, self.sun_eci, hrang)
 
         # coordinates for PyIRI / MSIS
         if self._geodetic and (self._iono is not None or self._msis is not None):
@@ -602,7 +601,7 @@ class Environment(Component):
         o["sun_eci"] = self.sun_eci
         o["solar_declination"] = self.declination
         o["hour_angle"] = hrang
-        o["local_solar_time"] = sun.local_solar_time(hrang)
+        o["local_solar_time"] = lst
         o["cos_zenith"] = cz
         o["in_eclipse"] = eclipse
         o["earth_view_factor"] = view

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from components import kernels
-from components.models import daygrid, geodesy
+from components.models import daygrid, geodesy, sun
 from components.models import igrf as ig
 from components.models.errors import ModelRangeError
 
@@ -248,3 +248,32 @@ def test_kernel_pickles_and_deep_copies() -> None:
         want = model.field_ned_eci(r, lat, lon, theta)
         assert _bits(clone.field_ned_eci(r, lat, lon, theta)) == _bits(want)
         assert _bits(kernel.field_ned_eci(r, lat, lon, theta)) == _bits(want)
+
+
+# --- Sun geometry ---------------------------------------------------------------------------------
+
+
+@needs_kernel
+def test_sun_geometry_kernel_equals_pure_bit_for_bit() -> None:
+    """sun.geometry (kernel) == sun.geometry_pure exactly at 5000 random positions at 100–2000 km (the
+    thesis Sun and Suns anywhere on the sphere, so both sides of the shadow), hour angles over and on
+    the wrap points (±π, 0), and r ≤ R_E (the pure path's error)."""
+    rng = np.random.default_rng(21)
+    kinds = set()
+    for r, lat, lon, theta in _points(rng, 5000):
+        pos = (r * math.cos(lat) * math.cos(lon), r * math.cos(lat) * math.sin(lon), r * math.sin(lat))
+        dec = rng.uniform(-0.41, 0.41)
+        v = rng.normal(size=3)
+        sun_dir = sun.sun_direction(dec) if rng.random() < 0.5 else tuple((v / np.linalg.norm(v)).tolist())
+        hrang = math.atan2(pos[1], pos[0]) if rng.random() < 0.5 else theta
+        got = sun.geometry(pos, r, lat, dec, sun_dir, hrang)
+        assert _bits(got) == _bits(sun.geometry_pure(pos, r, lat, dec, sun_dir, hrang)), (pos, dec, sun_dir, hrang)
+        assert type(got[1]) is bool
+        kinds.add(got[1])
+    assert kinds == {True, False}
+    for hrang in (math.pi, -math.pi, 0.0, -0.0, -1e-17, 3.0 * math.pi):
+        args = ((7e6, 0.0, 0.0), 7e6, 0.1, 0.2, (1.0, 0.0, 0.0), hrang)
+        assert _bits(sun.geometry(*args)) == _bits(sun.geometry_pure(*args))
+    with pytest.raises(ModelRangeError, match="earth view factor needs r > R_E"):
+        sun.geometry((6e6, 0.0, 0.0), 6e6, 0.0, 0.2, (1.0, 0.0, 0.0), 0.0)
+    assert KERNEL.sun_geometry(6e6, 0.0, 0.0, 6e6, 0.0, 0.2, 1.0, 0.0, 0.0, 0.0, 6378137.0) is None

@@ -1,8 +1,9 @@
 # cython: language_level=3
 """Compiled kernel of the environment's per-step work: the IGRF field evaluation
 (components/models/igrf.py, eqs 120–123), the geocentric → geodetic conversion
-(components/models/geodesy.py) and the quadrilinear interpolation of the PyIRI/MSIS day
-grids (components/models/daygrid.py, ``DayGrid.evaluate``).
+(components/models/geodesy.py), the quadrilinear interpolation of the PyIRI/MSIS day
+grids (components/models/daygrid.py, ``DayGrid.evaluate``) and the Sun geometry of the
+vehicle (components/models/sun.py, ``geometry``).
 
 :class:`Field` holds the Gauss coefficients of one epoch (the Schmidt factors and nT → T
 folded in, as :meth:`components.models.igrf.IGRF.set_time` prepares them) in C arrays and
@@ -21,13 +22,16 @@ for bit.
 :class:`GridCell` is ``DayGrid.evaluate_pure`` (cell search, Python's float ``%`` and
 ``int``, the blend of the 8 corner profiles, ``exp``) on the grid's own buffers.
 
+:func:`sun_geometry` is ``sun.geometry_pure``: eq 98, the cylindrical shadow, eq 100b and the
+local solar time, one call instead of four.
+
 Every function returns None where the pure path raises (a radius r ≤ 0 or NaN; a zero
 divisor, the square root of a negative number, a non-finite result of the conversion): the
 caller then runs the pure path, which raises the same error or returns the same values.
 """
 
 cimport cython
-from libc.math cimport atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, M_PI
+from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, M_PI
 from libc.stdlib cimport malloc, free
 
 #: IGRF reference radius a (m); the same constant as components.models.igrf
@@ -434,3 +438,41 @@ cdef class GridCell:
         if isinf(out) and isfinite(value):  # math.exp raises OverflowError
             return None
         return out
+
+
+# --- Sun geometry, components/models/sun.py --------------------------------------------------------
+
+
+@cython.cdivision(True)  # r > earth_radius > 0 is checked (None otherwise); the other divisors are constants
+def sun_geometry(
+    double x, double y, double z, double r, double latitude, double declination,
+    double sx, double sy, double sz, double hrang, double earth_radius,
+):
+    """sun.geometry_pure: (cos z, in shadow, Earth view factor, local solar time), or None where
+    the pure path raises (r ≤ R_E: no view factor)."""
+    cdef double cz, d, px, py, pz, th, view, t
+    cdef bint eclipse
+    if not r > earth_radius:
+        return None
+    # cos_zenith, eq 98
+    cz = sin(latitude) * sin(declination) + cos(latitude) * cos(declination) * cos(hrang)
+    # in_cylindrical_shadow (FLAG T2)
+    d = x * sx + y * sy + z * sz
+    if d >= 0.0:
+        eclipse = False
+    else:
+        px = x - d * sx
+        py = y - d * sy
+        pz = z - d * sz
+        eclipse = px * px + py * py + pz * pz < earth_radius * earth_radius
+    # earth_view_factor, eq 100b
+    th = asin(earth_radius / r)
+    view = (th - sin(th) * cos(th)) / M_PI
+    # local_solar_time: 12 h + HRANG/15°, wrapped to [0, 24)
+    t = 12.0 + hrang / (15.0 * (M_PI / 180.0))
+    t = fmod(t, 24.0)
+    if t < 0.0:
+        t += 24.0
+    if t >= 24.0:
+        t -= 24.0
+    return cz, eclipse, view, t

@@ -23,8 +23,12 @@ from __future__ import annotations
 
 import math
 
+from components import kernels
 from components.constants import R_EARTH
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/igrf.pyx, the environment's), or None: the pure path
+_K = kernels.load("igrf")
 
 _DEG = math.pi / 180.0
 #: amplitude of the thesis declination formula (rad)
@@ -135,3 +139,42 @@ def earth_view_factor(r: float, earth_radius: float = R_EARTH) -> float:
         raise ModelRangeError(f"sun: earth view factor needs r > R_E = {earth_radius} m, got r = {r} m")
     th = math.asin(earth_radius / r)
     return (th - math.sin(th) * math.cos(th)) / math.pi
+
+
+def geometry(
+    r_eci: tuple[float, float, float],
+    r: float,
+    latitude: float,
+    declination: float,
+    sun: tuple[float, float, float],
+    hrang: float,
+    earth_radius: float = R_EARTH,
+) -> tuple[float, bool, float, float]:
+    """(cos z, in shadow, Earth view factor, local solar time) of the vehicle at ``r_eci`` (|r| = ``r``):
+    :func:`cos_zenith`, :func:`in_cylindrical_shadow`, :func:`earth_view_factor`,
+    :func:`local_solar_time` in one call, compiled when the kernel is built (bit-identical to
+    :func:`geometry_pure`, which runs where the kernel declines: r ≤ R_E)."""
+    if _K is not None:
+        x, y, z = r_eci
+        out = _K.sun_geometry(x, y, z, r, latitude, declination, sun[0], sun[1], sun[2], hrang, earth_radius)
+        if out is not None:
+            return out
+    return geometry_pure(r_eci, r, latitude, declination, sun, hrang, earth_radius)
+
+
+def geometry_pure(
+    r_eci: tuple[float, float, float],
+    r: float,
+    latitude: float,
+    declination: float,
+    sun: tuple[float, float, float],
+    hrang: float,
+    earth_radius: float = R_EARTH,
+) -> tuple[float, bool, float, float]:
+    """:func:`geometry` in Python: the reference of the kernel."""
+    return (
+        cos_zenith(latitude, declination, hrang),
+        in_cylindrical_shadow(r_eci, sun, earth_radius),
+        earth_view_factor(r, earth_radius),
+        local_solar_time(hrang),
+    )
