@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
 import pickle
@@ -87,6 +88,24 @@ def test_kernel_equals_the_loop_at_every_degree(nmax: int) -> None:
     lon = rng.uniform(-10.0, 10.0, 1000).tolist()
     for a, b, c in zip(r, colat, lon):
         assert _bits(model.kernel.field_rtp(a, b, c)) == _bits(model.field_rtp_loop(a, b, c)), (a, b, c)
+
+
+@needs_kernel
+def test_kernel_signed_zeros_and_tiny_coefficients() -> None:
+    """Coefficients of ±0.0 and subnormals: the sums of signed zeros (where "=" and "+=" on the
+    first term could differ) and underflow come out bit for bit as in the generated code."""
+    base = ig.load_coefficients()
+    rng = np.random.default_rng(17)
+    pick = np.array([0.0, -0.0, 5e-324, -5e-324, 1e-300, 1.0])
+    g = pick[rng.integers(0, pick.size, base.g.shape)]
+    h = pick[rng.integers(0, pick.size, base.h.shape)]
+    g[:, 3:] = -0.0  # most terms a negative zero
+    coeffs = dataclasses.replace(base, g=g, h=h)
+    t = base.knots_unix[4]  # on a knot: the coefficients as given
+    fast, pure = ig.IGRF(t, coefficients=coeffs), ig.IGRF(t, coefficients=coeffs, kernel=False)
+    for r, lat, lon, theta in _points(rng, 1000):
+        assert _bits(fast.field_ned_eci(r, lat, lon, theta)) == _bits(pure.field_ned_eci(r, lat, lon, theta))
+        assert _bits(fast.field_rtp(r, lat, lon)) == _bits(pure.field_rtp(r, lat, lon))
 
 
 @needs_kernel

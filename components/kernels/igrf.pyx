@@ -31,7 +31,7 @@ caller then runs the pure path, which raises the same error or returns the same 
 """
 
 cimport cython
-from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, M_PI
+from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, INFINITY, M_PI
 from libc.stdlib cimport malloc, free
 
 #: IGRF reference radius a (m); the same constant as components.models.igrf
@@ -104,64 +104,42 @@ cdef class Field:
         cdef double act = ar * ct
         cdef double ast = ar * st
         cdef double u, du, u1, du1, u2 = 0.0, du2 = 0.0, ka, f, qg, qh
-        cdef double rc, rs = 0.0, pc, ps = 0.0, tc, ts = 0.0
+        cdef double rc, rs, pc, ps, tc, ts
         cdef double umm = 0.0, dumm = 0.0, cm = 1.0, sm = 0.0, cm_new
         cdef double br = 0.0, bt = 0.0, bp = 0.0
         cdef int m, n, i = 0
-        # order m = 0: u_0^0 = (a/r)^2, its derivative 0; no h terms
-        f = 1.0
-        u1 = ar2
-        du1 = 0.0
-        rc = 0.0
-        pc = 0.0
-        tc = 0.0
-        for n in range(1, nmax + 1):
-            if n == 1:  # first term of the order: K = 0 and u_{n-2} = 0
-                u = act * u1
-                du = act * du1 - ast * u1
+        # The accumulators start at −0.0, the identity of IEEE addition (−0.0 + x is x for every
+        # x, −0.0 and NaN included): the same values as the generated code's "=" on the first term.
+        for m in range(nmax + 1):
+            rc = rs = pc = ps = tc = ts = -0.0
+            if m == 0:  # u_0^0 = (a/r)^2, its derivative 0; no h terms
+                f = 1.0
+                u1 = ar2
+                du1 = 0.0
             else:
-                ka = K[i] * ar2
-                u = act * u1 - ka * u2
-                du = act * du1 - ast * u1 - ka * du2
-            f += 1.0
-            qg = u * G[i]
-            if n == 1:
-                rc = f * qg
-                tc = du * G[i]
-            else:
+                if m == 1:  # from u_0^0 = ar2, du = 0, (cos, sin) 0φ = (1, 0)
+                    dumm = act * ar2
+                    umm = ast * ar2
+                    cm = c1
+                    sm = s1
+                else:
+                    dumm = ast * dumm + act * umm
+                    umm = ast * umm
+                    cm_new = cm * c1 - sm * s1
+                    sm = sm * c1 + cm * s1
+                    cm = cm_new
+                f = m + 1.0
+                qg = umm * G[i]
+                qh = umm * H[i]
                 rc += f * qg
-                tc += du * G[i]
-            u2 = u1
-            du2 = du1
-            u1 = u
-            du1 = du
-            i += 1
-        br = rc
-        bt = -tc
-        for m in range(1, nmax + 1):
-            if m == 1:  # from u_0^0 = ar2, du = 0, (cos, sin) 0φ = (1, 0)
-                dumm = act * ar2
-                umm = ast * ar2
-                cm = c1
-                sm = s1
-            else:
-                dumm = ast * dumm + act * umm
-                umm = ast * umm
-                cm_new = cm * c1 - sm * s1
-                sm = sm * c1 + cm * s1
-                cm = cm_new
-            f = m + 1.0
-            qg = umm * G[i]
-            qh = umm * H[i]
-            rc = f * qg
-            rs = f * qh
-            pc = qg
-            ps = qh
-            tc = dumm * G[i]
-            ts = dumm * H[i]
-            i += 1
-            u1 = umm
-            du1 = dumm
+                rs += f * qh
+                pc += qg
+                ps += qh
+                tc += dumm * G[i]
+                ts += dumm * H[i]
+                i += 1
+                u1 = umm
+                du1 = dumm
             for n in range(m + 1, nmax + 1):
                 if n == m + 1:  # first term of the order: K = 0 and u_{n-2} = 0
                     u = act * u1
@@ -175,21 +153,26 @@ cdef class Field:
                 rc += f * qg
                 pc += qg
                 tc += du * G[i]
-                qh = u * H[i]
-                rs += f * qh
-                ps += qh
-                ts += du * H[i]
+                if m:
+                    qh = u * H[i]
+                    rs += f * qh
+                    ps += qh
+                    ts += du * H[i]
                 u2 = u1
                 du2 = du1
                 u1 = u
                 du1 = du
                 i += 1
-            br += cm * rc + sm * rs
-            bt -= cm * tc + sm * ts
-            if m == 1:
-                bp = sm * pc - cm * ps
+            if m == 0:
+                br = rc
+                bt = -tc
             else:
-                bp += m * (sm * pc - cm * ps)
+                br += cm * rc + sm * rs
+                bt -= cm * tc + sm * ts
+                if m == 1:
+                    bp = sm * pc - cm * ps
+                else:
+                    bp += m * (sm * pc - cm * ps)
         out[0] = br
         out[1] = bt
         out[2] = bp
@@ -326,6 +309,13 @@ cdef inline double _py_mod(double x, double y) noexcept nogil:
     return mod
 
 
+cdef inline long long _cell_index(double f, long long n) noexcept nogil:
+    """DayGrid.cell's index of the fraction f: ``int(f) if f > 0.0 else 0``, at most n − 1 (f not +inf)."""
+    if f > 0.0:
+        return n - 1 if f >= n else <long long> f
+    return 0
+
+
 cdef class GridCell:
     """``DayGrid.evaluate_pure`` of one grid, on its buffers (:meth:`set_buffers` after each
     reallocation): the lattice constants are read once from the grid.  Its own memo of the last
@@ -380,34 +370,17 @@ cdef class GridCell:
         fu = ut / self.ut_step
         if not (-1e-9 <= fu <= self.fu_max):
             return None
-        iu = <long long> fu if fu > 0.0 else 0
-        if iu >= self.n_ut_cells:
-            iu = self.n_ut_cells - 1
+        iu = _cell_index(fu, self.n_ut_cells)
         fl = _py_mod(lon, _TWO_PI) / self.lon_step
-        if not isfinite(fl):  # int() of NaN raises
+        if not isfinite(fl):  # int() of NaN raises ValueError
             return None
-        if fl >= self.n_lon:
-            il = self.n_lon - 1
-        else:
-            il = <long long> fl
+        il = _cell_index(fl, self.n_lon)
         fa = (lat - self.lat0) / self.lat_step
-        if fa > 0.0:
-            if isinf(fa):  # int() of inf raises
-                return None
-            ia = self.n_lat_cells - 1 if fa >= self.n_lat_cells else <long long> fa
-        else:
-            ia = 0
-        if ia >= self.n_lat_cells:
-            ia = self.n_lat_cells - 1
         fh = (alt - self.alt0) / self.alt_step
-        if fh > 0.0:
-            if isinf(fh):
-                return None
-            ih = self.n_alt_cells - 1 if fh >= self.n_alt_cells else <long long> fh
-        else:
-            ih = 0
-        if ih >= self.n_alt_cells:
-            ih = self.n_alt_cells - 1
+        if fa == INFINITY or fh == INFINITY:  # int() of inf raises OverflowError
+            return None
+        ia = _cell_index(fa, self.n_lat_cells)
+        ih = _cell_index(fh, self.n_alt_cells)
         wu = fu - iu
         wl = fl - il
         wa = fa - ia

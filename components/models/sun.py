@@ -30,6 +30,8 @@ from components.models.errors import ModelRangeError
 #: the compiled kernel (components/kernels/igrf.pyx, the environment's), or None: the pure path
 _K = kernels.load("igrf")
 
+Vec3 = tuple[float, float, float]
+
 _DEG = math.pi / 180.0
 #: amplitude of the thesis declination formula (rad)
 THESIS_OBLIQUITY = 23.5 * _DEG
@@ -142,13 +144,7 @@ def earth_view_factor(r: float, earth_radius: float = R_EARTH) -> float:
 
 
 def geometry(
-    r_eci: tuple[float, float, float],
-    r: float,
-    latitude: float,
-    declination: float,
-    sun: tuple[float, float, float],
-    hrang: float,
-    earth_radius: float = R_EARTH,
+    r_eci: Vec3, r: float, latitude: float, declination: float, sun: Vec3, hrang: float, earth_radius: float = R_EARTH
 ) -> tuple[float, bool, float, float]:
     """(cos z, in shadow, Earth view factor, local solar time) of the vehicle at ``r_eci`` (|r| = ``r``):
     :func:`cos_zenith`, :func:`in_cylindrical_shadow`, :func:`earth_view_factor`,
@@ -163,13 +159,7 @@ def geometry(
 
 
 def geometry_pure(
-    r_eci: tuple[float, float, float],
-    r: float,
-    latitude: float,
-    declination: float,
-    sun: tuple[float, float, float],
-    hrang: float,
-    earth_radius: float = R_EARTH,
+    r_eci: Vec3, r: float, latitude: float, declination: float, sun: Vec3, hrang: float, earth_radius: float = R_EARTH
 ) -> tuple[float, bool, float, float]:
     """:func:`geometry` in Python: the reference of the kernel."""
     return (
