@@ -296,3 +296,20 @@ def test_sun_geometry_kernel_equals_pure_bit_for_bit() -> None:
     with pytest.raises(ModelRangeError, match="earth view factor needs r > R_E"):
         sun.geometry((6e6, 0.0, 0.0), 6e6, 0.0, 0.2, (1.0, 0.0, 0.0), 0.0)
     assert KERNEL.sun_geometry(6e6, 0.0, 0.0, 6e6, 0.0, 0.2, 1.0, 0.0, 0.0, 0.0, 6378137.0) is None
+
+
+@needs_kernel
+def test_grid_kernel_reads_a_wide_index() -> None:
+    """A grid of ≥ 2**31 values indexes its nodes with int64 ("q"): the kernel reads that index too."""
+    rng = np.random.default_rng(8)
+    grid = daygrid.DayGrid.from_values(rng.uniform(1.0, 2.0, (5, 8, 4, 6)), 900.0, math.pi / 4, -0.1, 0.05, 2e5, 1e4)
+    wide = memoryview(bytearray(8 * grid.n_nodes)).cast("q")
+    for k in range(grid.n_nodes):
+        wide[k] = grid._index[k]
+    grid._index = wide
+    grid._last = (-1, ())
+    grid._kernel = KERNEL.GridCell(grid)
+    grid._kernel.set_buffers(grid._index, grid._data)
+    for point in _grid_points(rng, grid, 300):
+        assert _grid_outcome(grid.evaluate, *point) == _grid_outcome(grid.evaluate_pure, *point), point
+    assert any(grid._kernel.evaluate(*p) is not None for p in _grid_points(rng, grid, 50))

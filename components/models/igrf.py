@@ -21,12 +21,15 @@ Time: the Gauss coefficients are interpolated linearly in time between the 5-yea
 ``interpolate(method="time")``; between 2025.0 and 2030.0 this *is* the secular-variation
 extrapolation of IGRF-2025.  Outside [1900.0, 2030.0] a :class:`ModelRangeError` is raised.
 
-Speed: :meth:`IGRF.field_rtp` evaluates one point in plain Python floats (the Legendre
-recursion over the 104 (n, m) terms is faster in scalar Python than numpy for one point),
-written out term by term (:func:`unrolled_source`, generated once per degree: ≈ 0.7× the
-time of the loop :meth:`IGRF.field_rtp_loop`, which stays as the bit-identical reference);
-:meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once
-per epoch, not per point.  :func:`field_rtp_array` is the vectorised version for arrays.
+Speed: :meth:`IGRF.field_rtp` evaluates one point with the compiled kernel
+``components/kernels/igrf.pyx`` when it is built (≈ 0.5 µs), else in plain Python floats
+(the Legendre recursion over the 104 (n, m) terms is faster in scalar Python than numpy for
+one point), written out term by term (:func:`unrolled_source`, generated once per degree:
+≈ 21 µs, 0.7× the time of the loop :meth:`IGRF.field_rtp_loop`).  All three perform the same
+floating-point operations in the same order: bit-identical results (``tests/test_igrf.py``,
+``tests/test_kernel_igrf.py``); ``IGRF(..., kernel=False)`` is the pure reference.
+:meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once per epoch, not per
+point.  :func:`field_rtp_array` is the vectorised version for arrays.
 
 Frames: :func:`ned_to_ecef` and :func:`ned_to_eci` rotate the local north/east/down vector
 at the geocentric latitude and longitude to Earth-fixed and to the thesis's inertial frame
