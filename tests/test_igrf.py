@@ -33,15 +33,16 @@ def test_agrees_with_ppigrf(year: float) -> None:
     """Scalar and vectorised evaluators vs ppigrf.igrf_gc: ≤ 1e-10 of |B| (achieved ≈ 2e-15)."""
     rng = np.random.default_rng(int(year * 100))
     t = ig.decimal_year_to_unix(year)
-    model = ig.IGRF(t)
+    model, pure = ig.IGRF(t), ig.IGRF(t, kernel=False)  # the compiled kernel when built; the unrolled Python
     r, colat, lon = _random_points(rng, 200)
     br, bt, bp = ppigrf.igrf_gc(r / 1e3, np.degrees(colat), np.degrees(lon), _datetime(t))
     ref = np.stack([br[0], bt[0], bp[0]], axis=1) * 1e-9
     scalar = np.array([model.field_rtp(a, b, c) for a, b, c in zip(r, colat, lon)])
+    unrolled = np.array([pure.field_rtp(a, b, c) for a, b, c in zip(r, colat, lon)])
     loop = np.array([model.field_rtp_loop(a, b, c) for a, b, c in zip(r, colat, lon)])
     vector = np.stack(ig.field_rtp_array(r, colat, lon, t), axis=1)
     mag = np.linalg.norm(ref, axis=1)
-    for ours in (scalar, loop, vector):
+    for ours in (scalar, unrolled, loop, vector):
         assert np.max(np.abs(ours - ref).max(axis=1) / mag) < 1e-10
 
 
@@ -50,7 +51,7 @@ def test_unrolled_recursion_equals_the_loop_bit_for_bit(nmax: int) -> None:
     """field_rtp (generated straight-line code) == field_rtp_loop (the reference) exactly, at random
     points from the surface to 40 000 km, colatitudes beyond [0, π], on and near the poles."""
     rng = np.random.default_rng(nmax)
-    model = ig.IGRF(ig.decimal_year_to_unix(1965.0 + 4.7 * nmax), nmax=nmax)
+    model = ig.IGRF(ig.decimal_year_to_unix(1965.0 + 4.7 * nmax), nmax=nmax, kernel=False)
     r = rng.uniform(6371.2e3, 4e7, 2000)
     colat = np.concatenate([rng.uniform(-0.5, math.pi + 0.5, 1990), [0.0, math.pi, 1e-10, -1e-10, 0.5 * math.pi]])
     colat = np.concatenate([colat, [math.pi - 1e-12, 1e-9, 2e-9, 1.0, 2.0]])
