@@ -25,6 +25,11 @@ is accepted (design.md signal table) but no environment model uses it.
 
 Time: Unix time = ``epoch_unix`` + t; UT of day and the calendar date derive from it.
 
+Speed: the numerical work of a step (the IGRF field and its rotation, the geodetic
+conversion, the day-grid interpolation, the Sun geometry) runs in the compiled kernel
+``components/kernels/igrf.pyx`` when it is built, bit-identical to the pure-Python functions
+it stands behind (docs/environment.md, "Performance").
+
 The component has no hidden state: the IGRF coefficient cache and the PyIRI/MSIS daily
 grids are deterministic functions of (day, position) (:mod:`components.models.daygrid`),
 so ``STATE_ATTRS`` is empty. The grid nodes are built where the vehicle goes: when a step

@@ -447,7 +447,7 @@ class IGRF:
 
         The recursion of :meth:`field_rtp_loop` (the reference), unrolled term by term
         (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time;
-        the compiled kernel when built (the same operations again, ≈ 1 µs).
+        the compiled kernel when built (the same operations again, ≈ 0.5 µs).
         """
         if self.kernel is not None:
             b = self.kernel.field_rtp(r, colatitude, longitude)
