@@ -31,11 +31,13 @@ caller then runs the pure path, which raises the same error or returns the same 
 """
 
 cimport cython
-from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, INFINITY, M_PI
+from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
 
 #: IGRF reference radius a (m); the same constant as components.models.igrf
 cdef double _A = 6371.2e3
+#: π, the double of math.pi (M_PI is not declared by every C compiler's math.h)
+cdef double PI = 3.141592653589793
 
 
 cdef class Field:
@@ -187,7 +189,7 @@ cdef class Field:
         ct = cos(colatitude)
         st = sin(colatitude)
         if fabs(st) < 1e-9:
-            colatitude = 1e-9 if ct > 0.0 else M_PI - 1e-9
+            colatitude = 1e-9 if ct > 0.0 else PI - 1e-9
             ct = cos(colatitude)
             st = sin(colatitude)
         self._field(_A / r, ct, st, cos(longitude), sin(longitude), out)
@@ -204,7 +206,7 @@ cdef class Field:
     def field_ned(self, double r, double latitude, double longitude):
         """IGRF.field_ned: (B_north, B_east, B_down) in T, or None (r ≤ 0 or NaN)."""
         cdef double b[3]
-        if not self._rtp(r, 0.5 * M_PI - latitude, longitude, b):
+        if not self._rtp(r, 0.5 * PI - latitude, longitude, b):
             return None
         return -b[1], b[2], -b[0]
 
@@ -213,7 +215,7 @@ cdef class Field:
         the ECI vector is ned_to_eci's (ned_to_ecef at the azimuth longitude + Θ)."""
         cdef double b[3]
         cdef double bn, be, bd, sl, cl, so, co, lam
-        if not self._rtp(r, 0.5 * M_PI - latitude, longitude, b):
+        if not self._rtp(r, 0.5 * PI - latitude, longitude, b):
             return None
         bn = -b[1]
         be = b[2]
@@ -263,7 +265,7 @@ def geocentric_to_geodetic(double latitude, double r):
     cdef double z = r * sin(latitude)
     cdef double z2, p2, f, g, g3, c, s, k, pp, q, a, r0, t, u, v, z0, h, lat
     if p < 1e-9:  # on the polar axis
-        return copysign(0.5 * M_PI, z), fabs(z) - WGS84_B
+        return copysign(0.5 * PI, z), fabs(z) - WGS84_B
     z2 = z * z
     p2 = p * p
     f = 54.0 * _B2 * z2
@@ -295,7 +297,7 @@ def geocentric_to_geodetic(double latitude, double r):
 
 # --- day-grid interpolation, components/models/daygrid.py ----------------------------------------
 
-cdef double _TWO_PI = 2.0 * M_PI
+cdef double _TWO_PI = 2.0 * PI
 
 
 cdef inline double _py_mod(double x, double y) noexcept nogil:
@@ -440,9 +442,9 @@ def sun_geometry(
         eclipse = px * px + py * py + pz * pz < earth_radius * earth_radius
     # earth_view_factor, eq 100b
     th = asin(earth_radius / r)
-    view = (th - sin(th) * cos(th)) / M_PI
+    view = (th - sin(th) * cos(th)) / PI
     # local_solar_time: 12 h + HRANG/15°, wrapped to [0, 24)
-    t = 12.0 + hrang / (15.0 * (M_PI / 180.0))
+    t = 12.0 + hrang / (15.0 * (PI / 180.0))
     t = fmod(t, 24.0)
     if t < 0.0:
         t += 24.0
