@@ -1,4 +1,7 @@
-"""The compiled IGRF kernel (components/kernels/igrf.pyx) against the pure-Python evaluator, bit for bit."""
+"""The environment's compiled kernel (components/kernels/igrf.pyx) against the pure-Python functions
+it stands behind, bit for bit: the IGRF field (IGRF(kernel=False), field_rtp_loop), the geodetic
+conversion (geocentric_to_geodetic_pure), the day-grid interpolation (DayGrid.evaluate_pure) and
+the Sun geometry (sun.geometry_pure)."""
 
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ import numpy as np
 import pytest
 
 from components import kernels
+from components.constants import R_EARTH
 from components.models import daygrid, geodesy, sun
 from components.models import igrf as ig
 from components.models.errors import ModelRangeError
@@ -43,10 +47,10 @@ def _bits(values) -> list[int]:  # noqa: ANN001 - nested tuples of floats
 
 
 def _points(rng: np.random.Generator, n: int) -> list[tuple[float, float, float, float]]:
-    """(r, geocentric latitude, longitude, Θ): altitudes 100–2000 km, latitudes uniform over
+    """(r, geocentric latitude, longitude, Θ): altitudes 100–2000 km above R_E, latitudes uniform over
     [−90°, 90°] plus a third within 1e-3 … 1e-16 rad of a pole (and on it), longitudes and Θ
     over several turns either way."""
-    r = 6371.2e3 + rng.uniform(100e3, 2000e3, n)
+    r = R_EARTH + rng.uniform(100e3, 2000e3, n)
     lat = rng.uniform(-0.5 * math.pi, 0.5 * math.pi, n)
     near = rng.random(n) < 1.0 / 3.0
     gap = 10.0 ** rng.uniform(-16.0, -3.0, n)
@@ -82,7 +86,7 @@ def test_kernel_equals_the_loop_at_every_degree(nmax: int) -> None:
     rng = np.random.default_rng(100 + nmax)
     model = ig.IGRF(ig.decimal_year_to_unix(1970.0), nmax=nmax)
     model.set_decimal_year(1991.6 + nmax)
-    r = (6371.2e3 + rng.uniform(100e3, 2000e3, 1000)).tolist()
+    r = (R_EARTH + rng.uniform(100e3, 2000e3, 1000)).tolist()
     colat = rng.uniform(-0.5, math.pi + 0.5, 1000).tolist()
     colat[:6] = (0.0, math.pi, 1e-10, -1e-10, math.pi - 1e-12, 2.0 * math.pi)
     lon = rng.uniform(-10.0, 10.0, 1000).tolist()
