@@ -25,6 +25,11 @@ is accepted (design.md signal table) but no environment model uses it.
 
 Time: Unix time = ``epoch_unix`` + t; UT of day and the calendar date derive from it.
 
+Speed: the numerical work of a step (the IGRF field and its rotation, the geodetic
+conversion, the day-grid interpolation, the Sun geometry) runs in the compiled kernel
+``components/kernels/igrf.pyx`` when it is built, bit-identical to the pure-Python functions
+it stands behind (docs/environment.md, "Performance").
+
 The component has no hidden state: the IGRF coefficient cache and the PyIRI/MSIS daily
 grids are deterministic functions of (day, position) (:mod:`components.models.daygrid`),
 so ``STATE_ATTRS`` is empty. The grid nodes are built where the vehicle goes: when a step
@@ -68,7 +73,7 @@ from components.models.daygrid import GridSpec
 from components.models.equinoctial import apsis_altitudes
 from components.models.geodesy import geocentric_to_geodetic
 from components.models.gravity import zonal_radial_margin
-from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients, ned_to_eci
+from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients
 from components.models.ionosphere import (
     PYIRI_ALTITUDE_LIMITS,
     PyIRIIonosphere,
@@ -472,6 +477,7 @@ class Environment(Component):
         self._igrf_fixed = p["igrf_epoch"] > 0.0
         t_igrf = decimal_year_to_unix(p["igrf_epoch"]) if self._igrf_fixed else self._igrf_time(self.epoch_unix)
         self._igrf = IGRF(t_igrf, nmax=p["igrf_degree"], coefficients=coeffs)
+        self._igrf_t_min, self._igrf_t_max = coeffs.t_min, coeffs.t_max
         self._igrf_day = math.floor(self.epoch_unix / 86400.0)
         # Sun (FLAGs T2, T5); the inertial frame moves it at every evaluation
         self._inertial = p["frame"] == "inertial"
@@ -545,10 +551,9 @@ class Environment(Component):
             if day != self._igrf_day:
                 self._igrf.set_time(self._igrf_time(t_unix))
                 self._igrf_day = day
-            elif not self._igrf.coefficients.t_min <= t_unix <= self._igrf.coefficients.t_max:
+            elif not self._igrf_t_min <= t_unix <= self._igrf_t_max:
                 self._igrf.set_time(t_unix)  # raises the range error
-        b_ned = self._igrf.field_ned(r, lat, lon)
-        b = ned_to_eci(b_ned, lat, lon, theta)
+        b_ned, b = self._igrf.field_ned_eci(r, lat, lon, theta)
 
         # Sun geometry (eqs 98, 100b; FLAGs T2, O1)
         if self._inertial:  # the Sun's annual motion: right ascension α_s and declination now
@@ -558,9 +563,7 @@ class Environment(Component):
             hrang = math.atan2(math.sin(d), math.cos(d))
         else:
             hrang = math.atan2(y, x)
-        cz = sun.cos_zenith(lat, self.declination, hrang)
-        eclipse = sun.in_cylindrical_shadow(r_eci, self.sun_eci)
-        view = sun.earth_view_factor(r)
+        cz, eclipse, view, lst = sun.geometry(r_eci, r, lat, self.declination, self.sun_eci, hrang)
 
         # coordinates for PyIRI / MSIS
         if self._geodetic and (self._iono is not None or self._msis is not None):
@@ -603,7 +606,7 @@ class Environment(Component):
         o["sun_eci"] = self.sun_eci
         o["solar_declination"] = self.declination
         o["hour_angle"] = hrang
-        o["local_solar_time"] = sun.local_solar_time(hrang)
+        o["local_solar_time"] = lst
         o["cos_zenith"] = cz
         o["in_eclipse"] = eclipse
         o["earth_view_factor"] = view

@@ -21,12 +21,15 @@ Time: the Gauss coefficients are interpolated linearly in time between the 5-yea
 ``interpolate(method="time")``; between 2025.0 and 2030.0 this *is* the secular-variation
 extrapolation of IGRF-2025.  Outside [1900.0, 2030.0] a :class:`ModelRangeError` is raised.
 
-Speed: :meth:`IGRF.field_rtp` evaluates one point in plain Python floats (the Legendre
-recursion over the 104 (n, m) terms is faster in scalar Python than numpy for one point),
-written out term by term (:func:`unrolled_source`, generated once per degree: ≈ 0.7× the
-time of the loop :meth:`IGRF.field_rtp_loop`, which stays as the bit-identical reference);
-:meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once
-per epoch, not per point.  :func:`field_rtp_array` is the vectorised version for arrays.
+Speed: :meth:`IGRF.field_rtp` evaluates one point with the compiled kernel
+``components/kernels/igrf.pyx`` when it is built (≈ 0.5 µs), else in plain Python floats
+(the Legendre recursion over the 104 (n, m) terms is faster in scalar Python than numpy for
+one point), written out term by term (:func:`unrolled_source`, generated once per degree:
+≈ 21 µs, 0.7× the time of the loop :meth:`IGRF.field_rtp_loop`).  All three perform the same
+floating-point operations in the same order: bit-identical results (``tests/test_igrf.py``,
+``tests/test_kernel_igrf.py``); ``IGRF(..., kernel=False)`` is the pure reference.
+:meth:`IGRF.set_time` (the time interpolation, ≈ 20 µs) is done once per epoch, not per
+point.  :func:`field_rtp_array` is the vectorised version for arrays.
 
 Frames: :func:`ned_to_ecef` and :func:`ned_to_eci` rotate the local north/east/down vector
 at the geocentric latitude and longitude to Earth-fixed and to the thesis's inertial frame
@@ -48,7 +51,11 @@ from typing import Any
 
 import numpy as np
 
+from components import kernels
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
+_K = kernels.load("igrf")
 
 #: IGRF geomagnetic reference radius a (m) — the radius of the coefficient definition.
 IGRF_REFERENCE_RADIUS = 6371.2e3
@@ -355,10 +362,17 @@ class IGRF:
         Truncation degree (1 … 13).
     coefficients:
         A loaded coefficient set (default: ppigrf's IGRF14.shc).
+    kernel:
+        Evaluate with the compiled kernel when it is built (bit-identical results); False: the
+        pure-Python methods, the reference.
     """
 
     def __init__(
-        self, epoch_unix: float, nmax: int | None = None, coefficients: IGRFCoefficients | None = None
+        self,
+        epoch_unix: float,
+        nmax: int | None = None,
+        coefficients: IGRFCoefficients | None = None,
+        kernel: bool = True,
     ) -> None:
         self.coefficients = coefficients or load_coefficients()
         self.nmax = self.coefficients.nmax if nmax is None else int(nmax)
@@ -380,6 +394,8 @@ class IGRF:
             k += len(ns)
         self._field = unrolled_field(self.nmax)
         self._K = [(((n - 1) ** 2 - m**2) / ((2.0 * n - 1.0) * (2.0 * n - 3.0)) if n >= 2 else 0.0) for n, m in nm]
+        #: the compiled evaluator (components/kernels/igrf.pyx), or None (pure path)
+        self.kernel = _K.Field(self.nmax, self._K) if kernel and _K is not None else None
         self.epoch_unix = float("nan")
         self.set_time(epoch_unix)
 
@@ -403,6 +419,8 @@ class IGRF:
         self._blocks = tuple(blocks)
         self._Gt = tuple(self._G)
         self._Ht = tuple(x for (_n, m), x in zip(self.nm, self._H) if m)
+        if self.kernel is not None:
+            self.kernel.set_coefficients(self._G, self._H)
         self.epoch_unix = float(epoch_unix)
 
     def set_decimal_year(self, year: float) -> None:
@@ -428,8 +446,13 @@ class IGRF:
         which gives the limit of the (θ, φ) components along that meridian.
 
         The recursion of :meth:`field_rtp_loop` (the reference), unrolled term by term
-        (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time.
+        (:func:`unrolled_source`): the same operations, bit-identical results, ≈ 0.7× its time;
+        the compiled kernel when built (the same operations again, ≈ 0.5 µs).
         """
+        if self.kernel is not None:
+            b = self.kernel.field_rtp(r, colatitude, longitude)
+            if b is not None:
+                return b
         ct, st = _cos_sin_off_axis(r, colatitude)
         br, bt, bp = self._field(
             IGRF_REFERENCE_RADIUS / r, ct, st, math.cos(longitude), math.sin(longitude), self._Gt, self._Ht
@@ -505,8 +528,23 @@ class IGRF:
 
     def field_ned(self, r: float, latitude: float, longitude: float) -> tuple[float, float, float]:
         """(B_north, B_east, B_down) in T at geocentric ``latitude`` and east ``longitude`` (rad)."""
+        if self.kernel is not None:
+            b = self.kernel.field_ned(r, latitude, longitude)
+            if b is not None:
+                return b
         br, bt, bp = self.field_rtp(r, 0.5 * math.pi - latitude, longitude)
         return -bt, bp, -br
+
+    def field_ned_eci(
+        self, r: float, latitude: float, longitude: float, earth_rotation_angle: float
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(:meth:`field_ned`, :meth:`field_eci`) at one point: B north/east/down and B in the inertial frame (T)."""
+        if self.kernel is not None:
+            b = self.kernel.field_ned_eci(r, latitude, longitude, earth_rotation_angle)
+            if b is not None:
+                return b
+        b_ned = self.field_ned(r, latitude, longitude)
+        return b_ned, ned_to_eci(b_ned, latitude, longitude, earth_rotation_angle)
 
     def field_ecef(self, r: float, latitude: float, longitude: float) -> tuple[float, float, float]:
         """B in the Earth-fixed frame (T) at geocentric ``latitude``, ``longitude`` (rad)."""
