@@ -76,6 +76,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
+from components import kernels
 from components.constants import AMU, E_CHARGE, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
 from components.contract import (
     NS_PER_S,
@@ -100,12 +101,15 @@ from components.models.cathode import (
     IdealCathode,
     cathode_mass_flow,
 )
-from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
+from components.models.conductor import RESISTIVITY_COEFFICIENTS, RESISTIVITY_FIT_RANGE, T_REF_LENGTH, Conductor
 from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
 from components.models.equinoctial import apsis_altitudes
 from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
 from components.models.thermal import ThermalEnvironment, ThermalProperties, integrate_temperature
 from components.modes import GENERATOR_MODES, Mode
+
+#: the compiled temperature integration (components/kernels/tether.pyx), or None: pure path
+_K = kernels.load("tether")
 
 ANODE_MODELS = ("contactor", "bare", "bare_contactor")
 _MODE_CHOICES = tuple(int(m) for m in Mode)
@@ -831,7 +835,35 @@ class Tether(Component):
         fixed = p["fixed_resistance"]
         #: the effective R_T(T) of :meth:`_resistance` as a closure (evaluated at every RK4 stage)
         self._resistance_of = (lambda temperature: fixed) if fixed > 0.0 else self._conductor.resistance_function()
+        self._thermal_kernel = None if _K is None else self._make_thermal_kernel()
         self._reset_state()
+
+    def _make_thermal_kernel(self):  # noqa: ANN202 - a components.kernels.tether.Thermal
+        """:meth:`_integrate_temperature` compiled for these parameters (the same operations)."""
+        p = self.params
+        cond = self._conductor
+        return _K.Thermal(
+            cond.mass_single,
+            cond.diameter,
+            cond.length0,
+            cond.cte,
+            p["specific_heat"],
+            p["emissivity"],
+            p["absorptivity"],
+            p["solar_constant"],
+            p["earth_ir"],
+            p["albedo"],
+            p["aero_heating"],
+            p["thermal_max_substep"],
+            p["earth_rotation_rate"],
+            cond.area,
+            cond.n_tethers,
+            cond.superconducting,
+            p["fixed_resistance"],
+            SIGMA_SB,
+            T_REF_LENGTH,
+            *RESISTIVITY_COEFFICIENTS,
+        )
 
     def _reset_state(self) -> None:
         p = self.params
@@ -867,6 +899,26 @@ class Tether(Component):
     # --- thermal -------------------------------------------------------------------------
 
     def _integrate_temperature(self, dt: float) -> float:
+        x = self.inputs
+        if self._thermal_kernel is not None:
+            t = self._thermal_kernel.integrate(
+                self._temperature,
+                dt,
+                x["in_eclipse"],
+                x["cos_zenith"],
+                x["earth_view_factor"],
+                x["rho_atm"],
+                x["r_eci"],
+                x["v_eci"],
+                self._ohmic_heat,
+                self._ohmic_resistance,
+            )
+            if t == t:  # NaN: the pure path below decides (adaptive sub-steps, or its error)
+                return t
+        return self._integrate_temperature_pure(dt)
+
+    def _integrate_temperature_pure(self, dt: float) -> float:
+        """T after ``dt`` s: eq. 97 by :func:`integrate_temperature` (the reference of the kernel)."""
         p = self.params
         cond = self._conductor
         t0 = self._temperature

@@ -30,6 +30,8 @@ THESIS_CTE = 12.9e-6
 T_REF_LENGTH = 273.15
 #: Coefficients of eq. 85a (resistivity in units of 1e-8 Ω·m).
 _RHO_C0, _RHO_C1, _RHO_C2 = -0.1497, 3.8885e-3, 2.3237e-5
+#: the coefficients (c0, c1, c2) of eq. 85a, for the compiled kernel (components/kernels/tether.pyx)
+RESISTIVITY_COEFFICIENTS = (_RHO_C0, _RHO_C1, _RHO_C2)
 #: Temperature range in which the fit of eq. 85a is used without comment (outside: validity flag), K.
 RESISTIVITY_FIT_RANGE = (100.0, 500.0)
 

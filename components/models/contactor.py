@@ -251,6 +251,7 @@ class ContactorAnode:
         "exp_neg_alpha_bar",
         "full_ionization_tolerance",
         "_drop_function",
+        "_drop_factors",
     )
 
     def __init__(
@@ -297,6 +298,7 @@ class ContactorAnode:
         self.alpha = exit_radius * self.alpha_bar
         self.exp_neg_alpha_bar = math.exp(-self.alpha_bar)
         self._drop_function: Callable[[float], float] | None = None
+        self._drop_factors: tuple | None = None
 
     def with_ion_current(self, ion_current: float) -> ContactorAnode:
         """The same contactor (gas, f, exit, B, J_e∞) emitting ``ion_current`` instead (the I_ia0 ramp, FLAG K1)."""
@@ -338,10 +340,29 @@ class ContactorAnode:
             self._drop_function = self._make_drop_function()
         return self._drop_function
 
+    def drop_factors(self) -> tuple[float, bool, float, float, float, float, float, float, float, float]:
+        """The current-independent factors of :meth:`drop` and :meth:`cloud_radius`: (I_ia0, uses
+        eq. 24, D, 2β52, 1.5ᾱ, 0.75π β52 α, e^(−ᾱ), 2π J_e∞, J_e∞, 4e), each grouped as Python
+        evaluates the products of :func:`_eq59a` (left to right).  :meth:`drop_function` and the
+        compiled kernel (components/kernels/tether.pyx) use them.  Made once per anode."""
+        if self._drop_factors is None:
+            self._drop_factors = (
+                self.ion_current,
+                self.uses_eq24,
+                self.denominator,
+                2.0 * self.beta52,
+                1.5 * self.alpha_bar,
+                0.75 * math.pi * self.beta52 * self.alpha,
+                self.exp_neg_alpha_bar,
+                2.0 * math.pi * self.j_e_sat,
+                self.j_e_sat,
+                4.0 * E_CHARGE,
+            )
+        return self._drop_factors
+
     def _make_drop_function(self) -> Callable[[float], float]:
-        i0 = self.ion_current
-        if self.uses_eq24:
-            den = self.denominator
+        i0, eq24, den, k1_factor, phi_factor, k2_factor, e_alpha, psi_den, j, u_den = self.drop_factors()
+        if eq24:
 
             def drop24(current: float) -> float:
                 if current <= i0:
@@ -352,14 +373,6 @@ class ContactorAnode:
                 return u4 * u4
 
             return drop24
-        # the factors of _eq59a, grouped as Python evaluates its products (left to right)
-        k1_factor = 2.0 * self.beta52
-        phi_factor = 1.5 * self.alpha_bar
-        k2_factor = 0.75 * math.pi * self.beta52 * self.alpha
-        e_alpha = self.exp_neg_alpha_bar
-        psi_den = 2.0 * math.pi * self.j_e_sat
-        j = self.j_e_sat
-        u_den = 4.0 * E_CHARGE
         sqrt = math.sqrt
         log = math.log
 

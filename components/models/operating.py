@@ -38,6 +38,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TypeVar
 
+from components import kernels
 from components.constants import OMEGA_EARTH_SIDEREAL
 from components.models import bare
 from components.models.cathode import CathodeModel, IdealCathode
@@ -45,6 +46,9 @@ from components.models.contactor import ContactorAnode
 from components.models.lazy_scipy import brentq
 
 T = TypeVar("T")
+
+#: the compiled maximum-power search and anode terms (components/kernels/tether.pyx), or None: pure path
+_K = kernels.load("tether")
 
 # --------------------------------------------------------------------------------------
 # Validity bits (the tether's ``validity_code``)
@@ -272,9 +276,9 @@ def circuit_functions(
     """
     anode_drop = anode.drop_function()
     v = induced_voltage
-    if isinstance(cathode, (CathodeModel, IdealCathode)):
-        ref = cathode.reference_current if isinstance(cathode, CathodeModel) else math.inf
-        te = cathode.electron_temperature if isinstance(cathode, CathodeModel) else 0.0
+    terms = cathode_terms(cathode)
+    if terms is not None:
+        ref, te = terms
         log = math.log
 
         def loss(current: float) -> float:
@@ -292,6 +296,16 @@ def circuit_functions(
         return anode_drop(current) + cathode_drop(current) + current * r_total
 
     return loss_any, lambda current: current * (v - loss_any(current))
+
+
+def cathode_terms(cathode) -> tuple[float, float] | None:  # noqa: ANN001 - any cathode object
+    """(α, kT_e/e) of eqs 82–83 (ΔV_C = 0 for I ≤ α, else kT_e/e ln(I/α)) for the two cathode
+    models (ideal: α = ∞, the guard never opens), None for another cathode object."""
+    if isinstance(cathode, CathodeModel):
+        return cathode.reference_current, cathode.electron_temperature
+    if isinstance(cathode, IdealCathode):
+        return math.inf, 0.0
+    return None
 
 
 class ContactorCircuit:
@@ -360,6 +374,15 @@ class ContactorCircuit:
         """Thruster supply voltage V_PS(I) = V_ind + V_loss(I), V (eq. 4d)."""
         return self.induced_voltage + self.loss_function(current)
 
+    def kernel_args(self) -> tuple | None:
+        """P(I)'s parameters for the compiled search (components/kernels/tether.pyx ``max_power``):
+        (V_ind, Z_I + R_T, α, kT_e/e, then :meth:`ContactorAnode.drop_factors`); None for a
+        cathode object other than the two models (the pure path calls its ``drop``)."""
+        terms = cathode_terms(self.cathode)
+        if terms is None:
+            return None
+        return (self.induced_voltage, self._r_total, *terms, *self.anode.drop_factors())
+
     def optimal_load_resistance(self, current: float, h: float = 1e-6) -> float:
         """R_L of eq. 141b = dV_loss/dI at I (central difference), Ω (FLAG C3 for the cathode term)."""
         return (self.loss_voltage(current + h) - self.loss_voltage(current - h)) / (2.0 * h)
@@ -367,7 +390,11 @@ class ContactorCircuit:
     def _point(self, current: float, flags: int, generator: bool) -> OperatingPoint:
         """The drops and the mode-independent fields of the operating point at current I ≥ I_ia0."""
         i = float(current)
-        anode_drop, anode_guard = self.anode.drop_and_guard(i)
+        if _K is None:
+            anode_drop, anode_guard = self.anode.drop_and_guard(i)
+            cloud_radius = self.anode.cloud_radius(i)
+        else:
+            anode_drop, anode_guard, cloud_radius = _K.anode_terms(i, *self.anode.drop_factors())
         if i > 0.0 and self.cathode.guard_active(i):
             flags |= FLAG_CATHODE_GUARD
         if anode_guard:
@@ -382,7 +409,7 @@ class ContactorCircuit:
             resistive_drop=i * self.resistance,
             current_integral=i * self.length,
             ohmic_heat=i * i * self.resistance,
-            cloud_radius=self.anode.cloud_radius(i),
+            cloud_radius=cloud_radius,
             effective_length=self.length,
             alpha_bar=self.anode.alpha_bar,
             generator=generator,
@@ -502,6 +529,30 @@ def maximize_scalar(
 # --------------------------------------------------------------------------------------
 
 
+def _max_power_search(circuit: ContactorCircuit) -> tuple[float, bool] | None:
+    """(I_opt, converged) of the maximum of P(I) on [I_ia0, I_hi], or None when V_ind ≤ V_loss(I_ia0).
+
+    The compiled kernel (``max_power`` of components/kernels/tether.pyx: the same operations,
+    bit-identical) when built and the cathode is one of the two models; else, or when the kernel
+    finds no bracket end (status −1), the pure path below, the reference (which raises then).
+    """
+    args = None if _K is None else circuit.kernel_args()
+    if args is not None:
+        status, i_opt, _, ok = _K.max_power(*args)
+        if status >= 0:
+            return (i_opt, ok) if status else None
+    i0 = circuit.ion_current
+    v_ind = circuit.induced_voltage
+    if v_ind - circuit.loss_function(i0) <= 0.0:
+        return None
+    hi = circuit.upper_current(v_ind)
+    power = circuit.power_function
+    i_opt, p_opt, ok = maximize_scalar(power, i0, hi, xtol=1e-9 * max(1.0, i0))
+    if power(i0) >= p_opt:
+        i_opt = i0
+    return i_opt, ok
+
+
 def generator_max_power(circuit: ContactorCircuit) -> OperatingPoint:
     """Contactor generator at maximum load power (eqs 140–141b; model-notes §14.1).
 
@@ -509,18 +560,13 @@ def generator_max_power(circuit: ContactorCircuit) -> OperatingPoint:
     the zero-current point (``has_operating_point`` False) when P ≤ 0 for every I ≥ I_ia0.
     ``p_max_available`` of the result is its load power.
     """
-    i0 = circuit.ion_current
-    v_ind = circuit.induced_voltage
-    if v_ind - circuit.loss_function(i0) <= 0.0:
+    found = _max_power_search(circuit)
+    if found is None:
+        i0 = circuit.ion_current
         return no_operating_point(
             True, reason="V_ind below the losses at I = I_ia0", ion_current=i0, alpha_bar=circuit.anode.alpha_bar
         )
-    hi = circuit.upper_current(v_ind)
-    power = circuit.power_function
-    i_opt, p_opt, ok = maximize_scalar(power, i0, hi, xtol=1e-9 * max(1.0, i0))
-    p0 = power(i0)
-    if p0 >= p_opt:
-        i_opt, p_opt = i0, p0
+    i_opt, ok = found
     flags = 0 if ok else FLAG_SOLVER_FAILURE
     pt = circuit.generator_point(i_opt, flags)
     pt.p_max_available = pt.load_power

@@ -1,0 +1,402 @@
+# cython: language_level=3
+"""Compiled kernel of the tether component: the contactor generator's maximum-power search.
+
+The same floating-point operations, in the same order and with the same C library calls, as
+the pure-Python reference (bit-identical results, tests/test_kernel_tether.py):
+
+* :func:`max_power` — the numerical core of
+  :func:`components.models.operating.generator_max_power`: the no-operating-point test
+  V_ind − V_loss(I_ia0) ≤ 0, the bracket end of :meth:`ContactorCircuit.upper_current`,
+  :func:`components.models.operating.maximize_scalar` (Brent) applied to P(I) = I (V_ind −
+  V_loss(I)) of :func:`components.models.operating.circuit_functions`, and the end-point
+  comparison with P(I_ia0);
+* :func:`anode_terms` — ΔV_A, the FLAG N5 guard and the cloud radius r1 at one current
+  (:meth:`ContactorAnode.drop_and_guard` and :meth:`ContactorAnode.cloud_radius`).
+
+V_loss(I) = ΔV_A(I) + ΔV_C(I) + I (Z_I + R_T): the anode drop of
+:meth:`components.models.contactor.ContactorAnode.drop_function` (eq. 24, or eq. 59a with the
+FLAG N5 guard) and the cathode drop of eqs 82–83 (ΔV_C = 0 for I ≤ α, else kT_e/e ln(I/α);
+an ideal cathode is α = ∞).  The circuit's parameters are those of
+:meth:`components.models.operating.ContactorCircuit.kernel_args`.
+"""
+
+from libc.math cimport M_PI, ceil, fabs, isfinite, log, pow, sqrt
+
+cdef double GOLD = 0.3819660112501051
+
+
+cdef struct Circuit:
+    double v          # V_ind, V
+    double r_total    # Z_I + R_T, ohm
+    double ref        # cathode α (inf: ideal cathode), A
+    double te         # cathode kT_e/e, V
+    double i0         # I_ia0, A
+    bint eq24         # eq. 24 (else eq. 59a)
+    double den        # D of eq. 24, A
+    double k1f        # 2 β52
+    double phif       # 1.5 ᾱ
+    double k2f        # 0.75 π β52 α
+    double ea         # e^(−ᾱ)
+    double psi_den    # 2π J_e∞
+    double j          # J_e∞
+    double u_den      # 4e
+
+
+cdef inline double anode_drop(const Circuit* c, double current, bint* guard):
+    """drop24 / drop59a of ContactorAnode.drop_function; ``guard`` ← _eq59a's guard flag."""
+    cdef double u, u2, u4, phi, k1, k2, k, psi, r, k_sq, bracket, arg
+    guard[0] = False
+    if current <= c.i0:
+        return 0.0
+    if c.eq24:
+        u = (current - c.i0) / c.den
+        u2 = u * u
+        u4 = u2 * u2
+        return u4 * u4
+    phi = (current - c.i0) / c.i0
+    k1 = c.k1f * (1.0 + c.phif * phi)
+    k2 = c.k2f * phi
+    k = k2 / k1
+    psi = c.ea * (current - c.i0) / c.psi_den
+    r = sqrt(psi)
+    k_sq = k * k
+    bracket = 0.25 * psi * psi + (2.0 / 3.0) * k * psi * r - 0.5 * k_sq * psi - k_sq * k * r
+    if k > 0.0:
+        arg = k1 * r - k2
+        if arg > 0.0 and r > k:
+            bracket += (k_sq * psi - k_sq * k_sq) * log(arg)
+        else:
+            guard[0] = True
+    if bracket <= 0.0:
+        guard[0] = True
+        return 0.0
+    u = c.j * bracket / (c.u_den * k1)
+    u2 = u * u
+    return u2 * u2
+
+
+cdef inline double cathode_drop(const Circuit* c, double current):
+    """Eqs 82–83 as circuit_functions writes them inline."""
+    return 0.0 if current <= c.ref else c.te * log(current / c.ref)
+
+
+cdef inline double loss(const Circuit* c, double current):
+    """circuit_functions' ``loss`` closure."""
+    cdef bint guard
+    return anode_drop(c, current, &guard) + cathode_drop(c, current) + current * c.r_total
+
+
+cdef inline double power(const Circuit* c, double current):
+    """circuit_functions' ``power`` closure."""
+    cdef bint guard
+    return current * (c.v - (anode_drop(c, current, &guard) + cathode_drop(c, current) + current * c.r_total))
+
+
+cdef bint upper_current(const Circuit* c, double voltage, double* out):
+    """ContactorCircuit.upper_current; False where the pure path raises (no current reaches
+    ``voltage`` in 400 doublings)."""
+    cdef double hi, lo_v, cand
+    cdef int n
+    lo_v = 1e-300 if 1e-300 > voltage else voltage  # Python's max(voltage, 1e-300)
+    hi = c.i0 + c.den * pow(lo_v, 0.125)
+    if c.r_total > 0.0:
+        cand = c.i0 + voltage / c.r_total
+        if cand < hi:  # min(hi, cand)
+            hi = cand
+    cand = c.i0 * (1.0 + 1e-12) + 1e-12
+    if cand > hi:  # max(hi, cand)
+        hi = cand
+    for n in range(400):
+        if loss(c, hi) >= voltage:
+            out[0] = hi
+            return True
+        hi = c.i0 + 2.0 * (hi - c.i0)
+    return False
+
+
+cdef bint maximize(const Circuit* c, double a, double b, double xtol, double rtol, int maxiter,
+                   double* x_out, double* f_out):
+    """maximize_scalar(power, a, b, xtol, rtol, maxiter): (x, P(x)) in the pointers, converged."""
+    cdef double gold = GOLD
+    cdef double x, w, v, fx, fw, fv, d, e, m, tol1, tol2, dx, r, q, p, etemp, bound, u, fu
+    cdef bint converged = False
+    cdef int it
+    x = a + gold * (b - a)
+    w = x
+    v = x
+    fx = -power(c, x)
+    fw = fx
+    fv = fx
+    d = 0.0
+    e = 0.0
+    for it in range(maxiter):
+        m = 0.5 * (a + b)
+        tol1 = rtol * (x if x >= 0.0 else -x) + xtol
+        tol2 = 2.0 * tol1
+        dx = x - m
+        if (dx if dx >= 0.0 else -dx) <= tol2 - 0.5 * (b - a):
+            converged = True
+            break
+        if e > tol1 or e < -tol1:
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            elif q < 0.0:
+                q = -q
+            etemp = e
+            e = d
+            bound = 0.5 * q * etemp
+            if (p if p >= 0.0 else -p) >= (bound if bound >= 0.0 else -bound) or p <= q * (a - x) or p >= q * (b - x):
+                e = (a - x) if x >= m else (b - x)
+                d = gold * e
+            else:
+                d = p / q
+                u = x + d
+                if u - a < tol2 or b - u < tol2:
+                    d = tol1 if m >= x else -tol1
+        else:
+            e = (a - x) if x >= m else (b - x)
+            d = gold * e
+        u = x + d if (d >= tol1 or d <= -tol1) else x + (tol1 if d > 0.0 else -tol1)
+        fu = -power(c, u)
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v = w
+            w = x
+            x = u
+            fv = fw
+            fw = fx
+            fx = fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v = w
+                w = u
+                fv = fw
+                fw = fu
+            elif fu <= fv or v == x or v == w:
+                v = u
+                fv = fu
+    x_out[0] = x
+    f_out[0] = -fx
+    return converged
+
+
+cdef inline void fill(Circuit* c, double v, double r_total, double ref, double te, double i0, bint eq24,
+                      double den, double k1f, double phif, double k2f, double ea, double psi_den, double j,
+                      double u_den) noexcept:
+    c.v = v
+    c.r_total = r_total
+    c.ref = ref
+    c.te = te
+    c.i0 = i0
+    c.eq24 = eq24
+    c.den = den
+    c.k1f = k1f
+    c.phif = phif
+    c.k2f = k2f
+    c.ea = ea
+    c.psi_den = psi_den
+    c.j = j
+    c.u_den = u_den
+
+
+def max_power(double v, double r_total, double ref, double te, double i0, bint eq24, double den, double k1f,
+              double phif, double k2f, double ea, double psi_den, double j, double u_den):
+    """generator_max_power's search → (status, I_opt, P_opt, converged).
+
+    status 0: no operating point (V_ind − V_loss(I_ia0) ≤ 0); 1: the maximum (I_opt, P_opt),
+    already compared with P(I_ia0); −1: no bracket end (the pure path raises its error).
+    """
+    cdef Circuit c
+    cdef double hi = 0.0, x = 0.0, p = 0.0, p0, xtol
+    cdef bint ok
+    fill(&c, v, r_total, ref, te, i0, eq24, den, k1f, phif, k2f, ea, psi_den, j, u_den)
+    if v - loss(&c, i0) <= 0.0:
+        return 0, 0.0, 0.0, False
+    if not upper_current(&c, v, &hi):
+        return -1, 0.0, 0.0, False
+    xtol = 1e-9 * (i0 if i0 > 1.0 else 1.0)  # 1e-9 * max(1.0, i0)
+    ok = maximize(&c, i0, hi, xtol, 1e-10, 200, &x, &p)
+    p0 = power(&c, i0)
+    if p0 >= p:
+        x = i0
+        p = p0
+    return 1, x, p, ok
+
+
+def maximize_power(double a, double b, double xtol, double rtol, int maxiter, double v, double r_total,
+                   double ref, double te, double i0, bint eq24, double den, double k1f, double phif, double k2f,
+                   double ea, double psi_den, double j, double u_den):
+    """maximize_scalar(P, a, b, xtol, rtol, maxiter) → (x, P(x), converged) (the tests' entry)."""
+    cdef Circuit c
+    cdef double x, p
+    cdef bint ok
+    fill(&c, v, r_total, ref, te, i0, eq24, den, k1f, phif, k2f, ea, psi_den, j, u_den)
+    ok = maximize(&c, a, b, xtol, rtol, maxiter, &x, &p)
+    return x, p, ok
+
+
+def anode_terms(double current, double i0, bint eq24, double den, double k1f, double phif, double k2f,
+                double ea, double psi_den, double j, double u_den):
+    """(ΔV_A, FLAG N5 guard, cloud radius r1) at I: ContactorAnode.drop_and_guard and cloud_radius."""
+    cdef Circuit c
+    cdef double drop
+    cdef bint guard
+    fill(&c, 0.0, 0.0, 0.0, 0.0, i0, eq24, den, k1f, phif, k2f, ea, psi_den, j, u_den)
+    drop = anode_drop(&c, current, &guard)
+    if current <= i0:
+        return drop, False, 0.0
+    return drop, guard, sqrt(ea * (current - i0) / psi_den)
+
+
+# --------------------------------------------------------------------------------------
+# Temperature: Tether._integrate_temperature with thermal.integrate_temperature (eq. 97)
+# --------------------------------------------------------------------------------------
+
+import builtins
+
+cdef object _py_sum = builtins.sum  # thermal.external_heat's sum (its algorithm differs between Pythons)
+cdef double NAN = float("nan")
+cdef double INF = float("inf")
+
+
+cdef class Thermal:
+    """Tether._integrate_temperature for fixed parameters: ThermalProperties/ThermalEnvironment
+    of the step, :func:`components.models.thermal.integrate_temperature` (RK4 sub-steps) and the
+    held-current ohmic heat Q_OHM(T) = Q_prev R_T(T)/(R_prev N), R_T(T) of
+    :meth:`components.models.conductor.Conductor.resistance_function` or ``fixed_resistance``.
+
+    :meth:`integrate` returns NaN where the pure path must run instead: the fixed sub-steps go
+    unstable (the pure path's adaptive integration, or its error), or an operation of the pure
+    path would raise (an overflow of ``** 3``, a non-finite sub-step count).
+    """
+
+    cdef double mass, diameter, length0, cte, specific_heat, emissivity, absorptivity, solar_constant
+    cdef double earth_ir, albedo, max_substep, omega, area, n, fixed, sigma_sb, t_ref
+    cdef double rho_c0, rho_c1, rho_c2
+    cdef bint aero_heating, superconducting
+
+    def __init__(self, double mass, double diameter, double length0, double cte, double specific_heat,
+                 double emissivity, double absorptivity, double solar_constant, double earth_ir, double albedo,
+                 bint aero_heating, double max_substep, double earth_rotation_rate, double conducting_area,
+                 int n_tethers, bint superconducting, double fixed_resistance, double sigma_sb, double t_ref,
+                 double rho_c0, double rho_c1, double rho_c2):
+        self.mass = mass
+        self.diameter = diameter
+        self.length0 = length0
+        self.cte = cte
+        self.specific_heat = specific_heat
+        self.emissivity = emissivity
+        self.absorptivity = absorptivity
+        self.solar_constant = solar_constant
+        self.earth_ir = earth_ir
+        self.albedo = albedo
+        self.aero_heating = aero_heating
+        self.max_substep = max_substep
+        self.omega = earth_rotation_rate
+        self.area = conducting_area
+        self.n = n_tethers
+        self.superconducting = superconducting
+        self.fixed = fixed_resistance
+        self.sigma_sb = sigma_sb
+        self.t_ref = t_ref
+        self.rho_c0 = rho_c0
+        self.rho_c1 = rho_c1
+        self.rho_c2 = rho_c2
+
+    cdef inline double resistance(self, double t):
+        """Tether._resistance_of: fixed_resistance, or Conductor.resistance_function."""
+        cdef double rho
+        if self.fixed > 0.0:
+            return self.fixed
+        if self.superconducting:
+            return 0.0 / self.n
+        rho = (self.rho_c0 + t * (self.rho_c1 + self.rho_c2 * t)) * 1e-8
+        rho = rho if rho > 0.0 else 0.0
+        return rho * (self.length0 * (1.0 + self.cte * (t - self.t_ref))) / self.area / self.n
+
+    cdef inline double rate(self, double t, double q_ext, double k_rad, double cap, bint held, double q_prev,
+                            double r_prev):
+        """integrate_temperature's ``rate`` with Tether's ``ohmic``."""
+        cdef double q = q_prev * self.resistance(t) / (r_prev * self.n) if held else 0.0
+        return (q_ext + q - k_rad * t * t * t * t) / cap
+
+    def integrate(self, double t0, double dt, bint in_eclipse, double cos_zenith, double view_factor,
+                  double rho_atm, r, v, double q_prev, double r_prev):
+        """T after ``dt`` seconds from ``t0`` (K), or NaN: the pure path decides."""
+        cdef double rx = r[0], ry = r[1], vx = v[0], vy = v[1], vz = v[2]
+        cdef double w = self.omega
+        cdef double ux, uy, uz, sx, sy, sz, speed, length, d_l, area, cz, sin_z, s_alpha, solar, earth, albedo, aero, cube
+        cdef double q_ext, cap, k_rad, prop_area, tmax, tau, h_max, x, h, t, k1, k2, k3, k4, t_next
+        cdef bint held
+        cdef long n, i
+        if dt <= 0.0:
+            return t0
+        ux = vx + w * ry
+        uy = vy - w * rx
+        uz = vz
+        sx = pow(fabs(ux), 2.0)  # Python's x ** 2: pow of |x| (float_pow)
+        sy = pow(fabs(uy), 2.0)
+        sz = pow(fabs(uz), 2.0)
+        if (sx == INF and fabs(ux) != INF) or (sy == INF and fabs(uy) != INF) or (sz == INF and fabs(uz) != INF):
+            return NAN  # Python's ** raises OverflowError
+        speed = sqrt(sx + sy + sz)
+        length = self.length0 * (1.0 + self.cte * (t0 - self.t_ref))
+        # thermal._absorbed
+        d_l = self.diameter * length
+        area = M_PI * d_l
+        cz = cos_zenith if cos_zenith < 1.0 else 1.0  # max(-1.0, min(1.0, cos z)) as Python orders it
+        cz = cz if cz > -1.0 else -1.0
+        sin_z = sqrt(1.0 - cz * cz)
+        s_alpha = self.solar_constant * self.absorptivity
+        solar = s_alpha * d_l * sin_z if not in_eclipse else 0.0
+        earth = self.emissivity * self.earth_ir * view_factor * area
+        albedo = self.albedo * s_alpha * view_factor * area * cz if cz > 0.0 else 0.0
+        if self.aero_heating:
+            cube = pow(speed, 3.0)
+            if cube == INF and speed != INF:
+                return NAN  # Python's ** raises OverflowError
+            aero = 0.5 * rho_atm * cube * d_l
+        else:
+            aero = 0.0
+        q_ext = _py_sum((solar, earth, albedo, aero))
+        # integrate_temperature
+        cap = self.mass * self.specific_heat
+        prop_area = M_PI * self.diameter * length
+        k_rad = self.emissivity * self.sigma_sb * prop_area
+        held = q_prev > 0.0 and r_prev > 0.0
+        tmax = t0 if not 1.0 > t0 else 1.0  # max(t0, 1.0)
+        tau = cap / (4.0 * self.emissivity * self.sigma_sb * pow(tmax, 3.0) * prop_area)
+        h_max = 0.5 * tau
+        h_max = h_max if h_max < self.max_substep else self.max_substep  # min(max_substep, ½τ)
+        x = dt / h_max - 1e-12
+        if not (x < 1e15):  # math.ceil of inf/NaN raises; huge counts: the pure path
+            return NAN
+        n = <long>ceil(x)
+        if n < 1:
+            n = 1
+        h = dt / <double>n
+        t = t0
+        for i in range(n):
+            k1 = self.rate(t, q_ext, k_rad, cap, held, q_prev, r_prev)
+            if fabs(h * k1) <= 0.25 * t:
+                k2 = self.rate(t + 0.5 * h * k1, q_ext, k_rad, cap, held, q_prev, r_prev)
+                k3 = self.rate(t + 0.5 * h * k2, q_ext, k_rad, cap, held, q_prev, r_prev)
+                k4 = self.rate(t + h * k3, q_ext, k_rad, cap, held, q_prev, r_prev)
+                t_next = t + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+            else:
+                t_next = NAN
+            if not (t_next > 0.0 and isfinite(t_next)):
+                return NAN  # the adaptive sub-steps of the pure path
+            t = t_next
+        return t
