@@ -438,10 +438,10 @@ class ContactorAnode:
         if self.uses_eq24:
             return guess
 
-        drop = self.drop_function()
+        drop_of = self.drop_function()
 
         def g(i: float) -> float:
-            return drop(i) ** 0.125 - root8
+            return drop_of(i) ** 0.125 - root8
 
         # secant iteration from the eq. 24 value (φ0^(1/8) is nearly linear in I), bracketed fallback
         i1, g1 = guess, g(guess)

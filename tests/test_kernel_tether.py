@@ -1,0 +1,368 @@
+"""The compiled tether kernel (components/kernels/tether.pyx) against the pure-Python reference, bit for bit.
+
+Hundreds of random circuits and thermal cases, every branch: eq. 24 and eq. 59a (with the FLAG N5
+guard), the eqs 82–83 cathode (inside and outside its guard) and the ideal cathode, no operating
+point, the maximum at I_ia0, converged and not, the case the kernel hands back to the pure path
+(no bracket end: the same error), and the temperature integration's fixed sub-steps, its
+adaptive fallback and its error.  The pure path is the reference: ``_K = None`` in the modules.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import os
+import random
+import struct
+
+import pytest
+
+from components import kernels
+from components import tether as tether_module
+from components.contract import NS_PER_S, StepError
+from components.models import operating as op
+from components.models.cathode import CathodeModel, IdealCathode
+from components.models.contactor import ContactorAnode, _eq59a
+from components.modes import Mode
+from components.tether import Tether
+
+K = kernels.load("tether")
+
+
+def test_kernel_is_compiled_in_ci():
+    """In CI (``CI`` set) the kernel must be built: a missing build fails loudly there."""
+    if not os.environ.get("CI"):
+        pytest.skip("outside CI a missing build only skips the comparisons")
+    assert K is not None, kernels.status()["tether"]
+
+
+needs_kernel = pytest.mark.skipif(K is None, reason=f"tether kernel: {kernels.status()['tether']}")
+
+
+@contextlib.contextmanager
+def pure_path():
+    """The pure-Python reference: no kernel in the operating-point solvers nor in the component."""
+    saved = op._K, tether_module._K
+    op._K = tether_module._K = None
+    try:
+        yield
+    finally:
+        op._K, tether_module._K = saved
+
+
+def bits(value):
+    """A value with every float replaced by its bit pattern (−0.0 ≠ 0.0, NaN == NaN)."""
+    if isinstance(value, float):
+        return struct.pack("<d", value)
+    if isinstance(value, (tuple, list)):
+        return tuple(bits(v) for v in value)
+    if dataclasses.is_dataclass(value):
+        return tuple((f.name, bits(getattr(value, f.name))) for f in dataclasses.fields(value))
+    if isinstance(value, dict):
+        return {k: bits(v) for k, v in value.items()}
+    return value
+
+
+FRACTIONS = (1.0, 1.0 - 1e-10, 0.99999, 0.999, 0.9, 0.5, 0.2, 0.05, 0.01, 1e-3)  # ≤ 0.02: the N5 guard
+
+
+def random_circuit(rng: random.Random) -> op.ContactorCircuit:
+    """A contactor circuit over wide ranges: both anode equations, both cathode models, weak and
+    strong generators (V_ind from below the losses at I_ia0 to 30 kV), R_T + Z_I from 0."""
+    ion = 10.0 ** rng.uniform(-2.0, 1.0)
+    anode = ContactorAnode(
+        ion,
+        rng.uniform(1e-5, 6e-5),
+        10.0 ** rng.uniform(-4.0, -1.5),
+        rng.choice((4.0, 40.0, 131.0)),
+        rng.choice(FRACTIONS),
+    )
+    if rng.random() < 0.25:
+        cathode = IdealCathode()
+    else:  # α from 7e-6 A to 7 A: the optimum inside and outside the cathode guard
+        cathode = CathodeModel(10.0 ** rng.uniform(9.0, 15.0), rng.uniform(1.0, 10.0))
+    v_ind = 10.0 ** rng.uniform(-3.0, 4.5)
+    resistance = 0.0 if rng.random() < 0.1 else rng.uniform(0.0, 300.0)
+    impedance = 0.0 if rng.random() < 0.1 else rng.uniform(0.0, 5.0)
+    return op.ContactorCircuit(v_ind, resistance, impedance, anode, cathode, 20e3)
+
+
+def pure_search(circuit):
+    with pure_path():
+        return op._max_power_search(circuit)
+
+
+@needs_kernel
+def test_max_power_search_equals_the_pure_path_on_random_circuits():
+    rng = random.Random(12)
+    seen = {"eq24": 0, "eq59a": 0, "ideal": 0, "eq82": 0, "none": 0, "at_i0": 0, "cathode_guard": 0, "failed": 0}
+    for _ in range(600):
+        c = random_circuit(rng)
+        status, i_opt, p_opt, ok = K.max_power(*c.kernel_args())
+        expected = pure_search(c)
+        assert status in (0, 1)
+        if expected is None:
+            assert status == 0
+            seen["none"] += 1
+            continue
+        assert bits((i_opt, ok)) == bits(expected)
+        assert bits(p_opt) == bits(c.power_function(i_opt))
+        seen["eq24" if c.anode.uses_eq24 else "eq59a"] += 1
+        seen["ideal" if isinstance(c.cathode, IdealCathode) else "eq82"] += 1
+        seen["at_i0"] += i_opt == c.ion_current
+        seen["cathode_guard"] += c.cathode.guard_active(i_opt)
+        seen["failed"] += not ok
+    assert min(v for k, v in seen.items() if k != "failed") >= 5, seen
+
+
+@needs_kernel
+def test_maximize_power_equals_maximize_scalar_converged_or_not():
+    """Brent's loop itself, on random brackets, tolerances and iteration limits (most of them
+    too few: not converged)."""
+    rng = random.Random(1212)
+    converged = {True: 0, False: 0}
+    for _ in range(400):
+        c = random_circuit(rng)
+        i0 = c.ion_current
+        a = i0 * rng.uniform(0.5, 1.0)
+        b = a + 10.0 ** rng.uniform(-6.0, 2.0)
+        xtol = 10.0 ** rng.uniform(-14.0, -3.0)
+        rtol = rng.choice((1e-10, 1e-14, 0.0))
+        maxiter = rng.choice((0, 1, 2, 3, 5, 8, 13, 200))
+        got = K.maximize_power(a, b, xtol, rtol, maxiter, *c.kernel_args())
+        assert bits(got) == bits(op.maximize_scalar(c.power_function, a, b, xtol, rtol, maxiter))
+        converged[got[2]] += 1
+    assert min(converged.values()) >= 50, converged
+
+
+@needs_kernel
+def test_generator_operating_points_equal_the_pure_path():
+    """Whole operating points: maximum power (the kernel's search and anode terms), the power-limited
+    root and the thruster points (which use the kernel's anode terms)."""
+    rng = random.Random(7)
+    guards = 0
+    for _ in range(300):
+        c = random_circuit(rng)
+        got = op.generator_max_power(c)
+        limit = rng.uniform(0.0, 1.2) * got.load_power
+        got_limited = op.generator_at_power(c, limit, got)
+        requested = c.ion_current * rng.uniform(0.5, 20.0)
+        got_thruster = op.thruster_at_current(c, requested)
+        with pure_path():
+            pure = op.generator_max_power(c)
+            assert bits(got) == bits(pure)
+            assert bits(got_limited) == bits(op.generator_at_power(c, limit, pure))
+            assert bits(got_thruster) == bits(op.thruster_at_current(c, requested))
+        guards += bool(got_thruster.flags & op.FLAG_ANODE_GUARD) + bool(got.flags & op.FLAG_CATHODE_GUARD)
+    assert guards >= 5
+
+
+@needs_kernel
+def test_anode_terms_equal_drop_and_guard_and_cloud_radius():
+    """Both guard branches of eq. 59a (FLAG N5), which need a low ionization fraction: r1 ≤ k (the
+    log term dropped) and r1 > k with a bracket ≤ 0 (r1 within about 1 % of k: rare, searched
+    for); both give φ0 = 0 (for r1 ≤ k the bracket without its log term is < 0).  Eq. 24, and
+    I ≤ I_ia0."""
+    rng = random.Random(24)
+    seen = {"eq24": 0, "eq59a": 0, "log_dropped": 0, "bracket": 0, "below_i0": 0}
+    for draw in range(300_000):
+        low_f = draw >= 2000  # after the general draws: the search for the rare branch
+        f = 10.0 ** rng.uniform(-4.0, -1.5) if low_f else rng.choice(FRACTIONS)
+        anode = ContactorAnode(
+            10.0 ** rng.uniform(-2.0, 1.5), rng.uniform(1e-5, 6e-5), 10.0 ** rng.uniform(-5.0, -1.0), 40.0, f
+        )
+        i0 = anode.ion_current
+        current = i0 + 10.0 ** rng.uniform(-14.0, 0.0 if low_f else 2.0)
+        if not low_f and rng.random() < 0.1:
+            current = rng.choice((i0, i0 * rng.uniform(0.0, 1.0)))
+        got = K.anode_terms(current, *anode.drop_factors())
+        if low_f and not got[1]:
+            continue
+        drop, guard = anode.drop_and_guard(current)
+        assert bits(got) == bits((drop, guard, anode.cloud_radius(current)))
+        assert got[0] == anode.drop_function()(current)
+        if current <= i0:
+            seen["below_i0"] += 1
+        elif guard:
+            a = anode
+            terms = _eq59a(current, i0, a.alpha_bar, a.alpha, a.exp_neg_alpha_bar, a.beta52, a.j_e_sat)
+            seen["log_dropped" if math.sqrt(terms[4]) <= terms[3] else "bracket"] += 1
+        elif not low_f:
+            seen["eq24" if anode.uses_eq24 else "eq59a"] += 1
+        if low_f and seen["bracket"] >= 10:
+            break
+    assert min(seen.values()) >= 10, seen
+
+
+@needs_kernel
+def test_no_bracket_end_gives_the_pure_path_error():
+    """V_ind = ∞ with eq. 59a: no current reaches the loss voltage; the kernel hands the case back
+    (status −1) and the pure path raises, as it does without the kernel."""
+    c = op.ContactorCircuit(math.inf, 99.0, 0.3, ContactorAnode(1.0, 3e-5, 5e-3, 40.0, 0.5), CathodeModel(5e11), 20e3)
+    assert K.max_power(*c.kernel_args())[0] == -1
+    with pytest.raises(ValueError, match="no current reaches the loss voltage"):
+        op.generator_max_power(c)
+    with pure_path(), pytest.raises(ValueError, match="no current reaches the loss voltage"):
+        op.generator_max_power(c)
+
+
+def test_another_cathode_object_takes_the_pure_path():
+    class Tabled:
+        def drop(self, current):
+            return 3.0 * math.sqrt(current)
+
+        def guard_active(self, current):
+            return False
+
+    c = op.ContactorCircuit(4500.0, 99.0, 0.3, ContactorAnode(1.0, 3e-5, 5e-3, 40.0, 1.0), Tabled(), 20e3)
+    assert c.kernel_args() is None
+    got = op.generator_max_power(c)
+    with pure_path():
+        assert bits(got) == bits(op.generator_max_power(c))
+    assert got.has_operating_point and got.cathode_drop == 3.0 * math.sqrt(got.current)
+
+
+# --------------------------------------------------------------------------------------
+# Temperature integration
+# --------------------------------------------------------------------------------------
+
+
+def random_tether(rng: random.Random) -> Tether:
+    superconducting = rng.random() < 0.1
+    length = 10.0 ** rng.uniform(3.0, 5.0)
+    params = {
+        "length": length,
+        "bare_length": min(2000.0, length),
+        "diameter": 10.0 ** rng.uniform(-4.0, -2.0),
+        "n_tethers": rng.choice((1, 1, 2, 7)),
+        "superconducting": superconducting,
+        "fixed_resistance": 0.0 if superconducting or rng.random() < 0.7 else rng.uniform(1.0, 500.0),
+        "aero_heating": rng.random() < 0.8,
+        "thermal_max_substep": rng.choice((10.0, 1.0, 60.0, 600.0)),
+        "specific_heat": rng.uniform(300.0, 1500.0),
+        "emissivity": rng.uniform(0.05, 1.0),
+        "absorptivity": rng.uniform(0.05, 1.0),
+        "thermal_expansion": rng.uniform(0.0, 3e-5),
+    }
+    return Tether(**params)
+
+
+def random_thermal_case(rng: random.Random, t: Tether) -> float:
+    """Random state and inputs on ``t``; returns a step dt (s)."""
+    t.inputs.update(
+        in_eclipse=rng.random() < 0.4,
+        cos_zenith=rng.choice((rng.uniform(-1.0, 1.0), 1.0, -1.0, 0.0)),
+        earth_view_factor=rng.uniform(0.0, 0.5),
+        rho_atm=rng.choice((0.0, 10.0 ** rng.uniform(-13.0, -9.0))),
+        r_eci=tuple(rng.uniform(-7e6, 7e6) for _ in range(3)),
+        v_eci=tuple(rng.uniform(-8e3, 8e3) for _ in range(3)),
+    )
+    cap = t._conductor.mass_single * t.params["specific_heat"]
+    # up to 20 K/s of ohmic heating: the fixed sub-steps go unstable, the adaptive ones end quickly
+    fast = rng.random() < 0.15
+    t._temperature = rng.uniform(150.0 if fast else 20.0, 600.0)
+    t._ohmic_heat = cap * rng.uniform(2.0, 20.0) if fast else rng.choice((0.0, 10.0 ** rng.uniform(0.0, 4.0)))
+    t._ohmic_resistance = rng.choice((0.0, t._resistance(t._temperature), rng.uniform(1.0, 300.0)))
+    if fast:
+        return rng.choice((10.0, 60.0))
+    return rng.choice((0.0, 1.0, 10.0, 60.0, 600.0))
+
+
+def outcome(fn, *args):
+    try:
+        return fn(*args)
+    except ValueError as exc:
+        return f"ValueError: {exc}"
+
+
+@needs_kernel
+def test_temperature_integration_equals_the_pure_path():
+    rng = random.Random(97)
+    seen = {"kernel": 0, "handed_back": 0, "error": 0}
+    for _ in range(120):
+        t = random_tether(rng)
+        for _ in range(5):
+            dt = random_thermal_case(rng, t)
+            x = t.inputs
+            raw = t._thermal_kernel.integrate(
+                t._temperature,
+                dt,
+                x["in_eclipse"],
+                x["cos_zenith"],
+                x["earth_view_factor"],
+                x["rho_atm"],
+                x["r_eci"],
+                x["v_eci"],
+                t._ohmic_heat,
+                t._ohmic_resistance,
+            )
+            expected = outcome(t._integrate_temperature_pure, dt)
+            assert bits(outcome(t._integrate_temperature, dt)) == bits(expected)
+            if raw == raw:
+                assert bits(raw) == bits(expected)
+                seen["kernel"] += 1
+            else:
+                seen["error" if isinstance(expected, str) else "handed_back"] += 1
+    assert seen["kernel"] >= 300 and seen["handed_back"] >= 5, seen
+
+
+# --------------------------------------------------------------------------------------
+# The component: steps with and without the kernel
+# --------------------------------------------------------------------------------------
+
+MODES = (Mode.GENERATOR_MAX_POWER, Mode.GENERATOR_LIMITED, Mode.GENERATOR_FIXED_LOAD, Mode.THRUSTER_POWER, Mode.IDLE)
+
+
+@needs_kernel
+@pytest.mark.parametrize("anode_model", ["contactor", "bare_contactor"])
+def test_component_steps_equal_the_pure_path(anode_model):
+    rng = random.Random(len(anode_model))
+    steps = 0
+    for _ in range(12):
+        params = {
+            "anode_model": anode_model,
+            "ionization_fraction": rng.choice(FRACTIONS),
+            "cathode_model": rng.choice(("contactor", "ideal")),
+            "n_tethers": rng.choice((1, 3)),
+        }
+        fast = Tether(**params)
+        with pure_path():
+            pure = Tether(**params)
+        assert fast._thermal_kernel is not None and pure._thermal_kernel is None
+        modes = MODES if anode_model == "contactor" else MODES[:3]
+        inputs = []
+        for _ in range(8):
+            inputs.append(
+                {
+                    "mode": int(rng.choice(modes)),
+                    "ion_current_cmd": rng.uniform(0.2, 3.0),
+                    "ion_current_cap_cmd": rng.uniform(0.2, 6.0),
+                    "power_upper_cmd": rng.uniform(1e3, 40e3),
+                    "power_lower_cmd": rng.uniform(0.0, 30e3),
+                    "load_resistance_cmd": rng.uniform(10.0, 2000.0),
+                    "setpoint_cmd": rng.uniform(0.0, 20e3),
+                    "n_e": 10.0 ** rng.uniform(10.0, 12.5),
+                    "j_e_sat": 10.0 ** rng.uniform(-4.0, -2.0),
+                    "in_eclipse": rng.random() < 0.4,
+                    "cos_zenith": rng.uniform(-1.0, 1.0),
+                    "b_eci": (rng.uniform(-1e-5, 1e-5), rng.uniform(-1e-5, 1e-5), rng.uniform(1e-5, 4e-5)),
+                }
+            )
+        for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
+            with ctx():
+                comp.initialize(0)
+                outs = [bits(comp.get_outputs())]
+                for k, x in enumerate(inputs):
+                    comp.set_inputs(x)
+                    try:
+                        comp.step(k * 10 * NS_PER_S, 10 * NS_PER_S)
+                    except StepError as exc:  # the same error on both paths
+                        outs.append(str(exc))
+                        break
+                    outs.append(bits(comp.get_outputs()))
+            if comp is fast:
+                fast_outs = outs
+        assert fast_outs == outs
+        steps += sum(not isinstance(o, str) for o in outs) - 1
+    assert steps >= 60
