@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from operator import attrgetter
 from typing import Any, ClassVar
 
 from components import kernels
@@ -153,6 +154,7 @@ _POINT_OUTPUTS = (
     "alpha_bar",
     "resistive_drop",
 )
+_point_outputs = attrgetter(*_POINT_OUTPUTS)
 
 
 def conductor_of(params: Mapping[str, Any]) -> Conductor:
@@ -1031,8 +1033,7 @@ class Tether(Component):
         ion = point.ion_current if (self._has_contactor and mode is not Mode.IDLE) else 0.0
         gas = anode_mass_flow(ion, p["gas_molecular_weight"], p["ionization_fraction"]) if ion > 0.0 else 0.0
         o = self.outputs
-        for name in _POINT_OUTPUTS:
-            o[name] = getattr(point, name)
+        o.update(zip(_POINT_OUTPUTS, _point_outputs(point)))
         o["induced_voltage"] = v_ind
         o["impedance"] = z_i
         o["resistance"] = resistance

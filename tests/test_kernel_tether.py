@@ -20,6 +20,7 @@ import pytest
 
 from components import kernels
 from components import tether as tether_module
+from components.constants import OMEGA_EARTH_SIDEREAL
 from components.contract import NS_PER_S, StepError
 from components.models import operating as op
 from components.models.cathode import CathodeModel, IdealCathode
@@ -221,6 +222,31 @@ def test_another_cathode_object_takes_the_pure_path():
     with pure_path():
         assert bits(got) == bits(op.generator_max_power(c))
     assert got.has_operating_point and got.cathode_drop == 3.0 * math.sqrt(got.current)
+
+
+@needs_kernel
+def test_geometry_equals_the_pure_path():
+    """Both velocity frames, v = 0 (v̂ = 0), and inputs the kernel hands back: ints (Python's exact
+    int products), r = 0 (the pure path's error), an unknown frame (its error)."""
+    rng = random.Random(2)
+    for _ in range(500):
+        r = tuple(rng.uniform(-7e6, 7e6) for _ in range(3))
+        v = (0.0, 0.0, 0.0) if rng.random() < 0.05 else tuple(rng.uniform(-8e3, 8e3) for _ in range(3))
+        b = tuple(rng.uniform(-5e-5, 5e-5) for _ in range(3))
+        frame = rng.choice(op.VELOCITY_FRAMES)
+        length = rng.uniform(1e3, 1e5)
+        w = rng.choice((OMEGA_EARTH_SIDEREAL, rng.uniform(-1e-3, 1e-3)))
+        got = op.tether_geometry(r, v, b, length, frame, w)
+        assert K.geometry(r, v, b, length, frame == "corotating", w) is not None
+        assert bits(got) == bits(op._tether_geometry(r, v, b, length, frame, w))
+    ints = ((7_000_000_123, 3, 0), (1, 7_700, 0), (0, 0, 3))
+    assert K.geometry(*ints, 2e4, False, 0.0) is None
+    assert bits(op.tether_geometry(*ints, 2e4)) == bits(op._tether_geometry(*ints, 2e4, "inertial", 0.0))
+    assert K.geometry((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1e-5), 2e4, False, 0.0) is None
+    with pytest.raises(ValueError, match="zero vector"):
+        op.tether_geometry((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1e-5), 2e4)
+    with pytest.raises(ValueError, match="velocity_frame 'plasma'"):
+        op.tether_geometry((7e6, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1e-5), 2e4, "plasma")
 
 
 # --------------------------------------------------------------------------------------

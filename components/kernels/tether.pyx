@@ -400,3 +400,70 @@ cdef class Thermal:
                 return NAN  # the adaptive sub-steps of the pure path
             t = t_next
         return t
+
+
+# --------------------------------------------------------------------------------------
+# Geometry: operating.tether_geometry (eq. 2b and the force geometry)
+# --------------------------------------------------------------------------------------
+
+cdef inline bint load3(object seq, double* out):
+    """The three items of ``seq`` when each is exactly a float (else False: the pure path,
+    whose int arithmetic may differ)."""
+    cdef object a = seq[0], b = seq[1], c = seq[2]
+    if type(a) is not float or type(b) is not float or type(c) is not float:
+        return False
+    out[0] = a
+    out[1] = b
+    out[2] = c
+    return True
+
+
+def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_rotation_rate):
+    """tether_geometry's fields (emf, û_r, v̂, B, B⊥, |B|, |E|) as a tuple, or None: the pure path
+    decides (an input not made of floats, r = 0)."""
+    cdef double r[3]
+    cdef double vi[3]
+    cdef double b[3]
+    cdef double rn, vn, ur0, ur1, ur2, vh0, vh1, vh2, v0, v1, v2, c0, c1, c2, e_field, x0, x1, x2, w
+    if not (load3(r_eci, r) and load3(v_eci, vi) and load3(b_eci, b)):
+        return None
+    rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    vn = sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2])
+    if not rn > 0.0:
+        return None
+    ur0 = r[0] / rn
+    ur1 = r[1] / rn
+    ur2 = r[2] / rn
+    if vn > 0.0:
+        vh0 = vi[0] / vn
+        vh1 = vi[1] / vn
+        vh2 = vi[2] / vn
+    else:
+        vh0 = vh1 = vh2 = 0.0
+    if corotating:
+        w = earth_rotation_rate
+        v0 = vi[0] + w * r[1]
+        v1 = vi[1] - w * r[0]
+        v2 = vi[2]
+    else:
+        v0 = vi[0]
+        v1 = vi[1]
+        v2 = vi[2]
+    # _dot(_cross(v, b), u_r)
+    c0 = v1 * b[2] - v2 * b[1]
+    c1 = v2 * b[0] - v0 * b[2]
+    c2 = v0 * b[1] - v1 * b[0]
+    e_field = c0 * ur0 + c1 * ur1 + c2 * ur2
+    # _cross(u_r, b)
+    x0 = ur1 * b[2] - ur2 * b[1]
+    x1 = ur2 * b[0] - ur0 * b[2]
+    x2 = ur0 * b[1] - ur1 * b[0]
+    return (
+        e_field * length,
+        (ur0, ur1, ur2),
+        (vh0, vh1, vh2),
+        (b[0], b[1], b[2]),
+        sqrt(x0 * x0 + x1 * x1 + x2 * x2),
+        sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]),
+        fabs(e_field),
+    )

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import TypeVar
+from typing import NamedTuple, TypeVar
 
 from components import kernels
 from components.constants import OMEGA_EARTH_SIDEREAL
@@ -181,9 +181,8 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@dataclass(frozen=True)
-class Geometry:
-    """Tether geometry at one instant (vectors in eci)."""
+class Geometry(NamedTuple):
+    """Tether geometry at one instant (vectors in eci); immutable."""
 
     emf: float  #: signed (v × B)·û_r L, V (> 0: the EMF drives current up the tether)
     u_r: tuple[float, float, float]  #: local vertical (tether direction), unit
@@ -229,7 +228,19 @@ def tether_geometry(
     ``velocity_frame`` = ``inertial`` (default, binding for the thesis, model-notes §1) uses
     the inertial orbital velocity; ``corotating`` uses the velocity relative to the plasma
     co-rotating with the Earth, v − ω_E × r with ω_E = ``earth_rotation_rate`` ẑ.
+
+    The compiled kernel (components/kernels/tether.pyx ``geometry``, the same operations) when
+    built and the vectors are made of floats; else the pure code below, the reference.
     """
+    if _K is not None and velocity_frame in VELOCITY_FRAMES:
+        fields = _K.geometry(r_eci, v_eci, b_eci, length, velocity_frame == "corotating", earth_rotation_rate)
+        if fields is not None:
+            return Geometry._make(fields)
+    return _tether_geometry(r_eci, v_eci, b_eci, length, velocity_frame, earth_rotation_rate)
+
+
+def _tether_geometry(r_eci, v_eci, b_eci, length, velocity_frame, earth_rotation_rate) -> Geometry:  # noqa: ANN001
+    """:func:`tether_geometry` in pure Python (the reference of the kernel)."""
     rn = math.sqrt(_dot(r_eci, r_eci))
     vn = math.sqrt(_dot(v_eci, v_eci))
     if not rn > 0.0:
@@ -335,8 +346,7 @@ class ContactorCircuit:
         "cathode",
         "length",
         "_r_total",
-        "loss_function",
-        "power_function",
+        "_functions",
     )
 
     def __init__(
@@ -355,8 +365,22 @@ class ContactorCircuit:
         self.cathode = cathode
         self.length = float(length)
         self._r_total = self.resistance + self.impedance
-        #: :meth:`loss_voltage` and :meth:`load_power` as closures (the solvers' inner loop)
-        self.loss_function, self.power_function = circuit_functions(anode, cathode, self._r_total, self.induced_voltage)
+        self._functions: tuple[Callable[[float], float], Callable[[float], float]] | None = None
+
+    def _make_functions(self) -> tuple[Callable[[float], float], Callable[[float], float]]:
+        if self._functions is None:  # made on first use: the compiled search needs neither
+            self._functions = circuit_functions(self.anode, self.cathode, self._r_total, self.induced_voltage)
+        return self._functions
+
+    @property
+    def loss_function(self) -> Callable[[float], float]:
+        """:meth:`loss_voltage` as a closure (the solvers' inner loop)."""
+        return self._make_functions()[0]
+
+    @property
+    def power_function(self) -> Callable[[float], float]:
+        """:meth:`load_power` as a closure (the solvers' inner loop)."""
+        return self._make_functions()[1]
 
     @property
     def ion_current(self) -> float:
