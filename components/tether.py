@@ -901,23 +901,31 @@ class Tether(Component):
     # --- thermal -------------------------------------------------------------------------
 
     def _integrate_temperature(self, dt: float) -> float:
-        x = self.inputs
+        """T after ``dt`` s (eq. 97): the compiled kernel when built (:meth:`_integrate_temperature_compiled`),
+        else, or where it hands the case back, :meth:`_integrate_temperature_pure`."""
         if self._thermal_kernel is not None:
-            t = self._thermal_kernel.integrate(
-                self._temperature,
-                dt,
-                x["in_eclipse"],
-                x["cos_zenith"],
-                x["earth_view_factor"],
-                x["rho_atm"],
-                x["r_eci"],
-                x["v_eci"],
-                self._ohmic_heat,
-                self._ohmic_resistance,
-            )
-            if t == t:  # NaN: the pure path below decides (adaptive sub-steps, or its error)
+            t = self._integrate_temperature_compiled(dt)
+            if t == t:  # NaN: the pure path decides (adaptive sub-steps, or its error)
                 return t
         return self._integrate_temperature_pure(dt)
+
+    def _integrate_temperature_compiled(self, dt: float) -> float:
+        """components/kernels/tether.pyx ``Thermal``: the same operations as
+        :meth:`_integrate_temperature_pure` (bit-identical), or NaN for the cases it hands back
+        (unstable fixed sub-steps, an operation that raises in Python)."""
+        x = self.inputs
+        return self._thermal_kernel.integrate(
+            self._temperature,
+            dt,
+            x["in_eclipse"],
+            x["cos_zenith"],
+            x["earth_view_factor"],
+            x["rho_atm"],
+            x["r_eci"],
+            x["v_eci"],
+            self._ohmic_heat,
+            self._ohmic_resistance,
+        )
 
     def _integrate_temperature_pure(self, dt: float) -> float:
         """T after ``dt`` s: eq. 97 by :func:`integrate_temperature` (the reference of the kernel)."""

@@ -310,19 +310,7 @@ def test_temperature_integration_equals_the_pure_path():
         t = random_tether(rng)
         for _ in range(5):
             dt = random_thermal_case(rng, t)
-            x = t.inputs
-            raw = t._thermal_kernel.integrate(
-                t._temperature,
-                dt,
-                x["in_eclipse"],
-                x["cos_zenith"],
-                x["earth_view_factor"],
-                x["rho_atm"],
-                x["r_eci"],
-                x["v_eci"],
-                t._ohmic_heat,
-                t._ohmic_resistance,
-            )
+            raw = t._integrate_temperature_compiled(dt)
             expected = outcome(t._integrate_temperature_pure, dt)
             assert bits(outcome(t._integrate_temperature, dt)) == bits(expected)
             if raw == raw:

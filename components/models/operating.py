@@ -28,7 +28,10 @@ Validity flags: every solver returns an :class:`OperatingPoint` whose ``flags`` 
 bitmask of the ``FLAG_*`` constants below (the tether's ``validity_code``).
 
 Plain float math and a hand-written Brent maximizer: a contactor maximum-power solve takes
-about 0.025 ms (eq. 24) to 0.04 ms (eq. 59a) here (docs/tether.md; the requirement is 0.3 ms).
+about 0.025 ms (eq. 24) to 0.04 ms (eq. 59a) here (docs/tether.md; the requirement is 0.3 ms),
+about 0.005 ms with the compiled kernel (components/kernels/tether.pyx: the same operations,
+bit-identical, for the search, the anode terms of :meth:`ContactorCircuit._point` and
+:func:`tether_geometry`; the pure functions stay the reference).
 """
 
 from __future__ import annotations
