@@ -298,8 +298,8 @@ def random_thermal_case(rng: random.Random, t: Tether) -> float:
 def outcome(fn, *args):
     try:
         return fn(*args)
-    except ValueError as exc:
-        return f"ValueError: {exc}"
+    except (ValueError, ArithmeticError) as exc:
+        return f"{type(exc).__name__}: {exc}"
 
 
 @needs_kernel
@@ -319,6 +319,28 @@ def test_temperature_integration_equals_the_pure_path():
             else:
                 seen["error" if isinstance(expected, str) else "handed_back"] += 1
     assert seen["kernel"] >= 300 and seen["handed_back"] >= 5, seen
+
+
+@needs_kernel
+def test_temperature_cases_the_kernel_hands_back_give_the_pure_result_or_error():
+    """An overflow of T³ or of V_rel² (OverflowError in Python) and T = 0 (the adaptive path's
+    error): NaN from the kernel, then the pure path's own error."""
+    t = Tether()
+    t.initialize(0)
+    v0 = t.inputs["v_eci"]
+    cases = [  # (v, T, the pure path's error)
+        (v0, 1e103, "OverflowError"),  # T³
+        ((1e200, 0.0, 0.0), 200.0, "OverflowError"),  # V_rel²
+        (v0, 0.0, "ValueError: tether temperature 0.0 K"),  # T = 0: the adaptive sub-steps refuse
+    ]
+    for v, temperature, error in cases:
+        t.inputs["v_eci"] = v
+        t._temperature = temperature
+        raw = t._integrate_temperature_compiled(10.0)
+        expected = outcome(t._integrate_temperature_pure, 10.0)
+        assert raw != raw and expected.startswith(error)
+        assert outcome(t._integrate_temperature, 10.0) == expected
+    assert t._integrate_temperature_compiled(0.0) == t._temperature
 
 
 # --------------------------------------------------------------------------------------

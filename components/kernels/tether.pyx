@@ -376,7 +376,10 @@ cdef class Thermal:
         k_rad = self.emissivity * self.sigma_sb * prop_area
         held = q_prev > 0.0 and r_prev > 0.0
         tmax = t0 if not 1.0 > t0 else 1.0  # max(t0, 1.0)
-        tau = cap / (4.0 * self.emissivity * self.sigma_sb * pow(tmax, 3.0) * prop_area)
+        cube = pow(tmax, 3.0)
+        if cube == INF and tmax != INF:
+            return NAN  # Python's ** raises OverflowError
+        tau = cap / (4.0 * self.emissivity * self.sigma_sb * cube * prop_area)
         h_max = 0.5 * tau
         h_max = h_max if h_max < self.max_substep else self.max_substep  # min(max_substep, ½τ)
         x = dt / h_max - 1e-12
