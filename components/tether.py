@@ -74,8 +74,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from operator import attrgetter
 from typing import Any, ClassVar
 
+from components import kernels
 from components.constants import AMU, E_CHARGE, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
 from components.contract import (
     NS_PER_S,
@@ -100,12 +102,15 @@ from components.models.cathode import (
     IdealCathode,
     cathode_mass_flow,
 )
-from components.models.conductor import RESISTIVITY_FIT_RANGE, Conductor
+from components.models.conductor import RESISTIVITY_COEFFICIENTS, RESISTIVITY_FIT_RANGE, T_REF_LENGTH, Conductor
 from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
 from components.models.equinoctial import apsis_altitudes
 from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
 from components.models.thermal import ThermalEnvironment, ThermalProperties, integrate_temperature
 from components.modes import GENERATOR_MODES, Mode
+
+#: the compiled temperature integration (components/kernels/tether.pyx), or None: pure path
+_K = kernels.load("tether")
 
 ANODE_MODELS = ("contactor", "bare", "bare_contactor")
 _MODE_CHOICES = tuple(int(m) for m in Mode)
@@ -149,6 +154,7 @@ _POINT_OUTPUTS = (
     "alpha_bar",
     "resistive_drop",
 )
+_point_outputs = attrgetter(*_POINT_OUTPUTS)
 
 
 def conductor_of(params: Mapping[str, Any]) -> Conductor:
@@ -831,7 +837,35 @@ class Tether(Component):
         fixed = p["fixed_resistance"]
         #: the effective R_T(T) of :meth:`_resistance` as a closure (evaluated at every RK4 stage)
         self._resistance_of = (lambda temperature: fixed) if fixed > 0.0 else self._conductor.resistance_function()
+        self._thermal_kernel = None if _K is None else self._make_thermal_kernel()
         self._reset_state()
+
+    def _make_thermal_kernel(self):  # noqa: ANN202 - a components.kernels.tether.Thermal
+        """:meth:`_integrate_temperature` compiled for these parameters (the same operations)."""
+        p = self.params
+        cond = self._conductor
+        return _K.Thermal(
+            cond.mass_single,
+            cond.diameter,
+            cond.length0,
+            cond.cte,
+            p["specific_heat"],
+            p["emissivity"],
+            p["absorptivity"],
+            p["solar_constant"],
+            p["earth_ir"],
+            p["albedo"],
+            p["aero_heating"],
+            p["thermal_max_substep"],
+            p["earth_rotation_rate"],
+            cond.area,
+            cond.n_tethers,
+            cond.superconducting,
+            p["fixed_resistance"],
+            SIGMA_SB,
+            T_REF_LENGTH,
+            *RESISTIVITY_COEFFICIENTS,
+        )
 
     def _reset_state(self) -> None:
         p = self.params
@@ -867,6 +901,34 @@ class Tether(Component):
     # --- thermal -------------------------------------------------------------------------
 
     def _integrate_temperature(self, dt: float) -> float:
+        """T after ``dt`` s (eq. 97): the compiled kernel when built (:meth:`_integrate_temperature_compiled`),
+        else, or where it hands the case back, :meth:`_integrate_temperature_pure`."""
+        if self._thermal_kernel is not None:
+            t = self._integrate_temperature_compiled(dt)
+            if t == t:  # NaN: the pure path decides (adaptive sub-steps, or its error)
+                return t
+        return self._integrate_temperature_pure(dt)
+
+    def _integrate_temperature_compiled(self, dt: float) -> float:
+        """components/kernels/tether.pyx ``Thermal``: the same operations as
+        :meth:`_integrate_temperature_pure` (bit-identical), or NaN for the cases it hands back
+        (unstable fixed sub-steps, an operation that raises in Python)."""
+        x = self.inputs
+        return self._thermal_kernel.integrate(
+            self._temperature,
+            dt,
+            x["in_eclipse"],
+            x["cos_zenith"],
+            x["earth_view_factor"],
+            x["rho_atm"],
+            x["r_eci"],
+            x["v_eci"],
+            self._ohmic_heat,
+            self._ohmic_resistance,
+        )
+
+    def _integrate_temperature_pure(self, dt: float) -> float:
+        """T after ``dt`` s: eq. 97 by :func:`integrate_temperature` (the reference of the kernel)."""
         p = self.params
         cond = self._conductor
         t0 = self._temperature
@@ -979,8 +1041,7 @@ class Tether(Component):
         ion = point.ion_current if (self._has_contactor and mode is not Mode.IDLE) else 0.0
         gas = anode_mass_flow(ion, p["gas_molecular_weight"], p["ionization_fraction"]) if ion > 0.0 else 0.0
         o = self.outputs
-        for name in _POINT_OUTPUTS:
-            o[name] = getattr(point, name)
+        o.update(zip(_POINT_OUTPUTS, _point_outputs(point)))
         o["induced_voltage"] = v_ind
         o["impedance"] = z_i
         o["resistance"] = resistance
