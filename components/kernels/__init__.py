@@ -4,8 +4,11 @@ Each ``components/kernels/<name>.pyx`` is compiled at install time (``setup.py``
 extension module ``components.kernels.<name>``.  A kernel performs the same floating-point
 operations, in the same order and with the same C library calls (``sqrt``, ``log``, ``sin``,
 ``pow`` …), as the pure-Python function it stands behind, so its results are bit-identical;
-``tests/test_kernels.py`` checks that on many random inputs against the pure function, which
-stays the reference.
+``tests/test_kernel_<name>.py`` checks that on many random inputs against the pure function,
+which stays the reference, and ``tests/test_kernels.py`` that a whole run gives the same
+summary bit for bit with and without the kernels.  A kernel declines (returns nothing) where
+it cannot reproduce the pure function exactly — another model, an error case — and the pure
+function then runs, with its own result or error.
 
 The pure path runs when
 
