@@ -175,19 +175,19 @@ KNOWN_TYPE_HASHES: dict[str, tuple[str, str]] = {
         "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
     ),
     "visualization_msgs/msg/Marker": (
-        "1352c4028794dd12",
+        "67618c0099342567",
         "RIHS01_45b13ccf791f225962bf74e746f9644518855d783a6f42ba0cc14fde2b4f3ce0",
     ),
     "visualization_msgs/msg/MarkerArray": (
-        "a03b6ad26a7f4722",
+        "d3de5c62596a2cf5",
         "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
     ),
     "visualization_msgs/msg/MeshFile": (
-        "459cb84034f8aa88",
+        "6c5393590d3765a6",
         "RIHS01_7710ece15a148fb7c9b546364cfb215bb06098087bd6394fe5b73a493508f8c4",
     ),
     "visualization_msgs/msg/UVCoordinate": (
-        "6b526a4734d6f43e",
+        "544f2580cfb42e1e",
         "RIHS01_f27f7ed21fe360c6066944f856b801a0c0d1e94e815b6886444b42d90b196a26",
     ),
 }

@@ -103,6 +103,8 @@ def test_type_hash_equals_rosbags_kilted_store(msg_type):
 @pytest.mark.parametrize("msg_type", sorted(MSG_TEXT))
 def test_the_known_type_hashes_are_the_computed_ones_and_cover_every_embedded_type(msg_type):
     assert KNOWN_TYPE_HASHES[msg_type][1] == computed_type_hash(msg_type) == KILTED.hash_rihs01(msg_type)
+    # and the stored digest is the embedded text's: a run takes the stored hash (no type store)
+    assert KNOWN_TYPE_HASHES[msg_type][0] == bag_module._definition_digest(msg_type)  # noqa: SLF001
 
 
 def test_a_changed_message_text_is_hashed_anew(monkeypatch):
