@@ -652,8 +652,8 @@ class Environment(Component):
         done = []
         for grid in models:
             for day in days:
-                grid.prepare(day, lat, alt)
-            grid.prepare(day0, lat, alt)  # the current day in front again (a cache hit)
+                grid.prepare(day, lat, alt, t0_unix)
+            grid.prepare(day0, lat, alt, t0_unix)  # the current day in front again (a cache hit)
             done.append(f"{grid.name}: day grids of {len(days)} UT day(s) from {_utc_date(day0 * 86400.0)}")
         return done
 

@@ -86,9 +86,13 @@ def test_nodes_follow_the_track_and_equal_the_whole_band_bit_for_bit() -> None:
     grid_t, grid_d = tracked._grids[DAY], dense._grids[DAY]
     assert len(grid_d) == grid_d.n_ut * grid_d.n_lon * grid_d.n_lat
     assert len(grid_t) < 0.2 * len(grid_d)  # 6 h of an ISS-like track: a small part of the band
+    # and only the altitude levels of the flight (400 km ± LEVEL_MARGIN), the band's origin kept
+    assert (grid_t.alt0, grid_t.n_alt) == (grid_d.alt0, grid_d.n_alt) and grid_d.n_levels == grid_d.n_alt
+    assert (grid_t.alt_lo, grid_t.alt_hi) == (380e3, 420e3) and grid_t.n_levels == 5
     p_t, p_d = grid_t.payload(), grid_d.payload()
     index = {int(k): i for i, k in enumerate(p_d["keys"])}
-    np.testing.assert_array_equal(p_t["values"], p_d["values"][[index[int(k)] for k in p_t["keys"]]])
+    rows = p_d["values"][[index[int(k)] for k in p_t["keys"]]]
+    np.testing.assert_array_equal(p_t["values"], rows[:, grid_t.level0 : grid_t.level0 + grid_t.n_levels])
 
 
 def test_a_wrong_prediction_costs_builds_not_accuracy() -> None:
@@ -398,3 +402,63 @@ def test_pyiri_per_point_memos_are_filled_for_the_whole_band_at_once() -> None:
     assert inclination == [lon.size] * len(inclination) and inclination  # each month's epoch: every band point
     model._build(DAY, np.array([3600.0]), lon[5::7], lat[5::7], np.array([300e3]))
     assert {context: len(table) for context, table in ionosphere._POINT_MEMO.items()} == counts
+
+
+def test_a_descending_vehicle_gets_grids_of_its_levels_with_the_whole_band_s_bits() -> None:
+    """A day grid holds the altitude levels the vehicle needs (LEVEL_MARGIN around the predicted and
+    flown altitudes), not the whole band covered since the start, and gives the bits of a grid
+    holding every level: the band's origin is kept. Leaving the levels (a descent the two-body
+    prediction does not know) replaces the day's grid by one holding both."""
+    inc, sink = 10.0 * DEG, 75e3 / 86400.0  # 400 km → 250 km in two days: the band widens down
+    tracked, dense = _model(key=None, inclination=inc), _model(key=None, inclination=inc)
+    t0, state = DAY * 86400.0, {}
+
+    def track(ta, tb):
+        dt = np.arange(0.0, tb - ta + 1e-9, 5.0)
+        lon, lat, _ = ground_track(*state["rv"], OMEGA_E * (ta - t0), dt)
+        return ta + dt, lon, lat, np.full(dt.size, state["alt"])  # the altitude now: no descent predicted
+
+    tracked.track = track
+    flown: dict[int, list[float]] = {}
+    for t, rv, lon, lat in _positions(inc, 48.0, step=60.0):
+        state["rv"], state["alt"] = rv, 400e3 - sink * t
+        assert tracked.value_at(t0 + t, lon, lat, state["alt"]) == dense.value_at(t0 + t, lon, lat, state["alt"])
+        flown.setdefault(int((t0 + t) // 86400), []).append(state["alt"])
+    assert tracked.band() == dense.band() and tracked.band()[2] == 190e3  # widened below 300 km
+    assert tracked.level_widenings >= 2
+    step = SPEC.alt_step
+    for day, grid in tracked._grids.items():  # noqa: SLF001
+        full = dense._grids[day]  # noqa: SLF001
+        assert (grid.alt0, grid.n_alt) == (full.alt0, full.n_alt) and full.n_levels == full.n_alt
+        # no more than the day's flown altitudes (since the grid started) ± LEVEL_MARGIN, lattice-aligned
+        assert grid.alt_lo >= min(flown[day]) - daygrid.LEVEL_MARGIN - step
+        assert grid.alt_hi <= max(flown[day]) + daygrid.LEVEL_MARGIN + step
+        assert grid.n_levels < full.n_levels
+
+
+def test_a_grid_of_some_levels_covers_exactly_where_its_cell_is_stored() -> None:
+    """DayGrid with levels (l0, n): the interpolation of the whole band (same origin, cell and weight)
+    where the two levels of the cell are stored; covers() is False elsewhere and evaluate() refuses."""
+    rng = np.random.default_rng(3)
+    args = (900.0, 5, math.radians(5.0), 72, -0.1, math.radians(2.0), 4, 150e3, 10e3, 30)
+    whole = daygrid.DayGrid(*args, log=False)
+    part = daygrid.DayGrid(*args, log=False, levels=(10, 6))  # 250 … 300 km
+    keys = np.arange(whole.n_nodes)
+    values = rng.normal(size=(keys.size, 30))
+    whole.add(keys, values)
+    part.add(keys, values[:, 10:16])
+    assert (part.alt_lo, part.alt_hi) == (250e3, 300e3)
+    for alt in np.concatenate([np.linspace(240e3, 310e3, 701), [250e3, 300e3, np.nextafter(250e3, 0.0)]]):
+        alt = float(alt)
+        fh = (alt - 150e3) / 10e3
+        stored = 10 <= min(int(fh), 28) <= 14  # the cell's two levels among 10 … 15
+        assert part.covers(0.0, alt) is stored and whole.covers(0.0, alt)
+        if stored:
+            assert part.evaluate(3000.0, 0.3, 0.0, alt) == whole.evaluate(3000.0, 0.3, 0.0, alt)
+        else:
+            with pytest.raises(daygrid.ModelRangeError, match="stored levels"):
+                part.evaluate(3000.0, 0.3, 0.0, alt)
+    with pytest.raises(ValueError, match="levels"):
+        daygrid.DayGrid(*args, levels=(25, 6))
+    with pytest.raises(ValueError, match="shape"):
+        part.add(keys[:1], values[:1])  # a profile of every level: not this grid's

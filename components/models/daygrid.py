@@ -22,7 +22,11 @@ i.e. exponential in altitude between nodes).
   with a margin) when the vehicle leaves it — never extrapolated; outside the model's own
   validity range a :class:`~components.models.errors.ModelRangeError`. The band fixes the
   interpolation origin (lat0 = −k Δlat, alt0 = j0 Δalt), so it is kept exactly as it evolves
-  with the vehicle.
+  with the vehicle. A day grid's profiles hold only the band's altitude levels the vehicle
+  needs (:data:`LEVEL_MARGIN` around its altitude and the track's predicted altitudes; the
+  whole band without a track), interpolated as the whole band's — the same origin, cell and
+  weight — so the values are the same bits; leaving them replaces the day's grid by one
+  holding both the old levels and the new ones.
 * Nodes on demand. A grid holds only the nodes that were asked for (:class:`DayGrid` is an
   append-only store of altitude profiles, one per (UT node, lon node, lat node)). A node value
   is the model at that node's date, UT, longitude, latitude and altitudes — it does not depend
@@ -89,10 +93,18 @@ TRACK_HORIZON = 3.0 * 3600.0
 TRACK_MARGIN = math.radians(0.2)
 #: growth of the box half-width with the lead time of the prediction (rad/s): 0.25°/h
 TRACK_MARGIN_RATE = math.radians(0.25) / 3600.0
-#: at most this many values (n_ut × n_points × n_alt) per builder call (bounds PyIRI's memory)
+#: a day grid of a model with a track holds the altitude levels the vehicle is predicted to
+#: cover over the next :data:`TRACK_HORIZON` (the two-body altitude range: more than an orbit
+#: below 2000 km) from the moment the grid is started, this much (m, at least one level) below
+#: and above; leaving them (drag, thrust) widens the day's grid by the same rule
+LEVEL_MARGIN = 20e3
+#: at most this many values (n_ut × n_points × max(n_levels, MIN_BATCH_LEVELS)) per builder call
+#: (bounds PyIRI's memory, most of which is per UT and point whatever the number of altitudes)
 MAX_BATCH_VALUES = 250_000
+#: the levels a builder call is sized for at least (the default band's: 400 ± 100 km every 10 km)
+MIN_BATCH_LEVELS = 21
 #: layout version of :meth:`DayGrid.payload` (part of every store key)
-GRID_FORMAT = 2
+GRID_FORMAT = 3
 
 _CACHE: dict[Hashable, OrderedDict[tuple, DayGrid]] = {}
 _CACHE_LOCK = threading.Lock()
@@ -142,17 +154,34 @@ def _cache_get(kind: Hashable, key: tuple) -> DayGrid | None:
         return grid
 
 
+def _cache_find(kind: Hashable, key: tuple) -> DayGrid | None:
+    """A cached grid of the same day and band as ``key`` whose levels (the key's last item,
+    (lowest, highest) lattice index) include those of ``key`` (e.g. built ahead by
+    ``Environment.prepare`` from an earlier prediction); None if there is none."""
+    (lo, hi), head = key[-1], key[:-1]
+    with _CACHE_LOCK:
+        for k, grid in (_CACHE.get(kind) or {}).items():
+            if k[:-1] == head and k[-1][0] <= lo and k[-1][1] >= hi:
+                _CACHE[kind].move_to_end(k)
+                return grid
+    return None
+
+
 def _cache_put(kind: Hashable, key: tuple, grid: DayGrid) -> DayGrid:
-    """Insert ``grid`` (evicting the least recently used beyond the bound); returns the cached object."""
+    """Insert ``grid`` (evicting the grids of the same day and band whose levels it includes, and
+    the least recently used beyond the bound); returns the cached object."""
     limit = int(GRID_CACHE_SIZE)
     if limit <= 0:
         return grid
+    (lo, hi), head = key[-1], key[:-1]
     with _CACHE_LOCK:
         grids = _CACHE.setdefault(kind, OrderedDict())
         existing = grids.get(key)  # another thread made the same grid meanwhile: keep one object
         if existing is not None:
             grids.move_to_end(key)
             return existing
+        for k in [k for k in grids if k[:-1] == head and lo <= k[-1][0] and k[-1][1] <= hi]:
+            del grids[k]  # superseded (the vehicle left its levels): the models holding it keep it
         grids[key] = grid
         while len(grids) > limit:
             grids.popitem(last=False)
@@ -189,9 +218,13 @@ class DayGrid:
 
     The lattice: ut = i ΔUT (0 ≤ i < n_ut, the closed interval [0, (n_ut − 1) ΔUT]),
     lon = j Δlon (0 ≤ j < n_lon, periodic), lat = lat0 + k Δlat (k < n_lat), alt = alt0 + l Δalt
-    (l < n_alt). The grid stores an altitude profile (n_alt values; their log if ``log``) for any
-    subset of the (i, j, k) nodes (:meth:`add`); :meth:`evaluate` returns None when a corner it
-    needs is missing. Nodes are append-only (a stored value never changes), so one object may
+    (l < n_alt). The grid stores an altitude profile (their log if ``log``) for any subset of the
+    (i, j, k) nodes (:meth:`add`); :meth:`evaluate` returns None when a corner it needs is missing.
+    A profile holds the levels ``levels = (l0, n)``: l0 ≤ l < l0 + n (default the whole band);
+    the interpolation is that of the whole band — the same origin alt0, the same cell index and
+    weight ((alt − alt0)/Δalt, clamped to the band's cells) — and :meth:`covers` is True only
+    where the two levels of the cell are stored, so a grid holding a part of the band gives the
+    bits of one holding all of it. Nodes are append-only (a stored value never changes), so one object may
     serve several models through the process-wide cache. :meth:`from_values` makes a complete
     grid from a dense array.
     """
@@ -209,9 +242,15 @@ class DayGrid:
         alt_step: float,
         n_alt: int,
         log: bool = True,
+        levels: tuple[int, int] | None = None,
     ) -> None:
         if min(n_ut, n_lat, n_alt) < 2 or n_lon < 1:
             raise ValueError(f"a day grid needs ≥ 2 nodes in UT, latitude and altitude, got {(n_ut, n_lat, n_alt)}")
+        level0, n_levels = (0, int(n_alt)) if levels is None else (int(levels[0]), int(levels[1]))
+        if not (level0 >= 0 and n_levels >= 2 and level0 + n_levels <= n_alt):
+            raise ValueError(
+                f"levels = {levels!r}: (first level, count) must lie in the band's {n_alt} levels, count ≥ 2"
+            )
         self.log = log
         self.ut_step = float(ut_step)
         self.n_ut = int(n_ut)
@@ -230,6 +269,11 @@ class DayGrid:
         self.n_alt = int(n_alt)
         self.alt_max = self.alt0 + (self.n_alt - 1) * self.alt_step
         self.n_alt_cells = self.n_alt - 1
+        self.level0 = level0  # the profiles hold the levels level0 … level0 + n_levels − 1 of the band
+        self.n_levels = n_levels
+        self._partial = n_levels < self.n_alt
+        self.alt_lo = self.alt0 + level0 * self.alt_step  # lowest and highest stored level (m)
+        self.alt_hi = self.alt0 + (level0 + n_levels - 1) * self.alt_step
         self._allocate()
         self._last: tuple[int, tuple[int, ...]] = (-1, ())  # (cell key, its 8 corner offsets)
         self._lock = threading.Lock()
@@ -279,12 +323,12 @@ class DayGrid:
         return keys[self._index_np[keys] == 0] if keys.size else keys
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> int:
-        """Store the profiles ``values`` (n, n_alt) of nodes ``keys`` (n,); nodes already stored are
+        """Store the profiles ``values`` (n, n_levels) of nodes ``keys`` (n,); nodes already stored are
         kept as they are. Returns the number of nodes added."""
         keys = np.asarray(keys, dtype=np.int64).ravel()
         v = np.asarray(values, dtype=float)
-        if v.shape != (keys.size, self.n_alt):
-            raise ValueError(f"node values of shape {v.shape}, expected {(keys.size, self.n_alt)}")
+        if v.shape != (keys.size, self.n_levels):
+            raise ValueError(f"node values of shape {v.shape}, expected {(keys.size, self.n_levels)}")
         if not np.all(np.isfinite(v)):
             raise ModelRangeError("daily grid: the model returned non-finite values")
         if self.log:
@@ -307,7 +351,7 @@ class DayGrid:
 
     def _allocate(self) -> None:
         self.n_nodes = n_nodes = self.n_ut * self.n_lon * self.n_lat
-        self._full = 1 + n_nodes * self.n_alt  # values held when every node is stored
+        self._full = 1 + n_nodes * self.n_levels  # values held when every node is stored
         wide = self._full >= 2**31
         buf = _anonymous(n_nodes * (8 if wide else 4))
         self._index = memoryview(buf).cast("q" if wide else "i")  # fast item access (Python ints)
@@ -324,7 +368,7 @@ class DayGrid:
         size = min(max(size, 2 * len(self._values)), self._full)
         buf = _anonymous(8 * size)
         values = np.frombuffer(buf, dtype=float)
-        used = 1 + self._n * self.n_alt
+        used = 1 + self._n * self.n_levels
         values[:used] = self._values[:used] if self._n else 0.0
         self._values, self._data = values, memoryview(buf).cast("d")
 
@@ -338,7 +382,7 @@ class DayGrid:
             unique, first = np.unique(keys[new], return_index=True)
             if unique.size < new.size:  # a node given twice: its first profile
                 new = new[np.sort(first)]
-            n, n_alt = new.size, self.n_alt
+            n, n_alt = new.size, self.n_levels
             base = 1 + self._n * n_alt
             self._reserve(base + n * n_alt)
             self._values[base : base + n * n_alt] = stored[new].ravel()
@@ -351,11 +395,11 @@ class DayGrid:
         return self._n
 
     def payload(self) -> dict[str, np.ndarray]:
-        """The stored nodes: ``keys`` (n,) int64 and ``values`` (n, n_alt) float64 as stored (log if log)."""
+        """The stored nodes: ``keys`` (n,) int64 and ``values`` (n, n_levels) float64 as stored (log if log)."""
         with self._lock:
             keys = np.flatnonzero(self._index_np)
             keys = keys[np.argsort(self._index_np[keys], kind="stable")].astype(np.int64)  # the order they came in
-            values = self._values[1 : 1 + self._n * self.n_alt].reshape(-1, self.n_alt).copy()
+            values = self._values[1 : 1 + self._n * self.n_levels].reshape(-1, self.n_levels).copy()
             self.dirty = False
         return {"keys": keys, "values": values}
 
@@ -364,7 +408,7 @@ class DayGrid:
         keys = np.asarray(payload["keys"])
         values = np.asarray(payload["values"])
         n_nodes = self.n_nodes
-        if keys.dtype.kind not in "iu" or keys.ndim != 1 or values.shape != (keys.size, self.n_alt):
+        if keys.dtype.kind not in "iu" or keys.ndim != 1 or values.shape != (keys.size, self.n_levels):
             raise ValueError("grid payload: keys/values of the wrong type or shape")
         if keys.size and (keys.min() < 0 or keys.max() >= n_nodes) or not np.all(np.isfinite(values)):
             raise ValueError("grid payload: node keys outside the lattice or non-finite values")
@@ -389,12 +433,18 @@ class DayGrid:
     # --- interpolation ------------------------------------------------------------------
 
     def covers(self, lat: float, alt: float) -> bool:
-        """True if (lat, alt) is inside the band (no extrapolation needed)."""
+        """True if (lat, alt) is inside the band (no extrapolation needed) and, for a grid holding a
+        part of the band's levels, the two levels of its altitude cell (as :meth:`cell` finds it) are stored."""
         eps_lat = 1e-9 * self.lat_step
         eps_alt = 1e-9 * self.alt_step
-        return (self.lat0 - eps_lat <= lat <= self.lat_max + eps_lat) and (
+        inside = (self.lat0 - eps_lat <= lat <= self.lat_max + eps_lat) and (
             self.alt0 - eps_alt <= alt <= self.alt_max + eps_alt
         )
+        if not (inside and self._partial):
+            return inside
+        fh = (alt - self.alt0) / self.alt_step
+        ih = min(int(fh) if fh > 0.0 else 0, self.n_alt_cells - 1)
+        return self.level0 <= ih <= self.level0 + self.n_levels - 2
 
     def cell(self, ut: float, lon: float, lat: float, alt: float) -> tuple:
         """(i, w) pairs of the cell containing the point along UT, lon, lat, alt (index, weight of the upper node)."""
@@ -440,6 +490,11 @@ class DayGrid:
                 return None
             self._last = (key, corners)
         d = self._data
+        ih -= self.level0  # the cell's lower level in the stored profile
+        if self._partial and not 0 <= ih <= self.n_levels - 2:
+            raise ModelRangeError(
+                f"daily grid: altitude {alt!r} m outside the stored levels [{self.alt_lo}, {self.alt_hi}] m"
+            )
         # blend altitude (x), then latitude (y), then longitude (z), then UT, corners in the
         # order of cell_corners (UT-major, then lon, then lat), written out
         x0, x1, x2, x3, x4, x5, x6, x7 = [d[o + ih] + wh * (d[o + ih + 1] - d[o + ih]) for o in corners]
@@ -552,6 +607,7 @@ class DailyGridModel:
         self.nodes_built = 0  # (UT, lon, lat) nodes evaluated by this model's builder calls
         self.cache_hits = 0  # day grids taken from the process-wide cache instead of started
         self.store_loads = 0  # day grids that started from nodes of the grid store
+        self.level_widenings = 0  # day grids replaced by one with more altitude levels (the vehicle left them)
 
     # --- band bookkeeping ---------------------------------------------------------------
 
@@ -586,7 +642,7 @@ class DailyGridModel:
 
     # --- grids ----------------------------------------------------------------------------
 
-    def _new_grid(self) -> DayGrid:
+    def _new_grid(self, levels: tuple[int, int]) -> DayGrid:
         s = self.spec
         k = self._lat_k
         j0, j1 = self._alt_j  # type: ignore[misc]
@@ -594,28 +650,54 @@ class DailyGridModel:
         self.builds += 1
         return DayGrid(
             s.ut_step, self.n_ut, s.lon_step, self.n_lon, lat0, s.lat_step, 2 * k + 1, j0 * s.alt_step, s.alt_step,
-            j1 - j0 + 1, self.log,
+            j1 - j0 + 1, self.log, (levels[0] - j0, levels[1] - levels[0] + 1),
         )  # fmt: skip
 
-    def store_key(self, day: int) -> tuple | None:
-        """Key of the grid of ``day`` over the current band (process-wide cache and grid store; None: not shared)."""
+    def _levels_for(self, day: int, alt: float, t_unix: float | None) -> tuple[int, int]:
+        """(lowest, highest) lattice index of the altitude levels a grid of ``day`` started now holds.
+
+        Without a track, the whole band. With one, the band's levels within :data:`LEVEL_MARGIN`
+        of ``alt`` and of the altitudes predicted from ``t_unix`` (from the day's start when None,
+        e.g. a day built ahead) for :data:`TRACK_HORIZON`, within the day.
+        """
+        j0, j1 = self._alt_j  # type: ignore[misc]
+        if self.track is None:
+            return j0, j1
+        lo = hi = alt
+        t0 = day * SECONDS_PER_DAY if t_unix is None else max(t_unix, day * SECONDS_PER_DAY)
+        t1 = min(t0 + TRACK_HORIZON, (day + 1) * SECONDS_PER_DAY)
+        if t1 > t0:
+            predicted = np.asarray(self.track(t0, t1)[3], dtype=float)
+            predicted = predicted[np.isfinite(predicted)]
+            if predicted.size:
+                lo, hi = min(lo, float(predicted.min())), max(hi, float(predicted.max()))
+        step = self.spec.alt_step
+        margin = max(LEVEL_MARGIN, step)
+        jlo = max(j0, int(math.floor((lo - margin) / step + 1e-9)))
+        jhi = min(j1, int(math.ceil((hi + margin) / step - 1e-9)))
+        return (jlo, max(jhi, jlo + 1)) if jlo + 1 <= j1 else (j1 - 1, j1)
+
+    def store_key(self, day: int, levels: tuple[int, int]) -> tuple | None:
+        """Key of the grid of ``day`` over the current band holding the altitude levels ``levels``
+        ((lowest, highest) lattice index) — the process-wide cache's and the grid store's (None: not shared)."""
         if self.cache_key is None:
             return None
         spec = dataclasses.astuple(self.spec)
-        return (GRID_FORMAT, self.cache_key, spec, self.log, int(day), self._lat_k, self._alt_j)
+        levels = (int(levels[0]), int(levels[1]))
+        return (GRID_FORMAT, self.cache_key, spec, self.log, int(day), self._lat_k, self._alt_j, levels)
 
-    def _obtain(self, day: int) -> DayGrid:
-        """The grid of ``day`` over the current band: from the process-wide cache, else a new one
-        (starting from the grid store's nodes, if any)."""
-        key = self.store_key(day)
+    def _obtain(self, day: int, levels: tuple[int, int]) -> DayGrid:
+        """The grid of ``day`` over the current band holding (at least) ``levels``: from the
+        process-wide cache, else a new one (starting from the grid store's nodes, if any)."""
+        key = self.store_key(day, levels)
         if key is None:
-            return self._new_grid()
+            return self._new_grid(levels)
         kind = self.cache_key[0]  # type: ignore[index]
-        grid = _cache_get(kind, key)
+        grid = _cache_get(kind, key) or _cache_find(kind, key)
         if grid is not None:
             self.cache_hits += 1
             return grid
-        grid = self._new_grid()
+        grid = self._new_grid(levels)
         grid.key = key
         store = _STORE
         payload = store.get(key) if store is not None else None
@@ -635,8 +717,10 @@ class DailyGridModel:
     def _drop(self, day: int) -> None:
         _flush_grid(self._grids.pop(day))
 
-    def prepare(self, day: int, lat: float, alt: float) -> DayGrid:
-        """The grid of ``day`` covering (lat, alt), started or widened if needed."""
+    def prepare(self, day: int, lat: float, alt: float, t_unix: float | None = None) -> DayGrid:
+        """The grid of ``day`` covering (lat, alt), started or widened if needed (``t_unix``: the
+        time (lat, alt) is needed, from which the altitude levels of a new grid are predicted;
+        None: from the day's start)."""
         self._check_altitude(alt)
         if abs(lat) > 0.5 * math.pi + 1e-12:
             raise ModelRangeError(f"{self.name}: latitude {lat} rad outside [−π/2, π/2]")
@@ -661,8 +745,14 @@ class DailyGridModel:
             for d in list(self._grids):
                 self._drop(d)
         grid = self._grids.get(day)
-        if grid is None:
-            grid = self._obtain(day)
+        if grid is None or not grid.covers(lat, alt):
+            levels = self._levels_for(day, alt, t_unix)
+            if grid is not None:  # the vehicle left the levels of the day's grid: one holding both
+                held = self._alt_j[0] + grid.level0  # type: ignore[index]
+                levels = (min(levels[0], held), max(levels[1], held + grid.n_levels - 1))
+                self._drop(day)
+                self.level_widenings += 1
+            grid = self._obtain(day, levels)
             while len(self._grids) >= self.max_days:
                 self._drop(next(iter(self._grids)))  # the oldest day
             self._grids[day] = grid
@@ -699,8 +789,8 @@ class DailyGridModel:
         inside = (
             (lat >= grid.lat0 - eps_lat)
             & (lat <= grid.lat_max + eps_lat)
-            & (alt >= grid.alt0 - eps_alt)
-            & (alt <= grid.alt_max + eps_alt)
+            & (alt >= grid.alt_lo - eps_alt)
+            & (alt <= grid.alt_hi + eps_alt)
             & np.isfinite(lon)
         )
         t, lon, lat = t[inside], lon[inside], lat[inside]
@@ -755,9 +845,9 @@ class DailyGridModel:
     def _call(self, grid: DayGrid, day: int, uts: np.ndarray, points: np.ndarray) -> None:
         """Builder calls for UT nodes ``uts`` × lattice points ``points``, chunked to :data:`MAX_BATCH_VALUES`."""
         s = self.spec  # the band of ``grid`` is the current one (widening drops every grid of the old band)
-        j0, j1 = self._alt_j  # type: ignore[misc]
-        alt = np.arange(j0, j1 + 1) * s.alt_step
-        per_point = uts.size * alt.size
+        j = self._alt_j[0] + grid.level0  # type: ignore[index]
+        alt = np.arange(j, j + grid.n_levels) * s.alt_step  # the grid's levels, exactly as the band's
+        per_point = uts.size * max(alt.size, MIN_BATCH_LEVELS)
         chunk = max(1, MAX_BATCH_VALUES // per_point)
         if uts[0] == grid.n_ut - 1:  # the 24 h node: 00:00 UT of the next date
             d, ut = day + 1, np.zeros(1)
@@ -793,7 +883,7 @@ class DailyGridModel:
         amin, amax = self.alt_limits
         grid = self._grids.get(day)
         if grid is None or not (amin <= alt <= amax and grid.covers(lat, alt)):
-            grid = self.prepare(day, lat, alt)
+            grid = self.prepare(day, lat, alt, day * SECONDS_PER_DAY + ut)
         return self._evaluate(grid, day, ut, lon, lat, alt)
 
     def value_at(self, t_unix: float, lon: float, lat: float, alt: float) -> float:
@@ -819,5 +909,5 @@ class DailyGridModel:
                 return self._evaluate(prev, day - 1, SECONDS_PER_DAY, lon, lat, alt)
         grid = self._grids.get(day)  # as value(), inlined (this runs every step)
         if grid is None or not (amin <= alt <= amax and grid.covers(lat, alt)):
-            grid = self.prepare(day, lat, alt)
+            grid = self.prepare(day, lat, alt, t_unix)
         return self._evaluate(grid, day, ut, lon, lat, alt)
