@@ -25,7 +25,6 @@ All values are SI unless the field name carries a unit suffix (``_km``, ``_deg``
 from __future__ import annotations
 
 import math
-from array import array
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from operator import itemgetter
@@ -37,6 +36,7 @@ from components.constants import MU_EARTH, SECONDS_PER_DAY
 from components.models.battery import AG_FE_EFFICIENCY, AG_FE_SPECIFIC_ENERGY, J_PER_WH, REGULATOR_EFFICIENCY
 from components.modes import GENERATOR_MODES, THRUSTER_MODES, Mode
 from components.tether import Tether
+from edtsim.memory import SpilledColumns
 from edtsim.sizing import (
     ANALYSIS_PARAMETERS,
     ARGON_MOLECULAR_WEIGHT,
@@ -280,6 +280,7 @@ _BASELINE = {
     "cathode_mass_flow_model": "thesis",
 }
 
+
 def _tether_declared_defaults() -> dict[str, Any]:
     """Declared default parameters of the tether component."""
     return {name: sig.start for name, sig in Tether.parameters().items()}
@@ -338,8 +339,9 @@ class SummaryAccumulator:
     ``"component.signal"``, or :meth:`add_row` with the values in the order of ``signals`` (the
     orchestrator's rows: the signals read are picked by position, no dict per sample).
     ``None`` in the summary means "does not apply" (the category, the anode, a run too short),
-    as listed in ``docs/analysis.md``.  Memory: three per-step arrays (time, load power, phase)
-    for eq. 137, everything else streamed.
+    as listed in ``docs/analysis.md``.  Memory: three per-step series (time, load power, phase)
+    for eq. 137, in a temporary file but for their last block (:class:`edtsim.memory.SpilledColumns`,
+    read back by :meth:`summary`), everything else streamed.
     """
 
     def __init__(
@@ -377,9 +379,8 @@ class SummaryAccumulator:
                 f"battery_model = {self.battery_model!r}: must be one of ['literal', 'eta_b'] (FLAG E1)"
             )
 
-        self._t = array("d")
-        self._p = array("d")
-        self._phase = array("b")
+        self._series = SpilledColumns("ddb")  # time, load power, phase of every sample (eq. 137)
+        self._t_first: float | None = None
         self._prev: list[tuple[_Stat, float]] | None = None
         self._t_prev: float | None = None
         names = (
@@ -521,9 +522,9 @@ class SummaryAccumulator:
         if soc is not None:
             last["power.state_of_charge"] = soc
 
-        self._t.append(t)
-        self._p.append(p if p is not None and isfinite(p) else 0.0)
-        self._phase.append(phase)
+        if self._t_first is None:
+            self._t_first = t
+        self._series.append(t, p if p is not None and isfinite(p) else 0.0, phase)
 
     # ----------------------------------------------------------------------------------
 
@@ -549,8 +550,8 @@ class SummaryAccumulator:
             return _BASELINE[quantity], "thesis baseline (not found in the parameters)"
         return None, "not given"
 
-    def _weights(self) -> np.ndarray:
-        t = np.frombuffer(self._t, dtype=float) if len(self._t) else np.zeros(0)
+    @staticmethod
+    def _weights(t: np.ndarray) -> np.ndarray:
         n = t.size
         w = np.zeros(n)
         if n >= 2:
@@ -566,11 +567,11 @@ class SummaryAccumulator:
         cat = self.category
         gen_like = cat in ("generator", "mixed")
         thr_like = cat in ("thruster", "mixed")
-        n = len(self._t)
+        n = len(self._series)
         assumptions: dict[str, Any] = {}
 
         # ---- run ------------------------------------------------------------------------
-        duration = (self._t[-1] - self._t[0]) if n else 0.0
+        duration = (self._t_prev - self._t_first) if n else 0.0
         period = an.get("orbital_period")
         if period is not None:
             assumptions["orbital_period"] = "analysis.orbital_period"
@@ -585,7 +586,7 @@ class SummaryAccumulator:
             "steps": max(n - 1, 0),
             "samples": n,
             "dt_s": self.dt_s,
-            "t0_s": self._t[0] if n else self.t0_s,
+            "t0_s": self._t_first if n else self.t0_s,
             "orbital_period_s": period,
             "orbits": orbits,
             "generating_time_s": s["gen_time"].integral if gen_like else None,
@@ -593,10 +594,9 @@ class SummaryAccumulator:
         }
 
         # ---- eq. 137: leveled power and battery (E1, E2) --------------------------------
-        w = self._weights()
-        phase = np.frombuffer(self._phase, dtype=np.int8) if n else np.zeros(0, dtype=np.int8)
+        t_all, p_all, phase = self._series.arrays()
+        w = self._weights(t_all)
         gen_mask = phase == _PHASE_GEN
-        p_all = np.frombuffer(self._p, dtype=float) if n else np.zeros(0)
         p_d = e_ex = e_def = None
         if gen_like and self._has_load_power and gen_mask.any():
             p_d, e_ex, e_def = leveled_power(p_all[gen_mask], w[gen_mask], self.eta_reg, self.battery_model, self.eta_b)
