@@ -55,6 +55,7 @@ MESSAGE_HEAD_FIELDS = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4
 
 _CHUNK_BUILDER = "_Writer__chunk_builder"
 _STATISTICS = "_Writer__statistics"
+_CHUNK_INDICES = "_Writer__chunk_indices"
 
 
 class McapFormatError(ValueError):
@@ -72,6 +73,34 @@ class ArrayMessageIndex(MessageIndex):
         stream.write4(len(body))
         stream.write(body)
         stream.finish_record()
+
+
+class PackedChunkIndex:
+    """A Chunk Index record kept as its bytes (≈ 1.2 kB with 113 channels) in the writer's list of
+    chunk indexes, instead of a :class:`~mcap.records.ChunkIndex` with a dict of one offset per
+    channel (≈ 8 kB of Python objects): written into the summary as the same bytes."""
+
+    __slots__ = ("record",)
+
+    def __init__(self, index: ChunkIndex) -> None:
+        stream = RecordBuilder()
+        index.write(stream)
+        self.record = stream.end()
+
+    def write(self, stream: RecordBuilder) -> None:
+        stream.write(self.record)
+
+
+def pack_chunk_indexes(writer: Writer) -> None:
+    """Keep the writer's chunk indexes so far as their bytes (:class:`PackedChunkIndex`): the
+    summary ``finish`` writes is the same, the memory they hold until then ≈ 7× less.
+    Nothing happens with a ``mcap`` Writer that keeps them elsewhere."""
+    indexes = getattr(writer, _CHUNK_INDICES, None)
+    if isinstance(indexes, list):
+        for i in range(len(indexes) - 1, -1, -1):
+            if not isinstance(indexes[i], ChunkIndex):
+                break  # the earlier ones are packed already
+            indexes[i] = PackedChunkIndex(indexes[i])
 
 
 def block_writes_supported(writer: Writer) -> bool:

@@ -41,7 +41,9 @@ bytes, 4 MiB by default), hands them to the writer and lets it close the chunk
 one chunk.  What does grow with the run is the writer's chunk index (≈ 8 kB per chunk: one
 message-index offset per channel, needed by the summary written at the end): at 4 MiB a
 simulated day at dt = 10 s makes ≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks
-made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``).  The messages of a
+made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``) — as ``ChunkIndex``
+objects; the recorder keeps each as its record's bytes instead (≈ 1.2 kB,
+:func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary written at the end.  The messages of a
 chunk go to the writer as one block: a NumPy structured array whose packed layout is the byte image
 of all message records of a step (record head + CDR payload, see :mod:`edtwire.cdr`), with
 its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
@@ -384,6 +386,7 @@ class McapRecorder(Observer):
         if self._scene is not None:
             self._add_scene(rows, ts)
         self._writer.flush()  # the library compresses and writes the chunk and its message indexes
+        mcap_fast.pack_chunk_indexes(self._writer)  # its chunk index kept as bytes until the summary
         t_first = int(ts.min())
         if self._first_time is None:
             self._first_time = t_first

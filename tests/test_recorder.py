@@ -448,3 +448,29 @@ def test_an_mcap_without_block_writes_records_message_by_message(tmp_path, monke
     assert not rec._fast  # noqa: SLF001
     assert (tmp_path / "new" / "run.mcap").read_bytes() == (tmp_path / "ref" / "run.mcap").read_bytes()
     assert reference.message_count == rec.message_count == 13 * (2 + len(topic_map(orch.classes)))
+
+
+def test_chunk_indexes_held_as_bytes_write_the_same_file(tmp_path, monkeypatch):
+    """The recorder keeps the writer's chunk indexes as their record bytes until the summary: the
+    file is byte for byte the one written with the library's ChunkIndex objects, and they are packed."""
+    from mcap.records import ChunkIndex
+
+    from edtsim import mcap_fast
+
+    _, col, _, orch = record(tmp_path, n=60)
+    orch.run()
+    held = []
+    real_finish = mcap_fast.Writer.finish
+
+    def finish(writer):
+        held.extend(getattr(writer, mcap_fast._CHUNK_INDICES))  # noqa: SLF001
+        return real_finish(writer)
+
+    monkeypatch.setattr(mcap_fast.Writer, "finish", finish)
+    packed = replay_into(tmp_path / "packed" / "run.mcap", col, vectorised=True)
+    assert packed.chunk_count > 5 and len(held) == packed.chunk_count
+    assert all(isinstance(ci, mcap_fast.PackedChunkIndex) for ci in held)
+    monkeypatch.setattr(mcap_fast, "pack_chunk_indexes", lambda writer: None)
+    replay_into(tmp_path / "objects" / "run.mcap", col, vectorised=True)
+    assert isinstance(held[-1], ChunkIndex)  # the second file kept the library's objects
+    assert (tmp_path / "packed" / "run.mcap").read_bytes() == (tmp_path / "objects" / "run.mcap").read_bytes()
