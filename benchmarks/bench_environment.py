@@ -12,7 +12,8 @@ figure on a shared machine) and the run alone, with the environment component's 
   run reads the PyIRI nodes from the cache (``edtsim/gridcache.py``);
 * ``long``      — ``--long-days`` days (default 5; the issue asks for 30: ``--long-days 30``,
   about 30× the day) at 400 km, recording on, printing at the end of every simulated day the
-  wall and CPU time, RSS, the glibc heap's used/free bytes and the size of the recording,
+  wall and CPU time, RSS, the glibc heap's used/free bytes, the size of the recording and the
+  node values held by the day grids of the process-wide cache (and their altitude levels),
   then the growth of RSS from day 2 to the last day.  ``--long-trace`` (with a longer
   ``--long-dt``, tracemalloc slows the run 4–8×) lists the Python allocations that grew
   from day 2 to the last day.
@@ -91,6 +92,19 @@ def _heap() -> dict:
     return {**out, "heap_used_mb": m.uordblks / 1e6, "heap_free_mb": m.fordblks / 1e6, "mmap_mb": m.hblkhd / 1e6}
 
 
+def _grids() -> dict:
+    """The day grids of the process-wide cache: how many, their altitude levels, and the MB of node values they hold."""
+    from components.models import daygrid
+
+    with daygrid._CACHE_LOCK:  # noqa: SLF001 - a benchmark's look inside
+        grids = [g for kind in daygrid._CACHE.values() for g in kind.values()]  # noqa: SLF001
+    return {
+        "grids": len(grids),
+        "grid_levels": [g.n_levels for g in grids],
+        "grid_mb": sum(len(g) * g.n_levels * 8 for g in grids) / 1e6,
+    }
+
+
 def child(overrides: list[str], days: float, record: bool = False, trace: bool = False) -> dict:
     """Run the baseline with ``overrides`` for ``days`` in this process; figures as a dict.
 
@@ -129,6 +143,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
                     {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": status_mb(), "mcap_mb": mcap_mb}
                     | {"rss_max_mb": max(self._rss_max, status_mb())}
                     | _heap()
+                    | _grids()
                 )
                 if trace and self._next in (2, int(days)):  # the last one in the run, the recorder alive
                     self.snapshots.append(tracemalloc.take_snapshot())
@@ -281,14 +296,15 @@ def report_long(long: dict) -> list[str]:
     lines = [
         f"long run at 400 km, recording on: {len(days)} simulated day(s), run {long['run_s']:.1f} s",
         f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB end':>11}{'max':>7}{'heap used/free MB':>19}"
-        f"{'MCAP MB':>9}{'MCAP MB/day':>12}",
+        f"{'MCAP MB':>9}{'MCAP MB/day':>12}{'grids MB (levels)':>20}",
     ]
     for d, secs, cpu, mb in zip(days, f["s_per_day"], f["cpu_per_day"], f["mcap_mb_per_day"]):
         heap = f"{d['heap_used_mb']:.1f} / {d['heap_free_mb']:.1f}" if "heap_used_mb" in d else "—"
         top = f"{d['rss_max_mb']:.1f}" if "rss_max_mb" in d else "—"
+        grids = f"{d['grid_mb']:.1f} ({'/'.join(map(str, d['grid_levels']))})" if "grid_mb" in d else "—"
         lines.append(
             f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>11.1f}{top:>7}{heap:>19}"
-            f"{d['mcap_mb']:>9.1f}{mb:>12.1f}"
+            f"{d['mcap_mb']:>9.1f}{mb:>12.1f}{grids:>20}"
         )
     lines.append(f"finalised run.mcap: {long['mcap_mb']:.1f} MB")
     if len(days) >= 3:
