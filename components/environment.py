@@ -633,9 +633,11 @@ class Environment(Component):
         """Build now the PyIRI/MSIS day grids of every UT day up to ``t_end_ns`` (at most GRID_CACHE_SIZE).
 
         The grids of later days go to the process-wide cache over the band set up at
-        ``initialize`` (:mod:`components.models.daygrid`), where the step that reaches the
-        day finds them: the same grid objects a lazy build would make, so the results do not
-        change.  A band widened later (the vehicle leaving it) still rebuilds at that step.
+        ``initialize`` and the altitude levels predicted from the current state
+        (:mod:`components.models.daygrid`), where the step that reaches the day finds them
+        if they hold the levels it needs then (else it starts a grid of those): the node
+        values a lazy build would make, so the results do not change.  A band widened later (the
+        vehicle leaving it) still rebuilds at that step.
         """
         models = [m.grid for m in (self._iono, self._msis) if m is not None]
         if not models:
