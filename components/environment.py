@@ -636,9 +636,11 @@ class Environment(Component):
         """Build now the PyIRI/MSIS day grids of every UT day up to ``t_end_ns`` (at most GRID_CACHE_SIZE).
 
         The grids of later days go to the process-wide cache over the band set up at
-        ``initialize`` (:mod:`components.models.daygrid`), where the step that reaches the
-        day finds them: the same grid objects a lazy build would make, so the results do not
-        change.  A band widened later (the vehicle leaving it) still rebuilds at that step.
+        ``initialize`` and the altitude levels predicted from the current state
+        (:mod:`components.models.daygrid`), where the step that reaches the day finds them
+        if they hold the levels it needs then (else it starts a grid of those): the node
+        values a lazy build would make, so the results do not change.  A band widened later (the
+        vehicle leaving it) still rebuilds at that step.
         """
         models = [m.grid for m in (self._iono, self._msis) if m is not None]
         if not models:
@@ -655,8 +657,8 @@ class Environment(Component):
         done = []
         for grid in models:
             for day in days:
-                grid.prepare(day, lat, alt)
-            grid.prepare(day0, lat, alt)  # the current day in front again (a cache hit)
+                grid.prepare(day, lat, alt, t0_unix)
+            grid.prepare(day0, lat, alt, t0_unix)  # the current day in front again (a cache hit)
             done.append(f"{grid.name}: day grids of {len(days)} UT day(s) from {_utc_date(day0 * 86400.0)}")
         return done
 
