@@ -225,15 +225,21 @@ def _grid_points(rng: np.random.Generator, grid: daygrid.DayGrid, n: int) -> lis
 
 
 @needs_kernel
+@pytest.mark.parametrize("levels", [None, (5, 8), (0, 2), (19, 2)])
 @pytest.mark.parametrize("log", [True, False])
-def test_grid_kernel_equals_pure_bit_for_bit(log: bool) -> None:
+def test_grid_kernel_equals_pure_bit_for_bit(log: bool, levels: tuple[int, int] | None) -> None:
     """DayGrid.evaluate (kernel) == evaluate_pure exactly (value, None for a missing corner, or the
-    same error) on a half-filled grid growing in steps (the buffers reallocated), and after a pickle."""
+    same error) on a half-filled grid growing in steps (the buffers reallocated), and after a pickle;
+    with every level of the band stored, and with only some (``levels``: the first stored level and
+    their number, the altitudes outside them refused)."""
     rng = np.random.default_rng(5 if log else 6)
     n_ut, n_lon, n_lat, n_alt = 97, 72, 11, 21
-    grid = daygrid.DayGrid(900.0, n_ut, math.radians(5.0), n_lon, -0.17, math.radians(2.0), n_lat, 2e5, 1e4, n_alt, log)
+    grid = daygrid.DayGrid(
+        900.0, n_ut, math.radians(5.0), n_lon, -0.17, math.radians(2.0), n_lat, 2e5, 1e4, n_alt, log, levels=levels
+    )
+    n_stored = n_alt if levels is None else levels[1]
     keys = rng.permutation(n_ut * n_lon * n_lat)[: n_ut * n_lon * n_lat // 2]
-    values = rng.uniform(1e9, 1e12, (keys.size, n_alt)) if log else rng.normal(0.0, 1e3, (keys.size, n_alt))
+    values = rng.uniform(1e9, 1e12, (keys.size, n_stored)) if log else rng.normal(0.0, 1e3, (keys.size, n_stored))
     kinds = set()
     for part in range(4):
         chunk = slice(part * keys.size // 4, (part + 1) * keys.size // 4)
@@ -242,7 +248,17 @@ def test_grid_kernel_equals_pure_bit_for_bit(log: bool) -> None:
             got = _grid_outcome(grid.evaluate, *point)
             assert got == _grid_outcome(grid.evaluate_pure, *point), point
             kinds.add("none" if got is None else got[0] if isinstance(got[0], type) else "value")
-    assert kinds >= {"none", "value", ModelRangeError, ValueError, OverflowError}  # every branch met
+    if levels is None:
+        assert kinds >= {"none", "value", ModelRangeError, ValueError, OverflowError}  # every branch met
+    else:  # every node stored: the values, and the altitudes outside the stored levels refused
+        rest = np.setdiff1d(np.arange(n_ut * n_lon * n_lat), keys)
+        grid.add(rest, rng.uniform(1e9, 1e12, (rest.size, n_stored)))
+        refused = 0
+        for point in _grid_points(rng, grid, 1500):
+            got = _grid_outcome(grid.evaluate, *point)
+            assert got == _grid_outcome(grid.evaluate_pure, *point), point
+            refused += got is not None and got[0] is ModelRangeError and "stored levels" in got[1]
+        assert refused > 0
     copy = pickle.loads(pickle.dumps(grid))
     for point in _grid_points(rng, copy, 500):
         assert _grid_outcome(copy.evaluate, *point) == _grid_outcome(grid.evaluate_pure, *point), point

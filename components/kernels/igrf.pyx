@@ -324,8 +324,8 @@ cdef class GridCell:
     cell's 8 corner offsets (append-only nodes: an offset never changes)."""
 
     cdef double ut_step, fu_max, lon_step, lat0, lat_step, alt0, alt_step
-    cdef long long n_ut_cells, n_lon, n_lat, n_lat_cells, n_alt_cells
-    cdef bint log, wide
+    cdef long long n_ut_cells, n_lon, n_lat, n_lat_cells, n_alt_cells, level0, n_levels
+    cdef bint log, wide, partial
     cdef const double[::1] data
     cdef const int[::1] index32
     cdef const long long[::1] index64
@@ -345,6 +345,9 @@ cdef class GridCell:
         self.alt0 = grid.alt0
         self.alt_step = grid.alt_step
         self.n_alt_cells = grid.n_alt_cells
+        self.level0 = grid.level0  # the profiles hold the levels level0 … level0 + n_levels − 1
+        self.n_levels = grid.n_levels
+        self.partial = grid._partial
         self.log = grid.log
         self.last_key = -1
         if not (self.ut_step > 0.0 and self.lon_step > 0.0 and self.lat_step > 0.0 and self.alt_step > 0.0):
@@ -399,6 +402,9 @@ cdef class GridCell:
                     return None
                 self.corners[j] = o
             self.last_key = key
+        ih -= self.level0  # the cell's lower level in the stored profile
+        if self.partial and not 0 <= ih <= self.n_levels - 2:
+            return None  # DayGrid.evaluate_pure raises ModelRangeError
         cdef const double[::1] d = self.data
         for j in range(8):
             o = self.corners[j] + ih
