@@ -10,7 +10,7 @@ STAMP := $(VENV)/.edtsim-installed
 # the compiled kernels (setup.py, components/kernels/*.pyx) are built by the install: a change rebuilds them
 $(STAMP): pyproject.toml setup.py $(wildcard components/kernels/*.pyx)
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip wheel
+	$(PY) -m pip install --quiet --upgrade pip wheel 'setuptools>=77'
 	$(PY) -m pip install --quiet -e '.[all]'
 	touch $(STAMP)
 

@@ -28,6 +28,7 @@ import traceback
 from collections.abc import Sequence
 
 import edtsim.commands as _commands
+from components import kernels
 from components.contract import EdtsimError
 from edtsim import __version__
 from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, exit_status_for_signal
@@ -68,8 +69,6 @@ class _VersionAction(argparse.Action):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from components import kernels
-
         lines = [f"edtsim {__version__}"] + [f"  kernel {n}: {why}" for n, why in kernels.status().items()]
         print("\n".join(lines))
         parser.exit()
