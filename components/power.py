@@ -47,6 +47,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from components import kernels
 from components.contract import NS_PER_S, Component, FieldProblem, Kind, choice, inp, out, par
 from components.models.battery import (
     AG_FE_EFFICIENCY,
@@ -60,6 +61,9 @@ from components.models.battery import (
 from components.modes import GENERATOR_MODES, THRUSTER_MODES, Mode
 
 _MODE_CHOICES = tuple(int(m) for m in Mode)
+
+#: the compiled step (components/kernels/power.pyx), or None: the pure path
+_K = kernels.load("power")
 
 
 class Power(Component):
@@ -175,6 +179,19 @@ class Power(Component):
         self._capacity = float(p["battery_capacity"])
         self._eta_c = float(p["battery_efficiency"]) if p["battery_model"] == "eta_b" else 1.0
         self._battery_mass = battery_mass(self._capacity, p["battery_specific_energy"])
+        #: the compiled step bound to these parameters (None: the pure path), see :meth:`_step`
+        self._kernel = None
+        if _K is not None:
+            self._kernel = _K.Regulator(
+                self._eta,
+                self._capacity,
+                self._eta_c,
+                p["delivered_power"],
+                p["battery_model"],
+                p["battery_efficiency"],
+                p["thruster_source"] == "battery",
+                self._battery_mass,
+            )
         self._reset()
 
     def _reset(self) -> None:
@@ -221,6 +238,17 @@ class Power(Component):
         self._write_outputs(mode)
 
     def _step(self, t_ns: int, dt_ns: int) -> None:
+        """The step by the compiled kernel (:class:`components.kernels.power.Regulator`, the same
+        operations as :meth:`_step_pure`, bit-identical: state, then outputs), or by
+        :meth:`_step_pure` when the kernel is not built or declines (a mode that is not a plain
+        int of :class:`Mode`, a value that is not a plain float, a case where the pure path raises)."""
+        kernel = self._kernel
+        if kernel is None or not kernel.step(self.__dict__, self.inputs, self.outputs, dt_ns):
+            self._step_pure(t_ns, dt_ns)
+
+    def _step_pure(self, t_ns: int, dt_ns: int) -> None:
+        """The step in Python (the reference of the kernel): battery and regulator over the step
+        with the inputs held, then the outputs (:meth:`_write_outputs`)."""
         dt = dt_ns / NS_PER_S
         mode = self._mode()
         eta = self._eta
