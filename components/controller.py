@@ -306,6 +306,10 @@ class Controller(Component):
         return problems
 
     def _setup(self) -> None:
+        #: without the battery protection the commands are a function of the parameters and of
+        #: the eclipse flag alone: :meth:`_evaluate`'s outputs, kept per truth value of
+        #: ``in_eclipse`` at their first evaluation (see :meth:`_step`); None with the protection
+        self._commands: dict[bool, dict[str, Any]] | None = None if self.params["battery_protection"] else {}
         self._reset()
 
     def _reset(self) -> None:
@@ -321,7 +325,19 @@ class Controller(Component):
         self._evaluate()
 
     def _step(self, t_ns: int, dt_ns: int) -> None:
-        self._evaluate()
+        """:meth:`_evaluate`, or without the battery protection its outputs of the first step with
+        the same truth value of ``in_eclipse`` (the same values: nothing else enters them)."""
+        commands = self._commands
+        if commands is None:
+            self._evaluate()
+            return
+        key = bool(self.inputs["in_eclipse"])
+        known = commands.get(key)
+        if known is None:
+            self._evaluate()
+            commands[key] = dict(self.outputs)
+        else:
+            self.outputs.update(known)
 
     def _base_command(self) -> dict[str, Any]:
         """Mode and set points of the strategy alone (no protection)."""

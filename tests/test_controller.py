@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 from components.contract import NS_PER_S, ParameterError, StepError
-from components.controller import PROTECTION_EMPTY, PROTECTION_FULL, PROTECTION_NONE, Controller
+from components.controller import PROTECTION_EMPTY, PROTECTION_FULL, PROTECTION_NONE, STRATEGIES, Controller
 from components.modes import Mode
 
 DT = 10 * NS_PER_S
@@ -229,3 +231,35 @@ def test_fixed_load_commands_the_resistor_and_is_not_limited_by_the_battery():
     assert o["mode"] == int(Mode.GENERATOR_FIXED_LOAD) and o["load_resistance_cmd"] == 180.0
     assert o["protection_state"] == PROTECTION_NONE and o["setpoint_cmd"] == 0.0
     assert evaluate(Controller(strategy="max_power", load_resistance=180.0))["load_resistance_cmd"] == 0.0
+
+
+@pytest.mark.parametrize("strategy", list(STRATEGIES))
+@pytest.mark.parametrize("protection", [False, True])
+def test_kept_commands_are_the_evaluated_ones(strategy, protection):
+    """Without the protection a step reuses the outputs of the first step with the same eclipse
+    flag (``_commands``); every step's outputs must be those :meth:`Controller._evaluate` gives
+    (same values, same types), whatever the other inputs do; with the protection nothing is kept."""
+    kw = {"strategy": strategy, "battery_protection": protection, "setpoint": 3.0, "load_resistance": 150.0}
+    kw |= {"mixed_thrust_power": 9e3, "thrust_cap": 2.5}
+    c, ref = Controller(**kw), Controller(**kw)
+    rng = random.Random(strategy)
+    for k in range(60):
+        inputs = {
+            "in_eclipse": rng.random() < 0.4,
+            "state_of_charge": rng.random(),
+            "supply_power": rng.uniform(0.0, 2e4),
+            "thrust": rng.uniform(0.0, 3.0),
+            "regulator_demand": rng.uniform(0.0, 3e4),
+            "load_power": rng.uniform(0.0, 3e4),
+        }
+        for x in (c, ref):
+            x.set_inputs(inputs)
+            if k == 0:
+                x.initialize(0)
+        c.step(k * DT, DT)
+        ref._evaluate()  # the reference: the strategy (and protection) evaluated at every step
+        assert [(type(v), v) for v in c.outputs.values()] == [(type(v), v) for v in ref.outputs.values()]
+        assert c.get_state()["hidden"] == ref.get_state()["hidden"]
+    assert (c._commands is None) == protection
+    if not protection:
+        assert set(c._commands) <= {False, True} and c._commands
