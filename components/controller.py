@@ -49,6 +49,10 @@ a supervisory feature with memory and hysteresis, of the kind a bus power engine
   fraction 0 switches the thruster off (IDLE).  Released when the state of charge rises
   above ``soc_low_release``.
 
+Without the battery protection the commands depend on the parameters and, for ``mixed``, on
+the eclipse flag alone: a step reuses the outputs that :meth:`Controller._evaluate` (the
+reference, run at the first step with each truth value of ``in_eclipse``) gave, the same values.
+
 Inputs ``load_power`` and ``p_max_available`` are part of the supervisory interface (an
 external hardware-in-the-loop controller needs them) and are recorded but not used by the
 built-in strategies.

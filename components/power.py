@@ -34,6 +34,13 @@ Energy conservation (checked by a property test), all cumulative outputs in J::
     load_energy + external_energy = delivered_energy + supply_energy + regulator_loss_energy
                                     + battery_loss_energy + energy_spilled + (battery_energy − E0)
 
+Compiled step: where the kernel ``power`` is built (``components/kernels/power.pyx``,
+:class:`components.kernels.power.Regulator`), one call does the step's arithmetic and writes
+the outputs, with the same floating-point operations in the same order as
+:meth:`Power._step_pure`, which stays the reference (``tests/test_kernel_power.py`` compares
+them bit for bit); the pure step runs with ``EDTSIM_KERNELS=0``, without the build, and for the
+cases the kernel declines (see :meth:`Power._step`).
+
 Default capacity: 72 MJ = 20 kWh (400 kg of Ag-Fe).  In the thesis baseline (20 km × 2 mm,
 1 A contactor, maximum power, one day at 10 s) the per-orbit deficit of FLAG E2 is 10.5 MJ
 (2.9 kWh), but the simulated stored energy swings over 32 MJ in the day (−25 MJ … +7 MJ about

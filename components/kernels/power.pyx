@@ -148,7 +148,8 @@ cdef class Regulator:
     ``from_battery`` thruster_source = battery, ``battery_mass`` the constant output.
     """
 
-    cdef double eta, capacity, eta_c, delivered_power, battery_efficiency, battery_mass
+    cdef double eta, capacity, eta_c, delivered_power, battery_efficiency
+    cdef object battery_mass  # the output's float, written as it is
     cdef int model
     cdef bint from_battery
 
@@ -170,7 +171,7 @@ cdef class Regulator:
         self.model = LITERAL if battery_model == "literal" else ETA_B if battery_model == "eta_b" else UNKNOWN
         self.battery_efficiency = battery_efficiency
         self.from_battery = from_battery
-        self.battery_mass = battery_mass
+        self.battery_mass = float(battery_mass)
 
     def step(self, dict state, dict inputs, dict outputs, object dt_ns):
         """Advance ``state`` (the component's ``__dict__``) over ``dt_ns`` with ``inputs`` held and
@@ -283,11 +284,12 @@ cdef class Regulator:
             state[S_EXTERNAL] = s.external
             state[S_SUPPLY] = s.supply
             state[S_REG_LOSS] = s.reg_loss
-        self.write_outputs(&s, kind, p, supply, outputs)
+        self.write_outputs(&s, kind, p, supply, state, outputs)
         return True
 
-    cdef void write_outputs(self, const State* s, int kind, double p, double supply, dict o):
-        """Power._write_outputs: the instantaneous outputs, the cumulative ones from the state."""
+    cdef int write_outputs(self, const State* s, int kind, double p, double supply, dict state, dict o):
+        """Power._write_outputs: the instantaneous outputs, the cumulative ones from the state
+        (the state's own float objects, as the pure path writes them)."""
         cdef double eta = self.eta
         cdef bint full = s.energy >= self.capacity
         cdef bint empty = s.energy <= 0.0
@@ -319,21 +321,22 @@ cdef class Regulator:
         o["bus_power"] = delivered
         o["battery_power"] = battery
         o["state_of_charge"] = py_min(py_max(s.energy / self.capacity, 0.0), 1.0)
-        o["battery_energy"] = s.energy
+        o["battery_energy"] = state[S_ENERGY]
         o["regulator_loss"] = reg_loss
-        o["energy_excess"] = s.excess
-        o["energy_deficit"] = s.deficit
+        o["energy_excess"] = state[S_EXCESS]
+        o["energy_deficit"] = state[S_DEFICIT]
         o["leveled_power"] = eta * s.level
-        o["regulator_demand"] = s.level
+        o["regulator_demand"] = state[S_LEVEL]
         o["source_power"] = source
         o["spilled_power"] = spilled
         o["unserved_power"] = unserved
-        o["load_energy"] = s.load_energy
-        o["delivered_energy"] = s.delivered
-        o["supply_energy"] = s.supply
-        o["external_energy"] = s.external
-        o["regulator_loss_energy"] = s.reg_loss
-        o["battery_loss_energy"] = s.batt_loss
-        o["energy_spilled"] = s.spilled
-        o["energy_unserved"] = s.unserved
+        o["load_energy"] = state[S_LOAD]
+        o["delivered_energy"] = state[S_DELIVERED]
+        o["supply_energy"] = state[S_SUPPLY]
+        o["external_energy"] = state[S_EXTERNAL]
+        o["regulator_loss_energy"] = state[S_REG_LOSS]
+        o["battery_loss_energy"] = state[S_BATT_LOSS]
+        o["energy_spilled"] = state[S_SPILLED]
+        o["energy_unserved"] = state[S_UNSERVED]
         o["battery_mass"] = self.battery_mass
+        return 0
