@@ -246,13 +246,18 @@ def rosbags_scene(data) -> list[bytes]:
     ]
 
 
-def test_scene_payloads_are_byte_for_byte_rosbags(baseline):
+def baseline_scene_samples(baseline, every: int):
+    """``(step, scene data)`` of every ``every``-th step of the baseline recording, as a run builds them."""
     rec = Recording(baseline)
     cols = {k: rec.signal(k).values for k in scene.NEEDS}
     builder = scene.SceneBuilder(10 * S)
-    for i in range(0, len(cols["orbit.r_eci"]), 7):
+    for i in range(0, len(cols["orbit.r_eci"]), every):
         values = {k: (tuple(v[i]) if np.ndim(v[i]) else float(v[i])) for k, v in cols.items()}
-        data = builder.sample(rec.log_offset_ns + i * 10 * S, values)
+        yield i, builder.sample(rec.log_offset_ns + i * 10 * S, values)
+
+
+def test_scene_payloads_are_byte_for_byte_rosbags(baseline):
+    for i, data in baseline_scene_samples(baseline, 7):
         ours = [scene.encode(t, d) for (_, t), d in zip(scene.SCENE_TOPICS, data)]
         assert ours == rosbags_scene(data), i
 
@@ -260,12 +265,7 @@ def test_scene_payloads_are_byte_for_byte_rosbags(baseline):
 def test_the_one_pack_encoder_writes_the_reference_bytes(baseline):
     """encode_fast (one struct pack per message shape) against encode (field by field), on the
     baseline's scene samples and on random ones of other shapes: trail lengths, frames, names."""
-    rec = Recording(baseline)
-    cols = {k: rec.signal(k).values for k in scene.NEEDS}
-    builder = scene.SceneBuilder(10 * S)
-    for i in range(0, len(cols["orbit.r_eci"]), 3):
-        values = {k: (tuple(v[i]) if np.ndim(v[i]) else float(v[i])) for k, v in cols.items()}
-        data = builder.sample(rec.log_offset_ns + i * 10 * S, values)
+    for i, data in baseline_scene_samples(baseline, 3):
         for (_, t), d in zip(scene.SCENE_TOPICS, data):
             assert scene.encode_fast(t, d) == scene.encode(t, d), (i, t)
     rng = np.random.default_rng(7)
