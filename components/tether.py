@@ -78,7 +78,7 @@ from operator import attrgetter
 from typing import Any, ClassVar
 
 from components import kernels
-from components.constants import AMU, E_CHARGE, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
+from components.constants import AMU, E_CHARGE, EPS0, K_B, M_E, MU_EARTH, OMEGA_EARTH_SIDEREAL, R_EARTH, SIGMA_SB
 from components.contract import (
     NS_PER_S,
     Component,
@@ -101,11 +101,20 @@ from components.models.cathode import (
     CathodeModel,
     IdealCathode,
     cathode_mass_flow,
+    cathode_mass_flow_coefficient,
+    electron_velocity,
 )
 from components.models.conductor import RESISTIVITY_COEFFICIENTS, RESISTIVITY_FIT_RANGE, T_REF_LENGTH, Conductor
-from components.models.contactor import FULL_IONIZATION_TOLERANCE, ContactorAnode, anode_mass_flow
+from components.models.contactor import (
+    BETA16,
+    FULL_IONIZATION_TOLERANCE,
+    NU_COEFF,
+    ContactorAnode,
+    anode_mass_flow,
+    ion_mass,
+)
 from components.models.equinoctial import apsis_altitudes
-from components.models.impedance import IMPEDANCE_MODELS, radiation_impedance
+from components.models.impedance import FITS, IMPEDANCE_MODELS, radiation_impedance
 from components.models.thermal import ThermalEnvironment, ThermalProperties, integrate_temperature
 from components.modes import GENERATOR_MODES, Mode
 
@@ -838,6 +847,8 @@ class Tether(Component):
         #: the effective R_T(T) of :meth:`_resistance` as a closure (evaluated at every RK4 stage)
         self._resistance_of = (lambda temperature: fixed) if fixed > 0.0 else self._conductor.resistance_function()
         self._thermal_kernel = None if _K is None else self._make_thermal_kernel()
+        #: the compiled step of a contactor tether at maximum power (:meth:`_solve`), or None
+        self._contactor_step = None if _K is None or p["anode_model"] != "contactor" else self._make_contactor_step()
         self._reset_state()
 
     def _make_thermal_kernel(self):  # noqa: ANN202 - a components.kernels.tether.Thermal
@@ -865,6 +876,60 @@ class Tether(Component):
             SIGMA_SB,
             T_REF_LENGTH,
             *RESISTIVITY_COEFFICIENTS,
+        )
+
+    def _make_contactor_step(self):  # noqa: ANN202 - a components.kernels.tether.ContactorStep
+        """:meth:`_solve_general` of a contactor tether in GENERATOR_MAX_POWER compiled for these
+        parameters: the run-constant factors of the conductor, Z_I (eq. 113), the cathode (eqs
+        82–83, :class:`CathodeModel`), the anode (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61)
+        and the mass flows (eqs 25, 84), each grouped as the pure code groups it."""
+        p = self.params
+        cond = self._conductor
+        mw = p["gas_molecular_weight"]
+        f = p["ionization_fraction"]
+        a0 = p["exit_radius"]
+        model = p["impedance_model"]
+        fit = (0.0, 0.0, 0.0) if model == "fixed" else FITS[model]
+        te = float(p["cathode_electron_temperature"])
+        a0_c = p["cathode_exit_radius"]
+        return _K.ContactorStep(
+            int(Mode.GENERATOR_MAX_POWER),
+            cond.length0,
+            cond.cte,
+            T_REF_LENGTH,
+            p["fixed_resistance"],
+            *RESISTIVITY_COEFFICIENTS,
+            cond.area,
+            cond.n_tethers,
+            cond.superconducting,
+            model == "fixed",
+            float(p["impedance_fixed"]),
+            *fit,
+            p["impedance_x_min"],
+            p["impedance_x_max"],
+            *RESISTIVITY_FIT_RANGE,
+            p["velocity_frame"] == "corotating",
+            p["earth_rotation_rate"],
+            p["cathode_model"] == "ideal",
+            te,
+            E_CHARGE * electron_velocity(te) * 4.0 * math.pi * a0_c * a0_c,  # CathodeModel's α / n_e
+            16.0 * math.pi,  # gerver_denominator
+            math.sqrt(BETA16),
+            mw**0.375,
+            4.0 * math.pi * E_CHARGE * math.sqrt(2.0 * E_CHARGE / ion_mass(mw)),  # beta52
+            NU_COEFF,
+            math.sqrt(M_E / EPS0),
+            f >= 1.0 - FULL_IONIZATION_TOLERANCE,  # ContactorAnode.uses_eq24
+            1.0 / f - 1.0,  # exit_mean_free_path
+            E_CHARGE * p["gas_velocity"] * math.pi * a0 * a0,
+            p["sigma_en"],
+            a0,
+            E_CHARGE,
+            p["alpha_bar_limit"],
+            ion_mass(mw),  # anode_mass_flow
+            E_CHARGE * f,
+            cathode_mass_flow_coefficient(mw, p["cathode_mass_flow_model"]),
+            cond.mass,
         )
 
     def _reset_state(self) -> None:
@@ -1000,6 +1065,19 @@ class Tether(Component):
         return contactor_anode(self.params, ion_current, b, self.inputs["j_e_sat"])
 
     def _solve(self, t_ns: int) -> None:
+        """The operating point and every output at the present temperature: the compiled step
+        (:meth:`_make_contactor_step`, the same operations as :meth:`_solve_general`) when it
+        takes the case, else, or where it hands the case back, :meth:`_solve_general`."""
+        step = self._contactor_step
+        if step is not None:
+            done = step.solve(self.inputs, self.outputs, self._temperature)
+            if done is not None:
+                self._ohmic_heat, self._ohmic_resistance = done
+                return
+        self._solve_general(t_ns)
+
+    def _solve_general(self, t_ns: int) -> None:
+        """:meth:`_solve` for every mode and anode model (the reference of the compiled step)."""
         p = self.params
         x = self.inputs
         mode = Mode(int(x["mode"]))

@@ -20,7 +20,7 @@ an ideal cathode is α = ∞).  The circuit's parameters are those of
 :meth:`components.models.operating.ContactorCircuit.kernel_args`.
 """
 
-from libc.math cimport M_PI, ceil, fabs, isfinite, log, pow, sqrt
+from libc.math cimport M_PI, ceil, exp, fabs, isfinite, log, pow, sqrt
 
 cdef double GOLD = 0.3819660112501051
 
@@ -218,20 +218,31 @@ def max_power(double v, double r_total, double ref, double te, double i0, bint e
     already compared with P(I_ia0); −1: no bracket end (the pure path raises its error).
     """
     cdef Circuit c
-    cdef double hi = 0.0, x = 0.0, p = 0.0, p0, xtol
-    cdef bint ok
+    cdef double x = 0.0, p = 0.0
+    cdef bint ok = False
+    cdef int status
     fill(&c, v, r_total, ref, te, i0, eq24, den, k1f, phif, k2f, ea, psi_den, j, u_den)
-    if v - loss(&c, i0) <= 0.0:
-        return 0, 0.0, 0.0, False
-    if not upper_current(&c, v, &hi):
-        return -1, 0.0, 0.0, False
+    status = search(&c, &x, &p, &ok)
+    return status, x, p, ok
+
+
+cdef int search(const Circuit* c, double* x_out, double* p_out, bint* ok_out):
+    """:func:`max_power`'s status; (I_opt, P_opt, converged) in the pointers when it is 1."""
+    cdef double hi = 0.0, x = 0.0, p = 0.0, p0, xtol
+    cdef double i0 = c.i0
+    if c.v - loss(c, i0) <= 0.0:
+        return 0
+    if not upper_current(c, c.v, &hi):
+        return -1
     xtol = 1e-9 * (i0 if i0 > 1.0 else 1.0)  # 1e-9 * max(1.0, i0)
-    ok = maximize(&c, i0, hi, xtol, 1e-10, 200, &x, &p)
-    p0 = power(&c, i0)
+    ok_out[0] = maximize(c, i0, hi, xtol, 1e-10, 200, &x, &p)
+    p0 = power(c, i0)
     if p0 >= p:
         x = i0
         p = p0
-    return 1, x, p, ok
+    x_out[0] = x
+    p_out[0] = p
+    return 1
 
 
 def maximize_power(double a, double b, double xtol, double rtol, int maxiter, double v, double r_total,
@@ -421,28 +432,40 @@ cdef inline bint load3(object seq, double* out):
     return True
 
 
-def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_rotation_rate):
-    """tether_geometry's fields (emf, û_r, v̂, B, B⊥, |B|, |E|) as a tuple, or None: the pure path
-    decides (an input not made of floats, r = 0)."""
+cdef struct Geom:
+    double emf            # signed (v × B)·û_r L, V
+    double ur[3]          # û_r
+    double vh[3]          # v̂
+    double b[3]           # B, T
+    double urxb[3]        # û_r × B, T
+    double b_perp         # |û_r × B|, T
+    double b_magnitude    # |B|, T
+    double motional_field # |(v × B)·û_r|, V/m
+
+
+cdef bint geometry_fill(object r_eci, object v_eci, object b_eci, double length, bint corotating,
+                        double earth_rotation_rate, Geom* g):
+    """tether_geometry's fields in ``g``; False where the pure path decides (an input not made of
+    floats, r = 0)."""
     cdef double r[3]
     cdef double vi[3]
-    cdef double b[3]
-    cdef double rn, vn, ur0, ur1, ur2, vh0, vh1, vh2, v0, v1, v2, c0, c1, c2, e_field, x0, x1, x2, w
+    cdef double rn, vn, v0, v1, v2, c0, c1, c2, e_field, w
+    cdef double* b = g.b
     if not (load3(r_eci, r) and load3(v_eci, vi) and load3(b_eci, b)):
-        return None
+        return False
     rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     vn = sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2])
     if not rn > 0.0:
-        return None
-    ur0 = r[0] / rn
-    ur1 = r[1] / rn
-    ur2 = r[2] / rn
+        return False
+    g.ur[0] = r[0] / rn
+    g.ur[1] = r[1] / rn
+    g.ur[2] = r[2] / rn
     if vn > 0.0:
-        vh0 = vi[0] / vn
-        vh1 = vi[1] / vn
-        vh2 = vi[2] / vn
+        g.vh[0] = vi[0] / vn
+        g.vh[1] = vi[1] / vn
+        g.vh[2] = vi[2] / vn
     else:
-        vh0 = vh1 = vh2 = 0.0
+        g.vh[0] = g.vh[1] = g.vh[2] = 0.0
     if corotating:
         w = earth_rotation_rate
         v0 = vi[0] + w * r[1]
@@ -456,17 +479,298 @@ def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_r
     c0 = v1 * b[2] - v2 * b[1]
     c1 = v2 * b[0] - v0 * b[2]
     c2 = v0 * b[1] - v1 * b[0]
-    e_field = c0 * ur0 + c1 * ur1 + c2 * ur2
+    e_field = c0 * g.ur[0] + c1 * g.ur[1] + c2 * g.ur[2]
     # _cross(u_r, b)
-    x0 = ur1 * b[2] - ur2 * b[1]
-    x1 = ur2 * b[0] - ur0 * b[2]
-    x2 = ur0 * b[1] - ur1 * b[0]
+    g.urxb[0] = g.ur[1] * b[2] - g.ur[2] * b[1]
+    g.urxb[1] = g.ur[2] * b[0] - g.ur[0] * b[2]
+    g.urxb[2] = g.ur[0] * b[1] - g.ur[1] * b[0]
+    g.emf = e_field * length
+    g.b_perp = sqrt(g.urxb[0] * g.urxb[0] + g.urxb[1] * g.urxb[1] + g.urxb[2] * g.urxb[2])
+    g.b_magnitude = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+    g.motional_field = fabs(e_field)
+    return True
+
+
+def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_rotation_rate):
+    """tether_geometry's fields (emf, û_r, v̂, B, B⊥, |B|, |E|) as a tuple, or None: the pure path
+    decides (an input not made of floats, r = 0)."""
+    cdef Geom g
+    if not geometry_fill(r_eci, v_eci, b_eci, length, corotating, earth_rotation_rate, &g):
+        return None
     return (
-        e_field * length,
-        (ur0, ur1, ur2),
-        (vh0, vh1, vh2),
-        (b[0], b[1], b[2]),
-        sqrt(x0 * x0 + x1 * x1 + x2 * x2),
-        sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]),
-        fabs(e_field),
+        g.emf,
+        (g.ur[0], g.ur[1], g.ur[2]),
+        (g.vh[0], g.vh[1], g.vh[2]),
+        (g.b[0], g.b[1], g.b[2]),
+        g.b_perp,
+        g.b_magnitude,
+        g.motional_field,
     )
+
+
+# --------------------------------------------------------------------------------------
+# One operating-point step: Tether._solve for a contactor tether at maximum power
+# --------------------------------------------------------------------------------------
+
+#: the validity bits the step sets (components.models.operating.FLAG_*; the tests compare them)
+cdef int FLAG_ALPHA_BAR = 1 << 0
+cdef int FLAG_NO_OPERATING_POINT = 1 << 1
+cdef int FLAG_IMPEDANCE_CLAMPED = 1 << 3
+cdef int FLAG_CATHODE_GUARD = 1 << 4
+cdef int FLAG_ANODE_GUARD = 1 << 6
+cdef int FLAG_TEMPERATURE_RANGE = 1 << 11
+cdef int FLAG_SOLVER_FAILURE = 1 << 12
+cdef int SEVERE_FLAGS = FLAG_ALPHA_BAR | FLAG_SOLVER_FAILURE
+FLAGS = {
+    "FLAG_ALPHA_BAR": FLAG_ALPHA_BAR,
+    "FLAG_NO_OPERATING_POINT": FLAG_NO_OPERATING_POINT,
+    "FLAG_IMPEDANCE_CLAMPED": FLAG_IMPEDANCE_CLAMPED,
+    "FLAG_CATHODE_GUARD": FLAG_CATHODE_GUARD,
+    "FLAG_ANODE_GUARD": FLAG_ANODE_GUARD,
+    "FLAG_TEMPERATURE_RANGE": FLAG_TEMPERATURE_RANGE,
+    "FLAG_SOLVER_FAILURE": FLAG_SOLVER_FAILURE,
+    "SEVERE_FLAGS": SEVERE_FLAGS,
+}
+
+
+cdef class ContactorStep:
+    """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, for fixed parameters:
+    L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I (eq. 113, FLAG Z3), the cathode (eqs
+    82–83) and the anode (eq. 24 / 59a, the factors of ContactorAnode) of the step's inputs, the
+    maximum-power search (:func:`max_power`), the point of ContactorCircuit.generator_point, the
+    force (eq. 124), the mass flows (eqs 25, 84) and every output, written into the outputs dict.
+
+    The run-constant factors come from the caller (components.tether.Tether._make_contactor_step),
+    each grouped as the pure code groups it.  :meth:`solve` returns None, having written nothing,
+    where the pure path decides: another mode, an input the checks refuse (the pure path raises),
+    a vector not made of floats, no bracket end of the search, an overflow of ``** 2``.
+    """
+
+    cdef double length0, cte, t_ref, fixed, rho_c0, rho_c1, rho_c2, area, n
+    cdef bint superconducting
+    cdef bint imp_fixed_model
+    cdef double imp_fixed, imp_c0, imp_c1, imp_c2, x_min, x_max, fit_lo, fit_hi
+    cdef bint corotating
+    cdef double w
+    cdef bint ideal_cathode
+    cdef double cathode_te, cathode_ref_factor
+    cdef double c16pi, sqrt_beta16, mw375, base_den, nu, sqrt_me_eps0
+    cdef bint eq24
+    cdef double neutral_factor, lam_num, sigma_en, exit_radius, e_charge
+    cdef double alpha_bar_limit, ion_mass, e_f, cathode_flow, tether_mass
+    cdef long mode
+
+    def __init__(self, long mode, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
+                 double rho_c1, double rho_c2, double conducting_area, int n_tethers, bint superconducting,
+                 bint impedance_fixed_model, double impedance_fixed, double imp_c0, double imp_c1, double imp_c2,
+                 double x_min, double x_max, double fit_lo, double fit_hi, bint corotating,
+                 double earth_rotation_rate, bint ideal_cathode, double cathode_te, double cathode_ref_factor,
+                 double c16pi, double sqrt_beta16, double mw375, double base_den, double nu, double sqrt_me_eps0,
+                 bint eq24, double neutral_factor, double lam_num, double sigma_en, double exit_radius,
+                 double e_charge, double alpha_bar_limit, double ion_mass, double e_f, double cathode_flow,
+                 double tether_mass):
+        self.mode = mode
+        self.length0 = length0
+        self.cte = cte
+        self.t_ref = t_ref
+        self.fixed = fixed_resistance
+        self.rho_c0 = rho_c0
+        self.rho_c1 = rho_c1
+        self.rho_c2 = rho_c2
+        self.area = conducting_area
+        self.n = n_tethers
+        self.superconducting = superconducting
+        self.imp_fixed_model = impedance_fixed_model
+        self.imp_fixed = impedance_fixed
+        self.imp_c0 = imp_c0
+        self.imp_c1 = imp_c1
+        self.imp_c2 = imp_c2
+        self.x_min = x_min
+        self.x_max = x_max
+        self.fit_lo = fit_lo
+        self.fit_hi = fit_hi
+        self.corotating = corotating
+        self.w = earth_rotation_rate
+        self.ideal_cathode = ideal_cathode
+        self.cathode_te = cathode_te
+        self.cathode_ref_factor = cathode_ref_factor
+        self.c16pi = c16pi
+        self.sqrt_beta16 = sqrt_beta16
+        self.mw375 = mw375
+        self.base_den = base_den
+        self.nu = nu
+        self.sqrt_me_eps0 = sqrt_me_eps0
+        self.eq24 = eq24
+        self.neutral_factor = neutral_factor
+        self.lam_num = lam_num
+        self.sigma_en = sigma_en
+        self.exit_radius = exit_radius
+        self.e_charge = e_charge
+        self.alpha_bar_limit = alpha_bar_limit
+        self.ion_mass = ion_mass
+        self.e_f = e_f
+        self.cathode_flow = cathode_flow
+        self.tether_mass = tether_mass
+
+    def solve(self, dict inputs, dict outputs, double temp):
+        """Tether._solve at temperature ``temp`` (K): writes ``outputs`` and returns (Q_OHM, R_T),
+        or None (nothing written): the pure path decides."""
+        cdef object mode = inputs["mode"]
+        cdef double n_e, i0, j, length, resistance, rho, z_i, x, z, neutral, lam, alpha_bar, alpha, b, b52
+        cdef double i, a_drop, c_drop, r1, ci, v_load, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
+        cdef double impedance_drop, resistive_drop, load_power, load_resistance, efficiency, ohmic
+        cdef int flags = 0, status
+        cdef bint ok = False, anode_guard = False, has_point
+        cdef Geom g
+        cdef Circuit c
+        if type(mode) is not int or <long>mode != self.mode:
+            return None
+        n_e = inputs["n_e"]
+        i0 = inputs["ion_current_cmd"]
+        j = inputs["j_e_sat"]
+        # Tether._check_inputs (its refusals are the pure path's StepError)
+        if not (n_e > 0.0 and i0 > 0.0 and j > 0.0):
+            return None
+        # the conductor: Conductor.length and Tether._resistance_of (as Thermal.resistance)
+        length = self.length0 * (1.0 + self.cte * (temp - self.t_ref))
+        if self.fixed > 0.0:
+            resistance = self.fixed
+        elif self.superconducting:
+            resistance = 0.0 / self.n
+        else:
+            rho = (self.rho_c0 + temp * (self.rho_c1 + self.rho_c2 * temp)) * 1e-8
+            rho = rho if rho > 0.0 else 0.0
+            resistance = rho * (self.length0 * (1.0 + self.cte * (temp - self.t_ref))) / self.area / self.n
+        if not geometry_fill(inputs["r_eci"], inputs["v_eci"], inputs["b_eci"], length, self.corotating, self.w, &g):
+            return None
+        if not (g.b[0] * g.b[0] + g.b[1] * g.b[1] + g.b[2] * g.b[2]) > 0.0:
+            return None
+        # radiation_impedance (n_e > 0 here)
+        if self.imp_fixed_model:
+            z_i = self.imp_fixed
+        else:
+            x = n_e * 1e-12
+            if x < self.x_min:
+                x = self.x_min
+                flags |= FLAG_IMPEDANCE_CLAMPED
+            elif x > self.x_max:
+                x = self.x_max
+                flags |= FLAG_IMPEDANCE_CLAMPED
+            z = self.imp_c0 + self.imp_c1 * pow(x, -1.2) + self.imp_c2 / x
+            if z < 0.0:
+                z = 0.0
+                flags |= FLAG_IMPEDANCE_CLAMPED
+            z_i = z
+        if not (self.fit_lo <= temp <= self.fit_hi) and not self.fixed > 0.0:
+            flags |= FLAG_TEMPERATURE_RANGE
+        # the circuit: CathodeModel / IdealCathode and ContactorAnode's factors (drop_factors)
+        b = g.b_magnitude
+        c.v = fabs(g.emf)
+        c.r_total = resistance + z_i
+        if self.ideal_cathode:
+            c.ref = INF
+            c.te = 0.0
+        else:
+            c.ref = self.cathode_ref_factor * n_e
+            c.te = self.cathode_te
+        c.i0 = i0
+        c.eq24 = self.eq24
+        c.den = self.c16pi / (b * self.sqrt_beta16) * sqrt(j) * pow(i0, 0.75) * self.mw375
+        b52 = pow(i0 / self.base_den, 1.5) * self.nu * self.sqrt_me_eps0 / (b * b)
+        if self.eq24:
+            alpha_bar = 0.0
+        else:
+            neutral = i0 * self.neutral_factor
+            lam = INF if neutral <= 0.0 else self.lam_num / (neutral * self.sigma_en)
+            alpha_bar = self.exit_radius / lam
+        alpha = self.exit_radius * alpha_bar
+        c.k1f = 2.0 * b52
+        c.phif = 1.5 * alpha_bar
+        c.k2f = 0.75 * M_PI * b52 * alpha
+        c.ea = exp(-alpha_bar)
+        c.psi_den = 2.0 * M_PI * j
+        c.j = j
+        c.u_den = 4.0 * self.e_charge
+        # generator_max_power
+        status = search(&c, &i, &load_power, &ok)
+        if status < 0:
+            return None
+        has_point = status == 1
+        if has_point:  # ContactorCircuit.generator_point
+            if not ok:
+                flags |= FLAG_SOLVER_FAILURE
+            a_drop = anode_drop(&c, i, &anode_guard)
+            r1 = 0.0 if i <= i0 else sqrt(c.ea * (i - i0) / c.psi_den)
+            if i <= i0:
+                anode_guard = False
+            if i > 0.0 and not self.ideal_cathode and i <= c.ref:
+                flags |= FLAG_CATHODE_GUARD
+            if anode_guard:
+                flags |= FLAG_ANODE_GUARD
+            c_drop = cathode_drop(&c, i)
+            impedance_drop = i * z_i
+            resistive_drop = i * resistance
+            ohmic = i * i * resistance
+            v_load = c.v - a_drop - c_drop - impedance_drop - resistive_drop
+            ci = i * length
+            load_power = i * v_load
+            load_resistance = v_load / i if i > 0.0 else 0.0
+            efficiency = v_load / c.v if c.v > 0.0 else 0.0
+        else:  # no_operating_point
+            flags |= FLAG_NO_OPERATING_POINT
+            i = a_drop = c_drop = r1 = impedance_drop = resistive_drop = ohmic = ci = 0.0
+            v_load = load_power = load_resistance = efficiency = 0.0
+        if alpha_bar > self.alpha_bar_limit:
+            flags |= FLAG_ALPHA_BAR
+        # Geometry.force (generator: along the EMF) and |F| = sqrt(F·F) with Python's ** 2
+        if i > 0.0:
+            s = 1.0 if g.emf >= 0.0 else -1.0
+            k = s * ci
+            f0 = k * g.urxb[0]
+            f1 = k * g.urxb[1]
+            f2 = k * g.urxb[2]
+        else:
+            f0 = f1 = f2 = 0.0
+        q0 = pow(fabs(f0), 2.0)
+        q1 = pow(fabs(f1), 2.0)
+        q2 = pow(fabs(f2), 2.0)
+        if (q0 == INF and fabs(f0) != INF) or (q1 == INF and fabs(f1) != INF) or (q2 == INF and fabs(f2) != INF):
+            return None  # Python's ** raises OverflowError
+        thrust = sqrt(q0 + q1 + q2)
+        ion = i0
+        outputs["current"] = i
+        outputs["anode_drop"] = a_drop
+        outputs["cathode_drop"] = c_drop
+        outputs["impedance_drop"] = impedance_drop
+        outputs["load_power"] = load_power
+        outputs["load_voltage"] = v_load
+        outputs["load_resistance"] = load_resistance
+        outputs["supply_voltage"] = 0.0
+        outputs["supply_power"] = 0.0
+        outputs["efficiency"] = efficiency
+        outputs["cloud_radius"] = r1
+        outputs["anode_current"] = i
+        outputs["current_integral"] = ci
+        outputs["ohmic_heat"] = ohmic
+        outputs["alpha_bar"] = alpha_bar
+        outputs["resistive_drop"] = resistive_drop
+        outputs["induced_voltage"] = c.v
+        outputs["impedance"] = z_i
+        outputs["resistance"] = resistance
+        outputs["temperature"] = temp
+        outputs["length_actual"] = length
+        outputs["f_em_eci"] = (f0, f1, f2)
+        outputs["thrust"] = thrust
+        outputs["force_along_track"] = f0 * g.vh[0] + f1 * g.vh[1] + f2 * g.vh[2]
+        outputs["bare_collecting_length"] = 0.0
+        outputs["ion_current"] = ion
+        outputs["gas_mass_flow"] = self.ion_mass * ion / self.e_f
+        outputs["cathode_gas_mass_flow"] = fabs(i) * self.cathode_flow
+        outputs["p_max_available"] = load_power
+        outputs["validity_code"] = flags
+        outputs["model_valid"] = not (flags & SEVERE_FLAGS)
+        outputs["has_operating_point"] = has_point
+        outputs["effective_length"] = length
+        outputs["b_perp"] = g.b_perp
+        outputs["tether_mass"] = self.tether_mass
+        return ohmic, resistance

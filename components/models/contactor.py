@@ -67,7 +67,7 @@ MOLECULAR_WEIGHT = 40.0
 #: Ionization fractions f ≥ 1 − this use eq. 24 instead of eq. 59a.
 FULL_IONIZATION_TOLERANCE = 1e-9
 #: Anomalous-collision coefficient ν_e = 0.01 ω_pe (eq. 7).
-_NU_COEFF = 0.01
+NU_COEFF = 0.01
 
 
 def ion_mass(molecular_weight: float = MOLECULAR_WEIGHT) -> float:
@@ -107,7 +107,7 @@ def gerver_cloud_radius(current: float, ion_current: float, j_e_sat: float) -> f
 def beta52(ion_current: float, b: float, molecular_weight: float = MOLECULAR_WEIGHT) -> float:
     """β52 = (I_ia0/(4π e sqrt(2e/m_i)))^(3/2) · 0.01 sqrt(m_e/ε0)/B², SI (eq. 52b, FLAG G4)."""
     base = ion_current / (4.0 * math.pi * E_CHARGE * math.sqrt(2.0 * E_CHARGE / ion_mass(molecular_weight)))
-    return base**1.5 * _NU_COEFF * math.sqrt(M_E / EPS0) / (b * b)
+    return base**1.5 * NU_COEFF * math.sqrt(M_E / EPS0) / (b * b)
 
 
 def exit_mean_free_path(

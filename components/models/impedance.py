@@ -23,7 +23,7 @@ from typing import NamedTuple
 #: Allowed values of the impedance model.
 IMPEDANCE_MODELS = ("fit_3m", "fit_1m", "fit_0_5m", "fixed")
 #: Coefficients (c0, c1, c2) of Z_I = c0 + c1 x^(−1.2) + c2/x for each fit.
-_FITS = {
+FITS = {
     "fit_3m": (0.055, -0.168, 0.911),
     "fit_1m": (-0.224, -2.339, 10.71),
     "fit_0_5m": (0.190, 1.917, 16.558),
@@ -44,9 +44,9 @@ class Impedance(NamedTuple):
 def impedance_fit(x: float, model: str = "fit_3m") -> float:
     """Raw curve fit Z_I(x), Ω (eq. 113a/b/c), without any clamp."""
     try:
-        c0, c1, c2 = _FITS[model]
+        c0, c1, c2 = FITS[model]
     except KeyError:
-        raise ValueError(f"impedance model {model!r} is not a fit; use one of {list(_FITS)}") from None
+        raise ValueError(f"impedance model {model!r} is not a fit; use one of {list(FITS)}") from None
     return c0 + c1 * x**-1.2 + c2 / x
 
 
