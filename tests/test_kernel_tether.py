@@ -402,3 +402,163 @@ def test_component_steps_equal_the_pure_path(anode_model):
         assert fast_outs == outs
         steps += sum(not isinstance(o, str) for o in outs) - 1
     assert steps >= 60
+
+
+# --------------------------------------------------------------------------------------
+# The compiled step of a contactor tether at maximum power (ContactorStep)
+# --------------------------------------------------------------------------------------
+
+
+def typed_bits(outputs):
+    """``bits`` of every output with its type (True ≠ 1, an int code ≠ a float)."""
+    return {k: (type(v).__name__, bits(v)) for k, v in outputs.items()}
+
+
+def random_step_params(rng: random.Random) -> dict:
+    """A contactor tether over wide ranges: every impedance model and clamp, both cathode models
+    (α from far below to far above the current: its guard), both anode equations (the N5 guard),
+    fixed or computed R_T, superconducting, both velocity frames, ᾱ limits that flag."""
+    superconducting = rng.random() < 0.1
+    length = 10.0 ** rng.uniform(3.0, 5.0)
+    return {
+        "length": length,
+        "bare_length": min(2000.0, length),
+        "diameter": 10.0 ** rng.uniform(-4.0, -2.0),
+        "n_tethers": rng.choice((1, 1, 2, 7)),
+        "superconducting": superconducting,
+        "fixed_resistance": 0.0 if superconducting or rng.random() < 0.7 else rng.uniform(1.0, 500.0),
+        "thermal_expansion": rng.uniform(0.0, 3e-5),
+        "velocity_frame": rng.choice(("inertial", "corotating")),
+        "gas_molecular_weight": rng.choice((4.0, 40.0, 131.0)),
+        "ionization_fraction": rng.choice((*FRACTIONS, 0.01, 1e-3)),  # the N5 guard more often
+        "gas_velocity": 10.0 ** rng.uniform(0.0, 3.0),
+        "exit_radius": 10.0 ** rng.uniform(-3.0, 0.0),
+        "sigma_en": 10.0 ** rng.uniform(-22.0, -19.0),
+        "alpha_bar_limit": rng.choice((0.0, 0.3, 10.0)),
+        "cathode_model": rng.choice(("contactor", "contactor", "ideal")),
+        "cathode_electron_temperature": rng.uniform(0.5, 20.0),
+        "cathode_exit_radius": 10.0 ** rng.uniform(-3.0, 0.5),
+        "cathode_mass_flow_model": rng.choice(("thesis", "acoustic")),
+        "impedance_model": rng.choice(("fit_3m", "fit_1m", "fit_0_5m", "fixed")),
+        "impedance_fixed": rng.choice((0.0, rng.uniform(0.0, 300.0))),
+        "impedance_x_min": rng.choice((0.05, 1e-3)),
+        "impedance_x_max": rng.choice((5.0, 1000.0)),
+    }
+
+
+def random_step_inputs(rng: random.Random) -> dict:
+    """Inputs of one GENERATOR_MAX_POWER step: |B| from 1e-9 T (no operating point) to 6e-5 T."""
+
+    def direction(scale):
+        v = [rng.gauss(0.0, 1.0) for _ in range(3)]
+        n = math.sqrt(sum(c * c for c in v))
+        return tuple(scale * c / n for c in v)
+
+    return {
+        "mode": int(Mode.GENERATOR_MAX_POWER),
+        "r_eci": direction(rng.uniform(6.6e6, 7.5e6)),
+        "v_eci": direction(rng.uniform(7.0e3, 8.0e3)),
+        "b_eci": direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2)),
+        "n_e": 10.0 ** rng.uniform(9.0, 14.5),
+        "j_e_sat": 10.0 ** rng.uniform(-5.0, -1.5),
+        "ion_current_cmd": 10.0 ** rng.uniform(-2.0, 1.0),
+    }
+
+
+def step_pair(params):
+    """The same tether with the compiled step and on the pure path (no kernel at all)."""
+    fast = Tether(**params)
+    with pure_path():
+        pure = Tether(**params)
+    assert fast._contactor_step is not None and pure._contactor_step is None
+    return fast, pure
+
+
+def solve_both(fast, pure, inputs, temperature):
+    """(compiled outputs and state, pure outputs and state, the compiled step took the case);
+    an error as its message."""
+    results = []
+    for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
+        comp.inputs.update(inputs)
+        comp._temperature = temperature
+        comp.outputs = {}
+        with ctx():
+            try:
+                comp._solve(0)
+            except (StepError, ValueError, ArithmeticError) as exc:
+                results.append(f"{type(exc).__name__}: {exc}")
+                continue
+        results.append((typed_bits(comp.outputs), bits((comp._ohmic_heat, comp._ohmic_resistance))))
+    fast.outputs = {}
+    took = fast._contactor_step.solve(fast.inputs, fast.outputs, temperature) is not None
+    return results[0], results[1], took
+
+
+def test_step_flags_are_the_operating_point_flags():
+    if K is None:
+        pytest.skip(f"tether kernel: {kernels.status()['tether']}")
+    assert K.FLAGS == {name: getattr(op, name) for name in K.FLAGS}
+
+
+@needs_kernel
+def test_contactor_step_equals_the_pure_path_on_random_tethers():
+    rng = random.Random(2026)
+    seen = dict.fromkeys(("point", "none", *op.VALIDITY_BITS), 0)
+    for _ in range(100):
+        fast, pure = step_pair(random_step_params(rng))
+        for _ in range(6):
+            got, expected, took = solve_both(fast, pure, random_step_inputs(rng), rng.uniform(50.0, 700.0))
+            assert took
+            assert got == expected
+            seen["point" if fast.outputs["has_operating_point"] else "none"] += 1
+            for name in op.decode_validity(fast.outputs["validity_code"]):
+                seen[name] += 1
+    needed = ("point", "none", "alpha_bar_over_limit", "impedance_clamped", "cathode_guard", "anode_guard")
+    assert min(seen[k] for k in (*needed, "temperature_out_of_fit")) >= 10, str(seen)  # every branch
+
+
+@needs_kernel
+def test_contactor_step_hands_back_what_it_does_not_take():
+    """Another mode, a refused input (the pure path's StepError), a vector of ints, the mode as
+    an enum member, V_ind = ∞ (no bracket end: the pure path's error): nothing written, and
+    Tether._solve gives the pure path's result or error."""
+    fast, pure = step_pair({"ionization_fraction": 0.5})
+    base = random_step_inputs(random.Random(5))
+    cases = [
+        {"mode": int(Mode.THRUSTER_POWER), "setpoint_cmd": 5e3},
+        {"mode": int(Mode.IDLE)},
+        {"mode": Mode.GENERATOR_MAX_POWER},
+        {"n_e": 0.0},
+        {"j_e_sat": 0.0},
+        {"ion_current_cmd": -1.0},
+        {"b_eci": (0.0, 0.0, 0.0)},
+        {"r_eci": (0.0, 0.0, 0.0)},
+        {"r_eci": (6778000, 0, 0)},
+        {"v_eci": (0.0, 1e308, 0.0), "r_eci": (7e6, 0.0, 0.0), "b_eci": (0.0, 0.0, 0.1)},  # V_ind = ∞
+    ]
+    for change in cases:
+        got, expected, took = solve_both(fast, pure, {**base, **change}, 290.0)
+        assert not took and fast.outputs == {}, change
+        assert got == expected, change
+    assert isinstance(expected, str) and "no current reaches the loss voltage" in expected
+
+
+@needs_kernel
+def test_contactor_step_runs_the_baseline_steps():
+    """The component's own steps (temperature and operating point) take the compiled step and equal
+    the pure path's over an orbit's worth of varying inputs."""
+    rng = random.Random(8)
+    fast, pure = step_pair({})
+    for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
+        with ctx():
+            comp.initialize(0)
+    for k in range(50):
+        x = random_step_inputs(rng)
+        x["b_eci"] = tuple(3e-5 * c / 1e-9 if abs(c) < 1e-8 else c for c in x["b_eci"])
+        outs = []
+        for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
+            with ctx():
+                comp.set_inputs(x)
+                comp.step(k * 10 * NS_PER_S, 10 * NS_PER_S)
+            outs.append((typed_bits(comp.get_outputs()), bits(comp._temperature)))
+        assert outs[0] == outs[1]

@@ -23,6 +23,9 @@ an ideal cathode is α = ∞).  The circuit's parameters are those of
 from libc.math cimport M_PI, ceil, exp, fabs, isfinite, log, pow, sqrt
 
 cdef double GOLD = 0.3819660112501051
+#: the exponent of Python's ``x ** 2`` as libm's pow: a variable, not the literal, which GCC
+#: would fold into x * x (not always the same double: glibc's pow is not correctly rounded)
+cdef double TWO = 2.0
 
 
 cdef struct Circuit:
@@ -356,9 +359,9 @@ cdef class Thermal:
         ux = vx + w * ry
         uy = vy - w * rx
         uz = vz
-        sx = pow(fabs(ux), 2.0)  # Python's x ** 2: pow of |x| (float_pow)
-        sy = pow(fabs(uy), 2.0)
-        sz = pow(fabs(uz), 2.0)
+        sx = pow(fabs(ux), TWO)  # Python's x ** 2: pow of |x| (float_pow)
+        sy = pow(fabs(uy), TWO)
+        sz = pow(fabs(uz), TWO)
         if (sx == INF and fabs(ux) != INF) or (sy == INF and fabs(uy) != INF) or (sz == INF and fabs(uz) != INF):
             return NAN  # Python's ** raises OverflowError
         speed = sqrt(sx + sy + sz)
@@ -731,9 +734,9 @@ cdef class ContactorStep:
             f2 = k * g.urxb[2]
         else:
             f0 = f1 = f2 = 0.0
-        q0 = pow(fabs(f0), 2.0)
-        q1 = pow(fabs(f1), 2.0)
-        q2 = pow(fabs(f2), 2.0)
+        q0 = pow(fabs(f0), TWO)
+        q1 = pow(fabs(f1), TWO)
+        q2 = pow(fabs(f2), TWO)
         if (q0 == INF and fabs(f0) != INF) or (q1 == INF and fabs(f1) != INF) or (q2 == INF and fabs(f2) != INF):
             return None  # Python's ** raises OverflowError
         thrust = sqrt(q0 + q1 + q2)
