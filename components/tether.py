@@ -847,7 +847,7 @@ class Tether(Component):
         #: the effective R_T(T) of :meth:`_resistance` as a closure (evaluated at every RK4 stage)
         self._resistance_of = (lambda temperature: fixed) if fixed > 0.0 else self._conductor.resistance_function()
         self._thermal_kernel = None if _K is None else self._make_thermal_kernel()
-        #: the compiled step of a contactor tether at maximum power (:meth:`_solve`), or None
+        #: the compiled step of a contactor tether (:meth:`_solve`, :meth:`_make_contactor_step`), or None
         self._contactor_step = None if _K is None or p["anode_model"] != "contactor" else self._make_contactor_step()
         self._reset_state()
 
@@ -879,10 +879,11 @@ class Tether(Component):
         )
 
     def _make_contactor_step(self):  # noqa: ANN202 - a components.kernels.tether.ContactorStep
-        """:meth:`_solve_general` of a contactor tether in GENERATOR_MAX_POWER compiled for these
-        parameters: the run-constant factors of the conductor, Z_I (eq. 113), the cathode (eqs
-        82–83, :class:`CathodeModel`), the anode (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61)
-        and the mass flows (eqs 25, 84), each grouped as the pure code groups it."""
+        """:meth:`_solve_general` of a contactor tether in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
+        THRUSTER_THRUST compiled for these parameters: the run-constant factors of the conductor,
+        Z_I (eq. 113), the cathode (eqs 82–83, :class:`CathodeModel`), the anode
+        (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61) and the mass flows (eqs 25, 84), each
+        grouped as the pure code groups it."""
         p = self.params
         cond = self._conductor
         mw = p["gas_molecular_weight"]
@@ -894,6 +895,8 @@ class Tether(Component):
         a0_c = p["cathode_exit_radius"]
         return _K.ContactorStep(
             int(Mode.GENERATOR_MAX_POWER),
+            int(Mode.THRUSTER_CURRENT),
+            int(Mode.THRUSTER_THRUST),
             cond.length0,
             cond.cte,
             T_REF_LENGTH,

@@ -447,18 +447,25 @@ def random_step_params(rng: random.Random) -> dict:
 
 
 def random_step_inputs(rng: random.Random) -> dict:
-    """Inputs of one GENERATOR_MAX_POWER step: |B| from 1e-9 T (no operating point) to 6e-5 T."""
+    """Inputs of one step the compiled step takes (maximum power, thruster at I or F, set points
+    from ≤ 0, off, to above I_ia0): |B| from 1e-9 T (no generator point) to 6e-5 T, or along û_r."""
 
     def direction(scale):
         v = [rng.gauss(0.0, 1.0) for _ in range(3)]
         n = math.sqrt(sum(c * c for c in v))
         return tuple(scale * c / n for c in v)
 
+    mode = rng.choice((Mode.GENERATOR_MAX_POWER, Mode.GENERATOR_MAX_POWER, Mode.THRUSTER_CURRENT, Mode.THRUSTER_THRUST))
+    r = direction(rng.uniform(6.6e6, 7.5e6))
+    b = direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2))
+    if mode is Mode.THRUSTER_THRUST and rng.random() < 0.1:
+        r, b = (7e6, 0.0, 0.0), (3e-5, 0.0, 0.0)  # B along the tether, B⊥ = 0: no thrust
     return {
-        "mode": int(Mode.GENERATOR_MAX_POWER),
-        "r_eci": direction(rng.uniform(6.6e6, 7.5e6)),
+        "mode": int(mode),
+        "setpoint_cmd": rng.choice((0.0, -1.0)) if rng.random() < 0.15 else 10.0 ** rng.uniform(-3.0, 1.5),
+        "r_eci": r,
         "v_eci": direction(rng.uniform(7.0e3, 8.0e3)),
-        "b_eci": direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2)),
+        "b_eci": b,
         "n_e": 10.0 ** rng.uniform(9.0, 14.5),
         "j_e_sat": 10.0 ** rng.uniform(-5.0, -1.5),
         "ion_current_cmd": 10.0 ** rng.uniform(-2.0, 1.0),
@@ -503,17 +510,19 @@ def test_step_flags_are_the_operating_point_flags():
 @needs_kernel
 def test_contactor_step_equals_the_pure_path_on_random_tethers():
     rng = random.Random(2026)
-    seen = dict.fromkeys(("point", "none", *op.VALIDITY_BITS), 0)
-    for _ in range(100):
+    seen = dict.fromkeys(("point", "none", "no_thrust", *op.VALIDITY_BITS), 0)
+    for _ in range(150):
         fast, pure = step_pair(random_step_params(rng))
         for _ in range(6):
             got, expected, took = solve_both(fast, pure, random_step_inputs(rng), rng.uniform(50.0, 700.0))
             assert took
             assert got == expected
             seen["point" if fast.outputs["has_operating_point"] else "none"] += 1
+            seen["no_thrust"] += fast.outputs["b_perp"] == 0.0
             for name in op.decode_validity(fast.outputs["validity_code"]):
                 seen[name] += 1
     needed = ("point", "none", "alpha_bar_over_limit", "impedance_clamped", "cathode_guard", "anode_guard")
+    needed += ("ion_current_clipped", "thruster_off", "no_thrust")
     assert min(seen[k] for k in (*needed, "temperature_out_of_fit")) >= 10, str(seen)  # every branch
 
 
@@ -523,9 +532,11 @@ def test_contactor_step_hands_back_what_it_does_not_take():
     an enum member, V_ind = ∞ (no bracket end: the pure path's error): nothing written, and
     Tether._solve gives the pure path's result or error."""
     fast, pure = step_pair({"ionization_fraction": 0.5})
-    base = random_step_inputs(random.Random(5))
+    base = {**random_step_inputs(random.Random(5)), "mode": int(Mode.GENERATOR_MAX_POWER)}
     cases = [
         {"mode": int(Mode.THRUSTER_POWER), "setpoint_cmd": 5e3},
+        {"mode": int(Mode.THRUSTER_VOLTAGE), "setpoint_cmd": 5e3},
+        {"mode": int(Mode.GENERATOR_LIMITED)},
         {"mode": int(Mode.IDLE)},
         {"mode": Mode.GENERATOR_MAX_POWER},
         {"n_e": 0.0},
@@ -545,8 +556,8 @@ def test_contactor_step_hands_back_what_it_does_not_take():
 
 @needs_kernel
 def test_contactor_step_runs_the_baseline_steps():
-    """The component's own steps (temperature and operating point) take the compiled step and equal
-    the pure path's over an orbit's worth of varying inputs."""
+    """The component's own steps (temperature and operating point, through the contract) equal the
+    pure path's over 50 steps of varying inputs and modes."""
     rng = random.Random(8)
     fast, pure = step_pair({})
     for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
@@ -555,6 +566,7 @@ def test_contactor_step_runs_the_baseline_steps():
     for k in range(50):
         x = random_step_inputs(rng)
         x["b_eci"] = tuple(3e-5 * c / 1e-9 if abs(c) < 1e-8 else c for c in x["b_eci"])
+        x["setpoint_cmd"] = max(x["setpoint_cmd"], 0.0)  # the contract's range
         outs = []
         for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
             with ctx():

@@ -512,14 +512,16 @@ def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_r
 
 
 # --------------------------------------------------------------------------------------
-# One operating-point step: Tether._solve for a contactor tether at maximum power
+# One operating-point step: Tether._solve for a contactor tether (max power, thruster I or F)
 # --------------------------------------------------------------------------------------
 
 #: the validity bits the step sets (components.models.operating.FLAG_*; the tests compare them)
 cdef int FLAG_ALPHA_BAR = 1 << 0
 cdef int FLAG_NO_OPERATING_POINT = 1 << 1
+cdef int FLAG_ION_CURRENT_CLIPPED = 1 << 2
 cdef int FLAG_IMPEDANCE_CLAMPED = 1 << 3
 cdef int FLAG_CATHODE_GUARD = 1 << 4
+cdef int FLAG_THRUSTER_OFF = 1 << 5
 cdef int FLAG_ANODE_GUARD = 1 << 6
 cdef int FLAG_TEMPERATURE_RANGE = 1 << 11
 cdef int FLAG_SOLVER_FAILURE = 1 << 12
@@ -527,8 +529,10 @@ cdef int SEVERE_FLAGS = FLAG_ALPHA_BAR | FLAG_SOLVER_FAILURE
 FLAGS = {
     "FLAG_ALPHA_BAR": FLAG_ALPHA_BAR,
     "FLAG_NO_OPERATING_POINT": FLAG_NO_OPERATING_POINT,
+    "FLAG_ION_CURRENT_CLIPPED": FLAG_ION_CURRENT_CLIPPED,
     "FLAG_IMPEDANCE_CLAMPED": FLAG_IMPEDANCE_CLAMPED,
     "FLAG_CATHODE_GUARD": FLAG_CATHODE_GUARD,
+    "FLAG_THRUSTER_OFF": FLAG_THRUSTER_OFF,
     "FLAG_ANODE_GUARD": FLAG_ANODE_GUARD,
     "FLAG_TEMPERATURE_RANGE": FLAG_TEMPERATURE_RANGE,
     "FLAG_SOLVER_FAILURE": FLAG_SOLVER_FAILURE,
@@ -537,11 +541,13 @@ FLAGS = {
 
 
 cdef class ContactorStep:
-    """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, for fixed parameters:
-    L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I (eq. 113, FLAG Z3), the cathode (eqs
-    82–83) and the anode (eq. 24 / 59a, the factors of ContactorAnode) of the step's inputs, the
-    maximum-power search (:func:`max_power`), the point of ContactorCircuit.generator_point, the
-    force (eq. 124), the mass flows (eqs 25, 84) and every output, written into the outputs dict.
+    """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
+    THRUSTER_THRUST, for fixed parameters: L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I
+    (eq. 113, FLAG Z3), the cathode (eqs 82–83) and the anode (eq. 24 / 59a, the factors of
+    ContactorAnode) of the step's inputs; the maximum-power search (:func:`max_power`) and
+    ContactorCircuit.generator_point, or thruster_at_current / thruster_at_thrust (FLAG K4) and
+    ContactorCircuit.thruster_point (eq. 4d); the force (eq. 124), the mass flows (eqs 25, 84)
+    and every output, written into the outputs dict.
 
     The run-constant factors come from the caller (components.tether.Tether._make_contactor_step),
     each grouped as the pure code groups it.  :meth:`solve` returns None, having written nothing,
@@ -561,9 +567,9 @@ cdef class ContactorStep:
     cdef bint eq24
     cdef double neutral_factor, lam_num, sigma_en, exit_radius, e_charge
     cdef double alpha_bar_limit, ion_mass, e_f, cathode_flow, tether_mass
-    cdef long mode
+    cdef long mode_max_power, mode_current, mode_thrust
 
-    def __init__(self, long mode, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
+    def __init__(self, long mode_max_power, long mode_current, long mode_thrust, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
                  double rho_c1, double rho_c2, double conducting_area, int n_tethers, bint superconducting,
                  bint impedance_fixed_model, double impedance_fixed, double imp_c0, double imp_c1, double imp_c2,
                  double x_min, double x_max, double fit_lo, double fit_hi, bint corotating,
@@ -572,7 +578,9 @@ cdef class ContactorStep:
                  bint eq24, double neutral_factor, double lam_num, double sigma_en, double exit_radius,
                  double e_charge, double alpha_bar_limit, double ion_mass, double e_f, double cathode_flow,
                  double tether_mass):
-        self.mode = mode
+        self.mode_max_power = mode_max_power
+        self.mode_current = mode_current
+        self.mode_thrust = mode_thrust
         self.length0 = length0
         self.cte = cte
         self.t_ref = t_ref
@@ -620,16 +628,27 @@ cdef class ContactorStep:
         or None (nothing written): the pure path decides."""
         cdef object mode = inputs["mode"]
         cdef double n_e, i0, j, length, resistance, rho, z_i, x, z, neutral, lam, alpha_bar, alpha, b, b52
-        cdef double i, a_drop, c_drop, r1, ci, v_load, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
-        cdef double impedance_drop, resistive_drop, load_power, load_resistance, efficiency, ohmic
-        cdef int flags = 0, status
-        cdef bint ok = False, anode_guard = False, has_point
+        cdef double i = 0.0, a_drop = 0.0, c_drop = 0.0, r1 = 0.0, ci = 0.0, v_load = 0.0, impedance_drop = 0.0
+        cdef double resistive_drop = 0.0, load_power = 0.0, load_resistance = 0.0, efficiency = 0.0, ohmic = 0.0
+        cdef double v_ps = 0.0, supply_power = 0.0, sp, current, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
+        cdef int flags = 0, status, kind
+        cdef bint ok = False, anode_guard = False, has_point = True, at_point = False, generator
         cdef Geom g
         cdef Circuit c
-        if type(mode) is not int or <long>mode != self.mode:
+        if type(mode) is not int:
             return None
+        if <long>mode == self.mode_max_power:
+            kind = 0
+        elif <long>mode == self.mode_current:
+            kind = 1
+        elif <long>mode == self.mode_thrust:
+            kind = 2
+        else:
+            return None
+        generator = kind == 0
         n_e = inputs["n_e"]
         i0 = inputs["ion_current_cmd"]
+        ion = i0
         j = inputs["j_e_sat"]
         # Tether._check_inputs (its refusals are the pure path's StepError)
         if not (n_e > 0.0 and i0 > 0.0 and j > 0.0):
@@ -694,14 +713,34 @@ cdef class ContactorStep:
         c.psi_den = 2.0 * M_PI * j
         c.j = j
         c.u_den = 4.0 * self.e_charge
-        # generator_max_power
-        status = search(&c, &i, &load_power, &ok)
-        if status < 0:
-            return None
-        has_point = status == 1
-        if has_point:  # ContactorCircuit.generator_point
-            if not ok:
+        if kind == 0:  # generator_max_power
+            status = search(&c, &i, &load_power, &ok)
+            if status < 0:
+                return None
+            at_point = status == 1
+            if not at_point:  # no_operating_point
+                flags |= FLAG_NO_OPERATING_POINT
+                has_point = False
+            elif not ok:
                 flags |= FLAG_SOLVER_FAILURE
+        else:  # thruster_at_current, thruster_at_thrust
+            sp = inputs["setpoint_cmd"]
+            if kind == 2 and sp > 0.0 and not g.b_perp > 0.0:  # no_operating_point(False)
+                flags |= FLAG_NO_OPERATING_POINT
+                has_point = False
+                ion = alpha_bar = 0.0
+            else:
+                current = sp if kind == 1 or sp <= 0.0 else sp / (length * g.b_perp)
+                if current <= 0.0:  # thruster_off
+                    flags |= FLAG_THRUSTER_OFF
+                elif current < i0:
+                    i = i0
+                    flags |= FLAG_ION_CURRENT_CLIPPED
+                    at_point = True
+                else:
+                    i = current
+                    at_point = True
+        if at_point:  # ContactorCircuit._point
             a_drop = anode_drop(&c, i, &anode_guard)
             r1 = 0.0 if i <= i0 else sqrt(c.ea * (i - i0) / c.psi_den)
             if i <= i0:
@@ -713,21 +752,26 @@ cdef class ContactorStep:
             c_drop = cathode_drop(&c, i)
             impedance_drop = i * z_i
             resistive_drop = i * resistance
-            ohmic = i * i * resistance
-            v_load = c.v - a_drop - c_drop - impedance_drop - resistive_drop
             ci = i * length
-            load_power = i * v_load
-            load_resistance = v_load / i if i > 0.0 else 0.0
-            efficiency = v_load / c.v if c.v > 0.0 else 0.0
-        else:  # no_operating_point
-            flags |= FLAG_NO_OPERATING_POINT
-            i = a_drop = c_drop = r1 = impedance_drop = resistive_drop = ohmic = ci = 0.0
-            v_load = load_power = load_resistance = efficiency = 0.0
+            ohmic = i * i * resistance
+            if generator:  # generator_point
+                v_load = c.v - a_drop - c_drop - impedance_drop - resistive_drop
+                load_power = i * v_load
+                load_resistance = v_load / i if i > 0.0 else 0.0
+                efficiency = v_load / c.v if c.v > 0.0 else 0.0
+            else:  # thruster_point
+                v_ps = c.v + a_drop + c_drop + impedance_drop + resistive_drop
+                supply_power = i * v_ps
+                efficiency = c.v / v_ps if v_ps > 0.0 else 0.0
+        else:
+            i = 0.0
         if alpha_bar > self.alpha_bar_limit:
             flags |= FLAG_ALPHA_BAR
         # Geometry.force (generator: along the EMF) and |F| = sqrt(F·F) with Python's ** 2
         if i > 0.0:
             s = 1.0 if g.emf >= 0.0 else -1.0
+            if not generator:
+                s = -s
             k = s * ci
             f0 = k * g.urxb[0]
             f1 = k * g.urxb[1]
@@ -740,7 +784,6 @@ cdef class ContactorStep:
         if (q0 == INF and fabs(f0) != INF) or (q1 == INF and fabs(f1) != INF) or (q2 == INF and fabs(f2) != INF):
             return None  # Python's ** raises OverflowError
         thrust = sqrt(q0 + q1 + q2)
-        ion = i0
         outputs["current"] = i
         outputs["anode_drop"] = a_drop
         outputs["cathode_drop"] = c_drop
@@ -748,8 +791,8 @@ cdef class ContactorStep:
         outputs["load_power"] = load_power
         outputs["load_voltage"] = v_load
         outputs["load_resistance"] = load_resistance
-        outputs["supply_voltage"] = 0.0
-        outputs["supply_power"] = 0.0
+        outputs["supply_voltage"] = v_ps
+        outputs["supply_power"] = supply_power
         outputs["efficiency"] = efficiency
         outputs["cloud_radius"] = r1
         outputs["anode_current"] = i
@@ -767,9 +810,9 @@ cdef class ContactorStep:
         outputs["force_along_track"] = f0 * g.vh[0] + f1 * g.vh[1] + f2 * g.vh[2]
         outputs["bare_collecting_length"] = 0.0
         outputs["ion_current"] = ion
-        outputs["gas_mass_flow"] = self.ion_mass * ion / self.e_f
+        outputs["gas_mass_flow"] = self.ion_mass * ion / self.e_f if ion > 0.0 else 0.0
         outputs["cathode_gas_mass_flow"] = fabs(i) * self.cathode_flow
-        outputs["p_max_available"] = load_power
+        outputs["p_max_available"] = load_power if generator else 0.0
         outputs["validity_code"] = flags
         outputs["model_valid"] = not (flags & SEVERE_FLAGS)
         outputs["has_operating_point"] = has_point
