@@ -879,11 +879,11 @@ class Tether(Component):
         )
 
     def _make_contactor_step(self):  # noqa: ANN202 - a components.kernels.tether.ContactorStep
-        """:meth:`_solve_general` of a contactor tether in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
-        THRUSTER_THRUST compiled for these parameters: the run-constant factors of the conductor,
-        Z_I (eq. 113), the cathode (eqs 82–83, :class:`CathodeModel`), the anode
-        (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61) and the mass flows (eqs 25, 84), each
-        grouped as the pure code groups it."""
+        """:meth:`_solve_general` of a contactor tether in the modes of ``ContactorStep.KINDS``
+        (every contactor mode but GENERATOR_LIMITED and IDLE) compiled for these parameters: the
+        run-constant factors of the conductor, Z_I (eq. 113), the cathode (eqs 82–83,
+        :class:`CathodeModel`), the anode (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61) and the
+        mass flows (eqs 25, 84), each grouped as the pure code groups it."""
         p = self.params
         cond = self._conductor
         mw = p["gas_molecular_weight"]
@@ -894,9 +894,7 @@ class Tether(Component):
         te = float(p["cathode_electron_temperature"])
         a0_c = p["cathode_exit_radius"]
         return _K.ContactorStep(
-            int(Mode.GENERATOR_MAX_POWER),
-            int(Mode.THRUSTER_CURRENT),
-            int(Mode.THRUSTER_THRUST),
+            tuple(int(Mode[name]) for name in _K.KINDS),  # the modes it takes
             cond.length0,
             cond.cte,
             T_REF_LENGTH,

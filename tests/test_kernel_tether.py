@@ -446,23 +446,36 @@ def random_step_params(rng: random.Random) -> dict:
     }
 
 
+#: log10 ranges of the set points: A, N, V, W
+SETPOINTS = {
+    Mode.GENERATOR_MAX_POWER: (0.0, 1.0),
+    Mode.GENERATOR_FIXED_LOAD: (0.0, 1.0),
+    Mode.THRUSTER_CURRENT: (-3.0, 1.5),
+    Mode.THRUSTER_THRUST: (-3.0, 1.0),
+    Mode.THRUSTER_VOLTAGE: (1.0, 4.5),
+    Mode.THRUSTER_POWER: (-1.0, 5.0),
+}
+
+
 def random_step_inputs(rng: random.Random) -> dict:
-    """Inputs of one step the compiled step takes (maximum power, thruster at I or F, set points
-    from ≤ 0, off, to above I_ia0): |B| from 1e-9 T (no generator point) to 6e-5 T, or along û_r."""
+    """Inputs of one step the compiled step takes (every mode of ``KINDS``, set points from ≤ 0 to
+    far above I_ia0 or V_PS(I_ia0), R_L from 0, the pure path's error, up): |B| from 1e-9 T (no
+    generator point) to 6e-5 T, or along û_r (no thrust)."""
 
     def direction(scale):
         v = [rng.gauss(0.0, 1.0) for _ in range(3)]
         n = math.sqrt(sum(c * c for c in v))
         return tuple(scale * c / n for c in v)
 
-    mode = rng.choice((Mode.GENERATOR_MAX_POWER, Mode.GENERATOR_MAX_POWER, Mode.THRUSTER_CURRENT, Mode.THRUSTER_THRUST))
+    mode = rng.choice((Mode.GENERATOR_MAX_POWER, *(Mode[name] for name in K.KINDS)))
     r = direction(rng.uniform(6.6e6, 7.5e6))
     b = direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2))
     if mode is Mode.THRUSTER_THRUST and rng.random() < 0.1:
         r, b = (7e6, 0.0, 0.0), (3e-5, 0.0, 0.0)  # B along the tether, B⊥ = 0: no thrust
     return {
         "mode": int(mode),
-        "setpoint_cmd": rng.choice((0.0, -1.0)) if rng.random() < 0.15 else 10.0 ** rng.uniform(-3.0, 1.5),
+        "setpoint_cmd": rng.choice((0.0, -1.0)) if rng.random() < 0.15 else 10.0 ** rng.uniform(*SETPOINTS[mode]),
+        "load_resistance_cmd": 0.0 if rng.random() < 0.1 else 10.0 ** rng.uniform(-1.0, 4.0),
         "r_eci": r,
         "v_eci": direction(rng.uniform(7.0e3, 8.0e3)),
         "b_eci": b,
@@ -510,33 +523,36 @@ def test_step_flags_are_the_operating_point_flags():
 @needs_kernel
 def test_contactor_step_equals_the_pure_path_on_random_tethers():
     rng = random.Random(2026)
-    seen = dict.fromkeys(("point", "none", "no_thrust", *op.VALIDITY_BITS), 0)
-    for _ in range(150):
+    seen = dict.fromkeys(("point", "none", "no_thrust", "handed_back", *K.KINDS, *op.VALIDITY_BITS), 0)
+    for _ in range(200):
         fast, pure = step_pair(random_step_params(rng))
         for _ in range(6):
             got, expected, took = solve_both(fast, pure, random_step_inputs(rng), rng.uniform(50.0, 700.0))
-            assert took
             assert got == expected
+            if not took:  # R_L = 0 (the pure path's StepError), a root scipy's brentq refuses
+                seen["handed_back"] += 1
+                continue
+            seen[Mode(fast.inputs["mode"]).name] += 1
             seen["point" if fast.outputs["has_operating_point"] else "none"] += 1
             seen["no_thrust"] += fast.outputs["b_perp"] == 0.0
             for name in op.decode_validity(fast.outputs["validity_code"]):
                 seen[name] += 1
     needed = ("point", "none", "alpha_bar_over_limit", "impedance_clamped", "cathode_guard", "anode_guard")
-    needed += ("ion_current_clipped", "thruster_off", "no_thrust")
+    needed += ("ion_current_clipped", "thruster_off", "no_thrust", *K.KINDS)
     assert min(seen[k] for k in (*needed, "temperature_out_of_fit")) >= 10, str(seen)  # every branch
+    assert seen["handed_back"] < 0.15 * sum(seen[k] for k in K.KINDS), str(seen)
 
 
 @needs_kernel
 def test_contactor_step_hands_back_what_it_does_not_take():
-    """Another mode, a refused input (the pure path's StepError), a vector of ints, the mode as
-    an enum member, V_ind = ∞ (no bracket end: the pure path's error): nothing written, and
-    Tether._solve gives the pure path's result or error."""
+    """Another mode, a refused input (the pure path's StepError: R_L = 0 too), a vector of ints,
+    the mode as an enum member, V_ind = ∞ (no bracket end: the pure path's error): nothing
+    written, and Tether._solve gives the pure path's result or error."""
     fast, pure = step_pair({"ionization_fraction": 0.5})
     base = {**random_step_inputs(random.Random(5)), "mode": int(Mode.GENERATOR_MAX_POWER)}
     cases = [
-        {"mode": int(Mode.THRUSTER_POWER), "setpoint_cmd": 5e3},
-        {"mode": int(Mode.THRUSTER_VOLTAGE), "setpoint_cmd": 5e3},
-        {"mode": int(Mode.GENERATOR_LIMITED)},
+        {"mode": int(Mode.GENERATOR_LIMITED), "power_upper_cmd": 5e3},
+        {"mode": int(Mode.GENERATOR_FIXED_LOAD), "load_resistance_cmd": 0.0},
         {"mode": int(Mode.IDLE)},
         {"mode": Mode.GENERATOR_MAX_POWER},
         {"n_e": 0.0},
@@ -567,6 +583,7 @@ def test_contactor_step_runs_the_baseline_steps():
         x = random_step_inputs(rng)
         x["b_eci"] = tuple(3e-5 * c / 1e-9 if abs(c) < 1e-8 else c for c in x["b_eci"])
         x["setpoint_cmd"] = max(x["setpoint_cmd"], 0.0)  # the contract's range
+        x["load_resistance_cmd"] = x["load_resistance_cmd"] or 100.0  # R_L = 0 in FIXED_LOAD: a StepError
         outs = []
         for comp, ctx in ((fast, contextlib.nullcontext), (pure, pure_path)):
             with ctx():

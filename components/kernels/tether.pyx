@@ -20,7 +20,8 @@ an ideal cathode is α = ∞).  The circuit's parameters are those of
 :meth:`components.models.operating.ContactorCircuit.kernel_args`.
 """
 
-from libc.math cimport M_PI, ceil, exp, fabs, isfinite, log, pow, sqrt
+cimport cython
+from libc.math cimport M_PI, ceil, exp, fabs, isfinite, log, pow, signbit, sqrt
 
 cdef double GOLD = 0.3819660112501051
 #: the exponent of Python's ``x ** 2`` as libm's pow: a variable, not the literal, which GCC
@@ -540,6 +541,97 @@ FLAGS = {
 }
 
 
+#: the modes ContactorStep takes (the caller gives their values in this order)
+cdef enum:
+    KIND_MAX_POWER = 0
+    KIND_CURRENT = 1
+    KIND_THRUST = 2
+    KIND_VOLTAGE = 3
+    KIND_POWER = 4
+    KIND_FIXED_LOAD = 5
+    N_KINDS = 6
+    MAX_DOUBLINGS = 2000
+KINDS = ("GENERATOR_MAX_POWER", "THRUSTER_CURRENT", "THRUSTER_THRUST", "THRUSTER_VOLTAGE", "THRUSTER_POWER",
+         "GENERATOR_FIXED_LOAD")
+
+
+cdef inline double root_function(const Circuit* c, int kind, double value, double x):
+    """The function of the pure solver's brentq: thruster_at_voltage's V_PS(I) − V_sup,
+    thruster_at_power's I V_PS(I) − P, generator_at_load's V_ind − V_loss(I) − I R_L."""
+    if kind == KIND_VOLTAGE:
+        return (c.v + loss(c, x)) - value
+    if kind == KIND_POWER:
+        return x * (c.v + loss(c, x)) - value
+    return c.v - loss(c, x) - x * value
+
+
+@cython.cdivision(True)
+cdef int brentq(const Circuit* c, int kind, double value, double xa, double xb, double xtol, double rtol,
+                int iterations, double* root):
+    """scipy.optimize.brentq (scipy/optimize/Zeros/brentq.c, the same operations in C) on
+    :func:`root_function`: 0 and the root, or −1 (no sign change), −2 (not converged), −3 (a NaN:
+    scipy raises): the pure path decides."""
+    cdef double xpre = xa, xcur = xb, xblk = 0.0, fpre, fcur, fblk = 0.0, spre = 0.0, scur = 0.0, sbis
+    cdef double delta, stry, dpre, dblk, lim
+    cdef int it
+    fpre = root_function(c, kind, value, xpre)
+    fcur = root_function(c, kind, value, xcur)
+    if fpre != fpre or fcur != fcur:
+        return -3
+    if fpre * fcur > 0 or signbit(fpre) == signbit(fcur) and fpre != 0 and fcur != 0:
+        return -1
+    if fpre == 0:
+        root[0] = xpre
+        return 0
+    if fcur == 0:
+        root[0] = xcur
+        return 0
+    for it in range(iterations):
+        if fpre != 0 and fcur != 0 and signbit(fpre) != signbit(fcur):
+            xblk = xpre
+            fblk = fpre
+            spre = scur = xcur - xpre
+        if fabs(fblk) < fabs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * fabs(xcur)) / 2
+        sbis = (xblk - xcur) / 2
+        if fcur == 0 or fabs(sbis) < delta:
+            root[0] = xcur
+            return 0
+        if fabs(spre) > delta and fabs(fcur) < fabs(fpre):
+            if xpre == xblk:  # interpolate
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # extrapolate
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            lim = 3 * fabs(sbis) - delta
+            if 2 * fabs(stry) < (fabs(spre) if fabs(spre) < lim else lim):  # good short step
+                spre = scur
+                scur = stry
+            else:  # bisect
+                spre = sbis
+                scur = sbis
+        else:  # bisect
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if fabs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = root_function(c, kind, value, xcur)
+        if fcur != fcur:
+            return -3
+    return -2
+
+
 cdef class ContactorStep:
     """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
     THRUSTER_THRUST, for fixed parameters: L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I
@@ -567,9 +659,9 @@ cdef class ContactorStep:
     cdef bint eq24
     cdef double neutral_factor, lam_num, sigma_en, exit_radius, e_charge
     cdef double alpha_bar_limit, ion_mass, e_f, cathode_flow, tether_mass
-    cdef long mode_max_power, mode_current, mode_thrust
+    cdef long modes[N_KINDS]
 
-    def __init__(self, long mode_max_power, long mode_current, long mode_thrust, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
+    def __init__(self, modes, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
                  double rho_c1, double rho_c2, double conducting_area, int n_tethers, bint superconducting,
                  bint impedance_fixed_model, double impedance_fixed, double imp_c0, double imp_c1, double imp_c2,
                  double x_min, double x_max, double fit_lo, double fit_hi, bint corotating,
@@ -578,9 +670,11 @@ cdef class ContactorStep:
                  bint eq24, double neutral_factor, double lam_num, double sigma_en, double exit_radius,
                  double e_charge, double alpha_bar_limit, double ion_mass, double e_f, double cathode_flow,
                  double tether_mass):
-        self.mode_max_power = mode_max_power
-        self.mode_current = mode_current
-        self.mode_thrust = mode_thrust
+        cdef int kind
+        if len(modes) != N_KINDS:
+            raise ValueError(f"ContactorStep: {N_KINDS} mode values, in the order of its kinds, not {len(modes)}")
+        for kind in range(N_KINDS):
+            self.modes[kind] = modes[kind]
         self.length0 = length0
         self.cte = cte
         self.t_ref = t_ref
@@ -631,21 +725,23 @@ cdef class ContactorStep:
         cdef double i = 0.0, a_drop = 0.0, c_drop = 0.0, r1 = 0.0, ci = 0.0, v_load = 0.0, impedance_drop = 0.0
         cdef double resistive_drop = 0.0, load_power = 0.0, load_resistance = 0.0, efficiency = 0.0, ohmic = 0.0
         cdef double v_ps = 0.0, supply_power = 0.0, sp, current, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
+        cdef double r_load = 0.0, hi = 0.0, value
         cdef int flags = 0, status, kind
         cdef bint ok = False, anode_guard = False, has_point = True, at_point = False, generator
         cdef Geom g
         cdef Circuit c
         if type(mode) is not int:
             return None
-        if <long>mode == self.mode_max_power:
-            kind = 0
-        elif <long>mode == self.mode_current:
-            kind = 1
-        elif <long>mode == self.mode_thrust:
-            kind = 2
-        else:
-            return None
-        generator = kind == 0
+        for kind in range(N_KINDS + 1):
+            if kind == N_KINDS:
+                return None
+            if <long>mode == self.modes[kind]:
+                break
+        generator = kind == KIND_MAX_POWER or kind == KIND_FIXED_LOAD
+        if kind == KIND_FIXED_LOAD:
+            r_load = inputs["load_resistance_cmd"]
+            if not r_load > 0.0:
+                return None  # Tether._load_resistance's StepError
         n_e = inputs["n_e"]
         i0 = inputs["ion_current_cmd"]
         ion = i0
@@ -713,7 +809,7 @@ cdef class ContactorStep:
         c.psi_den = 2.0 * M_PI * j
         c.j = j
         c.u_den = 4.0 * self.e_charge
-        if kind == 0:  # generator_max_power
+        if kind == KIND_MAX_POWER:  # generator_max_power
             status = search(&c, &i, &load_power, &ok)
             if status < 0:
                 return None
@@ -723,14 +819,58 @@ cdef class ContactorStep:
                 has_point = False
             elif not ok:
                 flags |= FLAG_SOLVER_FAILURE
+        elif kind == KIND_FIXED_LOAD:  # generator_at_load
+            if c.v - loss(&c, i0) - i0 * r_load <= 0.0:
+                flags |= FLAG_NO_OPERATING_POINT
+                has_point = False
+            else:
+                if not upper_current(&c, c.v, &hi):
+                    return None
+                if brentq(&c, kind, r_load, i0, hi, 1e-12, 1e-13, 100, &i) != 0:
+                    return None  # scipy's brentq raises
+                at_point = True
+        elif kind == KIND_VOLTAGE:  # thruster_at_voltage
+            sp = inputs["setpoint_cmd"]
+            if sp < c.v + loss(&c, i0):
+                flags |= FLAG_THRUSTER_OFF
+            else:
+                if not upper_current(&c, sp - c.v, &hi):
+                    return None
+                if brentq(&c, kind, sp, i0, hi, 1e-12, 1e-13, 100, &i) != 0:
+                    return None
+                at_point = True
+        elif kind == KIND_POWER:  # thruster_at_power
+            sp = inputs["setpoint_cmd"]
+            if sp <= 0.0:
+                flags |= FLAG_THRUSTER_OFF
+            else:
+                value = i0 * (c.v + loss(&c, i0))  # p_min
+                if sp <= value:
+                    i = i0
+                    if sp < value:
+                        flags |= FLAG_ION_CURRENT_CLIPPED
+                    at_point = True
+                else:
+                    hi = 1.0 if 1.0 > c.v else c.v  # max(V_ind, 1.0)
+                    hi = sp / hi
+                    hi = hi if hi > 2.0 * i0 else 2.0 * i0  # max(2.0 * i0, P / ...)
+                    for status in range(MAX_DOUBLINGS + 1):
+                        if status == MAX_DOUBLINGS:
+                            return None  # the pure path's own loop decides
+                        if not hi * (c.v + loss(&c, hi)) < sp:
+                            break
+                        hi *= 2.0
+                    if brentq(&c, kind, sp, i0, hi, 1e-12, 1e-13, 100, &i) != 0:
+                        return None
+                    at_point = True
         else:  # thruster_at_current, thruster_at_thrust
             sp = inputs["setpoint_cmd"]
-            if kind == 2 and sp > 0.0 and not g.b_perp > 0.0:  # no_operating_point(False)
+            if kind == KIND_THRUST and sp > 0.0 and not g.b_perp > 0.0:  # no_operating_point(False)
                 flags |= FLAG_NO_OPERATING_POINT
                 has_point = False
                 ion = alpha_bar = 0.0
             else:
-                current = sp if kind == 1 or sp <= 0.0 else sp / (length * g.b_perp)
+                current = sp if kind == KIND_CURRENT or sp <= 0.0 else sp / (length * g.b_perp)
                 if current <= 0.0:  # thruster_off
                     flags |= FLAG_THRUSTER_OFF
                 elif current < i0:
@@ -812,7 +952,7 @@ cdef class ContactorStep:
         outputs["ion_current"] = ion
         outputs["gas_mass_flow"] = self.ion_mass * ion / self.e_f if ion > 0.0 else 0.0
         outputs["cathode_gas_mass_flow"] = fabs(i) * self.cathode_flow
-        outputs["p_max_available"] = load_power if generator else 0.0
+        outputs["p_max_available"] = load_power if kind == KIND_MAX_POWER else 0.0  # generator_at_load: 0
         outputs["validity_code"] = flags
         outputs["model_valid"] = not (flags & SEVERE_FLAGS)
         outputs["has_operating_point"] = has_point
