@@ -435,6 +435,7 @@ def random_step_params(rng: random.Random) -> dict:
         "exit_radius": 10.0 ** rng.uniform(-3.0, 0.0),
         "sigma_en": 10.0 ** rng.uniform(-22.0, -19.0),
         "alpha_bar_limit": rng.choice((0.0, 0.3, 10.0)),
+        "ion_current_step": rng.choice((0.1, 0.02, 0.5)),
         "cathode_model": rng.choice(("contactor", "contactor", "ideal")),
         "cathode_electron_temperature": rng.uniform(0.5, 20.0),
         "cathode_exit_radius": 10.0 ** rng.uniform(-3.0, 0.5),
@@ -454,13 +455,14 @@ SETPOINTS = {
     Mode.THRUSTER_THRUST: (-3.0, 1.0),
     Mode.THRUSTER_VOLTAGE: (1.0, 4.5),
     Mode.THRUSTER_POWER: (-1.0, 5.0),
+    Mode.GENERATOR_LIMITED: (0.0, 1.0),
 }
 
 
 def random_step_inputs(rng: random.Random) -> dict:
     """Inputs of one step the compiled step takes (every mode of ``KINDS``, set points from ≤ 0 to
-    far above I_ia0 or V_PS(I_ia0), R_L from 0, the pure path's error, up): |B| from 1e-9 T (no
-    generator point) to 6e-5 T, or along û_r (no thrust)."""
+    far above I_ia0 or V_PS(I_ia0), R_L from 0, the pure path's error, up; the limited generator's
+    limits and I_ia0 cap): |B| from 1e-9 T (no generator point) to 6e-5 T, or along û_r (no thrust)."""
 
     def direction(scale):
         v = [rng.gauss(0.0, 1.0) for _ in range(3)]
@@ -468,6 +470,7 @@ def random_step_inputs(rng: random.Random) -> dict:
         return tuple(scale * c / n for c in v)
 
     mode = rng.choice((Mode.GENERATOR_MAX_POWER, *(Mode[name] for name in K.KINDS)))
+    ion = 10.0 ** rng.uniform(-2.0, 1.0)
     r = direction(rng.uniform(6.6e6, 7.5e6))
     b = direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2))
     if mode is Mode.THRUSTER_THRUST and rng.random() < 0.1:
@@ -476,12 +479,16 @@ def random_step_inputs(rng: random.Random) -> dict:
         "mode": int(mode),
         "setpoint_cmd": rng.choice((0.0, -1.0)) if rng.random() < 0.15 else 10.0 ** rng.uniform(*SETPOINTS[mode]),
         "load_resistance_cmd": 0.0 if rng.random() < 0.1 else 10.0 ** rng.uniform(-1.0, 4.0),
+        # the limited generator: UL from below P(I_ia0) up, LL from 0 (no ramp) to above P_max at the cap
+        "power_upper_cmd": 10.0 ** rng.uniform(-1.0, 4.5),
+        "power_lower_cmd": rng.choice((0.0, 10.0 ** rng.uniform(-1.0, 4.5))),
         "r_eci": r,
         "v_eci": direction(rng.uniform(7.0e3, 8.0e3)),
         "b_eci": b,
         "n_e": 10.0 ** rng.uniform(9.0, 14.5),
         "j_e_sat": 10.0 ** rng.uniform(-5.0, -1.5),
-        "ion_current_cmd": 10.0 ** rng.uniform(-2.0, 1.0),
+        "ion_current_cmd": ion,
+        "ion_current_cap_cmd": rng.choice((ion, ion * rng.uniform(1.0, 3.0), ion + rng.uniform(0.0, 1.0))),
     }
 
 
@@ -538,7 +545,8 @@ def test_contactor_step_equals_the_pure_path_on_random_tethers():
             for name in op.decode_validity(fast.outputs["validity_code"]):
                 seen[name] += 1
     needed = ("point", "none", "alpha_bar_over_limit", "impedance_clamped", "cathode_guard", "anode_guard")
-    needed += ("ion_current_clipped", "thruster_off", "no_thrust", *K.KINDS)
+    needed += ("ion_current_clipped", "thruster_off", "no_thrust", "power_limited", "ion_current_raised")
+    needed += ("ion_current_at_cap", *K.KINDS)
     assert min(seen[k] for k in (*needed, "temperature_out_of_fit")) >= 10, str(seen)  # every branch
     assert seen["handed_back"] < 0.15 * sum(seen[k] for k in K.KINDS), str(seen)
 
@@ -551,7 +559,6 @@ def test_contactor_step_hands_back_what_it_does_not_take():
     fast, pure = step_pair({"ionization_fraction": 0.5})
     base = {**random_step_inputs(random.Random(5)), "mode": int(Mode.GENERATOR_MAX_POWER)}
     cases = [
-        {"mode": int(Mode.GENERATOR_LIMITED), "power_upper_cmd": 5e3},
         {"mode": int(Mode.GENERATOR_FIXED_LOAD), "load_resistance_cmd": 0.0},
         {"mode": int(Mode.IDLE)},
         {"mode": Mode.GENERATOR_MAX_POWER},

@@ -524,6 +524,9 @@ cdef int FLAG_IMPEDANCE_CLAMPED = 1 << 3
 cdef int FLAG_CATHODE_GUARD = 1 << 4
 cdef int FLAG_THRUSTER_OFF = 1 << 5
 cdef int FLAG_ANODE_GUARD = 1 << 6
+cdef int FLAG_ION_CURRENT_AT_CAP = 1 << 7
+cdef int FLAG_POWER_LIMITED = 1 << 8
+cdef int FLAG_ION_CURRENT_RAISED = 1 << 9
 cdef int FLAG_TEMPERATURE_RANGE = 1 << 11
 cdef int FLAG_SOLVER_FAILURE = 1 << 12
 cdef int SEVERE_FLAGS = FLAG_ALPHA_BAR | FLAG_SOLVER_FAILURE
@@ -535,6 +538,9 @@ FLAGS = {
     "FLAG_CATHODE_GUARD": FLAG_CATHODE_GUARD,
     "FLAG_THRUSTER_OFF": FLAG_THRUSTER_OFF,
     "FLAG_ANODE_GUARD": FLAG_ANODE_GUARD,
+    "FLAG_ION_CURRENT_AT_CAP": FLAG_ION_CURRENT_AT_CAP,
+    "FLAG_POWER_LIMITED": FLAG_POWER_LIMITED,
+    "FLAG_ION_CURRENT_RAISED": FLAG_ION_CURRENT_RAISED,
     "FLAG_TEMPERATURE_RANGE": FLAG_TEMPERATURE_RANGE,
     "FLAG_SOLVER_FAILURE": FLAG_SOLVER_FAILURE,
     "SEVERE_FLAGS": SEVERE_FLAGS,
@@ -549,19 +555,24 @@ cdef enum:
     KIND_VOLTAGE = 3
     KIND_POWER = 4
     KIND_FIXED_LOAD = 5
-    N_KINDS = 6
+    KIND_LIMITED = 6
+    N_KINDS = 7
     MAX_DOUBLINGS = 2000
+    MAX_RAMP = 1000000
 KINDS = ("GENERATOR_MAX_POWER", "THRUSTER_CURRENT", "THRUSTER_THRUST", "THRUSTER_VOLTAGE", "THRUSTER_POWER",
-         "GENERATOR_FIXED_LOAD")
+         "GENERATOR_FIXED_LOAD", "GENERATOR_LIMITED")
 
 
 cdef inline double root_function(const Circuit* c, int kind, double value, double x):
     """The function of the pure solver's brentq: thruster_at_voltage's V_PS(I) − V_sup,
-    thruster_at_power's I V_PS(I) − P, generator_at_load's V_ind − V_loss(I) − I R_L."""
+    thruster_at_power's I V_PS(I) − P, generator_at_power's P(I) − UL, generator_at_load's
+    V_ind − V_loss(I) − I R_L."""
     if kind == KIND_VOLTAGE:
         return (c.v + loss(c, x)) - value
     if kind == KIND_POWER:
         return x * (c.v + loss(c, x)) - value
+    if kind == KIND_LIMITED:
+        return power(c, x) - value
     return c.v - loss(c, x) - x * value
 
 
@@ -632,6 +643,49 @@ cdef int brentq(const Circuit* c, int kind, double value, double xa, double xb, 
     return -2
 
 
+cdef struct Point:
+    double i, a_drop, c_drop, r1, impedance_drop, resistive_drop, ci, ohmic
+    double v_load, load_power, load_resistance, efficiency, v_ps, supply_power
+    int flags
+
+
+cdef inline void clear(Point* pt) noexcept:
+    """The fields of the zero-current points (no_operating_point, thruster_off): 0."""
+    pt.i = pt.a_drop = pt.c_drop = pt.r1 = pt.impedance_drop = pt.resistive_drop = pt.ci = pt.ohmic = 0.0
+    pt.v_load = pt.load_power = pt.load_resistance = pt.efficiency = pt.v_ps = pt.supply_power = 0.0
+    pt.flags = 0
+
+
+cdef inline void circuit_point(const Circuit* c, double i, bint generator, bint ideal_cathode, double z_i,
+                               double resistance, double length, Point* pt):
+    """ContactorCircuit.generator_point / thruster_point at I (``pt.flags``: its guard bits)."""
+    cdef bint anode_guard = False
+    clear(pt)
+    pt.i = i
+    pt.a_drop = anode_drop(c, i, &anode_guard)
+    pt.r1 = 0.0 if i <= c.i0 else sqrt(c.ea * (i - c.i0) / c.psi_den)
+    if i <= c.i0:
+        anode_guard = False
+    if i > 0.0 and not ideal_cathode and i <= c.ref:
+        pt.flags |= FLAG_CATHODE_GUARD
+    if anode_guard:
+        pt.flags |= FLAG_ANODE_GUARD
+    pt.c_drop = cathode_drop(c, i)
+    pt.impedance_drop = i * z_i
+    pt.resistive_drop = i * resistance
+    pt.ci = i * length
+    pt.ohmic = i * i * resistance
+    if generator:  # generator_point
+        pt.v_load = c.v - pt.a_drop - pt.c_drop - pt.impedance_drop - pt.resistive_drop
+        pt.load_power = i * pt.v_load
+        pt.load_resistance = pt.v_load / i if i > 0.0 else 0.0
+        pt.efficiency = pt.v_load / c.v if c.v > 0.0 else 0.0
+    else:  # thruster_point
+        pt.v_ps = c.v + pt.a_drop + pt.c_drop + pt.impedance_drop + pt.resistive_drop
+        pt.supply_power = i * pt.v_ps
+        pt.efficiency = c.v / pt.v_ps if pt.v_ps > 0.0 else 0.0
+
+
 cdef class ContactorStep:
     """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
     THRUSTER_THRUST, for fixed parameters: L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I
@@ -658,7 +712,7 @@ cdef class ContactorStep:
     cdef double c16pi, sqrt_beta16, mw375, base_den, nu, sqrt_me_eps0
     cdef bint eq24
     cdef double neutral_factor, lam_num, sigma_en, exit_radius, e_charge
-    cdef double alpha_bar_limit, ion_mass, e_f, cathode_flow, tether_mass
+    cdef double alpha_bar_limit, ion_step, ion_mass, e_f, cathode_flow, tether_mass
     cdef long modes[N_KINDS]
 
     def __init__(self, modes, double length0, double cte, double t_ref, double fixed_resistance, double rho_c0,
@@ -668,7 +722,7 @@ cdef class ContactorStep:
                  double earth_rotation_rate, bint ideal_cathode, double cathode_te, double cathode_ref_factor,
                  double c16pi, double sqrt_beta16, double mw375, double base_den, double nu, double sqrt_me_eps0,
                  bint eq24, double neutral_factor, double lam_num, double sigma_en, double exit_radius,
-                 double e_charge, double alpha_bar_limit, double ion_mass, double e_f, double cathode_flow,
+                 double e_charge, double alpha_bar_limit, double ion_step, double ion_mass, double e_f, double cathode_flow,
                  double tether_mass):
         cdef int kind
         if len(modes) != N_KINDS:
@@ -712,24 +766,113 @@ cdef class ContactorStep:
         self.exit_radius = exit_radius
         self.e_charge = e_charge
         self.alpha_bar_limit = alpha_bar_limit
+        self.ion_step = ion_step
         self.ion_mass = ion_mass
         self.e_f = e_f
         self.cathode_flow = cathode_flow
         self.tether_mass = tether_mass
 
+    cdef double fill_anode(self, Circuit* c, double i0, double b, double j):
+        """ContactorAnode(I_ia0, |B|, J_e∞).drop_factors() into ``c``; returns its ᾱ."""
+        cdef double b52, neutral, lam, alpha_bar, alpha
+        c.i0 = i0
+        c.eq24 = self.eq24
+        c.den = self.c16pi / (b * self.sqrt_beta16) * sqrt(j) * pow(i0, 0.75) * self.mw375
+        b52 = pow(i0 / self.base_den, 1.5) * self.nu * self.sqrt_me_eps0 / (b * b)
+        if self.eq24:
+            alpha_bar = 0.0
+        else:
+            neutral = i0 * self.neutral_factor
+            lam = INF if neutral <= 0.0 else self.lam_num / (neutral * self.sigma_en)
+            alpha_bar = self.exit_radius / lam
+        alpha = self.exit_radius * alpha_bar
+        c.k1f = 2.0 * b52
+        c.phif = 1.5 * alpha_bar
+        c.k2f = 0.75 * M_PI * b52 * alpha
+        c.ea = exp(-alpha_bar)
+        c.psi_den = 2.0 * M_PI * j
+        c.j = j
+        c.u_den = 4.0 * self.e_charge
+        return alpha_bar
+
+    cdef int max_power_point(self, Circuit* c, double z_i, double resistance, double length, Point* opt,
+                             bint* has_point):
+        """generator_max_power of the circuit ``c``: 0 and the point, or −1 (no bracket end)."""
+        cdef double x = 0.0, p = 0.0
+        cdef bint ok = False
+        cdef int status = search(c, &x, &p, &ok)
+        if status < 0:
+            return -1
+        has_point[0] = status == 1
+        if status == 0:  # no_operating_point
+            clear(opt)
+            opt.flags = FLAG_NO_OPERATING_POINT
+            return 0
+        circuit_point(c, x, True, self.ideal_cathode, z_i, resistance, length, opt)
+        if not ok:
+            opt.flags |= FLAG_SOLVER_FAILURE
+        return 0
+
+    cdef int limited(self, Circuit* c, dict inputs, double ion_cmd, double b, double j, double z_i,
+                     double resistance, double length, Point* pt, bint* has_point, double* alpha_bar,
+                     double* p_avail):
+        """limited_generator (§14.2, FLAGs K1–K3): ion_current_ramp of generator_max_power, then
+        generator_at_power at ``power_upper_cmd``; 0 and the point (``c`` at the I_ia0 used), or
+        −1: the pure path decides."""
+        cdef double cap = inputs["ion_current_cap_cmd"], upper = inputs["power_upper_cmd"]
+        cdef double lower = inputs["power_lower_cmd"], ion, p0, root = 0.0
+        cdef int rflags = 0, opt_flags
+        cdef long k = 0
+        cdef Point opt
+        if self.max_power_point(c, z_i, resistance, length, &opt, has_point) < 0:
+            return -1
+        p_avail[0] = opt.load_power if has_point[0] else 0.0
+        if lower > 0.0 and p_avail[0] < lower and cap > ion_cmd:  # ion_current_ramp
+            while opt.load_power < lower or not has_point[0]:
+                k += 1
+                if k > MAX_RAMP:
+                    return -1
+                ion = ion_cmd + <double>k * self.ion_step
+                if ion >= cap - 1e-9 * (cap if cap > 1.0 else 1.0):  # max(1.0, cap)
+                    ion = cap
+                alpha_bar[0] = self.fill_anode(c, ion, b, j)
+                if self.max_power_point(c, z_i, resistance, length, &opt, has_point) < 0:
+                    return -1
+                rflags |= FLAG_ION_CURRENT_RAISED
+                if ion >= cap:
+                    if opt.load_power < lower:
+                        rflags |= FLAG_ION_CURRENT_AT_CAP
+                    break
+        if not has_point[0] or upper >= opt.load_power:  # generator_at_power returns the optimum
+            pt[0] = opt
+        else:
+            opt_flags = opt.flags
+            p0 = power(c, c.i0)
+            if p0 >= upper:
+                circuit_point(c, c.i0, True, self.ideal_cathode, z_i, resistance, length, pt)
+                pt.flags |= FLAG_ION_CURRENT_CLIPPED | FLAG_POWER_LIMITED
+            else:
+                if brentq(c, KIND_LIMITED, upper, c.i0, opt.i, 1e-12, 1e-13, 100, &root) != 0:
+                    return -1
+                circuit_point(c, root, True, self.ideal_cathode, z_i, resistance, length, pt)
+                pt.flags |= FLAG_POWER_LIMITED
+            pt.flags |= opt_flags & FLAG_SOLVER_FAILURE
+        pt.flags |= rflags
+        return 0
+
     def solve(self, dict inputs, dict outputs, double temp):
         """Tether._solve at temperature ``temp`` (K): writes ``outputs`` and returns (Q_OHM, R_T),
         or None (nothing written): the pure path decides."""
         cdef object mode = inputs["mode"]
-        cdef double n_e, i0, j, length, resistance, rho, z_i, x, z, neutral, lam, alpha_bar, alpha, b, b52
-        cdef double i = 0.0, a_drop = 0.0, c_drop = 0.0, r1 = 0.0, ci = 0.0, v_load = 0.0, impedance_drop = 0.0
-        cdef double resistive_drop = 0.0, load_power = 0.0, load_resistance = 0.0, efficiency = 0.0, ohmic = 0.0
-        cdef double v_ps = 0.0, supply_power = 0.0, sp, current, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
+        cdef double n_e, i0, j, length, resistance, rho, z_i, x, z, alpha_bar, b
+        cdef double i = 0.0, load_power = 0.0, sp, current, s, k, f0, f1, f2, q0, q1, q2, thrust, ion
         cdef double r_load = 0.0, hi = 0.0, value
         cdef int flags = 0, status, kind
-        cdef bint ok = False, anode_guard = False, has_point = True, at_point = False, generator
+        cdef bint has_point = True, at_point = False, generator
         cdef Geom g
         cdef Circuit c
+        cdef Point pt
+        clear(&pt)
         if type(mode) is not int:
             return None
         for kind in range(N_KINDS + 1):
@@ -737,7 +880,7 @@ cdef class ContactorStep:
                 return None
             if <long>mode == self.modes[kind]:
                 break
-        generator = kind == KIND_MAX_POWER or kind == KIND_FIXED_LOAD
+        generator = kind == KIND_MAX_POWER or kind == KIND_FIXED_LOAD or kind == KIND_LIMITED
         if kind == KIND_FIXED_LOAD:
             r_load = inputs["load_resistance_cmd"]
             if not r_load > 0.0:
@@ -791,34 +934,18 @@ cdef class ContactorStep:
         else:
             c.ref = self.cathode_ref_factor * n_e
             c.te = self.cathode_te
-        c.i0 = i0
-        c.eq24 = self.eq24
-        c.den = self.c16pi / (b * self.sqrt_beta16) * sqrt(j) * pow(i0, 0.75) * self.mw375
-        b52 = pow(i0 / self.base_den, 1.5) * self.nu * self.sqrt_me_eps0 / (b * b)
-        if self.eq24:
-            alpha_bar = 0.0
-        else:
-            neutral = i0 * self.neutral_factor
-            lam = INF if neutral <= 0.0 else self.lam_num / (neutral * self.sigma_en)
-            alpha_bar = self.exit_radius / lam
-        alpha = self.exit_radius * alpha_bar
-        c.k1f = 2.0 * b52
-        c.phif = 1.5 * alpha_bar
-        c.k2f = 0.75 * M_PI * b52 * alpha
-        c.ea = exp(-alpha_bar)
-        c.psi_den = 2.0 * M_PI * j
-        c.j = j
-        c.u_den = 4.0 * self.e_charge
+        alpha_bar = self.fill_anode(&c, i0, b, j)
         if kind == KIND_MAX_POWER:  # generator_max_power
-            status = search(&c, &i, &load_power, &ok)
-            if status < 0:
+            if self.max_power_point(&c, z_i, resistance, length, &pt, &has_point) < 0:
                 return None
-            at_point = status == 1
-            if not at_point:  # no_operating_point
-                flags |= FLAG_NO_OPERATING_POINT
-                has_point = False
-            elif not ok:
-                flags |= FLAG_SOLVER_FAILURE
+            flags |= pt.flags
+            load_power = pt.load_power  # p_max_available
+        elif kind == KIND_LIMITED:  # limited_generator
+            if self.limited(&c, inputs, i0, b, j, z_i, resistance, length, &pt, &has_point, &alpha_bar,
+                            &load_power) < 0:
+                return None
+            flags |= pt.flags
+            ion = c.i0
         elif kind == KIND_FIXED_LOAD:  # generator_at_load
             if c.v - loss(&c, i0) - i0 * r_load <= 0.0:
                 flags |= FLAG_NO_OPERATING_POINT
@@ -880,39 +1007,17 @@ cdef class ContactorStep:
                 else:
                     i = current
                     at_point = True
-        if at_point:  # ContactorCircuit._point
-            a_drop = anode_drop(&c, i, &anode_guard)
-            r1 = 0.0 if i <= i0 else sqrt(c.ea * (i - i0) / c.psi_den)
-            if i <= i0:
-                anode_guard = False
-            if i > 0.0 and not self.ideal_cathode and i <= c.ref:
-                flags |= FLAG_CATHODE_GUARD
-            if anode_guard:
-                flags |= FLAG_ANODE_GUARD
-            c_drop = cathode_drop(&c, i)
-            impedance_drop = i * z_i
-            resistive_drop = i * resistance
-            ci = i * length
-            ohmic = i * i * resistance
-            if generator:  # generator_point
-                v_load = c.v - a_drop - c_drop - impedance_drop - resistive_drop
-                load_power = i * v_load
-                load_resistance = v_load / i if i > 0.0 else 0.0
-                efficiency = v_load / c.v if c.v > 0.0 else 0.0
-            else:  # thruster_point
-                v_ps = c.v + a_drop + c_drop + impedance_drop + resistive_drop
-                supply_power = i * v_ps
-                efficiency = c.v / v_ps if v_ps > 0.0 else 0.0
-        else:
-            i = 0.0
+        if at_point:
+            circuit_point(&c, i, generator, self.ideal_cathode, z_i, resistance, length, &pt)
+            flags |= pt.flags
         if alpha_bar > self.alpha_bar_limit:
             flags |= FLAG_ALPHA_BAR
         # Geometry.force (generator: along the EMF) and |F| = sqrt(F·F) with Python's ** 2
-        if i > 0.0:
+        if pt.i > 0.0:
             s = 1.0 if g.emf >= 0.0 else -1.0
             if not generator:
                 s = -s
-            k = s * ci
+            k = s * pt.ci
             f0 = k * g.urxb[0]
             f1 = k * g.urxb[1]
             f2 = k * g.urxb[2]
@@ -924,22 +1029,22 @@ cdef class ContactorStep:
         if (q0 == INF and fabs(f0) != INF) or (q1 == INF and fabs(f1) != INF) or (q2 == INF and fabs(f2) != INF):
             return None  # Python's ** raises OverflowError
         thrust = sqrt(q0 + q1 + q2)
-        outputs["current"] = i
-        outputs["anode_drop"] = a_drop
-        outputs["cathode_drop"] = c_drop
-        outputs["impedance_drop"] = impedance_drop
-        outputs["load_power"] = load_power
-        outputs["load_voltage"] = v_load
-        outputs["load_resistance"] = load_resistance
-        outputs["supply_voltage"] = v_ps
-        outputs["supply_power"] = supply_power
-        outputs["efficiency"] = efficiency
-        outputs["cloud_radius"] = r1
-        outputs["anode_current"] = i
-        outputs["current_integral"] = ci
-        outputs["ohmic_heat"] = ohmic
+        outputs["current"] = pt.i
+        outputs["anode_drop"] = pt.a_drop
+        outputs["cathode_drop"] = pt.c_drop
+        outputs["impedance_drop"] = pt.impedance_drop
+        outputs["load_power"] = pt.load_power
+        outputs["load_voltage"] = pt.v_load
+        outputs["load_resistance"] = pt.load_resistance
+        outputs["supply_voltage"] = pt.v_ps
+        outputs["supply_power"] = pt.supply_power
+        outputs["efficiency"] = pt.efficiency
+        outputs["cloud_radius"] = pt.r1
+        outputs["anode_current"] = pt.i
+        outputs["current_integral"] = pt.ci
+        outputs["ohmic_heat"] = pt.ohmic
         outputs["alpha_bar"] = alpha_bar
-        outputs["resistive_drop"] = resistive_drop
+        outputs["resistive_drop"] = pt.resistive_drop
         outputs["induced_voltage"] = c.v
         outputs["impedance"] = z_i
         outputs["resistance"] = resistance
@@ -951,12 +1056,12 @@ cdef class ContactorStep:
         outputs["bare_collecting_length"] = 0.0
         outputs["ion_current"] = ion
         outputs["gas_mass_flow"] = self.ion_mass * ion / self.e_f if ion > 0.0 else 0.0
-        outputs["cathode_gas_mass_flow"] = fabs(i) * self.cathode_flow
-        outputs["p_max_available"] = load_power if kind == KIND_MAX_POWER else 0.0  # generator_at_load: 0
+        outputs["cathode_gas_mass_flow"] = fabs(pt.i) * self.cathode_flow
+        outputs["p_max_available"] = load_power if kind == KIND_MAX_POWER or kind == KIND_LIMITED else 0.0
         outputs["validity_code"] = flags
         outputs["model_valid"] = not (flags & SEVERE_FLAGS)
         outputs["has_operating_point"] = has_point
         outputs["effective_length"] = length
         outputs["b_perp"] = g.b_perp
         outputs["tether_mass"] = self.tether_mass
-        return ohmic, resistance
+        return pt.ohmic, resistance
