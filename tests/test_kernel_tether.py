@@ -254,16 +254,23 @@ def test_geometry_equals_the_pure_path():
 # --------------------------------------------------------------------------------------
 
 
-def random_tether(rng: random.Random) -> Tether:
+def random_conductor(rng: random.Random) -> dict:
+    """Conductor parameters: 1–100 km, 0.1–10 mm, 1–7 tethers, fixed or computed R_T, superconducting."""
     superconducting = rng.random() < 0.1
     length = 10.0 ** rng.uniform(3.0, 5.0)
-    params = {
+    return {
         "length": length,
         "bare_length": min(2000.0, length),
         "diameter": 10.0 ** rng.uniform(-4.0, -2.0),
         "n_tethers": rng.choice((1, 1, 2, 7)),
         "superconducting": superconducting,
         "fixed_resistance": 0.0 if superconducting or rng.random() < 0.7 else rng.uniform(1.0, 500.0),
+    }
+
+
+def random_tether(rng: random.Random) -> Tether:
+    params = {
+        **random_conductor(rng),
         "aero_heating": rng.random() < 0.8,
         "thermal_max_substep": rng.choice((10.0, 1.0, 60.0, 600.0)),
         "specific_heat": rng.uniform(300.0, 1500.0),
@@ -418,15 +425,8 @@ def random_step_params(rng: random.Random) -> dict:
     """A contactor tether over wide ranges: every impedance model and clamp, both cathode models
     (α from far below to far above the current: its guard), both anode equations (the N5 guard),
     fixed or computed R_T, superconducting, both velocity frames, ᾱ limits that flag."""
-    superconducting = rng.random() < 0.1
-    length = 10.0 ** rng.uniform(3.0, 5.0)
     return {
-        "length": length,
-        "bare_length": min(2000.0, length),
-        "diameter": 10.0 ** rng.uniform(-4.0, -2.0),
-        "n_tethers": rng.choice((1, 1, 2, 7)),
-        "superconducting": superconducting,
-        "fixed_resistance": 0.0 if superconducting or rng.random() < 0.7 else rng.uniform(1.0, 500.0),
+        **random_conductor(rng),
         "thermal_expansion": rng.uniform(0.0, 3e-5),
         "velocity_frame": rng.choice(("inertial", "corotating")),
         "gas_molecular_weight": rng.choice((4.0, 40.0, 131.0)),
