@@ -1,5 +1,6 @@
 # cython: language_level=3
-"""Compiled kernel of the tether component: the contactor generator's maximum-power search.
+"""Compiled kernel of the tether component: the contactor generator's maximum-power search,
+the temperature integration, the geometry and the whole operating-point step of a contactor tether.
 
 The same floating-point operations, in the same order and with the same C library calls, as
 the pure-Python reference (bit-identical results, tests/test_kernel_tether.py):
@@ -12,6 +13,11 @@ the pure-Python reference (bit-identical results, tests/test_kernel_tether.py):
   comparison with P(I_ia0);
 * :func:`anode_terms` — ΔV_A, the FLAG N5 guard and the cloud radius r1 at one current
   (:meth:`ContactorAnode.drop_and_guard` and :meth:`ContactorAnode.cloud_radius`).
+* :class:`Thermal` — Tether._integrate_temperature (eq. 97, RK4 sub-steps);
+* :func:`geometry` — operating.tether_geometry (eq. 2b);
+* :class:`ContactorStep` — Tether._solve_general of a contactor tether in every mode but IDLE
+  (the circuit of the step's inputs, the search, the ramp, the thruster currents, scipy's
+  brentq for the roots, the point, the force, the mass flows), writing the outputs dict.
 
 V_loss(I) = ΔV_A(I) + ΔV_C(I) + I (Z_I + R_T): the anode drop of
 :meth:`components.models.contactor.ContactorAnode.drop_function` (eq. 24, or eq. 59a with the
@@ -513,7 +519,7 @@ def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_r
 
 
 # --------------------------------------------------------------------------------------
-# One operating-point step: Tether._solve for a contactor tether (max power, thruster I or F)
+# One operating-point step: Tether._solve for a contactor tether (every mode but IDLE)
 # --------------------------------------------------------------------------------------
 
 #: the validity bits the step sets (components.models.operating.FLAG_*; the tests compare them)
