@@ -880,7 +880,7 @@ class Tether(Component):
 
     def _make_contactor_step(self):  # noqa: ANN202 - a components.kernels.tether.ContactorStep
         """:meth:`_solve_general` of a contactor tether in the modes of ``ContactorStep.KINDS``
-        (every contactor mode but IDLE) compiled for these parameters: the
+        (every mode) compiled for these parameters: the
         run-constant factors of the conductor, Z_I (eq. 113), the cathode (eqs 82–83,
         :class:`CathodeModel`), the anode (:class:`ContactorAnode`: eqs 24, 52b, 59a, 61) and the
         mass flows (eqs 25, 84), each grouped as the pure code groups it."""

@@ -456,6 +456,7 @@ SETPOINTS = {
     Mode.THRUSTER_VOLTAGE: (1.0, 4.5),
     Mode.THRUSTER_POWER: (-1.0, 5.0),
     Mode.GENERATOR_LIMITED: (0.0, 1.0),
+    Mode.IDLE: (0.0, 1.0),
 }
 
 
@@ -475,6 +476,9 @@ def random_step_inputs(rng: random.Random) -> dict:
     b = direction(1e-9 if rng.random() < 0.15 else 10.0 ** rng.uniform(-6.0, -4.2))
     if mode is Mode.THRUSTER_THRUST and rng.random() < 0.1:
         r, b = (7e6, 0.0, 0.0), (3e-5, 0.0, 0.0)  # B along the tether, B⊥ = 0: no thrust
+    idle_dark = mode is Mode.IDLE and rng.random() < 0.5  # IDLE needs no plasma, field or contactor
+    if idle_dark:
+        b = (0.0, 0.0, 0.0)
     return {
         "mode": int(mode),
         "setpoint_cmd": rng.choice((0.0, -1.0)) if rng.random() < 0.15 else 10.0 ** rng.uniform(*SETPOINTS[mode]),
@@ -485,9 +489,9 @@ def random_step_inputs(rng: random.Random) -> dict:
         "r_eci": r,
         "v_eci": direction(rng.uniform(7.0e3, 8.0e3)),
         "b_eci": b,
-        "n_e": 10.0 ** rng.uniform(9.0, 14.5),
-        "j_e_sat": 10.0 ** rng.uniform(-5.0, -1.5),
-        "ion_current_cmd": ion,
+        "n_e": 0.0 if idle_dark else 10.0 ** rng.uniform(9.0, 14.5),
+        "j_e_sat": 0.0 if idle_dark else 10.0 ** rng.uniform(-5.0, -1.5),
+        "ion_current_cmd": 0.0 if idle_dark else ion,
         "ion_current_cap_cmd": rng.choice((ion, ion * rng.uniform(1.0, 3.0), ion + rng.uniform(0.0, 1.0))),
     }
 
@@ -530,7 +534,7 @@ def test_step_flags_are_the_operating_point_flags():
 @needs_kernel
 def test_contactor_step_equals_the_pure_path_on_random_tethers():
     rng = random.Random(2026)
-    seen = dict.fromkeys(("point", "none", "no_thrust", "handed_back", *K.KINDS, *op.VALIDITY_BITS), 0)
+    seen = dict.fromkeys(("point", "none", "b_perp_zero", "handed_back", *K.KINDS, *op.VALIDITY_BITS), 0)
     for _ in range(200):
         fast, pure = step_pair(random_step_params(rng))
         for _ in range(6):
@@ -541,11 +545,11 @@ def test_contactor_step_equals_the_pure_path_on_random_tethers():
                 continue
             seen[Mode(fast.inputs["mode"]).name] += 1
             seen["point" if fast.outputs["has_operating_point"] else "none"] += 1
-            seen["no_thrust"] += fast.outputs["b_perp"] == 0.0
+            seen["b_perp_zero"] += fast.outputs["b_perp"] == 0.0
             for name in op.decode_validity(fast.outputs["validity_code"]):
                 seen[name] += 1
     needed = ("point", "none", "alpha_bar_over_limit", "impedance_clamped", "cathode_guard", "anode_guard")
-    needed += ("ion_current_clipped", "thruster_off", "no_thrust", "power_limited", "ion_current_raised")
+    needed += ("ion_current_clipped", "thruster_off", "b_perp_zero", "power_limited", "ion_current_raised")
     needed += ("ion_current_at_cap", *K.KINDS)
     assert min(seen[k] for k in (*needed, "temperature_out_of_fit")) >= 10, str(seen)  # every branch
     assert seen["handed_back"] < 0.15 * sum(seen[k] for k in K.KINDS), str(seen)
@@ -560,7 +564,7 @@ def test_contactor_step_hands_back_what_it_does_not_take():
     base = {**random_step_inputs(random.Random(5)), "mode": int(Mode.GENERATOR_MAX_POWER)}
     cases = [
         {"mode": int(Mode.GENERATOR_FIXED_LOAD), "load_resistance_cmd": 0.0},
-        {"mode": int(Mode.IDLE)},
+        {"mode": int(Mode.BARE_THRUSTER)},
         {"mode": Mode.GENERATOR_MAX_POWER},
         {"n_e": 0.0},
         {"j_e_sat": 0.0},

@@ -15,7 +15,7 @@ the pure-Python reference (bit-identical results, tests/test_kernel_tether.py):
   (:meth:`ContactorAnode.drop_and_guard` and :meth:`ContactorAnode.cloud_radius`).
 * :class:`Thermal` — Tether._integrate_temperature (eq. 97, RK4 sub-steps);
 * :func:`geometry` — operating.tether_geometry (eq. 2b);
-* :class:`ContactorStep` — Tether._solve_general of a contactor tether in every mode but IDLE
+* :class:`ContactorStep` — Tether._solve_general of a contactor tether in every mode
   (the circuit of the step's inputs, the search, the ramp, the thruster currents, scipy's
   brentq for the roots, the point, the force, the mass flows), writing the outputs dict.
 
@@ -519,7 +519,7 @@ def geometry(r_eci, v_eci, b_eci, double length, bint corotating, double earth_r
 
 
 # --------------------------------------------------------------------------------------
-# One operating-point step: Tether._solve for a contactor tether (every mode but IDLE)
+# One operating-point step: Tether._solve for a contactor tether (every mode)
 # --------------------------------------------------------------------------------------
 
 #: the validity bits the step sets (components.models.operating.FLAG_*; the tests compare them)
@@ -562,11 +562,12 @@ cdef enum:
     KIND_POWER = 4
     KIND_FIXED_LOAD = 5
     KIND_LIMITED = 6
-    N_KINDS = 7
+    KIND_IDLE = 7
+    N_KINDS = 8
     MAX_DOUBLINGS = 2000
     MAX_RAMP = 1000000
 KINDS = ("GENERATOR_MAX_POWER", "THRUSTER_CURRENT", "THRUSTER_THRUST", "THRUSTER_VOLTAGE", "THRUSTER_POWER",
-         "GENERATOR_FIXED_LOAD", "GENERATOR_LIMITED")
+         "GENERATOR_FIXED_LOAD", "GENERATOR_LIMITED", "IDLE")
 
 
 cdef inline double root_function(const Circuit* c, int kind, double value, double x):
@@ -693,18 +694,19 @@ cdef inline void circuit_point(const Circuit* c, double i, bint generator, bint 
 
 
 cdef class ContactorStep:
-    """Tether._solve for anode_model = contactor in GENERATOR_MAX_POWER, THRUSTER_CURRENT and
-    THRUSTER_THRUST, for fixed parameters: L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I
-    (eq. 113, FLAG Z3), the cathode (eqs 82–83) and the anode (eq. 24 / 59a, the factors of
-    ContactorAnode) of the step's inputs; the maximum-power search (:func:`max_power`) and
-    ContactorCircuit.generator_point, or thruster_at_current / thruster_at_thrust (FLAG K4) and
-    ContactorCircuit.thruster_point (eq. 4d); the force (eq. 124), the mass flows (eqs 25, 84)
-    and every output, written into the outputs dict.
+    """Tether._solve for anode_model = contactor in every mode (:data:`KINDS`), for fixed
+    parameters: L(T) and R_T(T) (eq. 85), the geometry (eq. 2b), Z_I (eq. 113, FLAG Z3), the
+    cathode (eqs 82–83) and the anode (eq. 24 / 59a, the factors of ContactorAnode) of the step's
+    inputs; the operating point of the mode — generator_max_power, limited_generator (the I_ia0
+    ramp and the clip to power_upper), generator_at_load, thruster_at_current / _voltage /
+    _power / _thrust (FLAG K4), idle_point — with scipy's brentq for the roots
+    (:func:`brentq`) and ContactorCircuit.generator_point / thruster_point; the force (eq. 124),
+    the mass flows (eqs 25, 84) and every output, written into the outputs dict.
 
     The run-constant factors come from the caller (components.tether.Tether._make_contactor_step),
     each grouped as the pure code groups it.  :meth:`solve` returns None, having written nothing,
     where the pure path decides: another mode, an input the checks refuse (the pure path raises),
-    a vector not made of floats, no bracket end of the search, an overflow of ``** 2``.
+    a vector not made of floats, no bracket end, a root brentq refuses, an overflow of ``** 2``.
     """
 
     cdef double length0, cte, t_ref, fixed, rho_c0, rho_c1, rho_c2, area, n
@@ -886,7 +888,7 @@ cdef class ContactorStep:
                 return None
             if <long>mode == self.modes[kind]:
                 break
-        generator = kind == KIND_MAX_POWER or kind == KIND_FIXED_LOAD or kind == KIND_LIMITED
+        generator = kind == KIND_MAX_POWER or kind == KIND_FIXED_LOAD or kind == KIND_LIMITED or kind == KIND_IDLE
         if kind == KIND_FIXED_LOAD:
             r_load = inputs["load_resistance_cmd"]
             if not r_load > 0.0:
@@ -895,8 +897,8 @@ cdef class ContactorStep:
         i0 = inputs["ion_current_cmd"]
         ion = i0
         j = inputs["j_e_sat"]
-        # Tether._check_inputs (its refusals are the pure path's StepError)
-        if not (n_e > 0.0 and i0 > 0.0 and j > 0.0):
+        # Tether._check_inputs (its refusals are the pure path's StepError; IDLE: r ≠ 0 only)
+        if kind != KIND_IDLE and not (n_e > 0.0 and i0 > 0.0 and j > 0.0):
             return None
         # the conductor: Conductor.length and Tether._resistance_of (as Thermal.resistance)
         length = self.length0 * (1.0 + self.cte * (temp - self.t_ref))
@@ -910,11 +912,13 @@ cdef class ContactorStep:
             resistance = rho * (self.length0 * (1.0 + self.cte * (temp - self.t_ref))) / self.area / self.n
         if not geometry_fill(inputs["r_eci"], inputs["v_eci"], inputs["b_eci"], length, self.corotating, self.w, &g):
             return None
-        if not (g.b[0] * g.b[0] + g.b[1] * g.b[1] + g.b[2] * g.b[2]) > 0.0:
+        if kind != KIND_IDLE and not (g.b[0] * g.b[0] + g.b[1] * g.b[1] + g.b[2] * g.b[2]) > 0.0:
             return None
-        # radiation_impedance (n_e > 0 here)
+        # radiation_impedance
         if self.imp_fixed_model:
             z_i = self.imp_fixed
+        elif not n_e > 0.0:  # IDLE without plasma
+            z_i = 0.0
         else:
             x = n_e * 1e-12
             if x < self.x_min:
@@ -940,8 +944,13 @@ cdef class ContactorStep:
         else:
             c.ref = self.cathode_ref_factor * n_e
             c.te = self.cathode_te
-        alpha_bar = self.fill_anode(&c, i0, b, j)
-        if kind == KIND_MAX_POWER:  # generator_max_power
+        if kind == KIND_IDLE:  # idle_point: I = 0, no contactor emitting
+            alpha_bar = ion = 0.0
+        else:
+            alpha_bar = self.fill_anode(&c, i0, b, j)
+        if kind == KIND_IDLE:
+            pass
+        elif kind == KIND_MAX_POWER:  # generator_max_power
             if self.max_power_point(&c, z_i, resistance, length, &pt, &has_point) < 0:
                 return None
             flags |= pt.flags
