@@ -8,7 +8,9 @@ a warning) and runs the pure path, with the same results.
 
 Flags that keep the kernels bit-identical to the reference: ``-ffp-contract=off`` (no fused
 multiply-add, which GCC would otherwise emit where the target has it, e.g. aarch64), no
-``-ffast-math``; Cython's ``cdivision=False`` keeps Python's ZeroDivisionError.
+``-ffast-math``, ``-fno-builtin-pow`` (GCC otherwise turns ``pow(x, 2.0)`` into ``x * x``,
+which differs from the C library's ``pow`` — what CPython's ``x ** 2`` calls — for about one
+argument in a thousand); Cython's ``cdivision=False`` keeps Python's ZeroDivisionError.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def kernel_extensions() -> list[Extension]:
     except ImportError:  # Cython is a build requirement; a build without it installs the pure path
         print("edtsim: Cython not found, the compiled kernels are not built (pure path)", file=sys.stderr)
         return []
-    flags = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math"]
+    flags = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-pow"]
     extensions = [
         Extension(
             f"components.kernels.{pyx.stem}",
