@@ -318,6 +318,10 @@ class EdtSlave(Fmi2Slave):
         self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
         self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, Any]] = {}
         self._set_plans: dict[tuple[str, tuple[int, ...]], _SetPlan] = {}
+        # per fmi2Get*/fmi2Set* family: the value-reference list of its last call in step mode and
+        # that list's reader / plan (a host repeats the same lists every step: compared, not hashed)
+        self._last_get: dict[str, tuple[list[int], Any]] = {}
+        self._last_set: dict[str, tuple[list[int], _SetPlan]] = {}
         # inputs set in step mode since they were last given to the component: a bit mask over
         # groups of input names (one group per set plan), applied together at the next doStep
         self._pending = 0
@@ -429,7 +433,9 @@ class EdtSlave(Fmi2Slave):
     # fmi2Set* call, with Python lists of the value references and of the values (float, int,
     # bool, str by FMI type).  Each distinct value-reference list gets a plan once (types
     # checked, outputs refused, the slots to read or write); a call then does a few C-level
-    # item gets and slice assignments.  In step mode the values set are checked when the next
+    # item gets and slice assignments.  A host repeats the same lists at every step, so in step
+    # mode each family keeps the list of its last call with its plan and compares the next list
+    # with it (C-level, cheaper than hashing a tuple of it for the plan table).  In step mode the values set are checked when the next
     # doStep gives them to the component: ranges and choices through the component's
     # ``input_setter``, finiteness by one sum per Real call (a sum that is not finite sends the
     # values through ``Component.set_inputs``, which names each bad one).
@@ -455,14 +461,20 @@ class EdtSlave(Fmi2Slave):
         ]
 
     def _get(self, vrs: Sequence[int], fmi_type: str) -> list[Any]:
-        plan = self._get_plans.get((fmi_type, tuple(vrs)))
+        hit = self._last_get.get(fmi_type)  # the list read last in step mode, most often this one
+        if hit is not None and hit[0] == vrs and self._mode == self._STEP and self._component is not None:
+            return hit[1](self._component.outputs)
+        key = (fmi_type, tuple(vrs))
+        plan = self._get_plans.get(key)
         if plan is None:
-            plan = self._get_plans[(fmi_type, tuple(vrs))] = self._get_plan(tuple(vrs), fmi_type)
+            plan = self._get_plans[key] = self._get_plan(key[1], fmi_type)
         has_outputs, reader = plan
         if has_outputs and self._mode == self._INIT and self._needs_init:
             self._guard("initialization", self._initialize_now)
         if self._component is None or not has_outputs:
             return [self._fmi_value(vr) for vr in vrs]
+        if self._mode == self._STEP:
+            self._last_get[fmi_type] = (list(vrs), reader)
         return reader(self._component.outputs)
 
     def _set_plan(self, vrs: tuple[int, ...], fmi_type: str) -> _SetPlan:
@@ -488,6 +500,24 @@ class EdtSlave(Fmi2Slave):
         return 1 << self._group_names.index(names)
 
     def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> None:
+        hit = self._last_set.get(fmi_type)  # the list of inputs set last in step mode, most often this one
+        if hit is not None and hit[0] == vrs and self._mode == self._STEP:
+            plan = hit[1]
+        else:
+            plan = self._set_slow(vrs, values, fmi_type)
+            if plan is None:
+                return
+        vals = self._values
+        for first, end, i, j in plan.runs:
+            vals[first:end] = values[i:j]
+        if plan.real and not math.isfinite(sum(values)):
+            self._pending_checked = True
+        self._pending |= plan.bit
+
+    def _set_slow(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> _SetPlan | None:
+        """:meth:`_set` of a list met for the first time in step mode, or in another mode: stores
+        what needs converting or re-initialises; returns the plan whose values :meth:`_set`
+        stores as they are (Reals, Integers and Booleans of inputs in step mode), else None."""
         if self._mode == self._TERMINATED:
             raise SlaveError("cannot set variables after terminate")
         key = (fmi_type, tuple(vrs))
@@ -496,21 +526,19 @@ class EdtSlave(Fmi2Slave):
             plan = self._set_plans[key] = self._set_plan(key[1], fmi_type)
         vals = self._values
         if self._mode == self._STEP and not plan.params:
-            if plan.coerce:
-                for vr, x in zip(vrs, values):
-                    vals[vr] = self._from_fmi(vr, x)
-            else:
-                for first, end, i, j in plan.runs:
-                    vals[first:end] = values[i:j]
-                if plan.real and not math.isfinite(sum(values)):
-                    self._pending_checked = True
+            if not plan.coerce:
+                self._last_set[fmi_type] = (list(vrs), plan)
+                return plan
+            for vr, x in zip(vrs, values):
+                vals[vr] = self._from_fmi(vr, x)
             self._pending |= plan.bit
-            return
+            return None
         if plan.params and self._mode == self._STEP:
             raise SlaveError(f"parameters {list(plan.params)} are fixed: set them before exitInitializationMode")
         for vr, x in zip(vrs, values):
             vals[vr] = self._from_fmi(vr, x)
         self._needs_init = True
+        return None
 
     def _pending_names(self) -> set[str]:
         mask = self._pending

@@ -87,9 +87,9 @@ class _Call(NamedTuple):
     fmi_type: str
     #: the bound fmpy function (fmi2GetReal, fmi2SetBoolean, …)
     fn: Any
-    #: value references and their number
+    #: value references and their number (a ``c_size_t``)
     vr: Any
-    n: int
+    n: Any
     #: the value buffer (fmi2Real * n, …), reused by every call
     buffer: Any
     #: ``(position, axis or None)`` of each value among the signals planned
@@ -100,6 +100,7 @@ class _Call(NamedTuple):
 
 STATUS_LABELS = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
+_FMI2_TRUE = fmi2Boolean(1)  # noSetFMUStatePriorToCurrentPoint of every fmi2DoStep
 _PY_PREFIX = "Fatal py exception encountered: "
 
 
@@ -271,7 +272,9 @@ class FmuHandle:
             self._dead = self._fatal = True
             raise FmuError(self.name, self._t_ns, "fmi2Instantiate", FMI2_FATAL, self._last_message(str(exc))) from None
         self._c = self._fmu.component
+        self._c_arg = ctypes.c_void_p(self._c)  # the instance, as the per-step calls take it
         self._do_step = self._hot("fmi2DoStep")
+        self._step_args = (ctypes.c_double(), ctypes.c_double())  # currentCommunicationPoint, step size
         self._call("fmi2SetupExperiment", self._c, 0, 0.0, self._t_ns / NS_PER_S, 0, 0.0)
         if params:
             self._set_values(dict(params), Causality.PARAMETER)
@@ -298,7 +301,8 @@ class FmuHandle:
             fn = self._hot(f"fmi2{'Get' if get else 'Set'}{family}")
             n = len(vrs)
             sigs = tuple(signals[p] for p, _ in entries)
-            calls.append(_Call(t, fn, (fmi2ValueReference * n)(*vrs), n, (_CTYPE[family] * n)(), entries, sigs))
+            vr_array, buffer = (fmi2ValueReference * n)(*vrs), (_CTYPE[family] * n)()
+            calls.append(_Call(t, fn, vr_array, ctypes.c_size_t(n), buffer, entries, sigs))
         return calls
 
     def _plan_outputs(self) -> None:
@@ -317,7 +321,7 @@ class FmuHandle:
             (call.fn, call.vr, call.n, call.buffer, _FROM_FMI.get(call.fmi_type), call.signals, call.fmi_type)
             for call in calls
         ]
-        c = self._c
+        c = self._c_arg
 
         def read_outputs() -> tuple:
             if self._dead or self._terminated:
@@ -359,19 +363,17 @@ class FmuHandle:
             raise FmuError(self.name, self._t_ns, what, FMI2_ERROR, f"the FMU instance has {state}")
 
     def _hot(self, function: str):
-        """A per-step FMI function through fmpy's public ``FMU2Slave`` method of that name, returning
-        the status for the caller to check (fmpy raises :class:`FMICallException` above a warning;
-        the status is taken from it).  Going around fmpy to its loaded library would save 0.2–0.3 µs
-        a call (≈ 0.04 s per simulated day of five FMUs): not worth depending on its internals."""
-        method = getattr(self._fmu, function)
+        """A per-step FMI function of the FMU's library (``self._fmu.dll``, as fmpy loaded it) as a
+        ctypes function object without argument types, returning the ``fmi2Status``.
 
-        def call(*args) -> int:
-            try:
-                return method(*args)
-            except FMICallException as exc:
-                return exc.status
-
-        return call
+        The caller passes ctypes objects made once per plan (:attr:`_c_arg`, the value-reference
+        array, a ``c_size_t`` count, the value buffer; ``c_double`` times), so no argument is
+        converted per call.  Through fmpy's ``FMU2Slave`` method a call cost ≈ 0.8 µs more
+        (its method and ``_call`` layers ≈ 0.25 µs, the conversion by the ``argtypes`` fmpy
+        declares ≈ 0.55 µs): ≈ 16 µs per step of the five FMUs (docs/performance.md).  The
+        signatures are FMI 2.0's (``fmi2Functions.h``), the same for any FMU.
+        """
+        return ctypes.CFUNCTYPE(ctypes.c_int)((function, self._fmu.dll))
 
     def _call(self, function: str, *args) -> None:
         """Call an FMI function through fmpy's public ``FMU2Slave`` method; a failure raises :class:`FmuError`."""
@@ -401,7 +403,7 @@ class FmuHandle:
             convert, held = _TO_FMI.get(t), t != "Real"
             flatten = flattener(call.entries)
             calls.append((call.fn, call.vr, call.n, call.buffer, flatten, convert, held, call.signals, t))
-        c, sent, what = self._c, self._sent, causality.value
+        c, sent, what = self._c_arg, self._sent, causality.value
 
         def set_values(values: Sequence[Any]) -> None:
             if self._writer is not set_values:
@@ -476,7 +478,9 @@ class FmuHandle:
         if self._dead or self._terminated:
             self._alive("step")
         self._t_ns = int(t_ns)
-        status = self._do_step(self._c, t_ns / NS_PER_S, dt_ns / NS_PER_S, 1)
+        t_arg, h_arg = self._step_args
+        t_arg.value, h_arg.value = t_ns / NS_PER_S, dt_ns / NS_PER_S
+        status = self._do_step(self._c_arg, t_arg, h_arg, _FMI2_TRUE)
         if status > FMI2_WARNING:
             self._raise("fmi2DoStep", status)
         self._t_ns = int(t_ns) + int(dt_ns)
