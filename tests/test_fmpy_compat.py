@@ -2,7 +2,9 @@
 installed versions: an upgrade that changes one of them fails here, by name.
 
 * fmpy: :mod:`edtsim.transports.fmu` calls the public ``FMU2Slave.fmi2*`` methods and relies
-  on them raising ``FMICallException`` with ``function`` and ``status``.
+  on them raising ``FMICallException`` with ``function`` and ``status``; its per-step calls
+  take the FMI functions from the library fmpy loaded, ``FMU2Slave.dll``
+  (``tests/test_fmu_transport.py::test_per_step_calls_are_the_fmus_own_functions``).
 * pythonfmu 0.7: :class:`fmus.slave.EdtSlave` implements the FMU state through the
   underscore hooks ``Fmi2Slave`` defines for it (its C layer calls them by name).
 """

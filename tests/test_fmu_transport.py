@@ -242,3 +242,58 @@ def test_held_integer_is_sent_again_after_another_writer(fmu_dir):
         assert dict(zip(h._out_names, h.output_getter()())) == outs
     finally:
         h.terminate()
+
+
+def test_per_step_calls_are_the_fmus_own_functions(fmu_dir):
+    """The handle calls fmi2DoStep/fmi2Get*/fmi2Set* as the library fmpy loaded exports them
+    (``FMU2Slave.dll``, an fmpy attribute the handle relies on), without fmpy's argument types."""
+    import ctypes
+
+    h, _, _, _ = _tether_handle(fmu_dir)
+    try:
+        address = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
+        assert address(h._do_step) == address(h._fmu.dll.fmi2DoStep)
+        assert h._do_step.argtypes == ()
+    finally:
+        h.terminate()
+
+
+def test_a_host_that_changes_its_value_reference_lists_gets_the_same_values(fmu_dir):
+    """A foreign host may call fmi2Get*/fmi2Set* with another list at every call (one variable
+    at a time, another order): the slave, which remembers each family's last list in step
+    mode, must serve every list its own values.  Handle ``b`` sets a vector input one element
+    per fmi2SetReal and reads its outputs one by one and reversed; handle ``a`` does the same
+    steps with the master's bulk calls; the values are the same bit for bit."""
+    from components.contract import Causality, Kind
+
+    a, inputs, names, setter_a = _tether_handle(fmu_dir)
+    b, _, _, setter_b = _tether_handle(fmu_dir)
+    try:
+        outs = CLASSES["tether"].output_signals()
+        real_out = [(n, ax) for n, s in outs.items() if s.kind is Kind.REAL for ax in ((0, 1, 2) if s.is_vector else (None,))]
+        out_vrs = [b._vr[(Causality.OUTPUT, n, ax)] for n, ax in real_out]
+        for k in range(1, 4):
+            b_eci = tuple(x * (1 + 1e-3 * k) for x in inputs["b_eci"])
+            values = [b_eci if n == "b_eci" else inputs[n] for n in names]
+            setter_a(values)
+            setter_b(values)
+            for axis in (2, 0, 1):  # then the vector again, one element per call, out of order
+                assert b._fmu.fmi2SetReal(b._c, *_one(b._vr[(Causality.INPUT, "b_eci", axis)], b_eci[axis])) == 0
+            a.step((k - 1) * 10 * NS_PER_S, 10 * NS_PER_S)
+            b.step((k - 1) * 10 * NS_PER_S, 10 * NS_PER_S)
+            expected = a.get_outputs()
+            assert b.get_outputs() == expected
+            bulk = [expected[n] if ax is None else expected[n][ax] for n, ax in real_out]
+            assert [b._fmu.getReal([vr])[0] for vr in out_vrs] == bulk
+            assert b._fmu.getReal(out_vrs[::-1]) == bulk[::-1]
+            assert b.get_outputs() == expected  # and the bulk list again after the others
+    finally:
+        a.terminate()
+        b.terminate()
+
+
+def _one(vr: int, value: float) -> tuple:
+    """fmi2SetReal's arguments after the instance for one variable: (vr array, 1, value array)."""
+    import ctypes
+
+    return (ctypes.c_uint * 1)(vr), 1, (ctypes.c_double * 1)(value)
