@@ -52,7 +52,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
-from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError
+from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError, tuple_getter
 from edtwire.layout import AXES, Slot, flattener, layout, unflattener
 from edtwire.loader import ComponentLoadError, load_component_class
 
@@ -265,6 +265,37 @@ class _SetPlan(NamedTuple):
     real: bool
 
 
+#: the slave's mode between fmi2ExitInitializationMode and fmi2Terminate (EdtSlave._STEP)
+_STEP_MODE = "step"
+
+
+def _family_get(fmi_type: str):
+    """``EdtSlave.get_real`` … (pythonfmu calls them by name): the family's last list in step mode
+    is read at once, any other list through :meth:`EdtSlave._get` (which then remembers it)."""
+    def get(self, vrs):
+        hit = self._last_get.get(fmi_type)
+        if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE and self._component is not None:
+            return hit[1](self._component.outputs)
+        return self._get(vrs, fmi_type)
+
+    get.__name__ = get.__qualname__ = f"get_{fmi_type.lower()}"
+    return get
+
+
+def _family_set(fmi_type: str):
+    """``EdtSlave.set_real`` …: the family's last list in step mode is stored at once
+    (:meth:`EdtSlave._store`), any other list through :meth:`EdtSlave._set`."""
+    def set_(self, vrs, values):
+        hit = self._last_set.get(fmi_type)
+        if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE:
+            self._store(hit[1], values)
+        else:
+            self._set(vrs, values, fmi_type)
+
+    set_.__name__ = set_.__qualname__ = f"set_{fmi_type.lower()}"
+    return set_
+
+
 class EdtSlave(Fmi2Slave):
     """pythonfmu co-simulation slave of one component (set ``COMPONENT`` in a subclass)."""
 
@@ -284,7 +315,7 @@ class EdtSlave(Fmi2Slave):
     author = "edtsim"
     license = "MIT"
 
-    _INSTANTIATED, _INIT, _STEP, _TERMINATED = "instantiated", "initialization", "step", "terminated"
+    _INSTANTIATED, _INIT, _STEP, _TERMINATED = "instantiated", "initialization", _STEP_MODE, "terminated"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -452,6 +483,9 @@ class EdtSlave(Fmi2Slave):
         if not any(outputs):
             return False, None
         entries = [(self._vars[vr].signal.name, self._vars[vr].index) for vr in vrs]
+        if all(outputs) and all(axis is None for _, axis in entries):  # scalars only: one item get
+            pick = tuple_getter([name for name, _ in entries])
+            return True, lambda outs: list(pick(outs))
         if all(outputs):
             return True, flattener(entries)
         stored = self._fmi_value  # a mix of outputs and stored values (a master that reads everything)
@@ -461,9 +495,7 @@ class EdtSlave(Fmi2Slave):
         ]
 
     def _get(self, vrs: Sequence[int], fmi_type: str) -> list[Any]:
-        hit = self._last_get.get(fmi_type)  # the list read last in step mode, most often this one
-        if hit is not None and hit[0] == vrs and self._mode == self._STEP and self._component is not None:
-            return hit[1](self._component.outputs)
+        """fmi2Get* of a list other than the family's last one in step mode (see _family_get)."""
         key = (fmi_type, tuple(vrs))
         plan = self._get_plans.get(key)
         if plan is None:
@@ -499,14 +531,8 @@ class EdtSlave(Fmi2Slave):
             self._group_names.append(names)
         return 1 << self._group_names.index(names)
 
-    def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> None:
-        hit = self._last_set.get(fmi_type)  # the list of inputs set last in step mode, most often this one
-        if hit is not None and hit[0] == vrs and self._mode == self._STEP:
-            plan = hit[1]
-        else:
-            plan = self._set_slow(vrs, values, fmi_type)
-            if plan is None:
-                return
+    def _store(self, plan: _SetPlan, values: Sequence[Any]) -> None:
+        """Store input values set in step mode as they are (given to the component at doStep)."""
         vals = self._values
         for first, end, i, j in plan.runs:
             vals[first:end] = values[i:j]
@@ -514,10 +540,8 @@ class EdtSlave(Fmi2Slave):
             self._pending_checked = True
         self._pending |= plan.bit
 
-    def _set_slow(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> _SetPlan | None:
-        """:meth:`_set` of a list met for the first time in step mode, or in another mode: stores
-        what needs converting or re-initialises; returns the plan whose values :meth:`_set`
-        stores as they are (Reals, Integers and Booleans of inputs in step mode), else None."""
+    def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> None:
+        """fmi2Set* of a list other than the family's last one in step mode (see _family_set)."""
         if self._mode == self._TERMINATED:
             raise SlaveError("cannot set variables after terminate")
         key = (fmi_type, tuple(vrs))
@@ -528,17 +552,17 @@ class EdtSlave(Fmi2Slave):
         if self._mode == self._STEP and not plan.params:
             if not plan.coerce:
                 self._last_set[fmi_type] = (list(vrs), plan)
-                return plan
+                self._store(plan, values)
+                return
             for vr, x in zip(vrs, values):
                 vals[vr] = self._from_fmi(vr, x)
             self._pending |= plan.bit
-            return None
+            return
         if plan.params and self._mode == self._STEP:
             raise SlaveError(f"parameters {list(plan.params)} are fixed: set them before exitInitializationMode")
         for vr, x in zip(vrs, values):
             vals[vr] = self._from_fmi(vr, x)
         self._needs_init = True
-        return None
 
     def _pending_names(self) -> set[str]:
         mask = self._pending
@@ -563,29 +587,8 @@ class EdtSlave(Fmi2Slave):
         (checked if self._pending_checked else trusted)(read(self._values))
         self._pending, self._pending_checked = 0, False
 
-    def get_real(self, vrs):
-        return self._get(vrs, "Real")
-
-    def get_integer(self, vrs):
-        return self._get(vrs, "Integer")
-
-    def get_boolean(self, vrs):
-        return self._get(vrs, "Boolean")
-
-    def get_string(self, vrs):
-        return self._get(vrs, "String")
-
-    def set_real(self, vrs, values):
-        self._set(vrs, values, "Real")
-
-    def set_integer(self, vrs, values):
-        self._set(vrs, values, "Integer")
-
-    def set_boolean(self, vrs, values):
-        self._set(vrs, values, "Boolean")
-
-    def set_string(self, vrs, values):
-        self._set(vrs, values, "String")
+    get_real, get_integer, get_boolean, get_string = (_family_get(t) for t in ("Real", "Integer", "Boolean", "String"))
+    set_real, set_integer, set_boolean, set_string = (_family_set(t) for t in ("Real", "Integer", "Boolean", "String"))
 
     # --- FMU state: the component's full state, hidden state included ----------------------
     # pythonfmu 0.7 has no public state API: its C layer calls these four underscore hooks of
