@@ -81,6 +81,7 @@ def enum_item(sig: Signal, value: Any) -> str:
         raise SlaveError(f"{sig.name} = {value!r}: an Enumeration value in 1..{n} ({items})")
     return sig.choices[value - 1]
 
+
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
 CLOCK_TOLERANCE_NS = 1_000
 STATE_FORMAT = "edtsim-fmu-state/1"
@@ -272,6 +273,7 @@ _STEP_MODE = "step"
 def _family_get(fmi_type: str):
     """``EdtSlave.get_real`` … (pythonfmu calls them by name): the family's last list in step mode
     is read at once, any other list through :meth:`EdtSlave._get` (which then remembers it)."""
+
     def get(self, vrs):
         hit = self._last_get.get(fmi_type)
         if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE and self._component is not None:
@@ -285,6 +287,7 @@ def _family_get(fmi_type: str):
 def _family_set(fmi_type: str):
     """``EdtSlave.set_real`` …: the family's last list in step mode is stored at once
     (:meth:`EdtSlave._store`), any other list through :meth:`EdtSlave._set`."""
+
     def set_(self, vrs, values):
         hit = self._last_set.get(fmi_type)
         if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE:
@@ -466,10 +469,11 @@ class EdtSlave(Fmi2Slave):
     # checked, outputs refused, the slots to read or write); a call then does a few C-level
     # item gets and slice assignments.  A host repeats the same lists at every step, so in step
     # mode each family keeps the list of its last call with its plan and compares the next list
-    # with it (C-level, cheaper than hashing a tuple of it for the plan table).  In step mode the values set are checked when the next
-    # doStep gives them to the component: ranges and choices through the component's
-    # ``input_setter``, finiteness by one sum per Real call (a sum that is not finite sends the
-    # values through ``Component.set_inputs``, which names each bad one).
+    # with it (C-level, cheaper than hashing a tuple of it for the plan table).  In step mode
+    # the values set are checked when the next doStep gives them to the component: ranges and
+    # choices through the component's ``input_setter``, finiteness by one sum per Real call (a
+    # sum that is not finite sends the values through ``Component.set_inputs``, which names
+    # each bad one).
 
     def _check(self, vrs: Sequence[int], fmi_type: str) -> None:
         if not self._by_type[fmi_type].issuperset(vrs):

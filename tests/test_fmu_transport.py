@@ -270,7 +270,9 @@ def test_a_host_that_changes_its_value_reference_lists_gets_the_same_values(fmu_
     b, _, _, setter_b = _tether_handle(fmu_dir)
     try:
         outs = CLASSES["tether"].output_signals()
-        real_out = [(n, ax) for n, s in outs.items() if s.kind is Kind.REAL for ax in ((0, 1, 2) if s.is_vector else (None,))]
+        real_out = [
+            (n, ax) for n, s in outs.items() if s.kind is Kind.REAL for ax in ((0, 1, 2) if s.is_vector else (None,))
+        ]
         out_vrs = [b._vr[(Causality.OUTPUT, n, ax)] for n, ax in real_out]
         for k in range(1, 4):
             b_eci = tuple(x * (1 + 1e-3 * k) for x in inputs["b_eci"])
