@@ -52,7 +52,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
-from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError
+from components.contract import NS_PER_S, Causality, Component, Kind, Signal, StepError, tuple_getter
 from edtwire.layout import AXES, Slot, flattener, layout, unflattener
 from edtwire.loader import ComponentLoadError, load_component_class
 
@@ -80,6 +80,7 @@ def enum_item(sig: Signal, value: Any) -> str:
         items = ", ".join(f"{i + 1} = {c}" for i, c in enumerate(sig.choices))
         raise SlaveError(f"{sig.name} = {value!r}: an Enumeration value in 1..{n} ({items})")
     return sig.choices[value - 1]
+
 
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
 CLOCK_TOLERANCE_NS = 1_000
@@ -265,6 +266,39 @@ class _SetPlan(NamedTuple):
     real: bool
 
 
+#: the slave's mode between fmi2ExitInitializationMode and fmi2Terminate (EdtSlave._STEP)
+_STEP_MODE = "step"
+
+
+def _family_get(fmi_type: str):
+    """``EdtSlave.get_real`` … (pythonfmu calls them by name): the family's last list in step mode
+    is read at once, any other list through :meth:`EdtSlave._get` (which then remembers it)."""
+
+    def get(self, vrs):
+        hit = self._last_get.get(fmi_type)
+        if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE and self._component is not None:
+            return hit[1](self._component.outputs)
+        return self._get(vrs, fmi_type)
+
+    get.__name__ = get.__qualname__ = f"get_{fmi_type.lower()}"
+    return get
+
+
+def _family_set(fmi_type: str):
+    """``EdtSlave.set_real`` …: the family's last list in step mode is stored at once
+    (:meth:`EdtSlave._store`), any other list through :meth:`EdtSlave._set`."""
+
+    def set_(self, vrs, values):
+        hit = self._last_set.get(fmi_type)
+        if hit is not None and hit[0] == vrs and self._mode == _STEP_MODE:
+            self._store(hit[1], values)
+        else:
+            self._set(vrs, values, fmi_type)
+
+    set_.__name__ = set_.__qualname__ = f"set_{fmi_type.lower()}"
+    return set_
+
+
 class EdtSlave(Fmi2Slave):
     """pythonfmu co-simulation slave of one component (set ``COMPONENT`` in a subclass)."""
 
@@ -284,7 +318,7 @@ class EdtSlave(Fmi2Slave):
     author = "edtsim"
     license = "MIT"
 
-    _INSTANTIATED, _INIT, _STEP, _TERMINATED = "instantiated", "initialization", "step", "terminated"
+    _INSTANTIATED, _INIT, _STEP, _TERMINATED = "instantiated", "initialization", _STEP_MODE, "terminated"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -318,6 +352,10 @@ class EdtSlave(Fmi2Slave):
         self._input_fields = [f for f in fields if f.signal.causality is Causality.INPUT]
         self._get_plans: dict[tuple[str, tuple[int, ...]], tuple[bool, Any]] = {}
         self._set_plans: dict[tuple[str, tuple[int, ...]], _SetPlan] = {}
+        # per fmi2Get*/fmi2Set* family: the value-reference list of its last call in step mode and
+        # that list's reader / plan (a host repeats the same lists every step: compared, not hashed)
+        self._last_get: dict[str, tuple[list[int], Any]] = {}
+        self._last_set: dict[str, tuple[list[int], _SetPlan]] = {}
         # inputs set in step mode since they were last given to the component: a bit mask over
         # groups of input names (one group per set plan), applied together at the next doStep
         self._pending = 0
@@ -429,10 +467,13 @@ class EdtSlave(Fmi2Slave):
     # fmi2Set* call, with Python lists of the value references and of the values (float, int,
     # bool, str by FMI type).  Each distinct value-reference list gets a plan once (types
     # checked, outputs refused, the slots to read or write); a call then does a few C-level
-    # item gets and slice assignments.  In step mode the values set are checked when the next
-    # doStep gives them to the component: ranges and choices through the component's
-    # ``input_setter``, finiteness by one sum per Real call (a sum that is not finite sends the
-    # values through ``Component.set_inputs``, which names each bad one).
+    # item gets and slice assignments.  A host repeats the same lists at every step, so in step
+    # mode each family keeps the list of its last call with its plan and compares the next list
+    # with it (C-level, cheaper than hashing a tuple of it for the plan table).  In step mode
+    # the values set are checked when the next doStep gives them to the component: ranges and
+    # choices through the component's ``input_setter``, finiteness by one sum per Real call (a
+    # sum that is not finite sends the values through ``Component.set_inputs``, which names
+    # each bad one).
 
     def _check(self, vrs: Sequence[int], fmi_type: str) -> None:
         if not self._by_type[fmi_type].issuperset(vrs):
@@ -446,6 +487,9 @@ class EdtSlave(Fmi2Slave):
         if not any(outputs):
             return False, None
         entries = [(self._vars[vr].signal.name, self._vars[vr].index) for vr in vrs]
+        if all(outputs) and all(axis is None for _, axis in entries):  # scalars only: one item get
+            pick = tuple_getter([name for name, _ in entries])
+            return True, lambda outs: list(pick(outs))
         if all(outputs):
             return True, flattener(entries)
         stored = self._fmi_value  # a mix of outputs and stored values (a master that reads everything)
@@ -455,14 +499,18 @@ class EdtSlave(Fmi2Slave):
         ]
 
     def _get(self, vrs: Sequence[int], fmi_type: str) -> list[Any]:
-        plan = self._get_plans.get((fmi_type, tuple(vrs)))
+        """fmi2Get* of a list other than the family's last one in step mode (see _family_get)."""
+        key = (fmi_type, tuple(vrs))
+        plan = self._get_plans.get(key)
         if plan is None:
-            plan = self._get_plans[(fmi_type, tuple(vrs))] = self._get_plan(tuple(vrs), fmi_type)
+            plan = self._get_plans[key] = self._get_plan(key[1], fmi_type)
         has_outputs, reader = plan
         if has_outputs and self._mode == self._INIT and self._needs_init:
             self._guard("initialization", self._initialize_now)
         if self._component is None or not has_outputs:
             return [self._fmi_value(vr) for vr in vrs]
+        if self._mode == self._STEP:
+            self._last_get[fmi_type] = (list(vrs), reader)
         return reader(self._component.outputs)
 
     def _set_plan(self, vrs: tuple[int, ...], fmi_type: str) -> _SetPlan:
@@ -487,7 +535,17 @@ class EdtSlave(Fmi2Slave):
             self._group_names.append(names)
         return 1 << self._group_names.index(names)
 
+    def _store(self, plan: _SetPlan, values: Sequence[Any]) -> None:
+        """Store input values set in step mode as they are (given to the component at doStep)."""
+        vals = self._values
+        for first, end, i, j in plan.runs:
+            vals[first:end] = values[i:j]
+        if plan.real and not math.isfinite(sum(values)):
+            self._pending_checked = True
+        self._pending |= plan.bit
+
     def _set(self, vrs: Sequence[int], values: Sequence[Any], fmi_type: str) -> None:
+        """fmi2Set* of a list other than the family's last one in step mode (see _family_set)."""
         if self._mode == self._TERMINATED:
             raise SlaveError("cannot set variables after terminate")
         key = (fmi_type, tuple(vrs))
@@ -496,14 +554,12 @@ class EdtSlave(Fmi2Slave):
             plan = self._set_plans[key] = self._set_plan(key[1], fmi_type)
         vals = self._values
         if self._mode == self._STEP and not plan.params:
-            if plan.coerce:
-                for vr, x in zip(vrs, values):
-                    vals[vr] = self._from_fmi(vr, x)
-            else:
-                for first, end, i, j in plan.runs:
-                    vals[first:end] = values[i:j]
-                if plan.real and not math.isfinite(sum(values)):
-                    self._pending_checked = True
+            if not plan.coerce:
+                self._last_set[fmi_type] = (list(vrs), plan)
+                self._store(plan, values)
+                return
+            for vr, x in zip(vrs, values):
+                vals[vr] = self._from_fmi(vr, x)
             self._pending |= plan.bit
             return
         if plan.params and self._mode == self._STEP:
@@ -535,29 +591,8 @@ class EdtSlave(Fmi2Slave):
         (checked if self._pending_checked else trusted)(read(self._values))
         self._pending, self._pending_checked = 0, False
 
-    def get_real(self, vrs):
-        return self._get(vrs, "Real")
-
-    def get_integer(self, vrs):
-        return self._get(vrs, "Integer")
-
-    def get_boolean(self, vrs):
-        return self._get(vrs, "Boolean")
-
-    def get_string(self, vrs):
-        return self._get(vrs, "String")
-
-    def set_real(self, vrs, values):
-        self._set(vrs, values, "Real")
-
-    def set_integer(self, vrs, values):
-        self._set(vrs, values, "Integer")
-
-    def set_boolean(self, vrs, values):
-        self._set(vrs, values, "Boolean")
-
-    def set_string(self, vrs, values):
-        self._set(vrs, values, "String")
+    get_real, get_integer, get_boolean, get_string = (_family_get(t) for t in ("Real", "Integer", "Boolean", "String"))
+    set_real, set_integer, set_boolean, set_string = (_family_set(t) for t in ("Real", "Integer", "Boolean", "String"))
 
     # --- FMU state: the component's full state, hidden state included ----------------------
     # pythonfmu 0.7 has no public state API: its C layer calls these four underscore hooks of
