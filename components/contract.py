@@ -269,6 +269,24 @@ def tuple_getter(names: Sequence[str]) -> Callable[[Mapping[str, Any]], tuple]:
     return lambda mapping: ()
 
 
+def step_in_three(
+    set_values: Callable[[Sequence[Any]], None] | None,
+    step: Callable[[int, int], None],
+    read: Callable[[], tuple],
+    dt_ns: int,
+) -> Callable[[Sequence[Any], int], tuple]:
+    """``(values, t_ns) → outputs`` made of three calls: ``set_values(values)`` (None: no inputs to
+    set), ``step(t_ns, dt_ns)``, ``read()`` — what :meth:`Component.stepper` does in one."""
+
+    def advance(values: Sequence[Any], t_ns: int) -> tuple:
+        if set_values is not None:
+            set_values(values)
+        step(t_ns, dt_ns)
+        return read()
+
+    return advance
+
+
 class Declared:
     """What a co-simulation unit declares of itself: its name and its signals.
 
@@ -401,6 +419,19 @@ class Component(Declared):
         declare a range or choices are checked at every call, with :meth:`set_inputs`' error.
         Unknown names are refused here, once.
         """
+        names, check = self._input_check(names)
+
+        def set_values(values: Sequence[Any]) -> None:
+            if check is not None:
+                check(values)
+            self.inputs.update(zip(names, values))
+
+        return set_values
+
+    def _input_check(self, names: Sequence[str]) -> tuple[tuple[str, ...], Callable[[Sequence[Any]], None] | None]:
+        """``(names, check)`` of :meth:`input_setter` and :meth:`stepper`: ``check(values)`` raises
+        :meth:`set_inputs`' error, naming each bad value, when an input with a declared range or
+        choices is outside them (None: no such input).  Unknown names are refused here."""
         declared = _signal_table(type(self), Causality.INPUT)
         names = tuple(names)
         unknown = [FieldProblem(n, None, f"not an input of {self.name}") for n in names if n not in declared]
@@ -413,28 +444,29 @@ class Component(Declared):
             if s.min is not None or s.max is not None
         )
         choices = tuple((i, s.choices) for i, s in enumerate(sigs) if s.choices is not None)
+        if not bounds and not choices:
+            return names, None
         checked = tuple(sorted({i for i, _, _ in bounds} | {i for i, _ in choices}))
 
         def refuse(values: Sequence[Any]) -> None:
             self.set_inputs({names[i]: values[i] for i in checked})  # raises, naming each bad value
 
-        def set_values(values: Sequence[Any]) -> None:
+        def check(values: Sequence[Any]) -> None:
             for i, lo, hi in bounds:
                 if not lo <= values[i] <= hi:
                     refuse(values)
             for i, allowed in choices:
                 if values[i] not in allowed:
                     refuse(values)
-            self.inputs.update(zip(names, values))
 
-        return set_values
+        return names, check
 
     def get_outputs(self) -> dict[str, Any]:
         return dict(self.outputs)
 
     def output_getter(self) -> Callable[[], tuple]:
         """``() → every declared output, in declared order, as a tuple`` (no copy of the dict)."""
-        get = tuple_getter(_signal_table(type(self), Causality.OUTPUT))
+        get = _output_check(type(self))[0]
         return lambda: get(self.outputs)
 
     def initialize(self, t0_ns: int) -> None:
@@ -448,6 +480,49 @@ class Component(Declared):
             raise StepError(self.name, t_ns, f"step size must be > 0 ns, got {dt_ns}")
         self._guard(self._step, int(t_ns), int(dt_ns))
         self.time_ns = int(t_ns) + int(dt_ns)
+
+    def stepper(self, names: Sequence[str], dt_ns: int) -> Callable[[Sequence[Any], int], tuple]:
+        """``(values, t_ns) → outputs``: :meth:`input_setter` (``names``), :meth:`step` over
+        [t, t + dt] and :meth:`output_getter` in one prepared call (the in-process master).
+
+        The same contract, every check included: an input outside its range or choices is
+        refused with :meth:`set_inputs`' error, a failure of the physics becomes a
+        :class:`StepError` naming the component and ``t_ns``, and non-finite outputs are named
+        after the step that produced them.  ``t_ns`` must be an ``int`` (the master's clock);
+        ``dt_ns`` is checked here, once.  A class that redefines :meth:`step` or :meth:`_guard`
+        gets exactly the three calls.
+        """
+        if dt_ns <= 0:
+            raise StepError(self.name, self.time_ns, f"step size must be > 0 ns, got {dt_ns}")
+        dt_ns = int(dt_ns)
+        cls = type(self)
+        if cls.step is not Component.step or cls._guard is not Component._guard:
+            return step_in_three(self.input_setter(names), self.step, self.output_getter(), dt_ns)
+        names, check = self._input_check(names)
+        get, finite = _output_check(cls)
+        physics, name = self._step, self.name
+
+        def advance(values: Sequence[Any], t_ns: int) -> tuple:
+            if check is not None:
+                check(values)
+            self.inputs.update(zip(names, values))
+            try:
+                physics(t_ns, dt_ns)
+            except EdtsimError:
+                raise
+            except _STEP_FAILURES as exc:
+                raise StepError(name, t_ns, f"{type(exc).__name__}: {exc}") from exc
+            try:
+                outs = get(self.outputs)
+            except KeyError:  # an output missing: what is there is checked first, as in step
+                self._refuse_non_finite(t_ns)
+                raise
+            if not finite(outs):
+                self._refuse_non_finite(t_ns)
+            self.time_ns = t_ns + dt_ns
+            return outs
+
+        return advance
 
     def prepare(self, t_end_ns: int) -> list[str]:
         """After :meth:`initialize`: do now the costly set-up that steps up to ``t_end_ns`` would do.
@@ -463,12 +538,21 @@ class Component(Declared):
             fn(*args)
         except EdtsimError:
             raise
-        except (ArithmeticError, ValueError, FloatingPointError, RuntimeError) as exc:
+        except _STEP_FAILURES as exc:
             raise StepError(self.name, args[0], f"{type(exc).__name__}: {exc}") from exc
-        if not _finite_check(type(self))(self.outputs):  # one sum per step; names the signals only when it fires
-            bad = [k for k, v in self.outputs.items() if _non_finite(v)]
-            if bad:
-                raise StepError(self.name, args[0], f"non-finite outputs: {', '.join(bad)}")
+        get, finite = _output_check(type(self))
+        try:
+            outs = get(self.outputs)
+        except KeyError:  # an output missing: what is there is checked, the reader names the missing one
+            outs = None
+        if outs is None or not finite(outs):
+            self._refuse_non_finite(args[0])
+
+    def _refuse_non_finite(self, t_ns: int) -> None:
+        """Raise the :class:`StepError` naming every non-finite output (none: a sum that overflowed)."""
+        bad = [k for k, v in self.outputs.items() if _non_finite(v)]
+        if bad:
+            raise StepError(self.name, t_ns, f"non-finite outputs: {', '.join(bad)}")
 
     def get_state(self) -> dict[str, Any]:
         """Snapshot of everything needed to resume: inputs, outputs, time and hidden state."""
@@ -493,31 +577,44 @@ class Component(Declared):
         """Release resources (nothing to release for the pure-Python components)."""
 
 
-def _finite_check(cls: type[Component]) -> Callable[[Mapping[str, Any]], bool]:
-    """``outputs → True`` when every declared output of ``cls`` is surely finite (built once per class).
+#: what the physics of a step may raise that becomes a :class:`StepError` naming the component
+_STEP_FAILURES = (ArithmeticError, ValueError, FloatingPointError, RuntimeError)
+
+
+def _output_check(cls: type[Component]) -> tuple[Callable[[Mapping[str, Any]], tuple], Callable[[tuple], bool]]:
+    """``(get, finite)`` of ``cls``, built once per class: ``get(outputs)`` is the tuple of every
+    declared output in declared order, ``finite(tuple) → True`` when each is surely finite.
 
     One sum over every scalar and every vector component: a sum of floats is finite iff every
-    term is, except when huge finite terms overflow, or a value is not a number, not declared or
-    of the wrong shape; then it answers False and the caller checks each output exactly
-    (:func:`_non_finite`).
+    term is, except when huge finite terms overflow, or a value is not a number or of the wrong
+    shape; then it answers False and the caller checks each output exactly (:func:`_non_finite`).
     """
     _signal_table(cls, None)
     tables = cls.__dict__["_signal_tables"][1]
-    check = tables.get("finite")
-    if check is None:
-        outs = _signal_table(cls, Causality.OUTPUT).values()
-        scalars = tuple_getter([s.name for s in outs if not s.is_vector])
-        vectors = tuple_getter([s.name for s in outs if s.is_vector])
+    pair = tables.get("finite")
+    if pair is None:
+        outs = tuple(_signal_table(cls, Causality.OUTPUT).values())
+        get = tuple_getter([s.name for s in outs])
         isfinite = math.isfinite
+        if any(s.is_vector for s in outs):
+            scalars = tuple_getter([i for i, s in enumerate(outs) if not s.is_vector])
+            vectors = tuple_getter([i for i, s in enumerate(outs) if s.is_vector])
 
-        def check(outputs: Mapping[str, Any]) -> bool:
-            try:
-                return isfinite(sum(scalars(outputs)) + sum(map(sum, vectors(outputs))))
-            except (TypeError, ValueError, OverflowError, KeyError):
-                return False
+            def finite(values: tuple) -> bool:
+                try:
+                    return isfinite(sum(scalars(values)) + sum(map(sum, vectors(values))))
+                except (TypeError, ValueError, OverflowError):
+                    return False
+        else:
 
-        tables["finite"] = check
-    return check
+            def finite(values: tuple) -> bool:
+                try:
+                    return isfinite(sum(values))
+                except (TypeError, ValueError, OverflowError):
+                    return False
+
+        pair = tables["finite"] = (get, finite)
+    return pair
 
 
 def _non_finite(v: Any) -> bool:

@@ -36,14 +36,18 @@ Observers
     lacks ``on_row``.
 
 Wiring
-    Prepared once per run (:meth:`Orchestrator._wiring`): every component's outputs are kept as a
-    tuple in declared order, every input is read from its producer's tuple by position, and a
-    component's inputs are handed over as one sequence in declared order.  A handle that
-    offers ``input_setter`` / ``output_getter`` (the in-process and FMU transports) takes the values
-    as they are, trusted: they are outputs of other components, which the contract found finite
-    after their step (an integer output feeding a real input is converted to float, as
-    ``set_inputs`` does; an FMU's slave checks what crosses FMI all the same); any other handle
-    gets ``set_inputs(dict)`` and returns ``get_outputs()``, checked at its own boundary (ROS 2).
+    Prepared once per run (:meth:`Orchestrator._wiring`): the outputs of every component are kept
+    in one flat list (the order of :attr:`Orchestrator.output_keys`, which is also the sample's
+    row), every input is read from it by position, and a component's inputs are handed over as
+    one sequence in declared order.  A handle that offers ``input_setter`` / ``output_getter``
+    (the in-process and FMU transports) takes the values as they are, trusted: they are outputs
+    of other components, which the contract found finite after their step (an integer output
+    feeding a real input is converted to float, as ``set_inputs`` does; an FMU's slave checks
+    what crosses FMI all the same); any other handle gets ``set_inputs(dict)`` and returns
+    ``get_outputs()``, checked at its own boundary (ROS 2).  A handle that offers
+    ``stepper(names, dt_ns)`` (in-process: :meth:`~components.contract.Component.stepper`) sets
+    the inputs, steps and returns the outputs in one call per Gauss–Seidel step, with every
+    check of the contract; the Jacobi master calls the three apart.
 
 Failures
     A :class:`~components.contract.StepError` or any other exception from a handle (or an
@@ -74,10 +78,9 @@ import contextlib
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import chain
 from typing import TYPE_CHECKING, Any
 
-from components.contract import Component, Kind, StepError, tuple_getter
+from components.contract import Component, Kind, StepError, step_in_three, tuple_getter
 from edtsim.runtypes import (
     COMPLETED,
     FAILED,
@@ -272,8 +275,12 @@ class Orchestrator:
 
     def _wiring(self) -> list[_Wire]:
         """One :class:`_Wire` per component, in :attr:`order` (see the module docstring)."""
-        position = {name: i for i, name in enumerate(self.order)}
-        slot = {name: {s: j for j, (s, _) in enumerate(self._out_keys[name])} for name in self.order}
+        start = {}
+        n = 0
+        for name in self.order:
+            start[name] = n
+            n += len(self._out_keys[name])
+        slot = {name: {s: start[name] + j for j, (s, _) in enumerate(self._out_keys[name])} for name in self.order}
         wires = []
         for name in self.order:
             h = self.handles[name]
@@ -284,16 +291,22 @@ class Orchestrator:
             setter = None
             if routes:
                 setter = h.input_setter(names) if fast else _dict_setter(h.set_inputs, names)
-            pairs = tuple((position[src], slot[src][out]) for _, src, out in routes)
             ins = self.classes[name].input_signals()
             to_float = tuple(
                 p
                 for p, (inp, src, out) in enumerate(routes)
                 if fast and ins[inp].kind is Kind.REAL and self.classes[src].output_signals()[out].kind is Kind.INTEGER
             )
+            gather = _gatherer(tuple(slot[src][out] for _, src, out in routes), to_float)
             read = h.output_getter() if fast else _dict_reader(h.get_outputs, tuple_getter(out_names))
+            stepper = getattr(h, "stepper", None)
+            if callable(stepper):
+                advance = stepper(names, self.dt_ns)
+            else:
+                advance = step_in_three(setter, h.step, read, self.dt_ns)
             flags = tuple((f, out_names.index(f)) for f in self._end_flags.get(name, ()))
-            wires.append(_Wire(name, h, out_names, setter, pairs, to_float, read, flags))
+            span = (start[name], start[name] + len(out_names))
+            wires.append(_Wire(name, h, out_names, setter, gather, read, advance, span, flags))
         return wires
 
     # --- the run ----------------------------------------------------------------------
@@ -332,21 +345,20 @@ class Orchestrator:
                 # ---- initialisation at t0 in dependency order ----
                 current = "orchestrator"
                 wires = self._wiring()
-                latest: list[tuple] = [
-                    tuple(sig.start for sig in self.classes[w.name].output_signals().values()) for w in wires
-                ]
+                flat = [sig.start for w in wires for sig in self.classes[w.name].output_signals().values()]
                 for i, w in enumerate(wires):
                     current = w.name
                     t = perf()
                     if w.setter is not None:
-                        w.setter(w.gather(latest))
+                        w.setter(w.gather(flat))
                     w.handle.initialize(self.t0_ns)
                     outs = w.handle.get_outputs()
                     spent[i] += perf() - t
                     missing = [s for s in w.out_names if s not in outs]
                     if missing:
                         raise RunError(w.name, self.t0_ns, f"get_outputs() lacks declared outputs {missing}", 0)
-                    latest[i] = tuple(outs[s] for s in w.out_names)
+                    a, b = w.span
+                    flat[a:b] = [outs[s] for s in w.out_names]
                 ends = [(i, w.name, w.flags) for name in self._end_flags for i, w in enumerate(wires) if w.name == name]
                 deliveries = []  # (hook, name, takes a row): in the observers' order
                 for obs, oname in started:
@@ -354,7 +366,7 @@ class Orchestrator:
                     deliveries.append((on_row, oname, True) if on_row is not None else (obs.on_step, oname, False))
                 by_dict = not all(rows for _, _, rows in deliveries)
                 keys = self.output_keys
-                row = tuple(chain.from_iterable(latest))
+                row = tuple(flat)
                 values = dict(zip(keys, row)) if by_dict else None
                 for fn, oname, rows in deliveries:
                     current = oname
@@ -365,47 +377,44 @@ class Orchestrator:
                 # ---- macro steps ----
                 dt = self.dt_ns
                 jacobi = self.master == JACOBI
-                plan = [(i, w.name, w.handle.step, w.setter, w.gather, w.read, w.flags) for i, w in enumerate(wires)]
+                plan = [(i, w.name, w.advance, w.gather, *w.span, w.flags) for i, w in enumerate(wires)]
                 for k in range(0 if stop.requested else self.n_steps):
                     k_now = k
                     t_now = self.t0_ns + k * dt
                     if jacobi:
-                        inputs = [
-                            gather(latest) if setter is not None else None for _, _, _, setter, gather, _, _ in plan
-                        ]
+                        inputs = [w.gather(flat) for w in wires]
                         # every handle steps first, then all outputs are collected: a remote
                         # transport (ROS 2) then runs the components of one Jacobi step in parallel
-                        for i, name, step, setter, _, _, _ in plan:
-                            current = name
+                        for i, w in enumerate(wires):
+                            current = w.name
                             t = perf()
-                            if setter is not None:
-                                setter(inputs[i])
-                            step(t_now, dt)
+                            if w.setter is not None:
+                                w.setter(inputs[i])
+                            w.handle.step(t_now, dt)
                             spent[i] += perf() - t
-                        new = list(latest)
-                        for i, name, _, _, _, read, _ in plan:
-                            current = name
+                        new = []
+                        for i, w in enumerate(wires):
+                            current = w.name
                             t = perf()
-                            new[i] = read()
+                            new.append(w.read())
                             spent[i] += perf() - t
                         event = next((e for i, name, flags in ends if (e := _raised(name, flags, new[i]))), None)
-                        latest[:] = new
+                        for w, outs in zip(wires, new):
+                            flat[w.span[0] : w.span[1]] = outs
                     else:
-                        for i, name, step, setter, gather, read, flags in plan:
+                        t = perf()
+                        for i, name, advance, gather, a, b, flags in plan:
                             current = name
-                            t = perf()
-                            if setter is not None:
-                                setter(gather(latest))
-                            step(t_now, dt)
-                            latest[i] = outs = read()
-                            spent[i] += perf() - t
+                            flat[a:b] = outs = advance(gather(flat), t_now)
+                            spent[i] += (t1 := perf()) - t
+                            t = t1
                             if flags and (event := _raised(name, flags, outs)):
                                 break  # the others must not read outputs beyond the component's end
                     t_next = self.t0_ns + (k + 1) * dt
                     if event:
                         status = event.partition(".")[2]
                         break
-                    row = tuple(chain.from_iterable(latest))
+                    row = tuple(flat)
                     if by_dict:
                         values = dict(zip(keys, row))
                     for fn, oname, rows in deliveries:
@@ -510,28 +519,38 @@ def _raised(name: str, flags: tuple[tuple[str, int], ...], outputs: Sequence[Any
 class _Wire:
     """How the master reaches one component in a run (:meth:`Orchestrator._wiring`).
 
-    ``out_names`` are the declared outputs in order; ``setter(values)`` takes the inputs in
-    declared order (None: no inputs); ``pairs`` say where each is read — (producer position,
-    output position) in the list of output tuples; ``to_float`` lists the inputs converted to
-    float; ``read()`` returns the outputs as a tuple in declared order; ``flags`` are the end
-    flags with their positions in that tuple.
+    The outputs of every component are kept in one flat list, in :attr:`Orchestrator.order` and
+    declared order; this component's are ``flat[span[0]:span[1]]``, named ``out_names``.
+    ``gather(flat)`` picks its inputs in declared order (integer outputs that feed real inputs
+    converted to float); ``setter(values)`` sets them (None: no inputs); ``read()`` returns the
+    outputs as a tuple in declared order; ``advance(values, t_ns)`` does the three (set, step over
+    ``[t, t + dt]``, read) in one call; ``flags`` are the end flags with their positions in that tuple.
     """
 
     name: str
     handle: ComponentHandle
     out_names: tuple[str, ...]
     setter: Callable[[Sequence[Any]], None] | None
-    pairs: tuple[tuple[int, int], ...]
-    to_float: tuple[int, ...]
+    gather: Callable[[Sequence[Any]], Sequence[Any]]
     read: Callable[[], tuple]
+    advance: Callable[[Sequence[Any], int], tuple]
+    span: tuple[int, int]
     flags: tuple[tuple[str, int], ...]
 
-    def gather(self, latest: Sequence[tuple]) -> list[Any]:
-        """The input values of this component from the output tuples ``latest``."""
-        values = [latest[i][j] for i, j in self.pairs]
-        for p in self.to_float:
+
+def _gatherer(positions: tuple[int, ...], to_float: tuple[int, ...]) -> Callable[[Sequence[Any]], Sequence[Any]]:
+    """``flat → the values at positions`` (a tuple), those at ``to_float`` converted to float."""
+    pick = tuple_getter(positions)
+    if not to_float:
+        return pick
+
+    def gather(flat: Sequence[Any]) -> list[Any]:
+        values = list(pick(flat))
+        for p in to_float:
             values[p] = float(values[p])
         return values
+
+    return gather
 
 
 def _row_hook(observer: Any) -> Callable[[int, int, tuple], None] | None:

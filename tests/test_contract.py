@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from toys import Acc, Alg
+from toys import Acc, Alg, Faulty
 
 from components.contract import NS_PER_S, Component, Kind, StepError, inp, out
 from edtsim.orchestrator import Orchestrator
@@ -164,3 +164,80 @@ def test_rows_and_dicts_carry_the_same_samples():
     assert rows.samples == col.samples == override.samples
     assert len(col.samples) == 5 and all(isinstance(v, dict) for _, _, v in col.samples)
     assert col.samples[1][2] is not col.samples[2][2]  # a fresh dict per sample
+
+
+# --- the stepper: input setter, step and output getter in one prepared call -------------------
+
+
+def test_the_stepper_does_what_the_three_calls_do_and_follows_a_restored_state():
+    three, one = Acc(gain=0.5), Acc(gain=0.5)
+    for acc in (three, one):
+        acc.initialize(0)
+    set_u, get = three.input_setter(("u",)), three.output_getter()
+    advance = one.stepper(("u",), 2 * S)
+    state = one.get_state()
+    for k, u in enumerate((1.0, -3.0, 0.25)):
+        set_u([u])
+        three.step(k * 2 * S, 2 * S)
+        assert advance((u,), k * 2 * S) == get()
+        assert one.inputs == three.inputs and one.time_ns == three.time_ns == (k + 1) * 2 * S
+        assert one.steps == three.steps
+    one.set_state(state)  # new dicts: the stepper must read and write those
+    assert advance((1.0,), 0) == (1.5, 0.0, 0.0) and one.inputs["u"] == 1.0
+
+
+@pytest.mark.parametrize(("names", "values"), [(("n_e",), [-1.0]), (("mode", "n_e"), [7, -2.0]), (("mode",), [5])])
+def test_the_stepper_refuses_a_value_outside_its_range_with_set_inputs_error(names, values):
+    with pytest.raises(StepError) as expected:
+        Sink().set_inputs(dict(zip(names, values)))
+    sink = Sink()
+    with pytest.raises(StepError) as got:
+        sink.stepper(names, S)(values, 0)
+    assert str(got.value) == str(expected.value) and sink.outputs["seen"] == 0.0  # not stepped
+    with pytest.raises(StepError, match="bad input: nope = None: not an input of sink"):
+        sink.stepper(("nope",), S)
+
+
+@pytest.mark.parametrize(
+    ("how", "reason"),
+    [("zero", "ZeroDivisionError: float division by zero"), ("nan", "non-finite outputs: z"), ("step_error", "test")],
+)
+def test_the_stepper_names_the_component_and_the_time_of_a_failure(how, reason):
+    faulty = Faulty(fail_at_step=1, how=how)
+    advance = faulty.stepper(("x",), S)
+    assert advance((2.0,), 0) == (2.0,) and faulty.time_ns == S
+    with pytest.raises(StepError) as info:
+        advance((3.0,), S)
+    err = info.value
+    assert err.component == "faulty" and err.t_ns == S and reason in err.reason
+    assert str(err).startswith("component 'faulty' failed at t = 1.000 s: ")
+    assert faulty.time_ns == S  # the failed step did not advance the clock
+
+
+def test_the_stepper_refuses_a_step_size_that_is_not_positive():
+    with pytest.raises(StepError, match="step size must be > 0 ns, got 0"):
+        Acc().stepper(("u",), 0)
+
+
+def test_a_step_redefined_by_a_class_or_a_handle_is_kept_by_the_stepper():
+    calls = []
+
+    class Counted(Acc):
+        def step(self, t_ns, dt_ns):
+            calls.append(("class", t_ns))
+            super().step(t_ns, dt_ns)
+
+    class Wrapping(InProcessHandle):
+        def __init__(self, component):
+            super().__init__(component)
+            self.step = self._counted
+
+        def _counted(self, t_ns, dt_ns):
+            calls.append(("handle", t_ns))
+            self.component.step(t_ns, dt_ns)
+
+    assert Counted().stepper(("u",), S)((1.0,), 0) == (2.0, 0.0, 0.0)
+    assert Wrapping(Acc()).stepper(("u",), S)((1.0,), S) == (2.0, 0.0, 1.0)
+    plain = InProcessHandle(Acc())
+    assert plain.stepper(("u",), S)((1.0,), 0) == (2.0, 0.0, 0.0)
+    assert calls == [("class", 0), ("handle", S)]
