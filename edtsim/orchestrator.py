@@ -46,8 +46,9 @@ Wiring
     what crosses FMI all the same); any other handle gets ``set_inputs(dict)`` and returns
     ``get_outputs()``, checked at its own boundary (ROS 2).  A handle that offers
     ``stepper(names, dt_ns)`` (in-process: :meth:`~components.contract.Component.stepper`) sets
-    the inputs, steps and returns the outputs in one call per Gauss–Seidel step, with every
-    check of the contract; the Jacobi master calls the three apart.
+    the inputs, steps and returns the outputs in one call per step, with every check of the
+    contract; the Jacobi master calls the three apart for the other handles (all step, then
+    all outputs are read).
 
 Failures
     A :class:`~components.contract.StepError` or any other exception from a handle (or an
@@ -300,13 +301,11 @@ class Orchestrator:
             gather = _gatherer(tuple(slot[src][out] for _, src, out in routes), to_float)
             read = h.output_getter() if fast else _dict_reader(h.get_outputs, tuple_getter(out_names))
             stepper = getattr(h, "stepper", None)
-            if callable(stepper):
-                advance = stepper(names, self.dt_ns)
-            else:
-                advance = step_in_three(setter, h.step, read, self.dt_ns)
+            stepped = callable(stepper)
+            advance = stepper(names, self.dt_ns) if stepped else step_in_three(setter, h.step, read, self.dt_ns)
             flags = tuple((f, out_names.index(f)) for f in self._end_flags.get(name, ()))
             span = (start[name], start[name] + len(out_names))
-            wires.append(_Wire(name, h, out_names, setter, gather, read, advance, span, flags))
+            wires.append(_Wire(name, h, out_names, setter, gather, read, advance, stepped, span, flags))
         return wires
 
     # --- the run ----------------------------------------------------------------------
@@ -384,20 +383,25 @@ class Orchestrator:
                     if jacobi:
                         inputs = [w.gather(flat) for w in wires]
                         # every handle steps first, then all outputs are collected: a remote
-                        # transport (ROS 2) then runs the components of one Jacobi step in parallel
+                        # transport (ROS 2) then runs the components of one Jacobi step in parallel;
+                        # a handle with a stepper (in-process) is done in one call
+                        new = [None] * len(wires)
                         for i, w in enumerate(wires):
                             current = w.name
                             t = perf()
-                            if w.setter is not None:
-                                w.setter(inputs[i])
-                            w.handle.step(t_now, dt)
+                            if w.stepped:
+                                new[i] = w.advance(inputs[i], t_now)
+                            else:
+                                if w.setter is not None:
+                                    w.setter(inputs[i])
+                                w.handle.step(t_now, dt)
                             spent[i] += perf() - t
-                        new = []
                         for i, w in enumerate(wires):
-                            current = w.name
-                            t = perf()
-                            new.append(w.read())
-                            spent[i] += perf() - t
+                            if not w.stepped:
+                                current = w.name
+                                t = perf()
+                                new[i] = w.read()
+                                spent[i] += perf() - t
                         event = next((e for i, name, flags in ends if (e := _raised(name, flags, new[i]))), None)
                         for w, outs in zip(wires, new):
                             flat[w.span[0] : w.span[1]] = outs
@@ -524,7 +528,8 @@ class _Wire:
     ``gather(flat)`` picks its inputs in declared order (integer outputs that feed real inputs
     converted to float); ``setter(values)`` sets them (None: no inputs); ``read()`` returns the
     outputs as a tuple in declared order; ``advance(values, t_ns)`` does the three (set, step over
-    ``[t, t + dt]``, read) in one call; ``flags`` are the end flags with their positions in that tuple.
+    ``[t, t + dt]``, read) in one call, the handle's own ``stepper`` when ``stepped`` (in-process);
+    ``flags`` are the end flags with their positions in that tuple.
     """
 
     name: str
@@ -534,6 +539,7 @@ class _Wire:
     gather: Callable[[Sequence[Any]], Sequence[Any]]
     read: Callable[[], tuple]
     advance: Callable[[Sequence[Any], int], tuple]
+    stepped: bool
     span: tuple[int, int]
     flags: tuple[tuple[str, int], ...]
 

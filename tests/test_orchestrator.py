@@ -51,6 +51,37 @@ def test_jacobi_sequence():
     assert col.series("alg.y") == [0.0, 0.0, 2.0, 4.0, 10.0, 20.0]
 
 
+class _Remote:
+    """A handle without the in-process fast paths (as a ROS 2 node's): logs its calls."""
+
+    def __init__(self, component: Component, log: list) -> None:
+        self.component, self.log = component, log
+        self.name, self.cls = component.name, type(component)
+        self.initialize, self.terminate = component.initialize, component.terminate
+
+    def set_inputs(self, values):
+        self.component.set_inputs(values)
+
+    def step(self, t_ns, dt_ns):
+        self.log.append(("step", self.name, t_ns))
+        self.component.step(t_ns, dt_ns)
+
+    def get_outputs(self):
+        self.log.append(("read", self.name))
+        return self.component.get_outputs()
+
+
+def test_jacobi_steps_every_remote_handle_before_reading_any_and_in_process_handles_in_one_call():
+    log: list = []
+    hs = {"acc": _Remote(Acc(), log), "alg": InProcessHandle(Alg())}
+    hs["alg"].step = lambda t_ns, dt_ns, step=hs["alg"].step: (log.append(("step", "alg", t_ns)), step(t_ns, dt_ns))
+    col, _ = run(hs, n=5, master="jacobi")
+    assert col.series("acc.x") == [0.0, 1.0, 2.0, 5.0, 10.0, 21.0]
+    assert col.series("alg.y") == [0.0, 0.0, 2.0, 4.0, 10.0, 20.0]
+    steps = [[("step", "acc", k * S), ("step", "alg", k * S), ("read", "acc")] for k in range(5)]
+    assert log == [("read", "acc"), *(call for step in steps for call in step)]  # read: after every step
+
+
 def test_gauss_seidel_in_the_other_order():
     col, _ = run(handles(Acc(), Alg()), n=4, order=("alg", "acc"))
     assert col.series("acc.x") == [0.0, 1.0, 4.0, 13.0, 40.0]
