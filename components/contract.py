@@ -36,6 +36,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from itertools import chain
 from operator import itemgetter
 from typing import Any, ClassVar
 
@@ -602,7 +603,7 @@ def _output_check(cls: type[Component]) -> tuple[Callable[[Mapping[str, Any]], t
 
             def finite(values: tuple) -> bool:
                 try:
-                    return isfinite(sum(scalars(values)) + sum(map(sum, vectors(values))))
+                    return isfinite(sum(chain.from_iterable(vectors(values)), sum(scalars(values))))
                 except (TypeError, ValueError, OverflowError):
                     return False
         else:
