@@ -33,7 +33,9 @@ Observers
     overrides ``on_step``): ``row`` is the tuple of
     the same values in the order of ``meta.output_keys`` (the recorder and the summary), so
     that no dict is built for it; the dict is built once per sample only when some observer
-    lacks ``on_row``.
+    lacks ``on_row``.  ``RunStatus.timings_s`` gives each observer's time (its ``on_start``
+    and its samples) and each component's (initialisation and steps); the rest of ``total``
+    is the master's own.
 
 Wiring
     Prepared once per run (:meth:`Orchestrator._wiring`): the outputs of every component are kept
@@ -338,7 +340,9 @@ class Orchestrator:
                 meta = self.meta
                 for obs, oname in zip(self.observers, obs_names):
                     current = oname
+                    t = perf()
                     obs.on_start(meta)
+                    timings[oname] += perf() - t  # a recorder's start (headers, schemas) is its own
                     started.append((obs, oname))
 
                 # ---- initialisation at t0 in dependency order ----
