@@ -586,9 +586,10 @@ def _output_check(cls: type[Component]) -> tuple[Callable[[Mapping[str, Any]], t
     """``(get, finite)`` of ``cls``, built once per class: ``get(outputs)`` is the tuple of every
     declared output in declared order, ``finite(tuple) → True`` when each is surely finite.
 
-    One sum over every scalar and every vector component: a sum of floats is finite iff every
-    term is, except when huge finite terms overflow, or a value is not a number or of the wrong
-    shape; then it answers False and the caller checks each output exactly (:func:`_non_finite`).
+    One sum over every scalar and every vector component (:func:`_runs`): a sum of floats is
+    finite iff every term is, except when huge finite terms overflow, or a value is not a number
+    or of the wrong shape; then it answers False and the caller checks each output exactly
+    (:func:`_non_finite`).
     """
     _signal_table(cls, None)
     tables = cls.__dict__["_signal_tables"][1]
@@ -598,12 +599,11 @@ def _output_check(cls: type[Component]) -> tuple[Callable[[Mapping[str, Any]], t
         get = tuple_getter([s.name for s in outs])
         isfinite = math.isfinite
         if any(s.is_vector for s in outs):
-            scalars = tuple_getter([i for i, s in enumerate(outs) if not s.is_vector])
-            vectors = tuple_getter([i for i, s in enumerate(outs) if s.is_vector])
+            parts = tuple_getter(_runs(outs))
 
             def finite(values: tuple) -> bool:
                 try:
-                    return isfinite(sum(chain.from_iterable(vectors(values)), sum(scalars(values))))
+                    return isfinite(sum(chain.from_iterable(parts(values))))
                 except (TypeError, ValueError, OverflowError):
                     return False
         else:
@@ -616,6 +616,24 @@ def _output_check(cls: type[Component]) -> tuple[Callable[[Mapping[str, Any]], t
 
         pair = tables["finite"] = (get, finite)
     return pair
+
+
+def _runs(signals: Sequence[Signal]) -> list[int | slice]:
+    """Keys that cut a tuple of ``signals``' values into tuples of numbers: a slice per run of
+    scalars, the position of each vector (a tuple itself); chained, they give every number once."""
+    keys: list[int | slice] = []
+    first = None  # of the current run of scalars
+    for i, s in enumerate(signals):
+        if not s.is_vector:
+            first = i if first is None else first
+            continue
+        if first is not None:
+            keys.append(slice(first, i))
+            first = None
+        keys.append(i)
+    if first is not None:
+        keys.append(slice(first, len(signals)))
+    return keys
 
 
 def _non_finite(v: Any) -> bool:

@@ -241,3 +241,41 @@ def test_a_step_redefined_by_a_class_or_a_handle_is_kept_by_the_stepper():
     plain = InProcessHandle(Acc())
     assert plain.stepper(("u",), S)((1.0,), 0) == (2.0, 0.0, 0.0)
     assert calls == [("class", 0), ("handle", S)]
+
+
+class Mixed(Component):
+    """Vectors first, between scalars and last: every layout of the finite check's runs."""
+
+    name = "mixed"
+    SIGNALS = (
+        out("a_eci", "m", "a vector", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+        out("p", "1", "a scalar", start=0.0),
+        out("flag", "", "a boolean", start=False, kind=Kind.BOOLEAN),
+        out("b_eci", "m", "a vector", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+        out("c_eci", "m", "a vector", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+        out("q", "1", "a scalar", start=0.0),
+        out("d_eci", "m", "a vector", start=(0.0, 0.0, 0.0), size=3, frame="eci"),
+    )
+    bad: dict = {}
+
+    def _initialize(self, t_ns: int) -> None:
+        pass
+
+    def _step(self, t_ns: int, dt_ns: int) -> None:
+        self.outputs.update(self.bad)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [(n, v) for n in ("a_eci", "b_eci", "c_eci", "d_eci") for v in ((0.0, 0.0, math.nan), (math.inf, 1.0, 2.0))]
+    + [(n, v) for n in ("p", "q") for v in (math.nan, -math.inf)],
+)
+def test_a_non_finite_value_anywhere_among_scalars_and_vectors_is_found(name, value):
+    Mixed.bad = {}
+    mixed = Mixed()
+    advance = mixed.stepper((), S)
+    assert advance((), 0) == tuple(s.start for s in Mixed.SIGNALS)
+    Mixed.bad = {name: value}
+    for check in (lambda: advance((), S), lambda: mixed.step(S, S)):
+        with pytest.raises(StepError, match=f"non-finite outputs: {name}$"):
+            check()
