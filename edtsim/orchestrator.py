@@ -294,16 +294,18 @@ class Orchestrator:
             setter = None
             if routes:
                 setter = h.input_setter(names) if fast else _dict_setter(h.set_inputs, names)
+            stepper = getattr(h, "stepper", None)
+            stepped = callable(stepper)
             ins = self.classes[name].input_signals()
-            to_float = tuple(
+            to_float = tuple(  # for the handles that take the values as they are
                 p
                 for p, (inp, src, out) in enumerate(routes)
-                if fast and ins[inp].kind is Kind.REAL and self.classes[src].output_signals()[out].kind is Kind.INTEGER
+                if (fast or stepped)
+                and ins[inp].kind is Kind.REAL
+                and self.classes[src].output_signals()[out].kind is Kind.INTEGER
             )
             gather = _gatherer(tuple(slot[src][out] for _, src, out in routes), to_float)
             read = h.output_getter() if fast else _dict_reader(h.get_outputs, tuple_getter(out_names))
-            stepper = getattr(h, "stepper", None)
-            stepped = callable(stepper)
             advance = stepper(names, self.dt_ns) if stepped else step_in_three(setter, h.step, read, self.dt_ns)
             flags = tuple((f, out_names.index(f)) for f in self._end_flags.get(name, ()))
             span = (start[name], start[name] + len(out_names))
