@@ -270,6 +270,8 @@ class StopSignals:
         previous: dict[int, Any] = {}
         try:
             for s in STOP_SIGNALS:
+                if signal.getsignal(s) is signal.SIG_IGN:
+                    continue  # ignored when we started (nohup, a background job): it stays ignored
                 previous[s] = signal.signal(s, self._handler)
         except (ValueError, OSError):  # no signal support here
             pass

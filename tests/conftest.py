@@ -1,7 +1,8 @@
 """Session-wide test set-up.
 
 * ROS 2 stays on this machine: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, and a ROS_DOMAIN_ID
-  unique to this test session (derived from the pid) so parallel sessions never meet.
+  unique to this test session (claimed with a file lock, :func:`_claim_domain_id`) so parallel
+  sessions never meet.
 * In CI (``CI`` set) the ROS 2 and FMU tool chains must be present: a missing rclpy,
   fmpy or pythonfmu fails the session loudly instead of skipping those tests.
 """
@@ -19,9 +20,41 @@ import pytest
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+#: 1..101: valid for Fast DDS on Linux (ports below 65535), never the default 0
+DOMAIN_IDS = range(1, 102)
+_domain_lock = None  # the open lock file of the claimed domain: held until the session exits
+
+
+def _claim_domain_id() -> int:
+    """A ROS_DOMAIN_ID no other test session on this machine holds: an exclusive ``flock`` on
+    ``$TMP/edtsim-test-domains/<id>.lock``, tried from a pid-derived start (the kernel drops the
+    lock when the session ends, even killed).  Without fcntl (Windows): the pid-derived id."""
+    global _domain_lock
+    start = os.getpid() % len(DOMAIN_IDS)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return DOMAIN_IDS[start]
+    folder = Path(tempfile.gettempdir()) / "edtsim-test-domains"
+    folder.mkdir(mode=0o1777, exist_ok=True)
+    for k in range(len(DOMAIN_IDS)):
+        domain = DOMAIN_IDS[(start + k) % len(DOMAIN_IDS)]
+        try:
+            f = open(folder / f"{domain}.lock", "a")  # noqa: SIM115 - held open for the session
+        except OSError:  # another user's file we may not open: that domain is theirs
+            continue
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _domain_lock = f
+        return domain
+    raise pytest.UsageError(f"every ROS_DOMAIN_ID in {DOMAIN_IDS} is held by another test session")
+
+
 if "EDTSIM_TEST_DOMAIN_ID" not in os.environ:
-    # 1..101: valid for Fast DDS on Linux (ports below 65535), never the default 0.
-    os.environ["EDTSIM_TEST_DOMAIN_ID"] = str(1 + os.getpid() % 101)
+    os.environ["EDTSIM_TEST_DOMAIN_ID"] = str(_claim_domain_id())
 os.environ["ROS_DOMAIN_ID"] = os.environ["EDTSIM_TEST_DOMAIN_ID"]
 # the environment's grid cache of the session: a fresh folder, never the user's ~/.cache
 os.environ["EDTSIM_GRID_CACHE"] = tempfile.mkdtemp(prefix="edtsim-test-grids-")

@@ -74,7 +74,15 @@ def test_a_second_signal_forces_the_stop_inside_the_step():
     assert status.steps_completed == 2  # the step was cut short: the last delivered is before it
 
 
-def test_outside_the_stepping_loop_a_signal_unwinds_at_once():
+@pytest.fixture
+def sighup_default():
+    """SIGHUP at its default disposition for the test (this session may run under nohup)."""
+    before = signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    yield
+    signal.signal(signal.SIGHUP, before)
+
+
+def test_outside_the_stepping_loop_a_signal_unwinds_at_once(sighup_default):
     cleaned = []
     with pytest.raises(RunInterrupted) as info, STOP.installed():
         try:
@@ -84,6 +92,18 @@ def test_outside_the_stepping_loop_a_signal_unwinds_at_once():
             cleaned.append(True)
     assert info.value.signum == signal.SIGHUP and not info.value.forced and cleaned == [True]
     assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+
+
+def test_a_stop_signal_ignored_at_the_start_stays_ignored(sighup_default):
+    """As under nohup: SIGHUP ignored before the run is neither handled nor restored to another handler."""
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    with STOP.installed():
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN  # the others are handled
+        os.kill(os.getpid(), signal.SIGHUP)  # nothing happens
+        time.sleep(0.05)
+        assert STOP.signum is None
+    assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
 
 
 # --------------------------------------------------------------------------------------
