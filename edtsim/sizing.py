@@ -66,9 +66,9 @@ FUEL_CELL_KG_PER_KW = 10.0
 ELECTROLYZER_KG_PER_KW = 9.0
 TANKAGE_RATIO = 0.15
 
+
 class AnalysisError(EdtsimError, ValueError):
     """Bad input to the systems analysis (names the field and what is allowed)."""
-
 
 
 #: keys of the optional ``params["analysis"]`` block and their meaning
@@ -230,14 +230,14 @@ def leveled_power(
     w = np.asarray(weights, dtype=float)
     if p.size == 0:
         return 0.0, 0.0, 0.0
-    wt = float(w.sum())
+    wt = math.fsum(w.tolist())
     if battery_model == "literal":
-        x = float(np.dot(w, p) / wt) if wt > 0.0 else float(p.mean())
+        x = _weighted_sum(w, p) / wt if wt > 0.0 else float(p.mean())
     elif battery_model == "eta_b":
         eta_b = battery_efficiency
 
         def f(x: float) -> float:
-            return eta_b * float(np.dot(w, np.maximum(p - x, 0.0))) - float(np.dot(w, np.maximum(x - p, 0.0)))
+            return eta_b * _weighted_sum(w, np.maximum(p - x, 0.0)) - _weighted_sum(w, np.maximum(x - p, 0.0))
 
         lo, hi = float(p.min()), float(p.max())
         if wt <= 0.0 or hi <= lo or f(lo) <= 0.0:
@@ -248,9 +248,17 @@ def leveled_power(
             x = brentq(f, lo, hi, xtol=1e-12 * max(abs(hi), 1.0), rtol=4 * np.finfo(float).eps)
     else:
         raise AnalysisError(f"battery_model = {battery_model!r}: must be one of ['literal', 'eta_b'] (FLAG E1)")
-    e_ex = float(np.dot(w, np.maximum(p - x, 0.0)))
-    e_def = float(np.dot(w, np.maximum(x - p, 0.0)))
+    e_ex = _weighted_sum(w, np.maximum(p - x, 0.0))
+    e_def = _weighted_sum(w, np.maximum(x - p, 0.0))
     return regulator_efficiency * x, e_ex, e_def
+
+
+def _weighted_sum(w: np.ndarray, v: np.ndarray) -> float:
+    """Σ w v, correctly rounded (``math.fsum`` of the exact-rounded products): the same bits on
+    every machine.  A BLAS ``dot`` splits long vectors between its threads (OpenBLAS: by the
+    machine's cores and ``OPENBLAS_NUM_THREADS``, which Dask workers set to 1), so its last bits
+    depended on where a point ran."""
+    return math.fsum((w * v).tolist())
 
 
 # --------------------------------------------------------------------------------------

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -151,6 +154,33 @@ def test_leveled_power_helper_matches_a_brute_force_root():
     i = int(np.argmin(np.abs(f)))
     assert p_d / 0.97 == pytest.approx(xs[::1000][i], abs=100.0)
     assert 0.9 * e_ex == pytest.approx(e_def, rel=1e-9)
+
+
+_LEVELED_IN_A_CHILD = """
+import json, sys
+import numpy as np
+from edtsim import sizing
+rng = np.random.default_rng(11)
+p = rng.uniform(5e3, 40e3, 60000)
+w = rng.uniform(1.0, 20.0, 60000)
+out = [sizing.leveled_power(p, w, 0.97, model, 0.9) for model in ("literal", "eta_b")]
+print(json.dumps([[x.hex() for x in r] for r in out]))
+"""
+
+
+def test_leveled_power_is_the_same_bits_whatever_the_blas_threads():
+    """eq. 137's sums over a long series are correctly rounded (math.fsum), so a point gives the
+    same bits on a Dask worker (OPENBLAS_NUM_THREADS=1) as in a process whose BLAS splits the
+    sums between its threads; a BLAS dot gave different last bits (a 3-day sweep point)."""
+    results = set()
+    for threads in ("1", "2", "4"):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
+        out = subprocess.run([sys.executable, "-c", _LEVELED_IN_A_CHILD], env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        results.add(out.stdout.strip())
+    assert len(results) == 1
+    (literal, eta_b), = [json.loads(r) for r in results]
+    assert float.fromhex(literal[1]) > 0.0 and float.fromhex(eta_b[2]) > 0.0
 
 
 # --- masses and figures of merit on a synthetic generator run -----------------------------

@@ -158,20 +158,36 @@ def _run_serial(items, todo, done, progress, executor) -> None:
 WORKER_DIED = "the worker process running this point ended abruptly (killed, out of memory or crashed)"
 
 
+def _context():
+    """The start method of the local workers: ``forkserver`` with this module preloaded, or
+    ``spawn`` where there is no ``forkserver`` (Windows)."""
+    import multiprocessing as mp
+
+    if "forkserver" not in mp.get_all_start_methods():  # pragma: no cover - Windows
+        return mp.get_context("spawn")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload([__name__])
+    return ctx
+
+
+def start_local_workers() -> None:
+    """Start the server the local workers are forked from now, so that its interpreter start-up
+    and imports (≈ 0.4 s) overlap the caller's own work (loading the points, reading the cache)
+    instead of delaying the first point.  Nothing happens where workers are spawned."""
+    ctx = _context()
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def _pool(workers: int):
     """``workers`` local worker processes (``concurrent.futures``), forked from a server that has
     imported this module (and with it the simulator) once: a worker starts in milliseconds, not
-    after its own interpreter start-up and imports.  Where there is no ``forkserver`` (Windows),
-    ``spawn``."""
-    import multiprocessing as mp
+    after its own interpreter start-up and imports (:func:`start_local_workers`)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([__name__])
-    else:  # pragma: no cover - Windows
-        ctx = mp.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=ctx)
+    return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=_context())
 
 
 def _run_local(items, todo, done, progress, executor, workers: int) -> None:

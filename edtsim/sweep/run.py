@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from edtsim.sweep.execution import RunReport, execute, run_items
+from edtsim.sweep.execution import RunReport, execute, run_items, start_local_workers
 from edtsim.sweep.spec import Sweep, library_files, library_items, load_sweep, sweep_files, sweep_items
 from edtsim.sweep.tables import format_table, plot_figures, write_table
 
@@ -40,6 +40,8 @@ def run_sweep(
 ) -> SweepResult:
     """Run a sweep: points (cached ones skipped), table (CSV, Parquet), figures."""
     out = Path(out_dir) if out_dir is not None else default_sweep_out(sweep)
+    if not serial and not scheduler:
+        start_local_workers()  # the workers' server starts while the points are loaded
     items = sweep_items(sweep, out)
     report = run_items(
         items,
@@ -98,6 +100,8 @@ def run_studies(
 ) -> tuple[RunReport, list[SweepResult]]:
     """Run the whole library (and with ``sweeps`` every sweep of ``scenarios/thesis/sweeps/``)."""
     out = Path(out_dir)
+    if not serial and not scheduler:
+        start_local_workers()
     items = library_items(library_files(only=only), overrides)
     report = run_items(items, out, scheduler=scheduler, workers=workers, serial=serial, force=force, progress=progress)
     files = list(write_table(report.table, out, "studies"))
