@@ -254,10 +254,10 @@ def leveled_power(
 
 
 def _weighted_sum(w: np.ndarray, v: np.ndarray) -> float:
-    """Σ w v, correctly rounded (``math.fsum`` of the exact-rounded products): the same bits on
-    every machine.  A BLAS ``dot`` splits long vectors between its threads (OpenBLAS: by the
-    machine's cores and ``OPENBLAS_NUM_THREADS``, which Dask workers set to 1), so its last bits
-    depended on where a point ran."""
+    """Σ w v, correctly rounded (``math.fsum`` of the exact-rounded products): the same bits
+    whatever adds them.  A BLAS ``dot`` chooses its summation order by its kernel (the CPU) and
+    threading configuration: a 3-day sweep point run on a Dask worker (which limits the BLAS
+    threads of its process) gave eq. 137's fields other last bits than the same point run here."""
     return math.fsum((w * v).tolist())
 
 

@@ -169,9 +169,9 @@ print(json.dumps([[x.hex() for x in r] for r in out]))
 
 
 def test_leveled_power_is_the_same_bits_whatever_the_blas_threads():
-    """eq. 137's sums over a long series are correctly rounded (math.fsum), so a point gives the
-    same bits on a Dask worker (OPENBLAS_NUM_THREADS=1) as in a process whose BLAS splits the
-    sums between its threads; a BLAS dot gave different last bits (a 3-day sweep point)."""
+    """eq. 137's sums over a long series are correctly rounded (math.fsum): the same bits whatever
+    the process's BLAS threading (a BLAS dot gave a 3-day sweep point other last bits on a Dask
+    worker), and the correctly rounded sum of the products."""
     results = set()
     for threads in ("1", "2", "4"):
         env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
@@ -180,7 +180,13 @@ def test_leveled_power_is_the_same_bits_whatever_the_blas_threads():
         results.add(out.stdout.strip())
     assert len(results) == 1
     (literal, eta_b), = [json.loads(r) for r in results]
-    assert float.fromhex(literal[1]) > 0.0 and float.fromhex(eta_b[2]) > 0.0
+    rng = np.random.default_rng(11)
+    p = rng.uniform(5e3, 40e3, 60000)
+    w = rng.uniform(1.0, 20.0, 60000)
+    x = math.fsum((w * p).tolist()) / math.fsum(w.tolist())  # the literal level, summed exactly here
+    assert float.fromhex(literal[0]) == 0.97 * x
+    assert float.fromhex(literal[1]) == math.fsum((w * np.maximum(p - x, 0.0)).tolist())
+    assert float.fromhex(eta_b[2]) > 0.0
 
 
 # --- masses and figures of merit on a synthetic generator run -----------------------------
