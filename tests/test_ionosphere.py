@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from components.constants import E_CHARGE, K_B, M_E
+from components.models import ionosphere as io
 from components.models.daygrid import DailyGridModel, DayGrid, GridSpec
 from components.models.errors import ModelRangeError
 from components.models.ionosphere import (
@@ -318,3 +322,41 @@ def test_pyiri_sh_library_grid_matches_direct_calls() -> None:
     err = np.abs(ours / ref - 1.0)
     assert err.max() < 0.10  # achieved ≈ 6.5 %
     assert np.sqrt(np.mean(err**2)) < 0.03
+
+
+def test_the_igrf_epoch_interpolation_stand_in_is_scipys_interp1d_bit_for_bit() -> None:
+    """PyIRI's IGRF coefficients of a date, ``interp1d(epochs, coefficients, fill_value=
+    "extrapolate")(year)``: the stand-in (no scipy.interpolate import) against scipy's own, at the
+    epochs, between them, before the first and after the last (extrapolated), on PyIRI's file."""
+    from scipy.interpolate import interp1d  # here, not at collection: the other tests run without it
+
+    ml = io.pyiri_main_library()
+    assert isinstance(ml.igrf.interpolate, io._Interpolate)  # noqa: SLF001
+    with open(os.path.join(ml.PyIRI.coeff_dir, "IGRF", "IGRF13.shc")) as f:
+        coeffs = np.genfromtxt(f, delimiter="", skip_header=5)[:, 2:]
+    epochs = np.arange(1900, 2025 + 5, 5)
+    rng = np.random.default_rng(2)
+    years = [*epochs.tolist(), 1899.5, 2031.25, 1900.0 + 1e-9, *rng.uniform(1890.0, 2040.0, 300).tolist()]
+    for year in years:
+        ours = ml.igrf.interpolate.interp1d(epochs, coeffs, fill_value="extrapolate")(year)
+        theirs = interp1d(epochs, coeffs, fill_value="extrapolate")(year)
+        assert ours.shape == theirs.shape and ours.dtype == theirs.dtype
+        assert ours.tobytes() == theirs.tobytes(), year
+    # any other use is scipy's own
+    other = ml.igrf.interpolate.interp1d(epochs, coeffs, kind="nearest")(1963.0)
+    assert other.tobytes() == interp1d(epochs, coeffs, kind="nearest")(1963.0).tobytes()
+    vector = ml.igrf.interpolate.interp1d(epochs, coeffs, fill_value="extrapolate")(np.array([1950.0, 2030.0]))
+    assert vector.tobytes() == interp1d(epochs, coeffs, fill_value="extrapolate")(np.array([1950.0, 2030.0])).tobytes()
+
+
+def test_pyiri_is_imported_without_scipy_interpolate() -> None:
+    """A process that builds grid nodes imports PyIRI without scipy.interpolate (≈ 0.33 s), and
+    the rest of the process still gets the real module when it asks for it."""
+    code = (
+        "import sys; from components.models import ionosphere as io; io.pyiri_main_library();"
+        "print('scipy.interpolate' in sys.modules);"
+        "from scipy import interpolate; print(type(interpolate).__name__, hasattr(interpolate, 'CubicSpline'))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # fmt: skip
+    assert out.stdout.split() == ["False", "module", "True"]

@@ -321,11 +321,79 @@ def _defer_pyiri_plotting() -> None:
     sys.modules[name] = module
 
 
-def pyiri_main_library():  # noqa: ANN201 - a module
-    """``PyIRI.main_library``, imported without its plotting module and with edtsim's wrappers applied
-    (:func:`_memoise_coefficients`, :func:`_noon_point_f1`, :func:`_sequential_gamma`)."""
+class _LinearInterp1d:
+    """``scipy.interpolate.interp1d(x, y, fill_value="extrapolate")`` — linear along the last axis
+    of a 2-D ``y``, at a scalar — with the operations of scipy's ``interp1d`` (``__init__``'s
+    stable sort of x, ``_call_linear``, ``_finish_y``) on the same NumPy dtypes in the same
+    order: the same bits (``tests/test_ionosphere.py`` compares them with scipy's)."""
+
+    def __init__(self, x, y) -> None:  # noqa: ANN001 - array-likes
+        x, y = np.array(x), np.array(y)
+        order = np.argsort(x, kind="mergesort")
+        self.x = x[order]
+        self._y = np.moveaxis(np.take(y, order, axis=-1), -1, 0).reshape(len(self.x), -1)
+        self._extra = y.shape[:-1]
+
+    def __call__(self, x_new):  # noqa: ANN001, ANN204 - a scalar
+        x_new = np.asarray(x_new).ravel()
+        i = np.searchsorted(self.x, x_new).clip(1, len(self.x) - 1).astype(int)
+        lo, hi = i - 1, i
+        x_lo, x_hi = self.x[lo], self.x[hi]
+        y_lo, y_hi = self._y[lo], self._y[hi]
+        slope = (y_hi - y_lo) / (x_hi - x_lo)[:, None]
+        return (slope * (x_new - x_lo)[:, None] + y_lo).reshape(self._extra)
+
+
+class _Interpolate(types.ModuleType):
+    """What ``PyIRI.igrf_library`` sees as ``scipy.interpolate``.
+
+    Its one use — ``interp1d(epochs, coefficients, fill_value="extrapolate")(decimal year)``, the
+    IGRF coefficients of the date in ``inclination`` — is :class:`_LinearInterp1d`, so a process
+    that builds grid nodes does not import ``scipy.interpolate`` (≈ 0.33 s, a third of PyIRI's
+    cost in a cold run); any other call or name goes to the real module, imported then."""
+
+    def interp1d(self, x, y, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN201
+        if args or kwargs != {"fill_value": "extrapolate"} or np.ndim(y) != 2:
+            return self._real().interp1d(x, y, *args, **kwargs)
+        linear = _LinearInterp1d(x, y)
+        return lambda x_new: linear(x_new) if np.ndim(x_new) == 0 else self._real().interp1d(x, y, **kwargs)(x_new)
+
+    @staticmethod
+    def _real() -> types.ModuleType:
+        return importlib.import_module("scipy.interpolate")
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._real(), name)
+
+
+_INTERPOLATE = _Interpolate("scipy.interpolate (edtsim: PyIRI's linear IGRF-epoch interpolation)")
+
+
+def _import_pyiri(module: str) -> types.ModuleType:
+    """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`)
+    and without ``scipy.interpolate`` (:class:`_Interpolate` stands in for it while PyIRI is
+    first imported, then only in ``PyIRI.igrf_library``; the rest of the process sees the real
+    module as usual)."""
     _defer_pyiri_plotting()
-    import PyIRI.main_library as ml
+    stand_in = "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules
+    if stand_in:
+        sys.modules["scipy.interpolate"] = _INTERPOLATE
+    try:
+        imported = importlib.import_module(module)
+    finally:
+        if stand_in and sys.modules.get("scipy.interpolate") is _INTERPOLATE:
+            del sys.modules["scipy.interpolate"]
+    igrf = sys.modules.get("PyIRI.igrf_library")
+    if igrf is not None:  # also when PyIRI came in otherwise: the same values in every process
+        igrf.interpolate = _INTERPOLATE
+    return imported
+
+
+def pyiri_main_library():  # noqa: ANN201 - a module
+    """``PyIRI.main_library``, imported without its plotting module and ``scipy.interpolate``
+    (:func:`_import_pyiri`) and with edtsim's wrappers applied (:func:`_memoise_coefficients`,
+    :func:`_noon_point_f1`, :func:`_sequential_gamma`)."""
+    ml = _import_pyiri("PyIRI.main_library")
 
     _memoise_coefficients(ml)
     _noon_point_f1(ml)
@@ -372,8 +440,7 @@ def pyiri_profiles(
                 ccir_or_ursi,
             )
         elif library == "sh":
-            _defer_pyiri_plotting()
-            import PyIRI.sh_library as sh
+            sh = _import_pyiri("PyIRI.sh_library")
 
             _unit_peak_f1(sh)
             out = sh.IRI_density_1day(
