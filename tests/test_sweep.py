@@ -216,6 +216,20 @@ def test_a_point_that_kills_its_worker_fails_alone_and_the_others_go_on(tmp_path
         assert [t.loc[i, col] for i in (0, 1, 3, 4)] == [ref.loc[i, col] for i in (0, 1, 3, 4)]
 
 
+def test_a_point_that_cannot_reach_a_worker_is_failed_with_the_reason(tmp_path):
+    """An executor the worker processes cannot receive (a local function: not picklable) fails
+    each point with the reason instead of the whole sweep."""
+    raw = {"name": "local-executor", "base": str(_write(tmp_path / "fig21.yaml", FIG21)),
+           "parameters": {"controller.ion_current": [1.0, 2.0]}}  # fmt: skip
+
+    def local(kind, scenario, run_dir=None):
+        return execute(kind, scenario, run_dir)
+
+    t = run_sweep(sweep_from_dict(raw, tmp_path), tmp_path / "out", workers=2, progress=False, executor=local).table
+    assert list(t["status"]) == ["failed", "failed"]
+    assert all("pickle" in e for e in t["error"])
+
+
 def test_sweep_file_problems_are_reported_at_once(tmp_path):
     _write(tmp_path / "base.yaml", SHORT_BASE)
     raw = {

@@ -190,6 +190,11 @@ def _pool(workers: int):
     return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=_context())
 
 
+def _failed(exc: BaseException) -> dict[str, Any]:
+    """The result of a point that did not come back from its worker (its error, one line)."""
+    return {"status": FAILED, "summary": None, "error": f"{type(exc).__name__}: {one_line(exc)}", "wall_time_s": None}
+
+
 def _run_local(items, todo, done, progress, executor, workers: int) -> None:
     """The points on ``workers`` local processes, at most ``workers`` in flight.
 
@@ -231,6 +236,8 @@ def _run_local(items, todo, done, progress, executor, workers: int) -> None:
                         except BrokenProcessPool:
                             broken.append(digest)
                             continue
+                        except Exception as exc:  # noqa: BLE001 — e.g. a point that cannot be pickled: record, go on
+                            result = _failed(exc)
                         done(digest, result)
                         bar.update(1)
                     if broken:
@@ -310,11 +317,6 @@ def _run_dask(items, todo, done, progress, executor, *, scheduler: str) -> None:
                 except KeyboardInterrupt:
                     raise
                 except Exception as exc:  # noqa: BLE001 — e.g. KilledWorker: record and go on
-                    result = {
-                        "status": FAILED,
-                        "summary": None,
-                        "error": f"{type(exc).__name__}: {one_line(exc)}",
-                        "wall_time_s": None,
-                    }
+                    result = _failed(exc)
                 done(digest, result)
                 bar.update(1)
