@@ -424,37 +424,16 @@ def pyiri_profiles(
     alt_km = np.atleast_1d(np.asarray(alt_km, dtype=float))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=RuntimeWarning)
+        day_args = (date.year, date.month, date.day, ut_hours, lon_deg, lat_deg, alt_km, f107)
         if library == "main":
             ml = pyiri_main_library()
             ccir_or_ursi = {"ccir": 0, "ursi": 1}[fof2_coefficients]
-            out = ml.IRI_density_1day(
-                date.year,
-                date.month,
-                date.day,
-                ut_hours,
-                lon_deg,
-                lat_deg,
-                alt_km,
-                f107,
-                ml.PyIRI.coeff_dir,
-                ccir_or_ursi,
-            )
+            out = ml.IRI_density_1day(*day_args, ml.PyIRI.coeff_dir, ccir_or_ursi)
         elif library == "sh":
             sh = _import_pyiri("PyIRI.sh_library")
 
             _unit_peak_f1(sh)
-            out = sh.IRI_density_1day(
-                date.year,
-                date.month,
-                date.day,
-                ut_hours,
-                lon_deg,
-                lat_deg,
-                alt_km,
-                f107,
-                foF2_coeff=fof2_coefficients.upper(),
-                old_output=True,
-            )
+            out = sh.IRI_density_1day(*day_args, foF2_coeff=fof2_coefficients.upper(), old_output=True)
         else:
             raise ModelRangeError(f"PyIRI: library = {library!r} must be 'main' or 'sh'")
     return np.asarray(out[-1], dtype=float)

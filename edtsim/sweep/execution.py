@@ -190,9 +190,12 @@ def _pool(workers: int):
     return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=_context())
 
 
-def _failed(exc: BaseException) -> dict[str, Any]:
-    """The result of a point that did not come back from its worker (its error, one line)."""
-    return {"status": FAILED, "summary": None, "error": f"{type(exc).__name__}: {one_line(exc)}", "wall_time_s": None}
+def _failed(error: BaseException | str) -> dict[str, Any]:
+    """The result of a point that did not come back from its worker: ``error`` (an exception,
+    given as its type and first line, or the text itself)."""
+    if isinstance(error, BaseException):
+        error = f"{type(error).__name__}: {one_line(error)}"
+    return {"status": FAILED, "summary": None, "error": error, "wall_time_s": None}
 
 
 def _run_local(items, todo, done, progress, executor, workers: int) -> None:
@@ -216,7 +219,7 @@ def _run_local(items, todo, done, progress, executor, workers: int) -> None:
             try:
                 return submit(pool, digest).result()
             except BrokenProcessPool:
-                return {"status": FAILED, "summary": None, "error": WORKER_DIED, "wall_time_s": None}
+                return _failed(WORKER_DIED)
 
     with _bar(len(pending), progress, "points") as bar:
         while pending:
