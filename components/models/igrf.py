@@ -55,7 +55,7 @@ from components import kernels
 from components.models.errors import ModelRangeError
 
 #: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
-_K = kernels.load("igrf")
+_KERNEL = kernels.load("igrf")
 
 #: IGRF geomagnetic reference radius a (m) — the radius of the coefficient definition.
 IGRF_REFERENCE_RADIUS = 6371.2e3
@@ -395,7 +395,7 @@ class IGRF:
         self._field = unrolled_field(self.nmax)
         self._K = [(((n - 1) ** 2 - m**2) / ((2.0 * n - 1.0) * (2.0 * n - 3.0)) if n >= 2 else 0.0) for n, m in nm]
         #: the compiled evaluator (components/kernels/igrf.pyx), or None (pure path)
-        self.kernel = _K.Field(self.nmax, self._K) if kernel and _K is not None else None
+        self.kernel = _KERNEL.Field(self.nmax, self._K) if kernel and _KERNEL is not None else None
         self.epoch_unix = float("nan")
         self.set_time(epoch_unix)
 
