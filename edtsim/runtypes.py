@@ -231,6 +231,10 @@ class StopSignals:
         self.forcible = True
         self._deferring = 0
         self._depth = 0
+        #: the first signal arrived outside :meth:`deferred` and was raised there: if Python
+        #: swallowed that exception (a signal in an at-fork hook, a ``__del__``), :meth:`deferred`
+        #: raises it again instead of starting to step
+        self._raised_outside = False
         self._previous: dict[int, Any] = {}
 
     @property
@@ -249,6 +253,7 @@ class StopSignals:
             return  # the stop is under way and bounded
         self.signum = signum
         if not self._deferring:
+            self._raised_outside = True
             raise RunInterrupted(signum)
 
     @staticmethod
@@ -267,6 +272,7 @@ class StopSignals:
             return
         self.signum = None
         self.forcible = True
+        self._raised_outside = False
         previous: dict[int, Any] = {}
         try:
             for s in STOP_SIGNALS:
@@ -290,6 +296,8 @@ class StopSignals:
             yield self
             return
         with self.installed():
+            if self._raised_outside and not self._deferring:
+                raise RunInterrupted(self.signum)  # a stop signal whose exception was lost on the way here
             self._deferring += 1
             try:
                 yield self

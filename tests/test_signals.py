@@ -94,6 +94,22 @@ def test_outside_the_stepping_loop_a_signal_unwinds_at_once(sighup_default):
     assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
 
 
+def test_a_start_up_signal_whose_exception_was_swallowed_still_stops_before_the_run():
+    """A stop signal outside the run raises at once; when Python swallows that exception (it
+    arrived in an at-fork hook or a ``__del__``: "Exception ignored in …"), the run's deferred
+    section raises it on entry instead of starting the run."""
+    with STOP.installed():
+        try:
+            STOP._handler(signal.SIGTERM, None)  # noqa: SLF001 - what the signal does
+        except RunInterrupted:
+            pass  # swallowed, as Python does for an exception raised in such a hook
+        with pytest.raises(RunInterrupted) as info, STOP.deferred():
+            pytest.fail("the deferred section must not start")
+    assert info.value.signum == signal.SIGTERM
+    with STOP.installed(), STOP.deferred():  # a fresh installation starts clean
+        assert STOP.signum is None
+
+
 def test_a_stop_signal_ignored_at_the_start_stays_ignored(sighup_default):
     """As under nohup: SIGHUP ignored before the run is neither handled nor restored to another handler."""
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
