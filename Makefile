@@ -7,8 +7,8 @@ STAMP := $(VENV)/.edtsim-installed
 
 .PHONY: run test lint bench studies clean-venv
 
-# the compiled kernels (setup.py, components/kernels/*.pyx) are built by the install: a change rebuilds them
-$(STAMP): pyproject.toml setup.py $(wildcard components/kernels/*.pyx)
+# the compiled kernels (setup.py, components/kernels/*.pyx, edtsim/kernels/*.pyx) are built by the install: a change rebuilds them
+$(STAMP): pyproject.toml setup.py $(wildcard components/kernels/*.pyx edtsim/kernels/*.pyx)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip wheel 'setuptools>=77'
 	$(PY) -m pip install --quiet -e '.[all]'

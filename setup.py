@@ -22,7 +22,8 @@ from pathlib import Path
 from setuptools import Extension, setup
 
 HERE = Path(__file__).resolve().parent
-KERNEL_DIR = Path("components") / "kernels"
+#: the packages whose ``kernels/*.pyx`` are compiled (``<package>.kernels.<name>``)
+KERNEL_DIRS = (Path("components") / "kernels", Path("edtsim") / "kernels")
 
 
 def kernel_extensions() -> list[Extension]:
@@ -36,12 +37,13 @@ def kernel_extensions() -> list[Extension]:
     flags = [] if sys.platform == "win32" else ["-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-pow"]
     extensions = [
         Extension(
-            f"components.kernels.{pyx.stem}",
+            ".".join((*directory.parts, pyx.stem)),
             [str(pyx)],
             extra_compile_args=flags,
             optional=True,
         )
-        for pyx in sorted((HERE / KERNEL_DIR).glob("*.pyx"))
+        for directory in KERNEL_DIRS
+        for pyx in sorted((HERE / directory).glob("*.pyx"))
     ]
     for ext in extensions:  # relative paths: setuptools wants them so
         ext.sources = [str(Path(s).relative_to(HERE)) for s in ext.sources]

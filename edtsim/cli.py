@@ -28,10 +28,10 @@ import traceback
 from collections.abc import Sequence
 
 import edtsim.commands as _commands
-from components import kernels
 from components.contract import EdtsimError
 from edtsim import __version__
 from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, exit_status_for_signal
+from edtsim.kernels import all_status as kernel_status
 from edtsim.runtypes import STOP, RunError, signal_name
 
 EPILOG = """examples:
@@ -63,13 +63,13 @@ def command_modules() -> list[str]:
 
 
 class _VersionAction(argparse.Action):
-    """``--version``: the version and, per compiled kernel, whether it is in use (``components.kernels``)."""
+    """``--version``: the version and, per compiled kernel, whether it is in use (:func:`kernel_status`)."""
 
     def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):  # noqa: A002
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        lines = [f"edtsim {__version__}"] + [f"  kernel {n}: {why}" for n, why in kernels.status().items()]
+        lines = [f"edtsim {__version__}"] + [f"  kernel {n}: {why}" for n, why in kernel_status().items()]
         print("\n".join(lines))
         parser.exit()
 

@@ -31,11 +31,12 @@ def test_version(capsys):
         cli.main(["--version"])
     assert info.value.code == 0
     from components import kernels
+    from edtsim import kernels as app_kernels
 
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == f"edtsim {__version__}"
-    assert lines[1:] == [f"  kernel {n}: {why}" for n, why in kernels.status().items()]
-    assert len(lines) == 1 + len(kernels.NAMES)
+    assert lines[1:] == [f"  kernel {n}: {why}" for n, why in app_kernels.all_status().items()]
+    assert len(lines) == 1 + len(kernels.NAMES) + len(app_kernels.NAMES)
 
 
 def test_subcommands_are_discovered():

@@ -1,4 +1,4 @@
-"""The compiled kernels as a whole (components/kernels): built where CI runs, switched off by
+"""The compiled kernels as a whole (components/kernels, edtsim/kernels): built where CI runs, switched off by
 ``EDTSIM_KERNELS=0``, and a run gives the same results bit for bit with and without them.
 
 Each kernel's own file (``tests/test_kernel_<name>.py``) compares it with the pure-Python
@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from components import kernels
+from edtsim import kernels as app_kernels
 
 REPO = Path(__file__).resolve().parent.parent
 IN_CI = bool(os.environ.get("CI"))
@@ -24,9 +25,9 @@ IN_CI = bool(os.environ.get("CI"))
 def test_every_kernel_is_compiled_where_ci_runs():
     """CI installs with the kernels (setup.py); a kernel missing there is a broken build, not a
     slower run to shrug at."""
-    status = kernels.status()
-    assert set(status) == set(kernels.NAMES)
-    missing = {n: why for n, why in status.items() if kernels.load(n) is None}
+    status = app_kernels.all_status()
+    assert set(status) == set(kernels.NAMES) | set(app_kernels.NAMES)
+    missing = {n: why for n, why in status.items() if not why.startswith("compiled")}
     if missing and not IN_CI:
         pytest.skip(f"kernels not built here: {missing}")
     assert not missing, f"CI must run the compiled kernels: {missing}"
@@ -60,7 +61,10 @@ def test_a_run_is_the_same_with_and_without_the_kernels(tmp_path):
 
 
 def test_the_switch_is_read_from_the_environment():
-    code = "from components import kernels; print(kernels.ENABLED, sorted(set(kernels.status().values())))"
+    code = (
+        "from components import kernels; from edtsim.kernels import all_status; "
+        "print(kernels.ENABLED, sorted(set(all_status().values())))"
+    )
     env = {**os.environ, "EDTSIM_KERNELS": "0"}
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False ['pure path (EDTSIM_KERNELS=0)']"

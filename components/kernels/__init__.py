@@ -25,7 +25,7 @@ import importlib
 import os
 from types import ModuleType
 
-__all__ = ["ENABLED", "NAMES", "load", "status"]
+__all__ = ["ENABLED", "NAMES", "KernelSet", "load", "status"]
 
 #: the kernels are wanted (``EDTSIM_KERNELS`` is not "0")
 ENABLED = os.environ.get("EDTSIM_KERNELS", "1") != "0"
@@ -33,32 +33,42 @@ ENABLED = os.environ.get("EDTSIM_KERNELS", "1") != "0"
 #: every kernel of the package (one ``.pyx`` each)
 NAMES = ("igrf", "orbit", "power", "tether")
 
-_loaded: dict[str, ModuleType | None] = {}
-_why: dict[str, str] = {}
 
+class KernelSet:
+    """The compiled kernels of one package (``package.<name>`` extension modules, one ``.pyx``
+    each): :meth:`load` and :meth:`status`.  ``components.kernels`` holds the physics kernels;
+    ``edtsim.kernels`` those of the application (summary, recording), with the same switch."""
 
-def load(name: str) -> ModuleType | None:
-    """The compiled kernel module ``name``, or None when the pure path must run."""
-    if name not in NAMES:
-        raise ValueError(f"kernel name: {name!r} is not one of {', '.join(NAMES)}")
-    if name in _loaded:
-        return _loaded[name]
-    module = None
-    if not ENABLED:
-        _why[name] = "pure path (EDTSIM_KERNELS=0)"
-    else:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ImportError as exc:
-            _why[name] = f"pure path (not built: {exc})"
+    def __init__(self, package: str, names: tuple[str, ...]) -> None:
+        self.package = package
+        self.names = tuple(names)
+        self._loaded: dict[str, ModuleType | None] = {}
+        self._why: dict[str, str] = {}
+
+    def load(self, name: str) -> ModuleType | None:
+        """The compiled kernel module ``name``, or None when the pure path must run."""
+        if name not in self.names:
+            raise ValueError(f"kernel name: {name!r} is not one of {', '.join(self.names)}")
+        if name in self._loaded:
+            return self._loaded[name]
+        module = None
+        if not ENABLED:
+            self._why[name] = "pure path (EDTSIM_KERNELS=0)"
         else:
-            _why[name] = f"compiled ({os.path.basename(module.__file__ or '?')})"
-    _loaded[name] = module
-    return module
+            try:
+                module = importlib.import_module(f"{self.package}.{name}")
+            except ImportError as exc:
+                self._why[name] = f"pure path (not built: {exc})"
+            else:
+                self._why[name] = f"compiled ({os.path.basename(module.__file__ or '?')})"
+        self._loaded[name] = module
+        return module
+
+    def status(self) -> dict[str, str]:
+        """Kernel name → "compiled (file)" or "pure path (why)"."""
+        return {name: (self.load(name), self._why[name])[1] for name in self.names}
 
 
-def status() -> dict[str, str]:
-    """Kernel name → "compiled (file)" or "pure path (why)"."""
-    for name in NAMES:
-        load(name)
-    return dict(_why)
+_KERNELS = KernelSet(__name__, NAMES)
+load = _KERNELS.load
+status = _KERNELS.status
