@@ -2,11 +2,7 @@
 analysis, reports, sweeps and the ``edtsim`` command line (physics: :mod:`components`).
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("edtsim")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
+#: the version (the one place it is written: ``pyproject.toml`` reads it from here)
+__version__ = "0.1.0"
 
 __all__ = ["__version__"]

@@ -26,10 +26,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
+import sys
 import tempfile
 import zipfile
 from functools import cache
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -69,13 +70,48 @@ def max_bytes() -> int:
 @cache
 def library_versions() -> tuple[tuple[str, str], ...]:
     """Versions of the libraries that compute the grids (part of every key)."""
-    out = []
-    for name in ("PyIRI", "pymsis", "numpy"):
+    return tuple((name, distribution_version(name) or "absent") for name in ("PyIRI", "pymsis", "numpy"))
+
+
+def distribution_version(name: str) -> str | None:
+    """The installed version of distribution ``name`` (None: not installed), as
+    ``importlib.metadata.version`` gives it: the ``Version`` of the first ``<name>-*.dist-info``
+    on ``sys.path``.  Read here directly because importing :mod:`importlib.metadata` (and the
+    :mod:`email` parser it loads) costs ≈ 25 ms of every run's start, a run that finds its grids
+    in the cache imports neither PyIRI nor pymsis, and the key needs only this line; any other
+    installation layout (``.egg-info``, zip imports) is left to :mod:`importlib.metadata`."""
+    wanted = re.sub(r"[-_.]+", "_", name).lower()
+    for entry in sys.path:
         try:
-            out.append((name, version(name)))
-        except PackageNotFoundError:
-            out.append((name, "absent"))
-    return tuple(out)
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for d in names:
+            if d.endswith(".dist-info") and re.sub(r"[-_.]+", "_", d.partition("-")[0]).lower() == wanted:
+                found = _metadata_version(Path(entry or ".") / d / "METADATA")
+                if found is not None:
+                    return found
+    from importlib.metadata import PackageNotFoundError, version  # lazy: the uncommon layouts
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
+def _metadata_version(path: Path) -> str | None:
+    """The ``Version:`` header of a core-metadata file (headers end at the first empty line)."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                if not line.strip():
+                    break
+                key, _, value = line.partition(":")
+                if key.strip().lower() == "version":
+                    return value.strip()
+    except OSError:
+        return None
+    return None
 
 
 def key_text(key: tuple) -> str:

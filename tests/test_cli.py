@@ -39,6 +39,13 @@ def test_version(capsys):
     assert len(lines) == 1 + len(kernels.NAMES) + len(app_kernels.NAMES)
 
 
+def test_the_version_is_the_installed_one():
+    """``edtsim.__version__`` is the one place the version is written; the package metadata reads it."""
+    from importlib.metadata import version
+
+    assert version("edtsim") == __version__
+
+
 def test_subcommands_are_discovered():
     assert {"run", "topics", "validate"} <= set(cli.command_modules())
     parser = cli.build_parser()

@@ -223,6 +223,22 @@ def test_the_key_includes_the_library_versions(folder, monkeypatch: pytest.Monke
     assert store.path_for(KEY, folder) != path and store.get(KEY) is None
 
 
+def test_library_versions_are_the_installed_distributions(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The key's versions are importlib.metadata's, read without importing it (start-up time)."""
+    from importlib.metadata import version
+
+    for name in ("PyIRI", "pymsis", "numpy", "mcap", "edtsim"):
+        assert gridcache.distribution_version(name) == version(name), name
+    assert gridcache.distribution_version("no-such-distribution-x") is None
+    # the first dist-info on sys.path wins, its METADATA's Version header (names normalised)
+    for folder, ver in (("a", "1.2.3"), ("b", "9.9")):
+        meta = tmp_path / folder / "Some_Lib-0.dist-info"
+        meta.mkdir(parents=True)
+        (meta / "METADATA").write_text(f"Metadata-Version: 2.1\nName: some-lib\nVersion: {ver}\n\nVersion: 0\n")
+    monkeypatch.setattr("sys.path", [str(tmp_path / "missing"), str(tmp_path / "a"), str(tmp_path / "b")])
+    assert gridcache.distribution_version("some.lib") == "1.2.3"
+
+
 def test_a_corrupted_file_is_ignored_and_rebuilt(folder) -> None:
     store = DiskGridStore()
     store.put(KEY, _payload(range(200)))

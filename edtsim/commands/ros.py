@@ -150,8 +150,6 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_transport_options(args) -> dict[str, Any]:
     """Transport options for :func:`edtsim.transports.ros2.make_handles` from the parsed arguments."""
-    from edtsim.transports.ros2 import Ros2TransportError  # lazy: CLI start-up (edtsim --help)
-
     opts: dict[str, Any] = {}
     if getattr(args, "external", None):
         opts["external"] = list(args.external)
@@ -166,5 +164,7 @@ def run_transport_options(args) -> dict[str, Any]:
     if getattr(args, "ros_composed", False):
         opts["composed"] = True
     if opts and getattr(args, "transport", "ros2") != "ros2":
+        from edtsim.transports.ros2 import Ros2TransportError  # lazy: a run on another transport never loads ROS 2
+
         raise Ros2TransportError(f"{', '.join(sorted(opts))}: ROS 2 options need --transport ros2")
     return opts
