@@ -74,7 +74,10 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; with ``argv`` naming a command module's own command
+    (``edtsim run …``), of that command only: importing and registering all of them costs
+    ≈ 25 ms of every start, and a run's start counts (``docs/performance.md``)."""
     parser = argparse.ArgumentParser(
         prog="edtsim",
         description="Dynamic simulation of electrodynamic space tethers (after a 1990 MIT thesis).",
@@ -85,16 +88,28 @@ def build_parser() -> argparse.ArgumentParser:
         "--version", action=_VersionAction, help="show the version and the compiled kernels in use, and exit"
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in command_modules():
-        try:
-            module = importlib.import_module(f"{_commands.__name__}.{name}")
-        except Exception as exc:  # noqa: BLE001 — one broken command must not break the others
-            _broken_command(name.replace("_", "-"), exc)(subparsers)
-            continue
-        register = getattr(module, "register", None)
-        if callable(register):
-            register(subparsers)
+    names = command_modules()
+    word = next((a for a in argv or () if not a.startswith("-")), None)
+    if word in names:  # only that module: the others' commands cannot be the one asked for
+        _register(subparsers, word)
+        if word in subparsers.choices:
+            return parser
+        names = [n for n in names if n != word]
+    for name in names:
+        _register(subparsers, name)
     return parser
+
+
+def _register(subparsers, name: str) -> None:
+    """Add the commands of module ``edtsim.commands.<name>`` (a broken one: a command that says why)."""
+    try:
+        module = importlib.import_module(f"{_commands.__name__}.{name}")
+    except Exception as exc:  # noqa: BLE001 — one broken command must not break the others
+        _broken_command(name.replace("_", "-"), exc)(subparsers)
+        return
+    register = getattr(module, "register", None)
+    if callable(register):
+        register(subparsers)
 
 
 def _print_error(message: str, notes: Sequence[str] = ()) -> None:
@@ -107,7 +122,8 @@ def _print_error(message: str, notes: Sequence[str] = ()) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``edtsim`` console script; returns the exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     func = getattr(args, "func", None)
     if func is None:

@@ -46,6 +46,17 @@ def test_the_version_is_the_installed_one():
     assert version("edtsim") == __version__
 
 
+def test_a_command_line_builds_only_its_command_and_parses_the_same():
+    argv = ["run", "scenarios/baseline.yaml", "--days", "0.5", "--set", "tether.length_km=15", "--no-record"]
+    lean, full = cli.build_parser(argv), cli.build_parser()
+    sub = lean._subparsers._group_actions[0].choices  # noqa: SLF001
+    assert set(sub) == {"run"}
+    assert vars(lean.parse_args(argv)) == vars(full.parse_args(argv))
+    # a command registered by a module of another name, and no command: every module
+    assert "export-ssp" in cli.build_parser(["export-ssp", "--help"])._subparsers._group_actions[0].choices  # noqa: SLF001
+    assert len(cli.build_parser(["--version"])._subparsers._group_actions[0].choices) > 5  # noqa: SLF001
+
+
 def test_subcommands_are_discovered():
     assert {"run", "topics", "validate"} <= set(cli.command_modules())
     parser = cli.build_parser()
