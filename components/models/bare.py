@@ -61,6 +61,7 @@ current, zero powers, ``load_resistance = 0`` (kept finite) and ``valid=False`` 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -211,15 +212,21 @@ def bare_scales(n_e: float, motional_field: float, conductivity: float, area: fl
 
 _GL_ORDER = 12  # Gauss–Legendre nodes per panel
 _GL_GRADED = 5  # graded panels between t_c and 1 (plus the panel [0, t_c])
-_gl_x, _gl_w = np.polynomial.legendre.leggauss(_GL_ORDER)
-_GL_X = 0.5 * (_gl_x + 1.0)
-_GL_W = 0.5 * _gl_w
-#: Panel edges t_c^p · mask: 0, t_c, t_c^(4/5), ..., t_c^(1/5), 1 (the mask zeroes the first edge).
-_GL_EXPONENTS = np.concatenate([[1.0], np.arange(_GL_GRADED, -1, -1, dtype=float) / _GL_GRADED])
-_GL_MASK = np.concatenate([[0.0], np.ones(_GL_GRADED + 1)])
 
 
-def _panel_maps() -> tuple[np.ndarray, np.ndarray]:
+@functools.cache
+def _rule() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The composite rule, made on first use (not at import: a contactor run never needs it):
+    the panel-edge exponents and mask — edges t_c^p · mask = 0, t_c, t_c^(4/5), ..., t_c^(1/5), 1
+    (the mask zeroes the first edge) — and the maps from the edges to the nodes and weights."""
+    x, w = np.polynomial.legendre.leggauss(_GL_ORDER)
+    x, w = 0.5 * (x + 1.0), 0.5 * w
+    exponents = np.concatenate([[1.0], np.arange(_GL_GRADED, -1, -1, dtype=float) / _GL_GRADED])
+    mask = np.concatenate([[0.0], np.ones(_GL_GRADED + 1)])
+    return (exponents, mask, *_panel_maps(x, w))
+
+
+def _panel_maps(x: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Fixed linear maps from the panel edges e (K + 2 values) to the nodes and the weights of the rule:
     t_(p,k) = e_p (1 − x_k) + e_(p+1) x_k and w_(p,k) = (e_(p+1) − e_p) w_k, so both are one matrix product."""
     panels = _GL_GRADED + 1
@@ -227,14 +234,13 @@ def _panel_maps() -> tuple[np.ndarray, np.ndarray]:
     weights = np.zeros((panels + 1, panels * _GL_ORDER))
     for p in range(panels):
         cols = slice(p * _GL_ORDER, (p + 1) * _GL_ORDER)
-        nodes[p, cols] = 1.0 - _GL_X
-        nodes[p + 1, cols] = _GL_X
-        weights[p, cols] = -_GL_W
-        weights[p + 1, cols] = _GL_W
+        nodes[p, cols] = 1.0 - x
+        nodes[p + 1, cols] = x
+        weights[p, cols] = -w
+        weights[p + 1, cols] = w
     return nodes, weights
 
 
-_GL_NODE_MAP, _GL_WEIGHT_MAP = _panel_maps()
 #: floor of r = c/a^(3/2): keeps t⁶ + r > 0 at every node when c = 0 (changes ξ by < 1e-40)
 _R_FLOOR = 1e-280
 
@@ -258,9 +264,10 @@ def _oml_integrals(a: np.ndarray, c: np.ndarray, heat: bool = False) -> tuple[np
     a15 = a * sa
     r = np.maximum(c / a15, _R_FLOOR)
     tc = np.minimum(np.cbrt(np.sqrt(r)), 1.0)
-    edges = (tc[:, None] ** _GL_EXPONENTS) * _GL_MASK
-    t = edges @ _GL_NODE_MAP
-    w = edges @ _GL_WEIGHT_MAP
+    exponents, mask, node_map, weight_map = _rule()
+    edges = (tc[:, None] ** exponents) * mask
+    t = edges @ node_map
+    w = edges @ weight_map
     t3 = t * t * t
     s = np.sqrt(t3 * t3 + r[:, None])
     q = np.sqrt(sa)  # a^(1/4)
@@ -303,32 +310,38 @@ def oml_current_integral(a: float | np.ndarray, c: float | np.ndarray) -> float 
 
 # Thruster: inverse of ξ_b = ξ(ϕ_B, 1).  Table of (ξ_k, ϕ_k) on w = ϕ^(1/4) ∈ [0, 8] with the exact slope
 # dϕ/dξ = sqrt(1 + ϕ^(3/2)) for a cubic Hermite initial guess (≤ 5e-10 relative), refined by Newton's method.
-_TAB_W = np.linspace(0.0, 8.0, 801)
-_TAB_PHI = _TAB_W**4
-_TAB_XI = np.concatenate([[0.0], _oml_integrals(_TAB_PHI[1:], np.ones(_TAB_W.size - 1))[0]])
-_TAB_SLOPE = np.sqrt(1.0 + _TAB_PHI * np.sqrt(_TAB_PHI))
-#: ξ(ϕ, 1) = 4 ϕ^(1/4) − C∞ + o(1) for large ϕ; C∞ from the end of the table (initial guess only).
-_XI_ASYMPTOTE = 4.0 * _TAB_W[-1] - _TAB_XI[-1]
 _XI_SERIES = 0.02  # below: ϕ = ξ + ξ^(5/2)/5 + O(ξ⁴), from ϕ'' = (3/4) ϕ^(1/2), ϕ(0) = 0, ϕ'(0) = 1
+
+
+@functools.cache
+def _table() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(ϕ_k, ξ_k, slope_k, C∞), made on first use: ξ(ϕ, 1) = 4 ϕ^(1/4) − C∞ + o(1) for large ϕ,
+    C∞ from the end of the table (initial guess only)."""
+    w = np.linspace(0.0, 8.0, 801)
+    phi = w**4
+    xi = np.concatenate([[0.0], _oml_integrals(phi[1:], np.ones(w.size - 1))[0]])
+    slope = np.sqrt(1.0 + phi * np.sqrt(phi))
+    return phi, xi, slope, 4.0 * w[-1] - xi[-1]
 
 
 def _phi_b_guess(xb: np.ndarray) -> np.ndarray:
     """Initial guess of ϕ_B(ξ_b) for ξ_b ≥ 0: series, cubic Hermite on the table, or the asymptote."""
-    k = np.minimum(np.maximum(np.searchsorted(_TAB_XI, xb) - 1, 0), _TAB_XI.size - 2)
-    x0 = _TAB_XI[k]
-    h = _TAB_XI[k + 1] - x0
+    tab_phi, tab_xi, tab_slope, asymptote = _table()
+    k = np.minimum(np.maximum(np.searchsorted(tab_xi, xb) - 1, 0), tab_xi.size - 2)
+    x0 = tab_xi[k]
+    h = tab_xi[k + 1] - x0
     t = (xb - x0) / h
     t2 = t * t
     t3 = t2 * t
     herm = (
-        (2.0 * t3 - 3.0 * t2 + 1.0) * _TAB_PHI[k]
-        + (t3 - 2.0 * t2 + t) * h * _TAB_SLOPE[k]
-        + (3.0 * t2 - 2.0 * t3) * _TAB_PHI[k + 1]
-        + (t3 - t2) * h * _TAB_SLOPE[k + 1]
+        (2.0 * t3 - 3.0 * t2 + 1.0) * tab_phi[k]
+        + (t3 - 2.0 * t2 + t) * h * tab_slope[k]
+        + (3.0 * t2 - 2.0 * t3) * tab_phi[k + 1]
+        + (t3 - t2) * h * tab_slope[k + 1]
     )
-    far = (0.25 * (xb + _XI_ASYMPTOTE)) ** 4
+    far = (0.25 * (xb + asymptote)) ** 4
     series = xb + 0.2 * xb * xb * np.sqrt(xb)
-    return np.where(xb < _XI_SERIES, series, np.where(xb <= _TAB_XI[-1], herm, far))
+    return np.where(xb < _XI_SERIES, series, np.where(xb <= tab_xi[-1], herm, far))
 
 
 def _thruster_solve(xb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
