@@ -36,6 +36,7 @@ from components.constants import MU_EARTH, SECONDS_PER_DAY
 from components.models.battery import AG_FE_EFFICIENCY, AG_FE_SPECIFIC_ENERGY, J_PER_WH, REGULATOR_EFFICIENCY
 from components.modes import GENERATOR_MODES, THRUSTER_MODES, Mode
 from components.tether import Tether
+from edtsim import kernels
 from edtsim.memory import SpilledColumns
 from edtsim.sizing import (
     ANALYSIS_PARAMETERS,
@@ -74,6 +75,8 @@ STRATEGY_CATEGORY = {
 }
 
 _PHASE_IDLE, _PHASE_GEN, _PHASE_THR = 0, 1, 2
+#: the compiled per-sample kernel (:mod:`edtsim.kernels.summary`), None on the pure path
+_K = kernels.load("summary")
 
 _ALL = frozenset({"generator", "thruster", "mixed", "idle"})
 _OPERATING = frozenset({"generator", "thruster", "mixed"})
@@ -401,6 +404,17 @@ class SummaryAccumulator:
         self._fit_aop = _LinearFit()
         self._last: dict[str, Any] = {}
         self._has_load_power = False  # tether.load_power was recorded (a number) at some sample
+        # the compiled kernel, which does _add's work on its own state until summary() reads it
+        # (_sync) or it declines a sample (_to_pure: the pure path goes on from its state)
+        self._kernel = None
+        if _K is not None and _K.READ == _READ and _K.STATS == _STATS:
+            self._kernel = _K.Accumulator(
+                [index.get(key, -1) for key in _READ],
+                {int(m): self._phase_of(int(m), None) for m in Mode},
+                -2 if self.category == "mixed" else self._phase_of(None, None),  # -2: by in_eclipse
+                self._series.block,
+                self._series.extend,
+            )
 
     # ----------------------------------------------------------------------------------
 
@@ -424,11 +438,46 @@ class SummaryAccumulator:
 
     def add(self, t_s: float, outputs: Mapping[str, Any]) -> None:
         """Add the outputs recorded at time ``t_s`` (s); times must increase strictly."""
-        self._add(t_s, [outputs.get(key) for key in _READ])
+        raw = [outputs.get(key) for key in _READ]
+        k = self._kernel
+        if k is not None:
+            if k.add_values(t_s, raw):
+                return
+            self._to_pure()
+        self._add(t_s, raw)
 
     def add_row(self, t_s: float, row: tuple) -> None:
         """:meth:`add` for the values of one sample in the order of the constructor's ``signals``."""
+        k = self._kernel
+        if k is not None:
+            if k.add_row(t_s, row):
+                return
+            self._to_pure()
         self._add(t_s, self._pick(row))
+
+    def _sync(self) -> None:
+        """Copy the kernel's state (if it runs) into the objects :meth:`_add` updates and
+        :meth:`summary` reads, and hand its buffered series to ``_series``."""
+        k = self._kernel
+        if k is None:
+            return
+        k.flush()
+        state = k.state()
+        for stat, values in zip((*self._st, self._ecc), (*state["stats"], state["ecc"]), strict=True):
+            stat.wsum, stat.w, stat.n, stat.total, stat.lo, stat.hi, stat.first, stat.last = values
+        for fit, key in ((self._fit_a, "fit_a"), (self._fit_aop, "fit_aop")):
+            fit.n, fit.st, fit.sy, fit.stt, fit.sty, fit.t0 = state[key]
+        for angle, key in ((self._inc, "inc"), (self._raan, "raan"), (self._aop, "aop")):
+            angle.first, angle.last, angle.change = state[key]
+        self._last = state["last"]
+        self._has_load_power = state["has_load_power"]
+        self._t_first, self._t_prev = state["t_first"], state["t_prev"]
+        self._prev = None if self._t_prev is None else [(self._st[i], v) for i, v in state["prev"]]
+
+    def _to_pure(self) -> None:
+        """The kernel declined a sample: the pure path goes on from the kernel's state."""
+        self._sync()
+        self._kernel = None
 
     def _add(self, t_s: float, raw: list[Any]) -> None:
         """:meth:`add` of the values of :data:`_READ`, in that order (None: not recorded)."""
@@ -562,6 +611,7 @@ class SummaryAccumulator:
 
     def summary(self) -> dict[str, Any]:
         """The systems analysis of the samples added so far (nested, JSON-serialisable; None = not applicable)."""
+        self._sync()
         s = self._s
         an = self.params.get("analysis", {})
         cat = self.category

@@ -75,7 +75,19 @@ class SpilledColumns:
         if len(self._columns[0]) >= self.block and not self._in_memory:
             self._spill()
 
+    def extend(self, *columns) -> None:
+        """Add many values to every column: one bytes-like object per column, the values' machine
+        bytes of its type code (all of the same length in values), as :meth:`append` of each in turn."""
+        sizes = [memoryview(c).nbytes / d.itemsize for c, d in zip(columns, self._dtypes)]
+        if len(columns) != len(self._columns) or len(set(sizes)) > 1:
+            raise ValueError(f"extend: {len(self._columns)} columns of as many values each wanted, got {sizes}")
+        for column, data in zip(self._columns, columns):
+            column.frombytes(data)
+        while len(self._columns[0]) >= self.block and not self._in_memory:
+            self._spill()
+
     def _spill(self) -> None:
+        """Write the first block of every column to the file."""
         if self._file is None:
             try:
                 self._file = tempfile.TemporaryFile(prefix="edtsim-series-")
@@ -85,8 +97,8 @@ class SpilledColumns:
             weakref.finalize(self, self._file.close)
         self._file.seek(0, os.SEEK_END)
         for column in self._columns:
-            self._file.write(column.tobytes())
-            del column[:]
+            self._file.write(column[: self.block].tobytes())
+            del column[: self.block]
         self._spilled += self.block
 
     def __len__(self) -> int:
