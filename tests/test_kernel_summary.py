@@ -234,7 +234,7 @@ def random_run(seed, n_samples, block=None, how=None):
     angles = Angles(rng)
     eccentricity = rng.choice([2e-4, 9.5e-4, 1e-3, 5e-3, 0.02])
     t = rng.uniform(-1e4, 1e6)
-    for k in range(n_samples):
+    for _ in range(n_samples):
         row = random_row(rng, signals, category, angles, eccentricity)
         way = how or rng.choice(["tuple", "tuple", "tuple", "dict"])
         assert feed_both(kernel, pure, t, row, signals, way)
