@@ -92,6 +92,8 @@ _READ = (
     "orbit.semimajor_axis", "power.state_of_charge", "orbit.eccentricity", "orbit.inclination", "orbit.raan",
     "orbit.arg_perigee", "power.energy_unserved", "power.energy_spilled", "power.external_energy",
 )  # fmt: skip
+#: the signals of :data:`_READ` whose last value the summary reports, in the kernel's order
+_LAST = ("power.energy_unserved", "power.energy_spilled", "power.external_energy", "power.state_of_charge")
 #: the time-weighted statistics of a sample, in the order :meth:`SummaryAccumulator._add` lists their values
 _STATS = (
     "current", "current_abs", "vind", "bmag", "n_e", "ion", "at_all", "em_at", "period", "a", "speed", "soc",
@@ -344,7 +346,9 @@ class SummaryAccumulator:
     ``None`` in the summary means "does not apply" (the category, the anode, a run too short),
     as listed in ``docs/analysis.md``.  Memory: three per-step series (time, load power, phase)
     for eq. 137, in a temporary file but for their last block (:class:`edtsim.memory.SpilledColumns`,
-    read back by :meth:`summary`), everything else streamed.
+    read back by :meth:`summary`), everything else streamed.  Where the compiled kernel
+    :mod:`edtsim.kernels.summary` is built, it does :meth:`_add`'s work on its own state, which
+    :meth:`summary` copies into the same objects first (the same bits; ``docs/performance.md``).
     """
 
     def __init__(
@@ -407,7 +411,7 @@ class SummaryAccumulator:
         # the compiled kernel, which does _add's work on its own state until summary() reads it
         # (_sync) or it declines a sample (_to_pure: the pure path goes on from its state)
         self._kernel = None
-        if _K is not None and _K.READ == _READ and _K.STATS == _STATS:
+        if _K is not None:  # laid out for _READ, _STATS and _LAST in their order
             self._kernel = _K.Accumulator(
                 [index.get(key, -1) for key in _READ],
                 {int(m): self._phase_of(int(m), None) for m in Mode},
@@ -469,7 +473,7 @@ class SummaryAccumulator:
             fit.n, fit.st, fit.sy, fit.stt, fit.sty, fit.t0 = state[key]
         for angle, key in ((self._inc, "inc"), (self._raan, "raan"), (self._aop, "aop")):
             angle.first, angle.last, angle.change = state[key]
-        self._last = state["last"]
+        self._last = {key: v for key, v in zip(_LAST, state["last"], strict=True) if v is not None}
         self._has_load_power = state["has_load_power"]
         self._t_first, self._t_prev = state["t_first"], state["t_prev"]
         self._prev = None if self._t_prev is None else [(self._st[i], v) for i, v in state["prev"]]

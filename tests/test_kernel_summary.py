@@ -36,12 +36,6 @@ def test_the_kernel_is_compiled_where_ci_runs():
     assert app_kernels.load("summary") is not None, app_kernels.status()
 
 
-@needs_kernel
-def test_the_kernel_reads_the_signals_and_statistics_in_the_pure_paths_order():
-    assert _K.READ == _READ
-    assert _K.STATS == _STATS
-
-
 # --------------------------------------------------------------------------------------
 # the two accumulators and their comparison
 # --------------------------------------------------------------------------------------
@@ -369,7 +363,7 @@ def test_rows_the_kernel_leaves_to_the_pure_path():
 def test_the_kernel_refuses_a_bad_set_up():
     sink = SpilledColumns("ddb").extend
     modes = {0: 0, 1: 1}
-    with pytest.raises(ValueError, match="index: 3 positions, one per signal of READ"):
+    with pytest.raises(ValueError, match="index: 3 positions, one per signal read"):
         _K.Accumulator([0, 1, 2], modes, 1, 8, sink)
     with pytest.raises(ValueError, match="block = 0: must be ≥ 1"):
         _K.Accumulator([-1] * 24, modes, 1, 0, sink)

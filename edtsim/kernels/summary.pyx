@@ -1,7 +1,7 @@
 """Compiled kernel of the run summary's per-sample work (:meth:`edtsim.analysis.SummaryAccumulator._add`).
 
 :class:`Accumulator` holds, in C arrays, what the pure path keeps in Python objects: per
-time-weighted statistic (:data:`STATS`, the order of ``edtsim.analysis._STATS``) the trapezoid
+time-weighted statistic (in the order of ``edtsim.analysis._STATS``) the trapezoid
 sums ``wsum`` and ``w``, the count, the plain sum, min, max, first and last value; the previous
 sample's statistics and values (the first half of the next interval's trapezoid); the two
 least-squares fits (semimajor axis, unwrapped argument of perigee), the eccentricity's
@@ -40,29 +40,11 @@ from cpython.ref cimport PyObject
 from cpython.tuple cimport PyTuple_Check, PyTuple_CheckExact, PyTuple_GET_ITEM, PyTuple_GET_SIZE
 from libc.math cimport INFINITY, copysign, fabs, fmod, isfinite
 
-#: the signals of a sample, in the order of ``edtsim.analysis._READ`` (checked by the caller)
-READ = (
-    "controller.mode", "environment.in_eclipse",
-    "tether.load_power", "tether.current", "tether.efficiency", "tether.thrust", "tether.supply_power",
-    "orbit.speed", "orbit.along_track_force", "tether.force_along_track", "tether.induced_voltage",
-    "environment.b_magnitude", "environment.n_e", "tether.ion_current", "orbit.orbital_period",
-    "orbit.semimajor_axis", "power.state_of_charge", "orbit.eccentricity", "orbit.inclination", "orbit.raan",
-    "orbit.arg_perigee", "power.energy_unserved", "power.energy_spilled", "power.external_energy",
-)
-#: the time-weighted statistics, in the order of ``edtsim.analysis._STATS`` (checked by the caller)
-STATS = (
-    "current", "current_abs", "vind", "bmag", "n_e", "ion", "at_all", "em_at", "period", "a", "speed", "soc",
-    "thrust_all", "supply_all", "gen_time", "thr_time", "thrusting_time", "load_gen", "eff_gen", "at_night",
-    "thrust_thr", "supply_thr", "at_day", "thrust_thrusting", "supply_thrusting", "eff_thrusting",
-    "eff_thrusting_mech", "eff_all_op",
-)
-#: the keys of the pure path's last-values dict, in the order of the values kept here
-LAST = ("power.energy_unserved", "power.energy_spilled", "power.external_energy", "power.state_of_charge")
-
+# the layout: the signals read (edtsim.analysis._READ), the statistics (edtsim.analysis._STATS)
 cdef enum:
-    NREAD = 24  # len(READ)
-    NNUM = 22  # the numbers of a sample: READ[2:]
-    NSTAT = 28  # len(STATS)
+    NREAD = 24  # len(_READ)
+    NNUM = 22  # the numbers of a sample: _READ[2:]
+    NSTAT = 28  # len(_STATS)
     NMODE = 64  # mode values looked up in a table (components.modes.Mode: 0 … 8)
 
 # the phases (edtsim.analysis._PHASE_*), the table's "not a mode", the category mixed's "by eclipse"
@@ -73,10 +55,14 @@ cdef enum:
     NO_MODE = -1
     BY_ECLIPSE = -2
 
-# the numbers of a sample (READ[2:]) by position
+# the numbers of a sample (_READ[2:]) by position
 cdef enum:
     P, CUR, EFF, THRUST, SUPPLY, SPEED, AT, EM_AT, VIND, BMAG, N_E, ION,
     PERIOD, A, SOC, ECC, INC, RAAN, AOP, UNSERVED, SPILLED, EXTERNAL
+
+#: the numbers whose last value is kept (the pure path's last-values dict), in the order of state()["last"]
+cdef int LAST_OF[4]
+LAST_OF[:] = [UNSERVED, SPILLED, EXTERNAL, SOC]
 
 cdef object _float = builtins.float  # Python's own float() and int(), called for the other types
 cdef object _int = builtins.int
@@ -159,7 +145,7 @@ cdef tuple unwrap_state(Unwrap* u):
 cdef class Accumulator:
     """The per-sample state of one SummaryAccumulator (see the module's docstring).
 
-    ``index``: for each signal of :data:`READ`, its position in the rows given to
+    ``index``: for each signal of ``edtsim.analysis._READ``, its position in the rows given to
     :meth:`add_row` (−1: not recorded, read as None); ``mode_phase``: mode value → phase for every
     mode; ``none_phase``: the phase of a sample without a mode (the run's category:
     ``PHASE_*``, or −2 for "generating in eclipse, thrusting in sunlight"); ``block``: the
@@ -199,7 +185,7 @@ cdef class Accumulator:
     def __cinit__(self, index, mode_phase, int none_phase, Py_ssize_t block, sink):
         cdef Py_ssize_t j, i
         if len(index) != NREAD:
-            raise ValueError(f"index: {len(index)} positions, one per signal of READ ({NREAD}) wanted")
+            raise ValueError(f"index: {len(index)} positions, one per signal read ({NREAD}) wanted")
         if block < 1:
             raise ValueError(f"block = {block}: must be ≥ 1 samples")
         if none_phase not in (PHASE_IDLE, PHASE_GEN, PHASE_THR, BY_ECLIPSE):
@@ -271,7 +257,7 @@ cdef class Accumulator:
         return self._add(t_s, vals) == 1
 
     def add_values(self, t_s, list raw):
-        """One sample, the values of :data:`READ` in that order (a list); False: declined."""
+        """One sample, the values of ``edtsim.analysis._READ`` in that order (a list); False: declined."""
         cdef PyObject* vals[NREAD]
         cdef Py_ssize_t j
         if raw is None or PyList_GET_SIZE(raw) != NREAD:
@@ -310,7 +296,7 @@ cdef class Accumulator:
         for j in range(NNUM):
             has[j] = number(vals[j + 2], &x[j])
 
-        # ---- the statistics of this sample (the order of STATS; on: applies and is finite) ----
+        # ---- the statistics of this sample (the order of _STATS; on: applies, finite) ----
         if has[P]:
             self.has_load_power = True
         gen = phase == PHASE_GEN
@@ -397,18 +383,10 @@ cdef class Accumulator:
         if has[AOP]:
             unwrap_add(&self.aop, x[AOP])
             fit_add(&self.fit_aop, t, self.aop.first + self.aop.change)
-        if has[UNSERVED]:
-            self.last_has[0] = True
-            self.last_v[0] = x[UNSERVED]
-        if has[SPILLED]:
-            self.last_has[1] = True
-            self.last_v[1] = x[SPILLED]
-        if has[EXTERNAL]:
-            self.last_has[2] = True
-            self.last_v[2] = x[EXTERNAL]
-        if has[SOC]:
-            self.last_has[3] = True
-            self.last_v[3] = x[SOC]
+        for j in range(4):
+            if has[LAST_OF[j]]:
+                self.last_has[j] = True
+                self.last_v[j] = x[LAST_OF[j]]
 
         # ---- eq. 137's series ---------------------------------------------------------------
         self.buf_t[self.nbuf] = t
@@ -434,12 +412,12 @@ cdef class Accumulator:
     def state(self):
         """Everything but the series (:meth:`flush` hands that over), as the pure path's values.
 
-        A dict: ``stats`` — per statistic of :data:`STATS` (wsum, w, n, total, lo, hi, first,
+        A dict: ``stats`` — per statistic of ``_STATS`` (wsum, w, n, total, lo, hi, first,
         last), first / last None before the first value; ``prev`` — (statistic's position,
         value) of the last sample; ``t_first`` / ``t_prev`` (None before the first sample);
         ``has_load_power``; ``fit_a`` / ``fit_aop`` — (n, st, sy, stt, sty, t0); ``ecc`` — as a
-        statistic; ``inc`` / ``raan`` / ``aop`` — (first, last, change); ``last`` — the dict of
-        the last values (keys :data:`LAST`).
+        statistic; ``inc`` / ``raan`` / ``aop`` — (first, last, change); ``last`` — the last
+        energy unserved, spilled, external and state of charge (None: never recorded).
         """
         cdef Py_ssize_t i
         stats = [
@@ -465,5 +443,5 @@ cdef class Accumulator:
             "inc": unwrap_state(&self.inc),
             "raan": unwrap_state(&self.raan),
             "aop": unwrap_state(&self.aop),
-            "last": {key: self.last_v[j] for j, key in enumerate(LAST) if self.last_has[j]},
+            "last": tuple([opt(self.last_has[j], self.last_v[j]) for j in range(4)]),
         }
