@@ -29,7 +29,7 @@ def test_every_month_is_pyiris_array_bit_for_bit(month: int, deciles: bool) -> N
         assert _same(a, b), (month, k, a.dtype, b.dtype, a.strides, b.strides)
 
 
-def test_a_file_of_another_layout_goes_to_pyiris_reader(tmp_path, monkeypatch) -> None:
+def test_a_file_of_another_layout_goes_to_pyiris_reader(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
     for sub in ("CCIR", "URSI", "Es"):
         (tmp_path / sub).mkdir()
     src = PyIRI.coeff_dir
@@ -42,3 +42,6 @@ def test_a_file_of_another_layout_goes_to_pyiris_reader(tmp_path, monkeypatch) -
     monkeypatch.setattr(ml, "read_ccir_ursi_coeff", lambda *a: calls.append(a) or original(*a))
     out = pyiri_coefficients.read_ccir_ursi_coeff(ml, 4, str(tmp_path))
     assert len(calls) == 1 and len(out) == 4
+    given = []
+    out = pyiri_coefficients.read_ccir_ursi_coeff(ml, 4, str(tmp_path), fallback=lambda *a: given.append(a) or "it")
+    assert out == "it" and given == [(4, str(tmp_path), False, None)] and len(calls) == 1

@@ -16,6 +16,7 @@ every month of the installed PyIRI bit for bit).  A line of another layout, or a
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from types import ModuleType
 
 import numpy as np
@@ -71,19 +72,29 @@ def _as_pyiri_array(values: list[float | None]) -> np.ndarray:
 
 
 def read_ccir_ursi_coeff(
-    ml: ModuleType, mth: int, coeff_dir: str, output_deciles: bool = False, output_quartiles: bool | None = None
+    ml: ModuleType,
+    mth: int,
+    coeff_dir: str,
+    output_deciles: bool = False,
+    output_quartiles: bool | None = None,
+    *,
+    fallback: Callable[..., tuple] | None = None,
 ) -> tuple[np.ndarray, ...]:
     """``ml.read_ccir_ursi_coeff(mth, coeff_dir, output_deciles, output_quartiles)`` (``ml``:
-    ``PyIRI.main_library``), the same arrays, with the CCIR and URSI files parsed here."""
+    ``PyIRI.main_library``), the same arrays, with the coefficient files parsed here.
+
+    ``fallback``: PyIRI's own reader (default ``ml.read_ccir_ursi_coeff``), called with the same
+    arguments for what this reader leaves to it."""
+    original = ml.read_ccir_ursi_coeff if fallback is None else fallback
     if output_quartiles is not None or not 1 <= int(mth) <= 12:  # its deprecation warning, its month error
-        return ml.read_ccir_ursi_coeff(mth, coeff_dir, output_deciles, output_quartiles)
+        return original(mth, coeff_dir, output_deciles, output_quartiles)
     cm = str(mth + 10)
     try:
         ccir = _as_pyiri_array(_read_fixed(os.path.join(coeff_dir, "CCIR", "ccir" + cm + ".asc")))[0:-2]
         ursi = _as_pyiri_array(_read_fixed(os.path.join(coeff_dir, "URSI", "ursi" + cm + ".asc")))
         es = _read_free(os.path.join(coeff_dir, "Es", "Es" + cm + ".asc"))
     except _Layout:
-        return ml.read_ccir_ursi_coeff(mth, coeff_dir, output_deciles, output_quartiles)
+        return original(mth, coeff_dir, output_deciles, output_quartiles)
     coef = ml.highest_power_of_extension()
     nj, nk = coef["nj"], coef["nk"]
     f2 = (nj["F0F2"], nk["F0F2"], 2)
