@@ -106,8 +106,8 @@ def date_of_day(day: int) -> _dt.date:
     return _dt.date(1970, 1, 1) + _dt.timedelta(days=int(day))
 
 
-#: per-point memo of PyIRI's point-wise functions: (function, context) → {point: value}
-_POINT_MEMO: dict[tuple, dict[tuple, object]] = {}
+#: per-point memo of PyIRI's point-wise functions: (function, context) → :class:`_PointTable`
+_POINT_MEMO: dict[tuple, _PointTable] = {}
 #: entries (points) kept in :data:`_POINT_MEMO` before it is emptied (≈ 40 MB at most)
 POINT_MEMO_LIMIT = 60_000
 
@@ -122,16 +122,83 @@ def clear_pyiri_memo() -> None:
     _PREFETCHED.clear()
 
 
-def _per_point(context: tuple, points: list[tuple], compute) -> list:
-    """Values at ``points`` from the memo of ``context``; ``compute(indices)`` evaluates the new ones."""
+class _PointTable:
+    """The values (one row of floats each) of a point-wise function at the points met so far.
+
+    A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
+    sorted: one ``searchsorted`` for a whole call's points, no Python work per point)."""
+
+    def __init__(self) -> None:
+        self._keys = np.empty(0, dtype="V1")  # the points' keys, sorted
+        self._rows = np.empty(0, dtype=np.int64)  # row in ``_values`` of each sorted key
+        self._values = np.empty((0, 0))
+
+    def __len__(self) -> int:
+        return self._rows.size
+
+    @staticmethod
+    def keys(coordinates: np.ndarray) -> np.ndarray:
+        """Keys of points given as rows of ``coordinates`` (n, c)."""
+        c = np.ascontiguousarray(coordinates, dtype=float)
+        return c.view(f"V{8 * c.shape[1]}").ravel()
+
+    def rows(self, keys: np.ndarray) -> np.ndarray:
+        """Row of each key in the table, −1 where it is not held."""
+        if not self._rows.size:
+            return np.full(keys.size, -1, dtype=np.int64)
+        at = np.minimum(np.searchsorted(self._keys, keys), self._rows.size - 1)
+        return np.where(self._keys[at] == keys, self._rows[at], -1)
+
+    def add(self, keys: np.ndarray, values: np.ndarray) -> None:
+        """Hold ``values`` (n, width) at the new, distinct ``keys`` (n,)."""
+        base = self._rows.size
+        self._values = np.concatenate([self._values.reshape(base, values.shape[1]), values]) if base else values
+        keys = np.concatenate([self._keys, keys]) if base else keys
+        rows = np.concatenate([self._rows, np.arange(base, base + values.shape[0], dtype=np.int64)])
+        order = np.argsort(keys, kind="stable")
+        self._keys, self._rows = keys[order], rows[order]
+
+    def __getitem__(self, rows: np.ndarray) -> np.ndarray:
+        return self._values[rows]
+
+
+def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
+    """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
+    ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
+    (each once), as an array (len(indices), width)."""
     if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
-    table = _POINT_MEMO.setdefault(context, {})
-    new = [i for i, p in enumerate(points) if p not in table]
-    if new:
-        for i, v in zip(new, compute(new)):
-            table[points[i]] = v
-    return [table[p] for p in points]
+    table = _POINT_MEMO.setdefault(context, _PointTable())
+    keys = _PointTable.keys(coordinates)
+    rows = table.rows(keys)
+    if (rows < 0).any():
+        _, first = np.unique(keys[rows < 0], return_index=True)
+        new = np.flatnonzero(rows < 0)[np.sort(first)]
+        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
+        rows = table.rows(keys)
+    return table[rows]
+
+
+def _global_functions(Q, nk, alon, alat, modip):  # noqa: ANN001, ANN201, N803 - PyIRI's signature
+    """``main_library.set_global_functions`` (the Jones–Gallet geographic functions G_k) with every
+    factor computed once: PyIRI evaluates sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for
+    each of the ≈ 76 terms; here each is the same NumPy expression on the same array, evaluated
+    once and reused, and each term the same product (fun1 · fun2) · fun3 — the same bits, ≈ 4×
+    faster (``tests/test_ionosphere.py`` compares them)."""
+    alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
+    Gk = np.zeros((nk, alon.size))
+    sin_modip = np.sin(np.deg2rad(modip))
+    cos_lat = np.cos(np.deg2rad(alat))
+    fun1 = [sin_modip**i for i in range(max(Q))] if len(Q) else []
+    k = 0
+    for j in range(0, len(Q)):
+        fun2 = cos_lat**j
+        fun3 = (np.cos(np.deg2rad(alon * j)), np.sin(np.deg2rad(alon * j)) if j != 0 else None)
+        for i in range(0, Q[j]):
+            for m in range(0, 2 if j != 0 else 1):
+                Gk[k, :] = fun1[i] * fun2 * fun3[m]
+                k = k + 1
+    return Gk
 
 
 def _memoise_coefficients(ml) -> None:
@@ -141,18 +208,21 @@ def _memoise_coefficients(ml) -> None:
       twice per ``IRI_density_1day``). It is a pure function of (month, folder, flags) and
       PyIRI only reads the arrays; the memoised arrays are read-only, so a write fails loudly.
     * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
-      even for one point: it reads the IGRF file) and ``set_global_functions`` (the Jones–Gallet
-      geographic functions G_k(lon, lat, modip), a Python loop over ≈ 76 terms) are evaluated
-      point by point: their value at a point is memoised (:data:`_POINT_MEMO`) and only new
-      points are computed, so a call on lattice points seen before skips them. Bit-identical
-      (``tests/test_grid_store.py`` compares cold subsets with a whole-lattice call).
+      even for one point: it reads the IGRF file) and ``set_gl_G`` (the Jones–Gallet geographic
+      functions G_k(lon, lat, modip) of the three maps, :func:`_global_functions`) are evaluated
+      point by point: their value at a point is memoised (:data:`_POINT_MEMO`, a
+      :class:`_PointTable` each, vectorised) and only new points are computed, so a call on
+      lattice points seen before skips them. Bit-identical (``tests/test_grid_store.py`` compares
+      cold subsets with a whole-lattice call).
     """
     if getattr(ml.read_ccir_ursi_coeff, "edtsim_memoised", False):
         return
     read_original = ml.read_ccir_ursi_coeff
     igrf = ml.igrf
     inc_original = igrf.inclination
-    global_original = ml.set_global_functions
+    gl_g_original = ml.set_gl_G
+    nk = ml.highest_power_of_extension()["nk"]
+    gl_g_sizes = [int(nk[name]) for name in ("F0F2", "M3000", "Es_median")]  # rows of set_gl_G's three arrays
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
@@ -164,33 +234,32 @@ def _memoise_coefficients(ml) -> None:
     def inclination(coeff_dir, date_decimal, alon, alat, alt=300.0, only_inc=True):
         if not only_inc:
             return inc_original(coeff_dir, date_decimal, alon, alat, alt, only_inc)
-        lon = np.asarray(alon, dtype=float).ravel()
-        lat = np.asarray(alat, dtype=float).ravel()
+        points = np.stack([np.asarray(alon, dtype=float).ravel(), np.asarray(alat, dtype=float).ravel()], axis=1)
 
-        def compute(new: list[int]) -> list[float]:
-            return np.asarray(inc_original(coeff_dir, date_decimal, lon[new], lat[new], alt, True), float).tolist()
+        def compute(new: np.ndarray) -> np.ndarray:
+            return np.asarray(inc_original(coeff_dir, date_decimal, points[new, 0], points[new, 1], alt, True), float)
 
-        points = list(zip(lon.tolist(), lat.tolist()))
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
-        return np.array(values, dtype=float).reshape(np.shape(alon))
+        return values.reshape(np.shape(alon))
 
-    def set_global_functions(Q, nk, alon, alat, modip):
-        lon = np.asarray(alon, dtype=float).ravel()
-        lat = np.asarray(alat, dtype=float).ravel()
-        mod = np.asarray(modip, dtype=float).ravel()
+    def set_gl_G(alon, alat, modip):  # noqa: N802 - PyIRI's name
+        lon, lat, mod = (np.asarray(a, dtype=float).ravel() for a in (alon, alat, modip))
+        if not lon.size:
+            return gl_g_original(lon, lat, mod)
+        points = np.stack([lon, lat, mod], axis=1)
 
-        def compute(new: list[int]) -> list[np.ndarray]:
-            return list(np.asarray(global_original(Q, nk, lon[new], lat[new], mod[new]), dtype=float).T.copy())
+        def compute(new: np.ndarray) -> np.ndarray:
+            return np.concatenate(gl_g_original(lon[new], lat[new], mod[new])).T
 
-        points = list(zip(lon.tolist(), lat.tolist(), mod.tolist()))
-        context = ("global_functions", tuple(np.asarray(Q).ravel().tolist()), int(nk))
-        columns = _per_point(context, points, compute)
-        return np.stack(columns, axis=1) if columns else np.zeros((int(nk), 0))
+        columns = _per_point(("global_functions", *gl_g_sizes), points, compute).T
+        bounds = np.cumsum([0, *gl_g_sizes])
+        return tuple(np.ascontiguousarray(columns[a:b]) for a, b in zip(bounds[:-1], bounds[1:]))
 
     read_ccir_ursi_coeff.edtsim_memoised = True
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
     igrf.inclination = inclination
-    ml.set_global_functions = set_global_functions
+    ml.set_global_functions = _global_functions
+    ml.set_gl_G = set_gl_G
 
 
 def _noon_point_f1(ml) -> None:
