@@ -112,6 +112,9 @@ _POINT_MEMO: dict[tuple, _PointTable] = {}
 POINT_MEMO_LIMIT = 60_000
 
 
+#: PyIRI's own functions that :func:`_memoise_coefficients` replaced, by name (the references of the tests)
+PYIRI_ORIGINALS: dict[str, object] = {}
+
 #: (month pair, lattice points) whose per-point memo :meth:`PyIRIIonosphere._build` filled ahead
 _PREFETCHED: set[tuple] = set()
 
@@ -123,18 +126,18 @@ def clear_pyiri_memo() -> None:
 
 
 class _PointTable:
-    """The values (one row of floats each) of a point-wise function at the points met so far.
+    """The values (a column of ``width`` floats each) of a point-wise function at the points met so far.
 
     A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
     sorted: one ``searchsorted`` for a whole call's points, no Python work per point)."""
 
     def __init__(self) -> None:
         self._keys = np.empty(0, dtype="V1")  # the points' keys, sorted
-        self._rows = np.empty(0, dtype=np.int64)  # row in ``_values`` of each sorted key
-        self._values = np.empty((0, 0))
+        self._columns = np.empty(0, dtype=np.int64)  # column in ``_values`` of each sorted key
+        self._values = np.empty((0, 0))  # (width, points)
 
     def __len__(self) -> int:
-        return self._rows.size
+        return self._columns.size
 
     @staticmethod
     def keys(coordinates: np.ndarray) -> np.ndarray:
@@ -142,63 +145,88 @@ class _PointTable:
         c = np.ascontiguousarray(coordinates, dtype=float)
         return c.view(f"V{8 * c.shape[1]}").ravel()
 
-    def rows(self, keys: np.ndarray) -> np.ndarray:
-        """Row of each key in the table, −1 where it is not held."""
-        if not self._rows.size:
+    def columns(self, keys: np.ndarray) -> np.ndarray:
+        """Column of each key in the table, −1 where it is not held."""
+        if not self._columns.size:
             return np.full(keys.size, -1, dtype=np.int64)
-        at = np.minimum(np.searchsorted(self._keys, keys), self._rows.size - 1)
-        return np.where(self._keys[at] == keys, self._rows[at], -1)
+        at = np.minimum(np.searchsorted(self._keys, keys), self._columns.size - 1)
+        return np.where(self._keys[at] == keys, self._columns[at], -1)
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> None:
-        """Hold ``values`` (n, width) at the new, distinct ``keys`` (n,)."""
-        base = self._rows.size
-        self._values = np.concatenate([self._values.reshape(base, values.shape[1]), values]) if base else values
-        keys = np.concatenate([self._keys, keys]) if base else keys
-        rows = np.concatenate([self._rows, np.arange(base, base + values.shape[0], dtype=np.int64)])
+        """Hold the columns of ``values`` (width, n) at the new, distinct ``keys`` (n,)."""
+        n = self._columns.size
+        self._values = np.concatenate([self._values, values], axis=1) if n else values
+        keys = np.concatenate([self._keys, keys]) if n else keys
+        columns = np.concatenate([self._columns, np.arange(n, n + values.shape[1], dtype=np.int64)])
         order = np.argsort(keys, kind="stable")
-        self._keys, self._rows = keys[order], rows[order]
+        self._keys, self._columns = keys[order], columns[order]
 
-    def __getitem__(self, rows: np.ndarray) -> np.ndarray:
-        return self._values[rows]
+    def take(self, columns: np.ndarray) -> np.ndarray:
+        """The values (width, len(columns)) at ``columns``."""
+        return np.take(self._values, columns, axis=1)
 
 
 def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
-    """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
+    """Values (width, n) at the points ``coordinates`` (n, c) from the memo of ``context``;
     ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
-    (each once), as an array (len(indices), width)."""
+    (each once), as an array (width, len(indices))."""
     if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
     table = _POINT_MEMO.setdefault(context, _PointTable())
     keys = _PointTable.keys(coordinates)
-    rows = table.rows(keys)
-    if (rows < 0).any():
-        _, first = np.unique(keys[rows < 0], return_index=True)
-        new = np.flatnonzero(rows < 0)[np.sort(first)]
-        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
-        rows = table.rows(keys)
-    return table[rows]
+    columns = table.columns(keys)
+    if (columns < 0).any():
+        _, first = np.unique(keys[columns < 0], return_index=True)
+        new = np.flatnonzero(columns < 0)[np.sort(first)]
+        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(-1, new.size))
+        columns = table.columns(keys)
+    return table.take(columns)
 
 
-def _global_functions(Q, nk, alon, alat, modip):  # noqa: ANN001, ANN201, N803 - PyIRI's signature
-    """``main_library.set_global_functions`` (the Jones–Gallet geographic functions G_k) with every
-    factor computed once: PyIRI evaluates sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for
-    each of the ≈ 76 terms; here each is the same NumPy expression on the same array, evaluated
-    once and reused, and each term the same product (fun1 · fun2) · fun3 — the same bits, ≈ 4×
-    faster (``tests/test_ionosphere.py`` compares them)."""
+def _per_value(x: np.ndarray, function) -> np.ndarray:
+    """``function(x)`` for an elementwise NumPy ``function``, evaluated once per distinct value of x
+    (by its bits: −0.0 and 0.0 apart) and spread back: the same bits as ``function(x)``."""
+    bits, inverse = np.unique(np.ascontiguousarray(x, dtype=float).view(np.int64), return_inverse=True)
+    return function(bits.view(float))[inverse.reshape(np.shape(x))]
+
+
+def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa: ANN001
+    """``main_library.set_global_functions(Q, nk, alon, alat, modip)`` (the Jones–Gallet geographic
+    functions G_k) for each (Q, nk) of ``maps``, with every factor computed once: PyIRI evaluates
+    sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for each of the ≈ 76 terms of a map; here
+    each is the same NumPy expression, evaluated once (per distinct latitude and longitude for the
+    factors of those alone, :func:`_per_value`) and shared by the terms and maps, and each term is
+    the same product (fun1 · fun2) · fun3 — the same bits, ≈ 10× faster for the three maps
+    (``tests/test_ionosphere.py`` compares them with PyIRI's)."""
     alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
-    Gk = np.zeros((nk, alon.size))
+    n_i = max((max(Q) for Q, _ in maps if len(Q)), default=0)
+    n_j = max((len(Q) for Q, _ in maps), default=0)
     sin_modip = np.sin(np.deg2rad(modip))
-    cos_lat = np.cos(np.deg2rad(alat))
-    fun1 = [sin_modip**i for i in range(max(Q))] if len(Q) else []
-    k = 0
-    for j in range(0, len(Q)):
-        fun2 = cos_lat**j
-        fun3 = (np.cos(np.deg2rad(alon * j)), np.sin(np.deg2rad(alon * j)) if j != 0 else None)
-        for i in range(0, Q[j]):
-            for m in range(0, 2 if j != 0 else 1):
-                Gk[k, :] = fun1[i] * fun2 * fun3[m]
-                k = k + 1
-    return Gk
+    fun1 = [sin_modip**i for i in range(n_i)]
+    fun2 = [_per_value(alat, lambda lat, j=j: np.cos(np.deg2rad(lat)) ** j) for j in range(n_j)]
+    fun3 = [
+        (
+            _per_value(alon, lambda lon, j=j: np.cos(np.deg2rad(lon * j))),
+            _per_value(alon, lambda lon, j=j: np.sin(np.deg2rad(lon * j))) if j != 0 else None,
+        )
+        for j in range(n_j)
+    ]
+    out = []
+    for Q, nk in maps:  # noqa: N806 - PyIRI's names
+        Gk = np.zeros((nk, alon.size))  # noqa: N806
+        k = 0
+        for j in range(0, len(Q)):
+            for i in range(0, Q[j]):
+                for m in range(0, 2 if j != 0 else 1):  # no sin(0 · lon) term
+                    Gk[k, :] = fun1[i] * fun2[j] * fun3[j][m]
+                    k = k + 1
+        out.append(Gk)
+    return out
+
+
+def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, N803 - PyIRI's signature
+    """``main_library.set_global_functions``, bit for bit (:func:`_geographic_functions`)."""
+    return _geographic_functions([(Q, nk)], alon, alat, modip)[0]
 
 
 def _memoise_coefficients(ml) -> None:
@@ -221,8 +249,8 @@ def _memoise_coefficients(ml) -> None:
     igrf = ml.igrf
     inc_original = igrf.inclination
     gl_g_original = ml.set_gl_G
-    nk = ml.highest_power_of_extension()["nk"]
-    gl_g_sizes = [int(nk[name]) for name in ("F0F2", "M3000", "Es_median")]  # rows of set_gl_G's three arrays
+    coef = ml.highest_power_of_extension()
+    maps = tuple((tuple(coef["QM"][m]), int(coef["nk"][m])) for m in ("F0F2", "M3000", "Es_median"))  # set_gl_G's
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
@@ -237,7 +265,8 @@ def _memoise_coefficients(ml) -> None:
         points = np.stack([np.asarray(alon, dtype=float).ravel(), np.asarray(alat, dtype=float).ravel()], axis=1)
 
         def compute(new: np.ndarray) -> np.ndarray:
-            return np.asarray(inc_original(coeff_dir, date_decimal, points[new, 0], points[new, 1], alt, True), float)
+            lon, lat = points[new, 0], points[new, 1]
+            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)[None, :]
 
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
         return values.reshape(np.shape(alon))
@@ -246,16 +275,20 @@ def _memoise_coefficients(ml) -> None:
         lon, lat, mod = (np.asarray(a, dtype=float).ravel() for a in (alon, alat, modip))
         if not lon.size:
             return gl_g_original(lon, lat, mod)
-        points = np.stack([lon, lat, mod], axis=1)
 
         def compute(new: np.ndarray) -> np.ndarray:
-            return np.concatenate(gl_g_original(lon[new], lat[new], mod[new])).T
+            return np.concatenate(_geographic_functions(maps, lon[new], lat[new], mod[new]))
 
-        columns = _per_point(("global_functions", *gl_g_sizes), points, compute).T
-        bounds = np.cumsum([0, *gl_g_sizes])
-        return tuple(np.ascontiguousarray(columns[a:b]) for a, b in zip(bounds[:-1], bounds[1:]))
+        points = np.stack([lon, lat, mod], axis=1)
+        values = _per_point(("global_functions", *maps), points, compute)
+        bounds = np.cumsum([0, *(nk for _, nk in maps)])
+        return tuple(values[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
 
     read_ccir_ursi_coeff.edtsim_memoised = True
+    PYIRI_ORIGINALS.update(
+        read_ccir_ursi_coeff=read_original, inclination=inc_original, set_gl_G=gl_g_original,
+        set_global_functions=ml.set_global_functions,
+    )  # fmt: skip
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
     igrf.inclination = inclination
     ml.set_global_functions = _global_functions
@@ -470,6 +503,22 @@ def pyiri_main_library():  # noqa: ANN201 - a module
     return ml
 
 
+def fill_point_memos(year: int, month: int, lon_deg: np.ndarray, lat_deg: np.ndarray) -> None:
+    """Evaluate PyIRI's memoised per-point functions (:func:`_memoise_coefficients`) at the points
+    (lon_deg[i], lat_deg[i]) for the monthly mean of (year, month), exactly as
+    ``main_library.IRI_monthly_mean_par`` calls them — the inclination at 300 km on the 15th of the
+    month, modip from it, the geographic functions of (lon, lat, modip) — without the rest of a
+    PyIRI call (≈ 45 ms over a polar band of 6552 points). A later call at these points finds
+    their values (``tests/test_grid_store.py``)."""
+    ml = pyiri_main_library()
+    alon, alat = ml.to_numpy_array(lon_deg), ml.to_numpy_array(lat_deg)
+    date_decimal = ml.decimal_year(_dt.datetime(year, month, 15))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=RuntimeWarning)
+        inc = ml.igrf.inclination(ml.PyIRI.coeff_dir, date_decimal, alon, alat, 300.0, only_inc=True)
+        ml.set_gl_G(alon, alat, ml.igrf.inc2modip(inc, alat))
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -582,26 +631,19 @@ class PyIRIIonosphere:
 
         Their cost is mostly per call (≈ 25 ms for the magnetic inclination, which re-reads the
         IGRF file, and the geographic functions of three maps and two months), paid by every
-        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. One call of
-        PyIRI over the whole band (one UT, one altitude, result discarded) pays it once. The memo
+        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. Evaluating the
+        memoised functions over the whole band (:func:`fill_point_memos`) pays it once. The memo
         is keyed by the exact inputs, so this changes which call computes a value, never the value.
         """
         date = date_of_day(day)
-        before, after, _, _ = pyiri_main_library().day_of_the_month_corr(date.year, date.month, date.day)
+        ml = pyiri_main_library()
+        before, after, _, _ = ml.day_of_the_month_corr(date.year, date.month, date.day)
         lon, lat = self.grid.band_points()
         key = (before.year, before.month, after.year, after.month, lon.size, float(lat[0]), float(lat[-1]))
         if key in _PREFETCHED:
             return
-        pyiri_profiles(
-            date,
-            ut[:1] / 3600.0,
-            np.degrees(lon),
-            np.degrees(lat),
-            alt[:1] / 1e3,
-            self.f107,
-            "main",
-            self.fof2_coefficients,
-        )
+        for month in (before, after):
+            fill_point_memos(month.year, month.month, np.degrees(lon), np.degrees(lat))
         _PREFETCHED.add(key)
 
     def electron_density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:
