@@ -33,7 +33,7 @@ def test_every_kernel_is_compiled_where_ci_runs():
 
 
 def test_load_refuses_an_unknown_kernel():
-    with pytest.raises(ValueError, match="kernel name: 'fortran' is not one of igrf, orbit, power, tether"):
+    with pytest.raises(ValueError, match="kernel name: 'fortran' is not one of igrf, orbit, power, pyiri, tether"):
         kernels.load("fortran")
 
 

@@ -31,7 +31,7 @@ __all__ = ["ENABLED", "NAMES", "load", "status"]
 ENABLED = os.environ.get("EDTSIM_KERNELS", "1") != "0"
 
 #: every kernel of the package (one ``.pyx`` each)
-NAMES = ("igrf", "orbit", "power", "tether")
+NAMES = ("igrf", "orbit", "power", "pyiri", "tether")
 
 _loaded: dict[str, ModuleType | None] = {}
 _why: dict[str, str] = {}

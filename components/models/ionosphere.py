@@ -54,9 +54,13 @@ import warnings
 
 import numpy as np
 
+from components import kernels
 from components.constants import E_CHARGE, K_B, M_E
 from components.models.daygrid import DailyGridModel, GridSpec
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/pyiri.pyx: PyIRI's coefficient products), or None: the pure path
+_KERNEL = kernels.load("pyiri")
 
 #: altitude range (m) where PyIRI's profile is used (IRI electron density: 60–2000 km)
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
@@ -344,12 +348,24 @@ def _unit_peak_f1(sh) -> None:
 
 
 def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`sequential_matmul_pure` — by the compiled kernel (``components/kernels/pyiri.pyx``,
+    bit-identical) when it is built, else in NumPy."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if _KERNEL is not None and a.ndim == 2 and b.ndim == 2:
+        out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), np.ascontiguousarray(b))
+        if out is not None:
+            return out
+    return sequential_matmul_pure(a, b)
+
+
+def sequential_matmul_pure(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a @ b in float64 with every sum taken term by term in index order, a₀b₀ + a₁b₁ + …
 
     The order numpy's matmul uses on object arrays (PyIRI's CCIR and M3000 maps are object
     arrays), so the result is bit-identical to it — in ≈ 1/10 of its time — and, unlike a BLAS
     product (PyIRI's URSI maps are float64: ≤ 4e-14 relative with the matrices' shapes), each
-    element depends only on its own row and column.
+    element depends only on its own row and column. The reference of the compiled kernel.
     """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
