@@ -360,3 +360,51 @@ def test_pyiri_is_imported_without_scipy_interpolate() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # fmt: skip
     assert out.stdout.split() == ["False", "module", "True"]
+
+
+def _bits_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def test_the_geographic_functions_are_pyiris_bit_for_bit(monkeypatch) -> None:
+    """edtsim's ``set_global_functions`` (each factor computed once, per distinct latitude and
+    longitude) and its memoised ``set_gl_G`` against PyIRI's own functions: every map of PyIRI's
+    table, random points (any longitude, latitude, modip; signed zeros) and lattice points
+    (repeated latitudes and longitudes), 1 to 6552 points, cold and warm memo."""
+    ml = io.pyiri_main_library()
+    original = io.PYIRI_ORIGINALS
+    coef = ml.highest_power_of_extension()
+    rng = np.random.default_rng(4)
+    for n in (1, 2, 5, 91, 6552):
+        lon, lat, modip = rng.uniform(-180.0, 360.0, n), rng.uniform(-90.0, 90.0, n), rng.uniform(-90.0, 90.0, n)
+        half = n // 2
+        lon[:half], lat[:half] = np.round(lon[:half] / 5.0) * 5.0, np.round(lat[:half] / 2.0) * 2.0
+        lon[:3:2], lat[1:3] = -0.0, -0.0
+        for name in coef["QM"]:
+            q, nk = coef["QM"][name], coef["nk"][name]
+            assert _bits_equal(ml.set_global_functions(q, nk, lon, lat, modip),
+                               original["set_global_functions"](q, nk, lon, lat, modip)), (n, name)  # fmt: skip
+        with monkeypatch.context() as m:  # PyIRI's set_gl_G on PyIRI's set_global_functions
+            m.setattr(ml, "set_global_functions", original["set_global_functions"])
+            reference = original["set_gl_G"](lon, lat, modip)
+        io.clear_pyiri_memo()
+        for _ in ("cold", "warm"):
+            for ours, theirs in zip(ml.set_gl_G(lon, lat, modip), reference, strict=True):
+                assert _bits_equal(ours, theirs), n
+
+
+def test_the_per_point_memos_return_pyiris_values_in_any_order() -> None:
+    """The inclination and geographic-function memos: a call whose points are partly new, repeated
+    and in another order than they were stored gets PyIRI's values for its points, bit for bit."""
+    ml = io.pyiri_main_library()
+    original = io.PYIRI_ORIGINALS
+    rng = np.random.default_rng(8)
+    lon, lat = rng.uniform(0.0, 360.0, 40), rng.uniform(-89.0, 89.0, 40)
+    io.clear_pyiri_memo()
+    coeff_dir = ml.PyIRI.coeff_dir
+    ml.igrf.inclination(coeff_dir, 2026.04, lon[:25], lat[:25], 300.0, only_inc=True)
+    pick = rng.permutation(np.concatenate([np.arange(40), np.arange(10)]))
+    ours = ml.igrf.inclination(coeff_dir, 2026.04, lon[pick], lat[pick], 300.0, only_inc=True)
+    assert _bits_equal(ours, original["inclination"](coeff_dir, 2026.04, lon[pick], lat[pick], 300.0, True))
+    assert len(io._POINT_MEMO[("inclination", coeff_dir, 2026.04, 300.0)]) == 40  # noqa: SLF001

@@ -187,11 +187,12 @@ def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
     return table.take(columns)
 
 
-def _per_value(x: np.ndarray, function) -> np.ndarray:
-    """``function(x)`` for an elementwise NumPy ``function``, evaluated once per distinct value of x
-    (by its bits: −0.0 and 0.0 apart) and spread back: the same bits as ``function(x)``."""
+def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(values, inverse): the distinct values of the flat array x by their bits (−0.0 and 0.0
+    apart), and x = values[inverse] — an elementwise NumPy function of x is f(values)[inverse],
+    the same bits, evaluated once per distinct value."""
     bits, inverse = np.unique(np.ascontiguousarray(x, dtype=float).view(np.int64), return_inverse=True)
-    return function(bits.view(float))[inverse.reshape(np.shape(x))]
+    return bits.view(float), inverse.reshape(np.shape(x))
 
 
 def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa: ANN001
@@ -199,7 +200,7 @@ def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa:
     functions G_k) for each (Q, nk) of ``maps``, with every factor computed once: PyIRI evaluates
     sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for each of the ≈ 76 terms of a map; here
     each is the same NumPy expression, evaluated once (per distinct latitude and longitude for the
-    factors of those alone, :func:`_per_value`) and shared by the terms and maps, and each term is
+    factors of those alone, :func:`_distinct`) and shared by the terms and maps, and each term is
     the same product (fun1 · fun2) · fun3 — the same bits, ≈ 10× faster for the three maps
     (``tests/test_ionosphere.py`` compares them with PyIRI's)."""
     alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
@@ -207,12 +208,12 @@ def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa:
     n_j = max((len(Q) for Q, _ in maps), default=0)
     sin_modip = np.sin(np.deg2rad(modip))
     fun1 = [sin_modip**i for i in range(n_i)]
-    fun2 = [_per_value(alat, lambda lat, j=j: np.cos(np.deg2rad(lat)) ** j) for j in range(n_j)]
+    lat, at_lat = _distinct(alat)
+    lon, at_lon = _distinct(alon)
+    cos_lat = np.cos(np.deg2rad(lat))
+    fun2 = [(cos_lat**j)[at_lat] for j in range(n_j)]
     fun3 = [
-        (
-            _per_value(alon, lambda lon, j=j: np.cos(np.deg2rad(lon * j))),
-            _per_value(alon, lambda lon, j=j: np.sin(np.deg2rad(lon * j))) if j != 0 else None,
-        )
+        (np.cos(np.deg2rad(lon * j))[at_lon], np.sin(np.deg2rad(lon * j))[at_lon] if j != 0 else None)
         for j in range(n_j)
     ]
     out = []
