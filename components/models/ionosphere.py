@@ -130,18 +130,18 @@ def clear_pyiri_memo() -> None:
 
 
 class _PointTable:
-    """The values (a column of ``width`` floats each) of a point-wise function at the points met so far.
+    """The values (a row of ``width`` floats each) of a point-wise function at the points met so far.
 
     A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
     sorted: one ``searchsorted`` for a whole call's points, no Python work per point)."""
 
     def __init__(self) -> None:
         self._keys = np.empty(0, dtype="V1")  # the points' keys, sorted
-        self._columns = np.empty(0, dtype=np.int64)  # column in ``_values`` of each sorted key
-        self._values = np.empty((0, 0))  # (width, points)
+        self._rows = np.empty(0, dtype=np.int64)  # row in ``_values`` of each sorted key
+        self._values = np.empty((0, 0))  # (points, width)
 
     def __len__(self) -> int:
-        return self._columns.size
+        return self._rows.size
 
     @staticmethod
     def keys(coordinates: np.ndarray) -> np.ndarray:
@@ -149,42 +149,42 @@ class _PointTable:
         c = np.ascontiguousarray(coordinates, dtype=float)
         return c.view(f"V{8 * c.shape[1]}").ravel()
 
-    def columns(self, keys: np.ndarray) -> np.ndarray:
-        """Column of each key in the table, −1 where it is not held."""
-        if not self._columns.size:
+    def rows(self, keys: np.ndarray) -> np.ndarray:
+        """Row of each key in the table, −1 where it is not held."""
+        if not self._rows.size:
             return np.full(keys.size, -1, dtype=np.int64)
-        at = np.minimum(np.searchsorted(self._keys, keys), self._columns.size - 1)
-        return np.where(self._keys[at] == keys, self._columns[at], -1)
+        at = np.minimum(np.searchsorted(self._keys, keys), self._rows.size - 1)
+        return np.where(self._keys[at] == keys, self._rows[at], -1)
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> None:
-        """Hold the columns of ``values`` (width, n) at the new, distinct ``keys`` (n,)."""
-        n = self._columns.size
-        self._values = np.concatenate([self._values, values], axis=1) if n else values
+        """Hold the rows of ``values`` (n, width) at the new, distinct ``keys`` (n,)."""
+        n = self._rows.size
+        self._values = np.concatenate([self._values, values]) if n else np.ascontiguousarray(values)
         keys = np.concatenate([self._keys, keys]) if n else keys
-        columns = np.concatenate([self._columns, np.arange(n, n + values.shape[1], dtype=np.int64)])
+        rows = np.concatenate([self._rows, np.arange(n, n + values.shape[0], dtype=np.int64)])
         order = np.argsort(keys, kind="stable")
-        self._keys, self._columns = keys[order], columns[order]
+        self._keys, self._rows = keys[order], rows[order]
 
-    def take(self, columns: np.ndarray) -> np.ndarray:
-        """The values (width, len(columns)) at ``columns``."""
-        return np.take(self._values, columns, axis=1)
+    def take(self, rows: np.ndarray) -> np.ndarray:
+        """The values (len(rows), width) at ``rows``."""
+        return np.take(self._values, rows, axis=0)
 
 
 def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
-    """Values (width, n) at the points ``coordinates`` (n, c) from the memo of ``context``;
+    """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
     ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
-    (each once), as an array (width, len(indices))."""
+    (each once), as an array (len(indices), width)."""
     if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
     table = _POINT_MEMO.setdefault(context, _PointTable())
     keys = _PointTable.keys(coordinates)
-    columns = table.columns(keys)
-    if (columns < 0).any():
-        _, first = np.unique(keys[columns < 0], return_index=True)
-        new = np.flatnonzero(columns < 0)[np.sort(first)]
-        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(-1, new.size))
-        columns = table.columns(keys)
-    return table.take(columns)
+    rows = table.rows(keys)
+    if (rows < 0).any():
+        _, first = np.unique(keys[rows < 0], return_index=True)
+        new = np.flatnonzero(rows < 0)[np.sort(first)]
+        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
+        rows = table.rows(keys)
+    return table.take(rows)
 
 
 def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -271,7 +271,7 @@ def _memoise_coefficients(ml) -> None:
 
         def compute(new: np.ndarray) -> np.ndarray:
             lon, lat = points[new, 0], points[new, 1]
-            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)[None, :]
+            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)
 
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
         return values.reshape(np.shape(alon))
@@ -282,12 +282,12 @@ def _memoise_coefficients(ml) -> None:
             return gl_g_original(lon, lat, mod)
 
         def compute(new: np.ndarray) -> np.ndarray:
-            return np.concatenate(_geographic_functions(maps, lon[new], lat[new], mod[new]))
+            return np.concatenate(_geographic_functions(maps, lon[new], lat[new], mod[new])).T
 
         points = np.stack([lon, lat, mod], axis=1)
-        values = _per_point(("global_functions", *maps), points, compute)
+        values = _per_point(("global_functions", *maps), points, compute)  # a row per point
         bounds = np.cumsum([0, *(nk for _, nk in maps)])
-        return tuple(values[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
+        return tuple(np.ascontiguousarray(values[:, a:b].T) for a, b in zip(bounds[:-1], bounds[1:]))
 
     read_ccir_ursi_coeff.edtsim_memoised = True
     PYIRI_ORIGINALS.update(
