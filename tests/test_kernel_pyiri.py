@@ -1,6 +1,7 @@
 """The compiled PyIRI coefficient product (components/kernels/pyiri.pyx) against the pure path, bit for bit.
 
-``sequential_matmul`` (the kernel when built) and ``sequential_matmul_pure`` (NumPy, the
+``sequential_matmul`` (the kernel when built: ``sequential_matmul``, or ``sequential_matmul_t``
+for a right factor stored a column per row of memory) and ``sequential_matmul_pure`` (NumPy, the
 reference) on random matrices of the shapes PyIRI's ``gamma`` makes (one to a few hundred rows,
 1–76 terms, 1 to thousands of points) and of edge shapes (one term, one row, one column, views
 that are not C-contiguous, object arrays as PyIRI's CCIR maps are), with values that make the
@@ -51,6 +52,10 @@ def test_the_kernel_is_the_pure_product_bit_for_bit():
     for n_r, n_k, n_c in shapes:
         a, b = _random(rng, (n_r, n_k)), _random(rng, (n_k, n_c))
         assert _same_bits(sequential_matmul(a, b), sequential_matmul_pure(a, b)), (n_r, n_k, n_c)
+        # b stored a column per row of memory, inside a wider table (the per-point memo's layout)
+        table = _random(rng, (n_c, n_k + 7))
+        b_view = table[:, 3 : 3 + n_k].T
+        assert _same_bits(sequential_matmul(a, b_view), sequential_matmul_pure(a, np.array(b_view))), (n_r, n_k, n_c)
         # magnitudes that cancel: the order of the terms shows in the result
         a, b = rng.normal(size=(n_r, n_k)), rng.normal(size=(n_k, n_c)) * 1e16 ** rng.integers(0, 2, size=(n_k, 1))
         assert _same_bits(sequential_matmul(a, b), sequential_matmul_pure(a, b)), (n_r, n_k, n_c)

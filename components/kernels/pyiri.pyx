@@ -32,3 +32,24 @@ def sequential_matmul(const double[:, ::1] a, const double[:, ::1] b):
             for c in range(n_c):
                 o[r, c] = o[r, c] + x * b[k, c]
     return out
+
+
+def sequential_matmul_t(const double[:, ::1] a, const double[:, :] bt):
+    """a @ bt.T (a C-contiguous (R, K), bt (C, K) of any strides: best with contiguous rows)
+    summed in index order — the same operations as :func:`sequential_matmul` on b = bt.T, for a b
+    stored a column per row of memory (edtsim's per-point memo of PyIRI's geographic functions);
+    None if K = 0 or the shapes do not match."""
+    cdef Py_ssize_t n_r = a.shape[0], n_k = a.shape[1], n_c = bt.shape[0]
+    cdef Py_ssize_t r, k, c
+    cdef double acc
+    if n_k == 0 or bt.shape[1] != n_k:
+        return None
+    out = np.empty((n_r, n_c))
+    cdef double[:, ::1] o = out
+    for r in range(n_r):
+        for c in range(n_c):
+            acc = a[r, 0] * bt[c, 0]
+            for k in range(1, n_k):
+                acc = acc + a[r, k] * bt[c, k]
+            o[r, c] = acc
+    return out

@@ -195,14 +195,15 @@ def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return bits.view(float), inverse.reshape(np.shape(x))
 
 
-def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa: ANN001
+def _geographic_functions(maps, alon, alat, modip, rows: bool = False) -> list[np.ndarray] | np.ndarray:  # noqa: ANN001
     """``main_library.set_global_functions(Q, nk, alon, alat, modip)`` (the Jones–Gallet geographic
     functions G_k) for each (Q, nk) of ``maps``, with every factor computed once: PyIRI evaluates
     sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for each of the ≈ 76 terms of a map; here
     each is the same NumPy expression, evaluated once (per distinct latitude and longitude for the
     factors of those alone, :func:`_distinct`) and shared by the terms and maps, and each term is
     the same product (fun1 · fun2) · fun3 — the same bits, ≈ 10× faster for the three maps
-    (``tests/test_ionosphere.py`` compares them with PyIRI's)."""
+    (``tests/test_ionosphere.py`` compares them with PyIRI's). With ``rows``: one array (points,
+    Σ nk), the maps' G_k side by side, a row per point (the layout of the per-point memo)."""
     alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
     n_i = max((max(Q) for Q, _ in maps if len(Q)), default=0)
     n_j = max((len(Q) for Q, _ in maps), default=0)
@@ -216,9 +217,11 @@ def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa:
         (np.cos(np.deg2rad(lon * j))[at_lon], np.sin(np.deg2rad(lon * j))[at_lon] if j != 0 else None)
         for j in range(n_j)
     ]
+    table = np.zeros((alon.size, sum(nk for _, nk in maps))) if rows else None
+    bounds = np.cumsum([0, *(nk for _, nk in maps)])
     out = []
-    for Q, nk in maps:  # noqa: N806 - PyIRI's names
-        Gk = np.zeros((nk, alon.size))  # noqa: N806
+    for (Q, nk), start in zip(maps, bounds):  # noqa: N806 - PyIRI's names
+        Gk = np.zeros((nk, alon.size)) if table is None else table[:, start : start + nk].T  # noqa: N806
         k = 0
         for j in range(0, len(Q)):
             for i in range(0, Q[j]):
@@ -226,7 +229,7 @@ def _geographic_functions(maps, alon, alat, modip) -> list[np.ndarray]:  # noqa:
                     Gk[k, :] = fun1[i] * fun2[j] * fun3[j][m]
                     k = k + 1
         out.append(Gk)
-    return out
+    return out if table is None else table
 
 
 def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, N803 - PyIRI's signature
@@ -281,13 +284,17 @@ def _memoise_coefficients(ml) -> None:
         if not lon.size:
             return gl_g_original(lon, lat, mod)
 
-        def compute(new: np.ndarray) -> np.ndarray:
-            return np.concatenate(_geographic_functions(maps, lon[new], lat[new], mod[new])).T
-
-        points = np.stack([lon, lat, mod], axis=1)
-        values = _per_point(("global_functions", *maps), points, compute)  # a row per point
+        values = geographic_rows(lon, lat, mod)  # a row per point
         bounds = np.cumsum([0, *(nk for _, nk in maps)])
-        return tuple(np.ascontiguousarray(values[:, a:b].T) for a, b in zip(bounds[:-1], bounds[1:]))
+        return tuple(values[:, a:b].T for a, b in zip(bounds[:-1], bounds[1:]))  # views, a column per row
+
+    def geographic_rows(lon: np.ndarray, lat: np.ndarray, mod: np.ndarray) -> np.ndarray:
+        """The three maps' G_k at the points (lon[i], lat[i], mod[i]) from the memo, a row per point."""
+
+        def compute(new: np.ndarray) -> np.ndarray:
+            return _geographic_functions(maps, lon[new], lat[new], mod[new], rows=True)
+
+        return _per_point(("global_functions", *maps), np.stack([lon, lat, mod], axis=1), compute)
 
     read_ccir_ursi_coeff.edtsim_memoised = True
     PYIRI_ORIGINALS.update(
@@ -297,6 +304,7 @@ def _memoise_coefficients(ml) -> None:
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
     igrf.inclination = inclination
     ml.set_global_functions = _global_functions
+    set_gl_G.rows = geographic_rows
     ml.set_gl_G = set_gl_G
 
 
@@ -354,7 +362,10 @@ def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     if _KERNEL is not None and a.ndim == 2 and b.ndim == 2:
-        out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), np.ascontiguousarray(b))
+        if b.strides[0] == b.itemsize and not b.flags.c_contiguous:  # a column per row of memory (the memo's G)
+            out = _KERNEL.sequential_matmul_t(np.ascontiguousarray(a), b.T)
+        else:
+            out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), np.ascontiguousarray(b))
         if out is not None:
             return out
     return sequential_matmul_pure(a, b)
@@ -533,7 +544,8 @@ def fill_point_memos(year: int, month: int, lon_deg: np.ndarray, lat_deg: np.nda
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=RuntimeWarning)
         inc = ml.igrf.inclination(ml.PyIRI.coeff_dir, date_decimal, alon, alat, 300.0, only_inc=True)
-        ml.set_gl_G(alon, alat, ml.igrf.inc2modip(inc, alat))
+        modip = np.asarray(ml.igrf.inc2modip(inc, alat), dtype=float).ravel()
+        ml.set_gl_G.rows(np.asarray(alon, dtype=float).ravel(), np.asarray(alat, dtype=float).ravel(), modip)
 
 
 def pyiri_profiles(
