@@ -1,12 +1,12 @@
 """The compiled PyIRI coefficient product (components/kernels/pyiri.pyx) against the pure path, bit for bit.
 
-``sequential_matmul`` (the kernel when built: ``sequential_matmul``, or ``sequential_matmul_t``
-for a right factor stored a column per row of memory) and ``sequential_matmul_pure`` (NumPy, the
-reference) on random matrices of the shapes PyIRI's ``gamma`` makes (one to a few hundred rows,
-1–76 terms, 1 to thousands of points) and of edge shapes (one term, one row, one column, views
-that are not C-contiguous, object arrays as PyIRI's CCIR maps are), with values that make the
-order of the sum visible (magnitudes over 60 decades, cancellations), signed zeros, infinities,
-NaN and subnormals: the same bit patterns everywhere.
+``sequential_matmul`` (the kernel when built, with a right factor stored by rows or, as the
+per-point memo keeps PyIRI's geographic functions, a column per row of memory) and
+``sequential_matmul_pure`` (NumPy, the reference) on random matrices of the shapes PyIRI's
+``gamma`` makes (one to a few hundred rows, 1–76 terms, 1 to thousands of points) and of edge
+shapes (one term, one row, one column, views that are not C-contiguous, object arrays as
+PyIRI's CCIR maps are), with values that make the order of the sum visible (magnitudes over 60
+decades, cancellations), signed zeros, infinities, NaN and subnormals: the same bit patterns everywhere.
 """
 
 from __future__ import annotations

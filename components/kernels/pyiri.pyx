@@ -13,43 +13,45 @@ per term.  ``tests/test_kernel_pyiri.py`` compares them.
 import numpy as np
 
 
-def sequential_matmul(const double[:, ::1] a, const double[:, ::1] b):
-    """a @ b (C-contiguous float64, a (R, K), b (K, C)) summed in index order; None if K = 0 or
-    the shapes do not match (the pure function then runs)."""
-    cdef Py_ssize_t n_r = a.shape[0], n_k = a.shape[1], n_c = b.shape[1]
+cdef void _by_rows(const double[:, ::1] a, const double[:, :] b, double[:, ::1] o) noexcept nogil:
+    """o = a @ b, b a row per row of memory: the rows of b scaled and added in turn."""
     cdef Py_ssize_t r, k, c
     cdef double x
-    if n_k == 0 or b.shape[0] != n_k:
-        return None
-    out = np.empty((n_r, n_c))
-    cdef double[:, ::1] o = out
-    for r in range(n_r):
+    for r in range(a.shape[0]):
         x = a[r, 0]
-        for c in range(n_c):
+        for c in range(b.shape[1]):
             o[r, c] = x * b[0, c]
-        for k in range(1, n_k):
+        for k in range(1, a.shape[1]):
             x = a[r, k]
-            for c in range(n_c):
+            for c in range(b.shape[1]):
                 o[r, c] = o[r, c] + x * b[k, c]
-    return out
 
 
-def sequential_matmul_t(const double[:, ::1] a, const double[:, :] bt):
-    """a @ bt.T (a C-contiguous (R, K), bt (C, K) of any strides: best with contiguous rows)
-    summed in index order — the same operations as :func:`sequential_matmul` on b = bt.T, for a b
-    stored a column per row of memory (edtsim's per-point memo of PyIRI's geographic functions);
-    None if K = 0 or the shapes do not match."""
-    cdef Py_ssize_t n_r = a.shape[0], n_k = a.shape[1], n_c = bt.shape[0]
+cdef void _by_columns(const double[:, ::1] a, const double[:, :] b, double[:, ::1] o) noexcept nogil:
+    """o = a @ b, b a column per row of memory (its transpose C-contiguous by rows): one dot product per element."""
     cdef Py_ssize_t r, k, c
     cdef double acc
-    if n_k == 0 or bt.shape[1] != n_k:
-        return None
-    out = np.empty((n_r, n_c))
-    cdef double[:, ::1] o = out
-    for r in range(n_r):
-        for c in range(n_c):
-            acc = a[r, 0] * bt[c, 0]
-            for k in range(1, n_k):
-                acc = acc + a[r, k] * bt[c, k]
+    for r in range(a.shape[0]):
+        for c in range(b.shape[1]):
+            acc = a[r, 0] * b[0, c]
+            for k in range(1, a.shape[1]):
+                acc = acc + a[r, k] * b[k, c]
             o[r, c] = acc
+
+
+def sequential_matmul(const double[:, ::1] a, const double[:, :] b):
+    """a @ b (float64; a C-contiguous (R, K), b (K, C) with contiguous rows or columns) summed in
+    index order; None if K = 0, the shapes do not match or b has neither layout (the pure function
+    then runs).  Both loops make the same operations on each element, in the same order."""
+    cdef Py_ssize_t n_k = a.shape[1]
+    if n_k == 0 or b.shape[0] != n_k:
+        return None
+    out = np.empty((a.shape[0], b.shape[1]))
+    cdef double[:, ::1] o = out
+    if b.strides[1] == sizeof(double) or b.shape[1] == 1:
+        _by_rows(a, b, o)
+    elif b.strides[0] == sizeof(double):
+        _by_columns(a, b, o)
+    else:
+        return None
     return out

@@ -358,14 +358,14 @@ def _unit_peak_f1(sh) -> None:
 
 def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """:func:`sequential_matmul_pure` — by the compiled kernel (``components/kernels/pyiri.pyx``,
-    bit-identical) when it is built, else in NumPy."""
+    bit-identical) when it is built, else in NumPy. A ``b`` stored a column per row of memory (the
+    geographic functions of the per-point memo, :func:`_memoise_coefficients`) is not copied."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     if _KERNEL is not None and a.ndim == 2 and b.ndim == 2:
-        if b.strides[0] == b.itemsize and not b.flags.c_contiguous:  # a column per row of memory (the memo's G)
-            out = _KERNEL.sequential_matmul_t(np.ascontiguousarray(a), b.T)
-        else:
-            out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), np.ascontiguousarray(b))
+        if b.strides[0] != b.itemsize:  # else b is a column per row of memory (the memo's G): taken as it is
+            b = np.ascontiguousarray(b)
+        out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), b)
         if out is not None:
             return out
     return sequential_matmul_pure(a, b)
