@@ -35,7 +35,7 @@ grids are deterministic functions of (day, position) (:mod:`components.models.da
 so ``STATE_ATTRS`` is empty. The grid nodes are built where the vehicle goes: when a step
 needs a missing node, those along the ground track predicted for the next 3 h from
 (r_eci, v_eci, Θ) (:meth:`Environment._predict_track`, two-body motion), in a few PyIRI/pymsis
-calls (≈ 0.3 s of PyIRI per day on the equator, ≈ 0.75 s at 97.8°, plus its import). A day grid covers the
+calls (≈ 0.2 s of PyIRI per day on the equator, ≈ 0.35–0.45 s at 97.8°, plus its import). A day grid covers the
 closed UT interval [0 h, 24 h] (its 24 h node is 00:00 UT of the next date), so a sample
 exactly at 24:00 UT uses it and a one-day run from 00:00 UT starts one grid per model; n_e
 and ρ are continuous across 0 UT.

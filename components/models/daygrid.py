@@ -1,7 +1,7 @@
 """Daily 4-D lookup grids for the empirical environment models (PyIRI, NRLMSIS).
 
-PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 2–3 ms of fixed
-cost per call against ≈ 7 µs per UT × point, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
+PyIRI and NRLMSIS are fast on many points per call but slow per call (PyIRI ≈ 2 ms of fixed
+cost per call against ≈ 3 µs per UT × point, pymsis ≈ 60 µs per single point), so the environment evaluates them on the
 nodes of a regular (UT, longitude, latitude, altitude) lattice, a UT day per grid, and
 interpolates per step in plain Python floats (quadrilinear; on log values for densities,
 i.e. exponential in altitude between nodes).

@@ -9,8 +9,9 @@ Electron density (FLAG F3)
 
     * ``library = "main"`` (default): ``PyIRI.main_library.IRI_density_1day`` — the CCIR
       (default, the foF2/M3000 maps IRI-86 itself used) or URSI coefficient maps.
-      ≈ 2–3 ms per call plus ≈ 7 µs per (UT, point) with 21 altitudes, once the per-point
-      memos below are filled (≈ 0.3 s of calls for the equatorial day, ≈ 0.75 s at 97.8°).
+      ≈ 2 ms per call plus ≈ 1.5 µs per point and ≈ 3 µs per (UT, point) with 8 altitudes,
+      once the per-point memos below are filled (≈ 0.2 s of calls for the equatorial day,
+      ≈ 0.35–0.45 s at 97.8°).
     * ``library = "sh"``: ``PyIRI.sh_library.IRI_density_1day`` — the spherical-harmonic
       update (Servan-Schreiber et al. 2026); ≈ 10× slower; differs from "main" by up to a
       factor of a few locally.
@@ -67,9 +68,9 @@ PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
 #: fixed cost of one PyIRI call in (UT × point) evaluations, for grouping UT nodes into calls
-#: (≈ 2–3 ms against ≈ 7 µs per point and UT with 21 altitudes once the coefficient files and
-#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.96 / 0.77 / 0.94 s with 300 /
-#: 600 / 1200: 49 / 33 / 17 calls)
+#: (≈ 1.8 ms against ≈ 3 µs per point and UT with 8 altitudes once the coefficient files and
+#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.47–0.50 / 0.35–0.45 / 0.47–0.49 s
+#: with 300 / 600 / 1200: 49 / 33 / 17 calls)
 PYIRI_CALL_OVERHEAD = 600.0
 #: version of the node values (part of the grid key, so nodes stored by an older edtsim are not
 #: reused): 2 = F1 layer and coefficient products independent of the call (:func:`_noon_point_f1`,
