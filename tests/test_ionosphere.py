@@ -408,3 +408,35 @@ def test_the_per_point_memos_return_pyiris_values_in_any_order() -> None:
     ours = ml.igrf.inclination(coeff_dir, 2026.04, lon[pick], lat[pick], 300.0, only_inc=True)
     assert _bits_equal(ours, original["inclination"](coeff_dir, 2026.04, lon[pick], lat[pick], 300.0, True))
     assert len(io._POINT_MEMO[("inclination", coeff_dir, 2026.04, 300.0)]) == 40  # noqa: SLF001
+
+
+def test_a_per_point_table_filled_from_several_threads_gives_each_point_its_value() -> None:
+    """Threads that look up and add overlapping points of one memo table at once each get the
+    value of their own points (a lookup reads one consistent state; a point added twice is held once)."""
+    import threading
+
+    table_context = ("test-square",)
+    io._POINT_MEMO.pop(table_context, None)  # noqa: SLF001
+    rng = np.random.default_rng(9)
+    points = rng.normal(size=(400, 2))
+    errors = []
+
+    def picks(seed: int) -> list[np.ndarray]:
+        r = np.random.default_rng(seed)
+        return [r.choice(400, 37) for _ in range(40)]
+
+    def worker(seed: int) -> None:
+        for pick in picks(seed):
+            coordinates = points[pick]
+            values = io._per_point(table_context, coordinates, lambda new, c=coordinates: c[new] ** 2)  # noqa: SLF001
+            if not np.array_equal(values, coordinates**2):
+                errors.append(seed)
+
+    threads = [threading.Thread(target=worker, args=(seed,)) for seed in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    looked_up = np.unique(np.concatenate([p for seed in range(6) for p in picks(seed)]))
+    assert len(io._POINT_MEMO.pop(table_context)) == looked_up.size  # noqa: SLF001 - each point held once

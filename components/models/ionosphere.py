@@ -50,6 +50,7 @@ import importlib.util
 import math
 import os
 import sys
+import threading
 import types
 import warnings
 
@@ -134,15 +135,17 @@ class _PointTable:
     """The values (a row of ``width`` floats each) of a point-wise function at the points met so far.
 
     A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
-    sorted: one ``searchsorted`` for a whole call's points, no Python work per point)."""
+    sorted: one ``searchsorted`` for a whole call's points, no Python work per point). The table
+    is one immutable state (keys, rows, values), replaced whole under a lock when points are
+    added: a lookup reads one consistent state, and rows only ever get appended."""
 
     def __init__(self) -> None:
-        self._keys = np.empty(0, dtype="V1")  # the points' keys, sorted
-        self._rows = np.empty(0, dtype=np.int64)  # row in ``_values`` of each sorted key
-        self._values = np.empty((0, 0))  # (points, width)
+        # the points' keys sorted, the row in ``values`` of each sorted key, values (points, width)
+        self._state = (np.empty(0, dtype="V1"), np.empty(0, dtype=np.int64), np.empty((0, 0)))
+        self._lock = threading.Lock()
 
     def __len__(self) -> int:
-        return self._rows.size
+        return self._state[1].size
 
     @staticmethod
     def keys(coordinates: np.ndarray) -> np.ndarray:
@@ -150,42 +153,54 @@ class _PointTable:
         c = np.ascontiguousarray(coordinates, dtype=float)
         return c.view(f"V{8 * c.shape[1]}").ravel()
 
-    def rows(self, keys: np.ndarray) -> np.ndarray:
-        """Row of each key in the table, −1 where it is not held."""
-        if not self._rows.size:
+    @staticmethod
+    def _rows(state: tuple, keys: np.ndarray) -> np.ndarray:
+        """Row of each key in ``state``, −1 where it is not held."""
+        sorted_keys, rows, _ = state
+        if not rows.size:
             return np.full(keys.size, -1, dtype=np.int64)
-        at = np.minimum(np.searchsorted(self._keys, keys), self._rows.size - 1)
-        return np.where(self._keys[at] == keys, self._rows[at], -1)
+        at = np.minimum(np.searchsorted(sorted_keys, keys), rows.size - 1)
+        return np.where(sorted_keys[at] == keys, rows[at], -1)
+
+    def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(values (n, width) at ``keys``, mask of the keys not held: their rows are meaningless;
+        (n, 0) while the table is empty)."""
+        state = self._state
+        rows = self._rows(state, keys)
+        missing = rows < 0
+        if not state[1].size:
+            return np.empty((keys.size, 0)), missing
+        return np.take(state[2], np.where(missing, 0, rows), axis=0), missing
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> None:
-        """Hold the rows of ``values`` (n, width) at the new, distinct ``keys`` (n,)."""
-        n = self._rows.size
-        self._values = np.concatenate([self._values, values]) if n else np.ascontiguousarray(values)
-        keys = np.concatenate([self._keys, keys]) if n else keys
-        rows = np.concatenate([self._rows, np.arange(n, n + values.shape[0], dtype=np.int64)])
-        order = np.argsort(keys, kind="stable")
-        self._keys, self._rows = keys[order], rows[order]
-
-    def take(self, rows: np.ndarray) -> np.ndarray:
-        """The values (len(rows), width) at ``rows``."""
-        return np.take(self._values, rows, axis=0)
+        """Hold the rows of ``values`` (n, width) at the distinct ``keys`` (n,) not held yet."""
+        with self._lock:
+            sorted_keys, rows, held = self._state
+            new = self._rows(self._state, keys) < 0  # another thread may have added some meanwhile
+            keys, values = keys[new], np.ascontiguousarray(values[new])
+            n = rows.size
+            if n:
+                keys, values = np.concatenate([sorted_keys, keys]), np.concatenate([held, values])
+            rows = np.concatenate([rows, np.arange(n, n + new.sum(), dtype=np.int64)])
+            order = np.argsort(keys, kind="stable")
+            self._state = (keys[order], rows[order], values)
 
 
 def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
     """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
     ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
     (each once), as an array (len(indices), width)."""
-    if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
+    if sum(len(t) for t in list(_POINT_MEMO.values())) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
     table = _POINT_MEMO.setdefault(context, _PointTable())
     keys = _PointTable.keys(coordinates)
-    rows = table.rows(keys)
-    if (rows < 0).any():
-        _, first = np.unique(keys[rows < 0], return_index=True)
-        new = np.flatnonzero(rows < 0)[np.sort(first)]
+    values, missing = table.lookup(keys)
+    if missing.any():
+        _, first = np.unique(keys[missing], return_index=True)
+        new = np.flatnonzero(missing)[np.sort(first)]
         table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
-        rows = table.rows(keys)
-    return table.take(rows)
+        values, missing = table.lookup(keys)
+    return values
 
 
 def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
