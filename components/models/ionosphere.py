@@ -177,7 +177,9 @@ class _PointTable:
         with self._lock:
             sorted_keys, rows, held = self._state
             new = self._rows(self._state, keys) < 0  # another thread may have added some meanwhile
-            keys, values = keys[new], np.ascontiguousarray(values[new])
+            if not new.all():
+                keys, values = keys[new], values[new]
+            values = np.ascontiguousarray(values)
             n = rows.size
             if n:
                 keys, values = np.concatenate([sorted_keys, keys]), np.concatenate([held, values])
