@@ -219,7 +219,7 @@ def _geographic_functions(maps, alon, alat, modip, rows: bool = False) -> list[n
     sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for each of the ≈ 76 terms of a map; here
     each is the same NumPy expression, evaluated once (per distinct latitude and longitude for the
     factors of those alone, :func:`_distinct`) and shared by the terms and maps, and each term is
-    the same product (fun1 · fun2) · fun3 — the same bits, ≈ 10× faster for the three maps
+    the same product (fun1 · fun2) · fun3 — the same bits, ≈ 8× faster for the three maps
     (``tests/test_ionosphere.py`` compares them with PyIRI's). With ``rows``: one array (points,
     Σ nk), the maps' G_k side by side, a row per point (the layout of the per-point memo)."""
     alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
@@ -554,8 +554,8 @@ def fill_point_memos(year: int, month: int, lon_deg: np.ndarray, lat_deg: np.nda
     (lon_deg[i], lat_deg[i]) for the monthly mean of (year, month), exactly as
     ``main_library.IRI_monthly_mean_par`` calls them — the inclination at 300 km on the 15th of the
     month, modip from it, the geographic functions of (lon, lat, modip) — without the rest of a
-    PyIRI call (≈ 45 ms over a polar band of 6552 points). A later call at these points finds
-    their values (``tests/test_grid_store.py``)."""
+    PyIRI call (≈ 35 ms a month over a polar band of 6552 points, where a PyIRI call over the band
+    cost ≈ 45 ms more). A later call at these points finds their values (``tests/test_grid_store.py``)."""
     ml = pyiri_main_library()
     alon, alat = ml.to_numpy_array(lon_deg), ml.to_numpy_array(lat_deg)
     date_decimal = ml.decimal_year(_dt.datetime(year, month, 15))
@@ -659,7 +659,7 @@ class PyIRIIonosphere:
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
         """n_e (m^-3) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt)."""
         if self.library == "main":
-            self._prefetch_point_memo(day, ut, alt)
+            self._prefetch_point_memo(day)
         edp = pyiri_profiles(
             date_of_day(day),
             ut / 3600.0,
@@ -672,7 +672,7 @@ class PyIRIIonosphere:
         )
         return np.maximum(edp.transpose(0, 2, 1), N_E_FLOOR)
 
-    def _prefetch_point_memo(self, day: int, ut: np.ndarray, alt: np.ndarray) -> None:
+    def _prefetch_point_memo(self, day: int) -> None:
         """Fill PyIRI's per-point memos (:func:`_memoise_coefficients`) for every lattice point of the
         band at once, the first time a day of a new pair of months is built over this band.
 
