@@ -9,8 +9,9 @@ Electron density (FLAG F3)
 
     * ``library = "main"`` (default): ``PyIRI.main_library.IRI_density_1day`` — the CCIR
       (default, the foF2/M3000 maps IRI-86 itself used) or URSI coefficient maps.
-      ≈ 2–3 ms per call plus ≈ 7 µs per (UT, point) with 21 altitudes, once the per-point
-      memos below are filled (≈ 0.3 s of calls for the equatorial day, ≈ 0.75 s at 97.8°).
+      ≈ 2 ms per call plus ≈ 1.5 µs per point and ≈ 3 µs per (UT, point) with 8 altitudes,
+      once the per-point memos below are filled (≈ 0.2 s of calls for the equatorial day,
+      ≈ 0.35–0.45 s at 97.8°).
     * ``library = "sh"``: ``PyIRI.sh_library.IRI_density_1day`` — the spherical-harmonic
       update (Servan-Schreiber et al. 2026); ≈ 10× slower; differs from "main" by up to a
       factor of a few locally.
@@ -49,23 +50,28 @@ import importlib.util
 import math
 import os
 import sys
+import threading
 import types
 import warnings
 
 import numpy as np
 
+from components import kernels
 from components.constants import E_CHARGE, K_B, M_E
 from components.models.daygrid import DailyGridModel, GridSpec
 from components.models.errors import ModelRangeError
+
+#: the compiled kernel (components/kernels/pyiri.pyx: PyIRI's coefficient products), or None: the pure path
+_KERNEL = kernels.load("pyiri")
 
 #: altitude range (m) where PyIRI's profile is used (IRI electron density: 60–2000 km)
 PYIRI_ALTITUDE_LIMITS = (60e3, 2000e3)
 #: floor (m^-3) applied to PyIRI's profile before taking logs (PyIRI floors its peaks at 1e6)
 N_E_FLOOR = 1.0e6
 #: fixed cost of one PyIRI call in (UT × point) evaluations, for grouping UT nodes into calls
-#: (≈ 2–3 ms against ≈ 7 µs per point and UT with 21 altitudes once the coefficient files and
-#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.96 / 0.77 / 0.94 s with 300 /
-#: 600 / 1200: 49 / 33 / 17 calls)
+#: (≈ 1.8 ms against ≈ 3 µs per point and UT with 8 altitudes once the coefficient files and
+#: per-point memos are filled; at 97.8° a day's PyIRI CPU was 0.47–0.50 / 0.35–0.45 / 0.47–0.49 s
+#: with 300 / 600 / 1200: 49 / 33 / 17 calls)
 PYIRI_CALL_OVERHEAD = 600.0
 #: version of the node values (part of the grid key, so nodes stored by an older edtsim are not
 #: reused): 2 = F1 layer and coefficient products independent of the call (:func:`_noon_point_f1`,
@@ -106,11 +112,14 @@ def date_of_day(day: int) -> _dt.date:
     return _dt.date(1970, 1, 1) + _dt.timedelta(days=int(day))
 
 
-#: per-point memo of PyIRI's point-wise functions: (function, context) → {point: value}
-_POINT_MEMO: dict[tuple, dict[tuple, object]] = {}
+#: per-point memo of PyIRI's point-wise functions: (function, context) → :class:`_PointTable`
+_POINT_MEMO: dict[tuple, _PointTable] = {}
 #: entries (points) kept in :data:`_POINT_MEMO` before it is emptied (≈ 40 MB at most)
 POINT_MEMO_LIMIT = 60_000
 
+
+#: PyIRI's own functions that :func:`_memoise_coefficients` replaced, by name (the references of the tests)
+PYIRI_ORIGINALS: dict[str, object] = {}
 
 #: (month pair, lattice points) whose per-point memo :meth:`PyIRIIonosphere._build` filled ahead
 _PREFETCHED: set[tuple] = set()
@@ -122,16 +131,128 @@ def clear_pyiri_memo() -> None:
     _PREFETCHED.clear()
 
 
-def _per_point(context: tuple, points: list[tuple], compute) -> list:
-    """Values at ``points`` from the memo of ``context``; ``compute(indices)`` evaluates the new ones."""
-    if sum(len(t) for t in _POINT_MEMO.values()) > POINT_MEMO_LIMIT:
+class _PointTable:
+    """The values (a row of ``width`` floats each) of a point-wise function at the points met so far.
+
+    A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
+    sorted: one ``searchsorted`` for a whole call's points, no Python work per point). The table
+    is one immutable state (keys, rows, values), replaced whole under a lock when points are
+    added: a lookup reads one consistent state, and rows only ever get appended."""
+
+    def __init__(self) -> None:
+        # the points' keys sorted, the row in ``values`` of each sorted key, values (points, width)
+        self._state = (np.empty(0, dtype="V1"), np.empty(0, dtype=np.int64), np.empty((0, 0)))
+        self._lock = threading.Lock()
+
+    def __len__(self) -> int:
+        return self._state[1].size
+
+    @staticmethod
+    def keys(coordinates: np.ndarray) -> np.ndarray:
+        """Keys of points given as rows of ``coordinates`` (n, c)."""
+        c = np.ascontiguousarray(coordinates, dtype=float)
+        return c.view(f"V{8 * c.shape[1]}").ravel()
+
+    @staticmethod
+    def _rows(state: tuple, keys: np.ndarray) -> np.ndarray:
+        """Row of each key in ``state``, −1 where it is not held."""
+        sorted_keys, rows, _ = state
+        if not rows.size:
+            return np.full(keys.size, -1, dtype=np.int64)
+        at = np.minimum(np.searchsorted(sorted_keys, keys), rows.size - 1)
+        return np.where(sorted_keys[at] == keys, rows[at], -1)
+
+    def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(values (n, width) at ``keys``, mask of the keys not held: their rows are meaningless;
+        (n, 0) while the table is empty)."""
+        state = self._state
+        rows = self._rows(state, keys)
+        missing = rows < 0
+        if not state[1].size:
+            return np.empty((keys.size, 0)), missing
+        return np.take(state[2], np.where(missing, 0, rows), axis=0), missing
+
+    def add(self, keys: np.ndarray, values: np.ndarray) -> None:
+        """Hold the rows of ``values`` (n, width) at the distinct ``keys`` (n,) not held yet."""
+        with self._lock:
+            sorted_keys, rows, held = self._state
+            new = self._rows(self._state, keys) < 0  # another thread may have added some meanwhile
+            if not new.all():
+                keys, values = keys[new], values[new]
+            values = np.ascontiguousarray(values)
+            n = rows.size
+            if n:
+                keys, values = np.concatenate([sorted_keys, keys]), np.concatenate([held, values])
+            rows = np.concatenate([rows, np.arange(n, n + new.sum(), dtype=np.int64)])
+            order = np.argsort(keys, kind="stable")
+            self._state = (keys[order], rows[order], values)
+
+
+def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
+    """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
+    ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
+    (each once), as an array (len(indices), width)."""
+    if sum(len(t) for t in list(_POINT_MEMO.values())) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
-    table = _POINT_MEMO.setdefault(context, {})
-    new = [i for i, p in enumerate(points) if p not in table]
-    if new:
-        for i, v in zip(new, compute(new)):
-            table[points[i]] = v
-    return [table[p] for p in points]
+    table = _POINT_MEMO.setdefault(context, _PointTable())
+    keys = _PointTable.keys(coordinates)
+    values, missing = table.lookup(keys)
+    if missing.any():
+        _, first = np.unique(keys[missing], return_index=True)
+        new = np.flatnonzero(missing)[np.sort(first)]
+        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
+        values, missing = table.lookup(keys)
+    return values
+
+
+def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(values, inverse): the distinct values of the flat array x by their bits (−0.0 and 0.0
+    apart), and x = values[inverse] — an elementwise NumPy function of x is f(values)[inverse],
+    the same bits, evaluated once per distinct value."""
+    bits, inverse = np.unique(np.ascontiguousarray(x, dtype=float).view(np.int64), return_inverse=True)
+    return bits.view(float), inverse.reshape(np.shape(x))
+
+
+def _geographic_functions(maps, alon, alat, modip, rows: bool = False) -> list[np.ndarray] | np.ndarray:  # noqa: ANN001
+    """``main_library.set_global_functions(Q, nk, alon, alat, modip)`` (the Jones–Gallet geographic
+    functions G_k) for each (Q, nk) of ``maps``, with every factor computed once: PyIRI evaluates
+    sin(modip)^i, cos(lat)^j and cos/sin(j lon) again for each of the ≈ 76 terms of a map; here
+    each is the same NumPy expression, evaluated once (per distinct latitude and longitude for the
+    factors of those alone, :func:`_distinct`) and shared by the terms and maps, and each term is
+    the same product (fun1 · fun2) · fun3 — the same bits, ≈ 8× faster for the three maps
+    (``tests/test_ionosphere.py`` compares them with PyIRI's). With ``rows``: one array (points,
+    Σ nk), the maps' G_k side by side, a row per point (the layout of the per-point memo)."""
+    alon, alat, modip = np.asarray(alon), np.asarray(alat), np.asarray(modip)
+    n_i = max((max(Q) for Q, _ in maps if len(Q)), default=0)
+    n_j = max((len(Q) for Q, _ in maps), default=0)
+    sin_modip = np.sin(np.deg2rad(modip))
+    fun1 = [sin_modip**i for i in range(n_i)]
+    lat, at_lat = _distinct(alat)
+    lon, at_lon = _distinct(alon)
+    cos_lat = np.cos(np.deg2rad(lat))
+    fun2 = [(cos_lat**j)[at_lat] for j in range(n_j)]
+    fun3 = [
+        (np.cos(np.deg2rad(lon * j))[at_lon], np.sin(np.deg2rad(lon * j))[at_lon] if j != 0 else None)
+        for j in range(n_j)
+    ]
+    table = np.zeros((alon.size, sum(nk for _, nk in maps))) if rows else None
+    bounds = np.cumsum([0, *(nk for _, nk in maps)])
+    out = []
+    for (Q, nk), start in zip(maps, bounds):  # noqa: N806 - PyIRI's names
+        Gk = np.zeros((nk, alon.size)) if table is None else table[:, start : start + nk].T  # noqa: N806
+        k = 0
+        for j in range(0, len(Q)):
+            for i in range(0, Q[j]):
+                for m in range(0, 2 if j != 0 else 1):  # no sin(0 · lon) term
+                    Gk[k, :] = fun1[i] * fun2[j] * fun3[j][m]
+                    k = k + 1
+        out.append(Gk)
+    return out if table is None else table
+
+
+def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, N803 - PyIRI's signature
+    """``main_library.set_global_functions``, bit for bit (:func:`_geographic_functions`)."""
+    return _geographic_functions([(Q, nk)], alon, alat, modip)[0]
 
 
 def _memoise_coefficients(ml) -> None:
@@ -141,18 +262,21 @@ def _memoise_coefficients(ml) -> None:
       twice per ``IRI_density_1day``). It is a pure function of (month, folder, flags) and
       PyIRI only reads the arrays; the memoised arrays are read-only, so a write fails loudly.
     * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
-      even for one point: it reads the IGRF file) and ``set_global_functions`` (the Jones–Gallet
-      geographic functions G_k(lon, lat, modip), a Python loop over ≈ 76 terms) are evaluated
-      point by point: their value at a point is memoised (:data:`_POINT_MEMO`) and only new
-      points are computed, so a call on lattice points seen before skips them. Bit-identical
-      (``tests/test_grid_store.py`` compares cold subsets with a whole-lattice call).
+      even for one point: it reads the IGRF file) and ``set_gl_G`` (the Jones–Gallet geographic
+      functions G_k(lon, lat, modip) of the three maps, :func:`_global_functions`) are evaluated
+      point by point: their value at a point is memoised (:data:`_POINT_MEMO`, a
+      :class:`_PointTable` each, vectorised) and only new points are computed, so a call on
+      lattice points seen before skips them. Bit-identical (``tests/test_grid_store.py`` compares
+      cold subsets with a whole-lattice call).
     """
     if getattr(ml.read_ccir_ursi_coeff, "edtsim_memoised", False):
         return
     read_original = ml.read_ccir_ursi_coeff
     igrf = ml.igrf
     inc_original = igrf.inclination
-    global_original = ml.set_global_functions
+    gl_g_original = ml.set_gl_G
+    coef = ml.highest_power_of_extension()
+    maps = tuple((tuple(coef["QM"][m]), int(coef["nk"][m])) for m in ("F0F2", "M3000", "Es_median"))  # set_gl_G's
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
@@ -164,33 +288,42 @@ def _memoise_coefficients(ml) -> None:
     def inclination(coeff_dir, date_decimal, alon, alat, alt=300.0, only_inc=True):
         if not only_inc:
             return inc_original(coeff_dir, date_decimal, alon, alat, alt, only_inc)
-        lon = np.asarray(alon, dtype=float).ravel()
-        lat = np.asarray(alat, dtype=float).ravel()
+        points = np.stack([np.asarray(alon, dtype=float).ravel(), np.asarray(alat, dtype=float).ravel()], axis=1)
 
-        def compute(new: list[int]) -> list[float]:
-            return np.asarray(inc_original(coeff_dir, date_decimal, lon[new], lat[new], alt, True), float).tolist()
+        def compute(new: np.ndarray) -> np.ndarray:
+            lon, lat = points[new, 0], points[new, 1]
+            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)
 
-        points = list(zip(lon.tolist(), lat.tolist()))
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
-        return np.array(values, dtype=float).reshape(np.shape(alon))
+        return values.reshape(np.shape(alon))
 
-    def set_global_functions(Q, nk, alon, alat, modip):
-        lon = np.asarray(alon, dtype=float).ravel()
-        lat = np.asarray(alat, dtype=float).ravel()
-        mod = np.asarray(modip, dtype=float).ravel()
+    def set_gl_G(alon, alat, modip):  # noqa: N802 - PyIRI's name
+        lon, lat, mod = (np.asarray(a, dtype=float).ravel() for a in (alon, alat, modip))
+        if not lon.size:
+            return gl_g_original(lon, lat, mod)
 
-        def compute(new: list[int]) -> list[np.ndarray]:
-            return list(np.asarray(global_original(Q, nk, lon[new], lat[new], mod[new]), dtype=float).T.copy())
+        values = geographic_rows(lon, lat, mod)  # a row per point
+        bounds = np.cumsum([0, *(nk for _, nk in maps)])
+        return tuple(values[:, a:b].T for a, b in zip(bounds[:-1], bounds[1:]))  # views, a column per row
 
-        points = list(zip(lon.tolist(), lat.tolist(), mod.tolist()))
-        context = ("global_functions", tuple(np.asarray(Q).ravel().tolist()), int(nk))
-        columns = _per_point(context, points, compute)
-        return np.stack(columns, axis=1) if columns else np.zeros((int(nk), 0))
+    def geographic_rows(lon: np.ndarray, lat: np.ndarray, mod: np.ndarray) -> np.ndarray:
+        """The three maps' G_k at the points (lon[i], lat[i], mod[i]) from the memo, a row per point."""
+
+        def compute(new: np.ndarray) -> np.ndarray:
+            return _geographic_functions(maps, lon[new], lat[new], mod[new], rows=True)
+
+        return _per_point(("global_functions", *maps), np.stack([lon, lat, mod], axis=1), compute)
 
     read_ccir_ursi_coeff.edtsim_memoised = True
+    PYIRI_ORIGINALS.update(
+        read_ccir_ursi_coeff=read_original, inclination=inc_original, set_gl_G=gl_g_original,
+        set_global_functions=ml.set_global_functions,
+    )  # fmt: skip
     ml.read_ccir_ursi_coeff = read_ccir_ursi_coeff
     igrf.inclination = inclination
-    ml.set_global_functions = set_global_functions
+    ml.set_global_functions = _global_functions
+    set_gl_G.rows = geographic_rows
+    ml.set_gl_G = set_gl_G
 
 
 def _noon_point_f1(ml) -> None:
@@ -242,12 +375,27 @@ def _unit_peak_f1(sh) -> None:
 
 
 def sequential_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`sequential_matmul_pure` — by the compiled kernel (``components/kernels/pyiri.pyx``,
+    bit-identical) when it is built, else in NumPy. A ``b`` stored a column per row of memory (the
+    geographic functions of the per-point memo, :func:`_memoise_coefficients`) is not copied."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if _KERNEL is not None and a.ndim == 2 and b.ndim == 2:
+        if b.strides[0] != b.itemsize:  # else b is a column per row of memory (the memo's G): taken as it is
+            b = np.ascontiguousarray(b)
+        out = _KERNEL.sequential_matmul(np.ascontiguousarray(a), b)
+        if out is not None:
+            return out
+    return sequential_matmul_pure(a, b)
+
+
+def sequential_matmul_pure(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a @ b in float64 with every sum taken term by term in index order, a₀b₀ + a₁b₁ + …
 
     The order numpy's matmul uses on object arrays (PyIRI's CCIR and M3000 maps are object
     arrays), so the result is bit-identical to it — in ≈ 1/10 of its time — and, unlike a BLAS
     product (PyIRI's URSI maps are float64: ≤ 4e-14 relative with the matrices' shapes), each
-    element depends only on its own row and column.
+    element depends only on its own row and column. The reference of the compiled kernel.
     """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -401,6 +549,23 @@ def pyiri_main_library():  # noqa: ANN201 - a module
     return ml
 
 
+def fill_point_memos(year: int, month: int, lon_deg: np.ndarray, lat_deg: np.ndarray) -> None:
+    """Evaluate PyIRI's memoised per-point functions (:func:`_memoise_coefficients`) at the points
+    (lon_deg[i], lat_deg[i]) for the monthly mean of (year, month), exactly as
+    ``main_library.IRI_monthly_mean_par`` calls them — the inclination at 300 km on the 15th of the
+    month, modip from it, the geographic functions of (lon, lat, modip) — without the rest of a
+    PyIRI call (≈ 35 ms a month over a polar band of 6552 points, where a PyIRI call over the band
+    cost ≈ 45 ms more). A later call at these points finds their values (``tests/test_grid_store.py``)."""
+    ml = pyiri_main_library()
+    alon, alat = ml.to_numpy_array(lon_deg), ml.to_numpy_array(lat_deg)
+    date_decimal = ml.decimal_year(_dt.datetime(year, month, 15))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=RuntimeWarning)
+        inc = ml.igrf.inclination(ml.PyIRI.coeff_dir, date_decimal, alon, alat, 300.0, only_inc=True)
+        modip = np.asarray(ml.igrf.inc2modip(inc, alat), dtype=float).ravel()
+        ml.set_gl_G.rows(np.asarray(alon, dtype=float).ravel(), np.asarray(alat, dtype=float).ravel(), modip)
+
+
 def pyiri_profiles(
     date: _dt.date,
     ut_hours: np.ndarray,
@@ -494,7 +659,7 @@ class PyIRIIonosphere:
     def _build(self, day: int, ut: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray) -> np.ndarray:
         """n_e (m^-3) at UT nodes × points (lon[i], lat[i]) × altitudes, shape (n_ut, n_points, n_alt)."""
         if self.library == "main":
-            self._prefetch_point_memo(day, ut, alt)
+            self._prefetch_point_memo(day)
         edp = pyiri_profiles(
             date_of_day(day),
             ut / 3600.0,
@@ -507,32 +672,25 @@ class PyIRIIonosphere:
         )
         return np.maximum(edp.transpose(0, 2, 1), N_E_FLOOR)
 
-    def _prefetch_point_memo(self, day: int, ut: np.ndarray, alt: np.ndarray) -> None:
+    def _prefetch_point_memo(self, day: int) -> None:
         """Fill PyIRI's per-point memos (:func:`_memoise_coefficients`) for every lattice point of the
         band at once, the first time a day of a new pair of months is built over this band.
 
         Their cost is mostly per call (≈ 25 ms for the magnetic inclination, which re-reads the
         IGRF file, and the geographic functions of three maps and two months), paid by every
-        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. One call of
-        PyIRI over the whole band (one UT, one altitude, result discarded) pays it once. The memo
+        builder call that meets a new point: on a polar orbit ≈ 30 calls a day. Evaluating the
+        memoised functions over the whole band (:func:`fill_point_memos`) pays it once. The memo
         is keyed by the exact inputs, so this changes which call computes a value, never the value.
         """
         date = date_of_day(day)
-        before, after, _, _ = pyiri_main_library().day_of_the_month_corr(date.year, date.month, date.day)
+        ml = pyiri_main_library()
+        before, after, _, _ = ml.day_of_the_month_corr(date.year, date.month, date.day)
         lon, lat = self.grid.band_points()
         key = (before.year, before.month, after.year, after.month, lon.size, float(lat[0]), float(lat[-1]))
         if key in _PREFETCHED:
             return
-        pyiri_profiles(
-            date,
-            ut[:1] / 3600.0,
-            np.degrees(lon),
-            np.degrees(lat),
-            alt[:1] / 1e3,
-            self.f107,
-            "main",
-            self.fof2_coefficients,
-        )
+        for month in (before, after):
+            fill_point_memos(month.year, month.month, np.degrees(lon), np.degrees(lat))
         _PREFETCHED.add(key)
 
     def electron_density(self, t_unix: float, longitude: float, latitude: float, altitude: float) -> float:
