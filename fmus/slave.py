@@ -44,6 +44,9 @@ from __future__ import annotations
 import ctypes
 import math
 import pickle
+import struct
+import threading
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
@@ -80,6 +83,37 @@ def enum_item(sig: Signal, value: Any) -> str:
         items = ", ".join(f"{i + 1} = {c}" for i, c in enumerate(sig.choices))
         raise SlaveError(f"{sig.name} = {value!r}: an Enumeration value in 1..{n} ({items})")
     return sig.choices[value - 1]
+
+
+#: version of the channel between the slave and the native shim (:func:`claim_for_shim`)
+FAST_PROTOCOL = 1
+#: what the shim may answer by itself for a value reference (fmus/native/fmi2_shim.c, "Fast path")
+FAST_OTHER, FAST_REAL_IN, FAST_REAL_OUT, FAST_INT_IN, FAST_INT_OUT, FAST_BOOL_IN, FAST_BOOL_OUT = range(7)
+#: (causality, FMI type) -> (fast kind, struct format of one value in the shared buffer); a Boolean
+#: is one byte: ``?`` packs an object's truth value and unpacks to True/False, as pythonfmu's
+#: wrapper converts them (``PyObject_IsTrue``, ``PyBool_FromLong``)
+_FAST_SLOT = {
+    (Causality.OUTPUT, "Real"): (FAST_REAL_OUT, "d"),
+    (Causality.OUTPUT, "Integer"): (FAST_INT_OUT, "i"),
+    (Causality.OUTPUT, "Boolean"): (FAST_BOOL_OUT, "?"),
+    (Causality.INPUT, "Real"): (FAST_REAL_IN, "d"),
+    (Causality.INPUT, "Integer"): (FAST_INT_IN, "i"),
+    (Causality.INPUT, "Boolean"): (FAST_BOOL_IN, "?"),
+}
+#: thread id -> the slave constructed last in that thread (taken by the shim: claim_for_shim)
+_JUST_BUILT: dict[int, weakref.ref] = {}
+
+
+def claim_for_shim() -> tuple | None:
+    """The fast-path channel of the slave that pythonfmu's wrapper has just constructed in this thread.
+
+    Called by edtsim's native shim right after the wrapper's ``fmi2Instantiate`` (and ``fmi2Reset``,
+    which constructs a new slave) returned, in the same thread: see :meth:`EdtSlave._fast_channel`.
+    None when there is none (the shim then forwards every call).
+    """
+    ref = _JUST_BUILT.pop(threading.get_ident(), None)
+    slave = ref() if ref is not None else None
+    return None if slave is None else slave._fast_channel()
 
 
 #: the slave's clock follows its own integer-ns count while the master's time agrees to this
@@ -266,6 +300,25 @@ class _SetPlan(NamedTuple):
     real: bool
 
 
+class _FastIO(NamedTuple):
+    """The buffer the native shim and the slave share (EdtSlave._fast_channel)."""
+
+    #: outputs area (from byte 0), then inputs area (from ``in_offset``)
+    buffer: bytearray
+    in_offset: int
+    #: ``pack_into(buffer, 0, *values)`` of the outputs; ``(outputs dict) -> values`` and ``(tuple
+    #: of every output in declared order) -> values``, in the area's order
+    pack_out: Any
+    flat_out: Any
+    flat_tuple: Any
+    #: ``unpack_from(buffer, in_offset)``, ``pack_into(buffer, in_offset, *values)`` of the inputs
+    unpack_in: Any
+    pack_in: Any
+    #: value reference of each value of the inputs area, and each input's position there
+    in_vrs: tuple[int, ...]
+    in_pos: Mapping[str, int]
+
+
 #: the slave's mode between fmi2ExitInitializationMode and fmi2Terminate (EdtSlave._STEP)
 _STEP_MODE = "step"
 
@@ -371,6 +424,10 @@ class EdtSlave(Fmi2Slave):
         for i, v in enumerate(self._vars):
             getter, setter = (lambda i=i: self._fmi_value(i)), (lambda x, i=i: self._set([i], [x]))
             self.register_variable(_pythonfmu_variable(v, getter=getter, setter=setter), nested=False)
+        # the native shim's fast path (see _fast_channel); None until the shim asks for it
+        self._fast: _FastIO | None = None
+        self._fast_steppers: dict[tuple[int, int], Any] = {}  # (mask, dt_ns) -> see _fast_stepper
+        _JUST_BUILT[threading.get_ident()] = weakref.ref(self)
 
     # --- values <-> component -----------------------------------------------------------
 
@@ -401,6 +458,7 @@ class EdtSlave(Fmi2Slave):
         """Serve ``component`` from now on (the input setters made for the previous one are dropped)."""
         self._component, self._built_params = component, params
         self._appliers.clear()
+        self._fast_steppers.clear()
 
     def _initialize_now(self) -> None:
         self._build()
@@ -568,8 +626,8 @@ class EdtSlave(Fmi2Slave):
             vals[vr] = self._from_fmi(vr, x)
         self._needs_init = True
 
-    def _pending_names(self) -> set[str]:
-        mask = self._pending
+    def _pending_names(self, mask: int | None = None) -> set[str]:
+        mask = self._pending if mask is None else mask
         return set().union(*(names for i, names in enumerate(self._group_names) if mask >> i & 1))
 
     def _apply_pending(self) -> None:
@@ -590,6 +648,130 @@ class EdtSlave(Fmi2Slave):
         trusted, checked, read = apply
         (checked if self._pending_checked else trusted)(read(self._values))
         self._pending, self._pending_checked = 0, False
+
+    # --- the native shim's fast path -------------------------------------------------------
+    # edtsim's shim (fmus/native/fmi2_shim.c) answers a host's fmi2Set*/fmi2Get* of inputs and
+    # outputs in step mode from a buffer it shares with the slave, and crosses into Python once
+    # per step: _fast_step.  Every other call goes through pythonfmu's wrapper as before, after
+    # _fast_sync has stored what the shim holds (so the slave's own state is complete whenever
+    # it is read) and followed by _fast_export (so the buffer holds the slave's values again).
+
+    def _fast_channel(self) -> tuple | None:
+        """``(FAST_PROTOCOL, buffer, kinds, offsets, bits, step, sync, export)`` for the shim, or None.
+
+        ``kinds[vr]`` is a ``FAST_*`` kind, ``offsets[vr]`` the byte offset of the value in
+        ``buffer`` (native-order double, int32, or one byte for a Boolean), ``bits[vr]`` the
+        pending bit of the input (one per input signal: its group in :meth:`_group_bit`).  In
+        each area the scalars come first, then the vectors, in value-reference order (the order
+        :func:`~edtwire.layout.flattener` and :func:`~edtwire.layout.unflattener` take without
+        reordering).  None if the inputs need more than 64 pending bits.
+        """
+        slots = {c: [] for c in (Causality.OUTPUT, Causality.INPUT)}
+        for vr, v in sorted(enumerate(self._vars), key=lambda e: e[1].index is not None):
+            key = (v.signal.causality, v.fmi_type)
+            if key in _FAST_SLOT:
+                slots[key[0]].append((vr, v, *_FAST_SLOT[key]))
+        n = len(self._vars)
+        kinds, offsets, bits = bytearray(n), [0] * n, [0] * n
+        offset, fmts = 0, {}
+        for causality, area in slots.items():
+            fmts[causality] = "=" + "".join(fmt for *_, fmt in area)
+            for vr, v, kind, fmt in area:
+                kinds[vr], offsets[vr] = kind, offset
+                offset += struct.calcsize("=" + fmt)
+                if causality is Causality.INPUT:
+                    bits[vr] = self._group_bit(frozenset((v.signal.name,)))
+        if max(bits, default=0) >= 1 << 64:
+            return None
+        in_offset = struct.calcsize(fmts[Causality.OUTPUT])
+        outs, ins = slots[Causality.OUTPUT], slots[Causality.INPUT]
+        pack_out, pack_in = struct.Struct(fmts[Causality.OUTPUT]), struct.Struct(fmts[Causality.INPUT])
+        in_pos: dict[str, int] = {}
+        for p, (_, v, *_) in enumerate(ins):
+            in_pos.setdefault(v.signal.name, p)
+        declared = {name: p for p, name in enumerate(self._cls.signals(Causality.OUTPUT))}
+        self._fast = _FastIO(
+            bytearray(offset),
+            in_offset,
+            pack_out.pack_into,
+            flattener([(v.signal.name, v.index) for _, v, *_ in outs]),
+            flattener([(declared[v.signal.name], v.index) for _, v, *_ in outs]),
+            pack_in.unpack_from,
+            pack_in.pack_into,
+            tuple(vr for vr, *_ in ins),
+            in_pos,
+        )
+        to_bytes = struct.Struct(f"={n}I").pack, struct.Struct(f"={n}Q").pack
+        return (FAST_PROTOCOL, self._fast.buffer, bytes(kinds), to_bytes[0](*offsets), to_bytes[1](*bits),
+                self._fast_step, self._fast_sync, self._fast_export)  # fmt: skip
+
+    def _fast_step(self, current_time: float, step_size: float, mask: int, check: int) -> None:
+        """fmi2DoStep through the shim: ``mask`` names the inputs it set since the last step
+        (``check``: a Real among them is not finite); afterwards the buffer holds the outputs.
+
+        The common step (no input to check, none set through the wrapper, not the first step)
+        is the component's :meth:`~components.contract.Component.stepper`, the in-process
+        master's own call (every check included), on the inputs read from the buffer; any other
+        goes through :meth:`do_step` with the inputs stored first."""
+        if check or self._pending or self._first_step or self._mode != self._STEP:
+            if mask:
+                self._fast_sync(mask, check)
+            self.do_step(current_time, step_size)
+            self._fast_publish()
+            return
+        t_ns = self._t_ns
+        if abs(current_time * NS_PER_S - t_ns) > CLOCK_TOLERANCE_NS:
+            t_ns = round(current_time * NS_PER_S)
+        dt_ns = round(step_size * NS_PER_S)
+        fast = self._fast
+        try:
+            plan = self._fast_steppers.get((mask, dt_ns)) or self._fast_stepper(mask, dt_ns)
+            advance, read = plan
+            outs = advance(read(fast.unpack_in(fast.buffer, fast.in_offset)), t_ns)
+        except Exception as exc:
+            raise SlaveError(describe_exception(exc)) from exc
+        self._t_ns = t_ns + dt_ns
+        fast.pack_out(fast.buffer, 0, *fast.flat_tuple(outs))
+
+    def _fast_stepper(self, mask: int, dt_ns: int) -> tuple:
+        """``(advance, read)`` of the inputs ``mask``: ``read(inputs area) -> their values``."""
+        names = self._pending_names(mask)
+        fields = sorted((f for f in self._input_fields if f.name in names), key=lambda f: f.size)
+        pos = self._fast.in_pos
+        plan = self._fast_steppers[(mask, dt_ns)] = (
+            self._component.stepper(tuple(f.name for f in fields), dt_ns),
+            unflattener([(pos[f.name], f.size) for f in fields]),
+        )
+        return plan
+
+    def _fast_sync(self, mask: int, check: int) -> None:
+        """Store the inputs the shim holds into the slave's values; ``mask`` of them are pending."""
+        fast, vals = self._fast, self._values
+        for vr, x in zip(fast.in_vrs, fast.unpack_in(fast.buffer, fast.in_offset)):
+            vals[vr] = x
+        if mask:
+            self._pending |= mask
+            self._pending_checked = self._pending_checked or bool(check)
+
+    def _fast_publish(self) -> None:
+        fast = self._fast
+        try:
+            fast.pack_out(fast.buffer, 0, *fast.flat_out(self._component.outputs))
+        except (KeyError, TypeError, struct.error) as exc:
+            raise SlaveError(f"outputs: {describe_exception(exc)}") from exc
+
+    def _fast_export(self) -> bool:
+        """Write the slave's input values into the buffer and, in step mode, its outputs; True if
+        the shim may answer by itself from now on (step mode and both written)."""
+        fast = self._fast
+        try:
+            fast.pack_in(fast.buffer, fast.in_offset, *[self._values[vr] for vr in fast.in_vrs])
+            if self._mode != self._STEP or self._component is None:
+                return False
+            self._fast_publish()
+        except (SlaveError, TypeError, struct.error):
+            return False
+        return True
 
     get_real, get_integer, get_boolean, get_string = (_family_get(t) for t in ("Real", "Integer", "Boolean", "String"))
     set_real, set_integer, set_boolean, set_string = (_family_set(t) for t in ("Real", "Integer", "Boolean", "String"))

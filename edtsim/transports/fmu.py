@@ -485,6 +485,33 @@ class FmuHandle:
             self._raise("fmi2DoStep", status)
         self._t_ns = int(t_ns) + int(dt_ns)
 
+    def stepper(self, names: Sequence[str], dt_ns: int) -> Callable[[Sequence[Any], int], tuple]:
+        """``(values, t_ns) → outputs``: :meth:`input_setter` (``names``; none: nothing set),
+        :meth:`step` over [t, t + dt] and :meth:`output_getter` in one prepared call (the master's
+        path, as the in-process handle's): the same FMI calls, without the three Python layers."""
+        if dt_ns <= 0:
+            raise StepError(self.name, self._t_ns, f"step size must be > 0 ns, got {dt_ns}")
+        set_values = self._setter(tuple(names), Causality.INPUT) if names else None
+        read, do_step, c = self._read_outputs, self._do_step, self._c_arg
+        t_arg, h_arg = self._step_args
+        dt_ns = int(dt_ns)
+        h = dt_ns / NS_PER_S
+
+        def advance(values: Sequence[Any], t_ns: int) -> tuple:
+            if self._dead or self._terminated:
+                self._alive("step")
+            if set_values is not None:
+                set_values(values)
+            self._t_ns = t_ns
+            t_arg.value, h_arg.value = t_ns / NS_PER_S, h
+            status = do_step(c, t_arg, h_arg, _FMI2_TRUE)
+            if status > FMI2_WARNING:
+                self._raise("fmi2DoStep", status)
+            self._t_ns = t_ns + dt_ns
+            return read()
+
+        return advance
+
     def get_outputs(self) -> dict[str, Any]:
         return dict(zip(self._out_names, self._read_outputs()))
 

@@ -32,8 +32,10 @@
 #include <Python.h>
 #include <dlfcn.h>
 #include <limits.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -80,8 +82,27 @@ static void release_wrapper_state(void) {
 
 /* ---- one instance: the wrapped component and what the host asked of the logger ------- */
 
+/* The fast path of one instance (see "the fast path" below). */
+typedef struct {
+    int claimed;               /* the slave gave its channel (fmus.slave.claim_for_shim) */
+    int on;                    /* step mode: the shim answers sets and gets of inputs and outputs */
+    int outputs_valid;         /* the buffer holds the slave's current outputs */
+    int failed;                /* a Python call of the fast path raised: nothing more of it */
+    Py_buffer view;            /* the slave's bytearray, shared */
+    size_t n_vr;
+    unsigned char *kinds;      /* FAST_* per value reference */
+    uint32_t *offsets;         /* byte offset in the buffer per value reference */
+    uint64_t *bits;            /* pending bit per input value reference */
+    PyObject *step, *sync, *export_; /* the slave's _fast_step, _fast_sync, _fast_export */
+    uint64_t mask;             /* inputs set since the last doStep */
+    int check;                 /* a Real among them is not finite */
+    int time_valid;            /* last_time is the end of the last doStep (a fast one) */
+    double last_time;
+} Fast;
+
 typedef struct {
     fmi2Component inner;
+    Fast fast;
     fmi2CallbackFunctions host;      /* the host's callbacks */
     fmi2CallbackFunctions forwarded; /* what the wrapper gets: our logger, this instance as env */
     int debug_logging;               /* the host's fmi2SetDebugLogging / loggingOn */
@@ -213,6 +234,20 @@ typedef struct {
     void (*ErrFetch)(PyObject **, PyObject **, PyObject **);
     PyObject *(*ObjectStr)(PyObject *);
     const char *(*AsUTF8)(PyObject *);
+    /* the fast path's (looked up in the running interpreter once it is there: fast_api) */
+    PyObject *(*GetAttrString)(PyObject *, const char *);
+    PyObject *(*CallObject)(PyObject *, PyObject *);
+    PyObject *(*CallFunction)(PyObject *, const char *, ...);
+    Py_ssize_t (*TupleSize)(PyObject *);
+    PyObject *(*TupleGetItem)(PyObject *, Py_ssize_t);
+    int (*BytesAsStringAndSize)(PyObject *, char **, Py_ssize_t *);
+    long (*LongAsLong)(PyObject *);
+    int (*GetBuffer)(PyObject *, Py_buffer *, int);
+    void (*BufferRelease)(Py_buffer *);
+    void (*IncRef)(PyObject *);
+    int (*IsTrue)(PyObject *);
+    void (*ErrClear)(void);
+    PyObject *(*ObjectRepr)(PyObject *);
 } PyApi;
 
 static int lookup(void *lib, PyApi *api, char *error, size_t size) {
@@ -231,6 +266,19 @@ static int lookup(void *lib, PyApi *api, char *error, size_t size) {
         {"PyErr_Fetch", (void **)&api->ErrFetch},
         {"PyObject_Str", (void **)&api->ObjectStr},
         {"PyUnicode_AsUTF8", (void **)&api->AsUTF8},
+        {"PyObject_GetAttrString", (void **)&api->GetAttrString},
+        {"PyObject_CallObject", (void **)&api->CallObject},
+        {"PyObject_CallFunction", (void **)&api->CallFunction},
+        {"PyTuple_Size", (void **)&api->TupleSize},
+        {"PyTuple_GetItem", (void **)&api->TupleGetItem},
+        {"PyBytes_AsStringAndSize", (void **)&api->BytesAsStringAndSize},
+        {"PyLong_AsLong", (void **)&api->LongAsLong},
+        {"PyObject_GetBuffer", (void **)&api->GetBuffer},
+        {"PyBuffer_Release", (void **)&api->BufferRelease},
+        {"Py_IncRef", (void **)&api->IncRef},
+        {"PyObject_IsTrue", (void **)&api->IsTrue},
+        {"PyErr_Clear", (void **)&api->ErrClear},
+        {"PyObject_Repr", (void **)&api->ObjectRepr},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
         *table[i].slot = dlsym(lib, table[i].name);
@@ -341,6 +389,200 @@ static int load_wrapper(char *error, size_t size) {
     return 1;
 }
 
+/* ---- the fast path ------------------------------------------------------------------- */
+/* In step mode (after fmi2ExitInitializationMode, until fmi2Terminate, fmi2Reset, or an
+ * fmi2SetFMUstate that restores another mode) the shim answers fmi2Set* of inputs and fmi2Get*
+ * of outputs of types Real, Integer and Boolean itself, from a buffer it shares with the slave,
+ * and fmi2DoStep crosses into Python once: the slave's _fast_step(t, h, mask, check) gives the
+ * inputs set since the last step (mask: one bit per input signal) to the component, steps, and
+ * writes the outputs into the buffer.  Any other call (another type, a parameter, an input read,
+ * a list that mixes kinds, the FMU state, ...) goes through the wrapper as before, after
+ * _fast_sync has stored the inputs the shim holds into the slave (they are then pending there,
+ * as if the wrapper had set them); a call that may change the slave's values or mode is followed
+ * by _fast_export, which writes the slave's inputs and, in step mode, its outputs back into the
+ * buffer and says whether the shim answers by itself from then on.  So every get sees the last
+ * set, and the slave's state (fmi2GetFMUstate) always includes what was set.  A Python exception
+ * in the fast path is reported as the wrapper reports one (fmi2Fatal, the same message); the
+ * fast path is then off.  EDTSIM_FMU_FAST=0 switches it off: every call goes to the wrapper. */
+
+enum { FAST_OTHER, FAST_REAL_IN, FAST_REAL_OUT, FAST_INT_IN, FAST_INT_OUT, FAST_BOOL_IN, FAST_BOOL_OUT };
+#define FAST_PROTOCOL 1 /* fmus.slave.FAST_PROTOCOL */
+
+static PyApi py;        /* the running interpreter's C API */
+static int py_ready = 0;
+
+static size_t fast_width(int kind) {
+    return kind == FAST_REAL_IN || kind == FAST_REAL_OUT ? sizeof(double)
+           : kind == FAST_INT_IN || kind == FAST_INT_OUT ? sizeof(int32_t)
+           : kind == FAST_BOOL_IN || kind == FAST_BOOL_OUT ? 1 : 0;
+}
+
+/* (GIL held) read the channel tuple of fmus.slave.EdtSlave._fast_channel into f */
+static int fast_parse(Fast *f, PyObject *ch) {
+    if (py.TupleSize(ch) != 8 || py.LongAsLong(py.TupleGetItem(ch, 0)) != FAST_PROTOCOL) return 0;
+    char *kinds, *offsets, *bits;
+    Py_ssize_t n, n_off, n_bits;
+    if (py.BytesAsStringAndSize(py.TupleGetItem(ch, 2), &kinds, &n) < 0 ||
+        py.BytesAsStringAndSize(py.TupleGetItem(ch, 3), &offsets, &n_off) < 0 ||
+        py.BytesAsStringAndSize(py.TupleGetItem(ch, 4), &bits, &n_bits) < 0)
+        return 0;
+    if (n_off != n * (Py_ssize_t)sizeof(uint32_t) || n_bits != n * (Py_ssize_t)sizeof(uint64_t)) return 0;
+    f->kinds = (unsigned char *)malloc(n ? (size_t)n : 1);
+    f->offsets = (uint32_t *)malloc(n_off ? (size_t)n_off : 1);
+    f->bits = (uint64_t *)malloc(n_bits ? (size_t)n_bits : 1);
+    if (!f->kinds || !f->offsets || !f->bits) return 0;
+    memcpy(f->kinds, kinds, (size_t)n);
+    memcpy(f->offsets, offsets, (size_t)n_off);
+    memcpy(f->bits, bits, (size_t)n_bits);
+    f->n_vr = (size_t)n;
+    if (py.GetBuffer(py.TupleGetItem(ch, 1), &f->view, PyBUF_WRITABLE) < 0) return 0;
+    f->claimed = 1; /* from here the view is released by fast_release */
+    for (size_t vr = 0; vr < f->n_vr; ++vr)
+        if (f->kinds[vr] > FAST_BOOL_OUT || (Py_ssize_t)(f->offsets[vr] + fast_width(f->kinds[vr])) > f->view.len)
+            return 0;
+    PyObject **fns[3] = {&f->step, &f->sync, &f->export_};
+    for (int i = 0; i < 3; ++i) {
+        *fns[i] = py.TupleGetItem(ch, 5 + i);
+        if (*fns[i] == NULL) return 0;
+        py.IncRef(*fns[i]);
+    }
+    return 1;
+}
+
+/* (GIL held) forget the channel */
+static void fast_clear(Fast *f) {
+    if (f->claimed) py.BufferRelease(&f->view);
+    PyObject *fns[3] = {f->step, f->sync, f->export_};
+    for (int i = 0; i < 3; ++i)
+        if (fns[i] != NULL) py.DecRef(fns[i]);
+    free(f->kinds);
+    free(f->offsets);
+    free(f->bits);
+    memset(f, 0, sizeof *f);
+}
+
+static void fast_release(Shim *s) {
+    if (!py_ready) return;
+    PyGILState_STATE gil = py.GILEnsure();
+    fast_clear(&s->fast);
+    py.GILRelease(gil);
+}
+
+/* Take the channel of the slave the wrapper has just constructed (fmi2Instantiate, fmi2Reset). */
+static void fast_claim(Shim *s) {
+    fast_release(s);
+    const char *env = getenv("EDTSIM_FMU_FAST");
+    if (!py_ready || (env != NULL && strcmp(env, "0") == 0)) return;
+    PyGILState_STATE gil = py.GILEnsure();
+    PyObject *mod = py.ImportModule("fmus.slave");
+    PyObject *claim = mod ? py.GetAttrString(mod, "claim_for_shim") : NULL;
+    PyObject *ch = claim ? py.CallObject(claim, NULL) : NULL;
+    if (ch == NULL || !fast_parse(&s->fast, ch)) fast_clear(&s->fast);
+    py.ErrClear(); /* no channel (another slave, an older fmus.slave): every call is forwarded */
+    if (ch) py.DecRef(ch);
+    if (claim) py.DecRef(claim);
+    if (mod) py.DecRef(mod);
+    py.GILRelease(gil);
+}
+
+/* (GIL held, released here) a Python call of the fast path raised: report it as the wrapper
+ * does (pythonfmu's handle_py_exception, then cppfmu logs the message with fmi2Fatal). */
+static fmi2Status fast_failed(Shim *s, PyGILState_STATE gil, const char *what) {
+    PyObject *type = NULL, *value = NULL, *tb = NULL;
+    py.ErrFetch(&type, &value, &tb);
+    PyObject *repr = value ? py.ObjectRepr(value) : NULL;
+    const char *text = repr ? py.AsUTF8(repr) : NULL;
+    char message[SHIM_LOG_MAX];
+    snprintf(message, sizeof message, "Fatal py exception encountered: %s\n%s", what, text ? text : "unknown error");
+    py.ErrClear();
+    PyObject *refs[4] = {repr, type, value, tb};
+    for (int i = 0; i < 4; ++i)
+        if (refs[i]) py.DecRef(refs[i]);
+    s->fast.on = s->fast.outputs_valid = 0;
+    s->fast.failed = 1;
+    py.GILRelease(gil);
+    if (s->host.logger) s->host.logger(s->host.componentEnvironment, s->instance_name, fmi2Fatal, "", "%s", message);
+    return fmi2Fatal;
+}
+
+/* Before a call that goes to the wrapper: the slave stores the inputs the shim holds. */
+static fmi2Status fast_sync(Shim *s) {
+    Fast *f = &s->fast;
+    if (!f->on || (f->mask == 0 && !f->check)) return fmi2OK;
+    PyGILState_STATE gil = py.GILEnsure();
+    PyObject *r = py.CallFunction(f->sync, "Ki", (unsigned long long)f->mask, f->check);
+    f->mask = 0;
+    f->check = 0;
+    if (r == NULL) return fast_failed(s, gil, "[sync] PyObject_CallMethod");
+    py.DecRef(r);
+    py.GILRelease(gil);
+    return fmi2OK;
+}
+
+/* After a call that went to the wrapper and may have changed the slave's values or mode. */
+static fmi2Status fast_export(Shim *s, fmi2Status status) {
+    Fast *f = &s->fast;
+    f->on = f->outputs_valid = 0;
+    f->mask = 0;
+    f->check = 0;
+    if (!f->claimed || f->failed || status > fmi2Warning) return status;
+    PyGILState_STATE gil = py.GILEnsure();
+    PyObject *r = py.CallObject(f->export_, NULL);
+    f->on = f->outputs_valid = r != NULL && py.IsTrue(r) == 1;
+    if (r) py.DecRef(r);
+    py.ErrClear();
+    py.GILRelease(gil);
+    return status;
+}
+
+static int fast_kinds_are(const Fast *f, const fmi2ValueReference vr[], size_t nvr, int kind) {
+    for (size_t i = 0; i < nvr; ++i)
+        if (vr[i] >= f->n_vr || f->kinds[vr[i]] != kind) return 0;
+    return 1;
+}
+
+/* fmi2Set* of inputs in step mode: into the buffer; 0 if the call must go to the wrapper */
+static int fast_set(Shim *s, const fmi2ValueReference vr[], size_t nvr, const void *value, int kind) {
+    Fast *f = &s->fast;
+    if (!f->on || !fast_kinds_are(f, vr, nvr, kind)) return 0;
+    unsigned char *buf = (unsigned char *)f->view.buf;
+    for (size_t i = 0; i < nvr; ++i) {
+        unsigned char *dst = buf + f->offsets[vr[i]];
+        if (kind == FAST_REAL_IN) {
+            double x = ((const fmi2Real *)value)[i];
+            memcpy(dst, &x, sizeof x);
+            if (!isfinite(x)) f->check = 1;
+        } else if (kind == FAST_INT_IN) {
+            int32_t x = ((const fmi2Integer *)value)[i];
+            memcpy(dst, &x, sizeof x);
+        } else {
+            *dst = ((const fmi2Boolean *)value)[i] != fmi2False;
+        }
+        f->mask |= f->bits[vr[i]];
+    }
+    return 1;
+}
+
+/* fmi2Get* of outputs in step mode: from the buffer; 0 if the call must go to the wrapper */
+static int fast_get(Shim *s, const fmi2ValueReference vr[], size_t nvr, void *value, int kind) {
+    Fast *f = &s->fast;
+    if (!f->on || !f->outputs_valid || !fast_kinds_are(f, vr, nvr, kind)) return 0;
+    const unsigned char *buf = (const unsigned char *)f->view.buf;
+    for (size_t i = 0; i < nvr; ++i) {
+        const unsigned char *src = buf + f->offsets[vr[i]];
+        if (kind == FAST_REAL_OUT) {
+            memcpy(&((fmi2Real *)value)[i], src, sizeof(double));
+        } else if (kind == FAST_INT_OUT) {
+            int32_t x;
+            memcpy(&x, src, sizeof x);
+            ((fmi2Integer *)value)[i] = x;
+        } else {
+            ((fmi2Boolean *)value)[i] = *src ? fmi2True : fmi2False;
+        }
+    }
+    return 1;
+}
+
 /* ---- the FMI 2.0 functions ---------------------------------------------------------- */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -361,8 +603,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!loaded) {
         PythonConfig cfg;
         if (read_config(fmuResourceLocation, &cfg, error, sizeof error) && start_python(&cfg, error, sizeof error) &&
-            load_wrapper(error, sizeof error))
+            load_wrapper(error, sizeof error)) {
             loaded = 1;
+            char ignored[256];
+            py_ready = lookup(RTLD_DEFAULT, &py, ignored, sizeof ignored); /* else: no fast path */
+        }
     }
     pthread_mutex_unlock(&load_lock);
     if (!loaded) {
@@ -385,12 +630,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free_shim(s);
         return NULL;
     }
+    fast_claim(s);
     return s;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
     Shim *s = (Shim *)c;
     if (s == NULL) return;
+    fast_release(s);
     real.fmi2FreeInstance(s->inner);
     free_shim(s);
 }
@@ -419,26 +666,43 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     return real.fmi2SetupExperiment(INNER(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return real.fmi2EnterInitializationMode(INNER(c)); }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return real.fmi2ExitInitializationMode(INNER(c)); }
-fmi2Status fmi2Terminate(fmi2Component c) { return real.fmi2Terminate(INNER(c)); }
-fmi2Status fmi2Reset(fmi2Component c) { return real.fmi2Reset(INNER(c)); }
+/* a call forwarded with the fast path's bookkeeping: the slave first stores what the shim holds,
+ * and (EXPORT) the buffer then gets the slave's values and mode back */
+#define FORWARD(EXPORT, call)                                          \
+    do {                                                               \
+        Shim *s_ = (Shim *)c;                                          \
+        if (fast_sync(s_) != fmi2OK) return fmi2Fatal;                 \
+        fmi2Status status_ = (call);                                   \
+        return (EXPORT) ? fast_export(s_, status_) : status_;          \
+    } while (0)
 
-#define GET_SET(Type, CType)                                                                                  \
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { FORWARD(1, real.fmi2EnterInitializationMode(INNER(c))); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { FORWARD(1, real.fmi2ExitInitializationMode(INNER(c))); }
+fmi2Status fmi2Terminate(fmi2Component c) { FORWARD(1, real.fmi2Terminate(INNER(c))); }
+fmi2Status fmi2Reset(fmi2Component c) {
+    Shim *s = (Shim *)c;
+    fmi2Status status = real.fmi2Reset(s->inner);
+    fast_claim(s); /* the wrapper constructed a new slave, in instantiated mode */
+    return status;
+}
+
+#define GET_SET(Type, CType, IN, OUT)                                                                         \
     fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CType value[]) {     \
-        return real.fmi2Get##Type(INNER(c), vr, nvr, value);                                                  \
+        if (OUT != FAST_OTHER && fast_get((Shim *)c, vr, nvr, value, OUT)) return fmi2OK;                    \
+        FORWARD(0, real.fmi2Get##Type(INNER(c), vr, nvr, value));                                             \
     }                                                                                                         \
     fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CType value[]) { \
-        return real.fmi2Set##Type(INNER(c), vr, nvr, value);                                                  \
+        if (IN != FAST_OTHER && fast_set((Shim *)c, vr, nvr, value, IN)) return fmi2OK;                      \
+        FORWARD(((Shim *)c)->fast.on, real.fmi2Set##Type(INNER(c), vr, nvr, value));                         \
     }
-GET_SET(Real, fmi2Real)
-GET_SET(Integer, fmi2Integer)
-GET_SET(Boolean, fmi2Boolean)
-GET_SET(String, fmi2String)
+GET_SET(Real, fmi2Real, FAST_REAL_IN, FAST_REAL_OUT)
+GET_SET(Integer, fmi2Integer, FAST_INT_IN, FAST_INT_OUT)
+GET_SET(Boolean, fmi2Boolean, FAST_BOOL_IN, FAST_BOOL_OUT)
+GET_SET(String, fmi2String, FAST_OTHER, FAST_OTHER)
 #undef GET_SET
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { return real.fmi2GetFMUstate(INNER(c), state); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { return real.fmi2SetFMUstate(INNER(c), state); }
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { FORWARD(0, real.fmi2GetFMUstate(INNER(c), state)); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { FORWARD(1, real.fmi2SetFMUstate(INNER(c), state)); }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { return real.fmi2FreeFMUstate(INNER(c), state); }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     return real.fmi2SerializedFMUstateSize(INNER(c), state, size);
@@ -464,13 +728,36 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 }
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    return real.fmi2DoStep(INNER(c), currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    Fast *f = &((Shim *)c)->fast;
+    if (!f->on) {
+        f->time_valid = 0;
+        return real.fmi2DoStep(INNER(c), currentCommunicationPoint, communicationStepSize,
+                               noSetFMUStatePriorToCurrentPoint);
+    }
+    PyGILState_STATE gil = py.GILEnsure();
+    PyObject *r = py.CallFunction(f->step, "ddKi", currentCommunicationPoint, communicationStepSize,
+                                  (unsigned long long)f->mask, f->check);
+    f->mask = 0;
+    f->check = 0;
+    f->time_valid = 0;
+    if (r == NULL) return fast_failed((Shim *)c, gil, "[doStep] PyObject_CallMethod");
+    py.DecRef(r);
+    py.GILRelease(gil);
+    f->outputs_valid = 1;
+    f->time_valid = 1; /* cppfmu's fmi2LastSuccessfulTime after a completed step */
+    f->last_time = currentCommunicationPoint + communicationStepSize;
+    return fmi2OK;
 }
 fmi2Status fmi2CancelStep(fmi2Component c) { return real.fmi2CancelStep(INNER(c)); }
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     return real.fmi2GetStatus(INNER(c), s, value);
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    const Fast *f = &((Shim *)c)->fast;
+    if (s == fmi2LastSuccessfulTime && f->time_valid && value != NULL) {
+        *value = f->last_time;
+        return fmi2OK;
+    }
     return real.fmi2GetRealStatus(INNER(c), s, value);
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
