@@ -23,6 +23,8 @@ from setuptools import Extension, setup
 
 HERE = Path(__file__).resolve().parent
 KERNEL_DIR = Path("components") / "kernels"
+#: compiled modules outside the kernels: the FMU transport's per-step host path (optional too)
+OTHER_EXTENSIONS = (Path("edtsim") / "transports" / "fmi2_host.pyx",)
 
 
 def kernel_extensions() -> list[Extension]:
@@ -42,6 +44,10 @@ def kernel_extensions() -> list[Extension]:
             optional=True,
         )
         for pyx in sorted((HERE / KERNEL_DIR).glob("*.pyx"))
+    ]
+    extensions += [
+        Extension(".".join(pyx.with_suffix("").parts), [str(HERE / pyx)], extra_compile_args=flags, optional=True)
+        for pyx in OTHER_EXTENSIONS
     ]
     for ext in extensions:  # relative paths: setuptools wants them so
         ext.sources = [str(Path(s).relative_to(HERE)) for s in ext.sources]

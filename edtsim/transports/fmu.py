@@ -55,6 +55,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
+from components import kernels
 from components.contract import NS_PER_S, Causality, Component, Declared, Signal, StepError, declared
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
@@ -65,6 +66,13 @@ from fmus.slave import CALL_TYPE, SlaveError, enum_item, enum_value, fmi_type, s
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
+
+try:  # the per-step host path in C (fmi2_host.pyx, built by setup.py like the kernels)
+    from edtsim.transports import fmi2_host as _HOST
+except ImportError:
+    _HOST = None
+if not kernels.ENABLED:  # EDTSIM_KERNELS=0: the pure path everywhere
+    _HOST = None
 
 #: FMI element types in the order of the per-type get/set calls, and their ctypes
 _TYPE_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 2, "Boolean": 3, "String": 4}
@@ -491,6 +499,9 @@ class FmuHandle:
         path, as the in-process handle's): the same FMI calls, without the three Python layers."""
         if dt_ns <= 0:
             raise StepError(self.name, self._t_ns, f"step size must be > 0 ns, got {dt_ns}")
+        compiled = self._compiled_advance(tuple(names), int(dt_ns))
+        if compiled is not None:
+            return compiled
         set_values = self._setter(tuple(names), Causality.INPUT) if names else None
         read, do_step, c = self._read_outputs, self._do_step, self._c_arg
         t_arg, h_arg = self._step_args
@@ -511,6 +522,38 @@ class FmuHandle:
             return read()
 
         return advance
+
+    def _compiled_advance(self, names: tuple[str, ...], dt_ns: int) -> Callable[[Sequence[Any], int], tuple] | None:
+        """:meth:`stepper`'s ``advance`` in C (:mod:`edtsim.transports.fmi2_host`), or None: not
+        built, or an input or output that is not Real, Integer or Boolean (an Enumeration, a String)."""
+        if _HOST is None:
+            return None
+        declared_in = self._declared[Causality.INPUT]
+        unknown = [k for k in names if k not in declared_in]
+        if unknown:
+            raise StepError(self.name, self._t_ns, f"{unknown}: not inputs of {self.cls.__name__}")
+        ins, outs = [declared_in[k] for k in names], list(self._declared[Causality.OUTPUT].values())
+        if any(fmi_type(s) not in _HOST.TYPES or (s.is_vector and fmi_type(s) != "Real") for s in ins + outs):
+            return None
+
+        def plan(signals: list[Signal], causality: Causality, get: bool) -> tuple[list, list]:
+            vrs: list[list[int]] = [[], [], []]
+            spec: list[tuple[int, int, bool]] = [(0, 0, False)] * len(signals)
+            for call in self._typed_calls(signals, causality, get=get):
+                t = _HOST.TYPES.index(call.fmi_type)
+                vrs[t] = list(call.vr)
+                for slot, (p, axis) in enumerate(call.entries):
+                    if axis in (None, 0):
+                        spec[p] = (t, slot, axis is not None)
+            return vrs, spec
+
+        set_vrs, in_spec = plan(ins, Causality.INPUT, get=False)
+        get_vrs, out_spec = plan(outs, Causality.OUTPUT, get=True)
+        functions = [
+            ctypes.cast(getattr(self._fmu.dll, f"fmi2{f}"), ctypes.c_void_p).value
+            for f in ("SetReal", "SetInteger", "SetBoolean", "DoStep", "GetReal", "GetInteger", "GetBoolean")
+        ]
+        return _HOST.Advance(self, self._c, functions, set_vrs, get_vrs, in_spec, out_spec, dt_ns, dt_ns / NS_PER_S)
 
     def get_outputs(self) -> dict[str, Any]:
         return dict(zip(self._out_names, self._read_outputs()))
@@ -542,7 +585,8 @@ class FmuHandle:
         st = ctypes.c_void_p()
         buf = ctypes.create_string_buffer(state.data, len(state.data))
         self._call("fmi2DeSerializeFMUstate", self._c, buf, len(state.data), ctypes.byref(st))
-        self._sent.clear()  # the inputs are the state's now
+        self._sent.clear()  # the inputs are the state's now: every setter sends them all again
+        self._writer = None
         try:
             self._call("fmi2SetFMUstate", self._c, st)
         finally:

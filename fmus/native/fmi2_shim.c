@@ -96,6 +96,7 @@ typedef struct {
     PyObject *step, *sync, *export_; /* the slave's _fast_step, _fast_sync, _fast_export */
     uint64_t mask;             /* inputs set since the last doStep */
     int check;                 /* a Real among them is not finite */
+    int unsynced;              /* inputs set since the last _fast_sync: the slave's values lag */
     int time_valid;            /* last_time is the end of the last doStep (a fast one) */
     double last_time;
 } Fast;
@@ -397,8 +398,8 @@ static int load_wrapper(char *error, size_t size) {
  * inputs set since the last step (mask: one bit per input signal) to the component, steps, and
  * writes the outputs into the buffer.  Any other call (another type, a parameter, an input read,
  * a list that mixes kinds, the FMU state, ...) goes through the wrapper as before, after
- * _fast_sync has stored the inputs the shim holds into the slave (they are then pending there,
- * as if the wrapper had set them); a call that may change the slave's values or mode is followed
+ * _fast_sync has stored the inputs the shim holds into the slave's values (those set since the
+ * last step are then pending there, as if the wrapper had set them); a call that may change the slave's values or mode is followed
  * by _fast_export, which writes the slave's inputs and, in step mode, its outputs back into the
  * buffer and says whether the shim answers by itself from then on.  So every get sees the last
  * set, and the slave's state (fmi2GetFMUstate) always includes what was set.  A Python exception
@@ -508,11 +509,12 @@ static fmi2Status fast_failed(Shim *s, PyGILState_STATE gil, const char *what) {
 /* Before a call that goes to the wrapper: the slave stores the inputs the shim holds. */
 static fmi2Status fast_sync(Shim *s) {
     Fast *f = &s->fast;
-    if (!f->on || (f->mask == 0 && !f->check)) return fmi2OK;
+    if (!f->on || !f->unsynced) return fmi2OK;
     PyGILState_STATE gil = py.GILEnsure();
     PyObject *r = py.CallFunction(f->sync, "Ki", (unsigned long long)f->mask, f->check);
     f->mask = 0;
     f->check = 0;
+    f->unsynced = 0;
     if (r == NULL) return fast_failed(s, gil, "[sync] PyObject_CallMethod");
     py.DecRef(r);
     py.GILRelease(gil);
@@ -525,6 +527,7 @@ static fmi2Status fast_export(Shim *s, fmi2Status status) {
     f->on = f->outputs_valid = 0;
     f->mask = 0;
     f->check = 0;
+    f->unsynced = 0;
     if (!f->claimed || f->failed || status > fmi2Warning) return status;
     PyGILState_STATE gil = py.GILEnsure();
     PyObject *r = py.CallObject(f->export_, NULL);
@@ -560,6 +563,7 @@ static int fast_set(Shim *s, const fmi2ValueReference vr[], size_t nvr, const vo
         }
         f->mask |= f->bits[vr[i]];
     }
+    f->unsynced = 1;
     return 1;
 }
 
