@@ -86,7 +86,7 @@ def enum_item(sig: Signal, value: Any) -> str:
 
 
 #: version of the channel between the slave and the native shim (:func:`claim_for_shim`)
-FAST_PROTOCOL = 1
+FAST_PROTOCOL = 2
 #: what the shim may answer by itself for a value reference (fmus/native/fmi2_shim.c, "Fast path")
 FAST_OTHER, FAST_REAL_IN, FAST_REAL_OUT, FAST_INT_IN, FAST_INT_OUT, FAST_BOOL_IN, FAST_BOOL_OUT = range(7)
 #: (causality, FMI type) -> (fast kind, struct format of one value in the shared buffer); a Boolean
@@ -306,17 +306,21 @@ class _FastIO(NamedTuple):
     #: outputs area (from byte 0), then inputs area (from ``in_offset``)
     buffer: bytearray
     in_offset: int
-    #: ``pack_into(buffer, 0, *values)`` of the outputs; ``(outputs dict) -> values`` and ``(tuple
-    #: of every output in declared order) -> values``, in the area's order
+    #: ``(outputs dict) -> tuple of every output in declared order``
+    out_tuple: Any
+    #: True: the shim writes the outputs from the tuple _fast_step returns (all of them are Real,
+    #: Integer or Boolean); else ``pack_out(buffer, 0, *flat_tuple(that tuple))`` writes them here
+    shim_packs: bool
     pack_out: Any
-    flat_out: Any
     flat_tuple: Any
     #: ``unpack_from(buffer, in_offset)``, ``pack_into(buffer, in_offset, *values)`` of the inputs
+    #: area, the value reference of each of its values, and each input's position there
     unpack_in: Any
     pack_in: Any
-    #: value reference of each value of the inputs area, and each input's position there
     in_vrs: tuple[int, ...]
     in_pos: Mapping[str, int]
+    #: input name -> (FAST_* kind, byte offset, is a vector)
+    in_slot: Mapping[str, tuple[int, int, bool]]
 
 
 #: the slave's mode between fmi2ExitInitializationMode and fmi2Terminate (EdtSlave._STEP)
@@ -657,14 +661,18 @@ class EdtSlave(Fmi2Slave):
     # it is read) and followed by _fast_export (so the buffer holds the slave's values again).
 
     def _fast_channel(self) -> tuple | None:
-        """``(FAST_PROTOCOL, buffer, kinds, offsets, bits, step, sync, export)`` for the shim, or None.
+        """``(FAST_PROTOCOL, buffer, kinds, offsets, bits, out_plan, step, sync, export, plan)`` for
+        the shim, or None.
 
         ``kinds[vr]`` is a ``FAST_*`` kind, ``offsets[vr]`` the byte offset of the value in
         ``buffer`` (native-order double, int32, or one byte for a Boolean), ``bits[vr]`` the
         pending bit of the input (one per input signal: its group in :meth:`_group_bit`).  In
         each area the scalars come first, then the vectors, in value-reference order (the order
         :func:`~edtwire.layout.flattener` and :func:`~edtwire.layout.unflattener` take without
-        reordering).  None if the inputs need more than 64 pending bits.
+        reordering).  ``out_plan``: ``(kind, offset, is vector)`` as int32 of every output in
+        declared order, for the shim to write the tuple :meth:`_fast_step` returns (empty: an
+        output of another type; the slave writes them).  None if the inputs need more than 64
+        pending bits.
         """
         slots = {c: [] for c in (Causality.OUTPUT, Causality.INPUT)}
         for vr, v in sorted(enumerate(self._vars), key=lambda e: e[1].index is not None):
@@ -673,76 +681,107 @@ class EdtSlave(Fmi2Slave):
                 slots[key[0]].append((vr, v, *_FAST_SLOT[key]))
         n = len(self._vars)
         kinds, offsets, bits = bytearray(n), [0] * n, [0] * n
-        offset, fmts = 0, {}
+        offset, fmts, first = 0, {}, {}
         for causality, area in slots.items():
             fmts[causality] = "=" + "".join(fmt for *_, fmt in area)
             for vr, v, kind, fmt in area:
                 kinds[vr], offsets[vr] = kind, offset
+                first.setdefault((causality, v.signal.name), (kind, offset, v.index is not None))
                 offset += struct.calcsize("=" + fmt)
                 if causality is Causality.INPUT:
                     bits[vr] = self._group_bit(frozenset((v.signal.name,)))
         if max(bits, default=0) >= 1 << 64:
             return None
-        in_offset = struct.calcsize(fmts[Causality.OUTPUT])
         outs, ins = slots[Causality.OUTPUT], slots[Causality.INPUT]
         pack_out, pack_in = struct.Struct(fmts[Causality.OUTPUT]), struct.Struct(fmts[Causality.INPUT])
         in_pos: dict[str, int] = {}
         for p, (_, v, *_) in enumerate(ins):
             in_pos.setdefault(v.signal.name, p)
-        declared = {name: p for p, name in enumerate(self._cls.signals(Causality.OUTPUT))}
+        declared = list(self._cls.signals(Causality.OUTPUT))
+        out_plan = [first.get((Causality.OUTPUT, name)) for name in declared]
+        shim_packs = bool(out_plan) and None not in out_plan
         self._fast = _FastIO(
             bytearray(offset),
-            in_offset,
+            pack_out.size,
+            tuple_getter(declared),
+            shim_packs,
             pack_out.pack_into,
-            flattener([(v.signal.name, v.index) for _, v, *_ in outs]),
-            flattener([(declared[v.signal.name], v.index) for _, v, *_ in outs]),
+            flattener([(declared.index(v.signal.name), v.index) for _, v, *_ in outs]),
             pack_in.unpack_from,
             pack_in.pack_into,
             tuple(vr for vr, *_ in ins),
             in_pos,
+            {name: slot for (c, name), slot in first.items() if c is Causality.INPUT},
         )
-        to_bytes = struct.Struct(f"={n}I").pack, struct.Struct(f"={n}Q").pack
-        return (FAST_PROTOCOL, self._fast.buffer, bytes(kinds), to_bytes[0](*offsets), to_bytes[1](*bits),
-                self._fast_step, self._fast_sync, self._fast_export)  # fmt: skip
+        int32 = struct.Struct("=3i").pack
+        plan = b"".join(int32(*e) for e in out_plan) if shim_packs else b""
+        return (FAST_PROTOCOL, self._fast.buffer, bytes(kinds), struct.pack(f"={n}I", *offsets),
+                struct.pack(f"={n}Q", *bits), plan, self._fast_step, self._fast_sync, self._fast_export,
+                self._fast_plan)  # fmt: skip
 
-    def _fast_step(self, current_time: float, step_size: float, mask: int, check: int) -> None:
+    def _fast_fields(self, mask: int) -> list:
+        """The input fields of ``mask``, in the order the component's stepper takes them."""
+        names = self._pending_names(mask)
+        return sorted((f for f in self._input_fields if f.name in names), key=lambda f: f.size)
+
+    def _fast_plan(self, mask: int) -> bytes:
+        """``(kind, offset, is vector)`` as int32 of each input of ``mask``, in the stepper's order:
+        the shim builds the values :meth:`_fast_step` takes from the buffer with it."""
+        int32, slot = struct.Struct("=3i").pack, self._fast.in_slot
+        return b"".join(int32(*slot[f.name]) for f in self._fast_fields(mask))
+
+    def _fast_step(self, current_time: float, step_size: float, mask: int, check: int, values: Any) -> tuple | None:
         """fmi2DoStep through the shim: ``mask`` names the inputs it set since the last step
-        (``check``: a Real among them is not finite); afterwards the buffer holds the outputs.
+        (``check``: a Real among them is not finite), ``values`` are theirs (:meth:`_fast_plan`;
+        None: read them from the buffer).  Returns the outputs for the shim to write (the tuple of
+        every output in declared order), or None when they are written here.
 
         The common step (no input to check, none set through the wrapper, not the first step)
         is the component's :meth:`~components.contract.Component.stepper`, the in-process
-        master's own call (every check included), on the inputs read from the buffer; any other
-        goes through :meth:`do_step` with the inputs stored first."""
+        master's own call (every check included); any other goes through :meth:`do_step` with
+        the inputs stored first."""
+        fast = self._fast
         if check or self._pending or self._first_step or self._mode != self._STEP:
             if mask:
                 self._fast_sync(mask, check)
             self.do_step(current_time, step_size)
-            self._fast_publish()
-            return
-        t_ns = self._t_ns
-        if abs(current_time * NS_PER_S - t_ns) > CLOCK_TOLERANCE_NS:
-            t_ns = round(current_time * NS_PER_S)
-        dt_ns = round(step_size * NS_PER_S)
-        fast = self._fast
-        try:
-            plan = self._fast_steppers.get((mask, dt_ns)) or self._fast_stepper(mask, dt_ns)
-            advance, read = plan
-            outs = advance(read(fast.unpack_in(fast.buffer, fast.in_offset)), t_ns)
-        except Exception as exc:
-            raise SlaveError(describe_exception(exc)) from exc
-        self._t_ns = t_ns + dt_ns
-        fast.pack_out(fast.buffer, 0, *fast.flat_tuple(outs))
+            try:
+                outs = fast.out_tuple(self._component.outputs)
+            except KeyError as exc:
+                raise SlaveError(f"outputs: {describe_exception(exc)}") from exc
+        else:
+            t_ns = self._t_ns
+            if abs(current_time * NS_PER_S - t_ns) > CLOCK_TOLERANCE_NS:
+                t_ns = round(current_time * NS_PER_S)
+            dt_ns = round(step_size * NS_PER_S)
+            try:
+                advance, read = self._fast_steppers.get((mask, dt_ns)) or self._fast_stepper(mask, dt_ns)
+                if values is None:
+                    values = read(fast.unpack_in(fast.buffer, fast.in_offset))
+                outs = advance(values, t_ns)
+            except Exception as exc:
+                raise SlaveError(describe_exception(exc)) from exc
+            self._t_ns = t_ns + dt_ns
+        if fast.shim_packs:
+            return outs
+        self._fast_write(outs)
+        return None
 
     def _fast_stepper(self, mask: int, dt_ns: int) -> tuple:
         """``(advance, read)`` of the inputs ``mask``: ``read(inputs area) -> their values``."""
-        names = self._pending_names(mask)
-        fields = sorted((f for f in self._input_fields if f.name in names), key=lambda f: f.size)
-        pos = self._fast.in_pos
+        fields, pos = self._fast_fields(mask), self._fast.in_pos
         plan = self._fast_steppers[(mask, dt_ns)] = (
             self._component.stepper(tuple(f.name for f in fields), dt_ns),
             unflattener([(pos[f.name], f.size) for f in fields]),
         )
         return plan
+
+    def _fast_write(self, outs: tuple) -> None:
+        fast = self._fast
+        try:
+            fast.pack_out(fast.buffer, 0, *fast.flat_tuple(outs))
+        except (TypeError, struct.error) as exc:
+            raise SlaveError(f"outputs: {describe_exception(exc)}") from exc
 
     def _fast_sync(self, mask: int, check: int) -> None:
         """Store the inputs the shim holds into the slave's values; ``mask`` of them are pending."""
@@ -753,13 +792,6 @@ class EdtSlave(Fmi2Slave):
             self._pending |= mask
             self._pending_checked = self._pending_checked or bool(check)
 
-    def _fast_publish(self) -> None:
-        fast = self._fast
-        try:
-            fast.pack_out(fast.buffer, 0, *fast.flat_out(self._component.outputs))
-        except (KeyError, TypeError, struct.error) as exc:
-            raise SlaveError(f"outputs: {describe_exception(exc)}") from exc
-
     def _fast_export(self) -> bool:
         """Write the slave's input values into the buffer and, in step mode, its outputs; True if
         the shim may answer by itself from now on (step mode and both written)."""
@@ -768,8 +800,8 @@ class EdtSlave(Fmi2Slave):
             fast.pack_in(fast.buffer, fast.in_offset, *[self._values[vr] for vr in fast.in_vrs])
             if self._mode != self._STEP or self._component is None:
                 return False
-            self._fast_publish()
-        except (SlaveError, TypeError, struct.error):
+            self._fast_write(fast.out_tuple(self._component.outputs))
+        except (SlaveError, KeyError, TypeError, struct.error):
             return False
         return True
 

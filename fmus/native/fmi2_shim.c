@@ -83,6 +83,7 @@ static void release_wrapper_state(void) {
 /* ---- one instance: the wrapped component and what the host asked of the logger ------- */
 
 /* The fast path of one instance (see "the fast path" below). */
+#define FAST_PLANS 8 /* input plans kept (distinct sets of inputs set between two steps) */
 typedef struct {
     int claimed;               /* the slave gave its channel (fmus.slave.claim_for_shim) */
     int on;                    /* step mode: the shim answers sets and gets of inputs and outputs */
@@ -93,7 +94,14 @@ typedef struct {
     unsigned char *kinds;      /* FAST_* per value reference */
     uint32_t *offsets;         /* byte offset in the buffer per value reference */
     uint64_t *bits;            /* pending bit per input value reference */
-    PyObject *step, *sync, *export_; /* the slave's _fast_step, _fast_sync, _fast_export */
+    PyObject *step, *sync, *export_, *plan; /* the slave's _fast_step, _fast_sync, _fast_export, _fast_plan */
+    PyObject *none;            /* Python's None */
+    Py_ssize_t n_out;          /* outputs the shim writes from _fast_step's tuple (-1: the slave writes them) */
+    int32_t *out_plan;         /* (kind, offset, is vector) of each output, in declared order */
+    int n_plans;               /* input plans known: (kind, offset, is vector) of each input of a mask */
+    uint64_t plan_mask[FAST_PLANS];
+    Py_ssize_t plan_len[FAST_PLANS];
+    int32_t *plans[FAST_PLANS];
     uint64_t mask;             /* inputs set since the last doStep */
     int check;                 /* a Real among them is not finite */
     int unsynced;              /* inputs set since the last _fast_sync: the slave's values lag */
@@ -248,6 +256,15 @@ typedef struct {
     void (*IncRef)(PyObject *);
     int (*IsTrue)(PyObject *);
     void (*ErrClear)(void);
+    PyObject *(*ErrOccurred)(void);
+    PyObject *(*BuildValue)(const char *, ...);
+    PyObject *(*TupleNew)(Py_ssize_t);
+    int (*TupleSetItem)(PyObject *, Py_ssize_t, PyObject *);
+    PyObject *(*SequenceGetItem)(PyObject *, Py_ssize_t);
+    PyObject *(*FloatFromDouble)(double);
+    double (*FloatAsDouble)(PyObject *);
+    PyObject *(*LongFromLong)(long);
+    PyObject *(*BoolFromLong)(long);
     PyObject *(*ObjectRepr)(PyObject *);
 } PyApi;
 
@@ -278,6 +295,15 @@ static int lookup(void *lib, PyApi *api, char *error, size_t size) {
         {"PyBuffer_Release", (void **)&api->BufferRelease},
         {"Py_IncRef", (void **)&api->IncRef},
         {"PyObject_IsTrue", (void **)&api->IsTrue},
+        {"PyErr_Occurred", (void **)&api->ErrOccurred},
+        {"Py_BuildValue", (void **)&api->BuildValue},
+        {"PyTuple_New", (void **)&api->TupleNew},
+        {"PyTuple_SetItem", (void **)&api->TupleSetItem},
+        {"PySequence_GetItem", (void **)&api->SequenceGetItem},
+        {"PyFloat_FromDouble", (void **)&api->FloatFromDouble},
+        {"PyFloat_AsDouble", (void **)&api->FloatAsDouble},
+        {"PyLong_FromLong", (void **)&api->LongFromLong},
+        {"PyBool_FromLong", (void **)&api->BoolFromLong},
         {"PyErr_Clear", (void **)&api->ErrClear},
         {"PyObject_Repr", (void **)&api->ObjectRepr},
     };
@@ -394,9 +420,11 @@ static int load_wrapper(char *error, size_t size) {
 /* In step mode (after fmi2ExitInitializationMode, until fmi2Terminate, fmi2Reset, or an
  * fmi2SetFMUstate that restores another mode) the shim answers fmi2Set* of inputs and fmi2Get*
  * of outputs of types Real, Integer and Boolean itself, from a buffer it shares with the slave,
- * and fmi2DoStep crosses into Python once: the slave's _fast_step(t, h, mask, check) gives the
- * inputs set since the last step (mask: one bit per input signal) to the component, steps, and
- * writes the outputs into the buffer.  Any other call (another type, a parameter, an input read,
+ * and fmi2DoStep crosses into Python once: the slave's _fast_step(t, h, mask, check, values)
+ * gives the inputs set since the last step (mask: one bit per input signal; their values built
+ * here from the buffer, in the order the slave's _fast_plan(mask) gave once) to the component,
+ * steps, and returns the outputs, which the shim writes into the buffer as the wrapper would
+ * convert them.  Any other call (another type, a parameter, an input read,
  * a list that mixes kinds, the FMU state, ...) goes through the wrapper as before, after
  * _fast_sync has stored the inputs the shim holds into the slave's values (those set since the
  * last step are then pending there, as if the wrapper had set them); a call that may change the slave's values or mode is followed
@@ -407,7 +435,7 @@ static int load_wrapper(char *error, size_t size) {
  * fast path is then off.  EDTSIM_FMU_FAST=0 switches it off: every call goes to the wrapper. */
 
 enum { FAST_OTHER, FAST_REAL_IN, FAST_REAL_OUT, FAST_INT_IN, FAST_INT_OUT, FAST_BOOL_IN, FAST_BOOL_OUT };
-#define FAST_PROTOCOL 1 /* fmus.slave.FAST_PROTOCOL */
+#define FAST_PROTOCOL 2 /* fmus.slave.FAST_PROTOCOL */
 
 static PyApi py;        /* the running interpreter's C API */
 static int py_ready = 0;
@@ -418,15 +446,28 @@ static size_t fast_width(int kind) {
            : kind == FAST_BOOL_IN || kind == FAST_BOOL_OUT ? 1 : 0;
 }
 
+/* a (kind, offset, is vector) entry of a plan: a kind of the three given, inside the buffer */
+static int fast_slot_ok(const Fast *f, const int32_t *e, int real, int integer, int boolean) {
+    int kind = e[0];
+    size_t width = e[2] ? 3 * sizeof(double) : fast_width(kind);
+    return (kind == real || (!e[2] && (kind == integer || kind == boolean))) && e[1] >= 0 &&
+           (Py_ssize_t)((size_t)e[1] + width) <= f->view.len;
+}
+
 /* (GIL held) read the channel tuple of fmus.slave.EdtSlave._fast_channel into f */
 static int fast_parse(Fast *f, PyObject *ch) {
-    if (py.TupleSize(ch) != 8 || py.LongAsLong(py.TupleGetItem(ch, 0)) != FAST_PROTOCOL) return 0;
-    char *kinds, *offsets, *bits;
-    Py_ssize_t n, n_off, n_bits;
+    if (py.TupleSize(ch) != 10 || py.LongAsLong(py.TupleGetItem(ch, 0)) != FAST_PROTOCOL) return 0;
+    char *kinds, *offsets, *bits, *out_plan;
+    Py_ssize_t n, n_off, n_bits, n_plan;
     if (py.BytesAsStringAndSize(py.TupleGetItem(ch, 2), &kinds, &n) < 0 ||
         py.BytesAsStringAndSize(py.TupleGetItem(ch, 3), &offsets, &n_off) < 0 ||
-        py.BytesAsStringAndSize(py.TupleGetItem(ch, 4), &bits, &n_bits) < 0)
+        py.BytesAsStringAndSize(py.TupleGetItem(ch, 4), &bits, &n_bits) < 0 ||
+        py.BytesAsStringAndSize(py.TupleGetItem(ch, 5), &out_plan, &n_plan) < 0)
         return 0;
+    f->n_out = n_plan ? n_plan / (Py_ssize_t)(3 * sizeof(int32_t)) : -1;
+    f->out_plan = (int32_t *)malloc(n_plan ? (size_t)n_plan : 1);
+    if (f->out_plan == NULL) return 0;
+    memcpy(f->out_plan, out_plan, (size_t)n_plan);
     if (n_off != n * (Py_ssize_t)sizeof(uint32_t) || n_bits != n * (Py_ssize_t)sizeof(uint64_t)) return 0;
     f->kinds = (unsigned char *)malloc(n ? (size_t)n : 1);
     f->offsets = (uint32_t *)malloc(n_off ? (size_t)n_off : 1);
@@ -441,21 +482,26 @@ static int fast_parse(Fast *f, PyObject *ch) {
     for (size_t vr = 0; vr < f->n_vr; ++vr)
         if (f->kinds[vr] > FAST_BOOL_OUT || (Py_ssize_t)(f->offsets[vr] + fast_width(f->kinds[vr])) > f->view.len)
             return 0;
-    PyObject **fns[3] = {&f->step, &f->sync, &f->export_};
-    for (int i = 0; i < 3; ++i) {
-        *fns[i] = py.TupleGetItem(ch, 5 + i);
+    for (Py_ssize_t i = 0; i < f->n_out; ++i)
+        if (!fast_slot_ok(f, f->out_plan + 3 * i, FAST_REAL_OUT, FAST_INT_OUT, FAST_BOOL_OUT)) return 0;
+    PyObject **fns[4] = {&f->step, &f->sync, &f->export_, &f->plan};
+    for (int i = 0; i < 4; ++i) {
+        *fns[i] = py.TupleGetItem(ch, 6 + i);
         if (*fns[i] == NULL) return 0;
         py.IncRef(*fns[i]);
     }
-    return 1;
+    f->none = py.BuildValue("");
+    return f->none != NULL;
 }
 
 /* (GIL held) forget the channel */
 static void fast_clear(Fast *f) {
     if (f->claimed) py.BufferRelease(&f->view);
-    PyObject *fns[3] = {f->step, f->sync, f->export_};
-    for (int i = 0; i < 3; ++i)
-        if (fns[i] != NULL) py.DecRef(fns[i]);
+    PyObject *refs[5] = {f->step, f->sync, f->export_, f->plan, f->none};
+    for (int i = 0; i < 5; ++i)
+        if (refs[i] != NULL) py.DecRef(refs[i]);
+    for (int i = 0; i < f->n_plans; ++i) free(f->plans[i]);
+    free(f->out_plan);
     free(f->kinds);
     free(f->offsets);
     free(f->bits);
@@ -504,6 +550,112 @@ static fmi2Status fast_failed(Shim *s, PyGILState_STATE gil, const char *what) {
     py.GILRelease(gil);
     if (s->host.logger) s->host.logger(s->host.componentEnvironment, s->instance_name, fmi2Fatal, "", "%s", message);
     return fmi2Fatal;
+}
+
+/* (GIL held) the values of the inputs of f->mask, in the order of the slave's _fast_plan(mask)
+ * (a new reference; None when the plans kept are full: the slave reads the buffer itself) */
+static PyObject *fast_values(Fast *f) {
+    int p = 0;
+    while (p < f->n_plans && f->plan_mask[p] != f->mask) ++p;
+    if (p == f->n_plans) {
+        if (p == FAST_PLANS) {
+            py.IncRef(f->none);
+            return f->none;
+        }
+        PyObject *b = py.CallFunction(f->plan, "K", (unsigned long long)f->mask);
+        char *data;
+        Py_ssize_t size;
+        if (b == NULL || py.BytesAsStringAndSize(b, &data, &size) < 0) {
+            if (b) py.DecRef(b);
+            return NULL;
+        }
+        int32_t *plan = (int32_t *)malloc(size ? (size_t)size : 1);
+        Py_ssize_t n = size / (Py_ssize_t)(3 * sizeof(int32_t));
+        int ok = plan != NULL;
+        if (ok) memcpy(plan, data, (size_t)size);
+        for (Py_ssize_t i = 0; ok && i < n; ++i) ok = fast_slot_ok(f, plan + 3 * i, FAST_REAL_IN, FAST_INT_IN, FAST_BOOL_IN);
+        py.DecRef(b);
+        if (!ok) { /* not a plan of this buffer: the slave reads the buffer itself */
+            free(plan);
+            py.IncRef(f->none);
+            return f->none;
+        }
+        f->plan_mask[p] = f->mask;
+        f->plan_len[p] = n;
+        f->plans[p] = plan;
+        f->n_plans = p + 1;
+    }
+    const unsigned char *buf = (const unsigned char *)f->view.buf;
+    const int32_t *plan = f->plans[p];
+    PyObject *values = py.TupleNew(f->plan_len[p]);
+    for (Py_ssize_t i = 0; values != NULL && i < f->plan_len[p]; ++i) {
+        const int32_t *e = plan + 3 * i;
+        const unsigned char *src = buf + e[1];
+        PyObject *x = NULL;
+        if (e[2]) {
+            x = py.TupleNew(3);
+            for (int k = 0; x != NULL && k < 3; ++k) {
+                double d;
+                memcpy(&d, src + k * sizeof(double), sizeof d);
+                PyObject *item = py.FloatFromDouble(d);
+                if (item == NULL || py.TupleSetItem(x, k, item) < 0) {
+                    py.DecRef(x);
+                    x = NULL;
+                }
+            }
+        } else if (e[0] == FAST_REAL_IN) {
+            double d;
+            memcpy(&d, src, sizeof d);
+            x = py.FloatFromDouble(d);
+        } else if (e[0] == FAST_INT_IN) {
+            int32_t v;
+            memcpy(&v, src, sizeof v);
+            x = py.LongFromLong(v);
+        } else {
+            x = py.BoolFromLong(*src);
+        }
+        if (x == NULL || py.TupleSetItem(values, i, x) < 0) {
+            py.DecRef(values);
+            values = NULL;
+        }
+    }
+    return values;
+}
+
+/* (GIL held) write the outputs tuple into the buffer as pythonfmu's wrapper converts them
+ * (PyFloat_AsDouble, PyLong_AsLong cast to fmi2Integer, PyObject_IsTrue); 0 on an error */
+static int fast_write(Fast *f, PyObject *outs) {
+    if (py.TupleSize(outs) != f->n_out) return 0;
+    unsigned char *buf = (unsigned char *)f->view.buf;
+    for (Py_ssize_t i = 0; i < f->n_out; ++i) {
+        const int32_t *e = f->out_plan + 3 * i;
+        unsigned char *dst = buf + e[1];
+        PyObject *x = py.TupleGetItem(outs, i);
+        if (x == NULL) return 0;
+        if (e[2]) {
+            for (int k = 0; k < 3; ++k) {
+                PyObject *item = py.SequenceGetItem(x, k);
+                double d = item ? py.FloatAsDouble(item) : -1.0;
+                if (item) py.DecRef(item);
+                if (item == NULL || (d == -1.0 && py.ErrOccurred())) return 0;
+                memcpy(dst + k * sizeof d, &d, sizeof d);
+            }
+        } else if (e[0] == FAST_REAL_OUT) {
+            double d = py.FloatAsDouble(x);
+            if (d == -1.0 && py.ErrOccurred()) return 0;
+            memcpy(dst, &d, sizeof d);
+        } else if (e[0] == FAST_INT_OUT) {
+            long v = py.LongAsLong(x);
+            if (v == -1 && py.ErrOccurred()) return 0;
+            int32_t w = (int32_t)v;
+            memcpy(dst, &w, sizeof w);
+        } else {
+            int b = py.IsTrue(x);
+            if (b < 0) return 0;
+            *dst = (unsigned char)b;
+        }
+    }
+    return 1;
 }
 
 /* Before a call that goes to the wrapper: the slave stores the inputs the shim holds. */
@@ -739,13 +891,17 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                                noSetFMUStatePriorToCurrentPoint);
     }
     PyGILState_STATE gil = py.GILEnsure();
-    PyObject *r = py.CallFunction(f->step, "ddKi", currentCommunicationPoint, communicationStepSize,
-                                  (unsigned long long)f->mask, f->check);
+    PyObject *values = fast_values(f);
+    PyObject *r = values == NULL ? NULL
+                                 : py.CallFunction(f->step, "ddKiO", currentCommunicationPoint, communicationStepSize,
+                                                   (unsigned long long)f->mask, f->check, values);
+    if (values) py.DecRef(values);
     f->mask = 0;
     f->check = 0;
     f->time_valid = 0;
-    if (r == NULL) return fast_failed((Shim *)c, gil, "[doStep] PyObject_CallMethod");
-    py.DecRef(r);
+    int written = r != NULL && (r == f->none || fast_write(f, r));
+    if (r) py.DecRef(r);
+    if (!written) return fast_failed((Shim *)c, gil, "[doStep] PyObject_CallMethod");
     py.GILRelease(gil);
     f->outputs_valid = 1;
     f->time_valid = 1; /* cppfmu's fmi2LastSuccessfulTime after a completed step */
