@@ -3,8 +3,9 @@
  *
  * pythonfmu 0.7 ships one prebuilt wrapper, libpythonfmu-export.so, that runs the slave's
  * Python.  Used as it is by an FMI host that has no Python of its own (fmusim, OMSimulator,
- * Simulink, a plain C program) it fails in three ways, each fixed here, in front of the
- * unchanged wrapper (which the build stores beside this library as <Model>.pythonfmu.so):
+ * Simulink, a plain C program) it fails in three ways, and in any host it is slow (4); each is
+ * fixed here, in front of the unchanged wrapper (which the build stores beside this library as
+ * <Model>.pythonfmu.so):
  *
  * 1. It needs libpython's symbols already in the process (the user had to LD_PRELOAD it, and
  *    set PYTHONHOME / PYTHONPATH).  Here the interpreter the FMU was built with is found from
@@ -24,6 +25,11 @@
  *    logging.  Here the wrapper always logs to this library, which passes warnings, errors and
  *    fatal messages to the host always and the rest only as the host's fmi2SetDebugLogging
  *    asks (FMI 2.0 §2.1.5).  A failure to find Python is reported the same way.
+ *
+ * 4. Each FMI call through the wrapper takes the GIL, builds Python lists and calls the slave by
+ *    name (≈ 1.5–2.5 µs, ≈ 20 calls a step for the five FMUs).  In step mode the shim answers
+ *    fmi2Set*/fmi2Get* of inputs and outputs itself, from a buffer it shares with the slave,
+ *    and fmi2DoStep enters Python once ("the fast path" below; docs/fmu.md, "Speed").
  *
  * Everything else is forwarded unchanged.  Inside a process that already runs Python (fmpy,
  * edtsim's FMU transport) steps 1 and 2 are skipped.
