@@ -28,7 +28,7 @@
  *
  * 4. Each FMI call through the wrapper takes the GIL, builds Python lists and calls the slave by
  *    name (≈ 1.5–2.5 µs, ≈ 20 calls a step for the five FMUs).  In step mode the shim answers
- *    fmi2Set*/fmi2Get* of inputs and outputs itself, from a buffer it shares with the slave,
+ *    fmi2Set* and fmi2Get* of inputs and outputs itself, from a buffer it shares with the slave,
  *    and fmi2DoStep enters Python once ("the fast path" below; docs/fmu.md, "Speed").
  *
  * Everything else is forwarded unchanged.  Inside a process that already runs Python (fmpy,
