@@ -249,3 +249,27 @@ def test_the_compiled_host_path_sends_a_held_integer_again_after_another_writer(
         assert h._fmu.getInteger([vr]) == [mode]
     finally:
         h.terminate()
+
+
+def test_an_fmu_of_the_build_cache_is_unpacked_once_and_again_when_rebuilt(fmu_dir, tmp_path):
+    import shutil
+
+    from edtsim.transports.fmu import unpacked_fmu
+
+    fmu = tmp_path / "Power.fmu"
+    shutil.copy2(fmu_dir / "Power.fmu", fmu)
+    (tmp_path / "Power.unpacked").mkdir()  # a half-written folder of an interrupted run: replaced
+    first = unpacked_fmu(fmu)
+    assert (first / "modelDescription.xml").is_file() and (first / "binaries" / "linux64" / "Power.so").is_file()
+    marker = first / "resources" / "marker"
+    marker.write_text("x")
+    assert unpacked_fmu(fmu) == first and marker.is_file()  # reused as it is
+    os.utime(fmu, ns=(fmu.stat().st_atime_ns, fmu.stat().st_mtime_ns + 10**9))  # rebuilt
+    assert unpacked_fmu(fmu) == first and not marker.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["Power.fmu", "Power.unpacked"]  # nothing left over
+    h = FmuHandle("power", CLASSES["power"], fmu, SCENARIO.params_of("power"), unpacked=first)
+    try:
+        assert h._unzip == first
+    finally:
+        h.terminate()
+    assert (first / "modelDescription.xml").is_file()  # left in place for the next run

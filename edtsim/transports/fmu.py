@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import os
 import shutil
 import sys
 import tempfile
+import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -206,6 +208,9 @@ class FmuHandle:
         Start time passed to ``fmi2SetupExperiment``.
     work_dir:
         Folder the FMU is extracted into (removed by :meth:`terminate`).
+    unpacked:
+        The FMU already unpacked (:func:`unpacked_fmu`), used in place and left there; then
+        nothing is extracted and ``work_dir`` is not used.
     """
 
     def __init__(
@@ -217,6 +222,7 @@ class FmuHandle:
         *,
         t0_ns: int = 0,
         work_dir: str | Path | None = None,
+        unpacked: str | Path | None = None,
     ) -> None:
         self.name = name
         self.cls = cls
@@ -231,8 +237,9 @@ class FmuHandle:
         self._setters: dict[tuple[Causality, tuple[str, ...]], Callable[[Sequence[Any]], None]] = {}
         self._sent: dict[int, tuple] = {}  # index of a call of the last writer -> what it sent (see _setter)
         self._writer: Any = None  # the setter that wrote last
-        self._own_work_dir = work_dir is None
-        self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if work_dir is None else Path(work_dir)
+        self._unpacked = Path(unpacked) if unpacked is not None else None
+        self._own_work_dir = work_dir is None and unpacked is None
+        self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if self._own_work_dir else work_dir
         _LIVE_HANDLES.add(self)
         try:
             self._open(params)
@@ -265,7 +272,10 @@ class FmuHandle:
         # (causality, signal, axis or None) -> value reference, from the model description
         self._vr = {(v.signal.causality, v.signal.name, v.index): by_name[v.name].valueReference for v in svars}
         self._declared = {c: self.cls.signals(c) for c in Causality}
-        self._unzip = Path(extract(str(self.fmu_path), unzipdir=str(self._work_dir / "unzipped")))
+        if self._unpacked is not None:
+            self._unzip = self._unpacked
+        else:
+            self._unzip = Path(extract(str(self.fmu_path), unzipdir=str(Path(self._work_dir) / "unzipped")))
         self._fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=str(self._unzip),
@@ -611,8 +621,10 @@ class FmuHandle:
             finally:
                 fmu.fmi2FreeInstance(fmu.component)
                 fmu.freeLibrary()
-        resources = str(self._work_dir / "unzipped" / "resources")
-        sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+        unzip = getattr(self, "_unzip", None)
+        if unzip is not None:
+            resources = str(unzip / "resources")
+            sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
         if self._own_work_dir and not leave_allocated:
             shutil.rmtree(self._work_dir, ignore_errors=True)
 
@@ -638,6 +650,50 @@ def fmu_paths(
     if missing:
         raise ConfigurationError(f"missing FMUs (run `edtsim build-fmus --out {fmu_dir}`): {', '.join(missing)}")
     return paths
+
+
+def unpacked_fmu(fmu_path: str | Path) -> Path:
+    """The FMU unpacked once into ``<name>.unpacked/`` beside it, shared by every run (read only).
+
+    For the FMUs of the build cache (:func:`fmus.build.cached_fmus`): unpacking the five took
+    ≈ 0.17 s of each run's set-up.  The folder is written under a temporary name and renamed
+    into place with a stamp of the FMU's size and modification time, so a reader never sees a
+    half-unpacked folder and a rebuilt FMU is unpacked again; concurrent runs race harmlessly
+    (the loser's copy is discarded).
+    """
+    path = Path(fmu_path)
+    target = path.with_name(f"{path.stem}.unpacked")
+    st = path.stat()
+    stamp = f"{st.st_size} {st.st_mtime_ns}\n"
+
+    def ready() -> bool:
+        try:
+            return (target / _UNPACKED_STAMP).read_text() == stamp
+        except OSError:
+            return False
+
+    if ready():
+        return target
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=path.parent))
+    try:
+        extract(str(path), unzipdir=str(tmp))
+        (tmp / _UNPACKED_STAMP).write_text(stamp)
+        if not ready():
+            if target.exists():  # a stale copy (the FMU was rebuilt)
+                old = target.with_name(f".{target.name}-old-{os.getpid()}-{time.monotonic_ns()}")
+                target.rename(old)
+                shutil.rmtree(old, ignore_errors=True)
+            try:
+                tmp.rename(target)
+            except OSError:  # another run won the race: use theirs
+                pass
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+_UNPACKED_STAMP = ".edtsim-unpacked"
 
 
 def make_handles(
@@ -668,7 +724,8 @@ def make_handles(
     handles: dict[str, FmuHandle] = {}
     try:
         for name in names:
-            handles[name] = FmuHandle(name, classes[name], paths[name], scenario.params_of(name))
+            unpacked = unpacked_fmu(paths[name]) if fmu_dir is None else None  # the build cache's: shared
+            handles[name] = FmuHandle(name, classes[name], paths[name], scenario.params_of(name), unpacked=unpacked)
     except BaseException:
         for h in handles.values():
             h.terminate()
