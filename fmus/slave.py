@@ -100,6 +100,8 @@ _FAST_SLOT = {
     (Causality.INPUT, "Integer"): (FAST_INT_IN, "i"),
     (Causality.INPUT, "Boolean"): (FAST_BOOL_IN, "?"),
 }
+#: steppers kept per slave (one per set of inputs set between steps and step size)
+_FAST_STEPPERS = 64
 #: thread id -> the slave constructed last in that thread (taken by the shim: claim_for_shim)
 _JUST_BUILT: dict[int, weakref.ref] = {}
 
@@ -770,6 +772,8 @@ class EdtSlave(Fmi2Slave):
     def _fast_stepper(self, mask: int, dt_ns: int) -> tuple:
         """``(advance, read)`` of the inputs ``mask``: ``read(inputs area) -> their values``."""
         fields, pos = self._fast_fields(mask), self._fast.in_pos
+        if len(self._fast_steppers) >= _FAST_STEPPERS:  # a host that varies its step size: start over
+            self._fast_steppers.clear()
         plan = self._fast_steppers[(mask, dt_ns)] = (
             self._component.stepper(tuple(f.name for f in fields), dt_ns),
             unflattener([(pos[f.name], f.size) for f in fields]),
