@@ -24,6 +24,8 @@ from setuptools import Extension, setup
 HERE = Path(__file__).resolve().parent
 #: the packages whose ``kernels/*.pyx`` are compiled (``<package>.kernels.<name>``)
 KERNEL_DIRS = (Path("components") / "kernels", Path("edtsim") / "kernels")
+#: compiled modules outside the kernels: the FMU transport's per-step host path (optional too)
+OTHER_EXTENSIONS = (Path("edtsim") / "transports" / "fmi2_host.pyx",)
 
 
 def kernel_extensions() -> list[Extension]:
@@ -44,6 +46,10 @@ def kernel_extensions() -> list[Extension]:
         )
         for directory in KERNEL_DIRS
         for pyx in sorted((HERE / directory).glob("*.pyx"))
+    ]
+    extensions += [
+        Extension(".".join(pyx.with_suffix("").parts), [str(HERE / pyx)], extra_compile_args=flags, optional=True)
+        for pyx in OTHER_EXTENSIONS
     ]
     for ext in extensions:  # relative paths: setuptools wants them so
         ext.sources = [str(Path(s).relative_to(HERE)) for s in ext.sources]

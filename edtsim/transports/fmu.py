@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import os
 import shutil
 import sys
 import tempfile
+import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -55,6 +57,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
+from components import kernels
 from components.contract import NS_PER_S, Causality, Component, Declared, Signal, StepError, declared
 from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
@@ -65,6 +68,13 @@ from fmus.slave import CALL_TYPE, SlaveError, enum_item, enum_value, fmi_type, s
 
 if TYPE_CHECKING:
     from edtsim.scenario import Scenario
+
+try:  # the per-step host path in C (fmi2_host.pyx, built by setup.py like the kernels)
+    from edtsim.transports import fmi2_host as _HOST
+except ImportError:
+    _HOST = None
+if not kernels.ENABLED:  # EDTSIM_KERNELS=0: the pure path everywhere
+    _HOST = None
 
 #: FMI element types in the order of the per-type get/set calls, and their ctypes
 _TYPE_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 2, "Boolean": 3, "String": 4}
@@ -198,6 +208,9 @@ class FmuHandle:
         Start time passed to ``fmi2SetupExperiment``.
     work_dir:
         Folder the FMU is extracted into (removed by :meth:`terminate`).
+    unpacked:
+        The FMU already unpacked (:func:`unpacked_fmu`), used in place and left there; then
+        nothing is extracted and ``work_dir`` is not used.
     """
 
     def __init__(
@@ -209,6 +222,7 @@ class FmuHandle:
         *,
         t0_ns: int = 0,
         work_dir: str | Path | None = None,
+        unpacked: str | Path | None = None,
     ) -> None:
         self.name = name
         self.cls = cls
@@ -223,8 +237,9 @@ class FmuHandle:
         self._setters: dict[tuple[Causality, tuple[str, ...]], Callable[[Sequence[Any]], None]] = {}
         self._sent: dict[int, tuple] = {}  # index of a call of the last writer -> what it sent (see _setter)
         self._writer: Any = None  # the setter that wrote last
-        self._own_work_dir = work_dir is None
-        self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if work_dir is None else Path(work_dir)
+        self._unpacked = Path(unpacked) if unpacked is not None else None
+        self._own_work_dir = work_dir is None and unpacked is None
+        self._work_dir = Path(tempfile.mkdtemp(prefix=f"edtsim-fmu-{name}-")) if self._own_work_dir else work_dir
         _LIVE_HANDLES.add(self)
         try:
             self._open(params)
@@ -257,7 +272,10 @@ class FmuHandle:
         # (causality, signal, axis or None) -> value reference, from the model description
         self._vr = {(v.signal.causality, v.signal.name, v.index): by_name[v.name].valueReference for v in svars}
         self._declared = {c: self.cls.signals(c) for c in Causality}
-        self._unzip = Path(extract(str(self.fmu_path), unzipdir=str(self._work_dir / "unzipped")))
+        if self._unpacked is not None:
+            self._unzip = self._unpacked
+        else:
+            self._unzip = Path(extract(str(self.fmu_path), unzipdir=str(Path(self._work_dir) / "unzipped")))
         self._fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=str(self._unzip),
@@ -485,6 +503,68 @@ class FmuHandle:
             self._raise("fmi2DoStep", status)
         self._t_ns = int(t_ns) + int(dt_ns)
 
+    def stepper(self, names: Sequence[str], dt_ns: int) -> Callable[[Sequence[Any], int], tuple]:
+        """``(values, t_ns) → outputs``: :meth:`input_setter` (``names``; none: nothing set),
+        :meth:`step` over [t, t + dt] and :meth:`output_getter` in one prepared call (the master's
+        path, as the in-process handle's): the same FMI calls, without the three Python layers."""
+        if dt_ns <= 0:
+            raise StepError(self.name, self._t_ns, f"step size must be > 0 ns, got {dt_ns}")
+        compiled = self._compiled_advance(tuple(names), int(dt_ns))
+        if compiled is not None:
+            return compiled
+        set_values = self._setter(tuple(names), Causality.INPUT) if names else None
+        read, do_step, c = self._read_outputs, self._do_step, self._c_arg
+        t_arg, h_arg = self._step_args
+        dt_ns = int(dt_ns)
+        h = dt_ns / NS_PER_S
+
+        def advance(values: Sequence[Any], t_ns: int) -> tuple:
+            if self._dead or self._terminated:
+                self._alive("step")
+            if set_values is not None:
+                set_values(values)
+            self._t_ns = t_ns
+            t_arg.value, h_arg.value = t_ns / NS_PER_S, h
+            status = do_step(c, t_arg, h_arg, _FMI2_TRUE)
+            if status > FMI2_WARNING:
+                self._raise("fmi2DoStep", status)
+            self._t_ns = t_ns + dt_ns
+            return read()
+
+        return advance
+
+    def _compiled_advance(self, names: tuple[str, ...], dt_ns: int) -> Callable[[Sequence[Any], int], tuple] | None:
+        """:meth:`stepper`'s ``advance`` in C (:mod:`edtsim.transports.fmi2_host`), or None: not
+        built, or an input or output that is not Real, Integer or Boolean (an Enumeration, a String)."""
+        if _HOST is None:
+            return None
+        declared_in = self._declared[Causality.INPUT]
+        unknown = [k for k in names if k not in declared_in]
+        if unknown:
+            raise StepError(self.name, self._t_ns, f"{unknown}: not inputs of {self.cls.__name__}")
+        ins, outs = [declared_in[k] for k in names], list(self._declared[Causality.OUTPUT].values())
+        if any(fmi_type(s) not in _HOST.TYPES or (s.is_vector and fmi_type(s) != "Real") for s in ins + outs):
+            return None
+
+        def plan(signals: list[Signal], causality: Causality, get: bool) -> tuple[list, list]:
+            vrs: list[list[int]] = [[], [], []]
+            spec: list[tuple[int, int, bool]] = [(0, 0, False)] * len(signals)
+            for call in self._typed_calls(signals, causality, get=get):
+                t = _HOST.TYPES.index(call.fmi_type)
+                vrs[t] = list(call.vr)
+                for slot, (p, axis) in enumerate(call.entries):
+                    if axis in (None, 0):
+                        spec[p] = (t, slot, axis is not None)
+            return vrs, spec
+
+        set_vrs, in_spec = plan(ins, Causality.INPUT, get=False)
+        get_vrs, out_spec = plan(outs, Causality.OUTPUT, get=True)
+        functions = [
+            ctypes.cast(getattr(self._fmu.dll, f"fmi2{f}"), ctypes.c_void_p).value
+            for f in ("SetReal", "SetInteger", "SetBoolean", "DoStep", "GetReal", "GetInteger", "GetBoolean")
+        ]
+        return _HOST.Advance(self, self._c, functions, set_vrs, get_vrs, in_spec, out_spec, dt_ns, dt_ns / NS_PER_S)
+
     def get_outputs(self) -> dict[str, Any]:
         return dict(zip(self._out_names, self._read_outputs()))
 
@@ -515,7 +595,8 @@ class FmuHandle:
         st = ctypes.c_void_p()
         buf = ctypes.create_string_buffer(state.data, len(state.data))
         self._call("fmi2DeSerializeFMUstate", self._c, buf, len(state.data), ctypes.byref(st))
-        self._sent.clear()  # the inputs are the state's now
+        self._sent.clear()  # the inputs are the state's now: every setter sends them all again
+        self._writer = None
         try:
             self._call("fmi2SetFMUstate", self._c, st)
         finally:
@@ -540,8 +621,10 @@ class FmuHandle:
             finally:
                 fmu.fmi2FreeInstance(fmu.component)
                 fmu.freeLibrary()
-        resources = str(self._work_dir / "unzipped" / "resources")
-        sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
+        unzip = getattr(self, "_unzip", None)
+        if unzip is not None:
+            resources = str(unzip / "resources")
+            sys.path[:] = [p for p in sys.path if p.rstrip("/") != resources]
         if self._own_work_dir and not leave_allocated:
             shutil.rmtree(self._work_dir, ignore_errors=True)
 
@@ -567,6 +650,50 @@ def fmu_paths(
     if missing:
         raise ConfigurationError(f"missing FMUs (run `edtsim build-fmus --out {fmu_dir}`): {', '.join(missing)}")
     return paths
+
+
+def unpacked_fmu(fmu_path: str | Path) -> Path:
+    """The FMU unpacked once into ``<name>.unpacked/`` beside it, shared by every run (read only).
+
+    For the FMUs of the build cache (:func:`fmus.build.cached_fmus`): unpacking the five took
+    ≈ 0.17 s of each run's set-up.  The folder is written under a temporary name and renamed
+    into place with a stamp of the FMU's size and modification time, so a reader never sees a
+    half-unpacked folder and a rebuilt FMU is unpacked again; concurrent runs race harmlessly
+    (the loser's copy is discarded).
+    """
+    path = Path(fmu_path)
+    target = path.with_name(f"{path.stem}.unpacked")
+    st = path.stat()
+    stamp = f"{st.st_size} {st.st_mtime_ns}\n"
+
+    def ready() -> bool:
+        try:
+            return (target / _UNPACKED_STAMP).read_text() == stamp
+        except OSError:
+            return False
+
+    if ready():
+        return target
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=path.parent))
+    try:
+        extract(str(path), unzipdir=str(tmp))
+        (tmp / _UNPACKED_STAMP).write_text(stamp)
+        if not ready():
+            if target.exists():  # a stale copy (the FMU was rebuilt)
+                old = target.with_name(f".{target.name}-old-{os.getpid()}-{time.monotonic_ns()}")
+                target.rename(old)
+                shutil.rmtree(old, ignore_errors=True)
+            try:
+                tmp.rename(target)
+            except OSError:  # another run won the race: use theirs
+                pass
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+_UNPACKED_STAMP = ".edtsim-unpacked"
 
 
 def make_handles(
@@ -597,7 +724,8 @@ def make_handles(
     handles: dict[str, FmuHandle] = {}
     try:
         for name in names:
-            handles[name] = FmuHandle(name, classes[name], paths[name], scenario.params_of(name))
+            unpacked = unpacked_fmu(paths[name]) if fmu_dir is None else None  # the build cache's: shared
+            handles[name] = FmuHandle(name, classes[name], paths[name], scenario.params_of(name), unpacked=unpacked)
     except BaseException:
         for h in handles.values():
             h.terminate()
