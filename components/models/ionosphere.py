@@ -58,6 +58,7 @@ import numpy as np
 
 from components import kernels
 from components.constants import E_CHARGE, K_B, M_E
+from components.models import pyiri_coefficients
 from components.models.daygrid import DailyGridModel, GridSpec
 from components.models.errors import ModelRangeError
 
@@ -258,9 +259,11 @@ def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, 
 def _memoise_coefficients(ml) -> None:
     """Memoise PyIRI's per-call and per-point costs that do not depend on UT; values unchanged.
 
-    * ``read_ccir_ursi_coeff`` parses the month's coefficient text files on every call (≈ 65 ms,
+    * ``read_ccir_ursi_coeff`` parses the month's coefficient text files on every call (≈ 22 ms,
       twice per ``IRI_density_1day``). It is a pure function of (month, folder, flags) and
       PyIRI only reads the arrays; the memoised arrays are read-only, so a write fails loudly.
+      The files are parsed by :mod:`components.models.pyiri_coefficients` (≈ 5 ms, the same
+      arrays).
     * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
       even for one point: it reads the IGRF file) and ``set_gl_G`` (the Jones–Gallet geographic
       functions G_k(lon, lat, modip) of the three maps, :func:`_global_functions`) are evaluated
@@ -280,7 +283,7 @@ def _memoise_coefficients(ml) -> None:
 
     @functools.lru_cache(maxsize=32)
     def read_ccir_ursi_coeff(mth, coeff_dir, *args, **kwargs):
-        out = read_original(mth, coeff_dir, *args, **kwargs)
+        out = pyiri_coefficients.read_ccir_ursi_coeff(ml, mth, coeff_dir, *args, fallback=read_original, **kwargs)
         for a in out:
             a.flags.writeable = False
         return out
