@@ -47,6 +47,10 @@ SCENARIO = load_scenario(find_scenario("baseline"))
 T0_INPUTS = initial_inputs(SCENARIO, CLASSES)[0]
 
 
+#: the loggers given to fmpy's process-wide proxy (freed, the next message anywhere would crash)
+_KEPT_LOGGERS: list = []
+
+
 class Log:
     """One fmi2CallbackFunctions whose logger keeps (instance, status, message)."""
 
@@ -60,6 +64,8 @@ class Log:
         self._logger = fmi2CallbackLoggerTYPE(on_log)
         self.callbacks.logger = self._logger
         addLoggerProxy(ctypes.byref(self.callbacks))
+        # fmpy's proxy keeps the last logger it was given for the whole process: never freed
+        _KEPT_LOGGERS.append((self.callbacks, self._logger))
 
 
 def _vrs(md, cls, causality: Causality, kind: Kind) -> tuple[list[int], list[str]]:

@@ -299,3 +299,44 @@ def _one(vr: int, value: float) -> tuple:
     import ctypes
 
     return (ctypes.c_uint * 1)(vr), 1, (ctypes.c_double * 1)(value)
+
+
+_FREED_LOGGER_RUN = """
+import ctypes, gc, sys
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+from edtsim.runner import run_scenario
+from edtsim.runtypes import RunError
+from edtsim.scenario import find_scenario, load_scenario
+sys.path.insert(0, {tests!r})
+from test_fmu_transport import REENTRY, without_floor
+
+scenario = without_floor(load_scenario(find_scenario("baseline"), overrides=REENTRY))
+options = {{"transport": "fmu", "transport_options": {{"fmu_dir": {fmu_dir!r}}}, "record": False}}
+first = load_scenario(find_scenario("baseline"), overrides=["duration_s=180", "dt_s=60"])
+run_scenario(first, {out!r} + "-first", **options)  # our FMUs instantiated: our logger given to the proxy
+# another user of fmpy in the process: its logger given to fmpy's (process-wide) proxy, then freed
+cb = fmi2CallbackFunctions()
+lg = fmi2CallbackLoggerTYPE(lambda *a: None)
+cb.logger = lg
+addLoggerProxy(ctypes.byref(cb))
+del cb, lg
+gc.collect()
+try:
+    run_scenario(scenario, {out!r}, **options)
+except RunError as exc:
+    print("RunError", exc.component, "fmi2Fatal" in exc.message)
+"""
+
+
+def test_a_logger_another_fmpy_user_freed_is_never_called(tmp_path, fmu_dir):
+    """fmpy's logger proxy keeps ONE process-wide target, the last logger given to it: our host
+    points it at its own logger at every instantiation, so the messages of a failing FMU (here
+    the environment's fmi2Fatal) never reach a logger somebody else freed (a crash before)."""
+    import subprocess
+    import sys
+
+    code = _FREED_LOGGER_RUN.format(tests=str(Path(__file__).parent), out=str(tmp_path / "run"), fmu_dir=str(fmu_dir))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["RunError", "environment", "True"]

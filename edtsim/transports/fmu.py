@@ -151,19 +151,27 @@ def _shared_callbacks():
     pythonfmu 0.7 delivers log messages through the callbacks of the *last* instantiated
     pythonfmu FMU of the process, whatever instance they come from (the instance name in
     the message is right), so per-instance callback structs cannot be relied on.
+
+    fmpy's logger proxy (``addLoggerProxy``: formats the variadic message in C) hands every
+    message to ONE process-wide logger, the last one given to it (a static of
+    ``fmpy/logging``).  Any other user of fmpy in the process (a test, the user's own script)
+    replaces it, and once that logger is freed the next message calls freed memory.  So the
+    proxy is pointed at our logger (which lives as long as the process) again at every
+    instantiation: our instances' messages always reach :func:`_on_log`.
     """
     if not _CALLBACKS:
         callbacks = fmi2CallbackFunctions()
         logger = fmi2CallbackLoggerTYPE(_on_log)
-        callbacks.logger = logger
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            addLoggerProxy(ctypes.byref(callbacks))  # formats the variadic message in C
-        except Exception:  # noqa: BLE001 — without the proxy messages arrive unformatted, still readable
-            pass
         _CALLBACKS.extend([callbacks, logger])
-    return _CALLBACKS[0]
+    callbacks, logger = _CALLBACKS
+    callbacks.logger = logger  # the proxy takes the struct's logger as its target, then replaces it
+    try:
+        addLoggerProxy(ctypes.byref(callbacks))
+    except Exception:  # noqa: BLE001 — without the proxy messages arrive unformatted, still readable
+        pass
+    return callbacks
 
 
 class FmuError(StepError):
