@@ -123,32 +123,56 @@ def chunk_offset(writer: Writer) -> int:
 
 
 def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray]) -> None:
-    """Add the message records ``records`` (whole records, back to back) to the writer's open chunk.
+    """Add the message records ``records`` (whole records, back to back; any buffer) to the writer's open chunk.
 
     ``indexes``: channel id → ``(n, 2)`` array of (log time, offset of the record in the chunk,
     i.e. :func:`chunk_offset` before the call + offset in ``records``), in the order the
     messages would have been given to ``add_message``, channels in order of first message.
-    The chunk must hold no message yet (call ``writer.flush()`` after each block).
+    A channel that already has messages in the chunk cannot be in a block (its message index
+    is the block's): several blocks per chunk are fine when their channels differ.
     """
     builder = getattr(writer, _CHUNK_BUILDER)
     stats = getattr(writer, _STATISTICS)
-    if builder.num_messages:
-        raise RuntimeError("add_block needs a chunk without messages (flush the writer after each block)")
-    n = sum(len(ix) for ix in indexes.values())
-    if n == 0:
+    indexes = {cid: ix for cid, ix in indexes.items() if len(ix)}
+    if not indexes:
         return
-    first = min(int(ix[:, 0].min()) for ix in indexes.values() if len(ix))
-    last = max(int(ix[:, 0].max()) for ix in indexes.values() if len(ix))
+    again = [cid for cid in indexes if cid in builder.message_indices]
+    if again:
+        raise RuntimeError(f"add_block: channels {again} have messages in this chunk already (flush the writer first)")
+    n = sum(len(ix) for ix in indexes.values())
+    first = min(int(ix[:, 0].min()) for ix in indexes.values())
+    last = max(int(ix[:, 0].max()) for ix in indexes.values())
     for cid, ix in indexes.items():
         builder.message_indices[cid] = ArrayMessageIndex(channel_id=cid, records=ix)
         stats.channel_message_counts[cid] += len(ix)
-    builder.message_start_time = first
+    builder.message_start_time = first if builder.num_messages == 0 else min(builder.message_start_time, first)
     builder.message_end_time = max(builder.message_end_time, last)
     builder.num_messages += n
     builder.record_writer.write(records)
     stats.message_start_time = first if stats.message_count == 0 else min(stats.message_start_time, first)
     stats.message_end_time = max(stats.message_end_time, last)
     stats.message_count += n
+
+
+#: a Message record up to its data: opcode, record length, channel id, sequence, log time, publish time
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+
+
+def add_messages(writer: Writer, messages: list[tuple[int, int, bytes, int, int]]) -> None:
+    """``writer.add_message(channel_id, log_time, data, publish_time, sequence)`` for each of
+    ``messages``, as one :func:`add_block` (channels without messages in the chunk yet): the
+    records (head + data) joined, their message indexes in order of first message."""
+    head = _MESSAGE_HEAD.pack
+    offset = chunk_offset(writer)
+    pieces: list[bytes] = []
+    entries: dict[int, list[int]] = {}
+    for channel_id, log_time, data, publish_time, sequence in messages:
+        length = MESSAGE_PAYLOAD - RECORD_HEAD + len(data)
+        pieces += (head(Opcode.MESSAGE, length, channel_id, sequence, log_time, publish_time), data)
+        entries.setdefault(channel_id, []).extend((log_time, offset))
+        offset += MESSAGE_PAYLOAD + len(data)
+    indexes = {cid: np.array(flat, dtype="<u8").reshape(-1, 2) for cid, flat in entries.items()}
+    add_block(writer, b"".join(pieces), indexes)
 
 
 def read_chunk(f: BinaryIO, ci: ChunkIndex) -> tuple[bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:

@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import json
 import operator
+import sys
 import threading
 import time
 import warnings
@@ -80,7 +81,7 @@ from mcap.writer import __version__ as mcap_version
 
 from components.contract import tuple_getter
 from edtsim import __version__ as edtsim_version
-from edtsim import bag, mcap_fast, scene
+from edtsim import bag, kernels, mcap_fast, scene
 from edtsim.runtypes import Observer, RunMeta, RunStatus
 from edtwire import cdr
 from edtwire.msgdefs import full_definition
@@ -101,6 +102,8 @@ SIM_TIME_TOPIC = "/edt/sim_time"
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+#: the compiled records kernel (edtsim/kernels/records.pyx), None on the pure path; it writes little-endian
+_RECORDS = kernels.load("records") if sys.byteorder == "little" else None
 
 
 class _ChannelPlan:
@@ -293,6 +296,25 @@ class McapRecorder(Observer):
         self._template = template
         self._step_size = self._dtype.itemsize
         self._steps_per_chunk = max(1, self.chunk_size // self._step_size)
+        self._record_offsets = np.array([plan.offset for plan in plans], dtype=np.uint64)
+        self._image = None  # the kernel's chunk image: the template of every step, reused chunk after chunk
+        self._kernel_plan = None if _RECORDS is None else self._kernel_tables(plans)
+
+    def _kernel_tables(self, plans: list[_ChannelPlan]) -> tuple[np.ndarray, ...]:
+        """Per channel: type code, record offset, ``data`` (or ``sec``) offset, ``x`` offset (records.encode_steps)."""
+        fields = self._dtype.fields
+        codes = {TYPE_FLOAT64: _RECORDS.FLOAT64, TYPE_INT32: _RECORDS.INT32, TYPE_BOOL: _RECORDS.BOOL}
+        codes[TYPE_VECTOR3_STAMPED] = _RECORDS.VECTOR3
+        table = [(_RECORDS.CLOCK, plans[0].offset, fields[plans[0].prefix + "sec"][1], 0)]
+        table.append((_RECORDS.SIM_TIME, plans[1].offset, fields[plans[1].prefix + "data"][1], 0))
+        for plan in plans[2:]:
+            p = plan.prefix
+            if plan.msg_type == TYPE_VECTOR3_STAMPED:
+                table.append((_RECORDS.VECTOR3, plan.offset, fields[p + "sec"][1], fields[p + "x"][1]))
+            else:
+                table.append((codes[plan.msg_type], plan.offset, fields[p + "data"][1], 0))
+        code, head, field, vector = zip(*table)
+        return (np.array(code, dtype=np.intc), *(np.array(c, dtype=np.intp) for c in (head, field, vector)))
 
     def _run_metadata(self, meta: RunMeta) -> dict[str, str]:
         sc = meta.scenario
@@ -430,16 +452,26 @@ class McapRecorder(Observer):
         self.chunk_count += 1
 
     def _add_scene(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, after its signal messages."""
-        add = self._writer.add_message
+        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, after its signal messages:
+        one block (:func:`edtsim.mcap_fast.add_messages`) on the fast path, else one ``add_message`` each."""
+        messages = []
+        counts = self._scene_counts
+        channels = self._scene_channels
         for (k, _, row), t_ns in zip(rows, ts.tolist()):
             if not self._scene.wanted(k):
                 continue
             values = dict(zip(scene.NEEDS, (row[i] for i in self._scene_index)))
+            seq = k & 0xFFFFFFFF
             for topic, payload in self._scene.messages(t_ns, values):
-                add(self._scene_channels[topic], t_ns, payload, t_ns, k & 0xFFFFFFFF)
-                self.message_count += 1
-                self._scene_counts[topic] = self._scene_counts.get(topic, 0) + 1
+                messages.append((channels[topic], t_ns, payload, t_ns, seq))
+                counts[topic] = counts.get(topic, 0) + 1
+        self.message_count += len(messages)
+        if self._fast:
+            mcap_fast.add_messages(self._writer, messages)
+        else:
+            add = self._writer.add_message
+            for message in messages:
+                add(*message)
 
     def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
         """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""
@@ -461,7 +493,29 @@ class McapRecorder(Observer):
             add(channel_id, t_ns, payload, t_ns, seq)
 
     def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The fast path: one NumPy structured array holds every message record of the chunk (``ts``: log times)."""
+        """The fast path: every signal message record of the chunk in one block (``ts``: log times),
+        written by the records kernel or, without it or when it declines, by :meth:`_block_records`."""
+        n = len(rows)
+        records = None
+        if self._kernel_plan is not None:
+            if self._image is None or len(self._image) < n:
+                self._image = np.repeat(self._template, n).view(np.uint8)
+            size = n * self._step_size
+            if _RECORDS.encode_steps(rows, self._image, self.offset_ns, self._step_size, *self._kernel_plan):
+                records = self._image[:size]
+        if records is None:
+            records = self._block_records(rows, ts)
+        # message indexes: (log time, offset of the record in the uncompressed chunk), channel by channel
+        base = mcap_fast.chunk_offset(self._writer)
+        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
+        pairs = np.empty((len(self._plans), n, 2), dtype="<u8")
+        pairs[:, :, 0] = ts
+        pairs[:, :, 1] = step_offsets + self._record_offsets[:, None]
+        mcap_fast.add_block(self._writer, records, dict(zip((p.channel_id for p in self._plans), pairs)))
+
+    def _block_records(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> bytes:
+        """The records of :meth:`_add_block` made with a NumPy structured array (the pure path, the
+        reference of the records kernel): the step template repeated, then one column per field."""
         n = len(rows)
         ks = np.fromiter((r[0] for r in rows), dtype=np.int64, count=n)
         columns = list(zip(*(r[2] for r in rows))) if self._value_plans else []
@@ -495,16 +549,7 @@ class McapRecorder(Observer):
                 arr[p + "x"] = vec[:, 0]
                 arr[p + "y"] = vec[:, 1]
                 arr[p + "z"] = vec[:, 2]
-        # message indexes: (log time, offset of the record in the uncompressed chunk)
-        base = mcap_fast.chunk_offset(self._writer)
-        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
-        indexes = {}
-        for plan in self._plans:
-            pairs = np.empty((n, 2), dtype="<u8")
-            pairs[:, 0] = ts
-            pairs[:, 1] = step_offsets + np.uint64(plan.offset)
-            indexes[plan.channel_id] = pairs
-        mcap_fast.add_block(self._writer, arr.tobytes(), indexes)
+        return arr.tobytes()
 
 
 def log_time_offset_ns(epoch_unix: float) -> int:

@@ -15,7 +15,7 @@ from components.kernels import KernelSet
 __all__ = ["NAMES", "all_status", "load", "status"]
 
 #: every kernel of the package (one ``.pyx`` each)
-NAMES: tuple[str, ...] = ()
+NAMES: tuple[str, ...] = ("records",)
 
 _KERNELS = KernelSet(__name__, NAMES)
 load = _KERNELS.load

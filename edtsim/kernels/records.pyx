@@ -1,0 +1,198 @@
+# cython: language_level=3
+"""Compiled kernel of the MCAP recorder: the message records of a chunk's steps, written into
+the chunk image (:meth:`edtsim.recorder.McapRecorder._add_block_kernel`).
+
+The pure reference is :meth:`edtsim.recorder.McapRecorder._add_block` (a NumPy structured
+array: ``np.repeat`` of the step template, one column per field, ``tobytes``); this kernel
+writes the same bytes in one pass over the rows, into a buffer that already holds the template
+of every step (the constant fields: opcode, record length, channel id, encapsulation, frame
+ids).  Per record it writes the sequence (``k & 0xFFFFFFFF``), the log and publish time
+(``t + offset``, int64 as NumPy adds them), and the payload by type code:
+
+* ``CLOCK``: ``sec, nanosec = divmod(log time, 1e9)`` (floor division, as ``np.divmod``),
+  stored as int32 / uint32 (wrapping, as NumPy's assignment casts);
+* ``SIM_TIME``: ``float64(t) / 1e9`` (NumPy's int64 / int true division);
+* ``FLOAT64``: a float (its bits, NaN, ±inf and −0.0 included), a bool (1.0 / 0.0) or an
+  int of magnitude ≤ 2**53 (converted exactly) — what ``np.asarray(col, float64)`` gives;
+* ``INT32``: an int or bool within the int32 range;
+* ``BOOL``: a bool;
+* ``VECTOR3``: the stamp (as ``CLOCK``) and a tuple or list of three numbers (as ``FLOAT64``).
+
+Any other value (an int out of range, a string, a NumPy scalar or array, a row of the wrong
+length, a time beyond int64) makes :func:`encode_steps` decline (return False) before the
+chunk is used: the recorder then runs the pure path, which writes the same chunk or raises its
+own error (``tests/test_kernel_records.py``).  Little-endian machines only (the caller checks).
+"""
+
+from cpython.bool cimport PyBool_Check
+from cpython.float cimport PyFloat_AS_DOUBLE, PyFloat_CheckExact
+from cpython.list cimport PyList_CheckExact, PyList_GET_ITEM, PyList_GET_SIZE
+from cpython.long cimport PyLong_AsLongLongAndOverflow, PyLong_CheckExact
+from cpython.object cimport PyObject
+from cpython.tuple cimport PyTuple_CheckExact, PyTuple_GET_ITEM, PyTuple_GET_SIZE
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
+from libc.string cimport memcpy
+
+cdef enum:
+    K_CLOCK = 0
+    K_SIM_TIME = 1
+    K_FLOAT64 = 2
+    K_INT32 = 3
+    K_BOOL = 4
+    K_VECTOR3 = 5
+
+#: type codes of the records (edtsim.recorder passes them per channel)
+CLOCK, SIM_TIME, FLOAT64, INT32, BOOL, VECTOR3 = K_CLOCK, K_SIM_TIME, K_FLOAT64, K_INT32, K_BOOL, K_VECTOR3
+
+cdef int64_t NS = 1000000000
+#: offsets in a Message record (edtsim.mcap_fast.MESSAGE_HEAD_FIELDS): sequence, log time, publish time
+cdef Py_ssize_t SEQ = 1 + 8 + 2, LOG = SEQ + 4, PUB = LOG + 8
+#: 2**53: every int of at most this magnitude is a double exactly
+cdef long long EXACT = 9007199254740992
+
+
+cdef inline bint as_int(object v, long long* out):
+    """An exact int or a bool as a C long long; False if it is neither or does not fit."""
+    cdef int overflow = 0
+    if PyBool_Check(v):
+        out[0] = 1 if v is True else 0
+        return True
+    if not PyLong_CheckExact(v):
+        return False
+    out[0] = PyLong_AsLongLongAndOverflow(v, &overflow)
+    return overflow == 0
+
+
+cdef inline bint as_double(object v, double* out):
+    """A float, a bool or an int of magnitude ≤ 2**53 as the double NumPy makes of it; else False."""
+    cdef long long n
+    if PyFloat_CheckExact(v):
+        out[0] = PyFloat_AS_DOUBLE(v)
+        return True
+    if not as_int(v, &n) or n > EXACT or n < -EXACT:
+        return False
+    out[0] = <double>n
+    return True
+
+
+cdef inline void put_stamp(uint8_t* p, int64_t t):
+    """builtin_interfaces/Time of log time ``t``: np.divmod's floor quotient and remainder, cast to int32 / uint32."""
+    cdef int64_t q = t // NS
+    cdef int64_t r = t - q * NS
+    cdef int32_t sec = <int32_t>q
+    cdef uint32_t nanosec = <uint32_t>r
+    memcpy(p, &sec, 4)
+    memcpy(p + 4, &nanosec, 4)
+
+
+cdef inline bint put_vector(uint8_t* p, object v):
+    """x, y, z of a tuple or list of three numbers; False (nothing written) otherwise."""
+    cdef double xyz[3]
+    cdef Py_ssize_t i
+    if PyTuple_CheckExact(v):
+        if PyTuple_GET_SIZE(v) != 3:
+            return False
+        for i in range(3):
+            if not as_double(<object>PyTuple_GET_ITEM(v, i), &xyz[i]):
+                return False
+    elif PyList_CheckExact(v):
+        if PyList_GET_SIZE(v) != 3:
+            return False
+        for i in range(3):
+            if not as_double(<object>PyList_GET_ITEM(v, i), &xyz[i]):
+                return False
+    else:
+        return False
+    memcpy(p, xyz, 24)
+    return True
+
+
+def encode_steps(
+    list rows,
+    uint8_t[::1] out,
+    long long offset_ns,
+    Py_ssize_t step_size,
+    const int[::1] code,
+    const Py_ssize_t[::1] head,
+    const Py_ssize_t[::1] field,
+    const Py_ssize_t[::1] vector,
+):
+    """Write the records of ``rows`` (``(k, t_ns, row)``, the recorder's) into ``out``; True if done.
+
+    ``out`` holds ``len(rows)`` step images of ``step_size`` bytes, the template already in
+    them.  Per channel ``j`` (the recorder's plans: ``/clock``, the simulation time, then one
+    per value of ``row``): ``code[j]`` (the type codes above), ``head[j]`` the offset of its
+    record in the step, ``field[j]`` the offset of its ``data`` (or ``sec``) field, ``vector[j]``
+    that of ``x`` (Vector3Stamped).  False: a value this kernel does not encode exactly as the
+    pure path (the module docstring); ``out`` is then partly written and must not be used.
+    """
+    cdef Py_ssize_t n = len(rows), plans = code.shape[0], i, j, n_values, value
+    cdef uint8_t* base
+    cdef uint8_t* rec
+    cdef object item, row, v, k_obj, t_obj
+    cdef long long k = 0, t_sim = 0, n_int = 0
+    cdef int64_t ts
+    cdef uint64_t lt
+    cdef uint32_t seq
+    cdef double x
+    cdef int32_t i32
+    cdef int c
+    cdef uint8_t flag
+    if out.shape[0] < n * step_size or head.shape[0] != plans or field.shape[0] != plans or vector.shape[0] != plans:
+        raise ValueError("encode_steps: the buffer or the channel tables do not match the steps")
+    n_values = 0
+    for j in range(plans):
+        if code[j] >= K_FLOAT64:
+            n_values += 1
+    for i in range(n):
+        item = rows[i]
+        if not PyTuple_CheckExact(item) or PyTuple_GET_SIZE(item) != 3:
+            return False
+        k_obj = <object>PyTuple_GET_ITEM(item, 0)
+        t_obj = <object>PyTuple_GET_ITEM(item, 1)
+        row = <object>PyTuple_GET_ITEM(item, 2)
+        if not PyLong_CheckExact(k_obj) or not PyLong_CheckExact(t_obj):  # not a bool either
+            return False
+        if not as_int(k_obj, &k) or not as_int(t_obj, &t_sim):  # beyond int64, as np.fromiter refuses
+            return False
+        if not PyTuple_CheckExact(row) or PyTuple_GET_SIZE(row) != n_values:
+            return False
+        ts = <int64_t>(<uint64_t>t_sim + <uint64_t>offset_ns)  # int64 wrap-around, as NumPy's add
+        lt = <uint64_t>ts
+        seq = <uint32_t><uint64_t>k  # k & 0xFFFFFFFF
+        base = &out[0] + i * step_size
+        value = 0
+        for j in range(plans):
+            rec = base + head[j]
+            memcpy(rec + SEQ, &seq, 4)
+            memcpy(rec + LOG, &lt, 8)
+            memcpy(rec + PUB, &lt, 8)
+            c = code[j]
+            if c == K_CLOCK:
+                put_stamp(base + field[j], ts)
+                continue
+            if c == K_SIM_TIME:
+                x = <double>(<int64_t>(<uint64_t>ts - <uint64_t>offset_ns)) / 1e9
+                memcpy(base + field[j], &x, 8)
+                continue
+            v = <object>PyTuple_GET_ITEM(row, value)
+            value += 1
+            if c == K_FLOAT64:
+                if not as_double(v, &x):
+                    return False
+                memcpy(base + field[j], &x, 8)
+            elif c == K_INT32:
+                if not as_int(v, &n_int) or n_int < -2147483648 or n_int > 2147483647:
+                    return False
+                i32 = <int32_t>n_int
+                memcpy(base + field[j], &i32, 4)
+            elif c == K_BOOL:
+                if not PyBool_Check(v):
+                    return False
+                flag = 1 if v is True else 0
+                base[field[j]] = flag
+            else:  # VECTOR3
+                if not put_vector(base + vector[j], v):
+                    return False
+                put_stamp(base + field[j], ts)
+    return True
