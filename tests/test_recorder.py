@@ -510,3 +510,32 @@ def test_chunk_indexes_held_as_bytes_write_the_same_file(tmp_path, monkeypatch):
     replay_into(tmp_path / "objects" / "run.mcap", col, vectorised=True)
     assert isinstance(held[-1], ChunkIndex)  # the second file kept the library's objects
     assert (tmp_path / "packed" / "run.mcap").read_bytes() == (tmp_path / "objects" / "run.mcap").read_bytes()
+
+
+def test_add_messages_writes_what_add_message_writes_and_refuses_a_channel_twice(tmp_path):
+    """edtsim.mcap_fast.add_messages (the scene messages of a chunk as one block, after the signals'
+    block) gives the file of the same add_message calls; a channel already in the chunk is refused."""
+    from mcap.writer import Writer
+
+    from edtsim import mcap_fast
+
+    messages = [(ch, 10 * k + ch, bytes(range(k % 7 + ch)), 10 * k + ch, k) for k in range(20) for ch in (2, 1)]
+    files = []
+    for blocks in (True, False):
+        path = tmp_path / f"{blocks}.mcap"
+        with open(path, "wb") as f:
+            writer = Writer(f, chunk_size=1 << 40)
+            writer.start()
+            schema = writer.register_schema("s", "ros2msg", b"")
+            ids = [writer.register_channel(f"/c{i}", "cdr", schema) for i in range(3)]
+            writer.add_message(ids[0], 5, b"first", 5, 0)
+            if blocks:
+                mcap_fast.add_messages(writer, [(ids[ch], *rest) for ch, *rest in messages])
+                with pytest.raises(RuntimeError, match=r"channels \[2\] have messages in this chunk"):
+                    mcap_fast.add_messages(writer, [(ids[1], 1, b"", 1, 0)])
+            else:
+                for ch, *rest in messages:
+                    writer.add_message(ids[ch], *rest)
+            writer.finish()
+        files.append(path.read_bytes())
+    assert files[0] == files[1]

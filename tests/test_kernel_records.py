@@ -1,0 +1,260 @@
+"""The compiled records kernel (edtsim/kernels/records.pyx) against the recorder's pure NumPy path, byte for byte.
+
+* Random chunks of rows with odd values (int32 limits, bools and ints where floats are
+  declared, NaN, ±inf, −0.0, subnormals, vectors as tuples and lists): the kernel's records
+  equal :meth:`McapRecorder._block_records` (the pure path) byte for byte.
+* Values the kernel does not encode (an int beyond int32 or beyond 2**53 in a float channel,
+  a NumPy scalar, a string, a vector of two numbers): it declines, and the recorder's files
+  and errors are the pure path's.
+* Whole files: a short baseline run (scene channels included) written with the kernel, with the
+  pure path and with the library's ``add_message`` (``vectorised=False``) is the same file;
+  so is a run stopped mid-chunk by a failing component; rosbags reads the kernel's file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import re
+import time
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from toys import Acc, Alg, Faulty, Signals
+
+from components.contract import NS_PER_S
+from edtsim import kernels, recorder, scene
+from edtsim.orchestrator import Orchestrator
+from edtsim.recorder import McapRecorder
+from edtsim.runtypes import CollectingObserver, RunError, RunStatus
+from edtsim.scenario import find_scenario, load_scenario
+from edtsim.transports.inprocess import InProcessHandle
+from edtwire import cdr
+from edtwire.topics import TYPE_BOOL, TYPE_FLOAT64, TYPE_INT32
+
+S = NS_PER_S
+_K = kernels.load("records")
+needs_kernel = pytest.mark.skipif(recorder._RECORDS is None, reason=f"records kernel: {kernels.status()['records']}")  # noqa: SLF001
+
+
+def test_the_kernel_is_compiled_in_ci():
+    if os.environ.get("CI"):
+        assert _K is not None, kernels.status()["records"]
+
+
+class Spy:
+    """The kernel module, counting what :func:`encode_steps` answered (True: encoded, False: declined)."""
+
+    def __init__(self, module) -> None:
+        self.module = module
+        self.answers: list[bool] = []
+
+    def __getattr__(self, name):
+        return getattr(self.module, name)
+
+    def encode_steps(self, *args):
+        answer = self.module.encode_steps(*args)
+        self.answers.append(answer)
+        return answer
+
+
+@pytest.fixture
+def spy(monkeypatch):
+    if recorder._RECORDS is None:  # noqa: SLF001
+        pytest.skip(f"records kernel: {kernels.status()['records']}")
+    spy = Spy(recorder._RECORDS)  # noqa: SLF001
+    monkeypatch.setattr(recorder, "_RECORDS", spy)
+    monkeypatch.setattr(time, "time_ns", lambda: 1_700_000_000 * S)  # attachments' create time: comparable files
+    return spy
+
+
+#: how the replayed runs ended (in the run metadata of both files alike)
+STATUS = RunStatus("completed", 10, 100 * S, 0.5)
+
+
+def toy_meta():
+    """RunMeta of the toy components: every value kind (float, int, bool, vectors in two frames)."""
+    hs = {"sig": InProcessHandle(Signals()), "acc": InProcessHandle(Acc()), "alg": InProcessHandle(Alg())}
+    return Orchestrator(hs, dt_ns=10 * S, n_steps=10).meta
+
+
+FLOATS = [0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf, 5e-324, -1e-300, 1.7976931348623157e308, 0.1]
+FLOATS += [3, -(2**53), 2**53, True, False, 0]  # what np.asarray(..., float64) converts exactly too
+INTS = [cdr.INT32_MIN, cdr.INT32_MAX, 0, -1, 1, True, False, 2**31 - 2, -(2**31) + 1]
+
+
+def odd_value(rng: random.Random, msg_type: str):
+    if msg_type == TYPE_FLOAT64:
+        return rng.choice(FLOATS) if rng.random() < 0.5 else rng.uniform(-1e9, 1e9)
+    if msg_type == TYPE_INT32:
+        return rng.choice(INTS) if rng.random() < 0.5 else rng.randint(cdr.INT32_MIN, cdr.INT32_MAX)
+    if msg_type == TYPE_BOOL:
+        return rng.random() < 0.5
+    vector = [odd_value(rng, TYPE_FLOAT64) for _ in range(3)]
+    return vector if rng.random() < 0.3 else tuple(vector)
+
+
+def odd_rows(types: list[str], rng: random.Random, n: int, k0: int = 0) -> list:
+    """``(k, t_ns, row)`` of odd values of the message types ``types``; times on and off the 10 s grid."""
+    rows = []
+    t0 = rng.choice([0, rng.randint(0, 10**17)])
+    for k in range(k0, k0 + n):
+        t = t0 + (k - k0) * 10 * S + rng.choice([0, rng.randint(0, S - 1)])
+        rows.append((k, t, tuple(odd_value(rng, msg_type) for msg_type in types)))
+    return rows
+
+
+def output_types(meta) -> list[str]:
+    """The message type of each output, in the order of the orchestrator's rows."""
+    rec = McapRecorder(os.devnull)
+    rec.on_start(meta)
+    types = {p.key: p.msg_type for p in rec._value_plans}  # noqa: SLF001
+    rec.on_end(STATUS)
+    return [types[key] for key in meta.output_keys]
+
+
+@needs_kernel
+@pytest.mark.parametrize("offset_ns", [0, 1_748_781_000 * S])
+def test_kernel_records_equal_the_pure_paths_for_odd_values(tmp_path, offset_ns):
+    rec = McapRecorder(tmp_path / "run.mcap")
+    rec.on_start(toy_meta())
+    rec.offset_ns = offset_ns
+    rng = random.Random(offset_ns + 1)
+    types = [p.msg_type for p in rec._value_plans]  # noqa: SLF001
+    for trial in range(60):
+        n = rng.randint(1, 40)
+        k0 = rng.choice([0, 2**32 - 5, rng.randint(0, 10**6)])  # sequence numbers wrap at 2**32
+        rows = odd_rows(types, rng, n, k0)
+        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(offset_ns)
+        image = np.repeat(rec._template, n).view(np.uint8)  # noqa: SLF001
+        assert recorder._RECORDS.encode_steps(rows, image, offset_ns, rec._step_size, *rec._kernel_plan), trial  # noqa: SLF001
+        assert image.tobytes() == rec._block_records(rows, ts), trial  # noqa: SLF001
+    rec.on_end(STATUS)
+
+
+def replay(path, meta, rows, status, *, chunk_size=1500, vectorised=True):
+    """The recorder fed ``rows`` as the orchestrator feeds it: an error ends the rows, then ``on_end``."""
+    rec = McapRecorder(path, chunk_size=chunk_size, vectorised=vectorised)
+    rec.on_start(meta)
+    error = None
+    try:
+        for k, t, row in rows:
+            rec.on_row(k, t, row)
+    except Exception as exc:  # noqa: BLE001 — compared between the paths
+        error = f"{type(exc).__name__}: {exc}"
+    rec.on_end(status)
+    return path.read_bytes(), error
+
+
+def both_paths(tmp_path, monkeypatch, spy, meta, rows, status, **kw):
+    """(kernel file, kernel error), (pure file, pure error)."""
+    kernel = replay(tmp_path / "kernel" / "run.mcap", meta, rows, status, **kw)
+    monkeypatch.setattr(recorder, "_RECORDS", None)
+    pure = replay(tmp_path / "pure" / "run.mcap", meta, rows, status, **kw)
+    monkeypatch.setattr(recorder, "_RECORDS", spy)
+    return kernel, pure
+
+
+def test_files_with_odd_values_are_the_pure_paths(tmp_path, monkeypatch, spy):
+    meta = toy_meta()
+    rows = odd_rows(output_types(meta), random.Random(7), 300)
+    (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, meta, rows, STATUS)
+    assert k_error is None and p_error is None
+    assert kernel == pure
+    assert len(spy.answers) > 5 and all(spy.answers)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "error"),
+    [
+        ("sig.n", 2**31, r"ValueError: recorder: sig\.n does not fit std_msgs/Int32"),
+        ("sig.n", cdr.INT32_MIN - 1, r"ValueError: recorder: sig\.n does not fit std_msgs/Int32"),
+        ("sig.n", 2**70, r"OverflowError"),
+        ("sig.n", 2.5, None),  # NumPy's int64 conversion decides (the kernel declines)
+        ("sig.r", 2**53 + 1, None),  # rounded by NumPy, not by the kernel
+        ("sig.r", np.float64(0.25), None),
+        ("sig.r", "0.5", None),
+        ("sig.flag", 2, None),
+        ("sig.v_eci", (1.0, 2.0), r"ValueError"),
+        ("sig.v_eci", np.array([1.0, 2.0, 3.0]), None),
+        ("acc.x", None, None),  # NaN by NumPy
+        ("acc.x", {"a": 1}, r"TypeError"),
+    ],
+)
+def test_values_the_kernel_declines_give_the_pure_paths_file_or_error(tmp_path, monkeypatch, spy, key, value, error):
+    """The chunk holding the value is written by the pure path (or refused with its error),
+    the chunks before it by the kernel; same file, same error."""
+    meta = toy_meta()
+    where = meta.output_keys.index(key)
+    rows = []
+    for k, t, row in odd_rows(output_types(meta), random.Random(3), 120):
+        if k == 90:
+            row = (*row[:where], value, *row[where + 1 :])
+        rows.append((k, t, row))
+    (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, meta, rows, STATUS)
+    assert k_error == p_error
+    if error is not None:
+        assert k_error is not None and re.match(error, k_error), k_error
+    assert kernel == pure
+    assert spy.answers[0] and spy.answers.count(False) == 1  # the kernel declined the odd chunk only
+
+
+def test_a_run_stopped_mid_chunk_writes_the_pure_paths_file(tmp_path, monkeypatch, spy):
+    """A component fails at step 37: on_end writes the partial chunk (kernel and pure alike)."""
+    col = CollectingObserver()
+    hs = {
+        "sig": InProcessHandle(Signals(scale=2.0)),
+        "acc": InProcessHandle(Acc()),
+        "alg": InProcessHandle(Alg()),
+        "faulty": InProcessHandle(Faulty(fail_at_step=37)),
+    }
+    with pytest.raises(RunError):
+        Orchestrator(hs, dt_ns=10 * S, n_steps=100, observers=[col]).run()
+    rows = [(k, t, tuple(values[key] for key in col.meta.output_keys)) for k, t, values in col.samples]
+    assert len(rows) == 38
+    kw = {"chunk_size": 4000}
+    (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, col.meta, rows, col.status, **kw)
+    assert k_error is None and p_error is None
+    assert kernel == pure and all(spy.answers)
+    with open(tmp_path / "kernel" / "run.mcap", "rb") as f:
+        summary = make_reader(f, validate_crcs=True).get_summary()
+    per_chunk = [ci.message_end_time - ci.message_start_time for ci in summary.chunk_indexes]
+    assert len(set(per_chunk)) == 2  # whole chunks, and the partial last one written by on_end
+    assert summary.statistics.message_count == 38 * summary.statistics.channel_count
+
+
+@pytest.fixture(scope="module")
+def baseline_samples():
+    """A short baseline run (300 steps: 50 scene samples), as the orchestrator gave it to the observers."""
+    sc = load_scenario(find_scenario("baseline"), overrides=["duration_s=3000"])
+    col = CollectingObserver()
+    Orchestrator.from_scenario(sc, observers=[col]).run()
+    return col
+
+
+def test_a_baseline_run_is_one_file_by_kernel_pure_path_and_add_message(tmp_path, monkeypatch, spy, baseline_samples):
+    col = baseline_samples
+    rows = [(k, t, tuple(values[key] for key in col.meta.output_keys)) for k, t, values in col.samples]
+    kw = {"chunk_size": 60_000}  # ≈ 12 steps a chunk: chunks with and without scene samples
+    (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, col.meta, rows, col.status, **kw)
+    library, l_error = replay(tmp_path / "library" / "run.mcap", col.meta, rows, col.status, vectorised=False, **kw)
+    assert k_error is p_error is l_error is None
+    assert len(spy.answers) > 20 and all(spy.answers)
+    assert kernel == pure == library
+    path = tmp_path / "kernel" / "run.mcap"
+    with open(path, "rb") as f:
+        summary = make_reader(f, validate_crcs=True).get_summary()
+    stats = summary.statistics
+    scene_ids = [cid for cid, ch in summary.channels.items() if ch.topic in dict(scene.SCENE_TOPICS)]
+    assert sorted(stats.channel_message_counts[c] for c in scene_ids) == [51, 51, 51]
+    counts = {}
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    assert counts[scene.MARKERS_TOPIC] == 51 and counts["/clock"] == 301
+    assert sum(counts.values()) == stats.message_count
