@@ -158,12 +158,13 @@ def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray])
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 
 
-def add_messages(writer: Writer, messages: list[tuple[int, int, bytes, int, int]]) -> None:
-    """``writer.add_message(channel_id, log_time, data, publish_time, sequence)`` for each of
-    ``messages``, as one :func:`add_block` (channels without messages in the chunk yet): the
-    records (head + data) joined, their message indexes in order of first message."""
+def message_records(
+    messages: list[tuple[int, int, bytes, int, int]], offset: int
+) -> tuple[bytes, dict[int, np.ndarray]]:
+    """The Message records of ``messages`` (``add_message`` arguments: channel id, log time, data,
+    publish time, sequence) back to back, and their :func:`add_block` indexes, the first record at
+    ``offset`` in the chunk."""
     head = _MESSAGE_HEAD.pack
-    offset = chunk_offset(writer)
     pieces: list[bytes] = []
     entries: dict[int, list[int]] = {}
     for channel_id, log_time, data, publish_time, sequence in messages:
@@ -172,7 +173,13 @@ def add_messages(writer: Writer, messages: list[tuple[int, int, bytes, int, int]
         entries.setdefault(channel_id, []).extend((log_time, offset))
         offset += MESSAGE_PAYLOAD + len(data)
     indexes = {cid: np.array(flat, dtype="<u8").reshape(-1, 2) for cid, flat in entries.items()}
-    add_block(writer, b"".join(pieces), indexes)
+    return b"".join(pieces), indexes
+
+
+def add_messages(writer: Writer, messages: list[tuple[int, int, bytes, int, int]]) -> None:
+    """``writer.add_message(*m)`` for each ``m`` of ``messages`` as one :func:`add_block` (channels
+    without messages in the chunk yet)."""
+    add_block(writer, *message_records(messages, chunk_offset(writer)))
 
 
 def read_chunk(f: BinaryIO, ci: ChunkIndex) -> tuple[bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:

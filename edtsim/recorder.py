@@ -243,7 +243,7 @@ class McapRecorder(Observer):
                     {"offered_qos_profiles": qos_yaml(SIGNAL_QOS), "topic_type_hash": bag.type_hash(msg_type)},
                 )
             keys = [p.key for p in self._value_plans]
-            self._scene_index = [keys.index(k) for k in scene.NEEDS]
+            self._scene_pick = tuple_getter([keys.index(k) for k in scene.NEEDS])
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
         position = {key: i for i, key in enumerate(meta.output_keys)}
         picks = [position[p.key] for p in self._value_plans]
@@ -298,6 +298,7 @@ class McapRecorder(Observer):
         self._steps_per_chunk = max(1, self.chunk_size // self._step_size)
         self._record_offsets = np.array([plan.offset for plan in plans], dtype=np.uint64)
         self._image = None  # the kernel's chunk image: the template of every step, reused chunk after chunk
+        self._image_steps = 0  # how many steps of the image hold the template
         self._kernel_plan = None if _RECORDS is None else self._kernel_tables(plans)
 
     def _kernel_tables(self, plans: list[_ChannelPlan]) -> tuple[np.ndarray, ...]:
@@ -434,9 +435,7 @@ class McapRecorder(Observer):
         if self._fast:
             self._add_block(rows, ts)
         else:
-            self._add_messages(rows)
-        if self._scene is not None:
-            self._add_scene(rows, ts)
+            self._add_messages(rows, ts)
         if self.background:
             self._flushing = threading.Thread(target=self._write_chunk, name="edtsim-recorder-flush", daemon=True)
             self._flushing.start()
@@ -451,58 +450,53 @@ class McapRecorder(Observer):
         self.message_count += n * len(self._plans)
         self.chunk_count += 1
 
-    def _add_scene(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, after its signal messages:
-        one block (:func:`edtsim.mcap_fast.add_messages`) on the fast path, else one ``add_message`` each."""
-        messages = []
+    def _scene_messages(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> list[tuple]:
+        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, as ``add_message``
+        arguments (channel id, log time, payload, publish time, sequence); none without a scene."""
+        messages: list[tuple] = []
+        if self._scene is None:
+            return messages
         counts = self._scene_counts
         channels = self._scene_channels
+        wanted, build, pick = self._scene.wanted, self._scene.messages, self._scene_pick
         for (k, _, row), t_ns in zip(rows, ts.tolist()):
-            if not self._scene.wanted(k):
+            if not wanted(k):
                 continue
-            values = dict(zip(scene.NEEDS, (row[i] for i in self._scene_index)))
             seq = k & 0xFFFFFFFF
-            for topic, payload in self._scene.messages(t_ns, values):
+            for topic, payload in build(t_ns, dict(zip(scene.NEEDS, pick(row)))):
                 messages.append((channels[topic], t_ns, payload, t_ns, seq))
                 counts[topic] = counts.get(topic, 0) + 1
         self.message_count += len(messages)
-        if self._fast:
-            mcap_fast.add_messages(self._writer, messages)
-        else:
-            add = self._writer.add_message
-            for message in messages:
-                add(*message)
+        return messages
 
-    def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
-        """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""
+    def _add_messages(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
+        """The library path: every message through ``Writer.add_message`` (all encoded before the
+        first), the scene messages after the signals'."""
         messages = []
         clock, sim_time = self._plans[0].channel_id, self._plans[1].channel_id
         for k, t_sim, row in rows:
             seq = k & 0xFFFFFFFF
             t_ns = self.offset_ns + t_sim
-            messages.append((clock, t_ns, cdr.serialize_clock(t_ns), seq))
-            messages.append((sim_time, t_ns, cdr.serialize_float64(t_sim / cdr.NS_PER_S), seq))
+            messages.append((clock, t_ns, cdr.serialize_clock(t_ns), t_ns, seq))
+            messages.append((sim_time, t_ns, cdr.serialize_float64(t_sim / cdr.NS_PER_S), t_ns, seq))
             for plan, value in zip(self._value_plans, row):
                 try:
                     payload = cdr.serialize(plan.msg_type, t_ns, value, plan.frame)
                 except cdr.CdrError as exc:
                     raise ValueError(f"recorder: {plan.key}: {exc}") from None
-                messages.append((plan.channel_id, t_ns, payload, seq))
+                messages.append((plan.channel_id, t_ns, payload, t_ns, seq))
+        messages += self._scene_messages(rows, ts)
         add = self._writer.add_message
-        for channel_id, t_ns, payload, seq in messages:
-            add(channel_id, t_ns, payload, t_ns, seq)
+        for message in messages:
+            add(*message)
 
     def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The fast path: every signal message record of the chunk in one block (``ts``: log times),
-        written by the records kernel or, without it or when it declines, by :meth:`_block_records`."""
+        """The fast path: every message record of the chunk in one block (``ts``: log times): the
+        signals' written by the records kernel (:meth:`_kernel_records`) or, without it or when it
+        declines, by :meth:`_block_records`; then the scene's (:func:`edtsim.mcap_fast.message_records`)."""
         n = len(rows)
-        records = None
-        if self._kernel_plan is not None:
-            if self._image is None or len(self._image) < n:
-                self._image = np.repeat(self._template, n).view(np.uint8)
-            size = n * self._step_size
-            if _RECORDS.encode_steps(rows, self._image, self.offset_ns, self._step_size, *self._kernel_plan):
-                records = self._image[:size]
+        records = self._kernel_records(rows) if self._kernel_plan is not None else None
+        in_image = records is not None
         if records is None:
             records = self._block_records(rows, ts)
         # message indexes: (log time, offset of the record in the uncompressed chunk), channel by channel
@@ -511,7 +505,38 @@ class McapRecorder(Observer):
         pairs = np.empty((len(self._plans), n, 2), dtype="<u8")
         pairs[:, :, 0] = ts
         pairs[:, :, 1] = step_offsets + self._record_offsets[:, None]
-        mcap_fast.add_block(self._writer, records, dict(zip((p.channel_id for p in self._plans), pairs)))
+        indexes = dict(zip((p.channel_id for p in self._plans), pairs))
+        scene_messages = self._scene_messages(rows, ts)
+        if scene_messages:
+            size = n * self._step_size
+            extra, scene_indexes = mcap_fast.message_records(scene_messages, base + size)
+            indexes.update(scene_indexes)
+            records = self._append_to_image(n, extra) if in_image else records + extra
+        mcap_fast.add_block(self._writer, records, indexes)  # one write into the chunk
+
+    def _kernel_records(self, rows: list[tuple[int, int, tuple]]) -> np.ndarray | None:
+        """The signal records of the chunk written by the records kernel into the chunk image (a
+        view of it), or None where the kernel declines (:mod:`edtsim.kernels.records`)."""
+        n = len(rows)
+        if self._image is None or self._image_steps < n:  # every step's template, and room for the scene
+            self._image = np.concatenate(
+                [np.repeat(self._template, n).view(np.uint8), np.zeros(n * self._step_size // 4, np.uint8)]
+            )
+            self._image_steps = n
+        if not _RECORDS.encode_steps(rows, self._image, self.offset_ns, self._step_size, *self._kernel_plan):
+            return None
+        return self._image[: n * self._step_size]
+
+    def _append_to_image(self, n: int, extra: bytes) -> np.ndarray:
+        """The image's ``n`` step records followed by ``extra`` (the scene records), contiguous."""
+        size = n * self._step_size
+        end = size + len(extra)
+        if end > len(self._image):
+            self._image = np.concatenate([self._image[:size], np.zeros(end - size + size // 8, np.uint8)])
+            self._image_steps = n
+        self._image[size:end] = np.frombuffer(extra, dtype=np.uint8)
+        self._image_steps = min(self._image_steps, n)  # the steps after n lost their template
+        return self._image[:end]
 
     def _block_records(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> bytes:
         """The records of :meth:`_add_block` made with a NumPy structured array (the pure path, the
