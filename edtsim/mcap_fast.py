@@ -53,6 +53,9 @@ MESSAGE_PAYLOAD = RECORD_HEAD + 2 + 4 + 8 + 8
 #: NumPy fields of a Message record up to its payload (the recorder appends the CDR payload fields)
 MESSAGE_HEAD_FIELDS = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("lt", "<u8"), ("pt", "<u8")]
 
+#: a Message Index record up to its entries: opcode, record length, channel id, entries length
+_INDEX_HEAD = struct.Struct("<BQHI")
+
 _CHUNK_BUILDER = "_Writer__chunk_builder"
 _STATISTICS = "_Writer__statistics"
 _CHUNK_INDICES = "_Writer__chunk_indices"
@@ -67,12 +70,9 @@ class ArrayMessageIndex(MessageIndex):
     """A Message Index whose ``records`` are an ``(n, 2)`` uint64 array (log time, offset), written at once."""
 
     def write(self, stream: RecordBuilder) -> None:
+        """The record the library's ``MessageIndex.write`` makes, in one write."""
         body = np.ascontiguousarray(self.records, dtype="<u8").tobytes()
-        stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write2(self.channel_id)
-        stream.write4(len(body))
-        stream.write(body)
-        stream.finish_record()
+        stream.write(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(body), self.channel_id, len(body)) + body)
 
 
 class PackedChunkIndex:
