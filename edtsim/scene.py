@@ -32,14 +32,20 @@ from __future__ import annotations
 
 import math
 import operator
+import re
 import struct
+import sys
 from collections import deque
 from collections.abc import Callable, Mapping
 from itertools import chain
 
 from components.constants import R_EARTH
 from components.models.geodesy import earth_rotation_quaternion, eci_to_geodetic, orbit_frame, rotation_quaternion
+from edtsim import kernels
 from edtwire import cdr
+
+#: the compiled payload filler (edtsim/kernels/records.pyx), None on the pure path
+_K = kernels.load("records") if sys.byteorder == "little" else None
 
 NAVSAT_TOPIC = "/edt/scene/navsat"
 TF_TOPIC = "/tf"
@@ -219,6 +225,35 @@ class _Writer:
         pick = operator.itemgetter(*order) if len(order) > 1 else (lambda xs: (xs[order[0]],))
         return self._struct(), constants, pick
 
+    def image(self) -> tuple[bytes, bytes] | None:
+        """``(template, places)`` for the compiled filler (``records.fill_payload``): the payload
+        with every :class:`_Slot` 0, and for each place of a slot (a stamp has two in a marker) its
+        index, byte offset and ``struct`` code (int64 each); None when a code is not the filler's."""
+        places: list[tuple[int, int, int]] = []
+        values = []
+        args = iter(self.args)
+        offset = 0
+        for count, code in _TOKEN.findall("".join(self.fmt)):
+            count = int(count or 1)
+            if code in "xs":
+                if code == "s":
+                    values.append(next(args))
+                offset += count
+                continue
+            for _ in range(count):
+                value = next(args)
+                if isinstance(value, _Slot):
+                    places.append((value.index, offset, ord(code)))
+                    value = 0
+                values.append(value)
+                offset += struct.calcsize("<" + code)
+        template = self._struct().pack(*values)
+        if offset != len(template):
+            raise AssertionError(f"scene payload image: {offset} bytes walked, {len(template)} packed")
+        if {code for _, _, code in places} - set(map(ord, "dfiI")):
+            return None
+        return template, struct.pack(f"<{3 * len(places)}q", *chain.from_iterable(places))
+
 
 class _Slot:
     """The stand-in for the ``index``-th number of a message (:func:`encode_fast`)."""
@@ -231,6 +266,8 @@ class _Slot:
 
 #: ``struct`` sizes and packers by format (little-endian), made once
 _SIZES: dict[str, int] = {}
+#: one item of a ``struct`` format: repeat count and code
+_TOKEN = re.compile(r"(\d*)([xcbB?hHiIlLqQnNefdspP])")
 _STRUCTS: dict[str, struct.Struct] = {}
 
 
@@ -330,21 +367,27 @@ def _with_slots(msg_type: str, data):
     return out
 
 
-_PLANS: dict[tuple, tuple[struct.Struct, tuple, Callable[[list], tuple]]] = {}
+_PLANS: dict[tuple, tuple] = {}
 
 
 def encode_fast(msg_type: str, data) -> bytes:
     """:func:`encode`, byte for byte, with one ``struct`` pack per message: the layout of each
     message shape (:func:`_shape`) is worked out once by walking :func:`encode`'s code with
-    stand-ins for the numbers."""
+    stand-ins for the numbers.  With the compiled kernel the numbers are written into the
+    shape's payload image instead (``records.fill_payload``; ``struct`` packs what it declines)."""
     if msg_type not in _LEAF_TYPES:
         raise cdr.CdrError(f"no scene encoder for {msg_type!r}")
     key = _shape(msg_type, data)
     plan = _PLANS.get(key)
     if plan is None:
-        plan = _PLANS[key] = _walk(msg_type, _with_slots(msg_type, data)).plan()
-    packer, constants, pick = plan
+        walked = _walk(msg_type, _with_slots(msg_type, data))
+        plan = _PLANS[key] = (*walked.plan(), walked.image() if _K is not None else None)
+    packer, constants, pick, image = plan
     leaves = _leaves(msg_type, data)
+    if image is not None:
+        payload = _K.fill_payload(*image, leaves)
+        if payload is not None:
+            return payload
     leaves += constants
     return packer.pack(*pick(leaves))
 

@@ -18,6 +18,7 @@ import os
 import random
 import re
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -258,3 +259,88 @@ def test_a_baseline_run_is_one_file_by_kernel_pure_path_and_add_message(tmp_path
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
     assert counts[scene.MARKERS_TOPIC] == 51 and counts["/clock"] == 301
     assert sum(counts.values()) == stats.message_count
+
+
+def scene_messages(rng: random.Random):
+    """Scene data of random shapes (trail lengths, frame and marker names) and numbers (NaN, ±inf, −0.0 …)."""
+
+    def num():
+        return rng.choice(FLOATS[:10]) if rng.random() < 0.3 else rng.uniform(-1e7, 1e7)
+
+    def vec(n):
+        return tuple(num() for _ in range(n))
+
+    stamp = (rng.randint(0, 2**31 - 1), rng.randint(0, 10**9 - 1))
+    name = "x" * rng.randint(0, 8)
+    navsat = (stamp, name, *vec(3))
+    tf = [(stamp, name, "c" * rng.randint(0, 4), vec(3), vec(4)) for _ in range(rng.randint(0, 3))]
+    color = (rng.random(), -0.0, 1.0, rng.choice([0.0, math.nan, math.inf, 3.4e38]))  # float32 fields
+    markers = [
+        (stamp, name, "n" * rng.randint(0, 5), rng.randint(0, 11), vec(3), vec(3), color,
+         [vec(3) for _ in range(rng.randint(0, 30))])
+        for _ in range(rng.randint(0, 5))
+    ]  # fmt: skip
+    return [(scene.TYPE_NAVSAT, navsat), (scene.TYPE_TF, tf), (scene.TYPE_MARKERS, markers)]
+
+
+def outcome(fn, *args):
+    try:
+        return fn(*args)
+    except Exception as exc:  # noqa: BLE001 — compared between the paths
+        return f"{type(exc).__name__}: {exc}"
+
+
+@needs_kernel
+def test_scene_payloads_filled_by_the_kernel_are_the_struct_encoders(monkeypatch):
+    """encode_fast with the kernel's filler (asserted to have filled them) against encode (field by field)."""
+    real = scene._K.fill_payload  # noqa: SLF001
+    answers = []
+
+    def fill(*args):
+        payload = real(*args)
+        answers.append(payload is not None)
+        return payload
+
+    monkeypatch.setattr(scene, "_K", SimpleNamespace(fill_payload=fill))
+    monkeypatch.setattr(scene, "_PLANS", {})
+    rng = random.Random(11)
+    for _ in range(300):
+        for msg_type, data in scene_messages(rng):
+            assert scene.encode_fast(msg_type, data) == scene.encode(msg_type, data)
+    assert len(answers) == 900 and all(answers)
+
+
+@needs_kernel
+@pytest.mark.parametrize(
+    ("where", "value"),
+    [
+        ("lat", 3),  # an int where a float64 goes: struct converts it
+        ("lat", True),
+        ("lat", np.float64(0.5)),
+        ("lat", 10**400),  # struct: int too large to convert to float
+        ("lat", "north"),
+        ("sec", -(2**31)),
+        ("sec", 2**31),  # struct.error: out of int32
+        ("nanosec", -1),
+        ("nanosec", 2**32),
+        ("nanosec", 7.0),
+        ("color", 1e39),  # struct: float too large to pack with f format
+        ("color", math.inf),
+        ("color", -math.nan),
+        ("kind", 2**40),
+    ],
+)
+def test_scene_values_the_filler_declines_give_the_struct_encoders_bytes_or_error(where, value):
+    stamp = (5, 6)
+    navsat = [stamp, "orbit", 1.0, 2.0, 3.0]
+    markers = [(stamp, "eci", "trail", 4, (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.5, 0.5, 0.5, 1.0), [(1.0, 2.0, 3.0)])]
+    if where == "lat":
+        navsat[2] = value
+    elif where in ("sec", "nanosec"):
+        navsat[0] = (value, 6) if where == "sec" else (5, value)
+    elif where == "color":
+        markers[0] = (*markers[0][:6], (0.5, value, 0.5, 1.0), markers[0][7])
+    else:
+        markers[0] = (*markers[0][:3], value, *markers[0][4:])
+    for msg_type, data in ((scene.TYPE_NAVSAT, tuple(navsat)), (scene.TYPE_MARKERS, markers)):
+        assert outcome(scene.encode_fast, msg_type, data) == outcome(scene.encode, msg_type, data)

@@ -1,6 +1,7 @@
 # cython: language_level=3
 """Compiled kernel of the MCAP recorder: the message records of a chunk's steps, written into
-the chunk image (:meth:`edtsim.recorder.McapRecorder._add_block_kernel`).
+the chunk image (:func:`encode_steps`, :meth:`edtsim.recorder.McapRecorder._kernel_records`),
+and the payloads of the scene messages (:func:`fill_payload`, :func:`edtsim.scene.encode_fast`).
 
 The pure reference is :meth:`edtsim.recorder.McapRecorder._add_block` (a NumPy structured
 array: ``np.repeat`` of the step template, one column per field, ``tobytes``); this kernel
@@ -25,12 +26,14 @@ own error (``tests/test_kernel_records.py``).  Little-endian machines only (the 
 """
 
 from cpython.bool cimport PyBool_Check
+from cpython.bytes cimport PyBytes_AS_STRING, PyBytes_FromStringAndSize
 from cpython.float cimport PyFloat_AS_DOUBLE, PyFloat_CheckExact
 from cpython.list cimport PyList_CheckExact, PyList_GET_ITEM, PyList_GET_SIZE
 from cpython.long cimport PyLong_AsLongLongAndOverflow, PyLong_CheckExact
 from cpython.object cimport PyObject
 from cpython.tuple cimport PyTuple_CheckExact, PyTuple_GET_ITEM, PyTuple_GET_SIZE
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
+from libc.math cimport isinf
 from libc.string cimport memcpy
 
 cdef enum:
@@ -196,3 +199,62 @@ def encode_steps(
                     return False
                 put_stamp(base + field[j], ts)
     return True
+
+
+def fill_payload(bytes template, bytes places, list leaves):
+    """A scene message's CDR payload (:func:`edtsim.scene.encode_fast`): ``template`` (the payload
+    of its shape with every number 0) with the leaves written where ``places`` says: per place
+    three int64 (little-endian) — the index in ``leaves``, the byte offset, the ``struct`` code
+    (``d`` float64, ``f`` float32, ``i`` int32, ``I`` uint32), written as ``struct`` packs them
+    (a leaf may have several places: a marker's stamp is in its header and its texture's).
+    None (declined: ``struct`` decides) for a leaf that is not an exact float (``d``, ``f``) or
+    int (``i``, ``I``), an int out of range, a float too large for float32, or a table that
+    does not match."""
+    cdef Py_ssize_t size = len(template), count = len(leaves), n = len(places) // 24, i
+    cdef long long entry[3]
+    cdef long long at, off, kind
+    cdef const char* table = PyBytes_AS_STRING(places)
+    cdef object v
+    cdef double x
+    cdef float f
+    cdef long long m = 0
+    cdef int32_t i32
+    cdef uint32_t u32
+    if len(places) != n * 24:
+        return None
+    out = PyBytes_FromStringAndSize(NULL, size)
+    cdef char* buf = PyBytes_AS_STRING(out)
+    memcpy(buf, PyBytes_AS_STRING(template), size)
+    for i in range(n):
+        memcpy(entry, table + 24 * i, 24)
+        at, off, kind = entry[0], entry[1], entry[2]
+        if at < 0 or at >= count or off < 0 or off + (8 if kind == 100 else 4) > size:
+            return None
+        v = <object>PyList_GET_ITEM(leaves, at)
+        if kind == 100 or kind == 102:  # d, f
+            if not PyFloat_CheckExact(v):
+                return None
+            x = PyFloat_AS_DOUBLE(v)
+            if kind == 100:
+                memcpy(buf + off, &x, 8)
+                continue
+            f = <float>x
+            if isinf(f) and not isinf(x):  # struct: "float too large to pack with f format"
+                return None
+            memcpy(buf + off, &f, 4)
+        elif kind == 105 or kind == 73:  # i, I
+            if not PyLong_CheckExact(v) or not as_int(v, &m):
+                return None
+            if kind == 105:
+                if m < -2147483648 or m > 2147483647:
+                    return None
+                i32 = <int32_t>m
+                memcpy(buf + off, &i32, 4)
+            else:
+                if m < 0 or m > 4294967295:
+                    return None
+                u32 = <uint32_t>m
+                memcpy(buf + off, &u32, 4)
+        else:
+            return None
+    return out
