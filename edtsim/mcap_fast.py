@@ -8,12 +8,16 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
 (2 cores, one day; figures in its docstring):
 
 * **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 4.3–5.5 s a day (CPU),
-  ``mcap_ros2``'s Writer 6.3 s, against 0.45 s for the whole recorder this way.
-  :func:`add_block` therefore hands the writer's chunk builder the byte image of many whole message records at once
-  (built by :mod:`edtsim.recorder` with a NumPy structured array) with their message indexes,
-  and updates the writer's statistics — exactly what the same ``add_message`` calls would
-  have done: the file is byte for byte the one the library writes message by message
-  (``tests/test_recorder.py``).  The library's own :meth:`~mcap.writer.Writer.flush` then
+  ``mcap_ros2``'s Writer 6.3 s, against 0.15–0.17 s for the whole recorder this way (17–20 µs
+  a step in a one-day run).  :func:`add_block` therefore hands the writer's chunk builder the
+  byte image of many whole message records at once (built by :mod:`edtsim.recorder`: the
+  compiled records kernel or a NumPy structured array for the signals, then
+  :func:`message_records` for the scene messages, one write) with their message indexes, and
+  updates the writer's statistics — exactly what the same ``add_message`` calls would have
+  done: the file is byte for byte the one the library writes message by message
+  (``tests/test_recorder.py``, ``tests/test_kernel_records.py``).  Several blocks may go into
+  one chunk when their channels differ (:func:`add_messages`).  The library's own
+  :meth:`~mcap.writer.Writer.flush` then
   compresses the chunk and writes it with its index.  This reaches two private attributes of
   ``mcap.writer.Writer`` (``__chunk_builder``, ``__statistics``, checked by
   :func:`block_writes_supported`); with an ``mcap`` that changes them the recorder falls back

@@ -44,21 +44,32 @@ simulated day at dt = 10 s makes ≈ 10 chunks, ≈ 0.08 MB of index per day (1 
 made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``) — as ``ChunkIndex``
 objects; the recorder keeps each as its record's bytes instead (≈ 1.2 kB,
 :func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary written at the end.  The messages of a
-chunk go to the writer as one block: a NumPy structured array whose packed layout is the byte image
-of all message records of a step (record head + CDR payload, see :mod:`edtwire.cdr`), with
-its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
-message costs 4.3–5.5 s per simulated day (924 587 messages) against 0.45 s for the whole
-recorder this way (CPU, ``benchmarks/bench_mcap.py``).  The file is byte for byte the one
-``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``).  If the run
-stops (failure or Ctrl-C) the observer's ``on_end`` writes the samples received so far and
-a complete summary, so the file is valid up to the last complete step.
+chunk go to the writer as one block, the byte image of all its message records (record head +
+CDR payload, see :mod:`edtwire.cdr`) with their message indexes
+(:func:`edtsim.mcap_fast.add_block`): the signals' records are written by the compiled records
+kernel (:mod:`edtsim.kernels.records`, ``encode_steps``) into an image that holds the template
+of every step (the constant fields) and is reused chunk after chunk, or — without the kernel,
+or where it declines a value it cannot encode exactly as NumPy does (an int beyond int32, a
+NumPy scalar, a string …) — by the pure path, a NumPy structured array whose packed layout is
+one step (:meth:`McapRecorder._block_records`, the reference; its errors are the recorder's);
+the scene's records follow them in the same block.  ``Writer.add_message`` per message costs
+4.3–5.5 s per simulated day (924 587 messages); the whole recorder costs 17–20 µs a step in a
+one-day baseline run with the kernel (its ``observer:recorder`` time, 8640 steps; 36–40 µs
+before the kernel, 35–37 µs on the pure path; ``docs/performance.md``).  The file is byte for
+byte the one ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``,
+``tests/test_kernel_records.py``).  If the run stops (failure or Ctrl-C) the observer's
+``on_end`` writes the samples received so far and a complete summary, so the file is valid up
+to the last complete step.
 
 **Scene channels.**  When the run has an orbit, the environment and a tether, every
 :data:`edtsim.scene.SCENE_PERIOD_S` of simulated time the recorder adds the position
 (``sensor_msgs/NavSatFix``), the frames (``/tf``) and the 3-D markers of :mod:`edtsim.scene`
-after the signal messages of that chunk (``Writer.add_message``, both paths alike).  They are
-written by :func:`edtsim.scene.encode_fast` (the three messages of a sample in about 10 µs,
-the sample's geometry in about 12 µs; ``benchmarks/bench_mcap.py`` measures the whole).
+after the signal messages of that chunk: in the same block on the fast path
+(:func:`edtsim.mcap_fast.message_records`), one ``Writer.add_message`` each on the library path
+— the same bytes.  They are written by :func:`edtsim.scene.encode_fast` (the three messages of
+a sample in about 6 µs with the kernel's payload filler, 11 µs with ``struct``; the sample's
+geometry about 11 µs): with 1441 samples a day the scene is about 5 µs of the recorder's step,
+its largest part (``benchmarks/bench_mcap.py`` measures the whole).
 """
 
 from __future__ import annotations
