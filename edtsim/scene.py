@@ -40,7 +40,13 @@ from collections.abc import Callable, Mapping
 from itertools import chain
 
 from components.constants import R_EARTH
-from components.models.geodesy import earth_rotation_quaternion, eci_to_geodetic, orbit_frame, rotation_quaternion
+from components.models.geodesy import (
+    earth_rotation_quaternion,
+    eci_to_geodetic,
+    geocentric_to_geodetic,
+    orbit_frame,
+    rotation_quaternion,
+)
 from edtsim import kernels
 from edtwire import cdr
 
@@ -96,8 +102,32 @@ class SceneBuilder:
     def messages(self, t_ns: int, v: Mapping[str, object]) -> list[tuple[str, bytes]]:
         """``(topic, CDR payload)`` of the scene at log time ``t_ns`` from the outputs ``v`` (keys of :data:`NEEDS`).
 
-        Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).
+        Empty when the state has no position or orbit plane (r = 0, v ∥ r, non-finite).  With
+        the compiled kernel (``records.Scene``) the sample's geometry and payloads are computed in
+        C, the same bytes and the same state as :meth:`sample` and :func:`encode_fast`, which run
+        where it declines.
         """
+        kernel = _scene_kernel()
+        if kernel is not None:
+            sec, nanosec = cdr.split_time(t_ns)
+            out = kernel.messages(
+                self,
+                sec,
+                nanosec,
+                v["orbit.r_eci"],
+                v["orbit.v_eci"],
+                v["orbit.earth_rotation_angle"],
+                v["orbit.orbital_period"],
+                v["environment.b_eci"],
+                v["tether.f_em_eci"],
+                v["tether.length_actual"],
+            )
+            if out is not None:
+                return out
+        return self._messages_pure(t_ns, v)
+
+    def _messages_pure(self, t_ns: int, v: Mapping[str, object]) -> list[tuple[str, bytes]]:
+        """:meth:`messages` in Python: :meth:`sample` and :func:`encode_fast` (the reference)."""
         return [
             (topic, encode_fast(msg_type, data)) for (topic, msg_type), data in zip(SCENE_TOPICS, self.sample(t_ns, v))
         ]
@@ -127,40 +157,40 @@ class SceneBuilder:
         self._f_max = max(self._f_max, _norm(f))
         length = float(v["tether.length_actual"]) * TETHER_SCALE
         origin = (0.0, 0.0, 0.0)
+        earth, trail, tether, b_arrow, f_arrow = MARKER_STYLES
         markers = [
-            (stamp, FRAME_EARTH, "earth", SPHERE, origin, (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6), []),
-            (
-                stamp,
-                FRAME_ECI,
-                "orbit trail",
-                LINE_STRIP,
-                origin,
-                (2e4, 0.0, 0.0),
-                (1.0, 1.0, 1.0, 0.8),
-                [*self._trail, here],
-            ),
-            (
-                stamp,
-                FRAME_ORBIT,
-                "tether",
-                LINE_STRIP,
-                origin,
-                (1e4, 0.0, 0.0),
-                (1.0, 0.8, 0.2, 1.0),
-                [origin, (length, 0.0, 0.0)],
-            ),
-            _arrow(stamp, "B", here, b, self._b_max, (0.2, 0.9, 0.3, 1.0)),
-            _arrow(stamp, "F_em", here, f, self._f_max, (0.9, 0.2, 0.2, 1.0)),
+            _marker(stamp, earth, origin, []),
+            _marker(stamp, trail, origin, [*self._trail, here]),
+            _marker(stamp, tether, origin, [origin, (length, 0.0, 0.0)]),
+            _arrow(stamp, b_arrow, here, b, self._b_max),
+            _arrow(stamp, f_arrow, here, f, self._f_max),
         ]
         return [navsat, tf, markers]
 
 
-def _arrow(stamp, ns: str, origin, vector, largest: float, color):
+#: the markers, in MarkerArray order: frame, namespace, type, scale, colour (RGBA)
+MARKER_STYLES = (
+    (FRAME_EARTH, "earth", SPHERE, (2 * R_EARTH,) * 3, (0.2, 0.4, 0.8, 0.6)),
+    (FRAME_ECI, "orbit trail", LINE_STRIP, (2e4, 0.0, 0.0), (1.0, 1.0, 1.0, 0.8)),
+    (FRAME_ORBIT, "tether", LINE_STRIP, (1e4, 0.0, 0.0), (1.0, 0.8, 0.2, 1.0)),
+    (FRAME_ECI, "B", ARROW, (3e4, 6e4, 1e5), (0.2, 0.9, 0.3, 1.0)),
+    (FRAME_ECI, "F_em", ARROW, (3e4, 6e4, 1e5), (0.9, 0.2, 0.2, 1.0)),
+)
+
+
+def _marker(stamp, style, position, points, color=None):
+    """A marker of :data:`MARKER_STYLES` (its colour unless ``color``): :func:`encode`'s marker tuple."""
+    frame, ns, kind, scale, own = style
+    return (stamp, frame, ns, kind, position, scale, own if color is None else color, points)
+
+
+def _arrow(stamp, style, origin, vector, largest: float):
     """An arrow marker from ``origin`` along ``vector``, :data:`ARROW_M` long at ``largest`` (transparent at 0)."""
     scale = ARROW_M / largest if largest > 0 else 0.0
     tip = tuple(o + scale * float(c) for o, c in zip(origin, vector))
+    color = style[4]
     alpha = color if _norm(vector) > 0 else (*color[:3], 0.0)
-    return (stamp, FRAME_ECI, ns, ARROW, (0.0, 0.0, 0.0), (3e4, 6e4, 1e5), alpha, [origin, tip])
+    return _marker(stamp, style, (0.0, 0.0, 0.0), [origin, tip], alpha)
 
 
 class _Writer:
@@ -393,6 +423,52 @@ def encode_fast(msg_type: str, data) -> bytes:
 
 
 _LEAF_TYPES = frozenset((TYPE_NAVSAT, TYPE_TF, TYPE_MARKERS))
+
+
+def _shape_data(key: tuple):
+    """Data of the message shape ``key`` (:func:`_shape`) with every number 0."""
+    msg_type, *parts = key
+    if msg_type == TYPE_NAVSAT:
+        return ((0, 0), parts[0], 0.0, 0.0, 0.0)
+    if msg_type == TYPE_TF:
+        return [((0, 0), parent, child, (0.0,) * 3, (0.0,) * 4) for parent, child in parts]
+    return [((0, 0), frame, ns, 0, (0.0,) * 3, (0.0,) * 3, (0.0,) * 4, [(0.0,) * 3] * n) for frame, ns, n in parts]
+
+
+_SCENE_IMAGES: dict[int, tuple] = {}
+
+
+def _scene_images(trail_points: int) -> tuple:
+    """The payload images (``_Writer.image``) of a sample's three messages, a trail of ``trail_points``."""
+    images = _SCENE_IMAGES.get(trail_points)
+    if images is None:
+        counts = (0, trail_points, 2, 2, 2)  # the points of the markers (sample)
+        shapes = (
+            (TYPE_NAVSAT, FRAME_ORBIT),
+            (TYPE_TF, (FRAME_ECI, FRAME_EARTH), (FRAME_ECI, FRAME_ORBIT)),
+            (TYPE_MARKERS, *((frame, ns, n) for (frame, ns, *_), n in zip(MARKER_STYLES, counts))),
+        )
+        images = tuple(_walk(key[0], _with_slots(key[0], _shape_data(key))).image() for key in shapes)
+        if None in images:
+            raise AssertionError("scene payload images: a field the kernel does not write")
+        _SCENE_IMAGES[trail_points] = images
+    return images
+
+
+_SCENE_KERNEL: list = []
+
+
+def _scene_kernel():
+    """The compiled scene (``records.Scene``), made once; None on the pure path, and on Python 3.12+,
+    whose ``sum()`` of floats is compensated (the kernel adds as CPython 3.11 and before)."""
+    if not _SCENE_KERNEL:
+        kernel = None
+        if _K is not None and sys.version_info < (3, 12):
+            topics = [topic for topic, _ in SCENE_TOPICS]
+            styles = [(kind, scale, color) for _, _, kind, scale, color in MARKER_STYLES]
+            kernel = _K.Scene(geocentric_to_geodetic, _scene_images, topics, styles, ARROW_M, TETHER_SCALE, TRAIL_EVERY)
+        _SCENE_KERNEL.append(kernel)
+    return _SCENE_KERNEL[0]
 
 
 def _drawable(r, v) -> bool:

@@ -33,7 +33,10 @@ from cpython.long cimport PyLong_AsLongLongAndOverflow, PyLong_CheckExact
 from cpython.object cimport PyObject
 from cpython.tuple cimport PyTuple_CheckExact, PyTuple_GET_ITEM, PyTuple_GET_SIZE
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
-from libc.math cimport isinf
+from collections import deque
+
+from cpython.mem cimport PyMem_Free, PyMem_Malloc
+from libc.math cimport M_PI, asin, atan2, copysign, cos, fabs, fmod, isfinite, isinf, sin, sqrt
 from libc.string cimport memcpy
 
 cdef enum:
@@ -258,3 +261,269 @@ def fill_payload(bytes template, bytes places, list leaves):
         else:
             return None
     return out
+
+
+# --- the scene (edtsim.scene.SceneBuilder.sample + encode_fast, one sample) ----------------------------
+
+cdef inline bint float3(object v, double* out):
+    """A tuple or list of three exact floats; False otherwise."""
+    cdef Py_ssize_t i
+    cdef object c
+    if PyTuple_CheckExact(v):
+        if PyTuple_GET_SIZE(v) != 3:
+            return False
+        for i in range(3):
+            c = <object>PyTuple_GET_ITEM(v, i)
+            if not PyFloat_CheckExact(c):
+                return False
+            out[i] = PyFloat_AS_DOUBLE(c)
+        return True
+    if PyList_CheckExact(v):
+        if PyList_GET_SIZE(v) != 3:
+            return False
+        for i in range(3):
+            c = <object>PyList_GET_ITEM(v, i)
+            if not PyFloat_CheckExact(c):
+                return False
+            out[i] = PyFloat_AS_DOUBLE(c)
+        return True
+    return False
+
+
+cdef inline double norm(const double* v):
+    """scene._norm / the sums of geodesy: math.sqrt(sum(c * c for c in v)), CPython ≤ 3.11's sum: ((0 + a) + b) + c."""
+    return sqrt(((0.0 + v[0] * v[0]) + v[1] * v[1]) + v[2] * v[2])
+
+
+cdef inline void cross(const double* a, const double* b, double* out):
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+cdef inline double m_remainder(double x, double y):
+    """CPython's math.remainder for finite x and y, nonzero y (Modules/mathmodule.c, m_remainder)."""
+    cdef double absx = fabs(x), absy = fabs(y), m, c, r
+    m = fmod(absx, absy)
+    c = absy - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:
+        r = m - 2.0 * fmod(0.5 * (absx - m), absy)
+    return copysign(1.0, x) * r
+
+
+cdef void rotation_quaternion(const double* x, const double* y, const double* z, double* q):
+    """geodesy.rotation_quaternion (Shepperd's method), the same operations."""
+    cdef double m00 = x[0], m10 = x[1], m20 = x[2], m01 = y[0], m11 = y[1], m21 = y[2]
+    cdef double m02 = z[0], m12 = z[1], m22 = z[2], s
+    cdef double trace = m00 + m11 + m22
+    if trace > 0.0:
+        s = 2.0 * sqrt(1.0 + trace)
+        q[0] = (m21 - m12) / s; q[1] = (m02 - m20) / s; q[2] = (m10 - m01) / s; q[3] = 0.25 * s
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * sqrt(1.0 + m00 - m11 - m22)
+        q[0] = 0.25 * s; q[1] = (m01 + m10) / s; q[2] = (m02 + m20) / s; q[3] = (m21 - m12) / s
+    elif m11 > m22:
+        s = 2.0 * sqrt(1.0 + m11 - m00 - m22)
+        q[0] = (m01 + m10) / s; q[1] = 0.25 * s; q[2] = (m12 + m21) / s; q[3] = (m02 - m20) / s
+    else:
+        s = 2.0 * sqrt(1.0 + m22 - m00 - m11)
+        q[0] = (m02 + m20) / s; q[1] = (m12 + m21) / s; q[2] = 0.25 * s; q[3] = (m10 - m01) / s
+
+
+cdef object filled(tuple image, const double* leaf, Py_ssize_t count):
+    """The payload of ``image`` ((template, places) of edtsim.scene._Writer.image) with the leaves
+    ``leaf[0:count]`` (ints as exact doubles): fill_payload's writes; None if the tables do not match."""
+    cdef bytes template = image[0], places = image[1]
+    cdef Py_ssize_t size = len(template), n = len(places) // 24, i
+    cdef long long entry[3]
+    cdef const char* table = PyBytes_AS_STRING(places)
+    cdef float f
+    cdef int32_t i32
+    cdef uint32_t u32
+    out = PyBytes_FromStringAndSize(NULL, size)
+    cdef char* buf = PyBytes_AS_STRING(out)
+    memcpy(buf, PyBytes_AS_STRING(template), size)
+    for i in range(n):
+        memcpy(entry, table + 24 * i, 24)
+        if entry[0] < 0 or entry[0] >= count or entry[1] < 0 or entry[1] + (8 if entry[2] == 100 else 4) > size:
+            return None
+        if entry[2] == 100:  # d
+            memcpy(buf + entry[1], &leaf[entry[0]], 8)
+        elif entry[2] == 102:  # f
+            f = <float>leaf[entry[0]]
+            memcpy(buf + entry[1], &f, 4)
+        elif entry[2] == 105:  # i
+            i32 = <int32_t><long long>leaf[entry[0]]
+            memcpy(buf + entry[1], &i32, 4)
+        elif entry[2] == 73:  # I
+            u32 = <uint32_t><long long>leaf[entry[0]]
+            memcpy(buf + entry[1], &u32, 4)
+        else:
+            return None
+    return out
+
+
+cdef class Scene:
+    """The scene messages of one sample (:meth:`edtsim.scene.SceneBuilder.messages`), compiled:
+    the geometry of :meth:`~edtsim.scene.SceneBuilder.sample` (the same operations, ``sum()`` as
+    CPython ≤ 3.11 adds, ``math.remainder`` and ``math.degrees`` as CPython computes them, the
+    WGS-84 conversion by :func:`components.models.geodesy.geocentric_to_geodetic` itself) and the
+    payloads filled into the images of their message shapes.  It updates the builder's state
+    (trail, sample count, largest |B| and |F_em|) as ``sample`` does.  :meth:`messages` declines
+    (None, the builder untouched) for inputs that are not exact floats (or tuples or lists of
+    three), a non-finite rotation angle and a state ``sample`` draws nothing for."""
+
+    cdef object geodetic, images, topics
+    cdef double styles[40]
+    cdef double arrow_m, tether_scale, rad_to_deg
+    cdef long trail_every
+
+    def __init__(self, geodetic, images, topics, styles, double arrow_m, double tether_scale, long trail_every):
+        """``geodetic``: geocentric_to_geodetic; ``images(n)``: the (navsat, tf, markers) images with a
+        trail of ``n`` points; ``topics``: the three topics; ``styles``: the markers' (type, scale×3,
+        colour×4); ARROW_M, TETHER_SCALE, TRAIL_EVERY."""
+        cdef Py_ssize_t i, j
+        self.geodetic = geodetic
+        self.images = images
+        self.topics = tuple(topics)
+        if len(styles) != 5:
+            raise ValueError("Scene: five marker styles")
+        for i in range(5):
+            kind, scale, color = styles[i]
+            self.styles[8 * i] = <double><long>kind
+            for j in range(3):
+                self.styles[8 * i + 1 + j] = float(scale[j])
+            for j in range(4):
+                self.styles[8 * i + 4 + j] = float(color[j])
+        self.arrow_m = arrow_m
+        self.tether_scale = tether_scale
+        self.trail_every = trail_every
+        self.rad_to_deg = 180.0 / M_PI
+
+    def messages(self, builder, long long sec, long long nanosec, r_obj, v_obj, theta_obj, period_obj, b_obj, f_obj, length_obj):
+        """``[(topic, payload)] * 3`` of the sample (``sec``, ``nanosec``: its stamp), or None (declined)."""
+        cdef double r[3]
+        cdef double v[3]
+        cdef double b[3]
+        cdef double f[3]
+        cdef double h[3]
+        cdef double x[3]
+        cdef double y[3]
+        cdef double z[3]
+        cdef double q[4]
+        cdef double theta, period, length, rr, lat, lon, height, rn, hn, half, b_norm, f_norm, largest, scale, every_s
+        cdef Py_ssize_t i, n_trail, count, k, m
+        cdef double* leaf
+        cdef double* st
+        if not (float3(r_obj, r) and float3(v_obj, v) and float3(b_obj, b) and float3(f_obj, f)):
+            return None
+        if not (PyFloat_CheckExact(theta_obj) and PyFloat_CheckExact(period_obj) and PyFloat_CheckExact(length_obj)):
+            return None
+        theta = PyFloat_AS_DOUBLE(theta_obj)
+        period = PyFloat_AS_DOUBLE(period_obj)
+        length = PyFloat_AS_DOUBLE(length_obj)
+        if not isfinite(theta):
+            return None  # math.remainder's error (infinite) or its NaN: the pure path
+        for i in range(3):
+            if not (isfinite(r[i]) and isfinite(v[i])):
+                return None
+        cross(r, v, h)
+        if not (norm(r) > 0.0 and norm(h) > 0.0):
+            return None  # nothing drawn: the pure path says so
+        trail = builder._trail
+        if type(trail) is not deque:
+            return None
+        # eci_to_geodetic
+        rr = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+        lat, height = self.geodetic(asin(r[2] / rr), rr)
+        lon = m_remainder(atan2(r[1], r[0]) - theta, 2.0 * M_PI)
+        if lon == -M_PI:
+            lon = M_PI
+        # orbit_frame and its quaternion
+        rn = norm(r)
+        for i in range(3):
+            x[i] = r[i] / rn
+        hn = norm(h)
+        for i in range(3):
+            z[i] = h[i] / hn
+        cross(z, x, y)
+        rotation_quaternion(x, y, z, q)
+        half = 0.5 * theta
+        # the trail and the largest |B|, |F_em| (the builder's state, as sample updates it)
+        here_obj = (r_obj[0], r_obj[1], r_obj[2])
+        if builder._samples % self.trail_every == 0:
+            trail.append(here_obj)
+        builder._samples += 1
+        every_s = builder.every_s
+        while len(trail) > 1 and <double>((len(trail) - 1) * self.trail_every) * every_s > period:
+            trail.popleft()
+        b_norm = norm(b)
+        f_norm = norm(f)
+        largest = builder._b_max
+        if b_norm > largest:
+            builder._b_max = b_norm
+        largest = builder._f_max
+        if f_norm > largest:
+            builder._f_max = f_norm
+        n_trail = len(trail) + 1
+        images = self.images(n_trail)
+        # the leaves, in edtsim.scene._leaves order
+        count = 5 + 18 + 5 * 15 + 3 * (n_trail + 6)
+        leaf = <double*>PyMem_Malloc(count * sizeof(double))
+        if leaf == NULL:
+            raise MemoryError()
+        try:
+            leaf[0] = <double>sec; leaf[1] = <double>nanosec
+            leaf[2] = lat * self.rad_to_deg; leaf[3] = lon * self.rad_to_deg; leaf[4] = height
+            navsat = filled(images[0], leaf, 5)
+            k = 0
+            leaf[k] = <double>sec; leaf[k + 1] = <double>nanosec
+            leaf[k + 2] = 0.0; leaf[k + 3] = 0.0; leaf[k + 4] = 0.0
+            leaf[k + 5] = 0.0; leaf[k + 6] = 0.0; leaf[k + 7] = sin(half); leaf[k + 8] = cos(half)
+            leaf[k + 9] = <double>sec; leaf[k + 10] = <double>nanosec
+            for i in range(3):
+                leaf[k + 11 + i] = r[i]
+            for i in range(4):
+                leaf[k + 14 + i] = q[i]
+            tf = filled(images[1], leaf, 18)
+            k = 0
+            for m in range(5):
+                st = &self.styles[8 * m]
+                leaf[k] = <double>sec; leaf[k + 1] = <double>nanosec; leaf[k + 2] = st[0]
+                leaf[k + 3] = 0.0; leaf[k + 4] = 0.0; leaf[k + 5] = 0.0  # position
+                for i in range(3):
+                    leaf[k + 6 + i] = st[1 + i]
+                for i in range(4):
+                    leaf[k + 9 + i] = st[4 + i]
+                k += 13
+                if m == 1:  # the trail, then the vehicle
+                    for point in trail:
+                        if not float3(point, &leaf[k]):  # the trail holds the floats of r, both paths'
+                            raise ValueError("records.Scene: a trail point is not three floats")
+                        k += 3
+                    for i in range(3):
+                        leaf[k + i] = r[i]
+                    k += 3
+                elif m == 2:  # the tether, scaled
+                    leaf[k] = 0.0; leaf[k + 1] = 0.0; leaf[k + 2] = 0.0
+                    leaf[k + 3] = length * self.tether_scale; leaf[k + 4] = 0.0; leaf[k + 5] = 0.0
+                    k += 6
+                elif m >= 3:  # an arrow from the vehicle
+                    largest = builder._b_max if m == 3 else builder._f_max
+                    scale = self.arrow_m / largest if largest > 0 else 0.0
+                    for i in range(3):
+                        leaf[k + i] = r[i]
+                        leaf[k + 3 + i] = r[i] + scale * (b[i] if m == 3 else f[i])
+                    if not ((b_norm if m == 3 else f_norm) > 0):
+                        leaf[k - 1] = 0.0  # transparent
+                    k += 6
+            markers = filled(images[2], leaf, k)
+        finally:
+            PyMem_Free(leaf)
+        if navsat is None or tf is None or markers is None:
+            raise ValueError("records.Scene: a payload image does not match its leaves")
+        return [(self.topics[0], navsat), (self.topics[1], tf), (self.topics[2], markers)]
