@@ -344,3 +344,75 @@ def test_scene_values_the_filler_declines_give_the_struct_encoders_bytes_or_erro
         markers[0] = (*markers[0][:3], value, *markers[0][4:])
     for msg_type, data in ((scene.TYPE_NAVSAT, tuple(navsat)), (scene.TYPE_MARKERS, markers)):
         assert outcome(scene.encode_fast, msg_type, data) == outcome(scene.encode, msg_type, data)
+
+
+def scene_inputs(rng: random.Random) -> dict:
+    """The outputs a scene sample reads, random: near-Earth and odd positions (polar, r = 0,
+    v ∥ r), rotation angles about ±π, periods that trim the trail or never, zero and NaN fields,
+    ints and lists where floats and tuples are usual."""
+
+    def vec(size):
+        return tuple(rng.uniform(-size, size) for _ in range(3))
+
+    r = vec(7e6)
+    case = rng.random()
+    if case < 0.05:
+        r = (0.0, 0.0, rng.choice([7e6, -7e6]))  # on the polar axis
+    elif case < 0.08:
+        r = (0.0, 0.0, 0.0)
+    v = vec(8e3)
+    if rng.random() < 0.04:
+        v = tuple(2.0 * c for c in r)  # v ∥ r: no orbit plane
+    b = rng.choice([vec(5e-5), (0.0, 0.0, 0.0), vec(1e-4)])
+    f = rng.choice([vec(1.0), (0.0, -0.0, 0.0), vec(0.3)])
+    theta = rng.choice([rng.uniform(-10.0, 10.0), math.pi, -math.pi, 0.0, rng.uniform(-1e4, 1e4)])
+    values = {
+        "orbit.r_eci": r,
+        "orbit.v_eci": v,
+        "orbit.earth_rotation_angle": theta,
+        "orbit.orbital_period": rng.choice([5400.0, 600.0, 1e9, math.inf, 59.0]),
+        "environment.b_eci": b,
+        "tether.f_em_eci": f,
+        "tether.length_actual": rng.choice([20e3, 0.0, rng.uniform(0.0, 5e4)]),
+    }
+    odd = rng.random()
+    if odd < 0.03:
+        values["environment.b_eci"] = (math.nan, 0.0, 1e-5)
+    elif odd < 0.06:
+        values["orbit.r_eci"] = list(r)  # a list: the kernel reads it too
+    elif odd < 0.09:
+        values["tether.length_actual"] = 20000  # an int: float() in the pure path, the kernel declines
+    elif odd < 0.11:
+        values["orbit.earth_rotation_angle"] = math.nan
+    elif odd < 0.12:
+        values["orbit.earth_rotation_angle"] = math.inf  # math.remainder refuses it
+    elif odd < 0.14:
+        values["orbit.v_eci"] = np.array(v)  # the pure path reads any sequence
+    return values
+
+
+def scene_state(builder) -> str:
+    """The builder's state, NaN-comparable (repr: floats round-trip)."""
+    return repr((list(builder._trail), builder._samples, builder._b_max, builder._f_max))  # noqa: SLF001
+
+
+@needs_kernel
+@pytest.mark.parametrize("dt_s", [10.0, 60.0, 7.0, 600.0])
+def test_compiled_scene_samples_are_the_pure_samples(dt_s):
+    """SceneBuilder.messages with the compiled scene against sample + encode_fast, sample after
+    sample: the same payloads (or the same error) and the same state (trail, counts, largest fields)."""
+    kernel = scene._scene_kernel()  # noqa: SLF001
+    assert kernel is not None
+    rng = random.Random(int(dt_s * 10))
+    compiled, pure = scene.SceneBuilder(int(dt_s * S)), scene.SceneBuilder(int(dt_s * S))
+    answered = 0
+    for i in range(400):
+        values = scene_inputs(rng)
+        t_ns = 1_748_781_000 * S + i * compiled.every * int(dt_s * S) + rng.randint(0, S - 1)
+        got = outcome(compiled.messages, t_ns, values)
+        assert got == outcome(pure._messages_pure, t_ns, values), i  # noqa: SLF001
+        assert scene_state(compiled) == scene_state(pure), i
+        args = [values[k] for k in scene.NEEDS]
+        probe = scene.SceneBuilder(int(dt_s * S))
+        answered += kernel.messages(probe, 1, 2, *args) is not None
+    assert answered > 250  # the compiled scene took most samples
