@@ -254,7 +254,8 @@ class McapRecorder(Observer):
                     {"offered_qos_profiles": qos_yaml(SIGNAL_QOS), "topic_type_hash": bag.type_hash(msg_type)},
                 )
             keys = [p.key for p in self._value_plans]
-            self._scene_pick = tuple_getter([keys.index(k) for k in scene.NEEDS])
+            self._scene_index = [keys.index(k) for k in scene.NEEDS]
+            self._scene_pick = tuple_getter(self._scene_index)
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
         position = {key: i for i, key in enumerate(meta.output_keys)}
         picks = [position[p.key] for p in self._value_plans]
@@ -308,12 +309,25 @@ class McapRecorder(Observer):
         self._step_size = self._dtype.itemsize
         self._steps_per_chunk = max(1, self.chunk_size // self._step_size)
         self._record_offsets = np.array([plan.offset for plan in plans], dtype=np.uint64)
-        self._image = None  # the kernel's chunk image: the template of every step, reused chunk after chunk
-        self._image_steps = 0  # how many steps of the image hold the template
-        self._kernel_plan = None if _RECORDS is None else self._kernel_tables(plans)
+        self._encoder = self._make_encoder(plans) if _RECORDS is not None and self._fast else None
+
+    def _make_encoder(self, plans: list[_ChannelPlan]):
+        """The records kernel's writer of the steps (``records.Encoder``) and its chunk image: the
+        template of every step of a chunk, then room for the chunk's scene records; reused chunk
+        after chunk (the kernel writes only the fields that change)."""
+        capacity = max(1, min(self._steps_per_chunk, self.meta.n_steps + 1))
+        room = capacity * self._step_size // 4 + (64 << 10)
+        self._image = np.concatenate([np.repeat(self._template, capacity).view(np.uint8), np.zeros(room, np.uint8)])
+        self._times = np.empty(capacity, dtype=np.int64)
+        self._capacity = capacity
+        every, index = (self._scene.every, self._scene_index) if self._scene is not None else (0, ())
+        tables = self._kernel_tables(plans)
+        return _RECORDS.Encoder(
+            self._image, self._times, self.offset_ns, self._step_size, capacity, *tables, every, index
+        )
 
     def _kernel_tables(self, plans: list[_ChannelPlan]) -> tuple[np.ndarray, ...]:
-        """Per channel: type code, record offset, ``data`` (or ``sec``) offset, ``x`` offset (records.encode_steps)."""
+        """Per channel: type code, record offset, ``data`` (or ``sec``) offset, ``x`` offset (records.Encoder)."""
         fields = self._dtype.fields
         codes = {TYPE_FLOAT64: _RECORDS.FLOAT64, TYPE_INT32: _RECORDS.INT32, TYPE_BOOL: _RECORDS.BOOL}
         codes[TYPE_VECTOR3_STAMPED] = _RECORDS.VECTOR3
@@ -351,17 +365,28 @@ class McapRecorder(Observer):
         row = self._getter(values) if self._getter else ()
         if len(self._value_plans) == 1:
             row = (row,)
-        self._rows.append((k, t_ns, row))  # one append: a Ctrl-C never leaves half a step
-        if len(self._rows) >= self._steps_per_chunk:
-            self._flush_chunk()
+        self._take(k, t_ns, row)
 
     def on_row(self, k: int, t_ns: int, row: tuple) -> None:
         """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
         if t_ns < 0:
             raise ValueError(f"recorder: MCAP log times are unsigned; got t = {t_ns} ns")
-        self._rows.append((k, t_ns, row if self._row_pick is None else self._row_pick(row)))
-        if len(self._rows) >= self._steps_per_chunk:
+        self._take(k, t_ns, row if self._row_pick is None else self._row_pick(row))
+
+    def _take(self, k: int, t_ns: int, row: tuple) -> None:
+        """One step: written into the chunk image by the records kernel, or kept as it is (after a
+        value the kernel declines, the rest of the chunk too); either is one operation, so a
+        Ctrl-C never leaves half a step."""
+        encoder = self._encoder
+        if encoder is None or self._rows or not encoder.row(k, t_ns, row):
+            self._rows.append((k, t_ns, row))
+        if self.held_steps >= self._steps_per_chunk:
             self._flush_chunk()
+
+    @property
+    def held_steps(self) -> int:
+        """The steps received and not yet handed to the writer (at most one chunk's)."""
+        return len(self._rows) + (self._encoder.count if self._encoder is not None else 0)
 
     def on_end(self, status: RunStatus) -> None:
         if self._writer is None or self._closed:
@@ -434,19 +459,33 @@ class McapRecorder(Observer):
 
     def _flush_chunk(self) -> None:
         """Give the writer the samples of one chunk (whole steps) and let it write the chunk."""
-        rows = self._rows
-        n = len(rows)
-        if n == 0:
+        if self.held_steps == 0:
             return
         self._wait()
-        self._rows = []
-        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(self.offset_ns)
+        rows, self._rows = self._rows, []
+        samples = []  # the scene samples written by the kernel: (step in the chunk, k, values)
+        written = 0
+        if self._encoder is not None:
+            written, samples = self._encoder.reset()
+            if rows:  # a value the kernel declined: the whole chunk by the pure path
+                rows = self._written_rows(written) + rows
+        if rows:
+            ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows)) + np.int64(self.offset_ns)
+        else:
+            ts = self._times[:written].copy()
         if ts.max() // cdr.NS_PER_S > cdr.INT32_MAX:
             raise ValueError("recorder: a time beyond 2038-01-19 (the int32 seconds of builtin_interfaces/Time)")
+        times = ts.tolist()
+        scene_samples = [(k, times[i], values) for i, k, values in samples]
+        if self._scene is not None and len(rows) > written:  # the scene samples of the steps kept as rows
+            wanted, pick = self._scene.wanted, self._scene_pick
+            kept = enumerate(rows[written:], written)
+            scene_samples += [(k, times[i], pick(row)) for i, (k, _, row) in kept if wanted(k)]
+        n = len(ts)
         if self._fast:
-            self._add_block(rows, ts)
+            self._add_block(rows or None, ts, scene_samples)
         else:
-            self._add_messages(rows, ts)
+            self._add_messages(rows, scene_samples)
         if self.background:
             self._flushing = threading.Thread(target=self._write_chunk, name="edtsim-recorder-flush", daemon=True)
             self._flushing.start()
@@ -461,26 +500,42 @@ class McapRecorder(Observer):
         self.message_count += n * len(self._plans)
         self.chunk_count += 1
 
-    def _scene_messages(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> list[tuple]:
-        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, as ``add_message``
-        arguments (channel id, log time, payload, publish time, sequence); none without a scene."""
+    def _written_rows(self, n: int) -> list[tuple[int, int, tuple]]:
+        """The first ``n`` steps of the chunk image read back as rows, for the pure path: the
+        values it writes as they were written (a float for an int of a float channel, a tuple for
+        a list), ``k`` as its sequence number (all the pure path uses of it)."""
+        arr = np.frombuffer(self._image, dtype=self._dtype, count=n)
+        ks = arr[self._plans[0].prefix + "seq"].tolist()
+        t_sim = (self._times[:n] - np.int64(self.offset_ns)).tolist()
+        columns = []
+        for plan in self._value_plans:
+            p = plan.prefix
+            if plan.msg_type == TYPE_VECTOR3_STAMPED:
+                columns.append(list(zip(arr[p + "x"].tolist(), arr[p + "y"].tolist(), arr[p + "z"].tolist())))
+            else:
+                data = arr[p + "data"]
+                columns.append((data.astype(bool) if plan.msg_type == TYPE_BOOL else data).tolist())
+        values = list(zip(*columns)) if columns else [()] * n
+        return list(zip(ks, t_sim, values))
+
+    def _scene_messages(self, samples: list[tuple[int, int, tuple]]) -> list[tuple]:
+        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples ``(k, log time,
+        values of scene.NEEDS)``, as ``add_message`` arguments (channel id, log time, payload,
+        publish time, sequence)."""
         messages: list[tuple] = []
-        if self._scene is None:
+        if not samples:
             return messages
         counts = self._scene_counts
         channels = self._scene_channels
-        wanted, build, pick = self._scene.wanted, self._scene.messages, self._scene_pick
-        for (k, _, row), t_ns in zip(rows, ts.tolist()):
-            if not wanted(k):
-                continue
+        for k, t_ns, values in samples:
             seq = k & 0xFFFFFFFF
-            for topic, payload in build(t_ns, dict(zip(scene.NEEDS, pick(row)))):
+            for topic, payload in self._scene.messages(t_ns, dict(zip(scene.NEEDS, values))):
                 messages.append((channels[topic], t_ns, payload, t_ns, seq))
                 counts[topic] = counts.get(topic, 0) + 1
         self.message_count += len(messages)
         return messages
 
-    def _add_messages(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
+    def _add_messages(self, rows: list[tuple[int, int, tuple]], scene_samples: list) -> None:
         """The library path: every message through ``Writer.add_message`` (all encoded before the
         first), the scene messages after the signals'."""
         messages = []
@@ -496,20 +551,18 @@ class McapRecorder(Observer):
                 except cdr.CdrError as exc:
                     raise ValueError(f"recorder: {plan.key}: {exc}") from None
                 messages.append((plan.channel_id, t_ns, payload, t_ns, seq))
-        messages += self._scene_messages(rows, ts)
+        messages += self._scene_messages(scene_samples)
         add = self._writer.add_message
         for message in messages:
             add(*message)
 
-    def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
+    def _add_block(self, rows: list[tuple[int, int, tuple]] | None, ts: np.ndarray, scene_samples: list) -> None:
         """The fast path: every message record of the chunk in one block (``ts``: log times): the
-        signals' written by the records kernel (:meth:`_kernel_records`) or, without it or when it
-        declines, by :meth:`_block_records`; then the scene's (:func:`edtsim.mcap_fast.message_records`)."""
-        n = len(rows)
-        records = self._kernel_records(rows) if self._kernel_plan is not None else None
-        in_image = records is not None
-        if records is None:
-            records = self._block_records(rows, ts)
+        signals' written by the records kernel into the chunk image (``rows`` None) or by
+        :meth:`_block_records`; then the scene's (:func:`edtsim.mcap_fast.message_records`)."""
+        n = len(ts)
+        size = n * self._step_size
+        records = self._image[:size] if rows is None else self._block_records(rows, ts)
         # message indexes: (log time, offset of the record in the uncompressed chunk), channel by channel
         base = mcap_fast.chunk_offset(self._writer)
         step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
@@ -517,37 +570,21 @@ class McapRecorder(Observer):
         pairs[:, :, 0] = ts
         pairs[:, :, 1] = step_offsets + self._record_offsets[:, None]
         indexes = dict(zip((p.channel_id for p in self._plans), pairs))
-        scene_messages = self._scene_messages(rows, ts)
+        scene_messages = self._scene_messages(scene_samples)
+        end = size
         if scene_messages:
-            size = n * self._step_size
             extra, scene_indexes = mcap_fast.message_records(scene_messages, base + size)
             indexes.update(scene_indexes)
-            records = self._append_to_image(n, extra) if in_image else records + extra
-        mcap_fast.add_block(self._writer, records, indexes)  # one write into the chunk
-
-    def _kernel_records(self, rows: list[tuple[int, int, tuple]]) -> np.ndarray | None:
-        """The signal records of the chunk written by the records kernel into the chunk image (a
-        view of it), or None where the kernel declines (:mod:`edtsim.kernels.records`)."""
-        n = len(rows)
-        if self._image is None or self._image_steps < n:  # every step's template, and room for the scene
-            self._image = np.concatenate(
-                [np.repeat(self._template, n).view(np.uint8), np.zeros(n * self._step_size // 4, np.uint8)]
-            )
-            self._image_steps = n
-        if not _RECORDS.encode_steps(rows, self._image, self.offset_ns, self._step_size, *self._kernel_plan):
-            return None
-        return self._image[: n * self._step_size]
-
-    def _append_to_image(self, n: int, extra: bytes) -> np.ndarray:
-        """The image's ``n`` step records followed by ``extra`` (the scene records), contiguous."""
-        size = n * self._step_size
-        end = size + len(extra)
-        if end > len(self._image):
-            self._image = np.concatenate([self._image[:size], np.zeros(end - size + size // 8, np.uint8)])
-            self._image_steps = n
-        self._image[size:end] = np.frombuffer(extra, dtype=np.uint8)
-        self._image_steps = min(self._image_steps, n)  # the steps after n lost their template
-        return self._image[:end]
+            end = size + len(extra)
+            if rows is None and end <= len(self._image):  # after the steps, in the image
+                self._image[size:end] = np.frombuffer(extra, dtype=np.uint8)
+                records = self._image[:end]
+            else:
+                records = bytes(records) + extra
+        mcap_fast.add_block(self._writer, records, indexes)  # one write into the chunk (a copy)
+        if rows is None and end > size and n < self._capacity:  # scene records over unused steps: template back
+            steps = min(self._capacity, -(-end // self._step_size))
+            self._image[size : steps * self._step_size] = np.repeat(self._template, steps - n).view(np.uint8)
 
     def _block_records(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> bytes:
         """The records of :meth:`_add_block` made with a NumPy structured array (the pure path, the

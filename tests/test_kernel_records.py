@@ -48,7 +48,7 @@ def test_the_kernel_is_compiled_in_ci():
 
 
 class Spy:
-    """The kernel module, counting what :func:`encode_steps` answered (True: encoded, False: declined)."""
+    """The kernel module, its encoders counting what :meth:`Encoder.row` answered (True: written, False: declined)."""
 
     def __init__(self, module) -> None:
         self.module = module
@@ -57,10 +57,25 @@ class Spy:
     def __getattr__(self, name):
         return getattr(self.module, name)
 
-    def encode_steps(self, *args):
-        answer = self.module.encode_steps(*args)
+    def Encoder(self, *args):  # noqa: N802 — stands for the class
+        return SpyEncoder(self.module.Encoder(*args), self.answers)
+
+
+class SpyEncoder:
+    def __init__(self, encoder, answers: list[bool]) -> None:
+        self.encoder, self.answers = encoder, answers
+
+    @property
+    def count(self) -> int:
+        return self.encoder.count
+
+    def row(self, *args) -> bool:
+        answer = self.encoder.row(*args)
         self.answers.append(answer)
         return answer
+
+    def reset(self):
+        return self.encoder.reset()
 
 
 @pytest.fixture
@@ -80,7 +95,7 @@ STATUS = RunStatus("completed", 10, 100 * S, 0.5)
 def toy_meta():
     """RunMeta of the toy components: every value kind (float, int, bool, vectors in two frames)."""
     hs = {"sig": InProcessHandle(Signals()), "acc": InProcessHandle(Acc()), "alg": InProcessHandle(Alg())}
-    return Orchestrator(hs, dt_ns=10 * S, n_steps=10).meta
+    return Orchestrator(hs, dt_ns=10 * S, n_steps=1000).meta
 
 
 FLOATS = [0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf, 5e-324, -1e-300, 1.7976931348623157e308, 0.1]
@@ -126,14 +141,20 @@ def test_kernel_records_equal_the_pure_paths_for_odd_values(tmp_path, offset_ns)
     rec.offset_ns = offset_ns
     rng = random.Random(offset_ns + 1)
     types = [p.msg_type for p in rec._value_plans]  # noqa: SLF001
+    tables = rec._kernel_tables(rec._plans)  # noqa: SLF001
     for trial in range(60):
         n = rng.randint(1, 40)
         k0 = rng.choice([0, 2**32 - 5, rng.randint(0, 10**6)])  # sequence numbers wrap at 2**32
         rows = odd_rows(types, rng, n, k0)
-        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(offset_ns)
         image = np.repeat(rec._template, n).view(np.uint8)  # noqa: SLF001
-        assert recorder._RECORDS.encode_steps(rows, image, offset_ns, rec._step_size, *rec._kernel_plan), trial  # noqa: SLF001
+        times = np.empty(n, dtype=np.int64)
+        encoder = recorder._RECORDS.Encoder(image, times, offset_ns, rec._step_size, n, *tables, 0, ())  # noqa: SLF001
+        assert all(encoder.row(*r) for r in rows), trial
+        assert not encoder.row(*rows[0])  # full
+        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(offset_ns)
+        assert encoder.count == n and times.tolist() == ts.tolist()
         assert image.tobytes() == rec._block_records(rows, ts), trial  # noqa: SLF001
+        assert rec._written_rows(0) == []  # noqa: SLF001
     rec.on_end(STATUS)
 
 
@@ -187,13 +208,26 @@ def test_files_with_odd_values_are_the_pure_paths(tmp_path, monkeypatch, spy):
     ],
 )
 def test_values_the_kernel_declines_give_the_pure_paths_file_or_error(tmp_path, monkeypatch, spy, key, value, error):
-    """The chunk holding the value is written by the pure path (or refused with its error),
-    the chunks before it by the kernel; same file, same error."""
+    """The chunk holding the value is written by the pure path (or refused with its error), its
+    steps before the value read back from the kernel's image, the chunks before it by the kernel;
+    same file, same error."""
+    read_back = []
+    real = McapRecorder._written_rows  # noqa: SLF001
+
+    def written_rows(self, n):
+        read_back.append(n)
+        return real(self, n)
+
+    monkeypatch.setattr(McapRecorder, "_written_rows", written_rows)
     meta = toy_meta()
     where = meta.output_keys.index(key)
+    probe = McapRecorder(os.devnull, chunk_size=1500)  # as replay()
+    probe.on_start(meta)
+    odd_k = 90 if 90 % probe._steps_per_chunk else 91  # noqa: SLF001 — not the first step of its chunk
+    probe.on_end(STATUS)
     rows = []
     for k, t, row in odd_rows(output_types(meta), random.Random(3), 120):
-        if k == 90:
+        if k == odd_k:
             row = (*row[:where], value, *row[where + 1 :])
         rows.append((k, t, row))
     (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, meta, rows, STATUS)
@@ -202,6 +236,7 @@ def test_values_the_kernel_declines_give_the_pure_paths_file_or_error(tmp_path, 
         assert k_error is not None and re.match(error, k_error), k_error
     assert kernel == pure
     assert spy.answers[0] and spy.answers.count(False) == 1  # the kernel declined the odd chunk only
+    assert len(read_back) == 1 and read_back[0] > 0
 
 
 def test_a_run_stopped_mid_chunk_writes_the_pure_paths_file(tmp_path, monkeypatch, spy):
@@ -259,6 +294,35 @@ def test_a_baseline_run_is_one_file_by_kernel_pure_path_and_add_message(tmp_path
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
     assert counts[scene.MARKERS_TOPIC] == 51 and counts["/clock"] == 301
     assert sum(counts.values()) == stats.message_count
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "declined"),
+    [
+        ("tether.length_actual", 20000, False),  # the records kernel writes 20000.0, the scene's declines
+        ("orbit.orbital_period", np.float64(5e3), True),
+        ("orbit.orbital_period", "5400.0", True),  # NumPy and float() read it
+    ],
+)
+def test_a_baseline_run_with_a_declined_value_is_the_pure_paths_file(
+    tmp_path, monkeypatch, spy, baseline_samples, key, value, declined
+):
+    """A value the kernel declines in the middle of a chunk (scene samples before and after it):
+    the chunk is the pure path's, the scene samples taken from the kernel's and the kept rows."""
+    col = baseline_samples
+    where = col.meta.output_keys.index(key)
+    rows = []
+    for k, t, values in col.samples:
+        row = tuple(values[key] for key in col.meta.output_keys)
+        if k == 40:
+            row = (*row[:where], value, *row[where + 1 :])
+        rows.append((k, t, row))
+    kw = {"chunk_size": 120_000}  # ≈ 25 steps a chunk: step 40 in the middle of the second
+    (kernel, k_error), (pure, p_error) = both_paths(tmp_path, monkeypatch, spy, col.meta, rows, col.status, **kw)
+    library, l_error = replay(tmp_path / "library" / "run.mcap", col.meta, rows, col.status, vectorised=False, **kw)
+    assert k_error is p_error is l_error is None
+    assert spy.answers.count(False) == declined
+    assert kernel == pure == library
 
 
 def scene_messages(rng: random.Random):

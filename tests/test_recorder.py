@@ -330,7 +330,7 @@ def test_memory_is_bounded_by_one_chunk(tmp_path):
 
         def on_step(self, k, t_ns, values):
             super().on_step(k, t_ns, values)
-            Peak.peak = max(Peak.peak, len(self._rows))
+            Peak.peak = max(Peak.peak, self.held_steps)
 
     hs = {"acc": InProcessHandle(Acc(gain=0.0)), "alg": InProcessHandle(Alg())}
     rec = Peak(tmp_path / "run.mcap", chunk_size=4096)

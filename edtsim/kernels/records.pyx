@@ -1,13 +1,12 @@
 # cython: language_level=3
 """Compiled kernel of the MCAP recorder: the message records of a chunk's steps, written into
-the chunk image (:func:`encode_steps`, :meth:`edtsim.recorder.McapRecorder._kernel_records`),
+the chunk image as the run delivers them (:class:`Encoder`, :meth:`edtsim.recorder.McapRecorder.on_row`),
 and the payloads of the scene messages (:func:`fill_payload`, :func:`edtsim.scene.encode_fast`).
 
-The pure reference is :meth:`edtsim.recorder.McapRecorder._add_block` (a NumPy structured
+The pure reference is :meth:`edtsim.recorder.McapRecorder._block_records` (a NumPy structured
 array: ``np.repeat`` of the step template, one column per field, ``tobytes``); this kernel
-writes the same bytes in one pass over the rows, into a buffer that already holds the template
-of every step (the constant fields: opcode, record length, channel id, encapsulation, frame
-ids).  Per record it writes the sequence (``k & 0xFFFFFFFF``), the log and publish time
+writes the same bytes step by step, into a buffer that already holds the template of every
+step (the constant fields: opcode, record length, channel id, encapsulation, frame ids).  Per record it writes the sequence (``k & 0xFFFFFFFF``), the log and publish time
 (``t + offset``, int64 as NumPy adds them), and the payload by type code:
 
 * ``CLOCK``: ``sec, nanosec = divmod(log time, 1e9)`` (floor division, as ``np.divmod``),
@@ -20,9 +19,10 @@ ids).  Per record it writes the sequence (``k & 0xFFFFFFFF``), the log and publi
 * ``VECTOR3``: the stamp (as ``CLOCK``) and a tuple or list of three numbers (as ``FLOAT64``).
 
 Any other value (an int out of range, a string, a NumPy scalar or array, a row of the wrong
-length, a time beyond int64) makes :func:`encode_steps` decline (return False) before the
-chunk is used: the recorder then runs the pure path, which writes the same chunk or raises its
-own error (``tests/test_kernel_records.py``).  Little-endian machines only (the caller checks).
+length, a time beyond int64) makes :meth:`Encoder.row` decline (return False): the recorder
+keeps that row and the rest of the chunk as they are and runs the pure path on the chunk
+(the steps already written read back from the image), which writes the same chunk or raises
+its own error (``tests/test_kernel_records.py``).  Little-endian machines only (the caller checks).
 """
 
 from cpython.bool cimport PyBool_Check
@@ -113,95 +113,155 @@ cdef inline bint put_vector(uint8_t* p, object v):
     return True
 
 
-def encode_steps(
-    list rows,
-    uint8_t[::1] out,
-    long long offset_ns,
-    Py_ssize_t step_size,
-    const int[::1] code,
-    const Py_ssize_t[::1] head,
-    const Py_ssize_t[::1] field,
-    const Py_ssize_t[::1] vector,
+cdef bint encode_row(
+    uint8_t* base, object k_obj, object t_obj, object row, int64_t* log_time, long long offset_ns,
+    const int* code, const Py_ssize_t* head, const Py_ssize_t* field, const Py_ssize_t* vector,
+    Py_ssize_t plans, Py_ssize_t n_values,
 ):
-    """Write the records of ``rows`` (``(k, t_ns, row)``, the recorder's) into ``out``; True if done.
-
-    ``out`` holds ``len(rows)`` step images of ``step_size`` bytes, the template already in
-    them.  Per channel ``j`` (the recorder's plans: ``/clock``, the simulation time, then one
-    per value of ``row``): ``code[j]`` (the type codes above), ``head[j]`` the offset of its
-    record in the step, ``field[j]`` the offset of its ``data`` (or ``sec``) field, ``vector[j]``
-    that of ``x`` (Vector3Stamped).  False: a value this kernel does not encode exactly as the
-    pure path (the module docstring); ``out`` is then partly written and must not be used.
-    """
-    cdef Py_ssize_t n = len(rows), plans = code.shape[0], i, j, n_values, value
-    cdef uint8_t* base
-    cdef uint8_t* rec
-    cdef object item, row, v, k_obj, t_obj
+    """The records of one step (``k``, ``t``, ``row``) into the step image at ``base``, its log time
+    into ``log_time``; False (declined; the image partly written) for what the pure path must do."""
     cdef long long k = 0, t_sim = 0, n_int = 0
     cdef int64_t ts
     cdef uint64_t lt
     cdef uint32_t seq
     cdef double x
     cdef int32_t i32
+    cdef Py_ssize_t j, value = 0
     cdef int c
-    cdef uint8_t flag
-    if out.shape[0] < n * step_size or head.shape[0] != plans or field.shape[0] != plans or vector.shape[0] != plans:
-        raise ValueError("encode_steps: the buffer or the channel tables do not match the steps")
-    n_values = 0
+    cdef uint8_t* rec
+    cdef object v
+    if not PyLong_CheckExact(k_obj) or not PyLong_CheckExact(t_obj):  # not a bool either
+        return False
+    if not as_int(k_obj, &k) or not as_int(t_obj, &t_sim):  # beyond int64, as np.fromiter refuses
+        return False
+    if not PyTuple_CheckExact(row) or PyTuple_GET_SIZE(row) != n_values:
+        return False
+    ts = <int64_t>(<uint64_t>t_sim + <uint64_t>offset_ns)  # int64 wrap-around, as NumPy's add
+    lt = <uint64_t>ts
+    seq = <uint32_t><uint64_t>k  # k & 0xFFFFFFFF
     for j in range(plans):
-        if code[j] >= K_FLOAT64:
-            n_values += 1
-    for i in range(n):
-        item = rows[i]
-        if not PyTuple_CheckExact(item) or PyTuple_GET_SIZE(item) != 3:
-            return False
-        k_obj = <object>PyTuple_GET_ITEM(item, 0)
-        t_obj = <object>PyTuple_GET_ITEM(item, 1)
-        row = <object>PyTuple_GET_ITEM(item, 2)
-        if not PyLong_CheckExact(k_obj) or not PyLong_CheckExact(t_obj):  # not a bool either
-            return False
-        if not as_int(k_obj, &k) or not as_int(t_obj, &t_sim):  # beyond int64, as np.fromiter refuses
-            return False
-        if not PyTuple_CheckExact(row) or PyTuple_GET_SIZE(row) != n_values:
-            return False
-        ts = <int64_t>(<uint64_t>t_sim + <uint64_t>offset_ns)  # int64 wrap-around, as NumPy's add
-        lt = <uint64_t>ts
-        seq = <uint32_t><uint64_t>k  # k & 0xFFFFFFFF
-        base = &out[0] + i * step_size
-        value = 0
-        for j in range(plans):
-            rec = base + head[j]
-            memcpy(rec + SEQ, &seq, 4)
-            memcpy(rec + LOG, &lt, 8)
-            memcpy(rec + PUB, &lt, 8)
-            c = code[j]
-            if c == K_CLOCK:
-                put_stamp(base + field[j], ts)
-                continue
-            if c == K_SIM_TIME:
-                x = <double>(<int64_t>(<uint64_t>ts - <uint64_t>offset_ns)) / 1e9
-                memcpy(base + field[j], &x, 8)
-                continue
-            v = <object>PyTuple_GET_ITEM(row, value)
-            value += 1
-            if c == K_FLOAT64:
-                if not as_double(v, &x):
-                    return False
-                memcpy(base + field[j], &x, 8)
-            elif c == K_INT32:
-                if not as_int(v, &n_int) or n_int < -2147483648 or n_int > 2147483647:
-                    return False
-                i32 = <int32_t>n_int
-                memcpy(base + field[j], &i32, 4)
-            elif c == K_BOOL:
-                if not PyBool_Check(v):
-                    return False
-                flag = 1 if v is True else 0
-                base[field[j]] = flag
-            else:  # VECTOR3
-                if not put_vector(base + vector[j], v):
-                    return False
-                put_stamp(base + field[j], ts)
+        rec = base + head[j]
+        memcpy(rec + SEQ, &seq, 4)
+        memcpy(rec + LOG, &lt, 8)
+        memcpy(rec + PUB, &lt, 8)
+        c = code[j]
+        if c == K_CLOCK:
+            put_stamp(base + field[j], ts)
+            continue
+        if c == K_SIM_TIME:
+            x = <double>(<int64_t>(<uint64_t>ts - <uint64_t>offset_ns)) / 1e9
+            memcpy(base + field[j], &x, 8)
+            continue
+        v = <object>PyTuple_GET_ITEM(row, value)
+        value += 1
+        if c == K_FLOAT64:
+            if not as_double(v, &x):
+                return False
+            memcpy(base + field[j], &x, 8)
+        elif c == K_INT32:
+            if not as_int(v, &n_int) or n_int < -2147483648 or n_int > 2147483647:
+                return False
+            i32 = <int32_t>n_int
+            memcpy(base + field[j], &i32, 4)
+        elif c == K_BOOL:
+            if not PyBool_Check(v):
+                return False
+            base[field[j]] = 1 if v is True else 0
+        else:  # VECTOR3
+            if not put_vector(base + vector[j], v):
+                return False
+            put_stamp(base + field[j], ts)
+    log_time[0] = ts
     return True
+
+
+cdef class Encoder:
+    """The records of a chunk's steps, written step by step as the run delivers them (``row``)
+    into the chunk image, their log times into ``times``; the scene samples' values kept aside.
+
+    ``image``: a uint8 array of at least ``capacity`` step images of ``step_size`` bytes, the
+    template in each; ``times``: an int64 array of ``capacity``.  Per channel ``j`` (the
+    recorder's plans: ``/clock``, the simulation time, then one per value of a row):
+    ``code[j]`` (the type codes above), ``head[j]`` the offset of its record in the step,
+    ``field[j]`` that of its ``data`` (or ``sec``) field, ``vector[j]`` that of ``x``
+    (Vector3Stamped).  ``every`` and ``scene_index``: the steps whose ``k % every == 0`` carry a
+    scene sample, whose values are ``row[i] for i in scene_index`` (``every`` 0: no scene).
+    """
+
+    cdef object image_obj, times_obj
+    cdef uint8_t* image
+    cdef int64_t* times
+    cdef Py_ssize_t capacity, step_size, plans, n_values, n
+    cdef long long offset_ns, every
+    cdef int* code
+    cdef Py_ssize_t* head
+    cdef Py_ssize_t* field
+    cdef Py_ssize_t* vector
+    cdef object code_obj, head_obj, field_obj, vector_obj
+    cdef tuple scene_index
+    cdef list scene
+
+    def __init__(
+        self, image, times, long long offset_ns, Py_ssize_t step_size, Py_ssize_t capacity,
+        code, head, field, vector, long long every, scene_index,
+    ):
+        cdef uint8_t[::1] image_mv = image
+        cdef int64_t[::1] times_mv = times
+        cdef int[::1] code_mv = code
+        cdef Py_ssize_t[::1] head_mv = head, field_mv = field, vector_mv = vector
+        cdef Py_ssize_t j
+        self.plans = code_mv.shape[0]
+        if image_mv.shape[0] < capacity * step_size or times_mv.shape[0] < capacity or capacity < 1:
+            raise ValueError("records.Encoder: the image or the times do not hold the capacity")
+        if head_mv.shape[0] != self.plans or field_mv.shape[0] != self.plans or vector_mv.shape[0] != self.plans:
+            raise ValueError("records.Encoder: the channel tables differ in length")
+        self.image_obj, self.times_obj = image, times
+        self.code_obj, self.head_obj, self.field_obj, self.vector_obj = code, head, field, vector
+        self.image = &image_mv[0]
+        self.times = &times_mv[0]
+        self.code = &code_mv[0]
+        self.head = &head_mv[0]
+        self.field = &field_mv[0]
+        self.vector = &vector_mv[0]
+        self.offset_ns = offset_ns
+        self.step_size = step_size
+        self.capacity = capacity
+        self.n_values = 0
+        for j in range(self.plans):
+            if self.code[j] >= K_FLOAT64:
+                self.n_values += 1
+        self.every = every
+        self.scene_index = tuple(scene_index)
+        self.n = 0
+        self.scene = []
+
+    @property
+    def count(self):
+        """The steps written since the last :meth:`reset`."""
+        return self.n
+
+    def row(self, k, t_ns, row):
+        """Write step ``k`` (``t_ns``, the values ``row``) after the others; False (declined,
+        nothing counted) for a value the pure path must encode, or a full image."""
+        cdef Py_ssize_t i
+        if self.n >= self.capacity:
+            return False
+        if not encode_row(
+            self.image + self.n * self.step_size, k, t_ns, row, &self.times[self.n], self.offset_ns,
+            self.code, self.head, self.field, self.vector, self.plans, self.n_values,
+        ):
+            return False
+        if self.every > 0 and (<long long>k) % self.every == 0:  # k fits: encode_row read it
+            self.scene.append((self.n, k, tuple([row[i] for i in self.scene_index])))
+        self.n += 1
+        return True
+
+    def reset(self):
+        """``(steps written, [(step, k, scene values)])`` of the chunk; the next step is the first again."""
+        out = (self.n, self.scene)
+        self.n = 0
+        self.scene = []
+        return out
 
 
 def fill_payload(bytes template, bytes places, list leaves):
