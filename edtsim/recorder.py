@@ -377,10 +377,12 @@ class McapRecorder(Observer):
         """One step: written into the chunk image by the records kernel, or kept as it is (after a
         value the kernel declines, the rest of the chunk too); either is one operation, so a
         Ctrl-C never leaves half a step."""
-        encoder = self._encoder
-        if encoder is None or self._rows or not encoder.row(k, t_ns, row):
-            self._rows.append((k, t_ns, row))
-        if self.held_steps >= self._steps_per_chunk:
+        rows = self._rows
+        written = 0 if self._encoder is None or rows else self._encoder.row(k, t_ns, row)
+        if not written:
+            rows.append((k, t_ns, row))
+            written = self.held_steps
+        if written >= self._steps_per_chunk:
             self._flush_chunk()
 
     @property

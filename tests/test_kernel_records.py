@@ -69,9 +69,9 @@ class SpyEncoder:
     def count(self) -> int:
         return self.encoder.count
 
-    def row(self, *args) -> bool:
+    def row(self, *args) -> int:
         answer = self.encoder.row(*args)
-        self.answers.append(answer)
+        self.answers.append(bool(answer))
         return answer
 
     def reset(self):
@@ -149,8 +149,8 @@ def test_kernel_records_equal_the_pure_paths_for_odd_values(tmp_path, offset_ns)
         image = np.repeat(rec._template, n).view(np.uint8)  # noqa: SLF001
         times = np.empty(n, dtype=np.int64)
         encoder = recorder._RECORDS.Encoder(image, times, offset_ns, rec._step_size, n, *tables, 0, ())  # noqa: SLF001
-        assert all(encoder.row(*r) for r in rows), trial
-        assert not encoder.row(*rows[0])  # full
+        assert [encoder.row(*r) for r in rows] == list(range(1, n + 1)), trial
+        assert encoder.row(*rows[0]) == 0  # full
         ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(offset_ns)
         assert encoder.count == n and times.tolist() == ts.tolist()
         assert image.tobytes() == rec._block_records(rows, ts), trial  # noqa: SLF001

@@ -241,20 +241,21 @@ cdef class Encoder:
         return self.n
 
     def row(self, k, t_ns, row):
-        """Write step ``k`` (``t_ns``, the values ``row``) after the others; False (declined,
-        nothing counted) for a value the pure path must encode, or a full image."""
+        """Write step ``k`` (``t_ns``, the values ``row``) after the others: the steps written
+        since :meth:`reset`, or 0 (declined, nothing counted) for a value the pure path must
+        encode, or a full image."""
         cdef Py_ssize_t i
         if self.n >= self.capacity:
-            return False
+            return 0
         if not encode_row(
             self.image + self.n * self.step_size, k, t_ns, row, &self.times[self.n], self.offset_ns,
             self.code, self.head, self.field, self.vector, self.plans, self.n_values,
         ):
-            return False
+            return 0
         if self.every > 0 and (<long long>k) % self.every == 0:  # k fits: encode_row read it
             self.scene.append((self.n, k, tuple([row[i] for i in self.scene_index])))
         self.n += 1
-        return True
+        return self.n
 
     def reset(self):
         """``(steps written, [(step, k, scene values)])`` of the chunk; the next step is the first again."""
