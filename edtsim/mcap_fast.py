@@ -8,11 +8,11 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
 (2 cores, one day; figures in its docstring):
 
 * **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 4.3–5.5 s a day (CPU),
-  ``mcap_ros2``'s Writer 6.3 s, against 0.15–0.17 s for the whole recorder this way (17–20 µs
-  a step in a one-day run).  :func:`add_block` therefore hands the writer's chunk builder the
-  byte image of many whole message records at once (built by :mod:`edtsim.recorder`: the
-  compiled records kernel or a NumPy structured array for the signals, then
-  :func:`message_records` for the scene messages, one write) with their message indexes, and
+  ``mcap_ros2``'s Writer 6.3 s, against ≈ 0.09 s for the whole recorder this way (9.6–11.3 µs
+  a step in a one-day run, the compression on its own thread).  :func:`add_block` therefore
+  hands the writer's chunk builder the byte image of many whole message records at once (built
+  by :mod:`edtsim.recorder`: the compiled records kernel or a NumPy structured array for the
+  signals, then :func:`message_records` for the scene messages, one write) with their message indexes, and
   updates the writer's statistics — exactly what the same ``add_message`` calls would have
   done: the file is byte for byte the one the library writes message by message
   (``tests/test_recorder.py``, ``tests/test_kernel_records.py``).  Several blocks may go into

@@ -35,41 +35,41 @@ needed to reproduce and to report the run.
 
 **Writing.**  The file is written by the ``mcap`` library (:class:`mcap.writer.Writer`:
 chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer).  The
-recorder keeps the samples of the current chunk and, after whole steps (``chunk_size``
-bytes, 4 MiB by default), hands them to the writer and lets it close the chunk
-(``Writer.flush``), so every chunk holds whole steps and the samples held stay bounded by
-one chunk.  What does grow with the run is the writer's chunk index (≈ 8 kB per chunk: one
-message-index offset per channel, needed by the summary written at the end): at 4 MiB a
-simulated day at dt = 10 s makes ≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks
-made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``) — as ``ChunkIndex``
-objects; the recorder keeps each as its record's bytes instead (≈ 1.2 kB,
-:func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary written at the end.  The messages of a
-chunk go to the writer as one block, the byte image of all its message records (record head +
-CDR payload, see :mod:`edtwire.cdr`) with their message indexes
-(:func:`edtsim.mcap_fast.add_block`): the signals' records are written by the compiled records
-kernel (:mod:`edtsim.kernels.records`, ``encode_steps``) into an image that holds the template
-of every step (the constant fields) and is reused chunk after chunk, or — without the kernel,
-or where it declines a value it cannot encode exactly as NumPy does (an int beyond int32, a
-NumPy scalar, a string …) — by the pure path, a NumPy structured array whose packed layout is
-one step (:meth:`McapRecorder._block_records`, the reference; its errors are the recorder's);
-the scene's records follow them in the same block.  ``Writer.add_message`` per message costs
-4.3–5.5 s per simulated day (924 587 messages); the whole recorder costs 17–20 µs a step in a
-one-day baseline run with the kernel (its ``observer:recorder`` time, 8640 steps; 36–40 µs
-before the kernel, 35–37 µs on the pure path; ``docs/performance.md``).  The file is byte for
-byte the one ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``,
+recorder holds the steps of the current chunk and, after whole steps (``chunk_size`` bytes,
+4 MiB by default), hands them to the writer and lets it close the chunk (``Writer.flush``), so
+every chunk holds whole steps and the steps held stay bounded by one chunk.  What does grow
+with the run is the writer's chunk index (≈ 8 kB per chunk: one message-index offset per
+channel, needed by the summary written at the end): at 4 MiB a simulated day at dt = 10 s makes
+≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks made ≈ 0.33 MB per day, 9 MB over 30
+days; ``docs/performance.md``) — as ``ChunkIndex`` objects; the recorder keeps each as its
+record's bytes instead (≈ 1.2 kB, :func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary
+written at the end.  The messages of a chunk go to the writer as one block, the byte image of
+all its message records (record head + CDR payload, see :mod:`edtwire.cdr`) with their message
+indexes (:func:`edtsim.mcap_fast.add_block`).  With the compiled records kernel
+(:mod:`edtsim.kernels.records`) each step's records are written when the step arrives
+(``Encoder.row``) into an image of the chunk that holds the template of every step (the
+constant fields) and is reused chunk after chunk; the rows are not kept.  Without it — or from
+a value it cannot encode exactly as NumPy does (an int beyond int32, a NumPy scalar, a string
+…) to the chunk's end, the steps before it read back from the image — the steps are kept as
+rows and the pure path writes the chunk: a NumPy structured array whose packed layout is one
+step (:meth:`McapRecorder._block_records`, the reference; its errors are the recorder's).  The
+scene's records follow the signals' in the same block.  ``Writer.add_message`` per message
+costs 4.3–5.5 s per simulated day (924 587 messages); the whole recorder costs 9.6–11.3 µs a
+step in a one-day baseline run with the kernels (its ``observer:recorder`` time, 8640 steps;
+36–44 µs before them, 34–40 µs on the pure path; ``docs/performance.md``).  The file is byte
+for byte the one ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``,
 ``tests/test_kernel_records.py``).  If the run stops (failure or Ctrl-C) the observer's
-``on_end`` writes the samples received so far and a complete summary, so the file is valid up
-to the last complete step.
+``on_end`` writes the steps received so far and a complete summary, so the file is valid up to
+the last complete step.
 
 **Scene channels.**  When the run has an orbit, the environment and a tether, every
 :data:`edtsim.scene.SCENE_PERIOD_S` of simulated time the recorder adds the position
 (``sensor_msgs/NavSatFix``), the frames (``/tf``) and the 3-D markers of :mod:`edtsim.scene`
 after the signal messages of that chunk: in the same block on the fast path
 (:func:`edtsim.mcap_fast.message_records`), one ``Writer.add_message`` each on the library path
-— the same bytes.  They are written by :func:`edtsim.scene.encode_fast` (the three messages of
-a sample in about 6 µs with the kernel's payload filler, 11 µs with ``struct``; the sample's
-geometry about 11 µs): with 1441 samples a day the scene is about 5 µs of the recorder's step,
-its largest part (``benchmarks/bench_mcap.py`` measures the whole).
+— the same bytes.  A sample's three messages take ≈ 9 µs with the compiled scene
+(:meth:`edtsim.scene.SceneBuilder.messages`), ≈ 40 µs in Python (the geometry of ``sample``
+and :func:`edtsim.scene.encode_fast`); 1441 samples a day.
 """
 
 from __future__ import annotations

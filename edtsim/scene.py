@@ -24,8 +24,13 @@ Positions are in metres; the tether (20 km against an Earth of 6378 km) is drawn
 its largest value so far.  The payloads are written by :func:`encode` (little-endian CDR of the
 Kilted definitions in :mod:`edtwire.msgdefs`; byte for byte rosbags' serialiser,
 ``tests/test_scene.py``) — in a run by :func:`encode_fast`, the same bytes with one ``struct``
-pack per message, its layout worked out once per message shape: about 10 µs a sample for the
-three messages, against 45–50 µs field by field.
+pack per message, its layout worked out once per message shape (or its numbers written into
+the shape's payload image by the compiled ``records.fill_payload``): about 6–10 µs a sample for
+the three messages, against 45–50 µs field by field.  With the compiled kernel
+(``edtsim/kernels/records.pyx``, ``Scene``) :meth:`SceneBuilder.messages` computes a whole
+sample in C — the same operations as :meth:`SceneBuilder.sample`, the same state, the same
+bytes, ≈ 9 µs against ≈ 40 µs (``tests/test_kernel_records.py``); :meth:`SceneBuilder.sample`
+and :func:`encode_fast` stay the reference and run where it declines.
 """
 
 from __future__ import annotations
