@@ -31,6 +31,7 @@ from cpython.float cimport PyFloat_AS_DOUBLE, PyFloat_CheckExact
 from cpython.list cimport PyList_CheckExact, PyList_GET_ITEM, PyList_GET_SIZE
 from cpython.long cimport PyLong_AsLongLongAndOverflow, PyLong_CheckExact
 from cpython.object cimport PyObject
+from cpython.sequence cimport PySequence_Fast_GET_ITEM
 from cpython.tuple cimport PyTuple_CheckExact, PyTuple_GET_ITEM, PyTuple_GET_SIZE
 from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from collections import deque
@@ -91,23 +92,28 @@ cdef inline void put_stamp(uint8_t* p, int64_t t):
     memcpy(p + 4, &nanosec, 4)
 
 
+cdef inline bint three(object v, double* out, bint floats_only):
+    """A tuple or list of three numbers as doubles — exact floats only, or what :func:`as_double`
+    takes; False otherwise (``out`` partly written)."""
+    cdef Py_ssize_t i
+    cdef object c
+    if not (PyTuple_CheckExact(v) and PyTuple_GET_SIZE(v) == 3 or PyList_CheckExact(v) and PyList_GET_SIZE(v) == 3):
+        return False
+    for i in range(3):
+        c = <object>PySequence_Fast_GET_ITEM(v, i)
+        if floats_only:
+            if not PyFloat_CheckExact(c):
+                return False
+            out[i] = PyFloat_AS_DOUBLE(c)
+        elif not as_double(c, &out[i]):
+            return False
+    return True
+
+
 cdef inline bint put_vector(uint8_t* p, object v):
     """x, y, z of a tuple or list of three numbers; False (nothing written) otherwise."""
     cdef double xyz[3]
-    cdef Py_ssize_t i
-    if PyTuple_CheckExact(v):
-        if PyTuple_GET_SIZE(v) != 3:
-            return False
-        for i in range(3):
-            if not as_double(<object>PyTuple_GET_ITEM(v, i), &xyz[i]):
-                return False
-    elif PyList_CheckExact(v):
-        if PyList_GET_SIZE(v) != 3:
-            return False
-        for i in range(3):
-            if not as_double(<object>PyList_GET_ITEM(v, i), &xyz[i]):
-                return False
-    else:
+    if not three(v, xyz, False):
         return False
     memcpy(p, xyz, 24)
     return True
@@ -328,27 +334,7 @@ def fill_payload(bytes template, bytes places, list leaves):
 
 cdef inline bint float3(object v, double* out):
     """A tuple or list of three exact floats; False otherwise."""
-    cdef Py_ssize_t i
-    cdef object c
-    if PyTuple_CheckExact(v):
-        if PyTuple_GET_SIZE(v) != 3:
-            return False
-        for i in range(3):
-            c = <object>PyTuple_GET_ITEM(v, i)
-            if not PyFloat_CheckExact(c):
-                return False
-            out[i] = PyFloat_AS_DOUBLE(c)
-        return True
-    if PyList_CheckExact(v):
-        if PyList_GET_SIZE(v) != 3:
-            return False
-        for i in range(3):
-            c = <object>PyList_GET_ITEM(v, i)
-            if not PyFloat_CheckExact(c):
-                return False
-            out[i] = PyFloat_AS_DOUBLE(c)
-        return True
-    return False
+    return three(v, out, True)
 
 
 cdef inline double norm(const double* v):
