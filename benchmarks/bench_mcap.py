@@ -14,7 +14,8 @@ cost per message is constant).
 Figures (2 cores, load 4, one simulated day; µs per message in brackets)::
 
     write  hand-written writer + NumPy chunk builder (before)     0.37 s  (0.40)
-           mcap Writer + NumPy block (mcap_fast.add_block)        0.45 s  (0.49)   ← edtsim now
+           mcap Writer + NumPy block (mcap_fast.add_block)        0.45 s  (0.49)   (before the records kernel)
+           mcap Writer + records kernel + compiled scene          0.27 s  (0.29)   ← edtsim now (load 1.2)
            mcap Writer.add_message + edtwire.cdr payloads         4.3–5.5 s (4.6–6.0)
            mcap_ros2 Writer (its own CDR encoder)                 6.3 s   (6.8)
     read   hand-written chunk reader + NumPy series (before)      0.21 s  (0.23)
