@@ -126,14 +126,18 @@ def chunk_offset(writer: Writer) -> int:
     return getattr(writer, _CHUNK_BUILDER).count
 
 
-def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray]) -> None:
+def add_block(
+    writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray], span: tuple[int, int] | None = None
+) -> None:
     """Add the message records ``records`` (whole records, back to back; any buffer) to the writer's open chunk.
 
     ``indexes``: channel id → ``(n, 2)`` array of (log time, offset of the record in the chunk,
     i.e. :func:`chunk_offset` before the call + offset in ``records``), in the order the
     messages would have been given to ``add_message``, channels in order of first message.
     A channel that already has messages in the chunk cannot be in a block (its message index
-    is the block's): several blocks per chunk are fine when their channels differ.
+    is the block's): several blocks per chunk are fine when their channels differ.  ``span``:
+    the earliest and latest log time of the block when the caller knows them (else they are
+    found in ``indexes``).
     """
     builder = getattr(writer, _CHUNK_BUILDER)
     stats = getattr(writer, _STATISTICS)
@@ -144,8 +148,12 @@ def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray])
     if again:
         raise RuntimeError(f"add_block: channels {again} have messages in this chunk already (flush the writer first)")
     n = sum(len(ix) for ix in indexes.values())
-    first = min(int(ix[:, 0].min()) for ix in indexes.values())
-    last = max(int(ix[:, 0].max()) for ix in indexes.values())
+    if span is None:
+        span = (
+            min(int(ix[:, 0].min()) for ix in indexes.values()),
+            max(int(ix[:, 0].max()) for ix in indexes.values()),
+        )
+    first, last = (int(t) for t in span)
     for cid, ix in indexes.items():
         builder.message_indices[cid] = ArrayMessageIndex(channel_id=cid, records=ix)
         stats.channel_message_counts[cid] += len(ix)

@@ -583,7 +583,8 @@ class McapRecorder(Observer):
                 records = self._image[:end]
             else:
                 records = bytes(records) + extra
-        mcap_fast.add_block(self._writer, records, indexes)  # one write into the chunk (a copy)
+        span = (ts.min(), ts.max())  # the scene's samples are steps of the chunk
+        mcap_fast.add_block(self._writer, records, indexes, span)  # one write into the chunk (a copy)
         if rows is None and end > size and n < self._capacity:  # scene records over unused steps: template back
             steps = min(self._capacity, -(-end // self._step_size))
             self._image[size : steps * self._step_size] = np.repeat(self._template, steps - n).view(np.uint8)
