@@ -72,7 +72,7 @@ cdef inline bint as_int(object v, long long* out):
 
 cdef inline bint as_double(object v, double* out):
     """A float, a bool or an int of magnitude ≤ 2**53 as the double NumPy makes of it; else False."""
-    cdef long long n
+    cdef long long n = 0
     if PyFloat_CheckExact(v):
         out[0] = PyFloat_AS_DOUBLE(v)
         return True
@@ -130,7 +130,7 @@ cdef bint encode_row(
     cdef int64_t ts
     cdef uint64_t lt
     cdef uint32_t seq
-    cdef double x
+    cdef double x = 0.0
     cdef int32_t i32
     cdef Py_ssize_t j, value = 0
     cdef int c
@@ -285,7 +285,7 @@ def fill_payload(bytes template, bytes places, list leaves):
     cdef long long at, off, kind
     cdef const char* table = PyBytes_AS_STRING(places)
     cdef object v
-    cdef double x
+    cdef double x = 0.0
     cdef float f
     cdef long long m = 0
     cdef int32_t i32
@@ -466,6 +466,7 @@ cdef class Scene:
         cdef Py_ssize_t i, n_trail, count, k, m
         cdef double* leaf
         cdef double* st
+        q[0] = q[1] = q[2] = q[3] = 0.0  # rotation_quaternion writes all four (for the compiler)
         if not (float3(r_obj, r) and float3(v_obj, v) and float3(b_obj, b) and float3(f_obj, f)):
             return None
         if not (PyFloat_CheckExact(theta_obj) and PyFloat_CheckExact(period_obj) and PyFloat_CheckExact(length_obj)):
