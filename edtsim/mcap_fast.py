@@ -8,12 +8,16 @@ message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`
 (2 cores, one day; figures in its docstring):
 
 * **writing**: ``Writer.add_message`` with edtsim's CDR payloads takes 4.3–5.5 s a day (CPU),
-  ``mcap_ros2``'s Writer 6.3 s, against 0.45 s for the whole recorder this way.
-  :func:`add_block` therefore hands the writer's chunk builder the byte image of many whole message records at once
-  (built by :mod:`edtsim.recorder` with a NumPy structured array) with their message indexes,
-  and updates the writer's statistics — exactly what the same ``add_message`` calls would
-  have done: the file is byte for byte the one the library writes message by message
-  (``tests/test_recorder.py``).  The library's own :meth:`~mcap.writer.Writer.flush` then
+  ``mcap_ros2``'s Writer 6.3 s, against ≈ 0.09 s for the whole recorder this way (9.6–11.3 µs
+  a step in a one-day run, the compression on its own thread).  :func:`add_block` therefore
+  hands the writer's chunk builder the byte image of many whole message records at once (built
+  by :mod:`edtsim.recorder`: the compiled records kernel or a NumPy structured array for the
+  signals, then :func:`message_records` for the scene messages, one write) with their message indexes, and
+  updates the writer's statistics — exactly what the same ``add_message`` calls would have
+  done: the file is byte for byte the one the library writes message by message
+  (``tests/test_recorder.py``, ``tests/test_kernel_records.py``).  Several blocks may go into
+  one chunk when their channels differ (:func:`add_messages`).  The library's own
+  :meth:`~mcap.writer.Writer.flush` then
   compresses the chunk and writes it with its index.  This reaches two private attributes of
   ``mcap.writer.Writer`` (``__chunk_builder``, ``__statistics``, checked by
   :func:`block_writes_supported`); with an ``mcap`` that changes them the recorder falls back
@@ -53,6 +57,9 @@ MESSAGE_PAYLOAD = RECORD_HEAD + 2 + 4 + 8 + 8
 #: NumPy fields of a Message record up to its payload (the recorder appends the CDR payload fields)
 MESSAGE_HEAD_FIELDS = [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("lt", "<u8"), ("pt", "<u8")]
 
+#: a Message Index record up to its entries: opcode, record length, channel id, entries length
+_INDEX_HEAD = struct.Struct("<BQHI")
+
 _CHUNK_BUILDER = "_Writer__chunk_builder"
 _STATISTICS = "_Writer__statistics"
 _CHUNK_INDICES = "_Writer__chunk_indices"
@@ -67,12 +74,9 @@ class ArrayMessageIndex(MessageIndex):
     """A Message Index whose ``records`` are an ``(n, 2)`` uint64 array (log time, offset), written at once."""
 
     def write(self, stream: RecordBuilder) -> None:
+        """The record the library's ``MessageIndex.write`` makes, in one write."""
         body = np.ascontiguousarray(self.records, dtype="<u8").tobytes()
-        stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write2(self.channel_id)
-        stream.write4(len(body))
-        stream.write(body)
-        stream.finish_record()
+        stream.write(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(body), self.channel_id, len(body)) + body)
 
 
 class PackedChunkIndex:
@@ -122,33 +126,72 @@ def chunk_offset(writer: Writer) -> int:
     return getattr(writer, _CHUNK_BUILDER).count
 
 
-def add_block(writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray]) -> None:
-    """Add the message records ``records`` (whole records, back to back) to the writer's open chunk.
+def add_block(
+    writer: Writer, records: bytes, indexes: Mapping[int, np.ndarray], span: tuple[int, int] | None = None
+) -> None:
+    """Add the message records ``records`` (whole records, back to back; any buffer) to the writer's open chunk.
 
     ``indexes``: channel id → ``(n, 2)`` array of (log time, offset of the record in the chunk,
     i.e. :func:`chunk_offset` before the call + offset in ``records``), in the order the
     messages would have been given to ``add_message``, channels in order of first message.
-    The chunk must hold no message yet (call ``writer.flush()`` after each block).
+    A channel that already has messages in the chunk cannot be in a block (its message index
+    is the block's): several blocks per chunk are fine when their channels differ.  ``span``:
+    the earliest and latest log time of the block when the caller knows them (else they are
+    found in ``indexes``).
     """
     builder = getattr(writer, _CHUNK_BUILDER)
     stats = getattr(writer, _STATISTICS)
-    if builder.num_messages:
-        raise RuntimeError("add_block needs a chunk without messages (flush the writer after each block)")
-    n = sum(len(ix) for ix in indexes.values())
-    if n == 0:
+    indexes = {cid: ix for cid, ix in indexes.items() if len(ix)}
+    if not indexes:
         return
-    first = min(int(ix[:, 0].min()) for ix in indexes.values() if len(ix))
-    last = max(int(ix[:, 0].max()) for ix in indexes.values() if len(ix))
+    again = [cid for cid in indexes if cid in builder.message_indices]
+    if again:
+        raise RuntimeError(f"add_block: channels {again} have messages in this chunk already (flush the writer first)")
+    n = sum(len(ix) for ix in indexes.values())
+    if span is None:
+        span = (
+            min(int(ix[:, 0].min()) for ix in indexes.values()),
+            max(int(ix[:, 0].max()) for ix in indexes.values()),
+        )
+    first, last = (int(t) for t in span)
     for cid, ix in indexes.items():
         builder.message_indices[cid] = ArrayMessageIndex(channel_id=cid, records=ix)
         stats.channel_message_counts[cid] += len(ix)
-    builder.message_start_time = first
+    builder.message_start_time = first if builder.num_messages == 0 else min(builder.message_start_time, first)
     builder.message_end_time = max(builder.message_end_time, last)
     builder.num_messages += n
     builder.record_writer.write(records)
     stats.message_start_time = first if stats.message_count == 0 else min(stats.message_start_time, first)
     stats.message_end_time = max(stats.message_end_time, last)
     stats.message_count += n
+
+
+#: a Message record up to its data: opcode, record length, channel id, sequence, log time, publish time
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+
+
+def message_records(
+    messages: list[tuple[int, int, bytes, int, int]], offset: int
+) -> tuple[bytes, dict[int, np.ndarray]]:
+    """The Message records of ``messages`` (``add_message`` arguments: channel id, log time, data,
+    publish time, sequence) back to back, and their :func:`add_block` indexes, the first record at
+    ``offset`` in the chunk."""
+    head = _MESSAGE_HEAD.pack
+    pieces: list[bytes] = []
+    entries: dict[int, list[int]] = {}
+    for channel_id, log_time, data, publish_time, sequence in messages:
+        length = MESSAGE_PAYLOAD - RECORD_HEAD + len(data)
+        pieces += (head(Opcode.MESSAGE, length, channel_id, sequence, log_time, publish_time), data)
+        entries.setdefault(channel_id, []).extend((log_time, offset))
+        offset += MESSAGE_PAYLOAD + len(data)
+    indexes = {cid: np.array(flat, dtype="<u8").reshape(-1, 2) for cid, flat in entries.items()}
+    return b"".join(pieces), indexes
+
+
+def add_messages(writer: Writer, messages: list[tuple[int, int, bytes, int, int]]) -> None:
+    """``writer.add_message(*m)`` for each ``m`` of ``messages`` as one :func:`add_block` (channels
+    without messages in the chunk yet)."""
+    add_block(writer, *message_records(messages, chunk_offset(writer)))
 
 
 def read_chunk(f: BinaryIO, ci: ChunkIndex) -> tuple[bytes, dict[int, tuple[np.ndarray, np.ndarray]]]:

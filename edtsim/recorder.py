@@ -35,36 +35,48 @@ needed to reproduce and to report the run.
 
 **Writing.**  The file is written by the ``mcap`` library (:class:`mcap.writer.Writer`:
 chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer).  The
-recorder keeps the samples of the current chunk and, after whole steps (``chunk_size``
-bytes, 4 MiB by default), hands them to the writer and lets it close the chunk
-(``Writer.flush``), so every chunk holds whole steps and the samples held stay bounded by
-one chunk.  What does grow with the run is the writer's chunk index (≈ 8 kB per chunk: one
-message-index offset per channel, needed by the summary written at the end): at 4 MiB a
-simulated day at dt = 10 s makes ≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks
-made ≈ 0.33 MB per day, 9 MB over 30 days; ``docs/performance.md``) — as ``ChunkIndex``
-objects; the recorder keeps each as its record's bytes instead (≈ 1.2 kB,
-:func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary written at the end.  The messages of a
-chunk go to the writer as one block: a NumPy structured array whose packed layout is the byte image
-of all message records of a step (record head + CDR payload, see :mod:`edtwire.cdr`), with
-its message indexes (:func:`edtsim.mcap_fast.add_block`) — ``Writer.add_message`` per
-message costs 4.3–5.5 s per simulated day (924 587 messages) against 0.45 s for the whole
-recorder this way (CPU, ``benchmarks/bench_mcap.py``).  The file is byte for byte the one
-``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``).  If the run
-stops (failure or Ctrl-C) the observer's ``on_end`` writes the samples received so far and
-a complete summary, so the file is valid up to the last complete step.
+recorder holds the steps of the current chunk and, after whole steps (``chunk_size`` bytes,
+4 MiB by default), hands them to the writer and lets it close the chunk (``Writer.flush``), so
+every chunk holds whole steps and the steps held stay bounded by one chunk.  What does grow
+with the run is the writer's chunk index (≈ 8 kB per chunk: one message-index offset per
+channel, needed by the summary written at the end): at 4 MiB a simulated day at dt = 10 s makes
+≈ 10 chunks, ≈ 0.08 MB of index per day (1 MiB chunks made ≈ 0.33 MB per day, 9 MB over 30
+days; ``docs/performance.md``) — as ``ChunkIndex`` objects; the recorder keeps each as its
+record's bytes instead (≈ 1.2 kB, :func:`edtsim.mcap_fast.pack_chunk_indexes`), the same summary
+written at the end.  The messages of a chunk go to the writer as one block, the byte image of
+all its message records (record head + CDR payload, see :mod:`edtwire.cdr`) with their message
+indexes (:func:`edtsim.mcap_fast.add_block`).  With the compiled records kernel
+(:mod:`edtsim.kernels.records`) each step's records are written when the step arrives
+(``Encoder.row``) into an image of the chunk that holds the template of every step (the
+constant fields) and is reused chunk after chunk; the rows are not kept.  Without it — or from
+a value it cannot encode exactly as NumPy does (an int beyond int32, a NumPy scalar, a string
+…) to the chunk's end, the steps before it read back from the image — the steps are kept as
+rows and the pure path writes the chunk: a NumPy structured array whose packed layout is one
+step (:meth:`McapRecorder._block_records`, the reference; its errors are the recorder's).  The
+scene's records follow the signals' in the same block.  ``Writer.add_message`` per message
+costs 4.3–5.5 s per simulated day (924 587 messages); the whole recorder costs 9.6–11.3 µs a
+step in a one-day baseline run with the kernels (its ``observer:recorder`` time, 8640 steps;
+36–44 µs before them, 34–40 µs on the pure path; ``docs/performance.md``).  The file is byte
+for byte the one ``add_message`` would write (``vectorised=False``; ``tests/test_recorder.py``,
+``tests/test_kernel_records.py``).  If the run stops (failure or Ctrl-C) the observer's
+``on_end`` writes the steps received so far and a complete summary, so the file is valid up to
+the last complete step.
 
 **Scene channels.**  When the run has an orbit, the environment and a tether, every
 :data:`edtsim.scene.SCENE_PERIOD_S` of simulated time the recorder adds the position
 (``sensor_msgs/NavSatFix``), the frames (``/tf``) and the 3-D markers of :mod:`edtsim.scene`
-after the signal messages of that chunk (``Writer.add_message``, both paths alike).  They are
-written by :func:`edtsim.scene.encode_fast` (the three messages of a sample in about 10 µs,
-the sample's geometry in about 12 µs; ``benchmarks/bench_mcap.py`` measures the whole).
+after the signal messages of that chunk: in the same block on the fast path
+(:func:`edtsim.mcap_fast.message_records`), one ``Writer.add_message`` each on the library path
+— the same bytes.  A sample's three messages take ≈ 9 µs with the compiled scene
+(:meth:`edtsim.scene.SceneBuilder.messages`), ≈ 40 µs in Python (the geometry of ``sample``
+and :func:`edtsim.scene.encode_fast`); 1441 samples a day.
 """
 
 from __future__ import annotations
 
 import json
 import operator
+import sys
 import threading
 import time
 import warnings
@@ -80,7 +92,7 @@ from mcap.writer import __version__ as mcap_version
 
 from components.contract import tuple_getter
 from edtsim import __version__ as edtsim_version
-from edtsim import bag, mcap_fast, scene
+from edtsim import bag, kernels, mcap_fast, scene
 from edtsim.runtypes import Observer, RunMeta, RunStatus
 from edtwire import cdr
 from edtwire.msgdefs import full_definition
@@ -101,6 +113,8 @@ SIM_TIME_TOPIC = "/edt/sim_time"
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+#: the compiled records kernel (edtsim/kernels/records.pyx), None on the pure path; it writes little-endian
+_RECORDS = kernels.load("records") if sys.byteorder == "little" else None
 
 
 class _ChannelPlan:
@@ -241,6 +255,7 @@ class McapRecorder(Observer):
                 )
             keys = [p.key for p in self._value_plans]
             self._scene_index = [keys.index(k) for k in scene.NEEDS]
+            self._scene_pick = tuple_getter(self._scene_index)
         self._getter = operator.itemgetter(*(p.key for p in self._value_plans)) if self._value_plans else None
         position = {key: i for i, key in enumerate(meta.output_keys)}
         picks = [position[p.key] for p in self._value_plans]
@@ -293,6 +308,39 @@ class McapRecorder(Observer):
         self._template = template
         self._step_size = self._dtype.itemsize
         self._steps_per_chunk = max(1, self.chunk_size // self._step_size)
+        self._record_offsets = np.array([plan.offset for plan in plans], dtype=np.uint64)
+        self._encoder = self._make_encoder(plans) if _RECORDS is not None and self._fast else None
+
+    def _make_encoder(self, plans: list[_ChannelPlan]):
+        """The records kernel's writer of the steps (``records.Encoder``) and its chunk image: the
+        template of every step of a chunk, then room for the chunk's scene records; reused chunk
+        after chunk (the kernel writes only the fields that change)."""
+        capacity = max(1, min(self._steps_per_chunk, self.meta.n_steps + 1))
+        room = capacity * self._step_size // 4 + (64 << 10)
+        self._image = np.concatenate([np.repeat(self._template, capacity).view(np.uint8), np.zeros(room, np.uint8)])
+        self._times = np.empty(capacity, dtype=np.int64)
+        self._capacity = capacity
+        every, index = (self._scene.every, self._scene_index) if self._scene is not None else (0, ())
+        tables = self._kernel_tables(plans)
+        return _RECORDS.Encoder(
+            self._image, self._times, self.offset_ns, self._step_size, capacity, *tables, every, index
+        )
+
+    def _kernel_tables(self, plans: list[_ChannelPlan]) -> tuple[np.ndarray, ...]:
+        """Per channel: type code, record offset, ``data`` (or ``sec``) offset, ``x`` offset (records.Encoder)."""
+        fields = self._dtype.fields
+        codes = {TYPE_FLOAT64: _RECORDS.FLOAT64, TYPE_INT32: _RECORDS.INT32, TYPE_BOOL: _RECORDS.BOOL}
+        codes[TYPE_VECTOR3_STAMPED] = _RECORDS.VECTOR3
+        table = [(_RECORDS.CLOCK, plans[0].offset, fields[plans[0].prefix + "sec"][1], 0)]
+        table.append((_RECORDS.SIM_TIME, plans[1].offset, fields[plans[1].prefix + "data"][1], 0))
+        for plan in plans[2:]:
+            p = plan.prefix
+            if plan.msg_type == TYPE_VECTOR3_STAMPED:
+                table.append((_RECORDS.VECTOR3, plan.offset, fields[p + "sec"][1], fields[p + "x"][1]))
+            else:
+                table.append((codes[plan.msg_type], plan.offset, fields[p + "data"][1], 0))
+        code, head, field, vector = zip(*table)
+        return (np.array(code, dtype=np.intc), *(np.array(c, dtype=np.intp) for c in (head, field, vector)))
 
     def _run_metadata(self, meta: RunMeta) -> dict[str, str]:
         sc = meta.scenario
@@ -317,17 +365,30 @@ class McapRecorder(Observer):
         row = self._getter(values) if self._getter else ()
         if len(self._value_plans) == 1:
             row = (row,)
-        self._rows.append((k, t_ns, row))  # one append: a Ctrl-C never leaves half a step
-        if len(self._rows) >= self._steps_per_chunk:
-            self._flush_chunk()
+        self._take(k, t_ns, row)
 
     def on_row(self, k: int, t_ns: int, row: tuple) -> None:
         """:meth:`on_step` with the values in the order of ``meta.output_keys`` (the orchestrator's fast path)."""
         if t_ns < 0:
             raise ValueError(f"recorder: MCAP log times are unsigned; got t = {t_ns} ns")
-        self._rows.append((k, t_ns, row if self._row_pick is None else self._row_pick(row)))
-        if len(self._rows) >= self._steps_per_chunk:
+        self._take(k, t_ns, row if self._row_pick is None else self._row_pick(row))
+
+    def _take(self, k: int, t_ns: int, row: tuple) -> None:
+        """One step: written into the chunk image by the records kernel, or kept as it is (after a
+        value the kernel declines, the rest of the chunk too); either is one operation, so a
+        Ctrl-C never leaves half a step."""
+        rows = self._rows
+        written = 0 if self._encoder is None or rows else self._encoder.row(k, t_ns, row)
+        if not written:
+            rows.append((k, t_ns, row))
+            written = self.held_steps
+        if written >= self._steps_per_chunk:
             self._flush_chunk()
+
+    @property
+    def held_steps(self) -> int:
+        """The steps received and not yet handed to the writer (at most one chunk's)."""
+        return len(self._rows) + (self._encoder.count if self._encoder is not None else 0)
 
     def on_end(self, status: RunStatus) -> None:
         if self._writer is None or self._closed:
@@ -400,21 +461,33 @@ class McapRecorder(Observer):
 
     def _flush_chunk(self) -> None:
         """Give the writer the samples of one chunk (whole steps) and let it write the chunk."""
-        rows = self._rows
-        n = len(rows)
-        if n == 0:
+        if self.held_steps == 0:
             return
         self._wait()
-        self._rows = []
-        ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=n) + np.int64(self.offset_ns)
+        rows, self._rows = self._rows, []
+        samples = []  # the scene samples written by the kernel: (step in the chunk, k, values)
+        written = 0
+        if self._encoder is not None:
+            written, samples = self._encoder.reset()
+            if rows:  # a value the kernel declined: the whole chunk by the pure path
+                rows = self._written_rows(written) + rows
+        if rows:
+            ts = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows)) + np.int64(self.offset_ns)
+        else:
+            ts = self._times[:written].copy()
         if ts.max() // cdr.NS_PER_S > cdr.INT32_MAX:
             raise ValueError("recorder: a time beyond 2038-01-19 (the int32 seconds of builtin_interfaces/Time)")
+        times = ts.tolist()
+        scene_samples = [(k, times[i], values) for i, k, values in samples]
+        if self._scene is not None and len(rows) > written:  # the scene samples of the steps kept as rows
+            wanted, pick = self._scene.wanted, self._scene_pick
+            kept = enumerate(rows[written:], written)
+            scene_samples += [(k, times[i], pick(row)) for i, (k, _, row) in kept if wanted(k)]
+        n = len(ts)
         if self._fast:
-            self._add_block(rows, ts)
+            self._add_block(rows or None, ts, scene_samples)
         else:
-            self._add_messages(rows)
-        if self._scene is not None:
-            self._add_scene(rows, ts)
+            self._add_messages(rows, scene_samples)
         if self.background:
             self._flushing = threading.Thread(target=self._write_chunk, name="edtsim-recorder-flush", daemon=True)
             self._flushing.start()
@@ -429,39 +502,96 @@ class McapRecorder(Observer):
         self.message_count += n * len(self._plans)
         self.chunk_count += 1
 
-    def _add_scene(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples, after its signal messages."""
-        add = self._writer.add_message
-        for (k, _, row), t_ns in zip(rows, ts.tolist()):
-            if not self._scene.wanted(k):
-                continue
-            values = dict(zip(scene.NEEDS, (row[i] for i in self._scene_index)))
-            for topic, payload in self._scene.messages(t_ns, values):
-                add(self._scene_channels[topic], t_ns, payload, t_ns, k & 0xFFFFFFFF)
-                self.message_count += 1
-                self._scene_counts[topic] = self._scene_counts.get(topic, 0) + 1
+    def _written_rows(self, n: int) -> list[tuple[int, int, tuple]]:
+        """The first ``n`` steps of the chunk image read back as rows, for the pure path: the
+        values it writes as they were written (a float for an int of a float channel, a tuple for
+        a list), ``k`` as its sequence number (all the pure path uses of it)."""
+        arr = np.frombuffer(self._image, dtype=self._dtype, count=n)
+        ks = arr[self._plans[0].prefix + "seq"].tolist()
+        t_sim = (self._times[:n] - np.int64(self.offset_ns)).tolist()
+        columns = []
+        for plan in self._value_plans:
+            p = plan.prefix
+            if plan.msg_type == TYPE_VECTOR3_STAMPED:
+                columns.append(list(zip(arr[p + "x"].tolist(), arr[p + "y"].tolist(), arr[p + "z"].tolist())))
+            else:
+                data = arr[p + "data"]
+                columns.append((data.astype(bool) if plan.msg_type == TYPE_BOOL else data).tolist())
+        values = list(zip(*columns)) if columns else [()] * n
+        return list(zip(ks, t_sim, values))
 
-    def _add_messages(self, rows: list[tuple[int, int, tuple]]) -> None:
-        """The library path: every message through ``Writer.add_message`` (all encoded before the first)."""
+    def _scene_messages(self, samples: list[tuple[int, int, tuple]]) -> list[tuple]:
+        """The scene messages (:mod:`edtsim.scene`) of the chunk's scene samples ``(k, log time,
+        values of scene.NEEDS)``, as ``add_message`` arguments (channel id, log time, payload,
+        publish time, sequence)."""
+        messages: list[tuple] = []
+        if not samples:
+            return messages
+        counts = self._scene_counts
+        channels = self._scene_channels
+        for k, t_ns, values in samples:
+            seq = k & 0xFFFFFFFF
+            for topic, payload in self._scene.messages(t_ns, dict(zip(scene.NEEDS, values))):
+                messages.append((channels[topic], t_ns, payload, t_ns, seq))
+                counts[topic] = counts.get(topic, 0) + 1
+        self.message_count += len(messages)
+        return messages
+
+    def _add_messages(self, rows: list[tuple[int, int, tuple]], scene_samples: list) -> None:
+        """The library path: every message through ``Writer.add_message`` (all encoded before the
+        first), the scene messages after the signals'."""
         messages = []
         clock, sim_time = self._plans[0].channel_id, self._plans[1].channel_id
         for k, t_sim, row in rows:
             seq = k & 0xFFFFFFFF
             t_ns = self.offset_ns + t_sim
-            messages.append((clock, t_ns, cdr.serialize_clock(t_ns), seq))
-            messages.append((sim_time, t_ns, cdr.serialize_float64(t_sim / cdr.NS_PER_S), seq))
+            messages.append((clock, t_ns, cdr.serialize_clock(t_ns), t_ns, seq))
+            messages.append((sim_time, t_ns, cdr.serialize_float64(t_sim / cdr.NS_PER_S), t_ns, seq))
             for plan, value in zip(self._value_plans, row):
                 try:
                     payload = cdr.serialize(plan.msg_type, t_ns, value, plan.frame)
                 except cdr.CdrError as exc:
                     raise ValueError(f"recorder: {plan.key}: {exc}") from None
-                messages.append((plan.channel_id, t_ns, payload, seq))
+                messages.append((plan.channel_id, t_ns, payload, t_ns, seq))
+        messages += self._scene_messages(scene_samples)
         add = self._writer.add_message
-        for channel_id, t_ns, payload, seq in messages:
-            add(channel_id, t_ns, payload, t_ns, seq)
+        for message in messages:
+            add(*message)
 
-    def _add_block(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> None:
-        """The fast path: one NumPy structured array holds every message record of the chunk (``ts``: log times)."""
+    def _add_block(self, rows: list[tuple[int, int, tuple]] | None, ts: np.ndarray, scene_samples: list) -> None:
+        """The fast path: every message record of the chunk in one block (``ts``: log times): the
+        signals' written by the records kernel into the chunk image (``rows`` None) or by
+        :meth:`_block_records`; then the scene's (:func:`edtsim.mcap_fast.message_records`)."""
+        n = len(ts)
+        size = n * self._step_size
+        records = self._image[:size] if rows is None else self._block_records(rows, ts)
+        # message indexes: (log time, offset of the record in the uncompressed chunk), channel by channel
+        base = mcap_fast.chunk_offset(self._writer)
+        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
+        pairs = np.empty((len(self._plans), n, 2), dtype="<u8")
+        pairs[:, :, 0] = ts
+        pairs[:, :, 1] = step_offsets + self._record_offsets[:, None]
+        indexes = dict(zip((p.channel_id for p in self._plans), pairs))
+        scene_messages = self._scene_messages(scene_samples)
+        end = size
+        if scene_messages:
+            extra, scene_indexes = mcap_fast.message_records(scene_messages, base + size)
+            indexes.update(scene_indexes)
+            end = size + len(extra)
+            if rows is None and end <= len(self._image):  # after the steps, in the image
+                self._image[size:end] = np.frombuffer(extra, dtype=np.uint8)
+                records = self._image[:end]
+            else:
+                records = bytes(records) + extra
+        span = (ts.min(), ts.max())  # the scene's samples are steps of the chunk
+        mcap_fast.add_block(self._writer, records, indexes, span)  # one write into the chunk (a copy)
+        if rows is None and end > size and n < self._capacity:  # scene records over unused steps: template back
+            steps = min(self._capacity, -(-end // self._step_size))
+            self._image[size : steps * self._step_size] = np.repeat(self._template, steps - n).view(np.uint8)
+
+    def _block_records(self, rows: list[tuple[int, int, tuple]], ts: np.ndarray) -> bytes:
+        """The records of :meth:`_add_block` made with a NumPy structured array (the pure path, the
+        reference of the records kernel): the step template repeated, then one column per field."""
         n = len(rows)
         ks = np.fromiter((r[0] for r in rows), dtype=np.int64, count=n)
         columns = list(zip(*(r[2] for r in rows))) if self._value_plans else []
@@ -495,16 +625,7 @@ class McapRecorder(Observer):
                 arr[p + "x"] = vec[:, 0]
                 arr[p + "y"] = vec[:, 1]
                 arr[p + "z"] = vec[:, 2]
-        # message indexes: (log time, offset of the record in the uncompressed chunk)
-        base = mcap_fast.chunk_offset(self._writer)
-        step_offsets = np.arange(n, dtype=np.uint64) * np.uint64(self._step_size) + np.uint64(base)
-        indexes = {}
-        for plan in self._plans:
-            pairs = np.empty((n, 2), dtype="<u8")
-            pairs[:, 0] = ts
-            pairs[:, 1] = step_offsets + np.uint64(plan.offset)
-            indexes[plan.channel_id] = pairs
-        mcap_fast.add_block(self._writer, arr.tobytes(), indexes)
+        return arr.tobytes()
 
 
 def log_time_offset_ns(epoch_unix: float) -> int:
