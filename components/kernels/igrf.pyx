@@ -48,12 +48,6 @@ cdef class Field:
     g, h (T, Schmidt factors folded in; h of the m = 0 terms ignored).
     """
 
-    cdef int nmax
-    cdef int n_terms
-    cdef double *g
-    cdef double *h
-    cdef double *k
-
     def __cinit__(self, int nmax, k_factors):
         cdef int n_terms = nmax * (nmax + 3) // 2
         if nmax < 1:
@@ -210,13 +204,14 @@ cdef class Field:
             return None
         return -b[1], b[2], -b[0]
 
-    def field_ned_eci(self, double r, double latitude, double longitude, double earth_rotation_angle):
-        """IGRF.field_ned_eci: ((B_north, B_east, B_down), B_eci) in T, or None (r ≤ 0 or NaN);
-        the ECI vector is ned_to_eci's (ned_to_ecef at the azimuth longitude + Θ)."""
+    cdef bint ned_eci(
+        self, double r, double latitude, double longitude, double earth_rotation_angle, double *ned, double *eci
+    ) noexcept nogil:
+        """:meth:`field_ned_eci` into ``ned`` (B_north, B_east, B_down) and ``eci``; False (r ≤ 0 or NaN)."""
         cdef double b[3]
         cdef double bn, be, bd, sl, cl, so, co, lam
         if not self._rtp(r, 0.5 * PI - latitude, longitude, b):
-            return None
+            return False
         bn = -b[1]
         be = b[2]
         bd = -b[0]
@@ -225,11 +220,22 @@ cdef class Field:
         cl = cos(latitude)
         so = sin(lam)
         co = cos(lam)
-        return (bn, be, bd), (
-            -sl * co * bn - so * be - cl * co * bd,
-            -sl * so * bn + co * be - cl * so * bd,
-            cl * bn - sl * bd,
-        )
+        ned[0] = bn
+        ned[1] = be
+        ned[2] = bd
+        eci[0] = -sl * co * bn - so * be - cl * co * bd
+        eci[1] = -sl * so * bn + co * be - cl * so * bd
+        eci[2] = cl * bn - sl * bd
+        return True
+
+    def field_ned_eci(self, double r, double latitude, double longitude, double earth_rotation_angle):
+        """IGRF.field_ned_eci: ((B_north, B_east, B_down), B_eci) in T, or None (r ≤ 0 or NaN);
+        the ECI vector is ned_to_eci's (ned_to_ecef at the azimuth longitude + Θ)."""
+        cdef double ned[3]
+        cdef double eci[3]
+        if not self.ned_eci(r, latitude, longitude, earth_rotation_angle, ned, eci):
+            return None
+        return (ned[0], ned[1], ned[2]), (eci[0], eci[1], eci[2])
 
 
 def _field_from(nmax, k_factors, g, h):
@@ -257,26 +263,36 @@ def wgs84_constants():
     return WGS84_A, WGS84_F, WGS84_E2, WGS84_B, _A2, _B2, _EP2, _E4
 
 
-@cython.cdivision(True)  # the divisors that could be 0 are checked (None), the others are ≥ 1 or NaN
 def geocentric_to_geodetic(double latitude, double r):
     """geodesy.geocentric_to_geodetic_pure: (geodetic latitude, ellipsoidal height), or None where
     the pure path raises or gives a non-finite value (the caller then runs it)."""
+    cdef double out[2]
+    if not geodetic(latitude, r, out):
+        return None
+    return out[0], out[1]
+
+
+@cython.cdivision(True)  # the divisors that could be 0 are checked (False), the others are ≥ 1 or NaN
+cdef bint geodetic(double latitude, double r, double *out) noexcept nogil:
+    """:func:`geocentric_to_geodetic` into ``out`` (latitude, height); False where it returns None."""
     cdef double p = r * cos(latitude)
     cdef double z = r * sin(latitude)
     cdef double z2, p2, f, g, g3, c, s, k, pp, q, a, r0, t, u, v, z0, h, lat
     if p < 1e-9:  # on the polar axis
-        return copysign(0.5 * PI, z), fabs(z) - WGS84_B
+        out[0] = copysign(0.5 * PI, z)
+        out[1] = fabs(z) - WGS84_B
+        return True
     z2 = z * z
     p2 = p * p
     f = 54.0 * _B2 * z2
     g = p2 + (1.0 - WGS84_E2) * z2 - WGS84_E2 * (_A2 - _B2)
     g3 = g * g * g
     if g3 == 0.0:
-        return None
+        return False
     c = _E4 * f * p2 / g3
     s = pow(1.0 + c + sqrt(c * c + 2.0 * c), 1.0 / 3.0)
     if s == 0.0:
-        return None
+        return False
     k = s + 1.0 + 1.0 / s
     pp = f / (3.0 * k * k * g * g)
     q = sqrt(1.0 + 2.0 * _E4 * pp)
@@ -291,8 +307,10 @@ def geocentric_to_geodetic(double latitude, double r):
     h = u * (1.0 - _B2 / (WGS84_A * v))
     lat = atan2(z + _EP2 * z0, p)
     if not (isfinite(lat) and isfinite(h)):
-        return None
-    return lat, h
+        return False
+    out[0] = lat
+    out[1] = h
+    return True
 
 
 # --- day-grid interpolation, components/models/daygrid.py ----------------------------------------
@@ -323,15 +341,6 @@ cdef class GridCell:
     reallocation): the lattice constants are read once from the grid.  Its own memo of the last
     cell's 8 corner offsets (append-only nodes: an offset never changes)."""
 
-    cdef double ut_step, fu_max, lon_step, lat0, lat_step, alt0, alt_step
-    cdef long long n_ut_cells, n_lon, n_lat, n_lat_cells, n_alt_cells, level0, n_levels
-    cdef bint log, wide, partial
-    cdef const double[::1] data
-    cdef const int[::1] index32
-    cdef const long long[::1] index64
-    cdef long long last_key
-    cdef Py_ssize_t corners[8]
-
     def __init__(self, grid):
         self.ut_step = grid.ut_step
         self.fu_max = grid._fu_max
@@ -340,6 +349,8 @@ cdef class GridCell:
         self.lon_step = grid.lon_step
         self.lat0 = grid.lat0
         self.lat_step = grid.lat_step
+        self.lat_max = grid.lat_max
+        self.alt_max = grid.alt_max
         self.n_lat = grid.n_lat
         self.n_lat_cells = grid.n_lat_cells
         self.alt0 = grid.alt0
@@ -362,11 +373,34 @@ cdef class GridCell:
             self.index32 = index
         self.data = data
 
-    cdef inline Py_ssize_t _offset(self, long long key) noexcept nogil:
+    cdef Py_ssize_t _offset(self, long long key) noexcept nogil:
         return self.index64[key] if self.wide else self.index32[key]
+
+    @cython.cdivision(True)  # alt_step > 0 (checked at __init__)
+    cdef bint covers(self, double lat, double alt) noexcept nogil:
+        """DayGrid.covers: (lat, alt) inside the band and, for a grid holding a part of the band's
+        levels, the two levels of its altitude cell stored."""
+        cdef double eps_lat = 1e-9 * self.lat_step
+        cdef double eps_alt = 1e-9 * self.alt_step
+        cdef long long ih
+        cdef bint inside = (self.lat0 - eps_lat <= lat <= self.lat_max + eps_lat) and (
+            self.alt0 - eps_alt <= alt <= self.alt_max + eps_alt
+        )
+        if not (inside and self.partial):
+            return inside
+        ih = _cell_index((alt - self.alt0) / self.alt_step, self.n_alt_cells)
+        return self.level0 <= ih <= self.level0 + self.n_levels - 2
 
     def evaluate(self, double ut, double lon, double lat, double alt):
         """DayGrid.evaluate_pure's value, or None where it returns None (a corner not stored) or raises."""
+        cdef double out
+        if not self.value(ut, lon, lat, alt, &out):
+            return None
+        return out
+
+    @cython.cdivision(True)  # the lattice steps are > 0 (checked at __init__)
+    cdef bint value(self, double ut, double lon, double lat, double alt, double *result) noexcept nogil:
+        """:meth:`evaluate` into ``result``; False where it returns None."""
         cdef double fu, fl, fa, fh, wu, wl, wa, wh, wl0, z0, z1, value, out
         cdef double x[8]
         cdef long long iu, il, ia, ih, il1, key, u, lo, la
@@ -374,16 +408,16 @@ cdef class GridCell:
         cdef int j
         fu = ut / self.ut_step
         if not (-1e-9 <= fu <= self.fu_max):
-            return None
+            return False
         iu = _cell_index(fu, self.n_ut_cells)
         fl = _py_mod(lon, _TWO_PI) / self.lon_step
         if not isfinite(fl):  # int() of NaN raises ValueError
-            return None
+            return False
         il = _cell_index(fl, self.n_lon)
         fa = (lat - self.lat0) / self.lat_step
         fh = (alt - self.alt0) / self.alt_step
         if fa == INFINITY or fh == INFINITY:  # int() of inf raises OverflowError
-            return None
+            return False
         ia = _cell_index(fa, self.n_lat_cells)
         ih = _cell_index(fh, self.n_alt_cells)
         wu = fu - iu
@@ -399,13 +433,13 @@ cdef class GridCell:
                 la = ia + (j & 1)
                 o = self._offset((u * self.n_lon + lo) * self.n_lat + la)
                 if o == 0:  # a corner not stored
-                    return None
+                    return False
                 self.corners[j] = o
             self.last_key = key
         ih -= self.level0  # the cell's lower level in the stored profile
         if self.partial and not 0 <= ih <= self.n_levels - 2:
-            return None  # DayGrid.evaluate_pure raises ModelRangeError
-        cdef const double[::1] d = self.data
+            return False  # DayGrid.evaluate_pure raises ModelRangeError
+        cdef const double *d = &self.data[0]
         for j in range(8):
             o = self.corners[j] + ih
             x[j] = d[o] + wh * (d[o + 1] - d[o])
@@ -414,38 +448,52 @@ cdef class GridCell:
         z1 = wl0 * (x[4] + wa * (x[5] - x[4])) + wl * (x[6] + wa * (x[7] - x[6]))
         value = (1.0 - wu) * z0 + wu * z1
         if not self.log:
-            return value
+            result[0] = value
+            return True
         out = exp(value)
         if isinf(out) and isfinite(value):  # math.exp raises OverflowError
-            return None
-        return out
+            return False
+        result[0] = out
+        return True
 
 
 # --- Sun geometry, components/models/sun.py --------------------------------------------------------
 
 
-@cython.cdivision(True)  # r > earth_radius > 0 is checked (None otherwise); the other divisors are constants
 def sun_geometry(
     double x, double y, double z, double r, double latitude, double declination,
     double sx, double sy, double sz, double hrang, double earth_radius,
 ):
     """sun.geometry_pure: (cos z, in shadow, Earth view factor, local solar time), or None where
     the pure path raises (r ≤ R_E: no view factor)."""
-    cdef double cz, d, px, py, pz, th, view, t
+    cdef double out[3]
     cdef bint eclipse
-    if not r > earth_radius:
+    if not sun_geometry_c(x, y, z, r, latitude, declination, sx, sy, sz, hrang, earth_radius, out, &eclipse):
         return None
+    return out[0], eclipse, out[1], out[2]
+
+
+@cython.cdivision(True)  # r > earth_radius > 0 is checked (False otherwise); the other divisors are constants
+cdef bint sun_geometry_c(
+    double x, double y, double z, double r, double latitude, double declination,
+    double sx, double sy, double sz, double hrang, double earth_radius, double *out, bint *eclipse,
+) noexcept nogil:
+    """:func:`sun_geometry` into ``out`` (cos z, view factor, local solar time) and ``eclipse``;
+    False where it returns None."""
+    cdef double cz, d, px, py, pz, th, view, t
+    if not r > earth_radius:
+        return False
     # cos_zenith, eq 98
     cz = sin(latitude) * sin(declination) + cos(latitude) * cos(declination) * cos(hrang)
     # in_cylindrical_shadow (FLAG T2)
     d = x * sx + y * sy + z * sz
     if d >= 0.0:
-        eclipse = False
+        eclipse[0] = False
     else:
         px = x - d * sx
         py = y - d * sy
         pz = z - d * sz
-        eclipse = px * px + py * py + pz * pz < earth_radius * earth_radius
+        eclipse[0] = px * px + py * py + pz * pz < earth_radius * earth_radius
     # earth_view_factor, eq 100b
     th = asin(earth_radius / r)
     view = (th - sin(th) * cos(th)) / PI
@@ -456,4 +504,7 @@ def sun_geometry(
         t += 24.0
     if t >= 24.0:
         t -= 24.0
-    return cz, eclipse, view, t
+    out[0] = cz
+    out[1] = view
+    out[2] = t
+    return True
