@@ -58,7 +58,8 @@ from typing import Any
 
 import numpy as np
 
-from components.constants import DEFAULT_EPOCH_UNIX, R_EARTH
+from components import kernels
+from components.constants import DEFAULT_EPOCH_UNIX, E_CHARGE, K_B, M_E, R_EARTH
 from components.contract import Component, FieldProblem, Kind, choice, inp, out, par
 from components.models import daygrid, sun
 from components.models.atmosphere import (
@@ -88,6 +89,8 @@ _DEG = math.pi / 180.0
 EPOCH_MIN = -2208988800.0
 EPOCH_MAX = 1893456000.0
 _R_START = R_EARTH + 300e3
+#: the compiled step (components/kernels/environment.pyx), or None: the pure path
+_K = kernels.load("environment")
 
 
 class Environment(Component):
@@ -513,6 +516,30 @@ class Environment(Component):
         self._geodetic = p["height_reference"] == "geodetic"
         for grid in self.grid_models().values():
             grid.track = self._predict_track  # build the grid nodes along the predicted ground track
+        self._kernel = self._step_kernel()
+
+    def _step_kernel(self):  # noqa: ANN202 - a kernel object or None
+        """The compiled step of this configuration (:mod:`components.kernels.environment`), or None
+        (not built, or the IGRF or grid kernels of :mod:`components.kernels.igrf` are not in use)."""
+        field = self._igrf.kernel
+        if _K is None or field is None:
+            return None
+        grids = []
+        for model in (self._iono, self._msis):
+            if model is None:
+                grids.append(None)
+            elif daygrid._K is None:
+                return None
+            else:
+                grids.append(_K.GridModel(model.grid._grids, *model.grid.alt_limits))
+        p = self.params
+        return _K.Step(
+            field, self._igrf_fixed, float(self._igrf_day), self._igrf_t_min, self._igrf_t_max,
+            self.epoch_unix, self._inertial, self.declination, self.sun_eci, self._geodetic,
+            *grids, p["electron_temperature_model"] == "day_night", p["n_e_constant"], p["t_e_constant"],
+            p["t_e_night"], p["t_e_day"], p["t_e_blend_center"], p["t_e_blend_width"], self.f107,
+            E_CHARGE, K_B, M_E, R_EARTH,
+        )  # fmt: skip
 
     def _igrf_time(self, t_unix: float) -> float:
         """Coefficient time for the UT day of ``t_unix``: its 12:00 UT, clamped to the file's range."""
@@ -534,6 +561,20 @@ class Environment(Component):
         self._evaluate(t_ns + dt_ns)
 
     def _evaluate(self, t_ns: int) -> None:
+        """The outputs at ``t_ns``: the compiled step when it can reproduce this one exactly (same
+        bits), else :meth:`_evaluate_pure` (a new IGRF day, a grid to prepare or fill, an error case)."""
+        kernel = self._kernel
+        if kernel is not None and kernel.evaluate(t_ns, self.inputs, self.outputs):
+            if self._inertial:  # the Sun moved: as _evaluate_pure leaves it
+                self.sun_eci = self.outputs["sun_eci"]
+                self.declination = self.outputs["solar_declination"]
+            return
+        self._evaluate_pure(t_ns)
+        if kernel is not None and not self._igrf_fixed:
+            kernel.igrf_day = self._igrf_day  # the coefficients' day, set_time done
+
+    def _evaluate_pure(self, t_ns: int) -> None:
+        """The step's physics in Python: the reference of the compiled step."""
         p = self.params
         t_unix = self.epoch_unix + t_ns * 1e-9
         inp_ = self.inputs
