@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -34,7 +35,7 @@ def test_every_kernel_is_compiled_where_ci_runs():
 
 
 def test_load_refuses_an_unknown_kernel():
-    with pytest.raises(ValueError, match="kernel name: 'fortran' is not one of igrf, orbit, power, pyiri, tether"):
+    with pytest.raises(ValueError, match=re.escape(f"kernel name: 'fortran' is not one of {', '.join(kernels.NAMES)}")):
         kernels.load("fortran")
 
 
