@@ -40,7 +40,11 @@ from itertools import chain
 from operator import itemgetter
 from typing import Any, ClassVar
 
+from components import kernels
+
 NS_PER_S = 1_000_000_000
+#: the compiled stepper (components/kernels/contract.pyx), or None: the closure of Component.stepper
+_K = kernels.load("contract")
 
 
 class Causality(StrEnum):
@@ -420,7 +424,7 @@ class Component(Declared):
         declare a range or choices are checked at every call, with :meth:`set_inputs`' error.
         Unknown names are refused here, once.
         """
-        names, check = self._input_check(names)
+        names, check, _ = self._input_check(names)
 
         def set_values(values: Sequence[Any]) -> None:
             if check is not None:
@@ -429,10 +433,13 @@ class Component(Declared):
 
         return set_values
 
-    def _input_check(self, names: Sequence[str]) -> tuple[tuple[str, ...], Callable[[Sequence[Any]], None] | None]:
-        """``(names, check)`` of :meth:`input_setter` and :meth:`stepper`: ``check(values)`` raises
-        :meth:`set_inputs`' error, naming each bad value, when an input with a declared range or
-        choices is outside them (None: no such input).  Unknown names are refused here."""
+    def _input_check(
+        self, names: Sequence[str]
+    ) -> tuple[tuple[str, ...], Callable[[Sequence[Any]], None] | None, tuple[tuple[int, float, float], ...] | None]:
+        """``(names, check, bounds)`` of :meth:`input_setter` and :meth:`stepper`: ``check(values)``
+        raises :meth:`set_inputs`' error, naming each bad value, when an input with a declared range
+        or choices is outside them (None: no such input); ``bounds`` = the (position, min, max) that
+        ``check`` tests, None if it also tests choices.  Unknown names are refused here."""
         declared = _signal_table(type(self), Causality.INPUT)
         names = tuple(names)
         unknown = [FieldProblem(n, None, f"not an input of {self.name}") for n in names if n not in declared]
@@ -446,7 +453,7 @@ class Component(Declared):
         )
         choices = tuple((i, s.choices) for i, s in enumerate(sigs) if s.choices is not None)
         if not bounds and not choices:
-            return names, None
+            return names, None, ()
         checked = tuple(sorted({i for i, _, _ in bounds} | {i for i, _ in choices}))
 
         def refuse(values: Sequence[Any]) -> None:
@@ -460,7 +467,7 @@ class Component(Declared):
                 if values[i] not in allowed:
                     refuse(values)
 
-        return names, check
+        return names, check, None if choices else bounds
 
     def get_outputs(self) -> dict[str, Any]:
         return dict(self.outputs)
@@ -499,9 +506,13 @@ class Component(Declared):
         cls = type(self)
         if cls.step is not Component.step or cls._guard is not Component._guard:
             return step_in_three(self.input_setter(names), self.step, self.output_getter(), dt_ns)
-        names, check = self._input_check(names)
+        names, check, bounds = self._input_check(names)
         get, finite = _output_check(cls)
         physics, name = self._step, self.name
+        if _K is not None:  # the same steps in one C call
+            out_names = tuple(_signal_table(cls, Causality.OUTPUT))
+            args = (names, check, bounds, out_names, get, finite, physics, name, dt_ns)
+            return _K.Advance(self, *args, EdtsimError, _STEP_FAILURES, StepError)
 
         def advance(values: Sequence[Any], t_ns: int) -> tuple:
             if check is not None:

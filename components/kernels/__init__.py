@@ -31,7 +31,7 @@ __all__ = ["ENABLED", "NAMES", "KernelSet", "load", "status"]
 ENABLED = os.environ.get("EDTSIM_KERNELS", "1") != "0"
 
 #: every kernel of the package (one ``.pyx`` each)
-NAMES = ("environment", "igrf", "orbit", "power", "pyiri", "tether")
+NAMES = ("contract", "environment", "igrf", "orbit", "power", "pyiri", "tether")
 
 
 class KernelSet:
