@@ -435,11 +435,12 @@ class Component(Declared):
 
     def _input_check(
         self, names: Sequence[str]
-    ) -> tuple[tuple[str, ...], Callable[[Sequence[Any]], None] | None, tuple[tuple[int, float, float], ...] | None]:
-        """``(names, check, bounds)`` of :meth:`input_setter` and :meth:`stepper`: ``check(values)``
-        raises :meth:`set_inputs`' error, naming each bad value, when an input with a declared range
-        or choices is outside them (None: no such input); ``bounds`` = the (position, min, max) that
-        ``check`` tests, None if it also tests choices.  Unknown names are refused here."""
+    ) -> tuple[tuple[str, ...], Callable[[Sequence[Any]], None] | None, tuple[tuple, tuple]]:
+        """``(names, check, (bounds, choices))`` of :meth:`input_setter` and :meth:`stepper`:
+        ``check(values)`` raises :meth:`set_inputs`' error, naming each bad value, when an input with
+        a declared range or choices is outside them (None: no such input); ``bounds`` are the
+        (position, min, max) and ``choices`` the (position, allowed values) it tests.  Unknown names
+        are refused here."""
         declared = _signal_table(type(self), Causality.INPUT)
         names = tuple(names)
         unknown = [FieldProblem(n, None, f"not an input of {self.name}") for n in names if n not in declared]
@@ -453,7 +454,7 @@ class Component(Declared):
         )
         choices = tuple((i, s.choices) for i, s in enumerate(sigs) if s.choices is not None)
         if not bounds and not choices:
-            return names, None, ()
+            return names, None, ((), ())
         checked = tuple(sorted({i for i, _, _ in bounds} | {i for i, _ in choices}))
 
         def refuse(values: Sequence[Any]) -> None:
@@ -467,7 +468,7 @@ class Component(Declared):
                 if values[i] not in allowed:
                     refuse(values)
 
-        return names, check, None if choices else bounds
+        return names, check, (bounds, choices)
 
     def get_outputs(self) -> dict[str, Any]:
         return dict(self.outputs)
@@ -506,12 +507,12 @@ class Component(Declared):
         cls = type(self)
         if cls.step is not Component.step or cls._guard is not Component._guard:
             return step_in_three(self.input_setter(names), self.step, self.output_getter(), dt_ns)
-        names, check, bounds = self._input_check(names)
+        names, check, tests = self._input_check(names)
         get, finite = _output_check(cls)
         physics, name = self._step, self.name
         if _K is not None:  # the same steps in one C call
             out_names = tuple(_signal_table(cls, Causality.OUTPUT))
-            args = (names, check, bounds, out_names, get, finite, physics, name, dt_ns)
+            args = (names, check, *tests, out_names, get, finite, physics, name, dt_ns)
             return _K.Advance(self, *args, EdtsimError, _STEP_FAILURES, StepError)
 
         def advance(values: Sequence[Any], t_ns: int) -> tuple:

@@ -3,9 +3,10 @@
 components/contract.py): the same contract, every check included, as the pure-Python closure
 ``advance`` it stands behind, in one C call:
 
-* the inputs with a declared range checked (exact floats compared in C; anything else, or a value
-  outside, goes to the pure ``check``, which raises :meth:`Component.set_inputs`' error or lets
-  it pass exactly as the closure does); inputs with choices always through ``check``;
+* the inputs with a declared range checked (exact floats compared in C) and those with choices
+  (``value in choices``, as the closure tests it); anything else, or a value outside, goes to the
+  pure ``check``, which raises :meth:`Component.set_inputs`' error or lets it pass exactly as the
+  closure does;
 * the values stored in ``inputs`` (``inputs.update(zip(names, values))``);
 * the physics ``_step(t_ns, dt_ns)``, an ``EdtsimError`` re-raised as it is and the failures of
   ``_STEP_FAILURES`` turned into the ``StepError`` naming the component and ``t_ns``;
@@ -52,26 +53,24 @@ cdef class Advance:
 
     cdef object component, check, get, finite, physics, name, dt_ns
     cdef object edtsim_error, failures, step_error
-    cdef tuple names, out_names
+    cdef tuple names, out_names, choices
     cdef Py_ssize_t n_in, n_out, n_bounds
-    cdef bint check_always
     cdef Py_ssize_t *bound_index
     cdef double *lo
     cdef double *hi
 
     def __cinit__(
-        self, component, tuple names, check, bounds, tuple out_names, get, finite, physics, name, dt_ns,
-        edtsim_error, failures, step_error,
+        self, component, tuple names, check, tuple bounds, tuple choices, tuple out_names, get, finite, physics,
+        name, dt_ns, edtsim_error, failures, step_error,
     ):
-        """``bounds``: ((position, min, max), …) of the ranged inputs, or None: ``check`` at every call
-        (inputs with choices)."""
+        """``bounds``: ((position, min, max), …) of the ranged inputs, ``choices``: ((position,
+        allowed values), …) — what ``check`` tests."""
         cdef Py_ssize_t j
         self.component = component
         self.names = names
         self.n_in = len(names)
         self.check = check
-        self.check_always = check is not None and bounds is None
-        bounds = () if bounds is None else tuple(bounds)
+        self.choices = choices
         self.n_bounds = len(bounds)
         self.bound_index = <Py_ssize_t *> malloc(max(self.n_bounds, 1) * sizeof(Py_ssize_t))
         self.lo = <double *> malloc(max(self.n_bounds, 1) * sizeof(double))
@@ -102,9 +101,6 @@ cdef class Advance:
         cdef Py_ssize_t j
         cdef object v
         cdef double x
-        if self.check_always:
-            self.check(values)
-            return
         for j in range(self.n_bounds):
             v = values[self.bound_index[j]]
             if not PyFloat_CheckExact(v):
@@ -113,6 +109,10 @@ cdef class Advance:
             x = PyFloat_AS_DOUBLE(v)
             if not (self.lo[j] <= x <= self.hi[j]):
                 self.check(values)  # raises, naming each bad value
+                return
+        for i, allowed in self.choices:
+            if values[i] not in allowed:
+                self.check(values)
                 return
 
     cdef void _store(self, object values) except *:
