@@ -24,6 +24,7 @@ from envtools import DEG, empty_grid_cache  # noqa: F401 (autouse fixture)
 from components import kernels
 from components.constants import R_EARTH
 from components.environment import Environment
+from components.models import geodesy
 
 KERNEL = kernels.load("environment")
 
@@ -279,3 +280,18 @@ def test_the_environment_step_uses_the_kernel() -> None:
     assert env._kernel is not None
     env._igrf.kernel = None
     assert env._step_kernel() is None
+
+
+def test_the_track_conversion_is_the_per_point_one() -> None:
+    """geocentric_to_geodetic_arrays (the predicted track's heights, one kernel call) gives the bits of
+    geocentric_to_geodetic_pure point by point; a point the kernel declines (NaN) sends the whole
+    array through the per-point function."""
+    rng = np.random.default_rng(3)
+    lat = rng.uniform(-0.5 * math.pi, 0.5 * math.pi, 500)
+    lat[:4] = (0.5 * math.pi, -0.5 * math.pi, 0.0, -0.0)
+    r = R_EARTH + rng.uniform(100e3, 2000e3, 500)
+    for la, rr in ((lat, r), (np.append(lat, 0.1), np.append(r, math.nan))):
+        got = geodesy.geocentric_to_geodetic_arrays(la, rr)
+        want = [geodesy.geocentric_to_geodetic_pure(a, b) for a, b in zip(la.tolist(), rr.tolist())]
+        assert [_bits(x) for x in got[0].tolist()] == [_bits(w[0]) for w in want]
+        assert [_bits(x) for x in got[1].tolist()] == [_bits(w[1]) for w in want]

@@ -508,3 +508,23 @@ cdef bint sun_geometry_c(
     out[1] = view
     out[2] = t
     return True
+
+
+# --- many geodetic conversions (a predicted ground track) -----------------------------------------
+
+
+def geocentric_to_geodetic_many(const double[::1] latitude, const double[::1] r, double[::1] lat_out,
+                                double[::1] h_out):
+    """:func:`geocentric_to_geodetic` of every (latitude[i], r[i]) into ``lat_out``, ``h_out``; False
+    (the outputs partly written) if one of them returns None (the caller then converts them all in
+    Python)."""
+    cdef Py_ssize_t i, n = latitude.shape[0]
+    cdef double out[2]
+    if r.shape[0] != n or lat_out.shape[0] != n or h_out.shape[0] != n:
+        raise ValueError("geocentric_to_geodetic_many: arrays of different lengths")
+    for i in range(n):
+        if not geodetic(latitude[i], r[i], out):
+            return False
+        lat_out[i] = out[0]
+        h_out[i] = out[1]
+    return True

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from components import kernels
 
 #: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
@@ -43,6 +45,19 @@ def geocentric_to_geodetic(latitude: float, r: float) -> tuple[float, float]:
         if out is not None:
             return out
     return geocentric_to_geodetic_pure(latitude, r)
+
+
+def geocentric_to_geodetic_arrays(latitude: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`geocentric_to_geodetic` of every (latitude[i], r[i]) (1-D arrays): the same values, in
+    one kernel call when built (a predicted ground track: ≈ 2000 points), else point by point."""
+    latitude = np.ascontiguousarray(latitude, dtype=float)
+    r = np.ascontiguousarray(r, dtype=float)
+    lat_out, h_out = np.empty_like(latitude), np.empty_like(latitude)
+    if _K is not None and _K.geocentric_to_geodetic_many(latitude, r, lat_out, h_out):
+        return lat_out, h_out
+    for i, (a, b) in enumerate(zip(latitude.tolist(), r.tolist())):
+        lat_out[i], h_out[i] = geocentric_to_geodetic(a, b)
+    return lat_out, h_out
 
 
 def geocentric_to_geodetic_pure(latitude: float, r: float) -> tuple[float, float]:
