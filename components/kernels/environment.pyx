@@ -20,7 +20,7 @@ the pure path, which does that work or raises its error.
 """
 
 cimport cython
-from cpython.dict cimport PyDict_GetItem, PyDict_SetItem
+from cpython.dict cimport PyDict_GetItem
 from cpython.float cimport PyFloat_AS_DOUBLE, PyFloat_CheckExact
 from cpython.object cimport PyObject
 from cpython.tuple cimport PyTuple_GET_ITEM, PyTuple_GET_SIZE, PyTuple_CheckExact
@@ -39,7 +39,7 @@ cdef double _TOL = 1e-6
 cdef double _JD_UNIX_EPOCH = 2440587.5
 cdef double _J2000 = 2451545.0
 
-# the outputs' keys, interned once
+# the inputs' keys
 cdef str K_R = "r_eci"
 cdef str K_LAT = "latitude"
 cdef str K_LON = "longitude"
