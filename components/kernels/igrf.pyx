@@ -25,6 +25,11 @@ for bit.
 :func:`sun_geometry` is ``sun.geometry_pure``: eq 98, the cylindrical shadow, eq 100b and the
 local solar time, one call instead of four.
 
+Their C-level forms (``Field.ned_eci``, ``GridCell.covers``/``value``, ``geodetic``,
+``sun_geometry_c``) are declared in ``igrf.pxd``: the environment's step kernel
+(components/kernels/environment.pyx) calls them without Python objects in between; the Python
+functions here are thin wrappers of the same code.
+
 Every function returns None where the pure path raises (a radius r ≤ 0 or NaN; a zero
 divisor, the square root of a negative number, a non-finite result of the conversion): the
 caller then runs the pure path, which raises the same error or returns the same values.
