@@ -113,6 +113,44 @@ SIM_TIME_TOPIC = "/edt/sim_time"
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+
+#: the interpreter's switch interval (s) while a chunk is written on the flush thread
+FLUSH_SWITCH_INTERVAL = 0.0005
+
+
+class _QuickHandoff:
+    """The interpreter's switch interval lowered while chunks are written on flush threads.
+
+    The flush thread is mostly C that releases the GIL (zstd, CRCs, file writes), but it needs
+    the GIL back between those calls, a few times a chunk; the stepping thread holds it and
+    lets go only when the switch interval (5 ms by default) has passed.  A chunk then took
+    ≈ 38 ms of wall time for ≈ 13 ms of work, and the run waited for it at the next chunk and
+    at the end: 60–140 ms a simulated day (``docs/performance.md``, "The recording's share").
+    With :data:`FLUSH_SWITCH_INTERVAL` the hand-over takes at most 0.5 ms; the interval in
+    force before the first flush (the user's own too) comes back when the last one ends.
+    Nothing else changes: the same threads do the same work in the same order.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._active = 0
+        self._saved = 0.0
+
+    def begin(self) -> None:
+        with self._lock:
+            if self._active == 0:
+                self._saved = sys.getswitchinterval()
+                sys.setswitchinterval(min(self._saved, FLUSH_SWITCH_INTERVAL))
+            self._active += 1
+
+    def end(self) -> None:
+        with self._lock:
+            self._active -= 1
+            if self._active == 0:
+                sys.setswitchinterval(self._saved)
+
+
+_HANDOFF = _QuickHandoff()
 #: the compiled records kernel (edtsim/kernels/records.pyx), None on the pure path; it writes little-endian
 _RECORDS = kernels.load("records") if sys.byteorder == "little" else None
 
@@ -459,6 +497,12 @@ class McapRecorder(Observer):
         except BaseException as exc:  # noqa: BLE001 — handed to the recording thread by _wait
             self._flush_error = exc
 
+    def _write_chunk_in_background(self) -> None:
+        try:
+            self._write_chunk()
+        finally:
+            _HANDOFF.end()
+
     def _flush_chunk(self) -> None:
         """Give the writer the samples of one chunk (whole steps) and let it write the chunk."""
         if self.held_steps == 0:
@@ -489,8 +533,16 @@ class McapRecorder(Observer):
         else:
             self._add_messages(rows, scene_samples)
         if self.background:
-            self._flushing = threading.Thread(target=self._write_chunk, name="edtsim-recorder-flush", daemon=True)
-            self._flushing.start()
+            self._flushing = threading.Thread(
+                target=self._write_chunk_in_background, name="edtsim-recorder-flush", daemon=True
+            )
+            _HANDOFF.begin()
+            try:
+                self._flushing.start()
+            except BaseException:
+                self._flushing = None
+                _HANDOFF.end()
+                raise
         else:
             self._write_chunk()
             self._wait()

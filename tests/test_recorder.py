@@ -434,6 +434,37 @@ def test_chunks_written_on_the_flush_thread_make_the_same_file(tmp_path):
     assert threaded.read_bytes() == inline.read_bytes()
 
 
+def test_the_switch_interval_is_low_while_a_chunk_is_written_and_comes_back(tmp_path, monkeypatch):
+    """The flush thread gets the GIL back within FLUSH_SWITCH_INTERVAL; the interval the process
+    had (here the user's own 3 ms) is in force again once the chunks are written."""
+    import sys
+
+    from mcap.writer import Writer
+
+    from edtsim import recorder as recorder_module
+
+    _, col, _, orch = record(tmp_path, n=60)
+    orch.run()
+    seen = []
+    flush = Writer.flush
+
+    def watched(self):
+        seen.append(sys.getswitchinterval())
+        return flush(self)
+
+    monkeypatch.setattr(Writer, "flush", watched)
+    before = sys.getswitchinterval()
+    sys.setswitchinterval(0.003)
+    try:
+        rec = replay_into(tmp_path / "run.mcap", col, vectorised=True, background=True)
+        after = sys.getswitchinterval()
+    finally:
+        sys.setswitchinterval(before)
+    assert rec.chunk_count > 5 and len(seen) >= rec.chunk_count
+    assert max(seen[: rec.chunk_count]) == pytest.approx(recorder_module.FLUSH_SWITCH_INTERVAL)
+    assert after == pytest.approx(0.003)
+
+
 def test_an_error_of_the_flush_thread_stops_the_run_and_names_it(tmp_path, monkeypatch):
     """A chunk that cannot be written (here: a full disk) fails the run at the recorder's next
     use of the writer, with the writer's error; the file is closed, no thread is left behind."""
