@@ -71,7 +71,7 @@ from components.models.atmosphere import (
 )
 from components.models.daygrid import GridSpec
 from components.models.equinoctial import apsis_altitudes
-from components.models.geodesy import geocentric_to_geodetic
+from components.models.geodesy import geocentric_to_geodetic, geocentric_to_geodetic_many
 from components.models.gravity import zonal_radial_margin
 from components.models.igrf import IGRF, decimal_year_to_unix, load_coefficients
 from components.models.ionosphere import (
@@ -622,7 +622,7 @@ class Environment(Component):
             return (np.zeros(0),) * 4
         lon, lat, r = pred
         if self._geodetic:
-            lat, alt = np.array([geocentric_to_geodetic(a, b) for a, b in zip(lat.tolist(), r.tolist())]).T
+            lat, alt = geocentric_to_geodetic_many(lat, r)
         else:
             alt = r - R_EARTH
         return t0 + dt, lon, lat, alt

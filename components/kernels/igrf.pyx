@@ -33,6 +33,10 @@ caller then runs the pure path, which raises the same error or returns the same 
 cimport cython
 from libc.math cimport asin, atan2, copysign, cos, exp, fabs, fmod, isfinite, isinf, pow, sin, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
+from cpython cimport array
+
+#: template of the double arrays :func:`geocentric_to_geodetic_arrays` returns
+cdef array.array _DOUBLES = array.array("d")
 
 #: IGRF reference radius a (m); the same constant as components.models.igrf
 cdef double _A = 6371.2e3
@@ -257,26 +261,28 @@ def wgs84_constants():
     return WGS84_A, WGS84_F, WGS84_E2, WGS84_B, _A2, _B2, _EP2, _E4
 
 
-@cython.cdivision(True)  # the divisors that could be 0 are checked (None), the others are ≥ 1 or NaN
-def geocentric_to_geodetic(double latitude, double r):
-    """geodesy.geocentric_to_geodetic_pure: (geodetic latitude, ellipsoidal height), or None where
-    the pure path raises or gives a non-finite value (the caller then runs it)."""
+@cython.cdivision(True)  # the divisors that could be 0 are checked (return 0), the others are ≥ 1 or NaN
+cdef int _geodetic(double latitude, double r, double* lat_out, double* h_out) noexcept nogil:
+    """geodesy.geocentric_to_geodetic_pure into (lat_out, h_out); 0 where the pure path raises
+    or gives a non-finite value (the caller then runs it), else 1."""
     cdef double p = r * cos(latitude)
     cdef double z = r * sin(latitude)
     cdef double z2, p2, f, g, g3, c, s, k, pp, q, a, r0, t, u, v, z0, h, lat
     if p < 1e-9:  # on the polar axis
-        return copysign(0.5 * PI, z), fabs(z) - WGS84_B
+        lat_out[0] = copysign(0.5 * PI, z)
+        h_out[0] = fabs(z) - WGS84_B
+        return 1
     z2 = z * z
     p2 = p * p
     f = 54.0 * _B2 * z2
     g = p2 + (1.0 - WGS84_E2) * z2 - WGS84_E2 * (_A2 - _B2)
     g3 = g * g * g
     if g3 == 0.0:
-        return None
+        return 0
     c = _E4 * f * p2 / g3
     s = pow(1.0 + c + sqrt(c * c + 2.0 * c), 1.0 / 3.0)
     if s == 0.0:
-        return None
+        return 0
     k = s + 1.0 + 1.0 / s
     pp = f / (3.0 * k * k * g * g)
     q = sqrt(1.0 + 2.0 * _E4 * pp)
@@ -291,8 +297,38 @@ def geocentric_to_geodetic(double latitude, double r):
     h = u * (1.0 - _B2 / (WGS84_A * v))
     lat = atan2(z + _EP2 * z0, p)
     if not (isfinite(lat) and isfinite(h)):
+        return 0
+    lat_out[0] = lat
+    h_out[0] = h
+    return 1
+
+
+def geocentric_to_geodetic(double latitude, double r):
+    """geodesy.geocentric_to_geodetic_pure: (geodetic latitude, ellipsoidal height), or None where
+    the pure path raises or gives a non-finite value (the caller then runs it)."""
+    cdef double lat, h
+    if not _geodetic(latitude, r, &lat, &h):
         return None
     return lat, h
+
+
+def geocentric_to_geodetic_arrays(const double[::1] latitude, const double[::1] r):
+    """geocentric_to_geodetic at each (latitude[i], r[i]): (latitudes, heights) as two ``array('d')``, or
+    None if the lengths differ or any point is declined (the caller then runs the pure path)."""
+    cdef Py_ssize_t i, n = latitude.shape[0]
+    cdef int ok = 1
+    if r.shape[0] != n:
+        return None
+    lat_arr = array.clone(_DOUBLES, n, zero=False)
+    h_arr = array.clone(_DOUBLES, n, zero=False)
+    cdef double[::1] lat_v = lat_arr
+    cdef double[::1] h_v = h_arr
+    with nogil:
+        for i in range(n):
+            if not _geodetic(latitude[i], r[i], &lat_v[i], &h_v[i]):
+                ok = 0
+                break
+    return (lat_arr, h_arr) if ok else None
 
 
 # --- day-grid interpolation, components/models/daygrid.py ----------------------------------------

@@ -322,9 +322,19 @@ class DayGrid:
         return i_ut, i_lon, i_lat
 
     def missing(self, keys: np.ndarray) -> np.ndarray:
-        """The keys (unique, sorted) that are not stored yet."""
-        keys = np.unique(np.asarray(keys, dtype=np.int64))
-        return keys[self._index_np[keys] == 0] if keys.size else keys
+        """The keys (unique, sorted) that are not stored yet.
+
+        Marked in a boolean map of the lattice rather than sorted (``np.unique``): a track's
+        prediction gives ≈ 150 000 keys, mostly repeats, for a lattice of 20 000–650 000 nodes
+        (≈ 0.5 ms instead of ≈ 4 ms); the same keys in the same order."""
+        keys = np.asarray(keys, dtype=np.int64).ravel()
+        if not keys.size or keys.min() < 0 or keys.max() >= self.n_nodes:
+            keys = np.unique(keys)
+            return keys[self._index_np[keys] == 0] if keys.size else keys
+        wanted = np.zeros(self.n_nodes, dtype=bool)
+        wanted[keys] = True
+        wanted &= self._index_np == 0
+        return np.flatnonzero(wanted).astype(np.int64, copy=False)
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> int:
         """Store the profiles ``values`` (n, n_levels) of nodes ``keys`` (n,); nodes already stored are
@@ -802,7 +812,14 @@ class DailyGridModel:
     def _track_nodes(
         self, grid: DayGrid, day: int, t: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray
     ) -> np.ndarray:
-        """Keys of the corners of every cell within :data:`TRACK_MARGIN` of the predicted positions."""
+        """Keys (unique, sorted) of the corners of every cell within :data:`TRACK_MARGIN` of the
+        predicted positions.
+
+        The cells are marked in a boolean map of the lattice by the key of their lowest corner
+        (UT i, lon j, lat k); the other corners are that key + 1 (k + 1), + n_lon n_lat (i + 1)
+        and both, a cell's (j + 1) being marked as the lowest corner of the same cell from its
+        wrapped longitude index — the nodes the per-point list of 72 keys gave (≈ 150 000 keys for
+        a 3 h track), without it."""
         t, lon, lat, alt = (np.asarray(a, dtype=float).ravel() for a in (t, lon, lat, alt))
         eps_lat, eps_alt = 1e-9 * grid.lat_step, 1e-9 * grid.alt_step
         inside = (
@@ -813,22 +830,28 @@ class DailyGridModel:
             & np.isfinite(lon)
         )
         t, lon, lat = t[inside], lon[inside], lat[inside]
+        if not t.size:
+            return np.zeros(0, dtype=np.int64)
         iu = np.clip(np.floor((t - day * SECONDS_PER_DAY) / grid.ut_step), 0, grid.n_ut_cells - 1).astype(np.int64)
-        margin = TRACK_MARGIN + TRACK_MARGIN_RATE * (t - t[0]) if t.size else t
+        margin = TRACK_MARGIN + TRACK_MARGIN_RATE * (t - t[0])
         d_lat = np.minimum(margin, grid.lat_step)
         d_lon = np.minimum(margin / np.maximum(np.cos(lat), 0.1), grid.lon_step)
-        out = []
+        lons = []
+        for s_lon in (-1.0, 0.0, 1.0):
+            il = np.floor(np.mod(lon + s_lon * d_lon, _TWO_PI) / grid.lon_step).astype(np.int64)
+            il = np.minimum(il, grid.n_lon - 1)
+            lons += [il, np.where(il + 1 < grid.n_lon, il + 1, 0)]
+        lowest = np.zeros(grid.n_nodes, dtype=bool)  # the cells' (i, j or j + 1, k) corners
         for s_lat in (-1.0, 0.0, 1.0):
             ia = np.floor((lat + s_lat * d_lat - grid.lat0) / grid.lat_step)
             ia = np.clip(ia, 0, grid.n_lat_cells - 1).astype(np.int64)
-            for s_lon in (-1.0, 0.0, 1.0):
-                il = np.floor(np.mod(lon + s_lon * d_lon, _TWO_PI) / grid.lon_step).astype(np.int64)
-                il = np.minimum(il, grid.n_lon - 1)
-                il1 = np.where(il + 1 < grid.n_lon, il + 1, 0)
-                for u in (iu, iu + 1):
-                    for lo in (il, il1):
-                        out.extend((grid.node_key(u, lo, ia), grid.node_key(u, lo, ia + 1)))
-        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+            for lo in lons:
+                lowest[grid.node_key(iu, lo, ia)] = True
+        corners = lowest.copy()
+        corners[1:] |= lowest[:-1]  # k + 1
+        plane = grid.n_lon * grid.n_lat
+        corners[plane:] |= corners[:-plane].copy()  # i + 1 (of both)
+        return np.flatnonzero(corners).astype(np.int64, copy=False)
 
     def _build(self, grid: DayGrid, day: int, keys: np.ndarray) -> None:
         """Evaluate the nodes ``keys`` (sorted, missing) with as few builder calls as pays off."""

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from components import kernels
 
 #: the compiled kernel (components/kernels/igrf.pyx), or None: the pure path
@@ -43,6 +45,22 @@ def geocentric_to_geodetic(latitude: float, r: float) -> tuple[float, float]:
         if out is not None:
             return out
     return geocentric_to_geodetic_pure(latitude, r)
+
+
+def geocentric_to_geodetic_many(latitude: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`geocentric_to_geodetic` at each point (latitude[i], r[i]): (latitudes, heights), float arrays.
+
+    One kernel call for the whole array when built (``geocentric_to_geodetic_arrays``: ≈ 0.1 µs a
+    point instead of ≈ 0.6 µs through a Python loop), else — or where the kernel declines a
+    point — the scalar function point by point; the same bits either way."""
+    lat = np.ascontiguousarray(latitude, dtype=float).ravel()
+    rad = np.ascontiguousarray(r, dtype=float).ravel()
+    many = getattr(_K, "geocentric_to_geodetic_arrays", None)
+    out = many(lat, rad) if many is not None and lat.size == rad.size else None
+    if out is not None:
+        return np.asarray(out[0], dtype=float), np.asarray(out[1], dtype=float)
+    pairs = np.array([geocentric_to_geodetic(a, b) for a, b in zip(lat.tolist(), rad.tolist(), strict=True)])
+    return pairs.reshape(-1, 2)[:, 0].copy(), pairs.reshape(-1, 2)[:, 1].copy()
 
 
 def geocentric_to_geodetic_pure(latitude: float, r: float) -> tuple[float, float]:
