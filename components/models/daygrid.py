@@ -333,7 +333,7 @@ class DayGrid:
             return keys[self._index_np[keys] == 0] if keys.size else keys
         wanted = np.zeros(self.n_nodes, dtype=bool)
         wanted[keys] = True
-        wanted &= self._index_np == 0
+        wanted &= self._index_np[: self.n_nodes] == 0
         return np.flatnonzero(wanted).astype(np.int64, copy=False)
 
     def add(self, keys: np.ndarray, values: np.ndarray) -> int:

@@ -358,6 +358,65 @@ def _noon_point_f1(ml) -> None:
     ml.Probability_F1 = probability_f1
 
 
+def _shared_solar_zenith(ml) -> None:
+    """Let PyIRI's E and F1 layers (main engine) share one solar-zenith computation per monthly mean.
+
+    ``main_library.IRI_monthly_mean_par`` computes the solar zenith angle of every (UT, point) of
+    the call three times (``solzen_timearray_grid``: a subsolar point per UT, then the angles):
+    twice in ``gammaE`` — at the call's UTs, and at noon for a result it never uses — and again
+    in ``Probability_F1`` at the same UTs and points plus the one noon point
+    :func:`_noon_point_f1` appends. Here ``gammaE`` is PyIRI's without the unused noon call (the
+    same operations otherwise), and ``solzen_timearray_grid`` keeps its last result: a call at
+    the same date and UTs whose points extend the last call's points (bit for bit) computes only
+    the angles of the extra points and appends them — each angle is an elementwise function of
+    its own UT and point, so the same bits (``tests/test_ionosphere.py`` compares both functions
+    with PyIRI's on the baseline's and two other orbits' calls).
+    """
+    if getattr(ml.gammaE, "edtsim_patched", False):
+        return
+    solzen_original = ml.solzen_timearray_grid
+    last: list[tuple] = []  # [(key, alon, alat, (solzen, aslon, aslat))]
+
+    def solzen_timearray_grid(year, mth, day, T0, alon, alat):  # noqa: N803 - PyIRI's names
+        t0, lon, lat = (np.asarray(a) for a in (T0, alon, alat))
+        key = (int(year), int(mth), int(day), t0.dtype.str, t0.shape, t0.tobytes())
+        if last and lon.dtype == float and lat.dtype == float and lon.ndim == lat.ndim == 1:
+            held_key, held_lon, held_lat, (solzen, aslon, aslat) = last[0]
+            n = held_lon.size
+            if (
+                held_key == key
+                and n <= lon.size == lat.size
+                and lon[:n].tobytes() == held_lon.tobytes()
+                and lat[:n].tobytes() == held_lat.tobytes()
+            ):
+                if n == lon.size:
+                    return solzen.copy(), aslon.copy(), aslat.copy()
+                rest = solzen_original(year, mth, day, T0, lon[n:], lat[n:])[0]
+                return np.concatenate([solzen, rest], axis=1), aslon.copy(), aslat.copy()
+        out = solzen_original(year, mth, day, T0, alon, alat)
+        if lon.dtype == float and lat.dtype == float and lon.ndim == lat.ndim == 1 and np.ndim(out[0]) == 2:
+            last[:] = [(key, lon.copy(), lat.copy(), tuple(np.array(a, copy=True) for a in out))]
+        return out
+
+    def gammaE(year, mth, utime, alon, alat, aIG):  # noqa: N802, N803 - PyIRI's names
+        solzen, slon, slat = ml.solzen_timearray_grid(year, mth, 15, utime, alon, alat)
+        solzen_eff = ml.solzen_effective(solzen)
+        gamma_E = np.zeros((utime.size, alon.size, 2))  # noqa: N806
+        solzen_out = np.zeros((utime.size, alon.size, 2))
+        solzen_eff_out = np.zeros((utime.size, alon.size, 2))
+        aF107_min_max = np.array([ml.IG12_2_F107(aIG[0]), ml.IG12_2_F107(aIG[1])])  # noqa: N806
+        for isol in range(0, 2):
+            gamma_E[:, :, isol] = ml.foE(mth, solzen_eff, alat, aF107_min_max[isol])
+            solzen_out[:, :, isol] = np.full((utime.size, alon.size), solzen)
+            solzen_eff_out[:, :, isol] = np.full((utime.size, alon.size), solzen_eff)
+        return gamma_E, solzen_out, solzen_eff_out, slon, slat
+
+    gammaE.edtsim_patched = True
+    PYIRI_ORIGINALS.update(gammaE=ml.gammaE, solzen_timearray_grid=solzen_original)
+    ml.solzen_timearray_grid = solzen_timearray_grid
+    ml.gammaE = gammaE
+
+
 def _unit_peak_f1(sh) -> None:
     """The same for the ``sh`` engine: ``sh_library.derive_dependent_F1_parameters`` normalises the
     F1 thickness by the largest F1 probability P of the call (max over every UT and point of
@@ -520,20 +579,40 @@ class _Interpolate(types.ModuleType):
 _INTERPOLATE = _Interpolate("scipy.interpolate (edtsim: PyIRI's linear IGRF-epoch interpolation)")
 
 
+def _scipy_stand_in() -> types.ModuleType | None:
+    """A :class:`_LoadedOnFirstUse` placeholder of the ``scipy`` package holding :data:`_INTERPOLATE`
+    as ``interpolate`` (None if scipy is not installed): ``from scipy import interpolate`` in
+    ``PyIRI.igrf_library`` then does not run ``scipy/__init__`` (≈ 9 ms: it imports subprocess,
+    Cython's shadow module, a version parser…); any other use of it loads the real package."""
+    spec = importlib.util.find_spec("scipy")
+    if spec is None:
+        return None
+    module = _LoadedOnFirstUse("scipy")
+    module.__spec__, module.__loader__ = spec, spec.loader
+    module.__path__ = list(spec.submodule_search_locations or [])  # a package (the import system asks)
+    module.interpolate = _INTERPOLATE
+    return module
+
+
 def _import_pyiri(module: str) -> types.ModuleType:
     """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`)
-    and without ``scipy.interpolate`` (:class:`_Interpolate` stands in for it while PyIRI is
-    first imported, then only in ``PyIRI.igrf_library``; the rest of the process sees the real
-    module as usual)."""
+    and without ``scipy.interpolate`` nor, if not imported yet, ``scipy`` (:class:`_Interpolate`
+    and :func:`_scipy_stand_in` stand in for them while PyIRI is first imported, then only in
+    ``PyIRI.igrf_library``; the rest of the process sees the real modules as usual)."""
     _defer_pyiri_plotting()
     stand_in = "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules
+    package = _scipy_stand_in() if stand_in and "scipy" not in sys.modules else None
     if stand_in:
         sys.modules["scipy.interpolate"] = _INTERPOLATE
+    if package is not None:
+        sys.modules["scipy"] = package
     try:
         imported = importlib.import_module(module)
     finally:
         if stand_in and sys.modules.get("scipy.interpolate") is _INTERPOLATE:
             del sys.modules["scipy.interpolate"]
+        if package is not None and sys.modules.get("scipy") is package:
+            del sys.modules["scipy"]
     igrf = sys.modules.get("PyIRI.igrf_library")
     if igrf is not None:  # also when PyIRI came in otherwise: the same values in every process
         igrf.interpolate = _INTERPOLATE
@@ -548,6 +627,7 @@ def pyiri_main_library():  # noqa: ANN201 - a module
 
     _memoise_coefficients(ml)
     _noon_point_f1(ml)
+    _shared_solar_zenith(ml)
     _sequential_gamma(ml)
     return ml
 
