@@ -151,13 +151,14 @@ def _band(inclination_deg: float) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.fixture()
 def pyiri_originals(monkeypatch):  # noqa: ANN201
-    """A function that makes main_library's gammaE and solzen_timearray_grid PyIRI's own again."""
+    """A function that makes main_library's gammaE, solzen_timearray_grid and EDP_builder PyIRI's own again."""
     ml = io.pyiri_main_library()
 
     def restore() -> None:
-        monkeypatch.setattr(io, "_shared_solar_zenith", lambda ml: None)  # pyiri_main_library() keeps them
-        monkeypatch.setattr(ml, "gammaE", io.PYIRI_ORIGINALS["gammaE"])
-        monkeypatch.setattr(ml, "solzen_timearray_grid", io.PYIRI_ORIGINALS["solzen_timearray_grid"])
+        for wrapper in ("_shared_solar_zenith", "_broadcast_edp_builder"):  # pyiri_main_library() keeps them
+            monkeypatch.setattr(io, wrapper, lambda ml: None)
+        for name in ("gammaE", "solzen_timearray_grid", "EDP_builder"):
+            monkeypatch.setattr(ml, name, io.PYIRI_ORIGINALS[name])
 
     return ml, restore
 
@@ -195,8 +196,8 @@ def test_gamma_e_and_the_f1_probability_are_pyiris_bit_for_bit(inclination_deg: 
 @pytest.mark.parametrize("inclination_deg", INCLINATIONS_DEG)
 def test_grid_nodes_along_an_orbit_are_those_of_pyiris_own_functions(inclination_deg: float, pyiri_originals) -> None:
     """The day grid PyIRI builds along 6 h of an orbit (the node selection, grouping and prefetch of a
-    run) holds the same nodes with the same bits with edtsim's gammaE/solar-zenith wrappers as with
-    PyIRI's own functions — the baseline's orbit and two others."""
+    run) holds the same nodes with the same bits with edtsim's gammaE/solar-zenith/EDP wrappers as
+    with PyIRI's own functions — the baseline's orbit and two others."""
     ml, restore = pyiri_originals
     inc = math.radians(inclination_deg)
 
@@ -219,6 +220,28 @@ def test_grid_nodes_along_an_orbit_are_those_of_pyiris_own_functions(inclination
     theirs = fly()
     assert ours["keys"].size > 1000
     assert _bits(ours["keys"]) == _bits(theirs["keys"]) and _bits(ours["values"]) == _bits(theirs["values"])
+
+
+def test_the_broadcast_edp_builder_is_pyiris_bit_for_bit(pyiri_originals) -> None:
+    """EDP_builder without its copies gives PyIRI's profile bit for bit on parameters that reach every
+    branch: altitudes below hmE, between the layers, above hmF2; F1 layers absent (NaN) or
+    present; thicknesses ≤ 0 (PyIRI's defaults); one UT or one point (the reshapes' views)."""
+    ml, _ = pyiri_originals
+    original = io.PYIRI_ORIGINALS["EDP_builder"]
+    rng = np.random.default_rng(5)
+    for n_ut, n_hor in ((5, 37), (1, 9), (4, 1), (13, 190)):
+        x = np.empty((11, n_ut, n_hor))
+        x[0:3] = 10.0 ** rng.uniform(9.0, 12.5, (3, n_ut, n_hor))  # NmF2, NmF1, NmE
+        x[3] = rng.uniform(200.0, 450.0, (n_ut, n_hor))  # hmF2
+        x[4] = rng.uniform(140.0, 220.0, (n_ut, n_hor))  # hmF1
+        x[5] = rng.uniform(100.0, 130.0, (n_ut, n_hor))  # hmE
+        x[6:11] = rng.uniform(-5.0, 60.0, (5, n_ut, n_hor))  # thicknesses, some ≤ 0
+        night = rng.uniform(size=(n_ut, n_hor)) < 0.4
+        for row in (1, 4, 8):  # no F1 layer at night: NmF1, hmF1 or B_F1_bot NaN
+            x[row][night & (rng.uniform(size=night.shape) < 0.7)] = np.nan
+        alt = np.concatenate([np.arange(60.0, 1000.0, 37.0), [100.0, 130.0, 200.0]])
+        ours, theirs = ml.EDP_builder(x.copy(), alt), original(x.copy(), alt)
+        assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)
 
 
 # --- PyIRI's import ------------------------------------------------------------------------------

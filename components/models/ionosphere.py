@@ -417,6 +417,75 @@ def _shared_solar_zenith(ml) -> None:
     ml.gammaE = gammaE
 
 
+def _broadcast_edp_builder(ml) -> None:
+    """``main_library.EDP_builder`` (the electron density profile of the F2, F1 and E Epstein
+    layers at every altitude, UT and point) with the same operations on the same values, without
+    its copies: PyIRI fills eleven (altitude × node) arrays with ``np.full`` to compare and gather
+    them by ``np.where`` index tuples; here the per-node parameters are broadcast along the
+    altitudes and gathered by the same masks (boolean indexing visits the elements in the order
+    of ``np.where``), so PyIRI's Epstein functions get the same 1-D arrays and every element is
+    the same product — ≈ 40 % of its time (``tests/test_cold_grids.py`` compares it with PyIRI's
+    on the three orbits' calls and on parameters with every branch, NaN F1 layers included)."""
+    if getattr(ml.EDP_builder, "edtsim_patched", False):
+        return
+    original = ml.EDP_builder
+
+    def edp_builder(x, aalt):
+        x = np.asarray(x)
+        aalt = np.asarray(aalt)
+        if x.ndim != 3 or x.shape[0] != 11 or aalt.ndim != 1:
+            return original(x, aalt)
+        n_ut, n_hor = x.shape[1], x.shape[2]
+        n_grid, n_alt = n_hor * n_ut, aalt.size
+        shape = (n_alt, n_grid)
+        nm_f2, nm_f1, nm_e, hm_f2, hm_f1, hm_e, b_f2_bot, b_f2_top, b_f1_bot, b_e_bot, b_e_top = (
+            np.array(np.reshape(x[i, :, :], n_grid, order="F")) for i in range(11)
+        )
+        b_f1_bot[np.where(b_f1_bot <= 0)] = 10
+        b_f2_top[np.where(b_f2_top <= 0)] = 30
+        alt = np.broadcast_to(aalt[:, None], shape)
+
+        def rows(a: np.ndarray) -> np.ndarray:
+            return np.broadcast_to(a[None, :], shape)
+
+        a1, a2, a3 = rows(4.0 * nm_f2), rows(4.0 * nm_f1), rows(4.0 * nm_e)
+        f2_hm, f1_hm, e_hm = rows(hm_f2), rows(hm_f1), rows(hm_e)
+        f2_bot, f2_top, f1_bot, e_bot, e_top = (rows(a) for a in (b_f2_bot, b_f2_top, b_f1_bot, b_e_bot, b_e_top))
+        density_f2, density_f1, density_e = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+        epstein, epstein_top = ml.epstein_function_array, ml.epstein_function_top_array
+
+        def drops(a: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, ...]:
+            """(altitudes, hmE, hm of the upper layer, the two drop factors) where ``a``."""
+            h, lo, hi = alt[a], e_hm[a], top[a]
+            return h, lo, hi, 1.0 - ((h - lo) / (hi - lo)) ** 4.0, 1.0 - ((hi - h) / (hi - lo)) ** 4.0
+
+        a = alt >= f2_hm
+        density_f2[a] = epstein_top(a1[a], f2_hm[a], f2_top[a], alt[a])
+        a = alt <= e_hm
+        density_e[a] = epstein(a3[a], e_hm[a], e_bot[a], alt[a])
+        f1_finite = np.isfinite(nm_f1) & np.isfinite(b_f1_bot) & np.isfinite(hm_f1)
+        a = rows(f1_finite) & (alt < f2_hm) & (alt >= f1_hm)
+        density_f2[a] = epstein(a1[a], f2_hm[a], f2_bot[a], alt[a])
+        a = (alt > e_hm) & (alt < f1_hm)
+        h, lo, hi, drop_1, drop_2 = drops(a, f1_hm)
+        density_e[a] = epstein(a3[a], lo, e_top[a], h) * drop_1
+        density_f1[a] = epstein(a2[a], hi, f1_bot[a], h) * drop_2
+        f1_nan = np.isnan(nm_f1) | np.isnan(hm_f1) | np.isnan(b_f1_bot)
+        a = rows(f1_nan) & (alt < f2_hm) & (alt > e_hm)
+        h, lo, hi, drop_1, drop_2 = drops(a, f2_hm)
+        density_e[a] = epstein(a3[a], lo, e_top[a], h) * drop_1
+        density_f2[a] = epstein(a1[a], hi, f2_bot[a], h) * drop_2
+
+        density = density_f2 + density_f1 + density_e
+        density_out = np.swapaxes(np.reshape(density, (n_alt, n_ut, n_hor), order="F"), 0, 1)
+        density_out[np.where(density_out <= 1)] = 1.0
+        return density_out
+
+    edp_builder.edtsim_patched = True
+    PYIRI_ORIGINALS.update(EDP_builder=original)
+    ml.EDP_builder = edp_builder
+
+
 def _unit_peak_f1(sh) -> None:
     """The same for the ``sh`` engine: ``sh_library.derive_dependent_F1_parameters`` normalises the
     F1 thickness by the largest F1 probability P of the call (max over every UT and point of
@@ -628,6 +697,7 @@ def pyiri_main_library():  # noqa: ANN201 - a module
     _memoise_coefficients(ml)
     _noon_point_f1(ml)
     _shared_solar_zenith(ml)
+    _broadcast_edp_builder(ml)
     _sequential_gamma(ml)
     return ml
 
