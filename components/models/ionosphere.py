@@ -368,7 +368,7 @@ def _shared_solar_zenith(ml) -> None:
     :func:`_noon_point_f1` appends. Here ``gammaE`` is PyIRI's without the unused noon call (the
     same operations otherwise), and ``solzen_timearray_grid`` keeps its last result: a call at
     the same date and UTs whose points extend the last call's points (bit for bit) computes only
-    the angles of the extra points and appends them — each angle is an elementwise function of
+    the angles of the extra points (``solar_zenith`` from the same subsolar points) and appends them — each angle is an elementwise function of
     its own UT and point, so the same bits (``tests/test_ionosphere.py`` compares both functions
     with PyIRI's on the baseline's and two other orbits' calls).
     """
@@ -391,7 +391,7 @@ def _shared_solar_zenith(ml) -> None:
             ):
                 if n == lon.size:
                     return solzen.copy(), aslon.copy(), aslat.copy()
-                rest = solzen_original(year, mth, day, T0, lon[n:], lat[n:])[0]
+                rest = ml.solar_zenith(aslon, aslat, lon[n:], lat[n:])  # the subsolar points are the same
                 return np.concatenate([solzen, rest], axis=1), aslon.copy(), aslat.copy()
         out = solzen_original(year, mth, day, T0, alon, alat)
         if lon.dtype == float and lat.dtype == float and lon.ndim == lat.ndim == 1 and np.ndim(out[0]) == 2:
