@@ -244,6 +244,23 @@ def test_the_broadcast_edp_builder_is_pyiris_bit_for_bit(pyiri_originals) -> Non
         assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)
 
 
+def test_the_inclination_with_the_igrf_file_read_once_is_pyiris(pyiri_originals) -> None:
+    """igrf_library.inclination with its coefficient file read once gives PyIRI's bits (dates inside
+    and beyond the table's epochs, the poles, one point or many); a missing file is PyIRI's error."""
+    ml, _ = pyiri_originals
+    original = io.PYIRI_ORIGINALS["inclination"]
+    rng = np.random.default_rng(11)
+    lon, lat = rng.uniform(0.0, 360.0, 500), rng.uniform(-90.0, 90.0, 500)
+    lat[:3] = [90.0, -90.0, 0.0]
+    for date in (1980.29, 1995.5, 2024.9, 2031.0):
+        for n in (1, 500):
+            ours = io._igrf_inclination(ml.igrf, original, ml.PyIRI.coeff_dir, date, lon[:n], lat[:n], 300.0)
+            theirs = original(ml.PyIRI.coeff_dir, date, lon[:n], lat[:n], 300.0, True)
+            assert _bits(ours) == _bits(theirs)
+    with pytest.raises(IOError, match="IGRF"):
+        io._igrf_inclination(ml.igrf, original, "/nonexistent", 2000.0, lon, lat, 300.0)
+
+
 # --- PyIRI's import ------------------------------------------------------------------------------
 
 

@@ -256,6 +256,37 @@ def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, 
     return _geographic_functions([(Q, nk)], alon, alat, modip)[0]
 
 
+@functools.lru_cache(maxsize=4)
+def _igrf_table(path: str, modified_ns: int, size: int) -> np.ndarray:
+    """PyIRI's IGRF coefficient table (``np.genfromtxt`` of the file, as ``igrf_library.inclination``
+    reads it on every call: ≈ 1.1 ms), read once per file version; read-only."""
+    with open(path) as f:
+        table = np.genfromtxt(f, delimiter="", skip_header=5)
+    table.flags.writeable = False
+    return table
+
+
+def _igrf_inclination(igrf, original, coeff_dir, date_decimal, alon, alat, alt):  # noqa: ANN001, ANN201
+    """``igrf_library.inclination(coeff_dir, date_decimal, alon, alat, alt, only_inc=True)``: PyIRI's
+    statements through its own functions, with the coefficient file read once (:func:`_igrf_table`);
+    a missing file goes to ``original`` (its error). ``tests/test_cold_grids.py`` compares them."""
+    path = os.path.join(coeff_dir, "IGRF", "IGRF13.shc")
+    try:
+        st = os.stat(path)
+    except OSError:
+        return original(coeff_dir, date_decimal, alon, alat, alt, True)
+    aalt = np.full(shape=alon.shape, fill_value=alt)
+    igrf_coeffs = _igrf_table(path, st.st_mtime_ns, st.st_size)[:, 2:]
+    r, colat, sd, cd = igrf.gg_to_geo(aalt, 90.0 - alat)
+    coeffs = igrf.interpolate.interp1d(np.arange(1900, 2025 + 5, 5), igrf_coeffs, fill_value="extrapolate")(
+        date_decimal
+    )
+    br, bt, bp = igrf.synth_values(coeffs.T, r, colat, alon, 13)
+    x, y, z = -bt, bp, -br
+    x, z = x * cd + z * sd, z * cd - x * sd  # PyIRI's rotation back to geodetic (t = X first)
+    return igrf.xyz2dhif(x, y, z)[2]
+
+
 def _memoise_coefficients(ml) -> None:
     """Memoise PyIRI's per-call and per-point costs that do not depend on UT; values unchanged.
 
@@ -265,8 +296,9 @@ def _memoise_coefficients(ml) -> None:
       The files are parsed by :mod:`components.models.pyiri_coefficients` (≈ 5 ms, the same
       arrays).
     * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
-      even for one point: it reads the IGRF file) and ``set_gl_G`` (the Jones–Gallet geographic
-      functions G_k(lon, lat, modip) of the three maps, :func:`_global_functions`) are evaluated
+      even for one point: it reads the IGRF file — here once, :func:`_igrf_inclination`) and
+      ``set_gl_G`` (the Jones–Gallet geographic functions G_k(lon, lat, modip) of the three
+      maps, :func:`_global_functions`) are evaluated
       point by point: their value at a point is memoised (:data:`_POINT_MEMO`, a
       :class:`_PointTable` each, vectorised) and only new points are computed, so a call on
       lattice points seen before skips them. Bit-identical (``tests/test_grid_store.py`` compares
@@ -295,7 +327,7 @@ def _memoise_coefficients(ml) -> None:
 
         def compute(new: np.ndarray) -> np.ndarray:
             lon, lat = points[new, 0], points[new, 1]
-            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)
+            return np.asarray(_igrf_inclination(igrf, inc_original, coeff_dir, date_decimal, lon, lat, alt), float)
 
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
         return values.reshape(np.shape(alon))
@@ -368,9 +400,10 @@ def _shared_solar_zenith(ml) -> None:
     :func:`_noon_point_f1` appends. Here ``gammaE`` is PyIRI's without the unused noon call (the
     same operations otherwise), and ``solzen_timearray_grid`` keeps its last result: a call at
     the same date and UTs whose points extend the last call's points (bit for bit) computes only
-    the angles of the extra points (``solar_zenith`` from the same subsolar points) and appends them — each angle is an elementwise function of
-    its own UT and point, so the same bits (``tests/test_ionosphere.py`` compares both functions
-    with PyIRI's on the baseline's and two other orbits' calls).
+    the angles of the extra points (``solar_zenith`` from the same subsolar points) and appends
+    them — each angle is an elementwise function of its own UT and point, so the same bits
+    (``tests/test_cold_grids.py`` compares both functions, and day grids built along the
+    baseline's and two other orbits, with PyIRI's).
     """
     if getattr(ml.gammaE, "edtsim_patched", False):
         return
