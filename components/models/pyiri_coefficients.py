@@ -2,15 +2,16 @@
 
 ``PyIRI.main_library.read_ccir_ursi_coeff`` reads each ``(1X,4E15.8)`` line of the CCIR and URSI
 files with ``fortranformat``, grows the array with one ``np.concatenate`` per line and reads the
-Es file with ``np.fromfile``: ≈ 22 ms a month on the development machine (here ≈ 5 ms), twice
+Es file with ``np.fromfile``: ≈ 22 ms a month on the development machine (here ≈ 2.5 ms), twice
 per ``IRI_density_1day`` (the month and the next), so
 ≈ 50 ms of every run that builds a day grid.  :func:`read_ccir_ursi_coeff` returns the very same
 arrays — values, dtype (the CCIR file's short last line makes PyIRI's array ``object``: blank
 fields read as ``None``, cut off afterwards), shapes and strides — from the four 15-character
-fields of each line converted by ``float`` (the correctly rounded value of the decimal text,
-what ``fortranformat`` computes for these fields: ``tests/test_pyiri_coefficients.py`` compares
-every month of the installed PyIRI bit for bit).  A line of another layout, or a field
-``float`` does not read, hands the call to PyIRI's own function.
+fields of each line: those of the complete lines converted at once by NumPy, the others by
+``float`` (both the correctly rounded value of the decimal text, what ``fortranformat`` computes
+for these fields: ``tests/test_pyiri_coefficients.py`` compares every month of the installed
+PyIRI bit for bit).  A line of another layout, or a field neither reads, hands the call to
+PyIRI's own function.
 """
 
 from __future__ import annotations
@@ -31,41 +32,78 @@ class _Layout(ValueError):
     """A coefficient line that is not of the expected layout (PyIRI's reader takes the call)."""
 
 
-def _read_fixed(path: str) -> list[float | None]:
-    """Every field of a ``(1X,4E15.8)`` file in order, ``None`` for a blank field (as ``fortranformat``)."""
+def _fields_of_line(line: str, values: list[float | None], path: str) -> None:
+    """Append the four fields of one ``(1X,4E15.8)`` line to ``values`` (``None`` for a blank field)."""
+    if len(line) > _LINE or (line and line[0] != " "):
+        raise _Layout(path)
+    for k in range(_FIELDS):
+        field = line[1 + k * _FIELD : 1 + (k + 1) * _FIELD]
+        if not field.strip():
+            values.append(None)
+            continue
+        if len(field) != _FIELD or "E" not in field.upper():
+            raise _Layout(path)
+        try:
+            values.append(float(field))
+        except ValueError:
+            raise _Layout(path) from None
+
+
+def _full_lines(data: bytes) -> np.ndarray | None:
+    """The fields of the leading run of complete lines (61 characters, a blank first, ``\n``) as
+    floats, one array for them all (NumPy's conversion of the 15-byte fields: the correctly rounded
+    value, as ``float``), or None where a field is blank or lacks an exponent (the per-line reader
+    then decides)."""
+    n = len(data) // (_LINE + 1)
+    rows = np.frombuffer(data, dtype=np.uint8, count=n * (_LINE + 1)).reshape(n, _LINE + 1)
+    text = rows[:, 1:_LINE]
+    if not (np.all(rows[:, 0] == ord(" ")) and np.all(rows[:, _LINE] == ord("\n"))):
+        return None
+    if np.any((text == ord("\n")) | (text == ord("\r"))):
+        return None
+    fields = text.reshape(n * _FIELDS, _FIELD)
+    if not np.all(np.any((fields == ord("E")) | (fields == ord("e")), axis=1)):  # also: no blank field
+        return None
+    try:
+        return np.ascontiguousarray(fields).view(f"S{_FIELD}").ravel().astype(float)
+    except ValueError:
+        return None
+
+
+def _read_fixed(path: str) -> list[float | None] | np.ndarray:
+    """Every field of a ``(1X,4E15.8)`` file in order, ``None`` for a blank field (as ``fortranformat``):
+    the complete lines at once (:func:`_full_lines`, ≈ 4× faster), the rest line by line."""
+    with open(path, "rb") as f:
+        data = f.read()
+    n = len(data) // (_LINE + 1)
+    head = _full_lines(data) if n else None
+    rest = data[n * (_LINE + 1) :] if head is not None else data
     values: list[float | None] = []
-    with open(path, encoding="ascii") as f:
-        for line in f:
-            line = line.rstrip("\r\n")
-            if len(line) > _LINE or (line and line[0] != " "):
-                raise _Layout(path)
-            for k in range(_FIELDS):
-                field = line[1 + k * _FIELD : 1 + (k + 1) * _FIELD]
-                if not field.strip():
-                    values.append(None)
-                    continue
-                if len(field) != _FIELD or "E" not in field.upper():
-                    raise _Layout(path)
-                try:
-                    values.append(float(field))
-                except ValueError:
-                    raise _Layout(path) from None
-    return values
+    lines = rest.decode("ascii").replace("\r\n", "\n").replace("\r", "\n").split("\n")  # text mode's lines
+    for line in lines[:-1] if lines[-1] == "" else lines:
+        _fields_of_line(line, values, path)
+    if head is None:
+        return values
+    if not values:
+        return head
+    return [*head.tolist(), *values]
 
 
 def _read_free(path: str) -> np.ndarray:
-    """``np.fromfile(path, sep=" ")`` of a file of numbers (PyIRI's Es reader), 3× faster: ``float`` of
-    each whitespace-separated word, correctly rounded as NumPy's parser is."""
-    with open(path, encoding="ascii") as f:
+    """``np.fromfile(path, sep=" ")`` of a file of numbers (PyIRI's Es reader), 4× faster: NumPy's
+    conversion of each whitespace-separated word (as bytes), correctly rounded as its text parser is."""
+    with open(path, "rb") as f:
         words = f.read().split()
     try:
-        return np.array([float(w) for w in words], dtype=float)
+        return np.array(words, dtype=float)
     except ValueError:  # fromfile would stop at the word quietly: PyIRI's reader decides
         raise _Layout(path) from None
 
 
-def _as_pyiri_array(values: list[float | None]) -> np.ndarray:
+def _as_pyiri_array(values: list[float | None] | np.ndarray) -> np.ndarray:
     """The 1-D array PyIRI's ``np.concatenate`` loop makes of these values (``object`` once a field is blank)."""
+    if isinstance(values, np.ndarray):
+        return values
     if any(v is None for v in values):
         return np.array(values, dtype=object)
     return np.array(values, dtype=float)
