@@ -276,3 +276,35 @@ def test_pyiri_is_imported_without_running_scipys_package() -> None:
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
     assert out.stdout.split() == ["False", "True", "module", "True", "True"]
+
+
+# --- PyIRI's coefficient files -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("variant", ["crlf", "blank-field", "short-line-inside"])
+def test_coefficient_lines_outside_the_fast_layout_are_read_as_pyiri_reads_them(variant: str, tmp_path) -> None:
+    """The complete lines are converted at once, any other line field by field: files with CRLF
+    endings, a blank field among complete lines (an object array, as PyIRI's) or a short line
+    before the end give PyIRI's own arrays (its reader on the same files)."""
+    from components.models import pyiri_coefficients
+
+    ml = io.pyiri_main_library()
+    src = ml.PyIRI.coeff_dir
+    for sub, name in (("CCIR", "ccir16.asc"), ("URSI", "ursi16.asc"), ("Es", "Es16.asc")):
+        (tmp_path / sub).mkdir()
+        text = open(os.path.join(src, sub, name), encoding="ascii").read()
+        if sub == "URSI":
+            lines = text.split("\n")
+            if variant == "blank-field":
+                lines[7] = lines[7][:16] + " " * 15 + lines[7][31:]
+            elif variant == "short-line-inside":
+                lines[9] = lines[9][:31]
+            text = "\n".join(lines)
+        if variant == "crlf":
+            text = text.replace("\n", "\r\n")
+        (tmp_path / sub / name).write_bytes(text.encode("ascii"))
+    ours = pyiri_coefficients.read_ccir_ursi_coeff(ml, 6, str(tmp_path), fallback=None)
+    theirs = io.PYIRI_ORIGINALS["read_ccir_ursi_coeff"](6, str(tmp_path))
+    for a, b in zip(ours, theirs, strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.strides == b.strides
+        assert _bits(np.asarray(a, dtype=float)) == _bits(np.asarray(b, dtype=float))

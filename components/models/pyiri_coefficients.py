@@ -5,9 +5,9 @@ files with ``fortranformat``, grows the array with one ``np.concatenate`` per li
 Es file with ``np.fromfile``: ≈ 22 ms a month on the development machine (here ≈ 2.5 ms), twice
 per ``IRI_density_1day`` (the month and the next), so
 ≈ 50 ms of every run that builds a day grid.  :func:`read_ccir_ursi_coeff` returns the very same
-arrays — values, dtype (the CCIR file's short last line makes PyIRI's array ``object``: blank
-fields read as ``None``, cut off afterwards), shapes and strides — from the four 15-character
-fields of each line: those of the complete lines converted at once by NumPy, the others by
+arrays — values, dtype (the CCIR file's short last line makes PyIRI's array ``object``: the
+fields beyond its end read as ``None``, cut off afterwards), shapes and strides — from the four
+15-character fields of each line: those of the complete lines converted at once by NumPy, the others by
 ``float`` (both the correctly rounded value of the decimal text, what ``fortranformat`` computes
 for these fields: ``tests/test_pyiri_coefficients.py`` compares every month of the installed
 PyIRI bit for bit).  A line of another layout, or a field neither reads, hands the call to
@@ -33,13 +33,14 @@ class _Layout(ValueError):
 
 
 def _fields_of_line(line: str, values: list[float | None], path: str) -> None:
-    """Append the four fields of one ``(1X,4E15.8)`` line to ``values`` (``None`` for a blank field)."""
+    """Append the four fields of one ``(1X,4E15.8)`` line to ``values``, as ``fortranformat`` reads
+    them: ``None`` for a field beyond the end of the line, 0.0 for a blank one within it."""
     if len(line) > _LINE or (line and line[0] != " "):
         raise _Layout(path)
     for k in range(_FIELDS):
         field = line[1 + k * _FIELD : 1 + (k + 1) * _FIELD]
         if not field.strip():
-            values.append(None)
+            values.append(0.0 if field else None)
             continue
         if len(field) != _FIELD or "E" not in field.upper():
             raise _Layout(path)
@@ -71,8 +72,8 @@ def _full_lines(data: bytes) -> np.ndarray | None:
 
 
 def _read_fixed(path: str) -> list[float | None] | np.ndarray:
-    """Every field of a ``(1X,4E15.8)`` file in order, ``None`` for a blank field (as ``fortranformat``):
-    the complete lines at once (:func:`_full_lines`, ≈ 4× faster), the rest line by line."""
+    """Every field of a ``(1X,4E15.8)`` file in order (:func:`_fields_of_line`): the complete lines at
+    once (:func:`_full_lines`, ≈ 4× faster), the rest line by line."""
     with open(path, "rb") as f:
         data = f.read()
     n = len(data) // (_LINE + 1)
