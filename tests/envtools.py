@@ -31,3 +31,12 @@ def orbit_inputs(lat: float, alpha: float, theta: float, alt: float = 300e3) -> 
     r_eci = (r * math.cos(lat) * math.cos(alpha), r * math.cos(lat) * math.sin(alpha), r * math.sin(lat))
     lon = math.remainder(alpha - theta, 2.0 * math.pi)
     return {"r_eci": r_eci, "latitude": lat, "longitude": lon, "altitude": alt, "earth_rotation_angle": theta}
+
+
+def circular_state(t: float, inc: float, radius: float, mu: float) -> tuple[tuple, tuple]:
+    """(r, v) inertial of a circular orbit of ``radius``, inclination ``inc``, through +X at t = 0."""
+    n = math.sqrt(mu / radius**3)
+    u = n * t
+    r = (radius * math.cos(u), radius * math.sin(u) * math.cos(inc), radius * math.sin(u) * math.sin(inc))
+    v = (-n * radius * math.sin(u), n * radius * math.cos(u) * math.cos(inc), n * radius * math.cos(u) * math.sin(inc))
+    return r, v

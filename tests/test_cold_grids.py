@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 import pytest
+from envtools import circular_state
 
 from components.models import daygrid, geodesy
 from components.models import ionosphere as io
@@ -29,12 +30,7 @@ def _bits(a: np.ndarray) -> bytes:
 
 
 def _state(t: float, inc: float) -> tuple[tuple, tuple]:
-    """Circular orbit at R, inclination inc, through +X at t = 0 (inertial)."""
-    n = math.sqrt(MU / R**3)
-    u = n * t
-    r = (R * math.cos(u), R * math.sin(u) * math.cos(inc), R * math.sin(u) * math.sin(inc))
-    v = (-n * R * math.sin(u), n * R * math.cos(u) * math.cos(inc), n * R * math.cos(u) * math.sin(inc))
-    return r, v
+    return circular_state(t, inc, R, MU)
 
 
 def _track(t0: float, rv: tuple, hours: float) -> tuple[np.ndarray, ...]:
@@ -48,16 +44,7 @@ def _track(t0: float, rv: tuple, hours: float) -> tuple[np.ndarray, ...]:
 
 def _track_nodes_sorted(grid, day, t, lon, lat, alt) -> np.ndarray:  # noqa: ANN001
     """The previous ``DailyGridModel._track_nodes``: the 72 corner keys of every predicted position."""
-    t, lon, lat, alt = (np.asarray(a, dtype=float).ravel() for a in (t, lon, lat, alt))
-    eps_lat, eps_alt = 1e-9 * grid.lat_step, 1e-9 * grid.alt_step
-    inside = (
-        (lat >= grid.lat0 - eps_lat)
-        & (lat <= grid.lat_max + eps_lat)
-        & (alt >= grid.alt_lo - eps_alt)
-        & (alt <= grid.alt_hi + eps_alt)
-        & np.isfinite(lon)
-    )
-    t, lon, lat = t[inside], lon[inside], lat[inside]
+    t, lon, lat = DailyGridModel._on_grid(grid, t, lon, lat, alt)
     iu = np.clip(np.floor((t - day * 86400.0) / grid.ut_step), 0, grid.n_ut_cells - 1).astype(np.int64)
     margin = daygrid.TRACK_MARGIN + daygrid.TRACK_MARGIN_RATE * (t - t[0]) if t.size else t
     d_lat = np.minimum(margin, grid.lat_step)

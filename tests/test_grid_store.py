@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 import pytest
-from envtools import DEG, EPOCH, empty_grid_cache  # noqa: F401 (autouse fixture)
+from envtools import DEG, EPOCH, circular_state, empty_grid_cache  # noqa: F401 (autouse fixture)
 
 from components.models import daygrid
 from components.models.daygrid import DailyGridModel, GridSpec, clear_grid_cache, set_grid_store
@@ -39,11 +39,7 @@ def _model(key: tuple | None = ("toy", 1.0), calls: list | None = None, inclinat
 
 def _state(t: float, inc: float) -> tuple[tuple, tuple]:
     """Circular orbit at R, inclination inc, through +X at t = 0 (inertial)."""
-    n = math.sqrt(MU / R**3)
-    u = n * t
-    r = (R * math.cos(u), R * math.sin(u) * math.cos(inc), R * math.sin(u) * math.sin(inc))
-    v = (-n * R * math.sin(u), n * R * math.cos(u) * math.cos(inc), n * R * math.cos(u) * math.sin(inc))
-    return r, v
+    return circular_state(t, inc, R, MU)
 
 
 OMEGA_E = 7.2921150e-5

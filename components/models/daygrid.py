@@ -809,6 +809,22 @@ class DailyGridModel:
                 keys.append(self._track_nodes(grid, day, *self.track(t0, t1)))
         self._build(grid, day, grid.missing(np.concatenate(keys)))
 
+    @staticmethod
+    def _on_grid(
+        grid: DayGrid, t: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, lon, lat) of the predicted positions within the grid's latitudes and stored levels."""
+        t, lon, lat, alt = (np.asarray(a, dtype=float).ravel() for a in (t, lon, lat, alt))
+        eps_lat, eps_alt = 1e-9 * grid.lat_step, 1e-9 * grid.alt_step
+        inside = (
+            (lat >= grid.lat0 - eps_lat)
+            & (lat <= grid.lat_max + eps_lat)
+            & (alt >= grid.alt_lo - eps_alt)
+            & (alt <= grid.alt_hi + eps_alt)
+            & np.isfinite(lon)
+        )
+        return t[inside], lon[inside], lat[inside]
+
     def _track_nodes(
         self, grid: DayGrid, day: int, t: np.ndarray, lon: np.ndarray, lat: np.ndarray, alt: np.ndarray
     ) -> np.ndarray:
@@ -820,16 +836,7 @@ class DailyGridModel:
         and both, a cell's (j + 1) being marked as the lowest corner of the same cell from its
         wrapped longitude index — the nodes the per-point list of 72 keys gave (≈ 150 000 keys for
         a 3 h track), without it."""
-        t, lon, lat, alt = (np.asarray(a, dtype=float).ravel() for a in (t, lon, lat, alt))
-        eps_lat, eps_alt = 1e-9 * grid.lat_step, 1e-9 * grid.alt_step
-        inside = (
-            (lat >= grid.lat0 - eps_lat)
-            & (lat <= grid.lat_max + eps_lat)
-            & (alt >= grid.alt_lo - eps_alt)
-            & (alt <= grid.alt_hi + eps_alt)
-            & np.isfinite(lon)
-        )
-        t, lon, lat = t[inside], lon[inside], lat[inside]
+        t, lon, lat = self._on_grid(grid, t, lon, lat, alt)
         if not t.size:
             return np.zeros(0, dtype=np.int64)
         iu = np.clip(np.floor((t - day * SECONDS_PER_DAY) / grid.ut_step), 0, grid.n_ut_cells - 1).astype(np.int64)
