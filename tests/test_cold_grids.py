@@ -251,18 +251,37 @@ def test_the_inclination_with_the_igrf_file_read_once_is_pyiris(pyiri_originals)
 # --- PyIRI's import ------------------------------------------------------------------------------
 
 
-def test_pyiri_is_imported_without_running_scipys_package() -> None:
+def test_pyiri_is_imported_without_running_scipys_package_nor_fortranformat() -> None:
     """``from scipy import interpolate`` in PyIRI's IGRF module gets the stand-in without running
-    ``scipy/__init__``; scipy and its subpackages import normally afterwards."""
+    ``scipy/__init__``, and fortranformat loads only when PyIRI's own coefficient reader runs;
+    scipy, its subpackages and PyIRI's reader work normally afterwards."""
     code = (
         "import sys; from components.models import ionosphere as io; ml = io.pyiri_main_library();"
-        "print('scipy' in sys.modules, ml.igrf.interpolate is io._INTERPOLATE);"
+        "print('scipy' in sys.modules, 'fortranformat' in sys.modules, ml.igrf.interpolate is io._INTERPOLATE);"
         "import scipy, scipy.special; print(type(scipy).__name__, hasattr(scipy, '__version__'),"
-        " hasattr(scipy.special, 'gamma'))"
+        " hasattr(scipy.special, 'gamma'));"
+        "out = io.PYIRI_ORIGINALS['read_ccir_ursi_coeff'](3, ml.PyIRI.coeff_dir);"
+        "print('fortranformat' in sys.modules, out[0].shape == (13, 76, 2))"
     )
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
-    assert out.stdout.split() == ["False", "True", "module", "True", "True"]
+    assert out.stdout.split() == ["False", "False", "True", "module", "True", "True", "True", "True"]
+
+
+def test_a_cold_run_does_not_import_numpy_ma() -> None:
+    """Building a day grid along a track does not make NumPy import numpy.ma (≈ 8 ms: its first
+    plain ``np.unique``/``np.union1d`` does)."""
+    code = (
+        "import sys, math; import numpy as np;"
+        "from components.models.daygrid import DailyGridModel, GridSpec;"
+        "f = lambda d, u, lo, la, al: np.ones((u.size, lo.size, al.size));"
+        "m = DailyGridModel('toy', f, GridSpec(), 0.1, 100e3, (60e3, 2000e3));"
+        "m.track = lambda a, b: (np.linspace(a, b, 50), np.linspace(0, 6, 50), np.zeros(50), np.full(50, 3e5));"
+        "m.value_at(3757 * 86400.0 + 100.0, 0.1, 0.0, 3e5); print(m.builder_calls > 0, 'numpy.ma' in sys.modules)"
+    )
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
+    assert out.stdout.split() == ["True", "False"]
 
 
 # --- PyIRI's coefficient files -------------------------------------------------------------------

@@ -867,11 +867,16 @@ class DailyGridModel:
         i_ut, i_lon, i_lat = grid.node_indices(keys)
         points = i_lon * grid.n_lat + i_lat
         groups: list[tuple[list[int], np.ndarray]] = []
-        for u in np.unique(i_ut).tolist():
+        # distinct UTs and unions of points by counts and maps rather than np.unique/np.union1d (the
+        # same sorted arrays): NumPy's unique imports numpy.ma on its first plain call, ≈ 8 ms of a cold run
+        for u in np.flatnonzero(np.bincount(i_ut, minlength=grid.n_ut)).tolist():
             pts = points[i_ut == u]
             if groups and u != grid.n_ut - 1 and groups[-1][0][-1] != grid.n_ut - 1:
                 uts, union = groups[-1]
-                merged = np.union1d(union, pts)
+                merged = np.zeros(grid.n_lon * grid.n_lat, dtype=bool)
+                merged[union] = True
+                merged[pts] = True
+                merged = np.flatnonzero(merged).astype(np.int64, copy=False)
                 c0 = self.call_overhead
                 if c0 + (len(uts) + 1) * merged.size <= 2 * c0 + len(uts) * union.size + pts.size:
                     groups[-1] = (uts + [u], merged)

@@ -696,25 +696,47 @@ def _scipy_stand_in() -> types.ModuleType | None:
     return module
 
 
+def _fortran_record_reader(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+    """``fortranformat.FortranRecordReader``, imported at its first call (:func:`_import_pyiri`)."""
+    return importlib.import_module("fortranformat").FortranRecordReader(*args, **kwargs)
+
+
+def _fortranformat_stand_in() -> types.ModuleType | None:
+    """A placeholder of ``fortranformat`` whose ``FortranRecordReader`` imports the real one when
+    called (None if fortranformat is not installed): ``PyIRI.main_library`` imports the name for
+    its coefficient-file reader, which :mod:`components.models.pyiri_coefficients` replaces, so a
+    run loads the package (≈ 3.5 ms) only if PyIRI's own reader is called."""
+    spec = importlib.util.find_spec("fortranformat")
+    if spec is None:
+        return None
+    module = types.ModuleType("fortranformat")
+    module.__spec__, module.__path__ = spec, list(spec.submodule_search_locations or [])
+    module.FortranRecordReader = _fortran_record_reader
+    return module
+
+
 def _import_pyiri(module: str) -> types.ModuleType:
-    """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`)
-    and without ``scipy.interpolate`` nor, if not imported yet, ``scipy`` (:class:`_Interpolate`
-    and :func:`_scipy_stand_in` stand in for them while PyIRI is first imported, then only in
-    ``PyIRI.igrf_library``; the rest of the process sees the real modules as usual)."""
+    """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`),
+    without ``scipy.interpolate`` nor, if not imported yet, ``scipy`` (:class:`_Interpolate` and
+    :func:`_scipy_stand_in` stand in for them while PyIRI is first imported, then only in
+    ``PyIRI.igrf_library``) and without ``fortranformat`` until PyIRI's own coefficient reader
+    runs (:func:`_fortranformat_stand_in`); the rest of the process sees the real modules as usual."""
     _defer_pyiri_plotting()
-    stand_in = "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules
-    package = _scipy_stand_in() if stand_in and "scipy" not in sys.modules else None
-    if stand_in:
-        sys.modules["scipy.interpolate"] = _INTERPOLATE
-    if package is not None:
-        sys.modules["scipy"] = package
+    stand_ins: dict[str, types.ModuleType | None] = {}
+    if "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules:
+        stand_ins["scipy.interpolate"] = _INTERPOLATE
+        if "scipy" not in sys.modules:
+            stand_ins["scipy"] = _scipy_stand_in()
+    if "PyIRI.main_library" not in sys.modules and "fortranformat" not in sys.modules:
+        stand_ins["fortranformat"] = _fortranformat_stand_in()
+    stand_ins = {name: m for name, m in stand_ins.items() if m is not None}
+    sys.modules.update(stand_ins)
     try:
         imported = importlib.import_module(module)
     finally:
-        if stand_in and sys.modules.get("scipy.interpolate") is _INTERPOLATE:
-            del sys.modules["scipy.interpolate"]
-        if package is not None and sys.modules.get("scipy") is package:
-            del sys.modules["scipy"]
+        for name, stand_in in stand_ins.items():
+            if sys.modules.get(name) is stand_in:
+                del sys.modules[name]
     igrf = sys.modules.get("PyIRI.igrf_library")
     if igrf is not None:  # also when PyIRI came in otherwise: the same values in every process
         igrf.interpolate = _INTERPOLATE
