@@ -231,6 +231,30 @@ def test_the_broadcast_edp_builder_is_pyiris_bit_for_bit(pyiri_originals) -> Non
         assert ours.shape == theirs.shape and _bits(ours) == _bits(theirs)
 
 
+def test_the_compiled_field_synthesis_is_pyiris_bit_for_bit(pyiri_originals) -> None:
+    """The IGRF synthesis with its accumulation loop compiled gives PyIRI's three components bit for
+    bit: random points, both poles (its L'Hôpital branches), one point; its errors stay PyIRI's."""
+    from components import kernels
+
+    ml, _ = pyiri_originals
+    if kernels.load("pyiri") is None:
+        if os.environ.get("CI"):
+            raise AssertionError("the pyiri kernel must be built in CI")
+        pytest.skip("the pyiri kernel is not built")
+    rng = np.random.default_rng(13)
+    coeffs = rng.normal(0.0, 3e3, 195)
+    theta = rng.uniform(0.0, 180.0, 400)
+    theta[:4] = [0.0, 180.0, 90.0, 1e-300]
+    radius = rng.uniform(6500.0, 7500.0, 400)
+    phi = rng.uniform(-180.0, 360.0, 400)
+    for n in (400, 1):
+        ours = io._synth_values(ml.igrf, coeffs, radius[:n], theta[:n], phi[:n], 13)
+        theirs = ml.igrf.synth_values(coeffs, radius[:n], theta[:n], phi[:n], 13)
+        assert all(_bits(a) == _bits(b) for a, b in zip(ours, theirs, strict=True))
+    with pytest.raises(ValueError, match="Colatitude"):
+        io._synth_values(ml.igrf, coeffs, radius, theta + 1.0, phi, 13)
+
+
 def test_the_inclination_with_the_igrf_file_read_once_is_pyiris(pyiri_originals) -> None:
     """igrf_library.inclination with its coefficient file read once gives PyIRI's bits (dates inside
     and beyond the table's epochs, the poles, one point or many); a missing file is PyIRI's error."""

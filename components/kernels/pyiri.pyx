@@ -1,7 +1,8 @@
 # cython: language_level=3
 """Compiled kernel of edtsim's PyIRI wrapper (components/models/ionosphere.py): the coefficient
 products of PyIRI's ``gamma`` (foF2, M3000 and foEs from the diurnal functions, the coefficient
-maps and the geographic functions), summed term by term.
+maps and the geographic functions), summed term by term, and the accumulation loop of PyIRI's
+IGRF field synthesis (:func:`synth_accumulate`).
 
 :func:`sequential_matmul` is :func:`components.models.ionosphere.sequential_matmul_pure`: each
 element of a @ b is a₀b₀ + a₁b₁ + … in index order, every product rounded to double and then
@@ -9,6 +10,8 @@ added (the NumPy ``multiply`` and ``add`` of the pure loop; ``-ffp-contract=off`
 multiply-add), so the bits are the same — in one pass over the arrays instead of two NumPy calls
 per term.  ``tests/test_kernel_pyiri.py`` compares them.
 """
+
+cimport cython
 
 import numpy as np
 
@@ -55,3 +58,59 @@ def sequential_matmul(const double[:, ::1] a, const double[:, :] b):
     else:
         return None
     return out
+
+
+@cython.cdivision(True)  # IEEE division as NumPy's: x / 0 is ±inf or NaN, never an exception
+def synth_accumulate(const double[:, :, ::1] pnm, const double[::1] r_n0, const double[::1] radius,
+                     const double[::1] theta, const double[:, ::1] cos_mp, const double[:, ::1] sin_mp,
+                     const double[::1] coeffs, int nmax, double pole):
+    """The accumulation loop of PyIRI's ``igrf_library.synth_values`` (nmin = 1, one point per
+    element of the 1-D inputs, 1-D coefficients): (B_radius, B_theta, B_phi), each element the
+    same sums of the same products in the same order as PyIRI's NumPy statements
+    (``components.models.ionosphere._synth_values`` prepares the inputs with PyIRI's own code;
+    ``pole`` is ``np.degrees(np.pi)``).  None if the shapes do not fit (PyIRI's function runs)."""
+    cdef Py_ssize_t n_pt = r_n0.shape[0], p
+    cdef int n, m, num
+    cdef double r_n, c0, c1, br, bt, bp, s, div, dn, dm
+    if (radius.shape[0] != n_pt or theta.shape[0] != n_pt or pnm.shape[0] < nmax + 1
+            or pnm.shape[1] < nmax + 2 or pnm.shape[2] != n_pt or cos_mp.shape[0] < nmax + 1
+            or sin_mp.shape[0] < nmax + 1 or cos_mp.shape[1] != n_pt or sin_mp.shape[1] != n_pt
+            or coeffs.shape[0] < (nmax + 1) * (nmax + 1) - 1):
+        return None
+    b_radius = np.zeros(n_pt)
+    b_theta = np.zeros(n_pt)
+    b_phi = np.zeros(n_pt)
+    cdef double[::1] o_r = b_radius, o_t = b_theta, o_p = b_phi
+    with nogil:
+        for p in range(n_pt):
+            r_n = r_n0[p]
+            br = 0.0
+            bt = 0.0
+            bp = 0.0
+            num = 0
+            for n in range(1, nmax + 1):
+                dn = <double>(n + 1)
+                c0 = coeffs[num]
+                br = br + dn * pnm[n, 0, p] * r_n * c0
+                bt = bt + -pnm[0, n + 1, p] * r_n * c0
+                num = num + 1
+                for m in range(1, n + 1):
+                    c0 = coeffs[num]
+                    c1 = coeffs[num + 1]
+                    s = c0 * cos_mp[m, p] + c1 * sin_mp[m, p]
+                    br = br + dn * pnm[n, m, p] * r_n * s
+                    bt = bt + -pnm[m, n + 1, p] * r_n * s
+                    if theta[p] == 0.0:
+                        div = pnm[m, n + 1, p]
+                    else:
+                        div = pnm[n, m, p] / pnm[1, 1, p]
+                    if theta[p] == pole:
+                        div = -pnm[m, n + 1, p]
+                    dm = <double>m
+                    bp = bp + dm * div * r_n * (c0 * sin_mp[m, p] - c1 * cos_mp[m, p])
+                    num = num + 2
+                r_n = r_n / radius[p]
+            o_r[p] = br
+            o_t[p] = bt
+            o_p[p] = bp
+    return b_radius, b_theta, b_phi

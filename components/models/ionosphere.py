@@ -266,9 +266,35 @@ def _igrf_table(path: str, modified_ns: int, size: int) -> np.ndarray:
     return table
 
 
+def _synth_values(igrf, coeffs, radius, theta, phi, nmax):  # noqa: ANN001, ANN201 - PyIRI's arguments
+    """``igrf_library.synth_values(coeffs, radius, theta, phi, nmax)`` (nmin 1, no grid): PyIRI's own
+    preparation (its Legendre functions, cos/sin m φ), then the accumulation over (n, m) — ≈ 100
+    NumPy statements per degree and order, ≈ 17 ms a month over a polar band — in the compiled
+    kernel (``synth_accumulate``, the same operations in the same order); without the kernel, or
+    for inputs of another shape, PyIRI's function."""
+    kernel = getattr(_KERNEL, "synth_accumulate", None)
+    c = np.array(coeffs, dtype=float)
+    r = np.array(radius, dtype=float) / 6371.2
+    th = np.array(theta, dtype=float)
+    ph = np.array(phi, dtype=float)
+    if kernel is None or c.ndim != 1 or not (r.ndim == th.ndim == ph.ndim == 1 and 0 < r.size == th.size == ph.size):
+        return igrf.synth_values(coeffs, radius, theta, phi, nmax)
+    if np.amin(th, initial=0.0) < 0.0 or np.amax(th, initial=0.0) > 180.0:
+        raise ValueError("Colatitude outside bounds [0, 180].")
+    nmax = min(nmax, int(np.sqrt(c.shape[-1] + 1) - 1))
+    r_n = r ** (-3)
+    pnm = np.ascontiguousarray(igrf.legendre_poly(nmax, th))
+    ph = np.radians(ph)
+    cos_mp = np.cos(np.multiply.outer(np.arange(nmax + 1), ph))
+    sin_mp = np.sin(np.multiply.outer(np.arange(nmax + 1), ph))
+    out = kernel(pnm, r_n, r, th, cos_mp, sin_mp, c, nmax, float(np.degrees(np.pi)))
+    return igrf.synth_values(coeffs, radius, theta, phi, nmax) if out is None else out
+
+
 def _igrf_inclination(igrf, original, coeff_dir, date_decimal, alon, alat, alt):  # noqa: ANN001, ANN201
     """``igrf_library.inclination(coeff_dir, date_decimal, alon, alat, alt, only_inc=True)``: PyIRI's
-    statements through its own functions, with the coefficient file read once (:func:`_igrf_table`);
+    statements through its own functions, with the coefficient file read once (:func:`_igrf_table`)
+    and the field synthesis's loop compiled (:func:`_synth_values`);
     a missing file goes to ``original`` (its error). ``tests/test_cold_grids.py`` compares them."""
     path = os.path.join(coeff_dir, "IGRF", "IGRF13.shc")
     try:
@@ -281,7 +307,7 @@ def _igrf_inclination(igrf, original, coeff_dir, date_decimal, alon, alat, alt):
     coeffs = igrf.interpolate.interp1d(np.arange(1900, 2025 + 5, 5), igrf_coeffs, fill_value="extrapolate")(
         date_decimal
     )
-    br, bt, bp = igrf.synth_values(coeffs.T, r, colat, alon, 13)
+    br, bt, bp = _synth_values(igrf, coeffs.T, r, colat, alon, 13)
     x, y, z = -bt, bp, -br
     x, z = x * cd + z * sd, z * cd - x * sd  # PyIRI's rotation back to geodetic (t = X first)
     return igrf.xyz2dhif(x, y, z)[2]
