@@ -275,6 +275,14 @@ def test_the_inclination_with_the_igrf_file_read_once_is_pyiris(pyiri_originals)
 # --- PyIRI's import ------------------------------------------------------------------------------
 
 
+def _python(code: str) -> list[str]:
+    """The words a fresh interpreter prints running ``code`` from the repository's root."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root
+    ).stdout.split()
+
+
 def test_pyiri_is_imported_without_running_scipys_package_nor_fortranformat() -> None:
     """``from scipy import interpolate`` in PyIRI's IGRF module gets the stand-in without running
     ``scipy/__init__``, and fortranformat loads only when PyIRI's own coefficient reader runs;
@@ -287,9 +295,7 @@ def test_pyiri_is_imported_without_running_scipys_package_nor_fortranformat() ->
         "out = io.PYIRI_ORIGINALS['read_ccir_ursi_coeff'](3, ml.PyIRI.coeff_dir);"
         "print('fortranformat' in sys.modules, out[0].shape == (13, 76, 2))"
     )
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
-    assert out.stdout.split() == ["False", "False", "True", "module", "True", "True", "True", "True"]
+    assert _python(code) == ["False", "False", "True", "module", "True", "True", "True", "True"]
 
 
 def test_a_cold_run_does_not_import_numpy_ma() -> None:
@@ -303,9 +309,7 @@ def test_a_cold_run_does_not_import_numpy_ma() -> None:
         "m.track = lambda a, b: (np.linspace(a, b, 50), np.linspace(0, 6, 50), np.zeros(50), np.full(50, 3e5));"
         "m.value_at(3757 * 86400.0 + 100.0, 0.1, 0.0, 3e5); print(m.builder_calls > 0, 'numpy.ma' in sys.modules)"
     )
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
-    assert out.stdout.split() == ["True", "False"]
+    assert _python(code) == ["True", "False"]
 
 
 # --- PyIRI's coefficient files -------------------------------------------------------------------
