@@ -256,6 +256,63 @@ def _global_functions(Q, nk, alon, alat, modip) -> np.ndarray:  # noqa: ANN001, 
     return _geographic_functions([(Q, nk)], alon, alat, modip)[0]
 
 
+@functools.lru_cache(maxsize=4)
+def _igrf_table(path: str, modified_ns: int, size: int) -> np.ndarray:
+    """PyIRI's IGRF coefficient table (``np.genfromtxt`` of the file, as ``igrf_library.inclination``
+    reads it on every call: ≈ 1.1 ms), read once per file version; read-only."""
+    with open(path) as f:
+        table = np.genfromtxt(f, delimiter="", skip_header=5)
+    table.flags.writeable = False
+    return table
+
+
+def _synth_values(igrf, coeffs, radius, theta, phi, nmax):  # noqa: ANN001, ANN201 - PyIRI's arguments
+    """``igrf_library.synth_values(coeffs, radius, theta, phi, nmax)`` (nmin 1, no grid): PyIRI's own
+    preparation (its Legendre functions, cos/sin m φ), then the accumulation over (n, m) — ≈ 100
+    NumPy statements per degree and order, ≈ 17 ms a month over a polar band — in the compiled
+    kernel (``synth_accumulate``, the same operations in the same order); without the kernel, or
+    for inputs of another shape, PyIRI's function."""
+    kernel = getattr(_KERNEL, "synth_accumulate", None)
+    c = np.array(coeffs, dtype=float)
+    r = np.array(radius, dtype=float) / 6371.2
+    th = np.array(theta, dtype=float)
+    ph = np.array(phi, dtype=float)
+    if kernel is None or c.ndim != 1 or not (r.ndim == th.ndim == ph.ndim == 1 and 0 < r.size == th.size == ph.size):
+        return igrf.synth_values(coeffs, radius, theta, phi, nmax)
+    if np.amin(th, initial=0.0) < 0.0 or np.amax(th, initial=0.0) > 180.0:
+        raise ValueError("Colatitude outside bounds [0, 180].")
+    nmax = min(nmax, int(np.sqrt(c.shape[-1] + 1) - 1))
+    r_n = r ** (-3)
+    pnm = np.ascontiguousarray(igrf.legendre_poly(nmax, th))
+    ph = np.radians(ph)
+    cos_mp = np.cos(np.multiply.outer(np.arange(nmax + 1), ph))
+    sin_mp = np.sin(np.multiply.outer(np.arange(nmax + 1), ph))
+    out = kernel(pnm, r_n, r, th, cos_mp, sin_mp, c, nmax, float(np.degrees(np.pi)))
+    return igrf.synth_values(coeffs, radius, theta, phi, nmax) if out is None else out
+
+
+def _igrf_inclination(igrf, original, coeff_dir, date_decimal, alon, alat, alt):  # noqa: ANN001, ANN201
+    """``igrf_library.inclination(coeff_dir, date_decimal, alon, alat, alt, only_inc=True)``: PyIRI's
+    statements through its own functions, with the coefficient file read once (:func:`_igrf_table`)
+    and the field synthesis's loop compiled (:func:`_synth_values`);
+    a missing file goes to ``original`` (its error). ``tests/test_cold_grids.py`` compares them."""
+    path = os.path.join(coeff_dir, "IGRF", "IGRF13.shc")
+    try:
+        st = os.stat(path)
+    except OSError:
+        return original(coeff_dir, date_decimal, alon, alat, alt, True)
+    aalt = np.full(shape=alon.shape, fill_value=alt)
+    igrf_coeffs = _igrf_table(path, st.st_mtime_ns, st.st_size)[:, 2:]
+    r, colat, sd, cd = igrf.gg_to_geo(aalt, 90.0 - alat)
+    coeffs = igrf.interpolate.interp1d(np.arange(1900, 2025 + 5, 5), igrf_coeffs, fill_value="extrapolate")(
+        date_decimal
+    )
+    br, bt, bp = _synth_values(igrf, coeffs.T, r, colat, alon, 13)
+    x, y, z = -bt, bp, -br
+    x, z = x * cd + z * sd, z * cd - x * sd  # PyIRI's rotation back to geodetic (t = X first)
+    return igrf.xyz2dhif(x, y, z)[2]
+
+
 def _memoise_coefficients(ml) -> None:
     """Memoise PyIRI's per-call and per-point costs that do not depend on UT; values unchanged.
 
@@ -265,8 +322,9 @@ def _memoise_coefficients(ml) -> None:
       The files are parsed by :mod:`components.models.pyiri_coefficients` (≈ 5 ms, the same
       arrays).
     * ``igrf_library.inclination`` (magnetic inclination at 300 km, for modip; ≈ 6 ms per call
-      even for one point: it reads the IGRF file) and ``set_gl_G`` (the Jones–Gallet geographic
-      functions G_k(lon, lat, modip) of the three maps, :func:`_global_functions`) are evaluated
+      even for one point: it reads the IGRF file — here once, :func:`_igrf_inclination`) and
+      ``set_gl_G`` (the Jones–Gallet geographic functions G_k(lon, lat, modip) of the three
+      maps, :func:`_global_functions`) are evaluated
       point by point: their value at a point is memoised (:data:`_POINT_MEMO`, a
       :class:`_PointTable` each, vectorised) and only new points are computed, so a call on
       lattice points seen before skips them. Bit-identical (``tests/test_grid_store.py`` compares
@@ -295,7 +353,7 @@ def _memoise_coefficients(ml) -> None:
 
         def compute(new: np.ndarray) -> np.ndarray:
             lon, lat = points[new, 0], points[new, 1]
-            return np.asarray(inc_original(coeff_dir, date_decimal, lon, lat, alt, True), float)
+            return np.asarray(_igrf_inclination(igrf, inc_original, coeff_dir, date_decimal, lon, lat, alt), float)
 
         values = _per_point(("inclination", coeff_dir, float(date_decimal), float(alt)), points, compute)
         return values.reshape(np.shape(alon))
@@ -356,6 +414,135 @@ def _noon_point_f1(ml) -> None:
 
     probability_f1.edtsim_patched = True
     ml.Probability_F1 = probability_f1
+
+
+def _shared_solar_zenith(ml) -> None:
+    """Let PyIRI's E and F1 layers (main engine) share one solar-zenith computation per monthly mean.
+
+    ``main_library.IRI_monthly_mean_par`` computes the solar zenith angle of every (UT, point) of
+    the call three times (``solzen_timearray_grid``: a subsolar point per UT, then the angles):
+    twice in ``gammaE`` — at the call's UTs, and at noon for a result it never uses — and again
+    in ``Probability_F1`` at the same UTs and points plus the one noon point
+    :func:`_noon_point_f1` appends. Here ``gammaE`` is PyIRI's without the unused noon call (the
+    same operations otherwise), and ``solzen_timearray_grid`` keeps its last result: a call at
+    the same date and UTs whose points extend the last call's points (bit for bit) computes only
+    the angles of the extra points (``solar_zenith`` from the same subsolar points) and appends
+    them — each angle is an elementwise function of its own UT and point, so the same bits
+    (``tests/test_cold_grids.py`` compares both functions, and day grids built along the
+    baseline's and two other orbits, with PyIRI's).
+    """
+    if getattr(ml.gammaE, "edtsim_patched", False):
+        return
+    solzen_original = ml.solzen_timearray_grid
+    last: list[tuple] = []  # [(key, alon, alat, (solzen, aslon, aslat))]
+
+    def solzen_timearray_grid(year, mth, day, T0, alon, alat):  # noqa: N803 - PyIRI's names
+        t0, lon, lat = (np.asarray(a) for a in (T0, alon, alat))
+        key = (int(year), int(mth), int(day), t0.dtype.str, t0.shape, t0.tobytes())
+        if last and lon.dtype == float and lat.dtype == float and lon.ndim == lat.ndim == 1:
+            held_key, held_lon, held_lat, (solzen, aslon, aslat) = last[0]
+            n = held_lon.size
+            if (
+                held_key == key
+                and n <= lon.size == lat.size
+                and lon[:n].tobytes() == held_lon.tobytes()
+                and lat[:n].tobytes() == held_lat.tobytes()
+            ):
+                if n == lon.size:
+                    return solzen.copy(), aslon.copy(), aslat.copy()
+                rest = ml.solar_zenith(aslon, aslat, lon[n:], lat[n:])  # the subsolar points are the same
+                return np.concatenate([solzen, rest], axis=1), aslon.copy(), aslat.copy()
+        out = solzen_original(year, mth, day, T0, alon, alat)
+        if lon.dtype == float and lat.dtype == float and lon.ndim == lat.ndim == 1 and np.ndim(out[0]) == 2:
+            last[:] = [(key, lon.copy(), lat.copy(), tuple(np.array(a, copy=True) for a in out))]
+        return out
+
+    def gammaE(year, mth, utime, alon, alat, aIG):  # noqa: N802, N803 - PyIRI's names
+        solzen, slon, slat = ml.solzen_timearray_grid(year, mth, 15, utime, alon, alat)
+        solzen_eff = ml.solzen_effective(solzen)
+        gamma_E = np.zeros((utime.size, alon.size, 2))  # noqa: N806
+        solzen_out = np.zeros((utime.size, alon.size, 2))
+        solzen_eff_out = np.zeros((utime.size, alon.size, 2))
+        aF107_min_max = np.array([ml.IG12_2_F107(aIG[0]), ml.IG12_2_F107(aIG[1])])  # noqa: N806
+        for isol in range(0, 2):
+            gamma_E[:, :, isol] = ml.foE(mth, solzen_eff, alat, aF107_min_max[isol])
+            solzen_out[:, :, isol] = np.full((utime.size, alon.size), solzen)
+            solzen_eff_out[:, :, isol] = np.full((utime.size, alon.size), solzen_eff)
+        return gamma_E, solzen_out, solzen_eff_out, slon, slat
+
+    gammaE.edtsim_patched = True
+    PYIRI_ORIGINALS.update(gammaE=ml.gammaE, solzen_timearray_grid=solzen_original)
+    ml.solzen_timearray_grid = solzen_timearray_grid
+    ml.gammaE = gammaE
+
+
+def _broadcast_edp_builder(ml) -> None:
+    """``main_library.EDP_builder`` (the electron density profile of the F2, F1 and E Epstein
+    layers at every altitude, UT and point) with the same operations on the same values, without
+    its copies: PyIRI fills eleven (altitude × node) arrays with ``np.full`` to compare and gather
+    them by ``np.where`` index tuples; here the per-node parameters are broadcast along the
+    altitudes and gathered by the same masks (boolean indexing visits the elements in the order
+    of ``np.where``), so PyIRI's Epstein functions get the same 1-D arrays and every element is
+    the same product — ≈ 40 % of its time (``tests/test_cold_grids.py`` compares it with PyIRI's
+    on the three orbits' calls and on parameters with every branch, NaN F1 layers included)."""
+    if getattr(ml.EDP_builder, "edtsim_patched", False):
+        return
+    original = ml.EDP_builder
+
+    def edp_builder(x, aalt):
+        x = np.asarray(x)
+        aalt = np.asarray(aalt)
+        if x.ndim != 3 or x.shape[0] != 11 or aalt.ndim != 1:
+            return original(x, aalt)
+        n_ut, n_hor = x.shape[1], x.shape[2]
+        n_grid, n_alt = n_hor * n_ut, aalt.size
+        shape = (n_alt, n_grid)
+        nm_f2, nm_f1, nm_e, hm_f2, hm_f1, hm_e, b_f2_bot, b_f2_top, b_f1_bot, b_e_bot, b_e_top = (
+            np.array(np.reshape(x[i, :, :], n_grid, order="F")) for i in range(11)
+        )
+        b_f1_bot[np.where(b_f1_bot <= 0)] = 10
+        b_f2_top[np.where(b_f2_top <= 0)] = 30
+        alt = np.broadcast_to(aalt[:, None], shape)
+
+        def rows(a: np.ndarray) -> np.ndarray:
+            return np.broadcast_to(a[None, :], shape)
+
+        a1, a2, a3 = rows(4.0 * nm_f2), rows(4.0 * nm_f1), rows(4.0 * nm_e)
+        f2_hm, f1_hm, e_hm = rows(hm_f2), rows(hm_f1), rows(hm_e)
+        f2_bot, f2_top, f1_bot, e_bot, e_top = (rows(a) for a in (b_f2_bot, b_f2_top, b_f1_bot, b_e_bot, b_e_top))
+        density_f2, density_f1, density_e = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+        epstein, epstein_top = ml.epstein_function_array, ml.epstein_function_top_array
+
+        def drops(a: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, ...]:
+            """(altitudes, hmE, hm of the upper layer, the two drop factors) where ``a``."""
+            h, lo, hi = alt[a], e_hm[a], top[a]
+            return h, lo, hi, 1.0 - ((h - lo) / (hi - lo)) ** 4.0, 1.0 - ((hi - h) / (hi - lo)) ** 4.0
+
+        a = alt >= f2_hm
+        density_f2[a] = epstein_top(a1[a], f2_hm[a], f2_top[a], alt[a])
+        a = alt <= e_hm
+        density_e[a] = epstein(a3[a], e_hm[a], e_bot[a], alt[a])
+        f1_finite = np.isfinite(nm_f1) & np.isfinite(b_f1_bot) & np.isfinite(hm_f1)
+        a = rows(f1_finite) & (alt < f2_hm) & (alt >= f1_hm)
+        density_f2[a] = epstein(a1[a], f2_hm[a], f2_bot[a], alt[a])
+        a = (alt > e_hm) & (alt < f1_hm)
+        h, lo, hi, drop_1, drop_2 = drops(a, f1_hm)
+        density_e[a] = epstein(a3[a], lo, e_top[a], h) * drop_1
+        density_f1[a] = epstein(a2[a], hi, f1_bot[a], h) * drop_2
+        f1_nan = np.isnan(nm_f1) | np.isnan(hm_f1) | np.isnan(b_f1_bot)
+        a = rows(f1_nan) & (alt < f2_hm) & (alt > e_hm)
+        h, lo, hi, drop_1, drop_2 = drops(a, f2_hm)
+        density_e[a] = epstein(a3[a], lo, e_top[a], h) * drop_1
+        density_f2[a] = epstein(a1[a], hi, f2_bot[a], h) * drop_2
+
+        density = density_f2 + density_f1 + density_e
+        density_out = np.swapaxes(np.reshape(density, (n_alt, n_ut, n_hor), order="F"), 0, 1)
+        density_out[np.where(density_out <= 1)] = 1.0
+        return density_out
+
+    edp_builder.edtsim_patched = True
+    PYIRI_ORIGINALS.update(EDP_builder=original)
+    ml.EDP_builder = edp_builder
 
 
 def _unit_peak_f1(sh) -> None:
@@ -520,20 +707,62 @@ class _Interpolate(types.ModuleType):
 _INTERPOLATE = _Interpolate("scipy.interpolate (edtsim: PyIRI's linear IGRF-epoch interpolation)")
 
 
+def _scipy_stand_in() -> types.ModuleType | None:
+    """A :class:`_LoadedOnFirstUse` placeholder of the ``scipy`` package holding :data:`_INTERPOLATE`
+    as ``interpolate`` (None if scipy is not installed): ``from scipy import interpolate`` in
+    ``PyIRI.igrf_library`` then does not run ``scipy/__init__`` (≈ 9 ms: it imports subprocess,
+    Cython's shadow module, a version parser…); any other use of it loads the real package."""
+    spec = importlib.util.find_spec("scipy")
+    if spec is None:
+        return None
+    module = _LoadedOnFirstUse("scipy")
+    module.__spec__, module.__loader__ = spec, spec.loader
+    module.__path__ = list(spec.submodule_search_locations or [])  # a package (the import system asks)
+    module.interpolate = _INTERPOLATE
+    return module
+
+
+def _fortran_record_reader(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+    """``fortranformat.FortranRecordReader``, imported at its first call (:func:`_import_pyiri`)."""
+    return importlib.import_module("fortranformat").FortranRecordReader(*args, **kwargs)
+
+
+def _fortranformat_stand_in() -> types.ModuleType | None:
+    """A placeholder of ``fortranformat`` whose ``FortranRecordReader`` imports the real one when
+    called (None if fortranformat is not installed): ``PyIRI.main_library`` imports the name for
+    its coefficient-file reader, which :mod:`components.models.pyiri_coefficients` replaces, so a
+    run loads the package (≈ 3.5 ms) only if PyIRI's own reader is called."""
+    spec = importlib.util.find_spec("fortranformat")
+    if spec is None:
+        return None
+    module = types.ModuleType("fortranformat")
+    module.__spec__, module.__path__ = spec, list(spec.submodule_search_locations or [])
+    module.FortranRecordReader = _fortran_record_reader
+    return module
+
+
 def _import_pyiri(module: str) -> types.ModuleType:
-    """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`)
-    and without ``scipy.interpolate`` (:class:`_Interpolate` stands in for it while PyIRI is
-    first imported, then only in ``PyIRI.igrf_library``; the rest of the process sees the real
-    module as usual)."""
+    """``import module`` (a PyIRI module) without its plotting module (:func:`_defer_pyiri_plotting`),
+    without ``scipy.interpolate`` nor, if not imported yet, ``scipy`` (:class:`_Interpolate` and
+    :func:`_scipy_stand_in` stand in for them while PyIRI is first imported, then only in
+    ``PyIRI.igrf_library``) and without ``fortranformat`` until PyIRI's own coefficient reader
+    runs (:func:`_fortranformat_stand_in`); the rest of the process sees the real modules as usual."""
     _defer_pyiri_plotting()
-    stand_in = "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules
-    if stand_in:
-        sys.modules["scipy.interpolate"] = _INTERPOLATE
+    stand_ins: dict[str, types.ModuleType | None] = {}
+    if "PyIRI" not in sys.modules and "scipy.interpolate" not in sys.modules:
+        stand_ins["scipy.interpolate"] = _INTERPOLATE
+        if "scipy" not in sys.modules:
+            stand_ins["scipy"] = _scipy_stand_in()
+    if "PyIRI.main_library" not in sys.modules and "fortranformat" not in sys.modules:
+        stand_ins["fortranformat"] = _fortranformat_stand_in()
+    stand_ins = {name: m for name, m in stand_ins.items() if m is not None}
+    sys.modules.update(stand_ins)
     try:
         imported = importlib.import_module(module)
     finally:
-        if stand_in and sys.modules.get("scipy.interpolate") is _INTERPOLATE:
-            del sys.modules["scipy.interpolate"]
+        for name, stand_in in stand_ins.items():
+            if sys.modules.get(name) is stand_in:
+                del sys.modules[name]
     igrf = sys.modules.get("PyIRI.igrf_library")
     if igrf is not None:  # also when PyIRI came in otherwise: the same values in every process
         igrf.interpolate = _INTERPOLATE
@@ -548,6 +777,8 @@ def pyiri_main_library():  # noqa: ANN201 - a module
 
     _memoise_coefficients(ml)
     _noon_point_f1(ml)
+    _shared_solar_zenith(ml)
+    _broadcast_edp_builder(ml)
     _sequential_gamma(ml)
     return ml
 
