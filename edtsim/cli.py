@@ -124,7 +124,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``edtsim`` console script; returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except BrokenPipeError:  # `edtsim --version | head -1`
+        return _stdout_closed()
     func = getattr(args, "func", None)
     if func is None:
         parser.print_help(sys.stderr)
@@ -142,10 +145,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         signum = getattr(exc, "signum", None) or STOP.signum or signal.SIGINT
         print(f"edtsim: interrupted by {signal_name(signum)}", file=sys.stderr)
         return exit_status_for_signal(signum)
-    except BrokenPipeError:  # `edtsim topics | head`: silence the flush at exit
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return EXIT_OK
+    except BrokenPipeError:  # `edtsim topics | head`
+        return _stdout_closed()
+
+
+def _stdout_closed() -> int:
+    """The reader of stdout went away (a pipe into ``head``): silence the flush at exit, exit 0."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return EXIT_OK
 
 
 if __name__ == "__main__":

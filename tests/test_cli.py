@@ -162,3 +162,19 @@ def test_topics(capsys):
 def test_docs_topics_md_is_generated():
     doc = (REPO / "docs" / "topics.md").read_text()
     assert doc == markdown_page(), "regenerate with: edtsim topics --markdown > docs/topics.md"
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["topics"]])
+def test_a_reader_that_went_away_is_no_error(argv):
+    """`edtsim --version | head -1`: stdout closed before edtsim writes: exit 0, no traceback."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "edtsim", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    proc.stdout.close()  # long before the interpreter has started
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 0, err
+    assert "Traceback" not in err and "BrokenPipe" not in err
