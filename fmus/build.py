@@ -283,6 +283,26 @@ def default_cache_dir() -> Path:
     return Path(base) / "edtsim" / "fmus"
 
 
+def replace_folder(tmp: Path, final: Path) -> bool:
+    """Put the finished folder ``tmp`` in the place of ``final`` by renames, so that a reader sees
+    the old folder or the new one, never half of one: a ``final`` already there is first renamed
+    aside and deleted (its files stay readable to a process that has them open or mapped).
+    False when another process's folder took the place first (``tmp`` is then the caller's)."""
+    if final.exists():
+        old = final.with_name(f".{final.name}-old-{os.getpid()}-{time.monotonic_ns()}")
+        try:
+            final.rename(old)
+        except FileNotFoundError:  # another process set it aside first
+            pass
+        else:
+            shutil.rmtree(old, ignore_errors=True)
+    try:
+        tmp.rename(final)
+    except OSError:
+        return False
+    return True
+
+
 def cached_fmus(
     classes: Mapping[str, type[Component]] | None = None,
     cache_dir: str | Path | None = None,
@@ -311,14 +331,7 @@ def cached_fmus(
             for cls in classes.values():
                 if not (tmp / f"{model_identifier(cls)}.fmu").is_file():
                     build_fmu(cls, tmp, digest=digest, shim=shim)
-        if final.is_dir():
-            old = final.with_name(f".{final.name}-old-{os.getpid()}-{time.monotonic_ns()}")
-            final.rename(old)
-            shutil.rmtree(old, ignore_errors=True)
-        try:
-            tmp.rename(final)
-        except OSError:  # another process won the race: use theirs
-            shutil.rmtree(tmp, ignore_errors=True)
+        replace_folder(tmp, final)  # False: another process won the race, theirs is used
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)

@@ -30,11 +30,9 @@ from __future__ import annotations
 
 import atexit
 import ctypes
-import os
 import shutil
 import sys
 import tempfile
-import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -63,7 +61,7 @@ from components.registry import component_classes
 from edtsim.runtypes import ConfigurationError
 from edtsim.transports.base import scenario_classes
 from edtwire.layout import flattener, unflattener
-from fmus.build import cached_fmus, model_identifier
+from fmus.build import cached_fmus, model_identifier, replace_folder
 from fmus.slave import CALL_TYPE, SlaveError, enum_item, enum_value, fmi_type, scalar_variables
 
 if TYPE_CHECKING:
@@ -686,15 +684,8 @@ def unpacked_fmu(fmu_path: str | Path) -> Path:
     try:
         extract(str(path), unzipdir=str(tmp))
         (tmp / _UNPACKED_STAMP).write_text(stamp)
-        if not ready():
-            if target.exists():  # a stale copy (the FMU was rebuilt)
-                old = target.with_name(f".{target.name}-old-{os.getpid()}-{time.monotonic_ns()}")
-                target.rename(old)
-                shutil.rmtree(old, ignore_errors=True)
-            try:
-                tmp.rename(target)
-            except OSError:  # another run won the race: use theirs
-                pass
+        if not ready():  # absent, or a stale copy (the FMU was rebuilt); another run may win the race
+            replace_folder(tmp, target)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
