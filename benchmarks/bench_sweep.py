@@ -26,11 +26,15 @@ import tempfile
 import time
 from pathlib import Path
 
-import pandas as pd
-import yaml
+# the serial points run in this process: the BLAS threads `edtsim` gives its own processes
+# (edtsim.cli.BLAS_THREADS), set before pandas loads NumPy, as the workers have them
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from edtsim.cli import main as cli_main
-from edtsim.sweep.execution import dask_processes
+import pandas as pd  # noqa: E402
+import yaml  # noqa: E402
+
+from edtsim.cli import main as cli_main  # noqa: E402
+from edtsim.sweep.execution import dask_processes  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).with_name("dask")

@@ -178,3 +178,20 @@ def test_a_reader_that_went_away_is_no_error(argv):
     proc.stderr.close()
     assert proc.wait(timeout=120) == 0, err
     assert "Traceback" not in err and "BrokenPipe" not in err
+
+
+def test_an_edtsim_process_has_one_blas_thread_unless_told_otherwise():
+    """edtsim.cli sets OPENBLAS_NUM_THREADS before NumPy loads (the same bits, less CPU); a value
+    in the environment is kept."""
+    import os
+    import subprocess
+    import sys
+
+    code = "import os, edtsim.cli, numpy; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == cli.BLAS_THREADS == "1"
+    out = subprocess.run(
+        [sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True, text=True
+    )
+    assert out.stdout.strip() == "2"
