@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -142,7 +143,10 @@ def run_items(
 def _bar(total: int, progress: bool, desc: str):
     from tqdm import tqdm  # lazy: only when a sweep runs
 
-    return tqdm(total=total, unit="point", desc=desc, file=sys.stderr, disable=not progress, dynamic_ncols=True)
+    class Bar(tqdm):
+        monitor_interval = 0  # no monitor thread: the local workers are forked from a one-thread process
+
+    return Bar(total=total, unit="point", desc=desc, file=sys.stderr, disable=not progress, dynamic_ncols=True)
 
 
 def _run_serial(items, todo, done, progress, executor) -> None:
@@ -159,11 +163,23 @@ WORKER_DIED = "the worker process running this point ended abruptly (killed, out
 
 
 def _context():
-    """The start method of the local workers: ``forkserver`` with this module preloaded, or
-    ``spawn`` where there is no ``forkserver`` (Windows)."""
+    """The start method of the local workers, decided when the pool is made.
+
+    * ``fork`` on Linux when this process runs one thread: a worker is a copy of this process,
+      which has imported the simulator already — nothing to start or import (the fork server
+      below cost ≈ 0.35 s of a 16-point sweep's ≈ 1.8 s on 2 cores).  One thread: no lock can be
+      held by another thread at the fork (the hazard of forking a threaded process), and
+      OpenBLAS has no pool of its own (:data:`edtsim.cli.BLAS_THREADS`).
+    * ``forkserver`` with this module preloaded otherwise (another thread runs here, e.g. a
+      progress bar's monitor, or another platform);
+    * ``spawn`` where there is no ``forkserver`` (Windows).
+    """
     import multiprocessing as mp
 
-    if "forkserver" not in mp.get_all_start_methods():  # pragma: no cover - Windows
+    methods = mp.get_all_start_methods()
+    if sys.platform.startswith("linux") and "fork" in methods and threading.active_count() == 1:
+        return mp.get_context("fork")
+    if "forkserver" not in methods:  # pragma: no cover - Windows
         return mp.get_context("spawn")
     ctx = mp.get_context("forkserver")
     ctx.set_forkserver_preload([__name__])
@@ -171,9 +187,10 @@ def _context():
 
 
 def start_local_workers() -> None:
-    """Start the server the local workers are forked from now, so that its interpreter start-up
-    and imports (≈ 0.4 s) overlap the caller's own work (loading the points, reading the cache)
-    instead of delaying the first point.  Nothing happens where workers are spawned."""
+    """Start the server the local workers are forked from now (when they will come from one), so
+    that its interpreter start-up and imports (≈ 0.4 s) overlap the caller's own work (loading
+    the points, reading the cache) instead of delaying the first point.  Nothing happens where
+    workers are forked from this process or spawned."""
     ctx = _context()
     if ctx.get_start_method() == "forkserver":
         from multiprocessing import forkserver
@@ -182,9 +199,9 @@ def start_local_workers() -> None:
 
 
 def _pool(workers: int):
-    """``workers`` local worker processes (``concurrent.futures``), forked from a server that has
-    imported this module (and with it the simulator) once: a worker starts in milliseconds, not
-    after its own interpreter start-up and imports (:func:`start_local_workers`)."""
+    """``workers`` local worker processes (``concurrent.futures``) that start in milliseconds:
+    forked from this process or from a server that has imported this module (and with it the
+    simulator) once (:func:`_context`, :func:`start_local_workers`)."""
     from concurrent.futures import ProcessPoolExecutor
 
     return ProcessPoolExecutor(max_workers=max(1, int(workers)), mp_context=_context())
