@@ -342,3 +342,26 @@ def test_coefficient_lines_outside_the_fast_layout_are_read_as_pyiri_reads_them(
     for a, b in zip(ours, theirs, strict=True):
         assert a.dtype == b.dtype and a.shape == b.shape and a.strides == b.strides
         assert _bits(np.asarray(a, dtype=float)) == _bits(np.asarray(b, dtype=float))
+
+
+# --- PyIRI's Legendre functions ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("nmax", [1, 2, 3, 13])
+def test_the_legendre_functions_are_pyiris_bit_for_bit(nmax: int) -> None:
+    """_legendre_poly (the recursions compiled) gives PyIRI's legendre_poly array, every value,
+    the poles and the equator included; without the kernel it is PyIRI's function itself."""
+    igrf = pytest.importorskip("PyIRI.igrf_library")
+    kernel = getattr(io._KERNEL, "legendre_fill", None)
+    if kernel is None:
+        if os.environ.get("CI"):
+            raise AssertionError("the pyiri kernel (legendre_fill) must be built in CI")
+        pytest.skip("the pyiri kernel is not built")
+    rng = np.random.default_rng(nmax)
+    for n in (1, 7, 500, 6552):
+        theta = rng.uniform(0.0, 180.0, n)
+        theta[: min(n, 3)] = [0.0, 90.0, 180.0][: min(n, 3)]
+        want = igrf.legendre_poly(nmax, theta)
+        got = io._legendre_poly(igrf, nmax, theta)
+        assert got.shape == want.shape and _bits(got) == _bits(want)
+    assert kernel(0, np.zeros(2), np.zeros(2), np.zeros(1)) is None  # nmax < 1: PyIRI's (an IndexError)

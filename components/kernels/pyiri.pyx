@@ -12,6 +12,7 @@ per term.  ``tests/test_kernel_pyiri.py`` compares them.
 """
 
 cimport cython
+from libc.math cimport sqrt
 
 import numpy as np
 
@@ -114,3 +115,55 @@ def synth_accumulate(const double[:, :, ::1] pnm, const double[::1] r_n0, const 
             o_t[p] = bt
             o_p[p] = bp
     return b_radius, b_theta, b_phi
+
+
+def legendre_fill(int nmax, const double[::1] costh, const double[::1] sinth, const double[::1] rootn):
+    """PyIRI's ``igrf_library.legendre_poly(nmax, theta)`` from its ``costh``, ``sinth`` and
+    ``rootn`` (computed by NumPy as PyIRI computes them): the Schmidt quasi-normalised P(n, m)
+    and, in the columns m = n + 1, their derivatives, shape (nmax + 1, nmax + 2, points).
+
+    The recursions of Langel (1987) exactly as PyIRI writes them, point by point: each value is
+    made by the same multiplications, divisions, subtractions and square roots, in PyIRI's order
+    (its integer factors converted to double first, as NumPy's int × float array does).
+    ``tests/test_cold_grids.py`` compares it with PyIRI's function bit for bit."""
+    cdef Py_ssize_t npts = costh.shape[0], i
+    cdef int n, m, d, e
+    cdef double tmp, s1, s2, p1, p2
+    if nmax < 1 or sinth.shape[0] != npts or rootn.shape[0] < 2 * nmax * nmax + 1:
+        return None
+    pnm_arr = np.zeros((nmax + 1, nmax + 2, npts))
+    cdef double[:, :, ::1] P = pnm_arr
+    with nogil:
+        for i in range(npts):
+            P[0, 0, i] = 1.0
+            P[1, 1, i] = sinth[i]
+        for m in range(nmax):
+            for i in range(npts):
+                tmp = rootn[m + m + 1] * P[m, m, i]
+                P[m + 1, m, i] = costh[i] * tmp
+                if m > 0:
+                    P[m + 1, m + 1, i] = sinth[i] * tmp / rootn[m + m + 2]
+            for n in range(m + 2, nmax + 1):
+                d = n * n - m * m
+                e = n + n - 1
+                for i in range(npts):
+                    P[n, m, i] = (<double>e * costh[i] * P[n - 1, m, i] - rootn[d - e] * P[n - 2, m, i]) / rootn[d]
+        for i in range(npts):
+            P[0, 2, i] = -P[1, 1, i]
+            P[1, 2, i] = P[1, 0, i]
+        for n in range(2, nmax + 1):
+            s1 = -sqrt(<double>(n * n + n) / 2.0)
+            s2 = sqrt(2.0 * <double>(n * n + n))
+            tmp = sqrt(<double>(n * n + n - 2))
+            for i in range(npts):
+                P[0, n + 1, i] = s1 * P[n, 1, i]
+                P[1, n + 1, i] = (s2 * P[n, 0, i] - tmp * P[n, 2, i]) / 2.0
+            for m in range(2, n):
+                p1 = sqrt(<double>((n + m) * (n - m + 1)))
+                p2 = sqrt((<double>(n + m) + 1.0) * <double>(n - m))
+                for i in range(npts):
+                    P[m, n + 1, i] = 0.5 * (p1 * P[n, m - 1, i]) - p2 * P[n, m + 1, i]
+            s1 = sqrt(2.0 * <double>n)
+            for i in range(npts):
+                P[n, n + 1, i] = s1 * P[n, n - 1, i] / 2.0
+    return pnm_arr

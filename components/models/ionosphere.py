@@ -283,12 +283,27 @@ def _synth_values(igrf, coeffs, radius, theta, phi, nmax):  # noqa: ANN001, ANN2
         raise ValueError("Colatitude outside bounds [0, 180].")
     nmax = min(nmax, int(np.sqrt(c.shape[-1] + 1) - 1))
     r_n = r ** (-3)
-    pnm = np.ascontiguousarray(igrf.legendre_poly(nmax, th))
+    pnm = np.ascontiguousarray(_legendre_poly(igrf, nmax, th))
     ph = np.radians(ph)
     cos_mp = np.cos(np.multiply.outer(np.arange(nmax + 1), ph))
     sin_mp = np.sin(np.multiply.outer(np.arange(nmax + 1), ph))
     out = kernel(pnm, r_n, r, th, cos_mp, sin_mp, c, nmax, float(np.degrees(np.pi)))
     return igrf.synth_values(coeffs, radius, theta, phi, nmax) if out is None else out
+
+
+def _legendre_poly(igrf, nmax: int, theta: np.ndarray) -> np.ndarray:  # noqa: ANN001 - PyIRI's module
+    """``igrf_library.legendre_poly(nmax, theta)`` (theta 1-D, degrees): its cos θ, sin θ and √n
+    by NumPy as PyIRI computes them, the recursions in the compiled kernel (``legendre_fill``: ≈ 60
+    ms a month over a polar band in NumPy, ≈ 100 statements on arrays of every lattice point);
+    without the kernel, or for another shape, PyIRI's function."""
+    kernel = getattr(_KERNEL, "legendre_fill", None)
+    if kernel is None or np.ndim(theta) != 1 or int(nmax) < 1:
+        return igrf.legendre_poly(nmax, theta)
+    costh = np.cos(np.radians(theta))
+    sinth = np.sqrt(1 - costh**2)
+    rootn = np.sqrt(np.arange(2 * nmax**2 + 1))
+    out = kernel(int(nmax), np.ascontiguousarray(costh, dtype=float), np.ascontiguousarray(sinth, dtype=float), rootn)
+    return igrf.legendre_poly(nmax, theta) if out is None else out
 
 
 def _igrf_inclination(igrf, original, coeff_dir, date_decimal, alon, alat, alt):  # noqa: ANN001, ANN201
