@@ -77,7 +77,7 @@ import bench_fmu  # noqa: E402
 import bench_ros2  # noqa: E402
 import bench_sweep  # noqa: E402
 
-from components import kernels  # noqa: E402
+from edtsim.kernels import all_status as kernel_status  # noqa: E402
 
 SECTIONS = ("day", "fmu", "ros2", "orbits", "long", "sweep")
 TEMPEST_PARAMS = HERE / "tempest_bare_day.params"
@@ -316,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"edtsim benchmark suite (issue 12): {os.cpu_count()} cores, load {load:.2f}, Python {sys.version.split()[0]}"
     )
-    res: dict = {"quick": args.quick, "sizes": size, "load_at_start": load, "kernels": kernels.status()}
+    res: dict = {"quick": args.quick, "sizes": size, "load_at_start": load, "kernels": kernel_status()}
     for name, why in res["kernels"].items():
         print(f"  kernel {name}: {why}")
     if "day" not in skip:
