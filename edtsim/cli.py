@@ -5,8 +5,9 @@ subcommand; adding a module is all it takes (nobody edits this file).  ``registe
 parser with ``subparsers.add_parser(...)`` and sets ``func=handler`` with
 ``parser.set_defaults``; ``handler(args) -> int`` returns the exit code.  Keep module-level
 imports light (import rclpy, fmpy, dask … inside the handler): every module is imported
-to build the parser.  A module that fails to import is still listed; running it reports
-the import error.
+to build the whole parser (``edtsim --help``; ``edtsim COMMAND …`` imports only the module of
+that name when there is one, :func:`build_parser`).  A module that fails to import is still
+listed; running it reports the import error.
 
 Exit codes: 0 success (also a run that ended as an event, e.g. re-entry: status
 ``reentered``); 1 the run failed (a component raised, or the run files could not be written);
