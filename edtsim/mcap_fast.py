@@ -39,16 +39,18 @@ from __future__ import annotations
 
 import io
 import struct
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import BinaryIO
 
 import numpy as np
+import zstandard
 from mcap.data_stream import ReadDataStream, RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import Chunk, ChunkIndex, MessageIndex
 from mcap.stream_reader import get_chunk_data_stream
-from mcap.writer import Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
 #: opcode (1) + record length (8)
 RECORD_HEAD = 1 + 8
@@ -63,6 +65,8 @@ _INDEX_HEAD = struct.Struct("<BQHI")
 _CHUNK_BUILDER = "_Writer__chunk_builder"
 _STATISTICS = "_Writer__statistics"
 _CHUNK_INDICES = "_Writer__chunk_indices"
+#: the further Writer internals :class:`LevelWriter` uses to finish a chunk as the library does
+_CHUNK_STATE = ("compression", "enable_crcs", "record_builder", "stream", "index_types")
 
 
 class McapFormatError(ValueError):
@@ -105,6 +109,92 @@ def pack_chunk_indexes(writer: Writer) -> None:
             if not isinstance(indexes[i], ChunkIndex):
                 break  # the earlier ones are packed already
             indexes[i] = PackedChunkIndex(indexes[i])
+
+
+class LevelWriter(Writer):
+    """The library's :class:`~mcap.writer.Writer`, its zstd chunks compressed at ``zstd_level``.
+
+    ``Writer`` compresses every zstd chunk with ``zstandard.compress`` at zstd's default level
+    (3), and has no option for it.  A recorder that writes while it simulates wants zstd's fast
+    end (level 1 is the "fastest" preset of MCAP's Go writer): on edtsim's chunks (4.5 MB of
+    CDR messages) level 1 takes 5.8 ms a chunk against 13 ms and even writes 14 % less
+    (822 against 960 kB), which takes ≈ 75 ms of CPU and 20–30 ms of waiting for the flush
+    thread out of a simulated day (``docs/performance.md``, "The recording's share").
+
+    Everything but the compression call is the library's: its chunk builder, its
+    :class:`~mcap.records.Chunk`, :class:`~mcap.records.ChunkIndex` and message index records,
+    CRCs, statistics and summary.  :meth:`_Writer__finalize_chunk` is the library's own
+    method (mcap 1.6) with the level given to ``zstandard``; at level 3 the file is the
+    library's byte for byte (``tests/test_recorder.py``).  With an ``mcap`` whose Writer keeps
+    other internals (:func:`level_writes_supported`), or for lz4 and uncompressed chunks, the
+    library's method runs unchanged.
+    """
+
+    def __init__(self, *args, zstd_level: int = 3, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.zstd_level = int(zstd_level)
+        self._compressor = zstandard.ZstdCompressor(level=self.zstd_level)
+        self._own_chunks = level_writes_supported(self)
+
+    def _Writer__finalize_chunk(self) -> None:  # noqa: N802 — overrides the library's private method
+        if not (self._own_chunks and self._Writer__compression == CompressionType.ZSTD):
+            return Writer._Writer__finalize_chunk(self)  # noqa: SLF001
+        builder = getattr(self, _CHUNK_BUILDER)
+        if not builder or builder.num_messages == 0:
+            return None
+        stats = getattr(self, _STATISTICS)
+        records: RecordBuilder = self._Writer__record_builder
+        stream = self._Writer__stream
+        stats.chunk_count += 1
+        chunk_data = builder.end()
+        compressed = self._compressor.compress(chunk_data)
+        chunk = Chunk(
+            compression="zstd",
+            data=compressed,
+            message_start_time=builder.message_start_time,
+            message_end_time=builder.message_end_time,
+            uncompressed_crc=zlib.crc32(chunk_data) if self._Writer__enable_crcs else 0,
+            uncompressed_size=len(chunk_data),
+        )
+        self._Writer__flush()
+        chunk_start_offset = stream.tell()
+        chunk.write(records)
+        chunk_index = ChunkIndex(
+            message_start_time=chunk.message_start_time,
+            message_end_time=chunk.message_end_time,
+            chunk_start_offset=chunk_start_offset,
+            chunk_length=records.count,
+            message_index_offsets={},
+            message_index_length=0,
+            compression=chunk.compression,
+            compressed_size=len(compressed),
+            uncompressed_size=chunk.uncompressed_size,
+        )
+        self._Writer__flush()
+        message_index_start_offset = stream.tell()
+        if self._Writer__index_types & IndexType.MESSAGE:
+            for channel_id, index in builder.message_indices.items():
+                chunk_index.message_index_offsets[channel_id] = message_index_start_offset + records.count
+                index.write(records)
+        chunk_index.message_index_length = records.count
+        self._Writer__flush()
+        getattr(self, _CHUNK_INDICES).append(chunk_index)
+        builder.reset()
+        return None
+
+
+def level_writes_supported(writer: Writer) -> bool:
+    """True if this ``mcap`` Writer has the internals :class:`LevelWriter` finishes chunks with."""
+    builder = getattr(writer, _CHUNK_BUILDER, None)
+    chunk_fields = ("num_messages", "message_start_time", "message_end_time", "message_indices", "end", "reset")
+    return (
+        all(hasattr(writer, f"_Writer__{name}") for name in _CHUNK_STATE)
+        and isinstance(getattr(writer, _CHUNK_INDICES, None), list)
+        and callable(getattr(writer, "_Writer__flush", None))
+        and hasattr(getattr(writer, _STATISTICS, None), "chunk_count")
+        and builder is not None
+        and all(hasattr(builder, name) for name in chunk_fields)
+    )
 
 
 def block_writes_supported(writer: Writer) -> bool:

@@ -34,7 +34,8 @@ records returned by the ``end_metadata`` callback (the CLI adds ``summary``), th
 needed to reproduce and to report the run.
 
 **Writing.**  The file is written by the ``mcap`` library (:class:`mcap.writer.Writer`:
-chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer).  The
+chunks, compression, CRCs, message and chunk indexes, statistics, summary, footer; zstd chunks
+at zstd's fastest level, ``zstd_level``, through :class:`edtsim.mcap_fast.LevelWriter`).  The
 recorder holds the steps of the current chunk and, after whole steps (``chunk_size`` bytes,
 4 MiB by default), hands them to the writer and lets it close the chunk (``Writer.flush``), so
 every chunk holds whole steps and the steps held stay bounded by one chunk.  What does grow
@@ -113,6 +114,9 @@ SIM_TIME_TOPIC = "/edt/sim_time"
 #: the Writer never closes a chunk by itself: the recorder closes one after whole steps (``flush``)
 _NO_AUTO_CHUNK = 1 << 62
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+#: zstd level of the chunks by default (zstd's fastest) and the highest zstd has
+ZSTD_LEVEL = 1
+ZSTD_MAX_LEVEL = 22
 
 #: the interpreter's switch interval (s) while a chunk is written on the flush thread
 FLUSH_SWITCH_INTERVAL = 0.0005
@@ -182,6 +186,10 @@ class McapRecorder(Observer):
         Target uncompressed chunk size in bytes (whole steps per chunk).
     compression:
         ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
+    zstd_level:
+        zstd's compression level of the chunks, 1–22 (default :data:`ZSTD_LEVEL`, zstd's
+        fastest: edtsim's chunks come out smaller than at the library's level 3, in less than
+        half the time; :class:`edtsim.mcap_fast.LevelWriter`).  Only with ``compression="zstd"``.
     software_version:
         Written to the ``edtsim`` metadata record (default: ``edtsim.__version__``).
     end_metadata:
@@ -206,6 +214,7 @@ class McapRecorder(Observer):
         *,
         chunk_size: int = 4 << 20,
         compression: str = "zstd",
+        zstd_level: int = ZSTD_LEVEL,
         software_version: str | None = None,
         end_metadata: Callable[[RunStatus], Mapping[str, Mapping[str, str]]] | None = None,
         vectorised: bool = True,
@@ -213,9 +222,12 @@ class McapRecorder(Observer):
     ) -> None:
         if compression not in _COMPRESSION:
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
+        if isinstance(zstd_level, bool) or not isinstance(zstd_level, int) or not 1 <= zstd_level <= ZSTD_MAX_LEVEL:
+            raise ValueError(f"zstd_level must be an integer from 1 to {ZSTD_MAX_LEVEL}, got {zstd_level!r}")
         self.path = Path(path)
         self.chunk_size = int(chunk_size)
         self.compression = compression
+        self.zstd_level = zstd_level
         self.software_version = edtsim_version if software_version is None else software_version
         self.end_metadata = end_metadata
         self.vectorised = bool(vectorised)
@@ -256,8 +268,12 @@ class McapRecorder(Observer):
             raise ValueError(f"recorder: outputs {missing} are not delivered by the orchestrator")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 — closed in on_end
-        writer = Writer(
-            self._file, chunk_size=_NO_AUTO_CHUNK, compression=_COMPRESSION[self.compression], enable_data_crcs=True
+        writer = mcap_fast.LevelWriter(
+            self._file,
+            chunk_size=_NO_AUTO_CHUNK,
+            compression=_COMPRESSION[self.compression],
+            enable_data_crcs=True,
+            zstd_level=self.zstd_level,
         )
         self._writer = writer
         writer.start(profile=PROFILE, library=f"edtsim/{self.software_version}")

@@ -570,3 +570,108 @@ def test_add_messages_writes_what_add_message_writes_and_refuses_a_channel_twice
             writer.finish()
         files.append(path.read_bytes())
     assert files[0] == files[1]
+
+
+# --- zstd level of the chunks (edtsim.mcap_fast.LevelWriter) ------------------------------------
+
+
+def _write_sample(path: Path, writer_class, **options) -> None:
+    """A file with several chunks, metadata and an attachment, written by ``writer_class``."""
+    from mcap.writer import CompressionType
+
+    with open(path, "wb") as f:
+        writer = writer_class(
+            f, chunk_size=2000, compression=options.pop("compression", CompressionType.ZSTD), **options
+        )
+        writer.start("ros2", "test")
+        schema = writer.register_schema("s", "ros2msg", b"float64 data")
+        ids = [writer.register_channel(f"/c{i}", "cdr", schema) for i in range(3)]
+        rng = np.random.default_rng(7)
+        for k in range(400):
+            writer.add_message(ids[k % 3], 10 * k, rng.bytes(8) + bytes(k % 50), 10 * k, k)
+            if k == 200:
+                writer.add_metadata("mid", {"k": str(k)})
+                writer.flush()
+        writer.add_attachment(1, 2, "a.txt", "text/plain", b"attached")
+        writer.finish()
+
+
+def test_level_writer_at_the_library_level_writes_the_library_file(tmp_path):
+    """At zstd level 3 (the library's) LevelWriter's file is mcap's byte for byte: its chunk
+    finishing is the library's; and this mcap has the internals it uses (fails loudly if not)."""
+    import io
+
+    from mcap.writer import CompressionType, Writer
+
+    from edtsim import mcap_fast
+
+    assert mcap_fast.level_writes_supported(Writer(io.BytesIO()))
+    for compression in (CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE):
+        ours, library = tmp_path / f"ours-{compression.name}.mcap", tmp_path / f"lib-{compression.name}.mcap"
+        _write_sample(ours, mcap_fast.LevelWriter, zstd_level=3, compression=compression, enable_data_crcs=True)
+        _write_sample(library, Writer, compression=compression, enable_data_crcs=True)
+        assert ours.read_bytes() == library.read_bytes()
+
+
+def test_level_writer_at_level_one_holds_the_same_messages(tmp_path):
+    """Level 1: other compressed bytes, the same messages, chunk and data CRCs valid, zstd chunks."""
+    from mcap.writer import Writer
+
+    from edtsim import mcap_fast
+
+    fast, library = tmp_path / "fast.mcap", tmp_path / "lib.mcap"
+    _write_sample(fast, mcap_fast.LevelWriter, zstd_level=1, enable_data_crcs=True)
+    _write_sample(library, Writer, enable_data_crcs=True)
+    assert fast.read_bytes() != library.read_bytes()
+
+    def content(path):
+        with open(path, "rb") as f:
+            reader = make_reader(f, validate_crcs=True)
+            summary = reader.get_summary()
+            messages = [(c.topic, m.log_time, m.sequence, m.data) for _, c, m in reader.iter_messages()]
+            meta = [(m.name, m.metadata) for m in reader.iter_metadata()]
+            attached = [(a.name, a.data) for a in reader.iter_attachments()]
+        with open(path, "rb") as f:
+            assert sum(1 for _ in NonSeekingReader(f, validate_crcs=True).iter_messages()) == len(messages)
+        chunks = [(ci.compression, ci.uncompressed_size, ci.message_start_time) for ci in summary.chunk_indexes]
+        return messages, meta, attached, chunks, summary.statistics
+
+    a, b = content(fast), content(library)
+    assert a == b
+    assert len(a[3]) > 5 and {c[0] for c in a[3]} == {"zstd"}
+
+
+def test_level_writer_falls_back_to_the_library_without_its_internals(tmp_path, monkeypatch):
+    from mcap.writer import Writer
+
+    from edtsim import mcap_fast
+
+    monkeypatch.setattr(mcap_fast, "level_writes_supported", lambda writer: False)
+    ours, library = tmp_path / "ours.mcap", tmp_path / "lib.mcap"
+    _write_sample(ours, mcap_fast.LevelWriter, zstd_level=1)
+    _write_sample(library, Writer)
+    assert ours.read_bytes() == library.read_bytes()
+
+
+def test_recording_zstd_level_is_checked_and_used(tmp_path):
+    for bad in (0, 23, -1, 1.5, True, "1"):
+        with pytest.raises(ValueError, match=r"zstd_level must be an integer from 1 to 22, got"):
+            McapRecorder(tmp_path / "x.mcap", zstd_level=bad)
+    _, col, _, orch = record(tmp_path, n=60)
+    orch.run()
+    one = replay_into(tmp_path / "one" / "run.mcap", col, vectorised=True)
+    assert one.zstd_level == 1 and one._writer.zstd_level == 1  # noqa: SLF001
+    rec = McapRecorder(tmp_path / "three" / "run.mcap", chunk_size=1500, zstd_level=3)
+    rec.on_start(col.meta)
+    for k, t, values in col.samples:
+        rec.on_step(k, t, values)
+    rec.on_end(col.status)
+    files = [tmp_path / d / "run.mcap" for d in ("one", "three")]
+    assert files[0].read_bytes() != files[1].read_bytes()
+    decoded = []
+    for path in files:
+        with open(path, "rb") as f:
+            decoded.append(
+                [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f, validate_crcs=True).iter_messages()]
+            )
+    assert decoded[0] == decoded[1] and len(decoded[0]) == one.message_count
