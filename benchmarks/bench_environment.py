@@ -217,10 +217,10 @@ def measure(
     unknown = sorted(set(cases) - set(CASES))
     if unknown:
         raise ValueError(f"cases: unknown {unknown}; allowed: {', '.join(CASES)}")
-    from edtsim.cli import BLAS_THREADS
+    from edtsim.process_env import apply
 
-    base_env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    base_env.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)  # the cases run as `edtsim run` would run them
+    # the cases run with the settings `edtsim run` gives its process (edtsim.process_env)
+    base_env = apply({**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")})
     results: dict[str, dict] = {}
     orbit_cases = [c for c in cases if c in ("equator", "iss", "sso")]
     for _ in range(max(1, repeat)):

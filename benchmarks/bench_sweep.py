@@ -20,15 +20,16 @@ A day of the baseline takes 5–8 s here, so the defaults take about three minut
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-# the serial points run in this process: the BLAS threads `edtsim` gives its own processes
-# (edtsim.cli.BLAS_THREADS), set before pandas loads NumPy, as the workers have them
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# the serial points run in this process: the settings `edtsim` gives its own processes
+# (edtsim.process_env), made before pandas loads NumPy, as the workers have them
+importlib.import_module("edtsim.process_env")
 
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402

@@ -28,20 +28,17 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-#: BLAS threads of an edtsim process (and of the processes it starts), unless the environment
-#: says otherwise; set before anything loads NumPy.  edtsim's matrix products are small (PyIRI's
-#: day grids), and OpenBLAS's pool of one thread per core only spun beside them: a one-day run
-#: spent ≈ 0.2 s more CPU with it and the orbit benchmark varied by 2× from run to run, for the
-#: same bits (results and grid files compared; ``docs/performance.md``, "BLAS threads").
-BLAS_THREADS = "1"
-os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)
+# first: the process settings (BLAS threads, NumPy's huge pages, pydantic plugins), before
+# anything loads NumPy or pydantic
+import edtsim.process_env  # noqa: F401 — imported for its settings
 
-import edtsim.commands as _commands  # noqa: E402 — after the BLAS setting
-from components.contract import EdtsimError  # noqa: E402
-from edtsim import __version__  # noqa: E402
-from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, exit_status_for_signal  # noqa: E402
-from edtsim.kernels import all_status as kernel_status  # noqa: E402
-from edtsim.runtypes import STOP, RunError, signal_name  # noqa: E402
+# isort: split
+import edtsim.commands as _commands
+from components.contract import EdtsimError
+from edtsim import __version__
+from edtsim.exitcodes import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, exit_status_for_signal
+from edtsim.kernels import all_status as kernel_status
+from edtsim.runtypes import STOP, RunError, signal_name
 
 EPILOG = """examples:
   edtsim run                                   # the thesis baseline, one day, dt = 10 s

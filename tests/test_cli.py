@@ -180,18 +180,36 @@ def test_a_reader_that_went_away_is_no_error(argv):
     assert "Traceback" not in err and "BrokenPipe" not in err
 
 
-def test_an_edtsim_process_has_one_blas_thread_unless_told_otherwise():
-    """edtsim.cli sets OPENBLAS_NUM_THREADS before NumPy loads (the same bits, less CPU); a value
-    in the environment is kept."""
+def test_an_edtsim_process_gets_its_settings_unless_told_otherwise():
+    """edtsim.cli sets the process settings (one BLAS thread, no huge-page advice, no pydantic
+    plugins) before NumPy or pydantic loads (the same bits, less CPU, steadier); a value in the
+    environment is kept."""
+    import json
     import os
     import subprocess
     import sys
 
-    code = "import os, edtsim.cli, numpy; print(os.environ['OPENBLAS_NUM_THREADS'])"
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == cli.BLAS_THREADS == "1"
-    out = subprocess.run(
-        [sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "2"}, capture_output=True, text=True
+    from edtsim.process_env import PROCESS_ENV
+
+    assert PROCESS_ENV == {
+        "OPENBLAS_NUM_THREADS": "1",
+        "NUMPY_MADVISE_HUGEPAGE": "0",
+        "PYDANTIC_DISABLE_PLUGINS": "__all__",
+    }
+    code = (
+        "import json, os, sys, edtsim.cli, numpy, pydantic; print(json.dumps({k: os.environ[k] for k in sys.argv[1:]}))"
     )
-    assert out.stdout.strip() == "2"
+    env = {k: v for k, v in os.environ.items() if k not in PROCESS_ENV}
+    out = subprocess.run(
+        [sys.executable, "-c", code, *PROCESS_ENV], env=env, capture_output=True, text=True, check=True
+    )
+    assert json.loads(out.stdout) == PROCESS_ENV
+    mine = {"OPENBLAS_NUM_THREADS": "2", "NUMPY_MADVISE_HUGEPAGE": "1", "PYDANTIC_DISABLE_PLUGINS": "logfire"}
+    out = subprocess.run(
+        [sys.executable, "-c", code, *PROCESS_ENV], env={**env, **mine}, capture_output=True, text=True, check=True
+    )
+    assert json.loads(out.stdout) == mine
+    # NumPy read its setting when it loaded: no huge-page advice in an edtsim process
+    code = "import edtsim.cli, numpy; print(numpy._core.multiarray._get_madvise_hugepage())"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -169,7 +169,7 @@ def _context():
       which has imported the simulator already — nothing to start or import (the fork server
       below cost ≈ 0.35 s of a 16-point sweep's ≈ 1.8 s on 2 cores).  One thread: no lock can be
       held by another thread at the fork (the hazard of forking a threaded process), and
-      OpenBLAS has no pool of its own (:data:`edtsim.cli.BLAS_THREADS`).
+      OpenBLAS has no pool of its own (:data:`edtsim.process_env.PROCESS_ENV`).
     * ``forkserver`` with this module preloaded otherwise (another thread runs here, e.g. a
       progress bar's monitor, or another platform);
     * ``spawn`` where there is no ``forkserver`` (Windows).
