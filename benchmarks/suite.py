@@ -4,7 +4,10 @@
 
 1. **The day** — ``edtsim run scenarios/baseline.yaml --days 1`` (dt 10 s, every model,
    recording on) as a whole process, timed from the start of the interpreter until it exits
-   with ``summary.json`` and a finalised ``run.mcap``; its stepping time (``run.wall_time_s``
+   with ``summary.json`` and a finalised ``run.mcap``, started as from a shell: with the ROS 2
+   wheels installed, their start-up hook re-runs the interpreter once to set the library path
+   (``_ROS_WHEELS_BOOTSTRAP_COMPLETE`` is left out of its environment, so it does, as it does for
+   a user); its stepping time (``run.wall_time_s``
    of ``summary.json``) and the per-component / per-observer breakdown of that time.  Twice on
    a fresh grid-cache folder (``EDTSIM_GRID_CACHE``): *cold* (builds the environment's day
    grids) and *cached* (a second run of the same dates, reading them).  With ``--tempest
@@ -81,6 +84,8 @@ from edtsim.kernels import all_status as kernel_status  # noqa: E402
 
 SECTIONS = ("day", "fmu", "ros2", "orbits", "long", "sweep")
 TEMPEST_PARAMS = HERE / "tempest_bare_day.params"
+#: set by the ROS 2 wheels' start-up hook once it has re-run the interpreter (this process has it)
+ROS_WHEELS_GUARD = "_ROS_WHEELS_BOOTSTRAP_COMPLETE"
 #: (full, --quick) sizes of the sections
 SIZES = {
     "fmu_days": (1.0, 0.1),
@@ -136,6 +141,7 @@ def tempest_day(binary: Path, data: Path, work: Path, params: Path = TEMPEST_PAR
 def edtsim_day(out: Path, env: dict[str, str], days: float = 1.0) -> dict:
     """``edtsim run scenarios/baseline.yaml --days N`` as a process; its figures and ``summary.json``'s."""
     cmd = [sys.executable, "-m", "edtsim", "run", "scenarios/baseline.yaml", "--days", repr(days)]
+    env = {k: v for k, v in env.items() if k != ROS_WHEELS_GUARD}  # the start-up a shell user gets
     r = timed_process([*cmd, "--out", str(out), "--quiet", "--overwrite"], env, ROOT, out.with_suffix(".log"))
     run = json.loads((out / "summary.json").read_text(encoding="utf-8"))["run"]
     mcap = out / "run.mcap"

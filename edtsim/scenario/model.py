@@ -44,6 +44,7 @@ import json
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -246,19 +247,30 @@ class Scenario:
             out[ANALYSIS_SECTION] = dict(self.analysis)
         return out
 
-    def to_json(self) -> str:
+    # the texts of the canonical form, made once per scenario (a run writes and hashes them
+    # several times: scenario.yaml, the recording's attachment and metadata, the summary)
+
+    @cached_property
+    def _json_text(self) -> str:
         return json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
 
-    def to_yaml(self) -> str:
+    @cached_property
+    def _yaml_text(self) -> str:
         header = (
             f"# canonical form of scenario {self.name!r} (edtsim): every parameter in SI units,\n"
             f"# defaults and derived values included; epoch_unix of every component = start\n"
         )
         return header + yaml.safe_dump(self.canonical(), sort_keys=False, default_flow_style=False, width=100)
 
+    def to_json(self) -> str:
+        return self._json_text
+
+    def to_yaml(self) -> str:
+        return self._yaml_text
+
     def digest(self) -> str:
         """SHA-256 of the canonical JSON (key order independent): a cache key."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()
+        return hashlib.sha256(self._json_text.encode()).hexdigest()
 
     def with_overrides(self, overrides: Sequence[str], classes: Mapping[str, type[Component]] | None = None):
         """A new scenario: this one's canonical form with ``--set`` overrides applied."""
