@@ -19,8 +19,10 @@ figure on a shared machine) and the run alone, with the environment component's 
   from day 2 to the last day.
 
 Targets (issue 12): iss and sso ≤ 1.3× the equatorial day in time, peak RSS ≤ 400 MB; the
-warm re-run faster than the cold one; long: time per day no worse than the first day's,
-RSS growth ≤ 5 % from day 2 to the last day.
+warm re-run faster than the cold one; long: time per day no worse than the first day's (the
+later days' median at most the first day's, and the line fitted to them rising by at most 5 %
+of it: :func:`day_trend`; the slowest single day is printed too), RSS growth ≤ 5 % from day 2
+to the last day.
 
     .venv/bin/python benchmarks/bench_environment.py [--days 1] [--long-days 5] [--cases equator,iss,...]
     .venv/bin/python benchmarks/bench_environment.py --cases long --long-days 6 --long-dt 60 --long-trace
@@ -33,6 +35,7 @@ import ctypes
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -41,6 +44,8 @@ import tracemalloc
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the long case's time per day may rise by this fraction of the first day's over the run (fitted line)
+TREND_BOUND = 0.05
 CASES = {
     "equator": [],
     "iss": ["orbit.initial_inclination_deg=51.6"],
@@ -268,6 +273,32 @@ def report_cases(results: dict[str, dict], days: float, repeat: int = 1) -> list
     return lines
 
 
+def day_trend(per_day: list[float]) -> dict:
+    """How the later days' times compare with the first day's (``per_day[0]``).
+
+    ``median``: the later days' median ÷ the first day; ``growth``: the straight line fitted
+    to the later days, its rise from the second day to the last ÷ the first day (what a
+    run that slows down as it goes shows); ``worst``: the slowest later day ÷ the first day
+    (one day's noise on a shared machine, ±10 %, shows here).  The target "time per day no
+    worse than the first day's" is median ≤ 1 and growth ≤ 5 % (:data:`TREND_BOUND`).
+    """
+    nan = float("nan")
+    if len(per_day) < 3 or not per_day[0] > 0:
+        return {"median": nan, "growth": nan, "worst": nan, "met": None}
+    first, later = per_day[0], per_day[1:]
+    x = list(range(len(later)))
+    x_mean, y_mean = sum(x) / len(x), sum(later) / len(later)
+    slope = sum((a - x_mean) * (b - y_mean) for a, b in zip(x, later)) / sum((a - x_mean) ** 2 for a in x)
+    median = statistics.median(later) / first
+    growth = slope * (len(later) - 1) / first
+    return {
+        "median": median,
+        "growth": growth,
+        "worst": max(later) / first,
+        "met": median <= 1.0 and growth <= TREND_BOUND,
+    }
+
+
 def long_figures(long: dict) -> dict:
     """Per-day wall and CPU time, RSS growth from day 2 and MCAP size per day of the ``long`` case.
 
@@ -279,13 +310,16 @@ def long_figures(long: dict) -> dict:
     per_day = [days[0]["wall_s"], *(b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:]))] if days else []
     mcap = [d["mcap_mb"] for d in days]
     cpu = [d["cpu_s"] for d in days]
+    cpu_per_day = [b - a for a, b in zip([0.0, *cpu], cpu)]
     return {
         "days": len(days),
         "s_per_day": per_day,
-        "cpu_per_day": [b - a for a, b in zip([0.0, *cpu], cpu)],
+        "cpu_per_day": cpu_per_day,
+        "wall_trend": day_trend(per_day),
+        "cpu_trend": day_trend(cpu_per_day),
         "first_day_s": per_day[0] if per_day else float("nan"),
         "worst_later_day_s": max(per_day[1:]) if len(per_day) > 1 else float("nan"),
-        "median_later_day_s": sorted(per_day[1:])[len(per_day[1:]) // 2] if len(per_day) > 1 else float("nan"),
+        "median_later_day_s": statistics.median(per_day[1:]) if len(per_day) > 1 else float("nan"),
         "rss_mb": rss,
         "rss_growth": rss[-1] / rss[1] - 1.0 if len(days) >= 3 else float("nan"),
         "mcap_mb_per_day": [b - a for a, b in zip([0.0, *mcap], mcap)],
@@ -315,7 +349,9 @@ def report_long(long: dict) -> list[str]:
             f"RSS growth day 2 → day {days[-1]['day']} (the days' highest): {100 * f['rss_growth']:+.1f} % "
             "(target ≤ +5 %); "
             f"time per day: first {f['first_day_s']:.2f} s, later median {f['median_later_day_s']:.2f} s, "
-            f"worst {f['worst_later_day_s']:.2f} s"
+            f"worst {f['worst_later_day_s']:.2f} s, fitted rise over the later days "
+            f"{100 * f['wall_trend']['growth']:+.1f} % of the first (target: median ≤ first, rise ≤ "
+            f"+{100 * TREND_BOUND:.0f} %)"
         )
     return lines
 

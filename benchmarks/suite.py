@@ -248,17 +248,16 @@ def targets(res: dict, quick: bool) -> list[tuple[str, str, str]]:
         row("peak RSS ≤ 400 MB (1°, 51.6°, 97.8°)", peak, ".0f", peak <= 400, " MB")
     if "long" in res:
         f = bench_environment.long_figures(res["long"])
-        cpu_day = f["cpu_per_day"]
-        if len(cpu_day) > 1:
-            worst = max(cpu_day[1:]) / cpu_day[0]
-            row(f"{f['days']} days: CPU per day ≤ first day's", worst, ".2f", worst <= 1.0, "× (worst later day)")
-            row(
-                f"{f['days']} days: wall per day ≤ first day's",
-                f["worst_later_day_s"] / f["first_day_s"],
-                ".2f",
-                f["worst_later_day_s"] <= f["first_day_s"],
-                "× (worst later day)",
-            )
+        for kind in ("CPU", "wall"):
+            trend = f["cpu_trend" if kind == "CPU" else "wall_trend"]
+            if trend["met"] is not None:
+                row(
+                    f"{f['days']} days: {kind} per day ≤ first day's",
+                    trend["median"],
+                    ".2f",
+                    trend["met"],
+                    f"× (median), rise {100 * trend['growth']:+.0f} %, worst day {trend['worst']:.2f}×",
+                )
         growth = f["rss_growth"]
         row(
             f"{f['days']} days: RSS growth day 2 → last ≤ 5 %",

@@ -84,6 +84,18 @@ def test_long_figures() -> None:
     assert f["mcap_mb_per_day"] == [25.0, 25.0, 25.0]
 
 
+def test_day_trend_tells_a_slowing_run_from_noise() -> None:
+    """Noise around a flat line (one slow day) is no slow-down; a steady rise is, even when
+    every day stays below the first (a first day made slow by the start)."""
+    noisy = [0.43, 0.40, 0.37, 0.49, 0.38, 0.51, 0.40, 0.39, 0.45, 0.38, 0.41, 0.37, 0.40]
+    t = bench_environment.day_trend(noisy)
+    assert t["met"] and t["worst"] == pytest.approx(0.51 / 0.43) and t["median"] < 1.0
+    rising = [0.50] + [0.30 + 0.01 * k for k in range(12)]
+    t = bench_environment.day_trend(rising)
+    assert t["median"] < 1.0 and t["growth"] == pytest.approx(0.11 / 0.50) and not t["met"]
+    assert bench_environment.day_trend([0.4, 0.5])["met"] is None  # too few days to judge
+
+
 def test_targets_give_every_verdict() -> None:
     day = {
         "tempest": {"wall_s": 5.0},
