@@ -449,6 +449,8 @@ class McapRecorder(Observer):
             return
         try:
             self._flush_chunk()
+            # the records' contents are made while the last chunk is written on the flush thread
+            # (the summary, the rosbag2 YAML: ≈ 15 ms); they are written after it, in this order
             end = {
                 "status": status.status,
                 "steps_completed": str(status.steps_completed),
@@ -456,15 +458,16 @@ class McapRecorder(Observer):
                 "wall_time_s": f"{status.wall_time_s:.6f}",
                 "error": "" if status.error is None else str(status.error),
             }
+            extra = self.end_metadata(status) if self.end_metadata is not None else {}
+            rosbag2 = bag.rosbag2_record(self._bag_info(status))
             self.add_metadata("run", end)
-            if self.end_metadata is not None:
-                for name, data in self.end_metadata(status).items():
-                    self.add_metadata(name, data)
-                    if name == "summary" and data.get("json"):
-                        self.add_attachment(
-                            "summary.json", "application/json", data["json"].encode(), self.offset_ns + status.t_end_ns
-                        )
-            self.add_metadata(bag.ROSBAG2_RECORD, bag.rosbag2_record(self._bag_info(status)))
+            for name, data in extra.items():
+                self.add_metadata(name, data)
+                if name == "summary" and data.get("json"):
+                    self.add_attachment(
+                        "summary.json", "application/json", data["json"].encode(), self.offset_ns + status.t_end_ns
+                    )
+            self.add_metadata(bag.ROSBAG2_RECORD, rosbag2)
             self._writer.finish()
         finally:
             self._wait(raise_error=False)  # never close the file under a chunk being written
