@@ -132,78 +132,174 @@ def clear_pyiri_memo() -> None:
     _PREFETCHED.clear()
 
 
+#: splitmix64's increment and finaliser (Steele, Lea & Flood 2014), for :func:`_point_hash`
+_SPLITMIX_GAMMA, _SPLITMIX_M1, _SPLITMIX_M2 = (
+    np.uint64(c) for c in (0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB)
+)
+_SPLITMIX_SHIFTS = (np.uint64(30), np.uint64(27), np.uint64(31))
+
+
+def _point_hash(bits: np.ndarray) -> np.ndarray:
+    """A 64-bit hash (uint64, n) of each row of ``bits`` (n, c) uint64: splitmix64's step (add the
+    increment, finalise: xor-shifts and multiplications, a bijection whose every output bit
+    depends on every input bit) on the hash so far xor the next coordinate, coordinate by
+    coordinate. Only a search key of :class:`_PointTable`: a point found by its hash is checked on
+    its full bits, so a collision costs time, never a wrong row."""
+    s1, s2, s3 = _SPLITMIX_SHIFTS
+    h = np.zeros(bits.shape[0], dtype=np.uint64)
+    for j in range(bits.shape[1]):
+        h ^= bits[:, j]
+        h += _SPLITMIX_GAMMA
+        h ^= h >> s1
+        h *= _SPLITMIX_M1
+        h ^= h >> s2
+        h *= _SPLITMIX_M2
+        h ^= h >> s3
+    return h
+
+
+def _same_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Mask (n,) of the rows of ``a`` and ``b`` (n, c) equal in every column."""
+    same = a[:, 0] == b[:, 0]
+    for j in range(1, a.shape[1]):
+        same &= a[:, j] == b[:, j]
+    return same
+
+
+def _first_of_each(bits: np.ndarray, hashes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, inverse) for the points ``bits`` (n, c) of hashes ``hashes`` (:func:`_point_hash`): the
+    index of each distinct point's first occurrence, ascending, and ``bits == bits[first][inverse]``
+    (points equal by all their bits). The points are grouped by hash (a stable sort: a run of equal
+    hashes starts with its first occurrence), or by their bits if distinct points share a hash."""
+    order = np.argsort(hashes, kind="stable")
+    starts = np.ones(order.size, dtype=bool)
+    starts[1:] = hashes[order[1:]] != hashes[order[:-1]]
+    repeat = order[1:][~starts[1:]]
+    if not _same_rows(bits[repeat], bits[order[:-1][~starts[1:]]]).all():
+        order = np.lexsort(bits.T[::-1])
+        starts[1:] = ~_same_rows(bits[order[1:]], bits[order[:-1]])
+    firsts = order[starts]
+    by_index = np.argsort(firsts)
+    rank = np.empty_like(by_index)
+    rank[by_index] = np.arange(by_index.size)
+    inverse = np.empty(order.size, dtype=np.int64)
+    inverse[order] = rank[np.cumsum(starts) - 1]
+    return firsts[by_index], inverse
+
+
 class _PointTable:
     """The values (a row of ``width`` floats each) of a point-wise function at the points met so far.
 
-    A point is a row of float coordinates, found by its exact bits (a void view of the row, kept
-    sorted: one ``searchsorted`` for a whole call's points, no Python work per point). The table
-    is one immutable state (keys, rows, values), replaced whole under a lock when points are
-    added: a lookup reads one consistent state, and rows only ever get appended."""
+    A point is a row of float coordinates, found by its exact bits (−0.0 and 0.0 are two points, a
+    NaN by its payload): the table keeps its points' 64-bit hashes (:func:`_point_hash`) sorted,
+    finds a whole call's points with one ``searchsorted`` and checks the bits of each row found
+    (points of one hash: the run of equal hashes is searched on). The table is one immutable state
+    (the sorted hashes and their rows, the points' bits and values by row, the number of rows n),
+    replaced whole under a lock when points are added: a lookup reads one consistent state. Rows are
+    only appended and keep their index; the bits and values live in buffers with spare rows (twice
+    the rows held when they grow), so an add copies only its new rows, written past the n of every
+    published state: no state's rows ever change."""
 
     def __init__(self) -> None:
-        # the points' keys sorted, the row in ``values`` of each sorted key, values (points, width)
-        self._state = (np.empty(0, dtype="V1"), np.empty(0, dtype=np.int64), np.empty((0, 0)))
+        empty = np.empty((0, 0))
+        self._state = (np.empty(0, dtype=np.uint64), np.empty(0, dtype=np.int64), empty.view(np.uint64), empty, 0)
         self._lock = threading.Lock()
 
     def __len__(self) -> int:
-        return self._state[1].size
+        return self._state[4]
 
     @staticmethod
-    def keys(coordinates: np.ndarray) -> np.ndarray:
-        """Keys of points given as rows of ``coordinates`` (n, c)."""
-        c = np.ascontiguousarray(coordinates, dtype=float)
-        return c.view(f"V{8 * c.shape[1]}").ravel()
+    def keys(coordinates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(bits (n, c) uint64, hashes (n,)) of points given as rows of ``coordinates`` (n, c)."""
+        bits = np.ascontiguousarray(coordinates, dtype=float).view(np.uint64)
+        return bits, _point_hash(bits)
 
     @staticmethod
-    def _rows(state: tuple, keys: np.ndarray) -> np.ndarray:
-        """Row of each key in ``state``, −1 where it is not held."""
-        sorted_keys, rows, _ = state
-        if not rows.size:
-            return np.full(keys.size, -1, dtype=np.int64)
-        at = np.minimum(np.searchsorted(sorted_keys, keys), rows.size - 1)
-        return np.where(sorted_keys[at] == keys, rows[at], -1)
+    def _rows(state: tuple, bits: np.ndarray, hashes: np.ndarray) -> np.ndarray:
+        """Row of each point (``bits``, ``hashes``) in ``state``, −1 where it is not held."""
+        sorted_hashes, sorted_rows, held_bits, _, n = state
+        if not n:
+            return np.full(hashes.size, -1, dtype=np.int64)
+        at = np.minimum(np.searchsorted(sorted_hashes, hashes), n - 1)  # the first of the hash's run
+        rows = sorted_rows.take(at)
+        same_hash = sorted_hashes.take(at) == hashes
+        held = same_hash & _same_rows(held_bits.take(rows, axis=0), bits)
+        sought = np.flatnonzero(same_hash & ~held)
+        while sought.size:  # points whose hash a distinct point shares: the next position of the run
+            at[sought] += 1
+            sought = sought[at[sought] < n]
+            sought = sought[sorted_hashes[at[sought]] == hashes[sought]]
+            rows[sought] = sorted_rows[at[sought]]
+            found = _same_rows(held_bits[rows[sought]], bits[sought])
+            held[sought[found]] = True
+            sought = sought[~found]
+        rows[~held] = -1
+        return rows
 
-    def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(values (n, width) at ``keys``, mask of the keys not held: their rows are meaningless;
-        (n, 0) while the table is empty)."""
+    def lookup(self, bits: np.ndarray, hashes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(values (n, width) at the points (``bits``, ``hashes``: :meth:`keys`), mask of the points
+        not held: their rows are meaningless; (n, 0) when none is held)."""
         state = self._state
-        rows = self._rows(state, keys)
+        rows = self._rows(state, bits, hashes)
         missing = rows < 0
-        if not state[1].size:
-            return np.empty((keys.size, 0)), missing
-        return np.take(state[2], np.where(missing, 0, rows), axis=0), missing
+        if not missing.any():
+            return np.take(state[3], rows, axis=0), missing
+        if missing.all():
+            return np.empty((hashes.size, 0)), missing
+        return np.take(state[3], np.where(missing, 0, rows), axis=0), missing
 
-    def add(self, keys: np.ndarray, values: np.ndarray) -> None:
-        """Hold the rows of ``values`` (n, width) at the distinct ``keys`` (n,) not held yet."""
+    def add(self, bits: np.ndarray, hashes: np.ndarray, values: np.ndarray) -> None:
+        """Hold the rows of ``values`` (k, width) at the distinct points (``bits``, ``hashes``) not held yet."""
         with self._lock:
-            sorted_keys, rows, held = self._state
-            new = self._rows(self._state, keys) < 0  # another thread may have added some meanwhile
+            state = self._state
+            new = self._rows(state, bits, hashes) < 0  # another thread may have added some meanwhile
             if not new.all():
-                keys, values = keys[new], values[new]
-            values = np.ascontiguousarray(values)
-            n = rows.size
-            if n:
-                keys, values = np.concatenate([sorted_keys, keys]), np.concatenate([held, values])
-            rows = np.concatenate([rows, np.arange(n, n + new.sum(), dtype=np.int64)])
-            order = np.argsort(keys, kind="stable")
-            self._state = (keys[order], rows[order], values)
+                bits, hashes, values = bits[new], hashes[new], values[new]
+            if not hashes.size:
+                return
+            sorted_hashes, sorted_rows, held_bits, held_values, n = state
+            if n and values.shape[1] != held_values.shape[1]:
+                raise ValueError(
+                    f"point memo: rows of {values.shape[1]} values added to a table of rows of {held_values.shape[1]}"
+                )
+            end = n + hashes.size
+            if end > held_bits.shape[0]:  # full: the rows so far into buffers of twice the rows
+                grown_bits, grown_values = (
+                    np.empty((2 * end, bits.shape[1]), np.uint64),
+                    np.empty((2 * end, values.shape[1])),
+                )
+                if n:
+                    grown_bits[:n], grown_values[:n] = held_bits[:n], held_values[:n]
+                held_bits, held_values = grown_bits, grown_values
+            held_bits[n:end], held_values[n:end] = bits, values
+            hashes = np.concatenate([sorted_hashes, hashes])
+            order = np.argsort(hashes)
+            rows = np.concatenate([sorted_rows, np.arange(n, end, dtype=np.int64)])[order]
+            self._state = (hashes[order], rows, held_bits, held_values, end)
 
 
 def _per_point(context: tuple, coordinates: np.ndarray, compute) -> np.ndarray:
-    """Values (n, width) at the points ``coordinates`` (n, c) from the memo of ``context``;
-    ``compute(indices)`` evaluates the function at the points ``coordinates[indices]`` not held yet
-    (each once), as an array (len(indices), width)."""
+    """Values (n, width), C-contiguous, at the points ``coordinates`` (n, c) from the memo of
+    ``context``; ``compute(indices)`` evaluates the function at the points ``coordinates[indices]``
+    not held yet (each once), as a new array (len(indices), width): the result may be that array."""
     if sum(len(t) for t in list(_POINT_MEMO.values())) > POINT_MEMO_LIMIT:
         clear_pyiri_memo()
-    table = _POINT_MEMO.setdefault(context, _PointTable())
-    keys = _PointTable.keys(coordinates)
-    values, missing = table.lookup(keys)
-    if missing.any():
-        _, first = np.unique(keys[missing], return_index=True)
-        new = np.flatnonzero(missing)[np.sort(first)]
-        table.add(keys[new], np.asarray(compute(new), dtype=float).reshape(new.size, -1))
-        values, missing = table.lookup(keys)
-    return values
+    table = _POINT_MEMO.get(context)
+    if table is None:
+        table = _POINT_MEMO.setdefault(context, _PointTable())
+    bits, hashes = _PointTable.keys(coordinates)
+    values, missing = table.lookup(bits, hashes)
+    if not missing.any():
+        return values
+    at = np.flatnonzero(missing)
+    first, inverse = _first_of_each(bits[at], hashes[at])
+    new = at[first]
+    computed = np.ascontiguousarray(np.asarray(compute(new), dtype=float).reshape(new.size, -1))
+    table.add(bits[new], hashes[new], computed)
+    if at.size < missing.size:  # the held points' rows from the lookup, the others computed
+        values[at] = computed[inverse]
+        return values
+    return computed if new.size == at.size else computed[inverse]
 
 
 def _distinct(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
