@@ -7,6 +7,7 @@ fails the comparison; the memo's results are compared with the function evaluate
 
 from __future__ import annotations
 
+import os
 import threading
 
 import numpy as np
@@ -15,6 +16,19 @@ import pytest
 from components.models import ionosphere as io
 
 WIDTH = 5
+#: the compiled lookups (``pyiri.point_hash``, ``pyiri.point_rows``) when built
+KERNEL = io._KERNEL if hasattr(io._KERNEL, "point_rows") else None  # noqa: SLF001
+needs_kernel = pytest.mark.skipif(KERNEL is None, reason="the pyiri kernel (point_rows) is not built")
+
+
+@pytest.fixture(autouse=True, params=["compiled", "pure"])
+def lookup_path(request, monkeypatch):  # noqa: ANN001, ANN201
+    """Every test with the compiled lookups (when built) and with the pure NumPy path."""
+    if request.param == "compiled" and KERNEL is None:
+        pytest.skip("the pyiri kernel (point_rows) is not built")
+    if request.param == "pure":
+        monkeypatch.setattr(io, "_KERNEL", None)
+    return request.param
 
 
 def _value_of(points: np.ndarray) -> np.ndarray:
@@ -251,3 +265,55 @@ def test_the_memo_limit_empties_the_memo_and_values_stay_right(memo, monkeypatch
     assert len(m) == 150
     m(points[:10])  # the memo was emptied first: computed again
     assert len(m) == 10 and len(m.computed) == 3
+
+
+def test_the_lookup_kernel_is_compiled_in_ci() -> None:
+    if os.environ.get("CI"):
+        assert KERNEL is not None, "pyiri kernel without point_hash / point_rows"
+
+
+def _random_bits(rng: np.random.Generator, n: int, c: int) -> np.ndarray:
+    """Bits of every kind: random words, floats, zeros of both signs, NaN payloads, all ones."""
+    bits = rng.integers(0, 2**64, size=(n, c), dtype=np.uint64, endpoint=False)
+    kind = rng.integers(0, 6, size=(n, c))
+    bits[kind == 1] = rng.normal(size=(n, c)).view(np.uint64)[kind == 1]
+    bits[kind == 2] = 0
+    bits[kind == 3] = np.uint64(1 << 63)
+    bits[kind == 4] = np.uint64(0x7FF8000000000000) | rng.integers(1, 2**20, size=(n, c), dtype=np.uint64)[kind == 4]
+    bits[kind == 5] = np.uint64(2**64 - 1)
+    return bits
+
+
+@needs_kernel
+def test_the_compiled_hash_is_the_pure_one() -> None:
+    rng = np.random.default_rng(20)
+    for n, c in [(0, 2), (1, 1), (7, 2), (391, 2), (391, 3), (6264, 3), (50, 4), (9, 8)]:
+        bits = _random_bits(rng, n, c)
+        assert np.array_equal(KERNEL.point_hash(bits), io._point_hash_pure(bits)), (n, c)  # noqa: SLF001
+
+
+@needs_kernel
+@pytest.mark.parametrize("hash_name", ["splitmix", "weak", "constant"])
+def test_the_compiled_lookup_is_the_pure_one(hash_name: str) -> None:
+    """``point_rows`` against ``_PointTable._rows_pure`` on tables filled by several adds (spare
+    rows in the buffers), for points held and not, with the table's hash and with colliding ones."""
+    rng = np.random.default_rng(21)
+    hash_of = {
+        "splitmix": io._point_hash_pure,  # noqa: SLF001
+        "weak": _weak_hash,
+        "constant": lambda b: np.zeros(b.shape[0], dtype=np.uint64),
+    }[hash_name]
+    for c in (1, 2, 3):
+        table = io._PointTable()  # noqa: SLF001
+        pool = _random_bits(rng, 2000, c)
+        pool = pool[np.sort(np.unique(pool, axis=0, return_index=True)[1])]
+        start = 0
+        for size in (0, 1, 9, 120, 300):
+            query = pool[rng.integers(0, len(pool), 250)]
+            hashes = hash_of(query)
+            want = io._PointTable._rows_pure(table._state, query, hashes)  # noqa: SLF001
+            assert np.array_equal(KERNEL.point_rows(*table._state[:3], table._state[4], query, hashes), want)  # noqa: SLF001
+            assert ((want >= 0) == (np.isin(query.view(f"V{8 * c}"), pool[:start].view(f"V{8 * c}")).ravel())).all()
+            add = pool[start : start + size]
+            table.add(add, hash_of(add), rng.normal(size=(size, 2)))
+            start += size

@@ -2,7 +2,8 @@
 """Compiled kernel of edtsim's PyIRI wrapper (components/models/ionosphere.py): the coefficient
 products of PyIRI's ``gamma`` (foF2, M3000 and foEs from the diurnal functions, the coefficient
 maps and the geographic functions), summed term by term, and the accumulation loop of PyIRI's
-IGRF field synthesis (:func:`synth_accumulate`).
+IGRF field synthesis (:func:`synth_accumulate`); and the lookups of the per-point memo tables
+(:func:`point_hash`, :func:`point_rows`: integer work, the pure functions' results exactly).
 
 :func:`sequential_matmul` is :func:`components.models.ionosphere.sequential_matmul_pure`: each
 element of a @ b is a₀b₀ + a₁b₁ + … in index order, every product rounded to double and then
@@ -13,6 +14,7 @@ per term.  ``tests/test_kernel_pyiri.py`` compares them.
 
 cimport cython
 from libc.math cimport sqrt
+from libc.stdint cimport int64_t, uint64_t
 
 import numpy as np
 
@@ -167,3 +169,74 @@ def legendre_fill(int nmax, const double[::1] costh, const double[::1] sinth, co
             for i in range(npts):
                 P[n, n + 1, i] = s1 * P[n, n - 1, i] / 2.0
     return pnm_arr
+
+
+cdef inline uint64_t _splitmix_step(uint64_t h, uint64_t x) noexcept nogil:
+    """One coordinate into the hash: splitmix64's increment and finaliser on h xor x (wrapping uint64)."""
+    h = (h ^ x) + 0x9E3779B97F4A7C15ULL
+    h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ULL
+    h = (h ^ (h >> 27)) * 0x94D049BB133111EBULL
+    return h ^ (h >> 31)
+
+
+def point_hash(const uint64_t[:, ::1] bits):
+    """``ionosphere._point_hash_pure(bits)``: the 64-bit hash of each row of ``bits`` (points, c),
+    splitmix64's step coordinate by coordinate from 0 — the same integer operations, so the same
+    hashes (``tests/test_point_memo.py``)."""
+    cdef Py_ssize_t n = bits.shape[0], c = bits.shape[1], i, j
+    cdef uint64_t h
+    out = np.empty(n, dtype=np.uint64)
+    cdef uint64_t[::1] o = out
+    with nogil:
+        for i in range(n):
+            h = 0
+            for j in range(c):
+                h = _splitmix_step(h, bits[i, j])
+            o[i] = h
+    return out
+
+
+def point_rows(const uint64_t[::1] sorted_hashes, const int64_t[::1] sorted_rows, const uint64_t[:, ::1] held_bits,
+               Py_ssize_t n, const uint64_t[:, ::1] bits, const uint64_t[::1] hashes):
+    """``ionosphere._PointTable._rows_pure``: the row of each point (``bits`` (m, c), ``hashes``) in a
+    table of n points (their hashes sorted, the row of each, the points' bits by row), −1 where the
+    point is not held: a binary search for the first of the hash's run, then along the run until a
+    row of the same bits. None (the pure path runs) for arrays that do not fit together."""
+    cdef Py_ssize_t m = hashes.shape[0], c = bits.shape[1], i, j, lo, hi, mid
+    cdef uint64_t h
+    cdef int64_t r
+    cdef bint same, bad = False
+    if bits.shape[0] != m or n < 0 or n > sorted_hashes.shape[0] or n > sorted_rows.shape[0]:
+        return None
+    if n and held_bits.shape[1] != c:
+        return None
+    out = np.full(m, -1, dtype=np.int64)
+    cdef int64_t[::1] o = out
+    with nogil:
+        for i in range(m):
+            h = hashes[i]
+            lo = 0
+            hi = n
+            while lo < hi:
+                mid = lo + ((hi - lo) >> 1)
+                if sorted_hashes[mid] < h:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            while lo < n and sorted_hashes[lo] == h:
+                r = sorted_rows[lo]
+                if r < 0 or r >= held_bits.shape[0]:
+                    bad = True
+                    break
+                same = True
+                for j in range(c):
+                    if held_bits[r, j] != bits[i, j]:
+                        same = False
+                        break
+                if same:
+                    o[i] = r
+                    break
+                lo += 1
+            if bad:
+                break
+    return None if bad else out

@@ -140,6 +140,12 @@ _SPLITMIX_SHIFTS = (np.uint64(30), np.uint64(27), np.uint64(31))
 
 
 def _point_hash(bits: np.ndarray) -> np.ndarray:
+    """:func:`_point_hash_pure`, by the compiled kernel (``pyiri.point_hash``) when built."""
+    kernel = getattr(_KERNEL, "point_hash", None)
+    return _point_hash_pure(bits) if kernel is None else kernel(bits)
+
+
+def _point_hash_pure(bits: np.ndarray) -> np.ndarray:
     """A 64-bit hash (uint64, n) of each row of ``bits`` (n, c) uint64: splitmix64's step (add the
     increment, finalise: xor-shifts and multiplications, a bijection whose every output bit
     depends on every input bit) on the hash so far xor the next coordinate, coordinate by
@@ -216,6 +222,14 @@ class _PointTable:
 
     @staticmethod
     def _rows(state: tuple, bits: np.ndarray, hashes: np.ndarray) -> np.ndarray:
+        """:meth:`_rows_pure`, by the compiled kernel (``pyiri.point_rows``: one pass, no NumPy call
+        per step) when built."""
+        kernel = getattr(_KERNEL, "point_rows", None)
+        rows = None if kernel is None else kernel(state[0], state[1], state[2], state[4], bits, hashes)
+        return _PointTable._rows_pure(state, bits, hashes) if rows is None else rows
+
+    @staticmethod
+    def _rows_pure(state: tuple, bits: np.ndarray, hashes: np.ndarray) -> np.ndarray:
         """Row of each point (``bits``, ``hashes``) in ``state``, −1 where it is not held."""
         sorted_hashes, sorted_rows, held_bits, _, n = state
         if not n:
