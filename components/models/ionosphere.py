@@ -198,8 +198,9 @@ class _PointTable:
 
     A point is a row of float coordinates, found by its exact bits (−0.0 and 0.0 are two points, a
     NaN by its payload): the table keeps its points' 64-bit hashes (:func:`_point_hash`) sorted,
-    finds a whole call's points with one ``searchsorted`` and checks the bits of each row found
-    (points of one hash: the run of equal hashes is searched on). The table is one immutable state
+    finds a whole call's points with one binary search each (``searchsorted``, or the compiled
+    ``pyiri.point_rows``) and checks the bits of each row found (points of one hash: the run of
+    equal hashes is searched on; ``tests/test_point_memo.py``). The table is one immutable state
     (the sorted hashes and their rows, the points' bits and values by row, the number of rows n),
     replaced whole under a lock when points are added: a lookup reads one consistent state. Rows are
     only appended and keep their index; the bits and values live in buffers with spare rows (twice
