@@ -1,6 +1,6 @@
 """``python -m edtsim`` — the same as the ``edtsim`` console script."""
 
-from edtsim.cli import main
+from edtsim.cli import entry
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    entry()

@@ -20,13 +20,16 @@ message, never as a traceback (``EDTSIM_DEBUG=1`` shows the traceback).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
+import io
 import os
 import pkgutil
 import signal
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import NoReturn
 
 # first: the process settings (BLAS threads, NumPy's huge pages, pydantic plugins), before
 # anything loads NumPy or pydantic
@@ -127,7 +130,8 @@ def _print_error(message: str, notes: Sequence[str] = ()) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``edtsim`` console script; returns the exit code."""
+    """The ``edtsim`` command line with ``argv`` (default ``sys.argv[1:]``); returns the exit code
+    (the console script runs it through :func:`entry`)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     try:
@@ -155,6 +159,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _stdout_closed()
 
 
+def entry() -> NoReturn:
+    """The ``edtsim`` console script and ``python -m edtsim``: :func:`main`, then the process exits.
+
+    The interpreter's teardown collects the reference cycles of every module, class and
+    function it loaded (NumPy, pydantic, PyIRI, the components…): ≈ 35–45 ms of a 0.6 s
+    one-day run (``docs/performance.md``, "Process settings").  Once the command is done, the
+    garbage there is is collected (its finalizers run), every file still open is flushed, and
+    the objects left are frozen (:func:`gc.freeze`): the teardown still clears every module,
+    runs the ``atexit`` handlers and flushes the standard streams, but leaves the frozen cycles
+    to the system — a file kept open by one of them keeps what was written to it (flushed
+    here), not its close.  :func:`main` itself (called by tests and by other programs) does
+    none of this.
+    """
+    code = main()
+    gc.collect()
+    for obj in gc.get_objects():
+        if isinstance(obj, io.IOBase):
+            try:
+                if not obj.closed and obj.writable():
+                    obj.flush()
+            except (OSError, ValueError):  # a stream that cannot flush now: as the teardown would
+                pass
+    gc.freeze()
+    raise SystemExit(code)
+
+
 def _stdout_closed() -> int:
     """The reader of stdout went away (a pipe into ``head``): silence the flush at exit, exit 0."""
     devnull = os.open(os.devnull, os.O_WRONLY)
@@ -163,4 +193,4 @@ def _stdout_closed() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    entry()

@@ -213,3 +213,32 @@ def test_an_edtsim_process_gets_its_settings_unless_told_otherwise():
     code = "import edtsim.cli, numpy; print(numpy._core.multiarray._get_madvise_hugepage())"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_console_entry_exits_with_the_code_and_keeps_what_was_written(tmp_path):
+    """``edtsim.cli.entry`` (the console script, ``python -m edtsim``) exits with ``main``'s code,
+    runs the atexit handlers, and a file held open by a reference cycle keeps its data, although
+    the cycles are left to the system at exit (gc.freeze)."""
+    import os
+
+    code = (
+        "import atexit, sys, edtsim.cli as cli\n"
+        "class Holder: pass\n"
+        "held = Holder(); held.me = held; held.f = open(sys.argv[1], 'w'); held.f.write('written by a cycle')\n"
+        "atexit.register(lambda path=sys.argv[2]: open(path, 'w').write('atexit ran'))\n"
+        "sys.argv = ['edtsim', 'validate', sys.argv[3]]\n"
+        "cli.entry()\n"
+    )
+    held, hook = tmp_path / "held.txt", tmp_path / "atexit.txt"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nduration_days: -1\n")
+    env = {k: v for k, v in os.environ.items() if k != "EDTSIM_DEBUG"}
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(held), str(hook), str(bad)], capture_output=True, text=True, env=env
+    )
+    assert out.returncode == 2, out.stderr
+    assert "duration_days" in out.stderr and "Traceback" not in out.stderr
+    assert held.read_text() == "written by a cycle"
+    assert hook.read_text() == "atexit ran"
+    out = subprocess.run([sys.executable, "-m", "edtsim", "--version"], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.startswith("edtsim ")
