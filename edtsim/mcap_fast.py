@@ -3,7 +3,8 @@
 Everything else — header, schemas, channels, chunks (compression, CRCs), chunk and message
 indexes, statistics, metadata, attachments, summary, footer, reading the summary, the chunk
 records and their decompression — is the ``mcap`` library (:class:`mcap.writer.Writer`,
-:func:`mcap.reader.make_reader`, :mod:`mcap.stream_reader`).  Its Python costs a few µs per
+:func:`mcap.reader.make_reader`, :mod:`mcap.stream_reader`); :class:`LevelWriter` only gives
+its zstd compression a level of its own.  Its Python costs a few µs per
 message, and a simulated day holds 924 587 messages; ``benchmarks/bench_mcap.py`` measured
 (2 cores, one day; figures in its docstring):
 

@@ -189,7 +189,7 @@ class McapRecorder(Observer):
     zstd_level:
         zstd's compression level of the chunks, 1–22 (default :data:`ZSTD_LEVEL`, zstd's
         fastest: edtsim's chunks come out smaller than at the library's level 3, in less than
-        half the time; :class:`edtsim.mcap_fast.LevelWriter`).  Only with ``compression="zstd"``.
+        half the time; :class:`edtsim.mcap_fast.LevelWriter`).  Used for zstd chunks only.
     software_version:
         Written to the ``edtsim`` metadata record (default: ``edtsim.__version__``).
     end_metadata:
