@@ -81,6 +81,17 @@ class _MallInfo2(ctypes.Structure):
     ]
 
 
+def reset_peak_rss() -> bool:
+    """Start this process's ``VmHWM`` again from its RSS now (``/proc/self/clear_refs``, Linux):
+    the next ``VmHWM`` is the peak since this call.  False where the kernel does not allow it."""
+    try:
+        with open("/proc/self/clear_refs", "w", encoding="ascii") as f:
+            f.write("5")
+    except OSError:
+        return False
+    return True
+
+
 def _heap() -> dict:
     """Where the process's memory is: Python's live blocks, and glibc's heap (used, free, mmapped), MB.
 
@@ -133,6 +144,9 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
 
             self.snapshots: list[tracemalloc.Snapshot] = []
             self._rss_max = 0.0
+            # the day's true peak (VmHWM reset at every day's start), where the kernel allows it
+            self._peaks = reset_peak_rss()
+            self.process_peak_mb = 0.0
 
         def on_start(self, meta) -> None:
             self._t0_ns = meta.t0_ns
@@ -144,9 +158,14 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
             if (t_ns - self._t0_ns) >= self._next * 86400 * 1_000_000_000:
                 mcap_mb = self._mcap.stat().st_size / 1e6 if self._mcap.exists() else 0.0
                 wall_s, cpu_s = time.perf_counter() - self._wall0, time.process_time() - self._cpu0
+                peak = {}
+                if self._peaks:  # before anything else of the day's end allocates
+                    peak = {"rss_peak_mb": status_mb("VmHWM")}
+                    self.process_peak_mb = max(self.process_peak_mb, peak["rss_peak_mb"])
                 self.days.append(
                     {"day": self._next, "wall_s": wall_s, "cpu_s": cpu_s, "rss_mb": status_mb(), "mcap_mb": mcap_mb}
                     | {"rss_max_mb": max(self._rss_max, status_mb())}
+                    | peak
                     | _heap()
                     | _grids()
                 )
@@ -154,6 +173,8 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
                     self.snapshots.append(tracemalloc.take_snapshot())
                 self._next += 1
                 self._rss_max = 0.0
+                if self._peaks:
+                    reset_peak_rss()
 
     scenario = load_scenario(find_scenario("baseline"), overrides=[f"duration_days={days!r}", *overrides])
     with tempfile.TemporaryDirectory() as tmp:
@@ -173,7 +194,7 @@ def child(overrides: list[str], days: float, record: bool = False, trace: bool =
         "cpu_s": usage.ru_utime + usage.ru_stime,
         "run_s": run_s,
         "environment_s": timings.get("environment", float("nan")),
-        "peak_rss_mb": status_mb("VmHWM"),
+        "peak_rss_mb": max(status_mb("VmHWM"), meter.process_peak_mb),
         "days": meter.days,
         "mcap_mb": final_mcap_mb,
         **({"memory_growth": growth} if trace else {}),
@@ -302,11 +323,14 @@ def day_trend(per_day: list[float]) -> dict:
 def long_figures(long: dict) -> dict:
     """Per-day wall and CPU time, RSS growth from day 2 and MCAP size per day of the ``long`` case.
 
-    The growth compares the days' highest RSS (sampled every hour at dt = 10 s, and at the
-    day's end) when the run has it, else the RSS at the day's end.
+    The growth compares the days' peak RSS: the true peak of each day (``VmHWM``, reset at
+    the day's start: :func:`reset_peak_rss`) where the kernel allows it, else the highest of
+    the hourly samples (an hour at dt = 10 s) and the day's end, else the RSS at the day's end.
+    The hourly samples miss or catch the recorder's flushes (≈ 10 MB for a moment, eleven a
+    day) by chance: their day-to-day spread was ±3 MB of 80.
     """
     days = long["days"]
-    rss = [d.get("rss_max_mb", d["rss_mb"]) for d in days]
+    rss = [d.get("rss_peak_mb", d.get("rss_max_mb", d["rss_mb"])) for d in days]
     per_day = [days[0]["wall_s"], *(b["wall_s"] - a["wall_s"] for a, b in zip(days, days[1:]))] if days else []
     mcap = [d["mcap_mb"] for d in days]
     cpu = [d["cpu_s"] for d in days]
@@ -332,21 +356,23 @@ def report_long(long: dict) -> list[str]:
     days, f = long["days"], long_figures(long)
     lines = [
         f"long run at 400 km, recording on: {len(days)} simulated day(s), run {long['run_s']:.1f} s",
-        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB end':>11}{'max':>7}{'heap used/free MB':>19}"
+        f"{'day':>4}{'wall s':>9}{'s/day':>8}{'CPU s/day':>10}{'RSS MB end':>11}{'hourly':>7}{'peak':>7}"
+        f"{'heap used/free MB':>19}"
         f"{'MCAP MB':>9}{'MCAP MB/day':>12}{'grids MB (levels)':>20}",
     ]
     for d, secs, cpu, mb in zip(days, f["s_per_day"], f["cpu_per_day"], f["mcap_mb_per_day"]):
         heap = f"{d['heap_used_mb']:.1f} / {d['heap_free_mb']:.1f}" if "heap_used_mb" in d else "—"
         top = f"{d['rss_max_mb']:.1f}" if "rss_max_mb" in d else "—"
+        peak = f"{d['rss_peak_mb']:.1f}" if "rss_peak_mb" in d else "—"
         grids = f"{d['grid_mb']:.1f} ({'/'.join(map(str, d['grid_levels']))})" if "grid_mb" in d else "—"
         lines.append(
-            f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>11.1f}{top:>7}{heap:>19}"
+            f"{d['day']:>4}{d['wall_s']:>9.1f}{secs:>8.2f}{cpu:>10.2f}{d['rss_mb']:>11.1f}{top:>7}{peak:>7}{heap:>19}"
             f"{d['mcap_mb']:>9.1f}{mb:>12.1f}{grids:>20}"
         )
     lines.append(f"finalised run.mcap: {long['mcap_mb']:.1f} MB")
     if len(days) >= 3:
         lines.append(
-            f"RSS growth day 2 → day {days[-1]['day']} (the days' highest): {100 * f['rss_growth']:+.1f} % "
+            f"RSS growth day 2 → day {days[-1]['day']} (the days' peaks): {100 * f['rss_growth']:+.1f} % "
             "(target ≤ +5 %); "
             f"time per day: first {f['first_day_s']:.2f} s, later median {f['median_later_day_s']:.2f} s, "
             f"worst {f['worst_later_day_s']:.2f} s, fitted rise over the later days "

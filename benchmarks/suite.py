@@ -299,7 +299,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tempest", type=Path, help="TEMPEST binary (see the docstring to build it)")
     ap.add_argument("--tempest-data", type=Path, help="TEMPEST's data folder (default: ../../data from the binary)")
     ap.add_argument("--quick", action="store_true", help="shorten sections 2–6 (the day stays whole)")
-    ap.add_argument("--repeat", type=int, default=1, help="runs of the day and FMU sections, interleaved; fastest kept")
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="runs of the day, FMU and orbit sections, interleaved; fastest (orbits: least CPU) kept",
+    )
     ap.add_argument("--skip", default="", help=f"comma-separated sections to leave out: {','.join(SECTIONS)}")
     ap.add_argument("--json", type=Path, help="also write every figure to this file")
     args = ap.parse_args(argv)
@@ -342,8 +347,10 @@ def main(argv: list[str] | None = None) -> int:
             _section("ROS 2 transport against in-process", [f"failed: {exc}"])
     if "orbits" not in skip:
         _progress(f"orbits 1°, 51.6°, 97.8°, {size['orbit_days']:g} day each")
-        res["orbits"] = bench_environment.measure(["equator", "iss", "sso"], size["orbit_days"])
-        _section("any orbit (grid cache off)", bench_environment.report_cases(res["orbits"], size["orbit_days"]))
+        res["orbits"] = bench_environment.measure(["equator", "iss", "sso"], size["orbit_days"], repeat=args.repeat)
+        _section(
+            "any orbit (grid cache off)", bench_environment.report_cases(res["orbits"], size["orbit_days"], args.repeat)
+        )
     if "long" not in skip:
         _progress(f"long run, {size['long_days']} days at 400 km")
         res["long"] = bench_environment.measure(["long"], long_days=size["long_days"])["long"]
