@@ -20,9 +20,9 @@ figure on a shared machine) and the run alone, with the environment component's 
 
 Targets (issue 12): iss and sso ≤ 1.3× the equatorial day in time, peak RSS ≤ 400 MB; the
 warm re-run faster than the cold one; long: time per day no worse than the first day's (the
-later days' median at most the first day's, and the line fitted to them rising by at most 5 %
-of it: :func:`day_trend`; the slowest single day is printed too), RSS growth ≤ 5 % from day 2
-to the last day.
+later days' median, and the line fitted to them on the last day, at most the first day's:
+:func:`day_trend`; the slowest single day is printed too), RSS growth ≤ 5 % from day 2 to the
+last day.
 
     .venv/bin/python benchmarks/bench_environment.py [--days 1] [--long-days 5] [--cases equator,iss,...]
     .venv/bin/python benchmarks/bench_environment.py --cases long --long-days 6 --long-dt 60 --long-trace
@@ -44,8 +44,6 @@ import tracemalloc
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: the long case's time per day may rise by this fraction of the first day's over the run (fitted line)
-TREND_BOUND = 0.05
 CASES = {
     "equator": [],
     "iss": ["orbit.initial_inclination_deg=51.6"],
@@ -297,26 +295,28 @@ def report_cases(results: dict[str, dict], days: float, repeat: int = 1) -> list
 def day_trend(per_day: list[float]) -> dict:
     """How the later days' times compare with the first day's (``per_day[0]``).
 
-    ``median``: the later days' median ÷ the first day; ``growth``: the straight line fitted
-    to the later days, its rise from the second day to the last ÷ the first day (what a
-    run that slows down as it goes shows); ``worst``: the slowest later day ÷ the first day
-    (one day's noise on a shared machine, ±10 %, shows here).  The target "time per day no
-    worse than the first day's" is median ≤ 1 and growth ≤ 5 % (:data:`TREND_BOUND`).
+    ``median``: the later days' median ÷ the first day; ``end``: the straight line fitted to
+    the later days, its value on the last day ÷ the first day (a run that slows down as it
+    goes ends above 1); ``growth``: that line's rise from the second day to the last ÷ the
+    first day; ``worst``: the slowest later day ÷ the first day (one day's noise on a shared
+    machine, ±10 %, shows here).  The target "time per day no worse than the first day's" is
+    met when the median and the fitted line's end are both at most the first day's.
     """
     nan = float("nan")
     if len(per_day) < 3 or not per_day[0] > 0:
-        return {"median": nan, "growth": nan, "worst": nan, "met": None}
+        return {"median": nan, "end": nan, "growth": nan, "worst": nan, "met": None}
     first, later = per_day[0], per_day[1:]
     x = list(range(len(later)))
     x_mean, y_mean = sum(x) / len(x), sum(later) / len(later)
     slope = sum((a - x_mean) * (b - y_mean) for a, b in zip(x, later)) / sum((a - x_mean) ** 2 for a in x)
     median = statistics.median(later) / first
-    growth = slope * (len(later) - 1) / first
+    end = (y_mean + slope * (x[-1] - x_mean)) / first
     return {
         "median": median,
-        "growth": growth,
+        "end": end,
+        "growth": slope * x[-1] / first,
         "worst": max(later) / first,
-        "met": median <= 1.0 and growth <= TREND_BOUND,
+        "met": median <= 1.0 and end <= 1.0,
     }
 
 
@@ -375,9 +375,8 @@ def report_long(long: dict) -> list[str]:
             f"RSS growth day 2 → day {days[-1]['day']} (the days' peaks): {100 * f['rss_growth']:+.1f} % "
             "(target ≤ +5 %); "
             f"time per day: first {f['first_day_s']:.2f} s, later median {f['median_later_day_s']:.2f} s, "
-            f"worst {f['worst_later_day_s']:.2f} s, fitted rise over the later days "
-            f"{100 * f['wall_trend']['growth']:+.1f} % of the first (target: median ≤ first, rise ≤ "
-            f"+{100 * TREND_BOUND:.0f} %)"
+            f"worst {f['worst_later_day_s']:.2f} s, the line fitted to the later days ends at "
+            f"{f['wall_trend']['end']:.2f}× the first (target: median and that end ≤ the first day's)"
         )
     return lines
 

@@ -256,7 +256,7 @@ def targets(res: dict, quick: bool) -> list[tuple[str, str, str]]:
                     trend["median"],
                     ".2f",
                     trend["met"],
-                    f"× (median), rise {100 * trend['growth']:+.0f} %, worst day {trend['worst']:.2f}×",
+                    f"× (median), fitted end {trend['end']:.2f}×, worst day {trend['worst']:.2f}×",
                 )
         growth = f["rss_growth"]
         row(

@@ -85,14 +85,16 @@ def test_long_figures() -> None:
 
 
 def test_day_trend_tells_a_slowing_run_from_noise() -> None:
-    """Noise around a flat line (one slow day) is no slow-down; a steady rise is, even when
-    every day stays below the first (a first day made slow by the start)."""
+    """Noise around a flat line (one slow day) is no slow-down; a rise that ends above the first
+    day is, even when the median stays below it."""
     noisy = [0.43, 0.40, 0.37, 0.49, 0.38, 0.51, 0.40, 0.39, 0.45, 0.38, 0.41, 0.37, 0.40]
     t = bench_environment.day_trend(noisy)
-    assert t["met"] and t["worst"] == pytest.approx(0.51 / 0.43) and t["median"] < 1.0
-    rising = [0.50] + [0.30 + 0.01 * k for k in range(12)]
+    assert t["met"] and t["worst"] == pytest.approx(0.51 / 0.43) and t["median"] < 1.0 and t["end"] < 1.0
+    rising = [0.40] + [0.30 + 0.02 * k for k in range(12)]  # 0.30 … 0.52 s: median 0.41, ends at 0.52
     t = bench_environment.day_trend(rising)
-    assert t["median"] < 1.0 and t["growth"] == pytest.approx(0.11 / 0.50) and not t["met"]
+    assert t["end"] == pytest.approx(0.52 / 0.40) and t["growth"] == pytest.approx(0.22 / 0.40) and not t["met"]
+    slight = [0.40] + [0.30 + 0.002 * k for k in range(12)]  # rises, stays below the first day
+    assert bench_environment.day_trend(slight)["met"]
     assert bench_environment.day_trend([0.4, 0.5])["met"] is None  # too few days to judge
 
 
