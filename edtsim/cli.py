@@ -163,8 +163,9 @@ def entry() -> NoReturn:
     """The ``edtsim`` console script and ``python -m edtsim``: :func:`main`, then the process exits.
 
     The interpreter's teardown collects the reference cycles of every module, class and
-    function it loaded (NumPy, pydantic, PyIRI, the components…): ≈ 35–45 ms of a 0.6 s
-    one-day run (``docs/performance.md``, "Process settings").  Once the command is done, the
+    function it loaded (NumPy, pydantic, PyIRI, the components…): ≈ 40 ms of a process that
+    only imports them; leaving them saves ≈ 20 ms of a 0.55 s cached one-day run
+    (``docs/performance.md``, "Process settings").  Once the command is done, the
     garbage there is is collected (its finalizers run), every file still open is flushed, and
     the objects left are frozen (:func:`gc.freeze`): the teardown still clears every module,
     runs the ``atexit`` handlers and flushes the standard streams, but leaves the frozen cycles
