@@ -63,6 +63,11 @@ cdef enum:
 #: the numbers whose last value is kept (the pure path's last-values dict), in the order of state()["last"]
 cdef int LAST_OF[4]
 LAST_OF[:] = [UNSERVED, SPILLED, EXTERNAL, SOC]
+#: the numbers of statistics 2 … 13 (_STATS), each taken as it is whenever it is there
+cdef enum:
+    NPLAIN = 12
+cdef int PLAIN_OF[NPLAIN]
+PLAIN_OF[:] = [VIND, BMAG, N_E, ION, AT, EM_AT, PERIOD, A, SPEED, SOC, THRUST, SUPPLY]
 
 cdef object _float = builtins.float  # Python's own float() and int(), called for the other types
 cdef object _int = builtins.int
@@ -305,18 +310,8 @@ cdef class Accumulator:
         operating = has[CUR] and x[CUR] != 0.0
         on[0] = has[CUR]; c[0] = x[CUR]
         on[1] = has[CUR]; c[1] = fabs(x[CUR])
-        on[2] = has[VIND]; c[2] = x[VIND]
-        on[3] = has[BMAG]; c[3] = x[BMAG]
-        on[4] = has[N_E]; c[4] = x[N_E]
-        on[5] = has[ION]; c[5] = x[ION]
-        on[6] = has[AT]; c[6] = x[AT]
-        on[7] = has[EM_AT]; c[7] = x[EM_AT]
-        on[8] = has[PERIOD]; c[8] = x[PERIOD]
-        on[9] = has[A]; c[9] = x[A]
-        on[10] = has[SPEED]; c[10] = x[SPEED]
-        on[11] = has[SOC]; c[11] = x[SOC]
-        on[12] = has[THRUST]; c[12] = x[THRUST]
-        on[13] = has[SUPPLY]; c[13] = x[SUPPLY]
+        for j in range(NPLAIN):  # statistics 2 … 13: a number as it is
+            on[2 + j] = has[PLAIN_OF[j]]; c[2 + j] = x[PLAIN_OF[j]]
         on[14] = True; c[14] = 1.0 if gen else 0.0
         on[15] = True; c[15] = 1.0 if thr else 0.0
         on[16] = True; c[16] = 1.0 if thrusting else 0.0
